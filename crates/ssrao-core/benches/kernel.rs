@@ -1,0 +1,37 @@
+//! CPU AO kernel at 1280x720 on the default scene, 8 directions x 16 steps.
+//! Throughput is reported in taps (depth fetches along rays), counted by the kernel itself.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use ssrao_core::{compute_ao, compute_ao_with_stats, AoParams, Preset, Projection};
+
+fn kernel(c: &mut Criterion) {
+    let scene = ssrao_scene::builtin::default_scene();
+    let (_, radius) = scene.bounding_sphere().unwrap();
+    let camera = scene
+        .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, 1280, 720)
+        .unwrap();
+    let gbuffer = ssrao_trace::render_gbuffer(&scene, &camera);
+    let mut group = c.benchmark_group("kernel_1280x720_default_scene");
+    group.sample_size(20);
+    for (name, params) in [
+        ("default_8x16", Preset::Default.params()),
+        (
+            "default_8x16_no_rotation",
+            AoParams {
+                rotate_per_pixel: false,
+                ..Preset::Default.params()
+            },
+        ),
+        ("author_square_6x32", Preset::Author.params()),
+    ] {
+        let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
+        group.throughput(Throughput::Elements(stats.taps));
+        group.bench_function(name, |b| {
+            b.iter(|| compute_ao(&gbuffer, &camera, radius, &params).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, kernel);
+criterion_main!(benches);

@@ -1,0 +1,266 @@
+//! Camera and the coordinate conventions used everywhere in ssrao.
+//!
+//! Conventions (written once, used by every crate and every shader):
+//! - World and view space are right-handed; the camera looks down **-Z** in view space, **+Y** is up.
+//! - *Linear depth* is the distance along the view axis: `depth = -z_view`, positive in front.
+//! - Clip-space depth range is `[0, 1]` (wgpu); the standard projection maps near to 0, far to 1.
+//! - Image row 0 is the **top** row; pixel `(x, y)` has its centre at `(x + 0.5, y + 0.5)`.
+//! - NDC x grows to the right, NDC y grows upwards: `ndc = ((x + 0.5) / w * 2 - 1, 1 - (y + 0.5) / h * 2)`.
+//! - G-buffer positions and normals are stored in **view space** (as the author's MRT pass did):
+//!   AO depends only on distances and angles, which a rigid view transform preserves.
+
+use glam::{Mat4, Vec2, Vec3};
+
+/// How the camera projects view space onto the image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Perspective projection with a vertical field of view in degrees.
+    Perspective {
+        /// Vertical field of view, degrees.
+        fov_y_deg: f32,
+    },
+    /// Orthographic projection; `half_height` is half the view height in world units.
+    Orthographic {
+        /// Half the height of the view volume, world units.
+        half_height: f32,
+    },
+}
+
+/// A pinhole or orthographic camera with its viewport.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position, world space.
+    pub eye: Vec3,
+    /// Point looked at, world space.
+    pub target: Vec3,
+    /// Approximate up direction, world space.
+    pub up: Vec3,
+    /// Projection kind and its parameter.
+    pub projection: Projection,
+    /// Near clip distance (linear depth).
+    pub near: f32,
+    /// Far clip distance (linear depth).
+    pub far: f32,
+    /// Viewport width in pixels.
+    pub width: u32,
+    /// Viewport height in pixels.
+    pub height: u32,
+}
+
+impl Camera {
+    /// Frames a bounding sphere: the camera looks at `center` from direction `view_dir`
+    /// (pointing from the target towards the eye) so the whole sphere fits the view.
+    pub fn framing(
+        center: Vec3,
+        radius: f32,
+        view_dir: Vec3,
+        up: Vec3,
+        projection: Projection,
+        width: u32,
+        height: u32,
+    ) -> Camera {
+        let radius = radius.max(1e-6);
+        let aspect = width as f32 / height.max(1) as f32;
+        let dir = view_dir.try_normalize().unwrap_or(Vec3::Z);
+        let margin = 1.05;
+        let (distance, projection) = match projection {
+            Projection::Perspective { fov_y_deg } => {
+                let half_y = (fov_y_deg.to_radians() * 0.5).max(1e-3);
+                let half_x = (half_y.tan() * aspect).atan();
+                let half = half_y.min(half_x);
+                (radius * margin / half.sin(), projection)
+            }
+            Projection::Orthographic { .. } => {
+                let half_height = radius * margin / aspect.min(1.0);
+                (radius * 3.0, Projection::Orthographic { half_height })
+            }
+        };
+        let near = (distance - radius * 1.5).max(distance * 1e-3);
+        let far = distance + radius * 1.5;
+        Camera {
+            eye: center + dir * distance,
+            target: center,
+            up,
+            projection,
+            near,
+            far,
+            width,
+            height,
+        }
+    }
+
+    /// Width over height.
+    pub fn aspect(&self) -> f32 {
+        self.width as f32 / self.height.max(1) as f32
+    }
+
+    /// World-to-view matrix (right-handed, looking down -Z).
+    pub fn view_matrix(&self) -> Mat4 {
+        Mat4::look_at_rh(self.eye, self.target, self.up)
+    }
+
+    /// View-to-clip matrix with wgpu's `[0, 1]` depth range.
+    pub fn projection_matrix(&self) -> Mat4 {
+        match self.projection {
+            Projection::Perspective { fov_y_deg } => {
+                Mat4::perspective_rh(fov_y_deg.to_radians(), self.aspect(), self.near, self.far)
+            }
+            Projection::Orthographic { half_height } => {
+                let half_width = half_height * self.aspect();
+                Mat4::orthographic_rh(-half_width, half_width, -half_height, half_height, self.near, self.far)
+            }
+        }
+    }
+
+    /// True for a perspective camera.
+    pub fn is_perspective(&self) -> bool {
+        matches!(self.projection, Projection::Perspective { .. })
+    }
+
+    /// NDC coordinates of a (possibly fractional) pixel position; pixel centres sit at `+0.5`.
+    pub fn pixel_to_ndc(&self, px: f32, py: f32) -> Vec2 {
+        Vec2::new(px / self.width as f32 * 2.0 - 1.0, 1.0 - py / self.height as f32 * 2.0)
+    }
+
+    /// NDC of the centre of integer pixel `(x, y)`. Computed as `(2x + 1 - w) / w`, which is exact
+    /// in the numerator, so pixels mirrored about the image centre get exactly negated NDC and a
+    /// mirror-symmetric scene renders bit-for-bit symmetric.
+    pub fn pixel_center_ndc(&self, x: u32, y: u32) -> Vec2 {
+        let (w, h) = (self.width as f32, self.height as f32);
+        Vec2::new((2.0 * x as f32 + 1.0 - w) / w, (h - 2.0 * y as f32 - 1.0) / h)
+    }
+
+    /// Half extents of the view plane at linear depth 1 (perspective) or of the view volume
+    /// (orthographic), in view-space units.
+    fn half_extents(&self) -> Vec2 {
+        match self.projection {
+            Projection::Perspective { fov_y_deg } => {
+                let half_y = (fov_y_deg.to_radians() * 0.5).tan();
+                Vec2::new(half_y * self.aspect(), half_y)
+            }
+            Projection::Orthographic { half_height } => Vec2::new(half_height * self.aspect(), half_height),
+        }
+    }
+
+    /// View-space position of the point at pixel `(x, y)` (integer pixel, centre sampled) and
+    /// linear depth `depth`: the note's depth-only reconstruction (inverse projection).
+    pub fn unproject(&self, x: u32, y: u32, depth: f32) -> Vec3 {
+        let ndc = self.pixel_center_ndc(x, y);
+        let half = self.half_extents();
+        if self.is_perspective() {
+            Vec3::new(ndc.x * half.x * depth, ndc.y * half.y * depth, -depth)
+        } else {
+            Vec3::new(ndc.x * half.x, ndc.y * half.y, -depth)
+        }
+    }
+
+    /// Primary ray through the centre of pixel `(x, y)`, in **view space**: origin and unit
+    /// direction. A hit at parameter `t` has linear depth `-(origin + t * dir).z`.
+    pub fn view_ray(&self, x: u32, y: u32) -> (Vec3, Vec3) {
+        let ndc = self.pixel_center_ndc(x, y);
+        let half = self.half_extents();
+        if self.is_perspective() {
+            let dir = Vec3::new(ndc.x * half.x, ndc.y * half.y, -1.0).normalize();
+            (Vec3::ZERO, dir)
+        } else {
+            (Vec3::new(ndc.x * half.x, ndc.y * half.y, 0.0), Vec3::NEG_Z)
+        }
+    }
+
+    /// Pixels per world unit for a length lying in the view plane at linear depth `depth`.
+    /// This is how the note projects the bounding-sphere fraction into screen space.
+    pub fn pixels_per_unit(&self, depth: f32) -> f32 {
+        let half = self.half_extents();
+        let focal = self.height as f32 * 0.5 / half.y;
+        if self.is_perspective() {
+            focal / depth.max(1e-12)
+        } else {
+            focal
+        }
+    }
+
+    /// Length of the viewport diagonal in pixels.
+    pub fn viewport_diagonal(&self) -> f32 {
+        ((self.width as f32).powi(2) + (self.height as f32).powi(2)).sqrt()
+    }
+
+    /// Rotation part of the world-to-view transform applied to a direction.
+    pub fn world_dir_to_view(&self, dir: Vec3) -> Vec3 {
+        self.view_matrix().transform_vector3(dir)
+    }
+
+    /// Transforms a world-space point to view space.
+    pub fn world_to_view(&self, point: Vec3) -> Vec3 {
+        self.view_matrix().transform_point3(point)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam(projection: Projection) -> Camera {
+        Camera {
+            eye: Vec3::new(1.0, 2.0, 5.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            projection,
+            near: 0.1,
+            far: 100.0,
+            width: 64,
+            height: 48,
+        }
+    }
+
+    #[test]
+    fn unproject_lies_on_view_ray_and_matches_projection() {
+        for projection in [
+            Projection::Perspective { fov_y_deg: 50.0 },
+            Projection::Orthographic { half_height: 3.0 },
+        ] {
+            let camera = cam(projection);
+            let proj = camera.projection_matrix();
+            for (x, y) in [(0, 0), (63, 47), (10, 30)] {
+                let p = camera.unproject(x, y, 7.5);
+                assert!((p.z + 7.5).abs() < 1e-5);
+                let (origin, dir) = camera.view_ray(x, y);
+                let t = (p - origin).length();
+                assert!((origin + dir * t - p).length() < 1e-4);
+                // The projection matrix puts the point back at the pixel centre.
+                let clip = proj * p.extend(1.0);
+                let ndc = clip.truncate() / clip.w;
+                let expect = camera.pixel_to_ndc(x as f32 + 0.5, y as f32 + 0.5);
+                assert!((ndc.x - expect.x).abs() < 1e-5 && (ndc.y - expect.y).abs() < 1e-5);
+                assert!((0.0..=1.0).contains(&ndc.z));
+            }
+        }
+    }
+
+    #[test]
+    fn row_zero_is_top() {
+        let camera = cam(Projection::Perspective { fov_y_deg: 60.0 });
+        assert!(camera.unproject(32, 0, 1.0).y > 0.0);
+        assert!(camera.unproject(32, 47, 1.0).y < 0.0);
+        assert!(camera.unproject(0, 24, 1.0).x < 0.0);
+    }
+
+    #[test]
+    fn framing_contains_sphere() {
+        let camera = Camera::framing(
+            Vec3::new(1.0, 0.0, 0.0),
+            2.0,
+            Vec3::new(0.0, 0.3, 1.0),
+            Vec3::Y,
+            Projection::Perspective { fov_y_deg: 45.0 },
+            200,
+            100,
+        );
+        let view = camera.view_matrix();
+        let proj = camera.projection_matrix();
+        for offset in [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z] {
+            let clip = proj * (view * (Vec3::new(1.0, 0.0, 0.0) + offset * 2.0).extend(1.0));
+            let ndc = clip.truncate() / clip.w;
+            assert!(ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z));
+        }
+    }
+}

@@ -1,0 +1,137 @@
+//! The G-buffer: what pass 1 of the note stores per pixel.
+
+use crate::camera::Camera;
+use glam::Vec3;
+
+/// Per-pixel geometry of one frame, row-major, row 0 at the top.
+///
+/// Background pixels (no geometry) have `depth == f32::INFINITY`; [`GBuffer::is_covered`] is the
+/// coverage test. Positions and normals are in view space (see [`crate::camera`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GBuffer {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear view depth (`-z_view`), `INFINITY` where nothing was hit.
+    pub depth: Vec<f32>,
+    /// View-space positions: the note's multiple-render-target path. `None` is the depth-only
+    /// path, where the AO kernel reconstructs positions from depth and the inverse projection.
+    pub position: Option<Vec<Vec3>>,
+    /// Unit view-space normals facing the camera (zero for background).
+    pub normal: Vec<Vec3>,
+    /// Linear RGB albedo in `[0, 1]`.
+    pub albedo: Vec<[f32; 3]>,
+}
+
+impl GBuffer {
+    /// An all-background G-buffer with stored positions.
+    pub fn new(width: u32, height: u32) -> GBuffer {
+        let n = width as usize * height as usize;
+        GBuffer {
+            width,
+            height,
+            depth: vec![f32::INFINITY; n],
+            position: Some(vec![Vec3::ZERO; n]),
+            normal: vec![Vec3::ZERO; n],
+            albedo: vec![[1.0; 3]; n],
+        }
+    }
+
+    /// Number of pixels.
+    pub fn len(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// True when the buffer has no pixels.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Row-major index of pixel `(x, y)`.
+    #[inline]
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// True where geometry was hit.
+    #[inline]
+    pub fn is_covered(&self, index: usize) -> bool {
+        self.depth[index].is_finite()
+    }
+
+    /// Number of covered pixels.
+    pub fn covered_count(&self) -> usize {
+        self.depth.iter().filter(|d| d.is_finite()).count()
+    }
+
+    /// The same buffer without stored positions (the note's depth-only path).
+    pub fn without_positions(mut self) -> GBuffer {
+        self.position = None;
+        self
+    }
+
+    /// View-space position of a covered pixel: stored, or unprojected from depth.
+    #[inline]
+    pub fn position_at(&self, camera: &Camera, x: u32, y: u32) -> Vec3 {
+        let index = self.index(x, y);
+        match &self.position {
+            Some(positions) => positions[index],
+            None => camera.unproject(x, y, self.depth[index]),
+        }
+    }
+
+    /// Normals estimated from depth alone (for renderers that provide no normals): at each pixel
+    /// the central difference is replaced by the one-sided difference with the smaller depth
+    /// jump on each axis, so silhouettes do not bend the normal of the nearer surface.
+    pub fn normals_from_depth(&self, camera: &Camera) -> Vec<Vec3> {
+        let (w, h) = (self.width, self.height);
+        let mut out = vec![Vec3::ZERO; self.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let i = self.index(x, y);
+                if !self.is_covered(i) {
+                    continue;
+                }
+                let p = self.position_at(camera, x, y);
+                let pick = |a: Option<(u32, u32)>, b: Option<(u32, u32)>, sign_a: f32| {
+                    let da = a
+                        .filter(|&(ax, ay)| self.is_covered(self.index(ax, ay)))
+                        .map(|(ax, ay)| self.position_at(camera, ax, ay) - p);
+                    let db = b
+                        .filter(|&(bx, by)| self.is_covered(self.index(bx, by)))
+                        .map(|(bx, by)| p - self.position_at(camera, bx, by));
+                    match (da, db) {
+                        (Some(da), Some(db)) => {
+                            if da.z.abs() <= db.z.abs() {
+                                Some(da * sign_a)
+                            } else {
+                                Some(db * sign_a)
+                            }
+                        }
+                        (Some(d), None) | (None, Some(d)) => Some(d * sign_a),
+                        (None, None) => None,
+                    }
+                };
+                let right = if x + 1 < w { Some((x + 1, y)) } else { None };
+                let left = if x > 0 { Some((x - 1, y)) } else { None };
+                let down = if y + 1 < h { Some((x, y + 1)) } else { None };
+                let up = if y > 0 { Some((x, y - 1)) } else { None };
+                let dx = pick(right, left, 1.0);
+                // Rows grow downwards, so "up" in view space is the previous row.
+                let dy = pick(up, down, 1.0);
+                let toward_camera = if camera.is_perspective() {
+                    (-p).normalize_or_zero()
+                } else {
+                    Vec3::Z
+                };
+                let n = match (dx, dy) {
+                    (Some(dx), Some(dy)) => dx.cross(dy).normalize_or_zero(),
+                    _ => toward_camera,
+                };
+                out[i] = if n.dot(toward_camera) < 0.0 { -n } else { n };
+            }
+        }
+        out
+    }
+}

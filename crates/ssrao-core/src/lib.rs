@@ -1,0 +1,30 @@
+//! # ssrao-core
+//!
+//! The CPU reference of screen-space ray-cast ambient occlusion (Varetto, *Notes on Real-time
+//! Ambient Occlusion with screen space ray-casting*, 2009): camera conventions, the G-buffer, every
+//! parameter of the note and of its author's implementation, the AO kernel, the edge-aware blur,
+//! the shading modes and error metrics. No GPU dependency.
+//!
+//! Output convention: AO images hold **ambient accessibility**, 1 = open, 0 = fully occluded.
+
+pub mod blur;
+pub mod camera;
+pub mod directions;
+pub mod gbuffer;
+pub mod kernel;
+pub mod metrics;
+pub mod params;
+pub mod shading;
+
+pub use blur::{blur_ao, BlurParams};
+pub use camera::{Camera, Projection};
+pub use gbuffer::GBuffer;
+pub use kernel::{
+    compute_ao, compute_ao_with_stats, integration_radius, tap_distances, AoError, AoImage, AoStats, Radius,
+};
+pub use metrics::{compare, ErrorMetrics};
+pub use params::{
+    AoParams, ComputeSpace, DirectionLayout, NormalSource, Normalization, OcclusionTerm, OutputMapping, ParamError,
+    Preset, RadiusMode,
+};
+pub use shading::{composite, LightProbe, ShadingMode, PROBES};

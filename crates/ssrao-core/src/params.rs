@@ -1,0 +1,319 @@
+//! Every knob of the note and of its author's implementation, with the equation it belongs to.
+//!
+//! Equation numbers refer to Varetto, *Notes on Real-time Ambient Occlusion with screen space
+//! ray-casting* (2009): (1) average over N directions, (2) average along a ray, (3) the occlusion
+//! of one sample, (4) the falloff `f(d) = B d^2 + 1`.
+
+use std::fmt;
+use std::str::FromStr;
+
+/// How the screen-space directions of Eq. 1 are laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DirectionLayout {
+    /// `directions` rays at evenly spaced angles `2 pi i / N` (optionally rotated per pixel).
+    Even,
+    /// The author's layout: integer points on the perimeter of a square of half-width
+    /// `hw = max(1, directions / 8)`. ssrao traces the symmetric set of `8 hw - 2` rays that the
+    /// author's shader divides by: every perimeter point except the horizontal-axis pair
+    /// `(+-hw, 0)` (see ARCHITECTURE.md for why, and for the author's loop bug it replaces).
+    SquarePerimeter,
+}
+
+/// Where the integration radius (the note's `MAX_LENGTH`) comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RadiusMode {
+    /// World radius `R = fraction * scene bounding-sphere radius`, projected to pixels at the
+    /// shaded point (the author's default, recomputed every frame).
+    ObjectFraction(f32),
+    /// Pixel radius `= fraction * viewport diagonal`; `R` is unprojected at the shaded point.
+    ViewFraction(f32),
+    /// An absolute world radius `R`, projected at the shaded point (used to compare with
+    /// ray-traced AO at a matched radius).
+    World(f32),
+}
+
+/// Which vector Eq. 3 dots with the sample direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OcclusionTerm {
+    /// `max(0, N_P . (O - P) / |O - P|)`: the note's Eq. 3 as written (default).
+    Direction,
+    /// The note's variant "the normal at O can be used instead": `max(0, N_O . (P - O) / |P - O|)`,
+    /// i.e. how squarely the occluder faces the shaded point. This reading leaves an open plane
+    /// unoccluded (`N_O` is perpendicular to in-plane offsets) and darkens creases.
+    OccluderNormal,
+}
+
+/// How the samples of one ray are averaged (Eq. 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Normalization {
+    /// The author's code: divide each ray's sum by the number of samples that contributed
+    /// (`max(1, hits)`).
+    Hits,
+    /// The note's Eq. 2: divide by the number of steps `S` of the ray.
+    Steps,
+}
+
+/// How the averaged occlusion becomes the output value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputMapping {
+    /// The author's code: `1 - smoothstep(0, 1, occlusion * factor)`.
+    Smoothstep,
+    /// `1 - clamp(occlusion * factor, 0, 1)`.
+    Linear,
+}
+
+/// Where the vector `O - P` of Eq. 3 is formed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ComputeSpace {
+    /// From view-space positions (stored or unprojected): exact (default).
+    World,
+    /// "All the computation can be carried on in screen space": `O - P` is built from the pixel
+    /// offset and the horizon-key difference in a projective screen frame where planes stay
+    /// planes (so open planes stay exactly unoccluded), with no per-sample unprojection; the
+    /// falloff distance is the screen length over the shaded point's pixels-per-unit.
+    Screen,
+}
+
+/// Where the shaded point's normal comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NormalSource {
+    /// The G-buffer's normals (default).
+    GBuffer,
+    /// Estimated from depth ("computed on the fly from the tangent space").
+    Depth,
+}
+
+/// Parameters of the ambient-occlusion estimator. One struct, shared by the CPU reference and
+/// the GPU shader. Output convention: **ambient accessibility**, 1 = open, 0 = fully occluded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AoParams {
+    /// Eq. 1: direction layout.
+    pub layout: DirectionLayout,
+    /// Eq. 1: number of directions N (`Even`), or the author's `num_samples` (`SquarePerimeter`).
+    pub directions: u32,
+    /// Eq. 1: rotate the evenly spaced directions per pixel by a 4x4 interleaved pattern
+    /// (turns banding into high-frequency noise that the blur removes).
+    pub rotate_per_pixel: bool,
+    /// Eq. 2: the most steps `S` a ray takes.
+    pub steps: u32,
+    /// Eq. 2: base step in pixels (the author's `dstep`); 0 = `pixel_radius / steps`.
+    pub step_px: f32,
+    /// Varying step `step(d) = step_px + k d^2` (d in pixels along the ray); 0 = constant step.
+    pub step_growth: f32,
+    /// The integration radius (`MAX_LENGTH`) and its mode.
+    pub radius: RadiusMode,
+    /// The pixel radius is clamped to `[1, max_radius_px]`; the world radius is scaled by the same
+    /// factor so that B (Eq. 4) stays consistent.
+    pub max_radius_px: f32,
+    /// Eq. 4: `occ(d_max) / occ(0)`; B is chosen so this holds. The author's value is `1 / 1.9`.
+    pub falloff_target: f32,
+    /// Eq. 3: which vector the direction is dotted with.
+    pub term: OcclusionTerm,
+    /// Eq. 3: a sample counts only where its cosine term exceeds this (author: 0.2, about 78
+    /// degrees from the normal). It also rejects the near-tangent samples that depth precision
+    /// produces on flat surfaces.
+    pub min_cos_angle: f32,
+    /// Eq. 2: per-ray averaging.
+    pub normalization: Normalization,
+    /// Multiplier on the averaged occlusion before the output mapping (author: 1).
+    pub occlusion_factor: f32,
+    /// Output mapping.
+    pub mapping: OutputMapping,
+    /// Space in which `O - P` is formed.
+    pub space: ComputeSpace,
+    /// Source of the shaded point's normal.
+    pub normals: NormalSource,
+}
+
+impl Default for AoParams {
+    fn default() -> Self {
+        Preset::Default.params()
+    }
+}
+
+/// Named parameter sets. `Author` reproduces the author's shader settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// 4 directions x 8 steps.
+    Fast,
+    /// 8 directions x 16 steps, rotated per pixel (blur recommended).
+    Default,
+    /// 16 directions x 32 steps, larger pixel radius cap.
+    High,
+    /// The author's shader: square layout with 8 samples (6 rays), 1-pixel steps, radius
+    /// fraction 0.1, no rotation.
+    Author,
+}
+
+impl Preset {
+    /// All presets, in order of cost.
+    pub const ALL: [Preset; 4] = [Preset::Fast, Preset::Default, Preset::High, Preset::Author];
+
+    /// The parameter set of this preset.
+    pub fn params(self) -> AoParams {
+        let base = AoParams {
+            layout: DirectionLayout::Even,
+            directions: 8,
+            rotate_per_pixel: true,
+            steps: 16,
+            step_px: 0.0,
+            step_growth: 0.0,
+            radius: RadiusMode::ObjectFraction(0.1),
+            max_radius_px: 32.0,
+            falloff_target: 1.0 / 1.9,
+            term: OcclusionTerm::Direction,
+            min_cos_angle: 0.2,
+            normalization: Normalization::Hits,
+            occlusion_factor: 1.0,
+            mapping: OutputMapping::Smoothstep,
+            space: ComputeSpace::World,
+            normals: NormalSource::GBuffer,
+        };
+        match self {
+            Preset::Fast => AoParams {
+                directions: 4,
+                steps: 8,
+                ..base
+            },
+            Preset::Default => base,
+            Preset::High => AoParams {
+                directions: 16,
+                steps: 32,
+                max_radius_px: 64.0,
+                ..base
+            },
+            Preset::Author => AoParams {
+                layout: DirectionLayout::SquarePerimeter,
+                directions: 8,
+                rotate_per_pixel: false,
+                steps: 32,
+                step_px: 1.0,
+                ..base
+            },
+        }
+    }
+
+    /// Lower-case name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Fast => "fast",
+            Preset::Default => "default",
+            Preset::High => "high",
+            Preset::Author => "author",
+        }
+    }
+}
+
+impl fmt::Display for Preset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, default, high, author)"))
+    }
+}
+
+/// A parameter value outside its domain.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// A value outside its allowed range.
+    #[error("{name} must be {expected}, got {value}")]
+    OutOfRange {
+        /// Parameter name as on the command line.
+        name: &'static str,
+        /// Human-readable domain.
+        expected: &'static str,
+        /// The rejected value.
+        value: String,
+    },
+}
+
+/// Upper bound on steps per ray: keeps a mistyped value from hanging a frame.
+pub const MAX_STEPS: u32 = 1024;
+/// Upper bound on directions per pixel.
+pub const MAX_DIRECTIONS: u32 = 256;
+
+impl AoParams {
+    /// Checks every field against its domain.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        fn check(ok: bool, name: &'static str, expected: &'static str, value: f32) -> Result<(), ParamError> {
+            if ok {
+                Ok(())
+            } else {
+                Err(ParamError::OutOfRange {
+                    name,
+                    expected,
+                    value: value.to_string(),
+                })
+            }
+        }
+        let d = self.directions as f32;
+        check(
+            (1..=MAX_DIRECTIONS).contains(&self.directions),
+            "directions",
+            "between 1 and 256",
+            d,
+        )?;
+        check(
+            (1..=MAX_STEPS).contains(&self.steps),
+            "steps",
+            "between 1 and 1024",
+            self.steps as f32,
+        )?;
+        check(
+            self.step_px.is_finite() && self.step_px >= 0.0,
+            "step-px",
+            "a finite number >= 0",
+            self.step_px,
+        )?;
+        check(
+            self.step_growth.is_finite() && self.step_growth >= 0.0,
+            "step-growth",
+            "a finite number >= 0",
+            self.step_growth,
+        )?;
+        let (name, value) = match self.radius {
+            RadiusMode::ObjectFraction(v) => ("radius-fraction", v),
+            RadiusMode::ViewFraction(v) => ("radius-fraction", v),
+            RadiusMode::World(v) => ("radius-world", v),
+        };
+        check(value.is_finite() && value > 0.0, name, "a finite number > 0", value)?;
+        check(
+            self.max_radius_px.is_finite() && self.max_radius_px >= 1.0,
+            "max-radius-px",
+            "a finite number >= 1",
+            self.max_radius_px,
+        )?;
+        check(
+            self.falloff_target > 0.0 && self.falloff_target <= 1.0,
+            "falloff-target",
+            "in (0, 1]",
+            self.falloff_target,
+        )?;
+        check(
+            (-1.0..1.0).contains(&self.min_cos_angle),
+            "min-cos-angle",
+            "in [-1, 1)",
+            self.min_cos_angle,
+        )?;
+        check(
+            self.occlusion_factor.is_finite() && self.occlusion_factor >= 0.0,
+            "occlusion-factor",
+            "a finite number >= 0",
+            self.occlusion_factor,
+        )?;
+        Ok(())
+    }
+
+    /// Eq. 4's coefficient: `B` such that `1 / (B d_max^2 + 1) = falloff_target`.
+    pub fn falloff_b(&self, world_radius: f32) -> f32 {
+        (1.0 / self.falloff_target - 1.0) / (world_radius * world_radius).max(1e-30)
+    }
+}

@@ -1,0 +1,159 @@
+//! Invariants of the AO kernel on ray-cast built-in scenes.
+
+use glam::Vec3;
+use ssrao_core::*;
+use ssrao_scene::builtin;
+use ssrao_trace::render_gbuffer;
+
+fn framed(scene: &ssrao_scene::Scene, width: u32, height: u32) -> Camera {
+    scene
+        .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, width, height)
+        .unwrap()
+}
+
+fn variants() -> Vec<AoParams> {
+    let mut out: Vec<AoParams> = Preset::ALL.iter().map(|p| p.params()).collect();
+    let base = AoParams::default();
+    out.push(AoParams {
+        normalization: Normalization::Steps,
+        occlusion_factor: 4.0,
+        ..base
+    });
+    out.push(AoParams {
+        term: OcclusionTerm::OccluderNormal,
+        mapping: OutputMapping::Linear,
+        occlusion_factor: 3.0,
+        ..base
+    });
+    out.push(AoParams {
+        space: ComputeSpace::Screen,
+        normals: NormalSource::Depth,
+        step_growth: 0.05,
+        ..base
+    });
+    out.push(AoParams {
+        radius: RadiusMode::ViewFraction(0.1),
+        min_cos_angle: -0.5,
+        occlusion_factor: 10.0,
+        ..base
+    });
+    out
+}
+
+#[test]
+fn values_stay_in_unit_range_and_background_is_open() {
+    for name in builtin::NAMES {
+        let scene = builtin::builtin(name).unwrap();
+        let camera = framed(&scene, 96, 64);
+        let gb = render_gbuffer(&scene, &camera);
+        assert!(gb.covered_count() > 500, "{name}: scene not in view");
+        let radius = scene.bounding_sphere().unwrap().1;
+        let mut darkest = 1.0f32;
+        for params in variants() {
+            let ao = compute_ao(&gb, &camera, radius, &params).unwrap();
+            for (i, &v) in ao.data.iter().enumerate() {
+                assert!((0.0..=1.0).contains(&v), "{name}: pixel {i} = {v} for {params:?}");
+                if !gb.is_covered(i) {
+                    assert_eq!(v, 1.0);
+                }
+                darkest = darkest.min(v);
+            }
+            let blurred = blur_ao(&ao, &gb, &BlurParams::default());
+            assert!(blurred.data.iter().all(|v| (0.0..=1.0).contains(v)));
+        }
+        assert!(darkest < 0.9, "{name}: no occlusion found at all (darkest {darkest})");
+    }
+}
+
+#[test]
+fn mirror_symmetric_scene_gives_mirror_symmetric_ao() {
+    // The default scene is symmetric under x -> -x; the camera sits on that plane.
+    let scene = builtin::default_scene();
+    let camera = Camera {
+        eye: Vec3::new(0.0, 0.4, 9.0),
+        target: Vec3::new(0.0, 1.3, 0.0),
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y_deg: 45.0 },
+        near: 0.1,
+        far: 50.0,
+        width: 80,
+        height: 60,
+    };
+    let gb = render_gbuffer(&scene, &camera);
+    for layout in [DirectionLayout::Even, DirectionLayout::SquarePerimeter] {
+        for directions in [4, 8, 16] {
+            let params = AoParams {
+                layout,
+                directions,
+                rotate_per_pixel: false,
+                occlusion_factor: 3.0,
+                ..AoParams::default()
+            };
+            let ao = compute_ao(&gb, &camera, 5.0, &params).unwrap();
+            let mut occluded = 0;
+            for y in 0..camera.height {
+                for x in 0..camera.width {
+                    let a = ao.get(x, y);
+                    let b = ao.get(camera.width - 1 - x, y);
+                    assert!(
+                        (a - b).abs() < 1e-5,
+                        "{layout:?}/{directions}: ({x},{y}) {a} vs mirror {b}"
+                    );
+                    occluded += (a < 0.95) as u32;
+                }
+            }
+            assert!(
+                occluded > 50,
+                "the symmetric image must contain occlusion to be a real test"
+            );
+        }
+    }
+}
+
+#[test]
+fn stored_and_reconstructed_positions_give_the_same_ao() {
+    for name in builtin::NAMES {
+        let scene = builtin::builtin(name).unwrap();
+        for ortho in [false, true] {
+            let mut camera = framed(&scene, 96, 64);
+            if ortho {
+                camera.projection = Projection::Orthographic {
+                    half_height: scene.bounding_sphere().unwrap().1,
+                };
+                camera.near = 0.01;
+                camera.far = 1000.0;
+            }
+            let gb = render_gbuffer(&scene, &camera);
+            let depth_only = gb.clone().without_positions();
+            let radius = scene.bounding_sphere().unwrap().1;
+            for params in variants() {
+                let a = compute_ao(&gb, &camera, radius, &params).unwrap();
+                let b = compute_ao(&depth_only, &camera, radius, &params).unwrap();
+                let worst = a
+                    .data
+                    .iter()
+                    .zip(&b.data)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f32::max);
+                assert!(
+                    worst <= 1e-4,
+                    "{name} ortho={ortho}: max |stored - reconstructed| = {worst} for {params:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn author_preset_uses_8hw_minus_2_rays_and_unit_steps() {
+    let p = Preset::Author.params();
+    assert_eq!(directions::direction_sets(&p)[0].len(), 6);
+    let mut taps = Vec::new();
+    tap_distances(&p, 32.0, &mut taps);
+    assert_eq!(taps, (1..=32).map(|t| t as f32).collect::<Vec<_>>());
+    // Growing steps reach the radius in fewer taps, and never beyond it.
+    let grow = AoParams { step_growth: 0.05, ..p };
+    tap_distances(&grow, 32.0, &mut taps);
+    assert!(taps.len() < 32 && *taps.last().unwrap() <= 32.0);
+    assert!(taps.windows(3).all(|w| w[2] - w[1] > w[1] - w[0]));
+}

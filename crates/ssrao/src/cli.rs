@@ -1,0 +1,365 @@
+//! Command-line definitions. Flags that refine a preset are optional: the help text states the
+//! `default` preset's value, and a test checks those statements against `Preset::Default`.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+use ssrao_core::{
+    AoParams, ComputeSpace, DirectionLayout, NormalSource, Normalization, OcclusionTerm, OutputMapping, Preset,
+    RadiusMode, ShadingMode,
+};
+use std::path::PathBuf;
+
+/// Screen-space ray-cast ambient occlusion (Varetto 2009).
+#[derive(Debug, Parser)]
+#[command(name = "ssrao", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do; without one, `ssrao` renders the default scene to ssrao.png.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene with ambient occlusion to an image, with no GPU.
+    Render(RenderArgs),
+}
+
+/// Which image `render` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Pass {
+    /// Ambient accessibility (1 = open, white).
+    Ao,
+    /// Shaded colour x AO.
+    Shaded,
+    /// Linear depth (near = white).
+    Depth,
+    /// View-space normals as RGB.
+    Normal,
+    /// All four, as FILE-ao.png, FILE-shaded.png, FILE-depth.png, FILE-normal.png.
+    All,
+}
+
+/// Direction layouts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LayoutArg {
+    /// Evenly spaced angles.
+    Even,
+    /// The author's square-perimeter layout (8 hw - 2 rays).
+    Square,
+}
+
+/// Radius modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RadiusModeArg {
+    /// Fraction of the scene bounding-sphere radius, projected at the shaded point.
+    Object,
+    /// Fraction of the viewport diagonal.
+    View,
+}
+
+/// Occlusion terms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TermArg {
+    /// N_P . (O - P) / |O - P|.
+    Direction,
+    /// N_O . (P - O) / |P - O|.
+    OccluderNormal,
+}
+
+/// Normalisations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum NormalizationArg {
+    /// Divide by contributing samples (author).
+    Hits,
+    /// Divide by the number of steps S (Eq. 2).
+    Steps,
+}
+
+/// Output mappings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MappingArg {
+    /// 1 - smoothstep(0, 1, occ * factor) (author).
+    Smoothstep,
+    /// 1 - clamp(occ * factor).
+    Linear,
+}
+
+/// Computation spaces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SpaceArg {
+    /// View-space positions.
+    World,
+    /// Pixel offsets and depth differences.
+    Screen,
+}
+
+/// Normal sources.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum NormalsArg {
+    /// G-buffer normals.
+    Gbuffer,
+    /// Normals reconstructed from depth.
+    Depth,
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "expected three comma-separated numbers like 1,2.5,-3, got '{s}'"
+        ));
+    }
+    let mut v = [0.0f32; 3];
+    for (slot, part) in v.iter_mut().zip(&parts) {
+        *slot = part
+            .trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("'{part}' is not a finite number"))?;
+    }
+    Ok(Vec3::from(v))
+}
+
+/// Arguments of `ssrao render`.
+#[derive(Debug, Clone, Parser)]
+pub struct RenderArgs {
+    /// Built-in scene: default, sphere-on-plane, room, slabs.
+    #[arg(long, default_value = "default")]
+    pub scene: String,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+    /// Camera position x,y,z (default: frame the scene's bounding sphere from its preferred side).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// Point looked at x,y,z (default: bounding-sphere centre).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// Up vector x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
+    pub up: Vec3,
+    /// Vertical field of view in degrees (perspective).
+    #[arg(long, default_value_t = 45.0)]
+    pub fov: f32,
+    /// Orthographic projection instead of perspective.
+    #[arg(long)]
+    pub ortho: bool,
+
+    /// Parameter preset: fast, default, high, author. The flags below refine it.
+    #[arg(long, default_value = "default")]
+    pub preset: Preset,
+    /// Direction layout [default preset: even].
+    #[arg(long, value_enum)]
+    pub layout: Option<LayoutArg>,
+    /// Number of directions N (square layout: the author's num_samples) [default preset: 8].
+    #[arg(long)]
+    pub directions: Option<u32>,
+    /// Rotate directions per pixel, 4x4 pattern (true/false) [default preset: true].
+    #[arg(long)]
+    pub rotate: Option<bool>,
+    /// Most steps per ray S [default preset: 16].
+    #[arg(long)]
+    pub steps: Option<u32>,
+    /// Base step in pixels, 0 = radius / steps [default preset: 0].
+    #[arg(long, allow_hyphen_values = true)]
+    pub step_px: Option<f32>,
+    /// Step growth k in step(d) = step + k d^2, d in pixels [default preset: 0].
+    #[arg(long, allow_hyphen_values = true)]
+    pub step_growth: Option<f32>,
+    /// Radius mode: object (bounding sphere) or view (viewport diagonal) [default preset: object].
+    #[arg(long, value_enum)]
+    pub radius_mode: Option<RadiusModeArg>,
+    /// Radius fraction d_radius [default preset: 0.1].
+    #[arg(long, allow_hyphen_values = true)]
+    pub radius_fraction: Option<f32>,
+    /// Absolute world radius R (overrides the radius mode).
+    #[arg(long, allow_hyphen_values = true)]
+    pub radius_world: Option<f32>,
+    /// Pixel radius clamp [default preset: 32].
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_radius_px: Option<f32>,
+    /// Falloff target occ(d_max)/occ(0) [default preset: 0.5263158].
+    #[arg(long, allow_hyphen_values = true)]
+    pub falloff_target: Option<f32>,
+    /// Occlusion term [default preset: direction].
+    #[arg(long, value_enum)]
+    pub term: Option<TermArg>,
+    /// Minimum cosine for a sample to count [default preset: 0.2].
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_cos_angle: Option<f32>,
+    /// Per-ray normalisation [default preset: hits].
+    #[arg(long, value_enum)]
+    pub normalization: Option<NormalizationArg>,
+    /// Occlusion factor [default preset: 1].
+    #[arg(long, allow_hyphen_values = true)]
+    pub occlusion_factor: Option<f32>,
+    /// Output mapping [default preset: smoothstep].
+    #[arg(long, value_enum)]
+    pub mapping: Option<MappingArg>,
+    /// Space of O - P [default preset: world].
+    #[arg(long, value_enum)]
+    pub space: Option<SpaceArg>,
+    /// Normal source [default preset: gbuffer].
+    #[arg(long, value_enum)]
+    pub normals: Option<NormalsArg>,
+    /// Use the depth-only G-buffer (positions reconstructed from depth).
+    #[arg(long)]
+    pub depth_only: bool,
+
+    /// Edge-aware blur radius in pixels, 0 = off.
+    #[arg(long, default_value_t = 2)]
+    pub blur_radius: u32,
+    /// Shading: ao, flat, lambert, sh, sh:PROBE (grace-cathedral, st-peters, galileos-tomb,
+    /// vine-street-kitchen, campus-sunset, funston-beach-sunset).
+    #[arg(long, default_value = "lambert")]
+    pub shading: ShadingMode,
+    /// Output image (PNG, or EXR with --exr).
+    #[arg(long, short, default_value = "ssrao.png")]
+    pub output: PathBuf,
+    /// Which pass to write.
+    #[arg(long, value_enum, default_value = "shaded")]
+    pub pass: Pass,
+    /// Write 32-bit float OpenEXR instead of 8-bit PNG.
+    #[arg(long)]
+    pub exr: bool,
+}
+
+impl RenderArgs {
+    /// The arguments of a bare `ssrao`.
+    pub fn defaults() -> RenderArgs {
+        RenderArgs::parse_from(["render"])
+    }
+
+    /// The preset refined by the explicit flags.
+    pub fn ao_params(&self) -> AoParams {
+        let mut p = self.preset.params();
+        if let Some(l) = self.layout {
+            p.layout = match l {
+                LayoutArg::Even => DirectionLayout::Even,
+                LayoutArg::Square => DirectionLayout::SquarePerimeter,
+            };
+        }
+        if let Some(v) = self.directions {
+            p.directions = v;
+        }
+        if let Some(v) = self.rotate {
+            p.rotate_per_pixel = v;
+        }
+        if let Some(v) = self.steps {
+            p.steps = v;
+        }
+        if let Some(v) = self.step_px {
+            p.step_px = v;
+        }
+        if let Some(v) = self.step_growth {
+            p.step_growth = v;
+        }
+        let fraction = match p.radius {
+            RadiusMode::ObjectFraction(f) | RadiusMode::ViewFraction(f) => f,
+            RadiusMode::World(_) => 0.1,
+        };
+        let fraction = self.radius_fraction.unwrap_or(fraction);
+        if let Some(mode) = self.radius_mode {
+            p.radius = match mode {
+                RadiusModeArg::Object => RadiusMode::ObjectFraction(fraction),
+                RadiusModeArg::View => RadiusMode::ViewFraction(fraction),
+            };
+        } else if let RadiusMode::ObjectFraction(_) = p.radius {
+            p.radius = RadiusMode::ObjectFraction(fraction);
+        } else if let RadiusMode::ViewFraction(_) = p.radius {
+            p.radius = RadiusMode::ViewFraction(fraction);
+        }
+        if let Some(r) = self.radius_world {
+            p.radius = RadiusMode::World(r);
+        }
+        if let Some(v) = self.max_radius_px {
+            p.max_radius_px = v;
+        }
+        if let Some(v) = self.falloff_target {
+            p.falloff_target = v;
+        }
+        if let Some(t) = self.term {
+            p.term = match t {
+                TermArg::Direction => OcclusionTerm::Direction,
+                TermArg::OccluderNormal => OcclusionTerm::OccluderNormal,
+            };
+        }
+        if let Some(v) = self.min_cos_angle {
+            p.min_cos_angle = v;
+        }
+        if let Some(n) = self.normalization {
+            p.normalization = match n {
+                NormalizationArg::Hits => Normalization::Hits,
+                NormalizationArg::Steps => Normalization::Steps,
+            };
+        }
+        if let Some(v) = self.occlusion_factor {
+            p.occlusion_factor = v;
+        }
+        if let Some(m) = self.mapping {
+            p.mapping = match m {
+                MappingArg::Smoothstep => OutputMapping::Smoothstep,
+                MappingArg::Linear => OutputMapping::Linear,
+            };
+        }
+        if let Some(s) = self.space {
+            p.space = match s {
+                SpaceArg::World => ComputeSpace::World,
+                SpaceArg::Screen => ComputeSpace::Screen,
+            };
+        }
+        if let Some(n) = self.normals {
+            p.normals = match n {
+                NormalsArg::Gbuffer => NormalSource::GBuffer,
+                NormalsArg::Depth => NormalSource::Depth,
+            };
+        }
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// The help text's "[default preset: X]" claims must match `Preset::Default`.
+    #[test]
+    fn help_defaults_match_the_default_preset() {
+        let p = Preset::Default.params();
+        let expect: &[(&str, String)] = &[
+            ("directions", p.directions.to_string()),
+            ("rotate", p.rotate_per_pixel.to_string()),
+            ("steps", p.steps.to_string()),
+            ("step_px", p.step_px.to_string()),
+            ("step_growth", p.step_growth.to_string()),
+            (
+                "radius_fraction",
+                match p.radius {
+                    RadiusMode::ObjectFraction(f) => f.to_string(),
+                    other => panic!("default radius mode changed: {other:?}"),
+                },
+            ),
+            ("max_radius_px", p.max_radius_px.to_string()),
+            ("falloff_target", p.falloff_target.to_string()),
+            ("min_cos_angle", p.min_cos_angle.to_string()),
+            ("occlusion_factor", p.occlusion_factor.to_string()),
+        ];
+        let command = Cli::command();
+        let render = command.find_subcommand("render").unwrap();
+        for (id, value) in expect {
+            let arg = render.get_arguments().find(|a| a.get_id() == *id).unwrap();
+            let help = arg.get_help().unwrap().to_string();
+            assert!(
+                help.contains(&format!("[default preset: {value}]")),
+                "--{id}: help '{help}' should state {value}"
+            );
+        }
+        assert_eq!(RenderArgs::defaults().ao_params(), p);
+    }
+}

@@ -1,0 +1,164 @@
+//! Image output. Every file is written to a temporary sibling and renamed into place only when
+//! all outputs of a command succeeded, so a failed run leaves no partial file behind.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// Why an image could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// Creating or writing the file failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// Target path.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// The encoder failed.
+    #[error("cannot encode {path}: {message}")]
+    Encode {
+        /// Target path.
+        path: PathBuf,
+        /// Cause.
+        message: String,
+    },
+}
+
+/// Pixel data of one output image.
+pub enum ImageData {
+    /// One channel in [0, 1] (written as 8-bit grey, or a float EXR channel "Y").
+    Grey(Vec<f32>),
+    /// Linear RGB (8-bit output is sRGB-encoded; EXR keeps linear floats).
+    Rgb(Vec<[f32; 3]>),
+    /// Already display-ready RGB in [0, 1] (no transfer function applied), e.g. normals.
+    DisplayRgb(Vec<[f32; 3]>),
+}
+
+/// One image to write.
+pub struct OutputImage {
+    /// Final path.
+    pub path: PathBuf,
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Data.
+    pub data: ImageData,
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+fn to_u8(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+fn encode(image: &OutputImage, exr: bool, tmp: &Path) -> Result<(), WriteError> {
+    let encode_err = |message: String| WriteError::Encode {
+        path: image.path.clone(),
+        message,
+    };
+    let (w, h) = (image.width as usize, image.height as usize);
+    if exr {
+        use exr::prelude::*;
+        let result = match &image.data {
+            ImageData::Grey(v) => {
+                let channel = AnyChannel::new("Y", FlatSamples::F32(v.clone()));
+                let layer = Layer::new(
+                    (w, h),
+                    LayerAttributes::default(),
+                    Encoding::FAST_LOSSLESS,
+                    AnyChannels::sort(SmallVec::from_vec(vec![channel])),
+                );
+                Image::from_layer(layer).write().to_file(tmp)
+            }
+            ImageData::Rgb(v) | ImageData::DisplayRgb(v) => write_rgb_file(tmp, w, h, |x, y| {
+                let c = v[y * w + x];
+                (c[0], c[1], c[2])
+            }),
+        };
+        result.map_err(|e| match e {
+            exr::error::Error::Io(source) => WriteError::Io {
+                path: image.path.clone(),
+                source,
+            },
+            other => encode_err(other.to_string()),
+        })
+    } else {
+        let buffer = match &image.data {
+            ImageData::Grey(v) => image::DynamicImage::ImageLuma8(
+                image::GrayImage::from_raw(image.width, image.height, v.iter().map(|&x| to_u8(x)).collect())
+                    .ok_or_else(|| encode_err("pixel count does not match the size".into()))?,
+            ),
+            ImageData::Rgb(v) => image::DynamicImage::ImageRgb8(
+                image::RgbImage::from_raw(
+                    image.width,
+                    image.height,
+                    v.iter()
+                        .flat_map(|c| c.map(|x| to_u8(ssrao_core::shading::linear_to_srgb(x))))
+                        .collect(),
+                )
+                .ok_or_else(|| encode_err("pixel count does not match the size".into()))?,
+            ),
+            ImageData::DisplayRgb(v) => image::DynamicImage::ImageRgb8(
+                image::RgbImage::from_raw(image.width, image.height, v.iter().flat_map(|c| c.map(to_u8)).collect())
+                    .ok_or_else(|| encode_err("pixel count does not match the size".into()))?,
+            ),
+        };
+        let file = fs::File::create(tmp).map_err(|source| WriteError::Io {
+            path: image.path.clone(),
+            source,
+        })?;
+        let mut writer = std::io::BufWriter::new(file);
+        buffer
+            .write_to(&mut writer, image::ImageFormat::Png)
+            .map_err(|e| match e {
+                image::ImageError::IoError(source) => WriteError::Io {
+                    path: image.path.clone(),
+                    source,
+                },
+                other => encode_err(other.to_string()),
+            })?;
+        use std::io::Write;
+        writer.flush().map_err(|source| WriteError::Io {
+            path: image.path.clone(),
+            source,
+        })
+    }
+}
+
+/// Writes all images or none: each goes to a temporary sibling first; only when every one
+/// succeeded are they renamed into place.
+pub fn write_all(images: &[OutputImage], exr: bool) -> Result<(), WriteError> {
+    let mut written: Vec<PathBuf> = Vec::new();
+    let cleanup = |written: &[PathBuf]| {
+        for p in written {
+            let _ = fs::remove_file(p);
+        }
+    };
+    for image in images {
+        let tmp = temp_path(&image.path);
+        if let Err(e) = encode(image, exr, &tmp) {
+            let _ = fs::remove_file(&tmp);
+            cleanup(&written);
+            return Err(e);
+        }
+        written.push(tmp);
+    }
+    for (image, tmp) in images.iter().zip(&written) {
+        if let Err(source) = fs::rename(tmp, &image.path) {
+            cleanup(&written);
+            return Err(WriteError::Io {
+                path: image.path.clone(),
+                source,
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,170 @@
+//! End-to-end tests of the `ssrao` binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ssrao(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ssrao"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run ssrao")
+}
+
+fn files_in(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn no_arguments_writes_ssrao_png_of_the_default_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ssrao(dir.path(), &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("scene 'default'") && stdout.contains("timings:"),
+        "{stdout}"
+    );
+    let image = image::open(dir.path().join("ssrao.png")).unwrap();
+    assert_eq!((image.width(), image.height()), (1280, 720));
+    assert_eq!(files_in(dir.path()).len(), 1);
+}
+
+fn assert_clean_failure(args: &[&str], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ssrao(dir.path(), args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} should fail");
+    assert!(
+        stderr.to_lowercase().contains(&needle.to_lowercase()),
+        "{args:?}: stderr '{stderr}' should mention '{needle}'"
+    );
+    assert_eq!(
+        stderr.lines().filter(|l| l.starts_with("error")).count(),
+        1,
+        "exactly one error line: '{stderr}'"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        files_in(dir.path()).is_empty(),
+        "{args:?} left files behind: {:?}",
+        files_in(dir.path())
+    );
+}
+
+#[test]
+fn bad_input_gives_one_clear_error_and_no_output() {
+    assert_clean_failure(
+        &["render", "--radius-fraction", "-0.5", "-o", "x.png"],
+        "radius-fraction",
+    );
+    assert_clean_failure(&["render", "--radius-world", "0", "-o", "x.png"], "radius-world");
+    assert_clean_failure(&["render", "--directions", "0", "-o", "x.png"], "directions");
+    assert_clean_failure(&["render", "--steps", "0", "-o", "x.png"], "steps");
+    assert_clean_failure(&["render", "--width", "0", "-o", "x.png"], "width");
+    assert_clean_failure(
+        &["render", "--scene", "teapot", "-o", "x.png"],
+        "unknown scene 'teapot'",
+    );
+    assert_clean_failure(&["render", "--preset", "ultra"], "preset");
+    assert_clean_failure(&["render", "--eye", "1,2", "-o", "x.png"], "three comma-separated");
+    assert_clean_failure(
+        &["render", "--eye", "0,1.15,0", "--target", "0,1.15,0", "-o", "x.png"],
+        "coincide",
+    );
+    assert_clean_failure(
+        &["render", "--width", "32", "--height", "32", "-o", "no/such/dir/x.png"],
+        "cannot write no/such/dir/x.png",
+    );
+    assert_clean_failure(
+        &[
+            "render",
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "--pass",
+            "all",
+            "-o",
+            "no/such/dir/x.png",
+        ],
+        "cannot write",
+    );
+}
+
+#[test]
+fn pass_all_and_exr_write_every_buffer() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ssrao(
+        dir.path(),
+        &[
+            "render", "--scene", "room", "--width", "40", "--height", "30", "--pass", "all", "-o", "r.png",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for pass in ["ao", "shaded", "depth", "normal"] {
+        let image = image::open(dir.path().join(format!("r-{pass}.png"))).unwrap();
+        assert_eq!((image.width(), image.height()), (40, 30));
+    }
+    let out = ssrao(
+        dir.path(),
+        &[
+            "render", "--width", "40", "--height", "30", "--pass", "ao", "--exr", "-o", "a.exr",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(dir.path().join("a.exr")).unwrap();
+    assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "OpenEXR magic number");
+    assert_eq!(files_in(dir.path()).len(), 5);
+}
+
+/// The default scene's AO pass against the committed golden image. Set SSRAO_BLESS=1 to
+/// regenerate it after an intended change (and look at it).
+#[test]
+fn default_scene_matches_the_golden_image() {
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/default-ao-240x160.png");
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "render",
+        "--width",
+        "240",
+        "--height",
+        "160",
+        "--pass",
+        "ao",
+        "--occlusion-factor",
+        "3",
+        "--eye",
+        "2.5,-1.5,6",
+        "--target",
+        "0,1.3,0",
+        "-o",
+        "ao.png",
+    ];
+    let out = ssrao(dir.path(), &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rendered = dir.path().join("ao.png");
+    if std::env::var_os("SSRAO_BLESS").is_some() {
+        std::fs::copy(&rendered, &golden).unwrap();
+    }
+    let a = image::open(&rendered).unwrap().to_luma8();
+    let b = image::open(&golden).expect("golden image present").to_luma8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let diffs: Vec<i32> = a
+        .pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| (p[0] as i32 - q[0] as i32).abs())
+        .collect();
+    let within = diffs.iter().filter(|&&d| d <= 2).count() as f64 / diffs.len() as f64;
+    let worst = *diffs.iter().max().unwrap();
+    // Float rounding may differ across CPUs and compilers; a real change moves many pixels.
+    assert!(
+        within >= 0.995 && worst <= 24,
+        "{:.2}% of pixels within 2/255, worst {worst}",
+        within * 100.0
+    );
+    let dark = a.pixels().filter(|p| p[0] < 200).count();
+    assert!(dark > 200, "the golden scene must show occlusion");
+}
