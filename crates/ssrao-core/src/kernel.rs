@@ -29,6 +29,7 @@ use crate::params::{
 use glam::{IVec2, Vec2, Vec3};
 use rayon::prelude::*;
 use std::borrow::Cow;
+use std::sync::OnceLock;
 
 /// A single-channel float image (row-major, row 0 at the top).
 #[derive(Clone, Debug, PartialEq)]
@@ -103,14 +104,24 @@ pub struct Radius {
 /// author's clamp: the pixel radius is clamped to `[1, max_radius_px]` and the world radius is
 /// scaled by the same factor.
 pub fn integration_radius(params: &AoParams, camera: &Camera, bounding_radius: f32, depth: f32) -> Radius {
-    let pixels_per_unit = camera.pixels_per_unit(depth);
+    integration_radius_at(
+        params,
+        camera.pixels_per_unit(depth),
+        camera.viewport_diagonal(),
+        bounding_radius,
+    )
+}
+
+/// [`integration_radius`] from the pixels-per-unit at the shaded point and the viewport diagonal.
+#[inline]
+fn integration_radius_at(params: &AoParams, pixels_per_unit: f32, diagonal: f32, bounding_radius: f32) -> Radius {
     let (world, pixels) = match params.radius {
         RadiusMode::ObjectFraction(f) => {
             let world = f * bounding_radius;
             (world, world * pixels_per_unit)
         }
         RadiusMode::ViewFraction(f) => {
-            let pixels = f * camera.viewport_diagonal();
+            let pixels = f * diagonal;
             (pixels / pixels_per_unit, pixels)
         }
         RadiusMode::World(r) => (r, r * pixels_per_unit),
@@ -171,6 +182,109 @@ struct Frame<'a> {
     keys: Vec<f32>,
     normals: Cow<'a, [Vec3]>,
     direction_sets: Vec<Vec<Vec2>>,
+    /// Tap tables by (quantised pixel radius, direction set), built on first use.
+    tables: Vec<OnceLock<TapTable>>,
+    /// Whether interior pixels may take the SIMD path.
+    allow_simd: bool,
+    /// Pixels per world unit at depth 1 (perspective) or everywhere (orthographic).
+    pixel_scale: f32,
+    /// Viewport diagonal in pixels.
+    diagonal: f32,
+}
+
+/// Pixel radii are quantised to this fraction of a pixel for placing samples, so that the
+/// samples of every pixel with the same radius share one precomputed table of offsets.
+pub const RADIUS_QUANTUM: f32 = 0.25;
+
+/// The pixel radius used to place samples: `radius` rounded to [`RADIUS_QUANTUM`].
+#[inline]
+pub fn quantized_radius(radius_px: f32) -> f32 {
+    (radius_px / RADIUS_QUANTUM).round() * RADIUS_QUANTUM
+}
+
+/// One sample of a ray: its pixel offset, the matching row-major index offset and the inverse
+/// of its 2D distance.
+#[derive(Clone, Copy, Debug)]
+struct Tap {
+    dx: i32,
+    dy: i32,
+    delta: isize,
+    inv_distance: f32,
+}
+
+/// The samples of every direction of one direction set at one pixel radius, in two layouts:
+/// per direction (scalar path) and direction-interleaved in lanes of [`LANES`] (SIMD path).
+struct TapTable {
+    taps: Vec<Tap>,
+    /// `taps[ranges[d].0..ranges[d].1]` are direction d's samples, nearest first.
+    ranges: Vec<(usize, usize)>,
+    /// Planned samples per ray (`S` of Eq. 2), including those that round to the centre pixel.
+    planned: f32,
+    /// Largest `max(|dx|, |dy|)` of any sample: pixels at least this far from every image edge
+    /// can take all samples without bounds checks.
+    reach: i32,
+    /// Samples with a non-zero offset (what the scalar path counts as taps on interior pixels).
+    tap_count: u64,
+    /// Lane layout: for direction chunk c and sample j, `lane_delta[(c * planned + j) * LANES + l]`
+    /// is the index offset of direction `c * LANES + l` (0 where the sample rounds to the centre
+    /// pixel or the lane is padding) and `lane_inv_distance` the inverse distance (0 likewise, so
+    /// such lanes produce a coefficient of exactly 0, which never rises above the horizon).
+    lane_delta: Vec<i32>,
+    lane_inv_distance: Vec<f32>,
+}
+
+/// Directions processed together by the SIMD path.
+const LANES: usize = 8;
+
+impl TapTable {
+    fn new(params: &AoParams, dirs: &[Vec2], radius_px: f32, width: usize) -> TapTable {
+        let mut distances = Vec::new();
+        tap_distances(params, radius_px, &mut distances);
+        let planned = distances.len();
+        let chunks = dirs.len().div_ceil(LANES);
+        let mut taps = Vec::with_capacity(dirs.len() * planned);
+        let mut ranges = Vec::with_capacity(dirs.len());
+        let mut lane_delta = vec![0i32; chunks * planned * LANES];
+        let mut lane_inv_distance = vec![0f32; chunks * planned * LANES];
+        let mut reach = 0;
+        for (d, dir) in dirs.iter().enumerate() {
+            let start = taps.len();
+            for (j, &t) in distances.iter().enumerate() {
+                let offset = sample_offset(*dir, t);
+                if offset == IVec2::ZERO {
+                    continue;
+                }
+                let tap = Tap {
+                    dx: offset.x,
+                    dy: offset.y,
+                    delta: offset.y as isize * width as isize + offset.x as isize,
+                    inv_distance: 1.0 / offset.as_vec2().length(),
+                };
+                reach = reach.max(offset.x.abs()).max(offset.y.abs());
+                let slot = ((d / LANES) * planned + j) * LANES + d % LANES;
+                lane_delta[slot] = tap.delta as i32;
+                lane_inv_distance[slot] = tap.inv_distance;
+                taps.push(tap);
+            }
+            ranges.push((start, taps.len()));
+        }
+        TapTable {
+            tap_count: taps.len() as u64,
+            taps,
+            ranges,
+            planned: planned.max(1) as f32,
+            reach,
+            lane_delta,
+            lane_inv_distance,
+        }
+    }
+}
+
+/// Pixel offset of the sample at distance `t` along unit direction `dir`: the nearest pixel,
+/// rounding halves away from zero so that mirrored directions give mirrored offsets.
+#[inline]
+pub fn sample_offset(dir: Vec2, t: f32) -> IVec2 {
+    (dir * t).round().as_ivec2()
 }
 
 /// Computes the AO image of a G-buffer. `bounding_radius` is the scene's bounding-sphere radius
@@ -191,6 +305,28 @@ pub fn compute_ao_with_stats(
     bounding_radius: f32,
     params: &AoParams,
 ) -> Result<(AoImage, AoStats), AoError> {
+    run_kernel(gbuffer, camera, bounding_radius, params, true)
+}
+
+/// [`compute_ao_with_stats`] restricted to the portable scalar path (the SIMD path must match it
+/// bit for bit; tests compare the two).
+#[doc(hidden)]
+pub fn compute_ao_scalar(
+    gbuffer: &GBuffer,
+    camera: &Camera,
+    bounding_radius: f32,
+    params: &AoParams,
+) -> Result<(AoImage, AoStats), AoError> {
+    run_kernel(gbuffer, camera, bounding_radius, params, false)
+}
+
+fn run_kernel(
+    gbuffer: &GBuffer,
+    camera: &Camera,
+    bounding_radius: f32,
+    params: &AoParams,
+    allow_simd: bool,
+) -> Result<(AoImage, AoStats), AoError> {
     params.validate()?;
     if gbuffer.width != camera.width || gbuffer.height != camera.height {
         return Err(AoError::SizeMismatch {
@@ -204,6 +340,8 @@ pub fn compute_ao_with_stats(
         return Err(AoError::BoundingRadius(bounding_radius));
     }
     let perspective = camera.is_perspective();
+    let direction_sets = direction_sets(params);
+    let radius_slots = (params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1;
     let frame = Frame {
         gbuffer,
         camera,
@@ -214,7 +352,13 @@ pub fn compute_ao_with_stats(
             NormalSource::GBuffer => Cow::Borrowed(&gbuffer.normal),
             NormalSource::Depth => Cow::Owned(gbuffer.normals_from_depth(camera)),
         },
-        direction_sets: direction_sets(params),
+        tables: (0..radius_slots * direction_sets.len())
+            .map(|_| OnceLock::new())
+            .collect(),
+        direction_sets,
+        allow_simd,
+        pixel_scale: camera.pixels_per_unit(1.0),
+        diagonal: camera.viewport_diagonal(),
     };
     let width = gbuffer.width as usize;
     let mut data = vec![1.0f32; gbuffer.len()];
@@ -222,22 +366,13 @@ pub fn compute_ao_with_stats(
         .par_chunks_mut(width.max(1))
         .enumerate()
         .map(|(y, row)| {
-            let mut taps = Vec::with_capacity(params.steps as usize);
             let mut stats = AoStats::default();
             for (x, out) in row.iter_mut().enumerate() {
                 let index = y * width + x;
                 if gbuffer.is_covered(index) {
                     *out = match &gbuffer.position {
-                        Some(positions) => {
-                            frame.pixel(&StoredPositions(positions), x as u32, y as u32, &mut taps, &mut stats)
-                        }
-                        None => frame.pixel(
-                            &DepthPositions(gbuffer, camera),
-                            x as u32,
-                            y as u32,
-                            &mut taps,
-                            &mut stats,
-                        ),
+                        Some(positions) => frame.pixel(&StoredPositions(positions), x as u32, y as u32, &mut stats),
+                        None => frame.pixel(&DepthPositions(gbuffer, camera), x as u32, y as u32, &mut stats),
                     };
                 }
             }
@@ -264,6 +399,7 @@ pub fn compute_ao_with_stats(
 /// planes, so a view-space plane `n . X = n . P` is a plane here too, with normal
 /// `(n_x, n_y, -(n . P) / z_p)` (perspective) or `n` (orthographic): an open plane stays exactly
 /// unoccluded, and no sample needs unprojecting.
+#[derive(Default)]
 struct ScreenFrame {
     key_scale: f32,
     depth: f32,
@@ -309,6 +445,10 @@ impl ScreenFrame {
 /// Where view-space positions come from: the MRT path or the depth-only path.
 trait PositionSource {
     fn at(&self, x: u32, y: u32, index: usize) -> Vec3;
+    /// The stored positions, when there are any (lets the SIMD path gather them).
+    fn stored(&self) -> Option<&[Vec3]> {
+        None
+    }
 }
 
 struct StoredPositions<'a>(&'a [Vec3]);
@@ -317,6 +457,9 @@ impl PositionSource for StoredPositions<'_> {
     #[inline]
     fn at(&self, _x: u32, _y: u32, index: usize) -> Vec3 {
         self.0[index]
+    }
+    fn stored(&self) -> Option<&[Vec3]> {
+        Some(self.0)
     }
 }
 
@@ -329,89 +472,350 @@ impl PositionSource for DepthPositions<'_> {
     }
 }
 
+/// Everything about the shaded pixel that its samples need.
+struct Shaded {
+    index: usize,
+    key: f32,
+    position: Vec3,
+    normal: Vec3,
+    falloff_b: f32,
+    pixels_per_unit: f32,
+    screen: ScreenFrame,
+}
+
+/// Per-ray running state of Eq. 2.
+#[derive(Clone, Copy, Default)]
+struct RayState {
+    horizon: f32,
+    sum: f32,
+    hits: u32,
+}
+
 impl Frame<'_> {
     /// Accessibility of one covered pixel.
-    fn pixel<P: PositionSource>(&self, positions: &P, x: u32, y: u32, taps: &mut Vec<f32>, stats: &mut AoStats) -> f32 {
+    fn pixel<P: PositionSource>(&self, positions: &P, x: u32, y: u32, stats: &mut AoStats) -> f32 {
         let gb = self.gbuffer;
         let params = self.params;
-        let (width, height) = (gb.width as i32, gb.height as i32);
         let index = gb.index(x, y);
         let depth = gb.depth[index];
-        let key_p = self.keys[index];
-        let p = positions.at(x, y, index);
-        let n = self.normals[index];
-        let radius = integration_radius(params, self.camera, self.bounding_radius, depth);
-        let b = params.falloff_b(radius.world);
-        let pixels_per_unit = self.camera.pixels_per_unit(depth);
-        let screen = ScreenFrame::new(self.camera, p, n, depth, pixels_per_unit);
-        tap_distances(params, radius.pixels, taps);
-        let planned = taps.len().max(1) as f32;
-        let dirs = &self.direction_sets[set_index(self.direction_sets.len(), x, y)];
-        let origin = IVec2::new(x as i32, y as i32);
+        let position = positions.at(x, y, index);
+        let normal = self.normals[index];
+        // Same value as `Camera::pixels_per_unit(depth)`, without its per-call tangent.
+        let pixels_per_unit = if self.camera.is_perspective() {
+            self.pixel_scale / depth
+        } else {
+            self.pixel_scale
+        };
+        let radius = integration_radius_at(params, pixels_per_unit, self.diagonal, self.bounding_radius);
+        let shaded = Shaded {
+            index,
+            key: self.keys[index],
+            position,
+            normal,
+            falloff_b: params.falloff_b(radius.world),
+            pixels_per_unit,
+            screen: if params.space == ComputeSpace::Screen {
+                ScreenFrame::new(self.camera, position, normal, depth, pixels_per_unit)
+            } else {
+                ScreenFrame::default()
+            },
+        };
+        let set = set_index(self.direction_sets.len(), x, y);
+        let radius_slot = (quantized_radius(radius.pixels) / RADIUS_QUANTUM) as usize;
+        let table = self.tables[radius_slot * self.direction_sets.len() + set].get_or_init(|| {
+            TapTable::new(
+                params,
+                &self.direction_sets[set],
+                radius_slot as f32 * RADIUS_QUANTUM,
+                gb.width as usize,
+            )
+        });
+        let (x_i, y_i, r) = (x as i32, y as i32, table.reach);
+        let interior = x_i >= r && y_i >= r && x_i + r < gb.width as i32 && y_i + r < gb.height as i32;
+        let total = if interior && self.allow_simd && simd::available() {
+            stats.taps += table.tap_count;
+            // SAFETY: the pixel is at least `reach` pixels from every edge, so every sample index
+            // `index + delta` of the table lies inside the image.
+            unsafe { simd::interior_pixel(self, positions, &shaded, table, stats) }
+        } else {
+            self.scalar_pixel(positions, &shaded, table, x_i, y_i, stats)
+        };
+        map_occlusion(params, total / table.ranges.len() as f32)
+    }
+
+    /// Sum over directions of the per-ray values, one sample at a time.
+    fn scalar_pixel<P: PositionSource>(
+        &self,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        x: i32,
+        y: i32,
+        stats: &mut AoStats,
+    ) -> f32 {
+        let (width, height) = (self.gbuffer.width, self.gbuffer.height);
         let mut total = 0.0f32;
-        for dir in dirs {
-            let mut horizon = 0.0f32;
-            let mut sum = 0.0f32;
-            let mut hits = 0u32;
-            for &t in taps.iter() {
-                let offset = (*dir * t).round().as_ivec2();
-                if offset == IVec2::ZERO {
-                    continue;
-                }
-                let q = origin + offset;
-                if q.x < 0 || q.y < 0 || q.x >= width || q.y >= height {
+        for &(start, end) in &table.ranges {
+            let mut ray = RayState::default();
+            for tap in &table.taps[start..end] {
+                let (qx, qy) = (x + tap.dx, y + tap.dy);
+                // Offsets grow along the ray, so the first sample outside the image ends it.
+                if qx as u32 >= width || qy as u32 >= height {
                     break;
                 }
                 stats.taps += 1;
-                let q_index = q.y as usize * width as usize + q.x as usize;
-                let pixel_distance = offset.as_vec2().length();
-                let coefficient = (self.keys[q_index] - key_p) / pixel_distance;
-                if coefficient <= horizon {
-                    continue;
-                }
-                horizon = coefficient;
-                stats.visible_samples += 1;
-                let (cosine, distance_sq) = match params.space {
-                    ComputeSpace::World => {
-                        let to_occluder = positions.at(q.x as u32, q.y as u32, q_index) - p;
-                        let distance_sq = to_occluder.length_squared();
-                        if distance_sq <= 0.0 {
-                            continue;
-                        }
-                        let unit = to_occluder / distance_sq.sqrt();
-                        let cosine = match params.term {
-                            OcclusionTerm::Direction => n.dot(unit),
-                            OcclusionTerm::OccluderNormal => -self.normals[q_index].dot(unit),
-                        };
-                        (cosine, distance_sq)
-                    }
-                    ComputeSpace::Screen => {
-                        let to_occluder = screen.offset(offset, self.keys[q_index] - key_p);
-                        let length_sq = to_occluder.length_squared();
-                        if length_sq <= 0.0 {
-                            continue;
-                        }
-                        let unit = to_occluder / length_sq.sqrt();
-                        let cosine = match params.term {
-                            OcclusionTerm::Direction => screen.normal.dot(unit),
-                            OcclusionTerm::OccluderNormal => {
-                                let o = positions.at(q.x as u32, q.y as u32, q_index);
-                                -screen.normal_of(self.normals[q_index], o).dot(unit)
-                            }
-                        };
-                        (cosine, length_sq / (pixels_per_unit * pixels_per_unit))
-                    }
-                };
-                if cosine > params.min_cos_angle {
-                    sum += cosine / (b * distance_sq + 1.0);
-                    hits += 1;
+                let q_index = (shaded.index as isize + tap.delta) as usize;
+                let coefficient = (self.keys[q_index] - shaded.key) * tap.inv_distance;
+                if coefficient > ray.horizon {
+                    ray.horizon = coefficient;
+                    self.visible_sample(positions, shaded, q_index, &mut ray, stats);
                 }
             }
-            total += match params.normalization {
-                Normalization::Hits => sum / hits.max(1) as f32,
-                Normalization::Steps => sum / planned,
-            };
+            total += self.ray_value(&ray, table);
         }
-        map_occlusion(params, total / dirs.len() as f32)
+        total
+    }
+
+    /// Eq. 2 for one finished ray.
+    #[inline]
+    fn ray_value(&self, ray: &RayState, table: &TapTable) -> f32 {
+        match self.params.normalization {
+            Normalization::Hits => ray.sum / ray.hits.max(1) as f32,
+            Normalization::Steps => ray.sum / table.planned,
+        }
+    }
+
+    /// Eq. 3 and 4 for a sample that rose above the horizon.
+    #[inline]
+    fn visible_sample<P: PositionSource>(
+        &self,
+        positions: &P,
+        shaded: &Shaded,
+        q_index: usize,
+        ray: &mut RayState,
+        stats: &mut AoStats,
+    ) {
+        stats.visible_samples += 1;
+        let params = self.params;
+        let width = self.gbuffer.width as usize;
+        let (qx, qy) = ((q_index % width) as u32, (q_index / width) as u32);
+        // Eq. 3 as `dot = N . (O - P)` against `min_cos * |O - P|`, so that only a counted sample
+        // pays for a division: `dot / (|O - P| (B d^2 + 1))`.
+        let (dot, length, distance_sq) = match params.space {
+            ComputeSpace::World => {
+                let to_occluder = positions.at(qx, qy, q_index) - shaded.position;
+                let distance_sq = to_occluder.length_squared();
+                let dot = match params.term {
+                    OcclusionTerm::Direction => shaded.normal.dot(to_occluder),
+                    OcclusionTerm::OccluderNormal => -self.normals[q_index].dot(to_occluder),
+                };
+                (dot, distance_sq.sqrt(), distance_sq)
+            }
+            ComputeSpace::Screen => {
+                let offset = IVec2::new(qx as i32, qy as i32)
+                    - IVec2::new((shaded.index % width) as i32, (shaded.index / width) as i32);
+                let to_occluder = shaded.screen.offset(offset, self.keys[q_index] - shaded.key);
+                let length_sq = to_occluder.length_squared();
+                let dot = match params.term {
+                    OcclusionTerm::Direction => shaded.screen.normal.dot(to_occluder),
+                    OcclusionTerm::OccluderNormal => {
+                        let o = positions.at(qx, qy, q_index);
+                        -shaded.screen.normal_of(self.normals[q_index], o).dot(to_occluder)
+                    }
+                };
+                (
+                    dot,
+                    length_sq.sqrt(),
+                    length_sq / (shaded.pixels_per_unit * shaded.pixels_per_unit),
+                )
+            }
+        };
+        if length > 0.0 && dot > params.min_cos_angle * length {
+            ray.sum += dot / (length * (shaded.falloff_b * distance_sq + 1.0));
+            ray.hits += 1;
+        }
+    }
+}
+
+/// The interior-pixel path with directions in SIMD lanes: for sample j of [`LANES`] directions at
+/// once, gather the keys, form the coefficients, compare with the lanes' horizons and take the
+/// maximum; lanes that rose are evaluated one by one by [`Frame::visible_sample`]. The arithmetic
+/// per lane and the order of every sum match the scalar path, so both give identical results.
+mod simd {
+    use super::*;
+
+    /// True where the SIMD path can run on this CPU (checked once, at run time).
+    #[inline]
+    pub fn available() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            static AVX2: OnceLock<bool> = OnceLock::new();
+            *AVX2.get_or_init(|| std::is_x86_feature_detected!("avx2") && std::env::var_os("SSRAO_NO_SIMD").is_none())
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+
+    /// # Safety
+    /// `available()` must be true and every `shaded.index + delta` of `table` must be a valid
+    /// pixel index.
+    #[cfg(target_arch = "x86_64")]
+    pub unsafe fn interior_pixel<P: PositionSource>(
+        frame: &Frame<'_>,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        stats: &mut AoStats,
+    ) -> f32 {
+        // SAFETY: the caller checked AVX2 and the bounds.
+        unsafe { interior_pixel_avx2(frame, positions, shaded, table, stats) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn interior_pixel_avx2<P: PositionSource>(
+        frame: &Frame<'_>,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        stats: &mut AoStats,
+    ) -> f32 {
+        use std::arch::x86_64::*;
+        let planned = table.planned as usize;
+        let directions = table.ranges.len();
+        let keys = frame.keys.as_ptr();
+        let key_p = _mm256_set1_ps(shaded.key);
+        let base = _mm256_set1_epi32(shaded.index as i32);
+        let params = frame.params;
+        // The common configuration evaluates Eq. 3 in lanes too; the others go lane by lane.
+        let lane_eq3 = match positions.stored() {
+            Some(stored) if params.space == ComputeSpace::World && params.term == OcclusionTerm::Direction => {
+                Some(stored.as_ptr() as *const f32)
+            }
+            _ => None,
+        };
+        let (px, py, pz) = (
+            _mm256_set1_ps(shaded.position.x),
+            _mm256_set1_ps(shaded.position.y),
+            _mm256_set1_ps(shaded.position.z),
+        );
+        let (nx, ny, nz) = (
+            _mm256_set1_ps(shaded.normal.x),
+            _mm256_set1_ps(shaded.normal.y),
+            _mm256_set1_ps(shaded.normal.z),
+        );
+        let min_cos = _mm256_set1_ps(params.min_cos_angle);
+        let falloff_b = _mm256_set1_ps(shaded.falloff_b);
+        let one = _mm256_set1_ps(1.0);
+        let three = _mm256_set1_epi32(3);
+        let mut total = 0.0f32;
+        for chunk in 0..directions.div_ceil(LANES) {
+            let mut rays = [RayState::default(); LANES];
+            let mut horizon = _mm256_setzero_ps();
+            let mut sum = _mm256_setzero_ps();
+            let mut hits = _mm256_setzero_si256();
+            let first = chunk * planned * LANES;
+            for j in 0..planned {
+                let slot = first + j * LANES;
+                // SAFETY: `slot + LANES <= len` by construction of the lane layout.
+                let (delta, inv) = unsafe {
+                    (
+                        _mm256_loadu_si256(table.lane_delta.as_ptr().add(slot) as *const __m256i),
+                        _mm256_loadu_ps(table.lane_inv_distance.as_ptr().add(slot)),
+                    )
+                };
+                let index = _mm256_add_epi32(base, delta);
+                // SAFETY: every index is a valid pixel (interior pixel, see the caller).
+                let key = unsafe { _mm256_i32gather_ps::<4>(keys, index) };
+                let coefficient = _mm256_mul_ps(_mm256_sub_ps(key, key_p), inv);
+                let rose_mask = _mm256_cmp_ps::<_CMP_GT_OQ>(coefficient, horizon);
+                let rose = _mm256_movemask_ps(rose_mask);
+                horizon = _mm256_max_ps(horizon, coefficient);
+                if rose == 0 {
+                    continue;
+                }
+                stats.visible_samples += rose.count_ones() as u64;
+                if let Some(stored) = lane_eq3 {
+                    // The scalar path's arithmetic, lane-wise and in the same order:
+                    // v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz.
+                    let i3 = _mm256_mullo_epi32(index, three);
+                    // SAFETY: `3 * index + 2` is inside the stored positions of a valid pixel.
+                    let (ox, oy, oz) = unsafe {
+                        (
+                            _mm256_mask_i32gather_ps::<4>(px, stored, i3, rose_mask),
+                            _mm256_mask_i32gather_ps::<4>(py, stored.add(1), i3, rose_mask),
+                            _mm256_mask_i32gather_ps::<4>(pz, stored.add(2), i3, rose_mask),
+                        )
+                    };
+                    let (vx, vy, vz) = (_mm256_sub_ps(ox, px), _mm256_sub_ps(oy, py), _mm256_sub_ps(oz, pz));
+                    let d2 = _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(vx, vx), _mm256_mul_ps(vy, vy)),
+                        _mm256_mul_ps(vz, vz),
+                    );
+                    let dot = _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(nx, vx), _mm256_mul_ps(ny, vy)),
+                        _mm256_mul_ps(nz, vz),
+                    );
+                    let length = _mm256_sqrt_ps(d2);
+                    let counted = _mm256_and_ps(
+                        rose_mask,
+                        _mm256_and_ps(
+                            _mm256_cmp_ps::<_CMP_GT_OQ>(length, _mm256_setzero_ps()),
+                            _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(min_cos, length)),
+                        ),
+                    );
+                    if _mm256_movemask_ps(counted) != 0 {
+                        let denominator = _mm256_mul_ps(length, _mm256_add_ps(_mm256_mul_ps(falloff_b, d2), one));
+                        let contribution = _mm256_div_ps(dot, _mm256_blendv_ps(one, denominator, counted));
+                        sum = _mm256_add_ps(sum, _mm256_and_ps(contribution, counted));
+                        hits = _mm256_sub_epi32(hits, _mm256_castps_si256(counted));
+                    }
+                } else {
+                    let mut lanes = [0i32; LANES];
+                    // SAFETY: `lanes` holds exactly one __m256i.
+                    unsafe { _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, index) };
+                    let mut bits = rose;
+                    while bits != 0 {
+                        let lane = bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        // `visible_sample` counts the sample itself.
+                        stats.visible_samples -= 1;
+                        frame.visible_sample(positions, shaded, lanes[lane] as usize, &mut rays[lane], stats);
+                    }
+                }
+            }
+            if lane_eq3.is_some() {
+                let (mut sums, mut counts) = ([0f32; LANES], [0i32; LANES]);
+                // SAFETY: both arrays hold exactly one 256-bit vector.
+                unsafe {
+                    _mm256_storeu_ps(sums.as_mut_ptr(), sum);
+                    _mm256_storeu_si256(counts.as_mut_ptr() as *mut __m256i, hits);
+                }
+                for (ray, (&s, &c)) in rays.iter_mut().zip(sums.iter().zip(&counts)) {
+                    ray.sum = s;
+                    ray.hits = c as u32;
+                }
+            }
+            let lanes_used = (directions - chunk * LANES).min(LANES);
+            for ray in &rays[..lanes_used] {
+                total += frame.ray_value(ray, table);
+            }
+        }
+        total
+    }
+
+    /// Never called: `available()` is false off x86-64.
+    #[cfg(not(target_arch = "x86_64"))]
+    pub unsafe fn interior_pixel<P: PositionSource>(
+        frame: &Frame<'_>,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        stats: &mut AoStats,
+    ) -> f32 {
+        let _ = (frame, positions, shaded, table, stats);
+        unreachable!("the SIMD path is only selected on x86-64")
     }
 }

@@ -157,3 +157,34 @@ fn author_preset_uses_8hw_minus_2_rays_and_unit_steps() {
     assert!(taps.len() < 32 && *taps.last().unwrap() <= 32.0);
     assert!(taps.windows(3).all(|w| w[2] - w[1] > w[1] - w[0]));
 }
+
+#[test]
+fn simd_and_scalar_paths_agree_bit_for_bit() {
+    for name in builtin::NAMES {
+        let scene = builtin::builtin(name).unwrap();
+        let camera = framed(&scene, 120, 80);
+        let gb = render_gbuffer(&scene, &camera);
+        let radius = scene.bounding_sphere().unwrap().1;
+        let mut params_list = variants();
+        params_list.push(AoParams {
+            directions: 13,
+            ..AoParams::default()
+        });
+        params_list.push(AoParams {
+            layout: DirectionLayout::SquarePerimeter,
+            directions: 24,
+            ..AoParams::default()
+        });
+        for params in params_list {
+            for g in [gb.clone(), gb.clone().without_positions()] {
+                let (fast, fast_stats) = compute_ao_with_stats(&g, &camera, radius, &params).unwrap();
+                let (scalar, scalar_stats) =
+                    ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
+                assert_eq!(fast_stats, scalar_stats, "{name}: {params:?}");
+                for (i, (a, b)) in fast.data.iter().zip(&scalar.data).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{name}: pixel {i} {a} vs {b} for {params:?}");
+                }
+            }
+        }
+    }
+}

@@ -206,10 +206,11 @@ pub fn run(args: &RenderArgs) -> Result<(), RenderError> {
 
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     println!(
-        "  timings: gbuffer {:.1} ms, ao {:.1} ms ({} taps, {:.2} G taps/s), blur {:.1} ms, shading {:.1} ms, write {:.1} ms",
+        "  timings: gbuffer {:.1} ms, ao {:.1} ms ({} taps, {} visible, {:.2} G taps/s), blur {:.1} ms, shading {:.1} ms, write {:.1} ms",
         ms(t_gbuffer),
         ms(t_ao),
         stats.taps,
+        stats.visible_samples,
         stats.taps as f64 / t_ao.as_secs_f64().max(1e-9) / 1e9,
         ms(t_blur),
         ms(t_shade),
