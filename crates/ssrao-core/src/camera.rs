@@ -96,18 +96,26 @@ impl Camera {
 
     /// World-to-view matrix (right-handed, looking down -Z).
     pub fn view_matrix(&self) -> Mat4 {
-        Mat4::look_at_rh(self.eye, self.target, self.up)
+        glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up)
     }
 
     /// View-to-clip matrix with wgpu's `[0, 1]` depth range.
     pub fn projection_matrix(&self) -> Mat4 {
         match self.projection {
             Projection::Perspective { fov_y_deg } => {
-                Mat4::perspective_rh(fov_y_deg.to_radians(), self.aspect(), self.near, self.far)
+                // wgpu's NDC (depth in [0, 1], y up) is glam's "directx" convention.
+                glam::camera::rh::proj::directx::perspective(fov_y_deg.to_radians(), self.aspect(), self.near, self.far)
             }
             Projection::Orthographic { half_height } => {
                 let half_width = half_height * self.aspect();
-                Mat4::orthographic_rh(-half_width, half_width, -half_height, half_height, self.near, self.far)
+                glam::camera::rh::proj::directx::orthographic(
+                    -half_width,
+                    half_width,
+                    -half_height,
+                    half_height,
+                    self.near,
+                    self.far,
+                )
             }
         }
     }

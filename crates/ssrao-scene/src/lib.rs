@@ -5,6 +5,9 @@
 //! view. Built-in scenes live in [`builtin`].
 
 pub mod builtin;
+pub mod load;
+
+pub use load::{load, LoadError, LoadOptions};
 
 use glam::Vec3;
 use ssrao_core::{Camera, Projection};

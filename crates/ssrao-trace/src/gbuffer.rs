@@ -18,7 +18,11 @@ struct Sample {
 /// Rays are built in view space (exactly as [`Camera::unproject`] inverts them) and transformed
 /// to world space, so stored and reconstructed positions agree to rounding.
 pub fn render_gbuffer(scene: &Scene, camera: &Camera) -> GBuffer {
-    let tracer = Tracer::new(scene);
+    render_gbuffer_with(&Tracer::new(scene), camera)
+}
+
+/// [`render_gbuffer`] with a tracer (and its BVH) built once and reused.
+pub fn render_gbuffer_with(tracer: &Tracer<'_>, camera: &Camera) -> GBuffer {
     let view = camera.view_matrix();
     let view_to_world = view.inverse();
     let width = camera.width as usize;

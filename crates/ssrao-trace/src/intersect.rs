@@ -1,7 +1,10 @@
-//! Ray-primitive intersection over a [`Scene`].
+//! Ray-scene intersection through a bounding volume hierarchy (obvhs' compressed-wide BVH) over
+//! every primitive of a [`Scene`]: spheres, boxes and mesh triangles.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
+use obvhs::{aabb::Aabb, cwbvh::CwBvh, ray::RayHit, Boundable, BvhBuildParams};
 use ssrao_scene::{AaBox, Mesh, Scene, Sphere};
+use std::time::Duration;
 
 /// A ray `origin + t * dir`, `dir` unit length.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,57 +20,125 @@ pub struct Ray {
 pub struct Hit {
     /// Ray parameter.
     pub t: f32,
-    /// Unit geometric (or interpolated) normal, facing against the ray.
+    /// Unit shading normal, facing against the ray.
     pub normal: Vec3,
     /// Linear RGB albedo.
     pub color: [f32; 3],
 }
 
-/// Intersects rays with a scene. Brute force over the analytic shapes; meshes are tested
-/// triangle by triangle.
+/// One primitive of the scene, by index.
+#[derive(Clone, Copy, Debug)]
+enum Primitive {
+    Sphere(u32),
+    Box(u32),
+    Triangle { mesh: u32, triangle: u32 },
+}
+
+/// A primitive with its bounds, as the BVH builder wants it.
+struct Bounded {
+    aabb: Aabb,
+}
+
+impl Boundable for Bounded {
+    fn aabb(&self) -> Aabb {
+        self.aabb
+    }
+}
+
+/// Intersects rays with a scene through a BVH built once.
 pub struct Tracer<'a> {
     scene: &'a Scene,
+    primitives: Vec<Primitive>,
+    bvh: Option<CwBvh>,
+}
+
+fn aabb(min: Vec3, max: Vec3) -> Aabb {
+    Aabb::new(Vec3A::from(min), Vec3A::from(max))
 }
 
 impl<'a> Tracer<'a> {
-    /// A tracer over `scene`.
+    /// Builds the BVH over every primitive of `scene`.
     pub fn new(scene: &'a Scene) -> Tracer<'a> {
-        Tracer { scene }
+        let mut primitives = Vec::new();
+        let mut bounds = Vec::new();
+        for (i, s) in scene.spheres.iter().enumerate() {
+            primitives.push(Primitive::Sphere(i as u32));
+            bounds.push(Bounded {
+                aabb: aabb(s.center - s.radius, s.center + s.radius),
+            });
+        }
+        for (i, b) in scene.boxes.iter().enumerate() {
+            primitives.push(Primitive::Box(i as u32));
+            bounds.push(Bounded {
+                aabb: aabb(b.min, b.max),
+            });
+        }
+        for (m, mesh) in scene.meshes.iter().enumerate() {
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+                primitives.push(Primitive::Triangle {
+                    mesh: m as u32,
+                    triangle: t as u32,
+                });
+                bounds.push(Bounded {
+                    aabb: aabb(a.min(b).min(c), a.max(b).max(c)),
+                });
+            }
+        }
+        let bvh = (!bounds.is_empty()).then(|| {
+            obvhs::cwbvh::builder::build_cwbvh(&bounds, BvhBuildParams::medium_build(), &mut Duration::default())
+        });
+        Tracer { scene, primitives, bvh }
     }
 
-    /// Nearest hit with `t_min < t < t_max`.
+    /// Number of primitives in the BVH.
+    pub fn primitive_count(&self) -> usize {
+        self.primitives.len()
+    }
+
+    fn primitive_hit(&self, primitive: Primitive, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+        match primitive {
+            Primitive::Sphere(i) => sphere(&self.scene.spheres[i as usize], ray, t_min, t_max),
+            Primitive::Box(i) => aabox(&self.scene.boxes[i as usize], ray, t_min, t_max),
+            Primitive::Triangle { mesh, triangle } => {
+                mesh_triangle(&self.scene.meshes[mesh as usize], triangle as usize, ray, t_min, t_max)
+            }
+        }
+    }
+
+    fn obvhs_ray(ray: &Ray, t_min: f32, t_max: f32) -> obvhs::ray::Ray {
+        obvhs::ray::Ray::new(Vec3A::from(ray.origin), Vec3A::from(ray.dir), t_min, t_max)
+    }
+
+    /// Nearest hit with `t_min < t < t_max`; its normal faces against the ray.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
-        let mut t_far = t_max;
-        for s in &self.scene.spheres {
-            if let Some(h) = sphere(s, ray, t_min, t_far) {
-                t_far = h.t;
-                best = Some(h);
-            }
+        let bvh = self.bvh.as_ref()?;
+        let mut found = RayHit::none();
+        let hit_any = bvh.ray_traverse(Self::obvhs_ray(ray, t_min, t_max), &mut found, |r, id| {
+            let primitive = self.primitives[bvh.primitive_indices[id] as usize];
+            self.primitive_hit(primitive, ray, t_min, r.tmax)
+                .map_or(f32::INFINITY, |h| h.t)
+        });
+        if !hit_any {
+            return None;
         }
-        for b in &self.scene.boxes {
-            if let Some(h) = aabox(b, ray, t_min, t_far) {
-                t_far = h.t;
-                best = Some(h);
-            }
+        let primitive = self.primitives[bvh.primitive_indices[found.primitive_id as usize] as usize];
+        // Re-evaluate the winner for its normal and colour (the traversal only keeps t).
+        let mut hit = self.primitive_hit(primitive, ray, t_min, found.t * (1.0 + 1e-6) + 1e-30)?;
+        if hit.normal.dot(ray.dir) > 0.0 {
+            hit.normal = -hit.normal;
         }
-        for m in &self.scene.meshes {
-            if let Some(h) = mesh(m, ray, t_min, t_far) {
-                t_far = h.t;
-                best = Some(h);
-            }
-        }
-        best.map(|mut h| {
-            if h.normal.dot(ray.dir) > 0.0 {
-                h.normal = -h.normal;
-            }
-            h
-        })
+        Some(hit)
     }
 
-    /// True if anything is hit with `t_min < t < t_max`.
+    /// True if anything is hit with `t_min < t < t_max` (stops at the first hit found).
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        self.intersect(ray, t_min, t_max).is_some()
+        let Some(bvh) = self.bvh.as_ref() else { return false };
+        !bvh.ray_traverse_miss(Self::obvhs_ray(ray, t_min, t_max), |r, id| {
+            let primitive = self.primitives[bvh.primitive_indices[id] as usize];
+            self.primitive_hit(primitive, ray, t_min, r.tmax)
+                .map_or(f32::INFINITY, |h| h.t)
+        })
     }
 }
 
@@ -109,7 +180,13 @@ pub fn aabox(b: &AaBox, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
     if t_enter > t_exit {
         return None;
     }
-    let (t, axis_values) = if b.inward { (t_exit, tbig) } else { (t_enter, tsmall) };
+    // A ray starting inside an outward box exits through it (relevant for any-hit queries from
+    // surface points): report the exit then, as the surface is still in the way.
+    let (t, axis_values) = if b.inward || t_enter <= t_min {
+        (t_exit, tbig)
+    } else {
+        (t_enter, tsmall)
+    };
     if t <= t_min || t >= t_max {
         return None;
     }
@@ -133,27 +210,19 @@ pub fn aabox(b: &AaBox, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
     })
 }
 
-/// Ray-mesh intersection, Moller-Trumbore per triangle, normals interpolated.
-pub fn mesh(m: &Mesh, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
-    let mut best: Option<(f32, usize, f32, f32)> = None;
-    let mut t_far = t_max;
-    for (ti, tri) in m.triangles.iter().enumerate() {
-        let [a, b, c] = tri.map(|i| m.positions[i as usize]);
-        if let Some((t, u, v)) = triangle(a, b, c, ray, t_min, t_far) {
-            t_far = t;
-            best = Some((t, ti, u, v));
-        }
-    }
-    best.map(|(t, ti, u, v)| {
-        let [ia, ib, ic] = m.triangles[ti].map(|i| i as usize);
-        let n = m.normals[ia] * (1.0 - u - v) + m.normals[ib] * u + m.normals[ic] * v;
-        let geometric = (m.positions[ib] - m.positions[ia]).cross(m.positions[ic] - m.positions[ia]);
-        let normal = n.try_normalize().unwrap_or_else(|| geometric.normalize_or_zero());
-        Hit {
-            t,
-            normal,
-            color: m.color,
-        }
+/// Ray-triangle intersection against triangle `index` of `m`, with the interpolated normal.
+pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+    let [ia, ib, ic] = m.triangles[index].map(|i| i as usize);
+    let (a, b, c) = (m.positions[ia], m.positions[ib], m.positions[ic]);
+    let (t, u, v) = triangle(a, b, c, ray, t_min, t_max)?;
+    let n = m.normals[ia] * (1.0 - u - v) + m.normals[ib] * u + m.normals[ic] * v;
+    let normal = n
+        .try_normalize()
+        .unwrap_or_else(|| (b - a).cross(c - a).normalize_or_zero());
+    Some(Hit {
+        t,
+        normal,
+        color: m.color,
     })
 }
 
@@ -164,7 +233,7 @@ pub fn triangle(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, t_min: f32, t_max: f32) ->
     let e2 = c - a;
     let pvec = ray.dir.cross(e2);
     let det = e1.dot(pvec);
-    if det.abs() < 1e-12 {
+    if det.abs() < 1e-20 {
         return None;
     }
     let inv_det = 1.0 / det;
@@ -180,4 +249,79 @@ pub fn triangle(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, t_min: f32, t_max: f32) ->
     }
     let t = e2.dot(qvec) * inv_det;
     (t > t_min && t < t_max).then_some((t, u, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force over every primitive, for comparison with the BVH.
+    fn brute(scene: &Scene, ray: &Ray) -> Option<f32> {
+        let mut best: Option<f32> = None;
+        let mut keep = |h: Option<Hit>| {
+            if let Some(h) = h {
+                if best.is_none_or(|b| h.t < b) {
+                    best = Some(h.t);
+                }
+            }
+        };
+        for s in &scene.spheres {
+            keep(sphere(s, ray, 0.0, f32::INFINITY));
+        }
+        for b in &scene.boxes {
+            keep(aabox(b, ray, 0.0, f32::INFINITY));
+        }
+        for m in &scene.meshes {
+            for i in 0..m.triangles.len() {
+                keep(mesh_triangle(m, i, ray, 0.0, f32::INFINITY));
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn bvh_agrees_with_brute_force() {
+        let mut scene = ssrao_scene::builtin::room();
+        // A small fan of triangles so meshes are exercised too.
+        let mut mesh = Mesh {
+            color: [0.5; 3],
+            ..Default::default()
+        };
+        for k in 0..50 {
+            let a = k as f32 * 0.12;
+            let base = mesh.positions.len() as u32;
+            mesh.positions.extend([
+                Vec3::new(-2.0 + a, 0.1, 1.0),
+                Vec3::new(-1.9 + a, 0.1, 1.2),
+                Vec3::new(-1.95 + a, 0.5, 1.1),
+            ]);
+            mesh.normals.extend([Vec3::Z; 3]);
+            mesh.triangles.push([base, base + 1, base + 2]);
+        }
+        scene.meshes.push(mesh);
+        let tracer = Tracer::new(&scene);
+        let mut state = 12345u32;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        let mut hits = 0;
+        for _ in 0..3000 {
+            let origin = Vec3::new(rnd() * 2.5, 1.5 + rnd(), rnd() * 2.5);
+            let dir = Vec3::new(rnd(), rnd(), rnd()).normalize();
+            let ray = Ray { origin, dir };
+            let a = tracer.intersect(&ray, 0.0, f32::INFINITY).map(|h| h.t);
+            let b = brute(&scene, &ray);
+            match (a, b) {
+                (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-4 * b.max(1.0), "{a} vs {b}"),
+                (None, None) => {}
+                other => panic!("BVH and brute force disagree: {other:?} for {ray:?}"),
+            }
+            hits += a.is_some() as u32;
+            assert_eq!(tracer.occluded(&ray, 0.0, 0.5), b.is_some_and(|t| t < 0.5));
+        }
+        assert!(hits > 2500, "rays start inside the room, so nearly all hit");
+    }
 }

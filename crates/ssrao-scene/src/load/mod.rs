@@ -1,0 +1,141 @@
+//! File loaders: the format is chosen by extension (a trailing `.gz` is decompressed
+//! transparently) and, where the extension says nothing, by the first bytes of the content.
+
+mod mesh;
+mod molecule;
+
+pub use mesh::{smooth_normals, MeshOptions};
+pub use molecule::{MoleculeOptions, MoleculeStyle};
+
+use crate::Scene;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// A file that could not be loaded. The message names the file and, where known, the line.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct LoadError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line of the problem, for text formats, when known.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl LoadError {
+    pub(crate) fn new(path: &Path, message: impl Into<String>) -> LoadError {
+        LoadError { path: path.to_path_buf(), line: None, message: message.into() }
+    }
+
+    pub(crate) fn at_line(path: &Path, line: usize, message: impl Into<String>) -> LoadError {
+        LoadError { path: path.to_path_buf(), line: Some(line), message: message.into() }
+    }
+}
+
+/// Options of every loader.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadOptions {
+    /// Molecule options.
+    pub molecule: MoleculeOptions,
+    /// Mesh options.
+    pub mesh: MeshOptions,
+}
+
+/// Formats ssrao reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Protein Data Bank.
+    Pdb,
+    /// mmCIF / PDBx.
+    Mmcif,
+    /// PQR (PDB-like with charge and radius columns).
+    Pqr,
+    /// Wavefront OBJ (+ MTL).
+    Obj,
+    /// Stanford PLY, ASCII or binary.
+    Ply,
+    /// STL, ASCII or binary.
+    Stl,
+    /// Object File Format.
+    Off,
+    /// glTF 2.0, JSON or binary (GLB).
+    Gltf,
+}
+
+/// Reads a whole file, decompressing gzip (by magic number, whatever the name).
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
+    let raw = std::fs::read(path).map_err(|e| LoadError::new(path, format!("cannot read: {e}")))?;
+    if raw.starts_with(&[0x1f, 0x8b]) {
+        let mut out = Vec::new();
+        flate2::read::MultiGzDecoder::new(&raw[..])
+            .read_to_end(&mut out)
+            .map_err(|e| LoadError::new(path, format!("corrupt gzip data: {e}")))?;
+        Ok(out)
+    } else {
+        Ok(raw)
+    }
+}
+
+/// The format of `path` from its extension (ignoring `.gz`), else from `content`.
+pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
+    let name = path.file_name()?.to_string_lossy().to_lowercase();
+    let name = name.strip_suffix(".gz").unwrap_or(&name);
+    let ext = name.rsplit_once('.').map(|(_, e)| e).unwrap_or("");
+    let by_ext = match ext {
+        "pdb" | "ent" | "pdb1" => Some(Format::Pdb),
+        "cif" | "mmcif" => Some(Format::Mmcif),
+        "pqr" => Some(Format::Pqr),
+        "obj" => Some(Format::Obj),
+        "ply" => Some(Format::Ply),
+        "stl" => Some(Format::Stl),
+        "off" => Some(Format::Off),
+        "gltf" | "glb" => Some(Format::Gltf),
+        _ => None,
+    };
+    by_ext.or_else(|| {
+        let head = String::from_utf8_lossy(&content[..content.len().min(512)]);
+        let first = head.trim_start();
+        if content.starts_with(b"glTF") {
+            Some(Format::Gltf)
+        } else if first.starts_with("ply") {
+            Some(Format::Ply)
+        } else if first.starts_with("solid") {
+            Some(Format::Stl)
+        } else if first.starts_with("OFF") || first.starts_with("COFF") || first.starts_with("NOFF") {
+            Some(Format::Off)
+        } else if first.starts_with("data_") {
+            Some(Format::Mmcif)
+        } else if ["HEADER", "ATOM  ", "HETATM", "REMARK", "CRYST1", "MODEL "].iter().any(|k| first.starts_with(k)) {
+            Some(Format::Pdb)
+        } else {
+            None
+        }
+    })
+}
+
+/// Loads a file into a scene.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
+    let bytes = read_bytes(path)?;
+    let format = detect_format(path, &bytes).ok_or_else(|| {
+        LoadError::new(path, "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, optionally .gz)")
+    })?;
+    let scene = match format {
+        Format::Pdb | Format::Mmcif => molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)?,
+        Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
+        Format::Obj => mesh::load_obj(path, &options.mesh)?,
+        Format::Ply => mesh::load_ply(path, &bytes, &options.mesh)?,
+        Format::Stl => mesh::load_stl(path, &bytes, &options.mesh)?,
+        Format::Off => mesh::load_off(path, &bytes, &options.mesh)?,
+        Format::Gltf => mesh::load_gltf(path, &bytes, &options.mesh)?,
+    };
+    if scene.bounding_sphere().is_none() {
+        return Err(LoadError::new(path, "the file holds no geometry"));
+    }
+    let values_finite = scene.spheres.iter().all(|s| s.center.is_finite() && s.radius.is_finite())
+        && scene.meshes.iter().all(|m| m.positions.iter().all(|p| p.is_finite()));
+    if !values_finite {
+        return Err(LoadError::new(path, "the file holds non-finite coordinates"));
+    }
+    Ok(scene)
+}

@@ -1,0 +1,146 @@
+//! Loaders on real files (committed small ones, and ../shared/data), and on broken copies.
+
+use ssrao_scene::load::MoleculeOptions;
+use ssrao_scene::{load, LoadOptions, Scene};
+use std::path::{Path, PathBuf};
+
+fn repo_data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data").join(rel)
+}
+
+/// A file of the shared data set; `None` (with a notice) when it is absent outside CI.
+fn shared_data(rel: &str) -> Option<PathBuf> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(rel);
+    if path.exists() {
+        return Some(path);
+    }
+    assert!(std::env::var("CI").is_err(), "CI must provide ../shared/data/{rel}");
+    eprintln!("note: ../shared/data/{rel} not present; test body not run");
+    None
+}
+
+fn load_default(path: &Path) -> Scene {
+    load(path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn triangles(scene: &Scene) -> usize {
+    scene.meshes.iter().map(|m| m.triangles.len()).sum()
+}
+
+#[test]
+fn crambin_keeps_the_first_alternative_location() {
+    let scene = load_default(&repo_data("molecules/1ejg_crambin.pdb"));
+    // 468 atoms without alternative location + 169 of location A (counted independently).
+    assert_eq!(scene.spheres.len(), 637);
+    let options = LoadOptions { molecule: MoleculeOptions { drop_hydrogens: true, ..Default::default() }, ..Default::default() };
+    let no_h = load(&repo_data("molecules/1ejg_crambin.pdb"), &options).unwrap();
+    assert!(no_h.spheres.len() < 637 && no_h.spheres.len() > 300, "{}", no_h.spheres.len());
+    assert!(no_h.spheres.iter().all(|s| s.radius > 1.3), "no hydrogen radii left");
+}
+
+#[test]
+fn pdb_and_mmcif_of_3o21_give_the_same_atoms() {
+    let pdb = load_default(&repo_data("molecules/3o21.pdb.gz"));
+    let cif = load_default(&repo_data("molecules/3o21.cif.gz"));
+    assert_eq!(pdb.spheres.len(), 12793);
+    assert_eq!(cif.spheres.len(), pdb.spheres.len());
+    let key = |s: &ssrao_scene::Sphere| {
+        let c = (s.center * 1000.0).round();
+        (c.x as i64, c.y as i64, c.z as i64, (s.radius * 100.0).round() as i32)
+    };
+    let mut a: Vec<_> = pdb.spheres.iter().map(key).collect();
+    let mut b: Vec<_> = cif.spheres.iter().map(key).collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b);
+    let options = LoadOptions { molecule: MoleculeOptions { drop_water: true, ..Default::default() }, ..Default::default() };
+    let without_water = load(&repo_data("molecules/3o21.pdb.gz"), &options).unwrap();
+    assert!(without_water.spheres.len() < 12793);
+}
+
+#[test]
+fn pqr_uses_its_radius_column() {
+    let Some(path) = shared_data("molecules/1a2c_thrombin.pqr") else { return };
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), 5313);
+    // First atom: "N ILE 16 5.007 -9.234 18.432 -0.3000 1.8500".
+    let first = scene.spheres[0];
+    assert_eq!(first.radius, 1.85);
+    assert!((first.center - glam::Vec3::new(5.007, -9.234, 18.432)).length() < 1e-4);
+}
+
+#[test]
+fn ribosome_loads() {
+    let Some(path) = shared_data("molecules/6zu5_ribosome.cif.gz") else { return };
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), 165_175);
+}
+
+#[test]
+fn meshes_load_with_their_triangle_counts() {
+    let fence = load_default(&repo_data("meshes/fence/fence.obj"));
+    // 19,368 fan triangles, of which 128 have exactly zero area and are dropped (counted
+    // independently from the file).
+    assert_eq!(triangles(&fence), 19_240);
+    assert!(fence.meshes.iter().all(|m| m.normals.len() == m.positions.len()));
+    if let Some(p) = shared_data("meshes/teddyBear/teddyBear.obj") {
+        assert_eq!(triangles(&load_default(&p)), 27_552);
+    }
+    if let Some(p) = shared_data("meshes/bunny00.off") {
+        assert_eq!(triangles(&load_default(&p)), 75_408);
+    }
+    if let Some(p) = shared_data("meshes/2CylinderEngine.glb") {
+        // 29 meshes with 75,730 triangles, several placed by more than one node: 121,496
+        // triangles once every node's instance is drawn (counted from the GLB's JSON).
+        let engine = load_default(&p);
+        assert_eq!(triangles(&engine), 121_496);
+    }
+}
+
+#[test]
+fn smooth_normals_respect_the_crease_angle() {
+    use glam::Vec3;
+    // Two triangles folded 90 degrees along a shared edge (0-1).
+    let positions = [Vec3::ZERO, Vec3::X, Vec3::Z, -Vec3::Y];
+    let tris = [[0, 1, 2], [0, 3, 1]];
+    let sharp = ssrao_scene::load::smooth_normals(&positions, &tris, 30.0, [1.0; 3]);
+    assert!(sharp.normals[..3].iter().all(|n| (n.abs() - Vec3::Y).length() < 1e-6), "{:?}", sharp.normals);
+    let smooth = ssrao_scene::load::smooth_normals(&positions, &tris, 120.0, [1.0; 3]);
+    let shared = smooth.normals[0];
+    assert!((shared.abs() - Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-5, "{shared:?}");
+}
+
+/// Writes `bytes` to a temporary file named `name` and loads it: must fail, naming the file.
+fn expect_error(name: &str, bytes: &[u8], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes).unwrap();
+    let result = std::panic::catch_unwind(|| load(&path, &LoadOptions::default()));
+    let error = match result {
+        Ok(Ok(scene)) => panic!("{name}: loaded {} primitives from a broken file", scene.primitive_count()),
+        Ok(Err(e)) => e.to_string(),
+        Err(_) => panic!("{name}: the loader panicked"),
+    };
+    assert!(error.contains(name), "{name}: error '{error}' should name the file");
+    assert!(error.to_lowercase().contains(&needle.to_lowercase()), "{name}: error '{error}' should mention '{needle}'");
+}
+
+#[test]
+fn broken_files_give_errors_not_panics() {
+    let obj = std::fs::read(repo_data("meshes/fence/fence.obj")).unwrap();
+    expect_error("cube.off", b"OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 9\n", ":7: vertex index 9 out of range");
+    expect_error("short.off", b"OFF\n4 1 0\n0 0 0\n1 0 0\n", "file ends");
+    expect_error("word.off", b"OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n", ":4: expected a vertex coordinate");
+    expect_error("garbage.stl", &[0xde, 0xad, 0xbe, 0xef, 1, 2, 3], "STL");
+    expect_error("garbage.ply", b"ply\nformat ascii 1.0\nelement vertex two\nend_header\n", "PLY");
+    expect_error("nothing.xyz", b"hello", "unknown file format");
+    expect_error("empty.pdb", b"", "no atoms");
+    expect_error("empty.obj", b"# nothing\n", "no geometry");
+    expect_error("bad.pqr", b"ATOM      1  N    ILE    16       5.007   -9.234   zz.432 -0.3000 1.8500\n", ":1: 'zz.432' is not a number");
+    expect_error("bad.gltf", b"{\"asset\": 12}", "glTF");
+    expect_error("garbage.cif.gz", &[0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3, 0xff, 0xff], "gzip");
+    // A face line cut in the middle of an OBJ: either an error naming the file, never a panic.
+    let mut cut = obj[..obj.len() / 2].to_vec();
+    cut.extend_from_slice(b"\nf 1 2 999999\n");
+    expect_error("half.obj", &cut, "OBJ");
+}

@@ -1,0 +1,127 @@
+//! Reference ambient occlusion by Monte Carlo ray tracing of the real geometry: the truth the
+//! screen-space estimator is measured against.
+//!
+//! For each covered pixel: cosine-weighted directions about the G-buffer normal, stratified on a
+//! `k x k` grid of the unit square (jittered within each cell), each tested for any hit within
+//! the world radius R (hard cutoff). Accessibility = fraction of unoccluded rays, so 1 = open, as
+//! in the AO kernel. Cosine weighting makes this estimate the cosine-weighted visibility
+//! `(1/pi) ∫ V(w) cos(theta) dw` directly.
+
+use crate::intersect::{Ray, Tracer};
+use glam::Vec3;
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use ssrao_core::{AoImage, Camera, GBuffer};
+
+/// Settings of the reference AO.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceParams {
+    /// World radius R: occluders farther than this do not count.
+    pub radius: f32,
+    /// Rays per pixel, rounded up to a square number for stratification.
+    pub samples: u32,
+    /// Seed of the per-pixel random sequence (images are deterministic for a seed).
+    pub seed: u64,
+}
+
+/// Why the reference could not run.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ReferenceError {
+    /// Non-positive or non-finite radius.
+    #[error("reference radius must be a finite number > 0, got {0}")]
+    Radius(f32),
+    /// Zero samples.
+    #[error("reference samples must be at least 1")]
+    Samples,
+}
+
+/// A small, fast, well-mixed hash (SplitMix64 finaliser) for per-pixel random numbers.
+#[inline]
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+#[inline]
+fn unit(bits: u64) -> f32 {
+    (bits >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
+/// An orthonormal basis around unit `n` (Duff et al. 2017).
+#[inline]
+pub fn basis(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1.0f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// Cosine-weighted direction about `n` from a point `(u1, u2)` of the unit square.
+#[inline]
+pub fn cosine_direction(n: Vec3, u1: f32, u2: f32) -> Vec3 {
+    let (t, b) = basis(n);
+    let r = u1.sqrt();
+    let phi = std::f32::consts::TAU * u2;
+    let (s, c) = phi.sin_cos();
+    (t * (r * c) + b * (r * s) + n * (1.0 - u1).max(0.0).sqrt()).normalize()
+}
+
+/// Reference AO for every covered pixel of `gbuffer` (view space, as rendered by `camera`).
+/// `progress`, when given, is advanced by one per image row.
+pub fn reference_ao(
+    tracer: &Tracer<'_>,
+    camera: &Camera,
+    gbuffer: &GBuffer,
+    params: &ReferenceParams,
+    progress: Option<&ProgressBar>,
+) -> Result<AoImage, ReferenceError> {
+    if !(params.radius.is_finite() && params.radius > 0.0) {
+        return Err(ReferenceError::Radius(params.radius));
+    }
+    if params.samples == 0 {
+        return Err(ReferenceError::Samples);
+    }
+    let strata = (params.samples as f32).sqrt().ceil() as u32;
+    let count = strata * strata;
+    let view_to_world = camera.view_matrix().inverse();
+    let width = gbuffer.width as usize;
+    let mut data = vec![1.0f32; gbuffer.len()];
+    data.par_chunks_mut(width.max(1)).enumerate().for_each(|(y, row)| {
+        for (x, out) in row.iter_mut().enumerate() {
+            let i = y * width + x;
+            if !gbuffer.is_covered(i) {
+                continue;
+            }
+            let p = view_to_world.transform_point3(gbuffer.position_at(camera, x as u32, y as u32));
+            let n = view_to_world.transform_vector3(gbuffer.normal[i]).normalize();
+            // Leave the surface by a distance that scales with the point's magnitude, so the
+            // start is off the surface in f32 whatever the scene's units.
+            let epsilon = 1e-4 * (1.0 + p.abs().max_element()).max(params.radius * 1e-3);
+            let origin = p + n * epsilon;
+            let mut open = 0u32;
+            let pixel_seed = mix(params.seed ^ mix(i as u64 + 1));
+            for s in 0..count {
+                let bits = mix(pixel_seed.wrapping_add(s as u64 + 1));
+                let u1 = ((s / strata) as f32 + unit(bits)) / strata as f32;
+                let u2 = ((s % strata) as f32 + unit(mix(bits))) / strata as f32;
+                let dir = cosine_direction(n, u1.min(0.999_999), u2);
+                if !tracer.occluded(&Ray { origin, dir }, 0.0, params.radius) {
+                    open += 1;
+                }
+            }
+            *out = open as f32 / count as f32;
+        }
+        if let Some(bar) = progress {
+            bar.inc(1);
+        }
+    });
+    Ok(AoImage {
+        width: gbuffer.width,
+        height: gbuffer.height,
+        data,
+    })
+}
