@@ -115,7 +115,8 @@ pub struct AoParams {
     pub min_cos_angle: f32,
     /// Eq. 2: per-ray averaging.
     pub normalization: Normalization,
-    /// Multiplier on the averaged occlusion before the output mapping (author: 1).
+    /// Multiplier on the averaged occlusion before the output mapping (author: 1; presets other
+    /// than `author` use 3, chosen by measurement).
     pub occlusion_factor: f32,
     /// Output mapping.
     pub mapping: OutputMapping,
@@ -164,7 +165,9 @@ impl Preset {
             term: OcclusionTerm::Direction,
             min_cos_angle: 0.2,
             normalization: Normalization::Hits,
-            occlusion_factor: 1.0,
+            // Measured against reference AO (BENCHMARKS.md, "occlusion factor"): 3 minimises the
+            // error on the room and nearly so on sphere-on-plane; the author's shader used 1.
+            occlusion_factor: 3.0,
             mapping: OutputMapping::Smoothstep,
             space: ComputeSpace::World,
             normals: NormalSource::GBuffer,
@@ -188,6 +191,7 @@ impl Preset {
                 rotate_per_pixel: false,
                 steps: 32,
                 step_px: 1.0,
+                occlusion_factor: 1.0,
                 ..base
             },
         }

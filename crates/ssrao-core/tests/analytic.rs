@@ -192,6 +192,7 @@ fn axis_params(steps: u32, normalization: Normalization, min_cos_angle: f32) -> 
         normalization,
         min_cos_angle,
         mapping: OutputMapping::Linear,
+        occlusion_factor: 1.0,
         ..AoParams::default()
     }
 }

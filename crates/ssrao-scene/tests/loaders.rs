@@ -10,7 +10,9 @@ fn repo_data(rel: &str) -> PathBuf {
 
 /// A file of the shared data set; `None` (with a notice) when it is absent outside CI.
 fn shared_data(rel: &str) -> Option<PathBuf> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(rel);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
     if path.exists() {
         return Some(path);
     }
@@ -32,9 +34,19 @@ fn crambin_keeps_the_first_alternative_location() {
     let scene = load_default(&repo_data("molecules/1ejg_crambin.pdb"));
     // 468 atoms without alternative location + 169 of location A (counted independently).
     assert_eq!(scene.spheres.len(), 637);
-    let options = LoadOptions { molecule: MoleculeOptions { drop_hydrogens: true, ..Default::default() }, ..Default::default() };
+    let options = LoadOptions {
+        molecule: MoleculeOptions {
+            drop_hydrogens: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
     let no_h = load(&repo_data("molecules/1ejg_crambin.pdb"), &options).unwrap();
-    assert!(no_h.spheres.len() < 637 && no_h.spheres.len() > 300, "{}", no_h.spheres.len());
+    assert!(
+        no_h.spheres.len() < 637 && no_h.spheres.len() > 300,
+        "{}",
+        no_h.spheres.len()
+    );
     assert!(no_h.spheres.iter().all(|s| s.radius > 1.3), "no hydrogen radii left");
 }
 
@@ -53,14 +65,22 @@ fn pdb_and_mmcif_of_3o21_give_the_same_atoms() {
     a.sort();
     b.sort();
     assert_eq!(a, b);
-    let options = LoadOptions { molecule: MoleculeOptions { drop_water: true, ..Default::default() }, ..Default::default() };
+    let options = LoadOptions {
+        molecule: MoleculeOptions {
+            drop_water: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
     let without_water = load(&repo_data("molecules/3o21.pdb.gz"), &options).unwrap();
     assert!(without_water.spheres.len() < 12793);
 }
 
 #[test]
 fn pqr_uses_its_radius_column() {
-    let Some(path) = shared_data("molecules/1a2c_thrombin.pqr") else { return };
+    let Some(path) = shared_data("molecules/1a2c_thrombin.pqr") else {
+        return;
+    };
     let scene = load_default(&path);
     assert_eq!(scene.spheres.len(), 5313);
     // First atom: "N ILE 16 5.007 -9.234 18.432 -0.3000 1.8500".
@@ -71,7 +91,9 @@ fn pqr_uses_its_radius_column() {
 
 #[test]
 fn ribosome_loads() {
-    let Some(path) = shared_data("molecules/6zu5_ribosome.cif.gz") else { return };
+    let Some(path) = shared_data("molecules/6zu5_ribosome.cif.gz") else {
+        return;
+    };
     let scene = load_default(&path);
     assert_eq!(scene.spheres.len(), 165_175);
 }
@@ -104,10 +126,17 @@ fn smooth_normals_respect_the_crease_angle() {
     let positions = [Vec3::ZERO, Vec3::X, Vec3::Z, -Vec3::Y];
     let tris = [[0, 1, 2], [0, 3, 1]];
     let sharp = ssrao_scene::load::smooth_normals(&positions, &tris, 30.0, [1.0; 3]);
-    assert!(sharp.normals[..3].iter().all(|n| (n.abs() - Vec3::Y).length() < 1e-6), "{:?}", sharp.normals);
+    assert!(
+        sharp.normals[..3].iter().all(|n| (n.abs() - Vec3::Y).length() < 1e-6),
+        "{:?}",
+        sharp.normals
+    );
     let smooth = ssrao_scene::load::smooth_normals(&positions, &tris, 120.0, [1.0; 3]);
     let shared = smooth.normals[0];
-    assert!((shared.abs() - Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-5, "{shared:?}");
+    assert!(
+        (shared.abs() - Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-5,
+        "{shared:?}"
+    );
 }
 
 /// Writes `bytes` to a temporary file named `name` and loads it: must fail, naming the file.
@@ -117,28 +146,54 @@ fn expect_error(name: &str, bytes: &[u8], needle: &str) {
     std::fs::write(&path, bytes).unwrap();
     let result = std::panic::catch_unwind(|| load(&path, &LoadOptions::default()));
     let error = match result {
-        Ok(Ok(scene)) => panic!("{name}: loaded {} primitives from a broken file", scene.primitive_count()),
+        Ok(Ok(scene)) => panic!(
+            "{name}: loaded {} primitives from a broken file",
+            scene.primitive_count()
+        ),
         Ok(Err(e)) => e.to_string(),
         Err(_) => panic!("{name}: the loader panicked"),
     };
     assert!(error.contains(name), "{name}: error '{error}' should name the file");
-    assert!(error.to_lowercase().contains(&needle.to_lowercase()), "{name}: error '{error}' should mention '{needle}'");
+    assert!(
+        error.to_lowercase().contains(&needle.to_lowercase()),
+        "{name}: error '{error}' should mention '{needle}'"
+    );
 }
 
 #[test]
 fn broken_files_give_errors_not_panics() {
     let obj = std::fs::read(repo_data("meshes/fence/fence.obj")).unwrap();
-    expect_error("cube.off", b"OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 9\n", ":7: vertex index 9 out of range");
+    expect_error(
+        "cube.off",
+        b"OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 9\n",
+        ":7: vertex index 9 out of range",
+    );
     expect_error("short.off", b"OFF\n4 1 0\n0 0 0\n1 0 0\n", "file ends");
-    expect_error("word.off", b"OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n", ":4: expected a vertex coordinate");
+    expect_error(
+        "word.off",
+        b"OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n",
+        ":4: expected a vertex coordinate",
+    );
     expect_error("garbage.stl", &[0xde, 0xad, 0xbe, 0xef, 1, 2, 3], "STL");
-    expect_error("garbage.ply", b"ply\nformat ascii 1.0\nelement vertex two\nend_header\n", "PLY");
+    expect_error(
+        "garbage.ply",
+        b"ply\nformat ascii 1.0\nelement vertex two\nend_header\n",
+        "PLY",
+    );
     expect_error("nothing.xyz", b"hello", "unknown file format");
     expect_error("empty.pdb", b"", "no atoms");
     expect_error("empty.obj", b"# nothing\n", "no geometry");
-    expect_error("bad.pqr", b"ATOM      1  N    ILE    16       5.007   -9.234   zz.432 -0.3000 1.8500\n", ":1: 'zz.432' is not a number");
+    expect_error(
+        "bad.pqr",
+        b"ATOM      1  N    ILE    16       5.007   -9.234   zz.432 -0.3000 1.8500\n",
+        ":1: 'zz.432' is not a number",
+    );
     expect_error("bad.gltf", b"{\"asset\": 12}", "glTF");
-    expect_error("garbage.cif.gz", &[0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3, 0xff, 0xff], "gzip");
+    expect_error(
+        "garbage.cif.gz",
+        &[0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3, 0xff, 0xff],
+        "gzip",
+    );
     // A face line cut in the middle of an OBJ: either an error naming the file, never a panic.
     let mut cut = obj[..obj.len() / 2].to_vec();
     cut.extend_from_slice(b"\nf 1 2 999999\n");

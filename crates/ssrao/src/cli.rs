@@ -21,8 +21,12 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene with ambient occlusion to an image, with no GPU.
+    /// Render a scene or file with ambient occlusion to an image, with no GPU.
     Render(RenderArgs),
+    /// Ray-traced reference AO (Monte Carlo, hard cutoff at the world radius).
+    Reference(ReferenceArgs),
+    /// Screen-space AO against the reference: MAE, RMSE, bias, SSIM, heat map.
+    Eval(EvalArgs),
 }
 
 /// Which image `render` writes.
@@ -122,12 +126,35 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
     Ok(Vec3::from(v))
 }
 
-/// Arguments of `ssrao render`.
-#[derive(Debug, Clone, Parser)]
-pub struct RenderArgs {
-    /// Built-in scene: default, sphere-on-plane, room, slabs.
+/// What to render: a file or a built-in scene, and how to read it.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SceneArgs {
+    /// Input file: .pdb .cif .pqr (molecules), .obj .ply .stl .off .gltf .glb (meshes), optionally
+    /// gzipped. Without a file, --scene is rendered.
+    pub file: Option<PathBuf>,
+    /// Built-in scene (when no file is given): default, sphere-on-plane, room, slabs.
     #[arg(long, default_value = "default")]
     pub scene: String,
+    /// Molecules: leave out water.
+    #[arg(long)]
+    pub no_water: bool,
+    /// Molecules: leave out hydrogens.
+    #[arg(long)]
+    pub no_hydrogens: bool,
+    /// Molecules: colour by chain instead of by element.
+    #[arg(long)]
+    pub color_by_chain: bool,
+    /// Meshes without normals: crease angle in degrees for smooth normals (0 = flat).
+    #[arg(long, default_value_t = 60.0)]
+    pub crease_angle: f32,
+    /// Meshes: recompute normals even when the file has them.
+    #[arg(long)]
+    pub recompute_normals: bool,
+}
+
+/// The camera and image size.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ViewArgs {
     /// Image width in pixels.
     #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
@@ -149,7 +176,11 @@ pub struct RenderArgs {
     /// Orthographic projection instead of perspective.
     #[arg(long)]
     pub ortho: bool,
+}
 
+/// Every parameter of the AO estimator.
+#[derive(Debug, Clone, clap::Args)]
+pub struct AoArgs {
     /// Parameter preset: fast, default, high, author. The flags below refine it.
     #[arg(long, default_value = "default")]
     pub preset: Preset,
@@ -195,7 +226,7 @@ pub struct RenderArgs {
     /// Per-ray normalisation [default preset: hits].
     #[arg(long, value_enum)]
     pub normalization: Option<NormalizationArg>,
-    /// Occlusion factor [default preset: 1].
+    /// Occlusion factor [default preset: 3].
     #[arg(long, allow_hyphen_values = true)]
     pub occlusion_factor: Option<f32>,
     /// Output mapping [default preset: smoothstep].
@@ -210,7 +241,17 @@ pub struct RenderArgs {
     /// Use the depth-only G-buffer (positions reconstructed from depth).
     #[arg(long)]
     pub depth_only: bool,
+}
 
+/// Arguments of `ssrao render`.
+#[derive(Debug, Clone, Parser)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
     /// Edge-aware blur radius in pixels, 0 = off.
     #[arg(long, default_value_t = 2)]
     pub blur_radius: u32,
@@ -234,7 +275,60 @@ impl RenderArgs {
     pub fn defaults() -> RenderArgs {
         RenderArgs::parse_from(["render"])
     }
+}
 
+/// Arguments of `ssrao reference`.
+#[derive(Debug, Clone, Parser)]
+pub struct ReferenceArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// World radius R of the reference AO (default: 0.1 x the bounding-sphere radius, the world
+    /// radius of the default preset).
+    #[arg(long, allow_hyphen_values = true)]
+    pub radius_world: Option<f32>,
+    /// Rays per pixel (rounded up to a square for stratification).
+    #[arg(long, default_value_t = 256)]
+    pub samples: u32,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output image (PNG, or EXR with --exr).
+    #[arg(long, short, default_value = "reference.png")]
+    pub output: PathBuf,
+    /// Write 32-bit float OpenEXR instead of 8-bit PNG.
+    #[arg(long)]
+    pub exr: bool,
+}
+
+/// Arguments of `ssrao eval`.
+#[derive(Debug, Clone, Parser)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    /// Edge-aware blur radius of the screen-space AO, 0 = off.
+    #[arg(long, default_value_t = 2)]
+    pub blur_radius: u32,
+    /// Reference rays per pixel.
+    #[arg(long, default_value_t = 256)]
+    pub samples: u32,
+    /// Random seed of the reference.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Prefix of the images written: PREFIX-heatmap.png and PREFIX-side.png.
+    #[arg(long, short, default_value = "ssrao-eval")]
+    pub output: PathBuf,
+    /// Also write the metrics as JSON to this file ("-" for standard output).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+impl AoArgs {
     /// The preset refined by the explicit flags.
     pub fn ao_params(&self) -> AoParams {
         let mut p = self.preset.params();
@@ -360,6 +454,6 @@ mod tests {
                 "--{id}: help '{help}' should state {value}"
             );
         }
-        assert_eq!(RenderArgs::defaults().ao_params(), p);
+        assert_eq!(RenderArgs::defaults().ao.ao_params(), p);
     }
 }

@@ -1,6 +1,8 @@
 //! `ssrao`: screen-space ray-cast ambient occlusion from the command line.
 
 mod cli;
+mod common;
+mod eval;
 mod output;
 mod render;
 
@@ -14,6 +16,8 @@ fn main() -> ExitCode {
         .unwrap_or_else(|| cli::Command::Render(cli::RenderArgs::defaults()));
     let result = match command {
         cli::Command::Render(args) => render::run(&args),
+        cli::Command::Reference(args) => eval::run_reference(&args),
+        cli::Command::Eval(args) => eval::run_eval(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -168,3 +168,97 @@ fn default_scene_matches_the_golden_image() {
     let dark = a.pixels().filter(|p| p[0] < 200).count();
     assert!(dark > 200, "the golden scene must show occlusion");
 }
+
+fn data(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data")
+        .join(rel)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn render_reads_files_and_rejects_broken_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let crambin = data("molecules/1ejg_crambin.pdb");
+    let out = ssrao(
+        dir.path(),
+        &["render", &crambin, "--width", "64", "--height", "48", "-o", "c.png"],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("637 spheres"));
+    let image = image::open(dir.path().join("c.png")).unwrap().to_rgb8();
+    assert!(image.pixels().any(|p| p[0] < 200), "the molecule is in view");
+    std::fs::write(dir.path().join("broken.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n").unwrap();
+    let out = ssrao(dir.path(), &["render", "broken.off", "-o", "b.png"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("broken.off") && stderr.contains("file ends"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("b.png").exists());
+    let out = ssrao(dir.path(), &["render", "missing.pdb", "-o", "m.png"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("missing.pdb"));
+}
+
+#[test]
+fn reference_and_eval_write_images_and_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ssrao(
+        dir.path(),
+        &[
+            "reference",
+            "--scene",
+            "room",
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "--samples",
+            "16",
+            "-o",
+            "ref.png",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let reference = image::open(dir.path().join("ref.png")).unwrap().to_luma8();
+    assert!(
+        reference.pixels().any(|p| p[0] < 160),
+        "the room's corners are occluded in the reference"
+    );
+    let args = [
+        "eval",
+        "--scene",
+        "room",
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "--samples",
+        "16",
+        "-o",
+        "ev",
+        "--json",
+        "m.json",
+    ];
+    let out = ssrao(dir.path(), &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("m.json")).unwrap()).unwrap();
+    for key in ["mae", "rmse", "bias", "ssim", "pixels", "radius_world"] {
+        assert!(json[key].is_number(), "{key} missing in {json}");
+    }
+    let (mae, rmse, ssim) = (
+        json["mae"].as_f64().unwrap(),
+        json["rmse"].as_f64().unwrap(),
+        json["ssim"].as_f64().unwrap(),
+    );
+    assert!(
+        mae > 0.0 && mae < 0.2 && rmse >= mae && ssim > 0.3 && ssim <= 1.0,
+        "{json}"
+    );
+    assert_eq!(json["pixels"].as_u64(), Some(1200));
+    let side = image::open(dir.path().join("ev-side.png")).unwrap();
+    assert_eq!((side.width(), side.height()), (120, 30));
+    assert!(dir.path().join("ev-heatmap.png").exists());
+}

@@ -21,7 +21,11 @@ pub struct MeshOptions {
 
 impl Default for MeshOptions {
     fn default() -> Self {
-        MeshOptions { crease_angle_deg: 60.0, recompute_normals: false, color: [0.8, 0.8, 0.8] }
+        MeshOptions {
+            crease_angle_deg: 60.0,
+            recompute_normals: false,
+            color: [0.8, 0.8, 0.8],
+        }
     }
 }
 
@@ -48,7 +52,10 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease_angle_d
             incident[p as usize].push((f as u32, if angle.is_finite() { angle } else { 0.0 }));
         }
     }
-    let mut mesh = Mesh { color, ..Default::default() };
+    let mut mesh = Mesh {
+        color,
+        ..Default::default()
+    };
     mesh.positions.reserve(faces.len() * 3);
     for (tri, face_normal) in &faces {
         let base = mesh.positions.len() as u32;
@@ -69,10 +76,25 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease_angle_d
 }
 
 /// A mesh from positions and triangles, with the file's normals when usable.
-fn build_mesh(positions: Vec<Vec3>, normals: Option<Vec<Vec3>>, triangles: Vec<[u32; 3]>, color: [f32; 3], options: &MeshOptions) -> Mesh {
+fn build_mesh(
+    positions: Vec<Vec3>,
+    normals: Option<Vec<Vec3>>,
+    triangles: Vec<[u32; 3]>,
+    color: [f32; 3],
+    options: &MeshOptions,
+) -> Mesh {
     match normals {
-        Some(normals) if !options.recompute_normals && normals.len() == positions.len() && normals.iter().all(|n| n.is_finite() && n.length_squared() > 0.0) => {
-            Mesh { positions, normals: normals.into_iter().map(|n| n.normalize()).collect(), triangles, color }
+        Some(normals)
+            if !options.recompute_normals
+                && normals.len() == positions.len()
+                && normals.iter().all(|n| n.is_finite() && n.length_squared() > 0.0) =>
+        {
+            Mesh {
+                positions,
+                normals: normals.into_iter().map(|n| n.normalize()).collect(),
+                triangles,
+                color,
+            }
         }
         _ => smooth_normals(&positions, &triangles, options.crease_angle_deg, color),
     }
@@ -80,15 +102,25 @@ fn build_mesh(positions: Vec<Vec3>, normals: Option<Vec<Vec3>>, triangles: Vec<[
 
 fn check_indices(path: &Path, triangles: &[[u32; 3]], vertex_count: usize) -> Result<(), LoadError> {
     if let Some(bad) = triangles.iter().flatten().find(|&&i| i as usize >= vertex_count) {
-        return Err(LoadError::new(path, format!("face refers to vertex {bad}, but there are only {vertex_count} vertices")));
+        return Err(LoadError::new(
+            path,
+            format!("face refers to vertex {bad}, but there are only {vertex_count} vertices"),
+        ));
     }
     Ok(())
 }
 
 fn mesh_scene(path: &Path, meshes: Vec<Mesh>) -> Scene {
-    let mut scene = Scene::new(path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    let mut scene = Scene::new(
+        path.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    );
     scene.meshes = meshes.into_iter().filter(|m| !m.triangles.is_empty()).collect();
-    scene.view = ViewHint::Framing { direction: Vec3::new(0.3, 0.35, 1.0), up: Vec3::Y };
+    scene.view = ViewHint::Framing {
+        direction: Vec3::new(0.3, 0.35, 1.0),
+        up: Vec3::Y,
+    };
     scene
 }
 
@@ -100,18 +132,32 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
 }
 
 pub(super) fn load_obj(path: &Path, options: &MeshOptions) -> Result<Scene, LoadError> {
-    let load_options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, materials) = tobj::load_obj(path, &load_options).map_err(|e| LoadError::new(path, format!("OBJ: {e}")))?;
+    let load_options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, materials) =
+        tobj::load_obj(path, &load_options).map_err(|e| LoadError::new(path, format!("OBJ: {e}")))?;
     // A missing or broken MTL file is not fatal: the meshes get the default colour.
     let materials = materials.unwrap_or_default();
     let mut meshes = Vec::new();
     for model in models {
         let m = &model.mesh;
-        let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect();
-        let normals = (!m.normals.is_empty()).then(|| m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])).collect());
+        let positions: Vec<Vec3> = m
+            .positions
+            .chunks_exact(3)
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect();
+        let normals =
+            (!m.normals.is_empty()).then(|| m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])).collect());
         let triangles: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
         check_indices(path, &triangles, positions.len())?;
-        let color = m.material_id.and_then(|i| materials.get(i)).and_then(|mat| mat.diffuse).unwrap_or(options.color);
+        let color = m
+            .material_id
+            .and_then(|i| materials.get(i))
+            .and_then(|mat| mat.diffuse)
+            .unwrap_or(options.color);
         meshes.push(build_mesh(positions, normals, triangles, color, options));
     }
     Ok(mesh_scene(path, meshes))
@@ -123,13 +169,18 @@ pub(super) fn load_stl(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let positions: Vec<Vec3> = stl.vertices.iter().map(|v| Vec3::from(v.0)).collect();
     let triangles: Vec<[u32; 3]> = stl.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect();
     check_indices(path, &triangles, positions.len())?;
-    Ok(mesh_scene(path, vec![build_mesh(positions, None, triangles, options.color, options)]))
+    Ok(mesh_scene(
+        path,
+        vec![build_mesh(positions, None, triangles, options.color, options)],
+    ))
 }
 
 pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
     use ply_rs_bw::ply::Property;
     let parser = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new();
-    let ply = parser.read_ply(&mut std::io::Cursor::new(bytes)).map_err(|e| LoadError::new(path, format!("PLY: {e}")))?;
+    let ply = parser
+        .read_ply(&mut std::io::Cursor::new(bytes))
+        .map_err(|e| LoadError::new(path, format!("PLY: {e}")))?;
     let scalar = |p: Option<&Property>| -> Option<f32> {
         Some(match p? {
             Property::Float(v) => *v,
@@ -143,7 +194,10 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             _ => return None,
         })
     };
-    let vertices = ply.payload.get("vertex").ok_or_else(|| LoadError::new(path, "PLY has no 'vertex' element"))?;
+    let vertices = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| LoadError::new(path, "PLY has no 'vertex' element"))?;
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(vertices.len());
     for (i, v) in vertices.iter().enumerate() {
@@ -172,23 +226,35 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     }
     check_indices(path, &triangles, positions.len())?;
     let normals = (normals.len() == positions.len()).then_some(normals);
-    Ok(mesh_scene(path, vec![build_mesh(positions, normals, triangles, options.color, options)]))
+    Ok(mesh_scene(
+        path,
+        vec![build_mesh(positions, normals, triangles, options.color, options)],
+    ))
 }
 
 pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
     let text = std::str::from_utf8(bytes).map_err(|_| LoadError::new(path, "OFF file is not text"))?;
     // Tokens with their line numbers, comments removed.
-    let mut tokens = text
-        .lines()
-        .enumerate()
-        .flat_map(|(n, line)| line.split('#').next().unwrap_or("").split_whitespace().map(move |t| (n + 1, t)));
+    let mut tokens = text.lines().enumerate().flat_map(|(n, line)| {
+        line.split('#')
+            .next()
+            .unwrap_or("")
+            .split_whitespace()
+            .map(move |t| (n + 1, t))
+    });
     let last_line = text.lines().count().max(1);
     let (line, header) = tokens.next().ok_or_else(|| LoadError::new(path, "empty OFF file"))?;
     if !header.ends_with("OFF") {
-        return Err(LoadError::at_line(path, line, format!("expected an OFF header, found '{header}'")));
+        return Err(LoadError::at_line(
+            path,
+            line,
+            format!("expected an OFF header, found '{header}'"),
+        ));
     }
     let mut next_number = |what: &str| -> Result<(usize, f64), LoadError> {
-        let (line, token) = tokens.next().ok_or_else(|| LoadError::at_line(path, last_line, format!("file ends before {what}")))?;
+        let (line, token) = tokens
+            .next()
+            .ok_or_else(|| LoadError::at_line(path, last_line, format!("file ends before {what}")))?;
         token
             .parse::<f64>()
             .ok()
@@ -220,7 +286,11 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             let (line, v) = next_number("a vertex index")?;
             let index = count((line, v), "vertex index")?;
             if index >= vertex_count {
-                return Err(LoadError::at_line(path, line, format!("vertex index {index} out of range (0..{vertex_count})")));
+                return Err(LoadError::at_line(
+                    path,
+                    line,
+                    format!("vertex index {index} out of range (0..{vertex_count})"),
+                ));
             }
             polygon.push(index as u32);
         }
@@ -228,7 +298,10 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         // Optional per-face colour values on the same line are skipped by the token stream only
         // if present as extra numbers; the standard OFF files read here have none.
     }
-    Ok(mesh_scene(path, vec![build_mesh(positions, None, triangles, options.color, options)]))
+    Ok(mesh_scene(
+        path,
+        vec![build_mesh(positions, None, triangles, options.color, options)],
+    ))
 }
 
 pub(super) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
@@ -255,10 +328,13 @@ pub(super) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Res
                 continue;
             }
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let Some(positions) = reader.read_positions() else { continue };
+            let Some(positions) = reader.read_positions() else {
+                continue;
+            };
             let positions: Vec<Vec3> = positions.map(|p| world.transform_point3(Vec3::from(p))).collect();
-            let normals: Option<Vec<Vec3>> =
-                reader.read_normals().map(|n| n.map(|n| normal_matrix.transform_vector3(Vec3::from(n))).collect());
+            let normals: Option<Vec<Vec3>> = reader
+                .read_normals()
+                .map(|n| n.map(|n| normal_matrix.transform_vector3(Vec3::from(n))).collect());
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),

@@ -5,7 +5,7 @@ mod mesh;
 mod molecule;
 
 pub use mesh::{smooth_normals, MeshOptions};
-pub use molecule::{MoleculeOptions, MoleculeStyle};
+pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, MoleculeStyle};
 
 use crate::Scene;
 use std::io::Read;
@@ -25,11 +25,19 @@ pub struct LoadError {
 
 impl LoadError {
     pub(crate) fn new(path: &Path, message: impl Into<String>) -> LoadError {
-        LoadError { path: path.to_path_buf(), line: None, message: message.into() }
+        LoadError {
+            path: path.to_path_buf(),
+            line: None,
+            message: message.into(),
+        }
     }
 
     pub(crate) fn at_line(path: &Path, line: usize, message: impl Into<String>) -> LoadError {
-        LoadError { path: path.to_path_buf(), line: Some(line), message: message.into() }
+        LoadError {
+            path: path.to_path_buf(),
+            line: Some(line),
+            message: message.into(),
+        }
     }
 }
 
@@ -106,7 +114,10 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
             Some(Format::Off)
         } else if first.starts_with("data_") {
             Some(Format::Mmcif)
-        } else if ["HEADER", "ATOM  ", "HETATM", "REMARK", "CRYST1", "MODEL "].iter().any(|k| first.starts_with(k)) {
+        } else if ["HEADER", "ATOM  ", "HETATM", "REMARK", "CRYST1", "MODEL "]
+            .iter()
+            .any(|k| first.starts_with(k))
+        {
             Some(Format::Pdb)
         } else {
             None
@@ -118,7 +129,10 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let bytes = read_bytes(path)?;
     let format = detect_format(path, &bytes).ok_or_else(|| {
-        LoadError::new(path, "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, optionally .gz)")
+        LoadError::new(
+            path,
+            "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, optionally .gz)",
+        )
     })?;
     let scene = match format {
         Format::Pdb | Format::Mmcif => molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)?,
@@ -132,7 +146,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     if scene.bounding_sphere().is_none() {
         return Err(LoadError::new(path, "the file holds no geometry"));
     }
-    let values_finite = scene.spheres.iter().all(|s| s.center.is_finite() && s.radius.is_finite())
+    let values_finite = scene
+        .spheres
+        .iter()
+        .all(|s| s.center.is_finite() && s.radius.is_finite())
         && scene.meshes.iter().all(|m| m.positions.iter().all(|p| p.is_finite()));
     if !values_finite {
         return Err(LoadError::new(path, "the file holds non-finite coordinates"));

@@ -102,8 +102,15 @@ struct Builder {
 impl Builder {
     fn new(name: String, options: MoleculeOptions) -> Builder {
         let mut scene = Scene::new(name);
-        scene.view = ViewHint::Framing { direction: Vec3::Z, up: Vec3::Y };
-        Builder { scene, options, chains: Vec::new() }
+        scene.view = ViewHint::Framing {
+            direction: Vec3::Z,
+            up: Vec3::Y,
+        };
+        Builder {
+            scene,
+            options,
+            chains: Vec::new(),
+        }
     }
 
     fn atom(&mut self, position: Vec3, element: &str, residue: &str, chain: &str, radius: Option<f32>) {
@@ -122,17 +129,32 @@ impl Builder {
             }
         };
         let radius = radius.unwrap_or_else(|| vdw_radius(element));
-        self.scene.spheres.push(Sphere { center: position, radius, color });
+        self.scene.spheres.push(Sphere {
+            center: position,
+            radius,
+            color,
+        });
     }
 }
 
 fn scene_name(path: &Path) -> String {
-    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// PDB or mmCIF through pdbtbx: first model only, first alternative location of each atom.
-pub(super) fn load_pdbtbx(path: &Path, bytes: &[u8], mmcif: bool, options: &MoleculeOptions) -> Result<Scene, LoadError> {
-    let format = if mmcif { pdbtbx::Format::Mmcif } else { pdbtbx::Format::Pdb };
+pub(super) fn load_pdbtbx(
+    path: &Path,
+    bytes: &[u8],
+    mmcif: bool,
+    options: &MoleculeOptions,
+) -> Result<Scene, LoadError> {
+    let format = if mmcif {
+        pdbtbx::Format::Mmcif
+    } else {
+        pdbtbx::Format::Pdb
+    };
     let (pdb, _warnings) = pdbtbx::ReadOptions::new()
         .set_format(format)
         .set_level(pdbtbx::StrictnessLevel::Loose)
@@ -158,8 +180,17 @@ pub(super) fn load_pdbtbx(path: &Path, bytes: &[u8], mmcif: bool, options: &Mole
             if let Some(conformer) = residue.conformers().next() {
                 for atom in conformer.atoms() {
                     let (x, y, z) = atom.pos();
-                    let element = atom.element().map(|e| e.symbol()).unwrap_or_else(|| guess_element(atom.name()));
-                    builder.atom(Vec3::new(x as f32, y as f32, z as f32), element, residue_name, chain.id(), None);
+                    let element = atom
+                        .element()
+                        .map(|e| e.symbol())
+                        .unwrap_or_else(|| guess_element(atom.name()));
+                    builder.atom(
+                        Vec3::new(x as f32, y as f32, z as f32),
+                        element,
+                        residue_name,
+                        chain.id(),
+                        None,
+                    );
                 }
             }
         }
@@ -169,7 +200,12 @@ pub(super) fn load_pdbtbx(path: &Path, bytes: &[u8], mmcif: bool, options: &Mole
 
 /// Element from an atom name when the file gives none (first letter, as PDB conventions have it).
 fn guess_element(name: &str) -> &'static str {
-    match name.trim().chars().find(|c| c.is_ascii_alphabetic()).map(|c| c.to_ascii_uppercase()) {
+    match name
+        .trim()
+        .chars()
+        .find(|c| c.is_ascii_alphabetic())
+        .map(|c| c.to_ascii_uppercase())
+    {
         Some('C') => "C",
         Some('N') => "N",
         Some('O') => "O",
@@ -195,22 +231,38 @@ pub(super) fn load_pqr(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
         }
         let fields: Vec<&str> = line.split_whitespace().collect();
         if fields.len() < 10 {
-            return Err(LoadError::at_line(path, number + 1, format!("expected at least 10 fields, found {}", fields.len())));
+            return Err(LoadError::at_line(
+                path,
+                number + 1,
+                format!("expected at least 10 fields, found {}", fields.len()),
+            ));
         }
         let tail = &fields[fields.len() - 5..];
         let mut values = [0.0f32; 5];
         for (v, f) in values.iter_mut().zip(tail) {
-            *v = f.parse::<f32>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
-                LoadError::at_line(path, number + 1, format!("'{f}' is not a number"))
-            })?;
+            *v = f
+                .parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| LoadError::at_line(path, number + 1, format!("'{f}' is not a number")))?;
         }
         if values[4] <= 0.0 {
-            return Err(LoadError::at_line(path, number + 1, format!("atom radius must be positive, got {}", values[4])));
+            return Err(LoadError::at_line(
+                path,
+                number + 1,
+                format!("atom radius must be positive, got {}", values[4]),
+            ));
         }
         let name = fields[2];
         let residue = fields[3];
         let chain = if fields.len() >= 11 { fields[4] } else { "" };
-        builder.atom(Vec3::new(values[0], values[1], values[2]), guess_element(name), residue, chain, Some(values[4]));
+        builder.atom(
+            Vec3::new(values[0], values[1], values[2]),
+            guess_element(name),
+            residue,
+            chain,
+            Some(values[4]),
+        );
     }
     Ok(builder.scene)
 }

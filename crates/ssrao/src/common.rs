@@ -1,0 +1,130 @@
+//! What every command shares: loading the scene, building the camera, errors.
+
+use crate::cli::{SceneArgs, ViewArgs};
+use crate::output::WriteError;
+use ssrao_core::{AoError, Camera, Projection};
+use ssrao_scene::load::{MeshOptions, MoleculeOptions};
+use ssrao_scene::{builtin, look_at, LoadError, LoadOptions, Scene, ViewHint};
+
+/// Everything a command can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// No such built-in scene.
+    #[error("unknown scene '{0}' (built-in scenes: {list})", list = builtin::NAMES.join(", "))]
+    UnknownScene(String),
+    /// The input file could not be read.
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    /// Invalid camera.
+    #[error("invalid camera: {0}")]
+    Camera(String),
+    /// Invalid parameter.
+    #[error("{0}")]
+    Parameter(String),
+    /// Invalid AO parameters.
+    #[error("{0}")]
+    Ao(#[from] AoError),
+    /// Output failed.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+/// The scene of a command: the file, or the built-in scene.
+pub fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
+    match &args.file {
+        Some(path) => {
+            if !(args.crease_angle.is_finite() && (0.0..=180.0).contains(&args.crease_angle)) {
+                return Err(CliError::Parameter(format!(
+                    "--crease-angle must be in [0, 180], got {}",
+                    args.crease_angle
+                )));
+            }
+            let options = LoadOptions {
+                molecule: MoleculeOptions {
+                    drop_water: args.no_water,
+                    drop_hydrogens: args.no_hydrogens,
+                    coloring: if args.color_by_chain {
+                        ssrao_scene::load::MoleculeColoring::Chain
+                    } else {
+                        ssrao_scene::load::MoleculeColoring::Element
+                    },
+                    ..Default::default()
+                },
+                mesh: MeshOptions {
+                    crease_angle_deg: args.crease_angle,
+                    recompute_normals: args.recompute_normals,
+                    ..Default::default()
+                },
+            };
+            Ok(ssrao_scene::load(path, &options)?)
+        }
+        None => builtin::builtin(&args.scene).ok_or_else(|| CliError::UnknownScene(args.scene.clone())),
+    }
+}
+
+/// Builds the camera from flags, or from the scene's own view.
+pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
+    let (center, radius) = scene
+        .bounding_sphere()
+        .ok_or_else(|| CliError::Parameter(format!("scene '{}' is empty", scene.name)))?;
+    if !(args.fov.is_finite() && args.fov > 0.5 && args.fov < 179.0) {
+        return Err(CliError::Camera(format!(
+            "--fov must be in (0.5, 179) degrees, got {}",
+            args.fov
+        )));
+    }
+    let projection = if args.ortho {
+        Projection::Orthographic { half_height: radius }
+    } else {
+        Projection::Perspective { fov_y_deg: args.fov }
+    };
+    let (w, h) = (args.width, args.height);
+    let camera = match (args.eye, args.target, scene.view) {
+        (Some(eye), target, _) => look_at(eye, target.unwrap_or(center), args.up, center, radius, projection, w, h),
+        (None, Some(target), ViewHint::LookAt { eye, up, .. }) => {
+            look_at(eye, target, up, center, radius, projection, w, h)
+        }
+        (None, Some(target), ViewHint::Framing { direction, up }) => {
+            let mut camera = Camera::framing(target, radius, direction, up, projection, w, h);
+            camera.far += center.distance(target);
+            camera
+        }
+        (None, None, _) => scene
+            .default_camera(projection, w, h)
+            .ok_or_else(|| CliError::Parameter(format!("scene '{}' is empty", scene.name)))?,
+    };
+    let forward = camera.target - camera.eye;
+    if forward.length() < 1e-6 {
+        return Err(CliError::Camera("--eye and --target coincide".into()));
+    }
+    if forward.normalize().cross(camera.up.normalize_or_zero()).length() < 1e-4 {
+        return Err(CliError::Camera("--up is parallel to the view direction".into()));
+    }
+    Ok(camera)
+}
+
+/// One line describing the scene and camera.
+pub fn describe(scene: &Scene, camera: &Camera) -> String {
+    let (_, radius) = scene.bounding_sphere().unwrap_or_default();
+    format!(
+        "scene '{}' ({} spheres, {} boxes, {} triangles; bounding radius {:.4}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {:.4} far {:.4}",
+        scene.name,
+        scene.spheres.len(),
+        scene.boxes.len(),
+        scene.meshes.iter().map(|m| m.triangles.len()).sum::<usize>(),
+        radius,
+        camera.width,
+        camera.height,
+        camera.projection,
+        camera.eye,
+        camera.target,
+        camera.up,
+        camera.near,
+        camera.far
+    )
+}
+
+/// Milliseconds of a duration.
+pub fn ms(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}

@@ -1,0 +1,223 @@
+//! `ssrao reference` and `ssrao eval`: the ray-traced truth, and the screen-space estimate
+//! measured against it at a matched world radius.
+
+use crate::cli::{EvalArgs, ReferenceArgs};
+use crate::common::{describe, load_scene, make_camera, ms, CliError};
+use crate::output::{write_all, ImageData, OutputImage};
+use indicatif::{ProgressBar, ProgressStyle};
+use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, BlurParams, ErrorMetrics, RadiusMode};
+use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Pixel-radius clamp used by `eval` unless one is given: high enough that the screen-space
+/// radius is the world radius everywhere in view.
+const EVAL_MAX_RADIUS_PX: f32 = 4096.0;
+
+fn progress(rows: u32, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(rows as u64);
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows, {eta} left") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(what.to_string());
+    bar
+}
+
+fn reference_radius(given: Option<f32>, bounding_radius: f32) -> Result<f32, CliError> {
+    let r = given.unwrap_or(0.1 * bounding_radius);
+    if !(r.is_finite() && r > 0.0) {
+        return Err(CliError::Parameter(format!(
+            "radius-world must be a finite number > 0, got {r}"
+        )));
+    }
+    Ok(r)
+}
+
+fn map_reference_error(e: ssrao_trace::ReferenceError) -> CliError {
+    CliError::Parameter(e.to_string())
+}
+
+/// Runs `ssrao reference`.
+pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
+    let scene = load_scene(&args.scene)?;
+    let camera = make_camera(&args.view, &scene)?;
+    let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
+    let radius = reference_radius(args.radius_world, bounding_radius)?;
+    println!("ssrao reference: {}", describe(&scene, &camera));
+    println!(
+        "  world radius {radius}, {} rays per pixel, seed {}",
+        args.samples, args.seed
+    );
+    let tracer = Tracer::new(&scene);
+    let gbuffer = render_gbuffer_with(&tracer, &camera);
+    let t = Instant::now();
+    let bar = progress(camera.height, "reference AO");
+    let params = ReferenceParams {
+        radius,
+        samples: args.samples,
+        seed: args.seed,
+    };
+    let ao = reference_ao(&tracer, &camera, &gbuffer, &params, Some(&bar)).map_err(map_reference_error)?;
+    bar.finish_and_clear();
+    println!("  reference {:.1} ms", ms(t.elapsed()));
+    let image = OutputImage {
+        path: args.output.clone(),
+        width: camera.width,
+        height: camera.height,
+        data: ImageData::Grey(ao.data),
+    };
+    write_all(&[image], args.exr)?;
+    println!("  wrote {}", args.output.display());
+    Ok(())
+}
+
+/// Signed error as colour: red where the estimate is darker than the truth, blue where it is
+/// lighter, white where they agree; saturates at 0.25.
+fn heat(estimate: f32, reference: f32) -> [f32; 3] {
+    let e = ((estimate - reference) / 0.25).clamp(-1.0, 1.0);
+    if e < 0.0 {
+        [1.0, 1.0 + e, 1.0 + e]
+    } else {
+        [1.0 - e, 1.0 - e, 1.0]
+    }
+}
+
+/// The metrics as a JSON object.
+pub fn metrics_json(metrics: &ErrorMetrics, radius: f32, extra: &[(&str, serde_json::Value)]) -> serde_json::Value {
+    let mut object = serde_json::json!({
+        "mae": metrics.mae,
+        "rmse": metrics.rmse,
+        "bias": metrics.bias,
+        "ssim": metrics.ssim,
+        "pixels": metrics.pixels,
+        "radius_world": radius,
+    });
+    for (k, v) in extra {
+        object[*k] = v.clone();
+    }
+    object
+}
+
+/// Runs `ssrao eval`.
+pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
+    let mut params = args.ao.ao_params();
+    let scene = load_scene(&args.scene)?;
+    let camera = make_camera(&args.view, &scene)?;
+    let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
+    let radius = reference_radius(args.ao.radius_world, bounding_radius)?;
+    params.radius = RadiusMode::World(radius);
+    if args.ao.max_radius_px.is_none() {
+        params.max_radius_px = EVAL_MAX_RADIUS_PX;
+    }
+    params.validate().map_err(AoError::from)?;
+    println!("ssrao eval: {}", describe(&scene, &camera));
+    println!("  world radius {radius}; preset {} -> {:?}", args.ao.preset, params);
+
+    let tracer = Tracer::new(&scene);
+    let gbuffer = render_gbuffer_with(&tracer, &camera);
+    let t = Instant::now();
+    let ssao = compute_ao(&gbuffer, &camera, bounding_radius, &params)?;
+    let ssao = blur_ao(
+        &ssao,
+        &gbuffer,
+        &BlurParams {
+            radius: args.blur_radius,
+            ..BlurParams::default()
+        },
+    );
+    let t_ssao = t.elapsed();
+    let t = Instant::now();
+    let bar = progress(camera.height, "reference AO");
+    let reference_params = ReferenceParams {
+        radius,
+        samples: args.samples,
+        seed: args.seed,
+    };
+    let reference =
+        reference_ao(&tracer, &camera, &gbuffer, &reference_params, Some(&bar)).map_err(map_reference_error)?;
+    bar.finish_and_clear();
+    let t_reference = t.elapsed();
+
+    let mask: Vec<bool> = (0..gbuffer.len()).map(|i| gbuffer.is_covered(i)).collect();
+    let metrics = compare(&ssao, &reference, &mask);
+    println!(
+        "  MAE {:.4}  RMSE {:.4}  bias {:+.4}  SSIM {:.4}  over {} pixels (ssao {:.1} ms, reference {:.1} ms)",
+        metrics.mae,
+        metrics.rmse,
+        metrics.bias,
+        metrics.ssim,
+        metrics.pixels,
+        ms(t_ssao),
+        ms(t_reference)
+    );
+
+    let (w, h) = (camera.width, camera.height);
+    let heatmap: Vec<[f32; 3]> = ssao
+        .data
+        .iter()
+        .zip(&reference.data)
+        .zip(&mask)
+        .map(|((&e, &r), &m)| if m { heat(e, r) } else { [0.0; 3] })
+        .collect();
+    let side = side_by_side(&ssao, &reference, &heatmap);
+    let prefix = args.output.to_string_lossy().into_owned();
+    let images = [
+        OutputImage {
+            path: PathBuf::from(format!("{prefix}-heatmap.png")),
+            width: w,
+            height: h,
+            data: ImageData::DisplayRgb(heatmap),
+        },
+        OutputImage {
+            path: PathBuf::from(format!("{prefix}-side.png")),
+            width: w * 3,
+            height: h,
+            data: ImageData::DisplayRgb(side),
+        },
+    ];
+    write_all(&images, false)?;
+    for image in &images {
+        println!("  wrote {}", image.path.display());
+    }
+    if let Some(json_path) = &args.json {
+        let json = metrics_json(
+            &metrics,
+            radius,
+            &[
+                ("scene", serde_json::Value::String(scene.name.clone())),
+                ("width", w.into()),
+                ("height", h.into()),
+                ("samples", args.samples.into()),
+                ("preset", serde_json::Value::String(args.ao.preset.to_string())),
+            ],
+        );
+        let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+        if json_path.as_os_str() == "-" {
+            println!("{text}");
+        } else {
+            std::fs::write(json_path, text + "\n").map_err(|source| crate::output::WriteError::Io {
+                path: json_path.clone(),
+                source,
+            })?;
+            println!("  wrote {}", json_path.display());
+        }
+    }
+    Ok(())
+}
+
+/// Estimate | reference | heat map, as one display-ready image three frames wide.
+fn side_by_side(estimate: &AoImage, reference: &AoImage, heatmap: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    let (w, h) = (estimate.width as usize, estimate.height as usize);
+    let srgb = ssrao_core::shading::linear_to_srgb;
+    let mut out = Vec::with_capacity(w * h * 3);
+    for y in 0..h {
+        for x in 0..w {
+            out.push([srgb(estimate.data[y * w + x]); 3]);
+        }
+        for x in 0..w {
+            out.push([srgb(reference.data[y * w + x]); 3]);
+        }
+        out.extend_from_slice(&heatmap[y * w..(y + 1) * w]);
+    }
+    out
+}
