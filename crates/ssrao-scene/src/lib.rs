@@ -50,6 +50,83 @@ pub struct Mesh {
     pub color: [f32; 3],
 }
 
+/// A scalar volume shown as the isosurface `value = iso` (inside where `value >= iso`).
+/// Voxel `(i, j, k)` sits at `origin + (i, j, k) * spacing`, x fastest in `data`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Volume {
+    /// Voxel counts along x, y, z.
+    pub dims: [usize; 3],
+    /// Voxel spacing, world units.
+    pub spacing: Vec3,
+    /// Position of voxel (0, 0, 0).
+    pub origin: Vec3,
+    /// Values, `data[i + dims[0] * (j + dims[1] * k)]`.
+    pub data: Vec<f32>,
+    /// Isovalue.
+    pub iso: f32,
+    /// Linear RGB albedo of the surface.
+    pub color: [f32; 3],
+}
+
+impl Volume {
+    /// World-space bounds of the voxel centres.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let extent = Vec3::new(
+            (self.dims[0] - 1) as f32,
+            (self.dims[1] - 1) as f32,
+            (self.dims[2] - 1) as f32,
+        ) * self.spacing;
+        (self.origin, self.origin + extent)
+    }
+
+    /// Value at voxel `(i, j, k)`.
+    #[inline]
+    pub fn voxel(&self, i: usize, j: usize, k: usize) -> f32 {
+        self.data[i + self.dims[0] * (j + self.dims[1] * k)]
+    }
+
+    /// Trilinear interpolation at world point `p` (clamped to the voxel grid).
+    pub fn sample(&self, p: Vec3) -> f32 {
+        let g = ((p - self.origin) / self.spacing).max(Vec3::ZERO);
+        let max = Vec3::new(
+            (self.dims[0] - 1) as f32,
+            (self.dims[1] - 1) as f32,
+            (self.dims[2] - 1) as f32,
+        );
+        let g = g.min(max);
+        let base = g.floor().min((max - 1.0).max(Vec3::ZERO));
+        let f = g - base;
+        let (i, j, k) = (base.x as usize, base.y as usize, base.z as usize);
+        let (i1, j1, k1) = (
+            (i + 1).min(self.dims[0] - 1),
+            (j + 1).min(self.dims[1] - 1),
+            (k + 1).min(self.dims[2] - 1),
+        );
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let c00 = lerp(self.voxel(i, j, k), self.voxel(i1, j, k), f.x);
+        let c10 = lerp(self.voxel(i, j1, k), self.voxel(i1, j1, k), f.x);
+        let c01 = lerp(self.voxel(i, j, k1), self.voxel(i1, j, k1), f.x);
+        let c11 = lerp(self.voxel(i, j1, k1), self.voxel(i1, j1, k1), f.x);
+        lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
+    }
+
+    /// Gradient of the interpolated field at `p`: central differences one voxel either side,
+    /// which smooths the cell-to-cell discontinuities of the trilinear field's own derivative.
+    pub fn gradient(&self, p: Vec3) -> Vec3 {
+        let h = self.spacing;
+        Vec3::new(
+            (self.sample(p + Vec3::X * h.x) - self.sample(p - Vec3::X * h.x)) / (2.0 * h.x),
+            (self.sample(p + Vec3::Y * h.y) - self.sample(p - Vec3::Y * h.y)) / (2.0 * h.y),
+            (self.sample(p + Vec3::Z * h.z) - self.sample(p - Vec3::Z * h.z)) / (2.0 * h.z),
+        )
+    }
+
+    /// Number of voxels.
+    pub fn voxel_count(&self) -> usize {
+        self.dims.iter().product()
+    }
+}
+
 /// Suggested camera for a scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ViewHint {
@@ -82,6 +159,8 @@ pub struct Scene {
     pub boxes: Vec<AaBox>,
     /// Triangle meshes.
     pub meshes: Vec<Mesh>,
+    /// Volumes shown as isosurfaces.
+    pub volumes: Vec<Volume>,
     /// Default view.
     pub view: ViewHint,
 }
@@ -94,6 +173,7 @@ impl Scene {
             spheres: Vec::new(),
             boxes: Vec::new(),
             meshes: Vec::new(),
+            volumes: Vec::new(),
             view: ViewHint::Framing {
                 direction: Vec3::Z,
                 up: Vec3::Y,
@@ -118,6 +198,11 @@ impl Scene {
                 min = min.min(p);
                 max = max.max(p);
             }
+        }
+        for v in &self.volumes {
+            let (lo, hi) = v.bounds();
+            min = min.min(lo);
+            max = max.max(hi);
         }
         (min.x <= max.x).then_some((min, max))
     }
@@ -146,6 +231,10 @@ impl Scene {
                 r = r.max(c.distance(p));
             }
         }
+        for v in &self.volumes {
+            let (lo, hi) = v.bounds();
+            r = r.max(c.distance(lo)).max(c.distance(hi));
+        }
         Some((c, r.max(1e-6)))
     }
 
@@ -163,7 +252,10 @@ impl Scene {
 
     /// Number of primitives, for logs.
     pub fn primitive_count(&self) -> usize {
-        self.spheres.len() + self.boxes.len() + self.meshes.iter().map(|m| m.triangles.len()).sum::<usize>()
+        self.spheres.len()
+            + self.boxes.len()
+            + self.meshes.iter().map(|m| m.triangles.len()).sum::<usize>()
+            + self.volumes.len()
     }
 }
 

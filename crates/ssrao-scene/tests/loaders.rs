@@ -199,3 +199,39 @@ fn broken_files_give_errors_not_panics() {
     cut.extend_from_slice(b"\nf 1 2 999999\n");
     expect_error("half.obj", &cut, "OBJ");
 }
+
+#[test]
+fn volumes_load_with_dimensions_spacing_and_a_histogram_isovalue() {
+    if let Some(p) = shared_data("volumes/skull_2.9.inr") {
+        let scene = load_default(&p);
+        let v = &scene.volumes[0];
+        assert_eq!(v.dims, [64, 64, 64]);
+        assert!((v.spacing - glam::Vec3::new(3.94305, 3.94305, 3.65079)).length() < 1e-5);
+        assert!(v.iso > v.data.iter().cloned().fold(f32::INFINITY, f32::min));
+        let bytes = std::fs::read(&p).unwrap();
+        expect_error("truncated.inr", &bytes[..bytes.len() / 2], "truncated");
+        let options = LoadOptions {
+            volume: ssrao_scene::load::VolumeOptions { iso: Some(2.9) },
+            ..Default::default()
+        };
+        assert_eq!(load(&p, &options).unwrap().volumes[0].iso, 2.9);
+    }
+    if let Some(p) = shared_data("volumes/itk_T1UCharRaw.nii.gz") {
+        let v = load_default(&p).volumes.remove(0);
+        assert_eq!(v.dims, [128, 128, 62]);
+        assert_eq!(v.spacing, glam::Vec3::new(2.0, 2.0, 3.0));
+        let max = v.data.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+        assert!(max <= 255.0 && v.iso > 0.0 && v.iso < max);
+    }
+    expect_error("header.inr", b"#INRIMAGE-4#{\nXDIM=4\nYDIM=four\nZDIM=4\n##}\n", "YDIM");
+    expect_error("bad.nii", &[0u8; 400], "NIfTI");
+}
+
+#[test]
+fn otsu_separates_two_populations() {
+    let mut values: Vec<f32> = (0..1000).map(|i| (i % 10) as f32 * 0.1).collect();
+    values.extend((0..1000).map(|i| 10.0 + (i % 10) as f32 * 0.1));
+    let t = ssrao_scene::load::otsu_threshold(&values).unwrap();
+    assert!(t > 0.9 && t < 10.0, "{t}");
+    assert!(ssrao_scene::load::otsu_threshold(&[1.0; 10]).is_none());
+}

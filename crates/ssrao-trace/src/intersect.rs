@@ -3,7 +3,7 @@
 
 use glam::{Vec3, Vec3A};
 use obvhs::{aabb::Aabb, cwbvh::CwBvh, ray::RayHit, Boundable, BvhBuildParams};
-use ssrao_scene::{AaBox, Mesh, Scene, Sphere};
+use ssrao_scene::{AaBox, Mesh, Scene, Sphere, Volume};
 use std::time::Duration;
 
 /// A ray `origin + t * dir`, `dir` unit length.
@@ -32,6 +32,7 @@ enum Primitive {
     Sphere(u32),
     Box(u32),
     Triangle { mesh: u32, triangle: u32 },
+    Volume(u32),
 }
 
 /// A primitive with its bounds, as the BVH builder wants it.
@@ -85,6 +86,11 @@ impl<'a> Tracer<'a> {
                 });
             }
         }
+        for (i, v) in scene.volumes.iter().enumerate() {
+            let (lo, hi) = v.bounds();
+            primitives.push(Primitive::Volume(i as u32));
+            bounds.push(Bounded { aabb: aabb(lo, hi) });
+        }
         let bvh = (!bounds.is_empty()).then(|| {
             obvhs::cwbvh::builder::build_cwbvh(&bounds, BvhBuildParams::medium_build(), &mut Duration::default())
         });
@@ -103,6 +109,7 @@ impl<'a> Tracer<'a> {
             Primitive::Triangle { mesh, triangle } => {
                 mesh_triangle(&self.scene.meshes[mesh as usize], triangle as usize, ray, t_min, t_max)
             }
+            Primitive::Volume(i) => isosurface(&self.scene.volumes[i as usize], ray, t_min, t_max),
         }
     }
 
@@ -114,17 +121,20 @@ impl<'a> Tracer<'a> {
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let mut found = RayHit::none();
-        let hit_any = bvh.ray_traverse(Self::obvhs_ray(ray, t_min, t_max), &mut found, |r, id| {
+        // Keep the whole hit of the nearest primitive so far: re-evaluating the winner afterwards
+        // would need a slightly larger t_max, which a marched surface can fall outside of.
+        let mut nearest: Option<Hit> = None;
+        bvh.ray_traverse(Self::obvhs_ray(ray, t_min, t_max), &mut found, |r, id| {
             let primitive = self.primitives[bvh.primitive_indices[id] as usize];
-            self.primitive_hit(primitive, ray, t_min, r.tmax)
-                .map_or(f32::INFINITY, |h| h.t)
+            match self.primitive_hit(primitive, ray, t_min, r.tmax) {
+                Some(hit) => {
+                    nearest = Some(hit);
+                    hit.t
+                }
+                None => f32::INFINITY,
+            }
         });
-        if !hit_any {
-            return None;
-        }
-        let primitive = self.primitives[bvh.primitive_indices[found.primitive_id as usize] as usize];
-        // Re-evaluate the winner for its normal and colour (the traversal only keeps t).
-        let mut hit = self.primitive_hit(primitive, ray, t_min, found.t * (1.0 + 1e-6) + 1e-30)?;
+        let mut hit = nearest?;
         if hit.normal.dot(ray.dir) > 0.0 {
             hit.normal = -hit.normal;
         }
@@ -224,6 +234,65 @@ pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) 
         normal,
         color: m.color,
     })
+}
+
+/// First crossing of a ray into the isosurface of `v` (from `value < iso` to `value >= iso`):
+/// marched at half the smallest voxel spacing with trilinear samples, then refined by bisection;
+/// the normal is the negated gradient (pointing to lower values, i.e. out of the surface). A
+/// ray entering the volume's box already inside the surface hits at the box.
+pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+    let (lo, hi) = v.bounds();
+    let inv = ray.dir.recip();
+    let t0 = (lo - ray.origin) * inv;
+    let t1 = (hi - ray.origin) * inv;
+    let enter = t0.min(t1).max_element().max(t_min);
+    let exit = t0.max(t1).min_element().min(t_max);
+    if enter > exit {
+        return None;
+    }
+    let step = 0.5 * v.spacing.min_element();
+    let inside = |t: f32| v.sample(ray.origin + ray.dir * t) >= v.iso;
+    let started_outside_box = t0.min(t1).max_element() > t_min;
+    let mut previous_t = enter;
+    let mut previous_inside = inside(enter);
+    if previous_inside && started_outside_box {
+        let p = ray.origin + ray.dir * enter;
+        let normal = (-v.gradient(p)).try_normalize().unwrap_or(-ray.dir);
+        return Some(Hit {
+            t: enter,
+            normal,
+            color: v.color,
+        });
+    }
+    let mut t = enter;
+    while t < exit {
+        t = (t + step).min(exit);
+        let now_inside = inside(t);
+        if now_inside && !previous_inside {
+            let (mut a, mut b) = (previous_t, t);
+            for _ in 0..12 {
+                let m = 0.5 * (a + b);
+                if inside(m) {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            if b <= t_min || b >= t_max {
+                return None;
+            }
+            let p = ray.origin + ray.dir * b;
+            let normal = (-v.gradient(p)).try_normalize().unwrap_or(-ray.dir);
+            return Some(Hit {
+                t: b,
+                normal,
+                color: v.color,
+            });
+        }
+        previous_inside = now_inside;
+        previous_t = t;
+    }
+    None
 }
 
 /// Moller-Trumbore: `(t, u, v)` with barycentrics `u, v` of vertices `b, c`.

@@ -129,8 +129,8 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
 /// What to render: a file or a built-in scene, and how to read it.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SceneArgs {
-    /// Input file: .pdb .cif .pqr (molecules), .obj .ply .stl .off .gltf .glb (meshes), optionally
-    /// gzipped. Without a file, --scene is rendered.
+    /// Input file: .pdb .cif .pqr (molecules), .obj .ply .stl .off .gltf .glb (meshes), .nii
+    /// .inr (volumes), optionally gzipped. Without a file, --scene is rendered.
     pub file: Option<PathBuf>,
     /// Built-in scene (when no file is given): default, sphere-on-plane, room, slabs.
     #[arg(long, default_value = "default")]
@@ -150,6 +150,9 @@ pub struct SceneArgs {
     /// Meshes: recompute normals even when the file has them.
     #[arg(long)]
     pub recompute_normals: bool,
+    /// Volumes: isovalue of the surface shown (default: Otsu threshold of the histogram).
+    #[arg(long, allow_hyphen_values = true)]
+    pub iso: Option<f32>,
 }
 
 /// The camera and image size.

@@ -55,6 +55,7 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
                     recompute_normals: args.recompute_normals,
                     ..Default::default()
                 },
+                volume: ssrao_scene::load::VolumeOptions { iso: args.iso },
             };
             Ok(ssrao_scene::load(path, &options)?)
         }
@@ -107,11 +108,13 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
 pub fn describe(scene: &Scene, camera: &Camera) -> String {
     let (_, radius) = scene.bounding_sphere().unwrap_or_default();
     format!(
-        "scene '{}' ({} spheres, {} boxes, {} triangles; bounding radius {:.4}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {:.4} far {:.4}",
+        "scene '{}' ({} spheres, {} boxes, {} triangles, {} voxels{}; bounding radius {:.4}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {:.4} far {:.4}",
         scene.name,
         scene.spheres.len(),
         scene.boxes.len(),
         scene.meshes.iter().map(|m| m.triangles.len()).sum::<usize>(),
+        scene.volumes.iter().map(|v| v.voxel_count()).sum::<usize>(),
+        scene.volumes.first().map(|v| format!(" at iso {}", v.iso)).unwrap_or_default(),
         radius,
         camera.width,
         camera.height,

@@ -3,9 +3,11 @@
 
 mod mesh;
 mod molecule;
+mod volume;
 
 pub use mesh::{smooth_normals, MeshOptions};
 pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, MoleculeStyle};
+pub use volume::{otsu_threshold, VolumeOptions};
 
 use crate::Scene;
 use std::io::Read;
@@ -48,6 +50,8 @@ pub struct LoadOptions {
     pub molecule: MoleculeOptions,
     /// Mesh options.
     pub mesh: MeshOptions,
+    /// Volume options.
+    pub volume: VolumeOptions,
 }
 
 /// Formats ssrao reads.
@@ -69,6 +73,10 @@ pub enum Format {
     Off,
     /// glTF 2.0, JSON or binary (GLB).
     Gltf,
+    /// NIfTI-1 volume.
+    Nifti,
+    /// INRIMAGE-4 volume.
+    Inr,
 }
 
 /// Reads a whole file, decompressing gzip (by magic number, whatever the name).
@@ -99,12 +107,18 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "stl" => Some(Format::Stl),
         "off" => Some(Format::Off),
         "gltf" | "glb" => Some(Format::Gltf),
+        "nii" => Some(Format::Nifti),
+        "inr" => Some(Format::Inr),
         _ => None,
     };
     by_ext.or_else(|| {
         let head = String::from_utf8_lossy(&content[..content.len().min(512)]);
         let first = head.trim_start();
-        if content.starts_with(b"glTF") {
+        if content.starts_with(b"#INRIMAGE-4#") {
+            Some(Format::Inr)
+        } else if content.len() >= 348 && &content[344..347] == b"n+1" {
+            Some(Format::Nifti)
+        } else if content.starts_with(b"glTF") {
             Some(Format::Gltf)
         } else if first.starts_with("ply") {
             Some(Format::Ply)
@@ -131,7 +145,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .inr, optionally .gz)",
         )
     })?;
     let scene = match format {
@@ -142,6 +156,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Stl => mesh::load_stl(path, &bytes, &options.mesh)?,
         Format::Off => mesh::load_off(path, &bytes, &options.mesh)?,
         Format::Gltf => mesh::load_gltf(path, &bytes, &options.mesh)?,
+        Format::Nifti => volume::load_nifti(path, &options.volume)?,
+        Format::Inr => volume::load_inr(path, &bytes, &options.volume)?,
     };
     if scene.bounding_sphere().is_none() {
         return Err(LoadError::new(path, "the file holds no geometry"));

@@ -1,0 +1,184 @@
+//! The ray-cast G-buffer against closed-form intersections (f64).
+
+use glam::{DVec3, Vec3};
+use ssrao_core::{Camera, Projection};
+use ssrao_scene::{AaBox, Scene, Sphere, Volume};
+use ssrao_trace::render_gbuffer;
+
+fn camera(projection: Projection) -> Camera {
+    Camera {
+        eye: Vec3::new(1.5, 2.0, 6.0),
+        target: Vec3::new(0.0, 0.3, 0.0),
+        up: Vec3::Y,
+        projection,
+        near: 0.1,
+        far: 100.0,
+        width: 64,
+        height: 48,
+    }
+}
+
+/// Closed-form nearest hit of the view ray of pixel (x, y) in f64: (depth, world normal).
+fn analytic(camera: &Camera, x: u32, y: u32, sphere: (DVec3, f64), aabb: (DVec3, DVec3)) -> Option<(f64, DVec3)> {
+    let view = camera.view_matrix().as_dmat4();
+    let to_world = view.inverse();
+    let (o, d) = camera.view_ray(x, y);
+    let (o, d) = (
+        to_world.transform_point3(o.as_dvec3()),
+        to_world.transform_vector3(d.as_dvec3()).normalize(),
+    );
+    let mut best: Option<(f64, DVec3)> = None;
+    let (c, r) = sphere;
+    let oc = o - c;
+    let b = oc.dot(d);
+    let disc = b * b - (oc.length_squared() - r * r);
+    if disc >= 0.0 {
+        let t = -b - disc.sqrt();
+        if t > 0.0 {
+            best = Some((t, (o + d * t - c) / r));
+        }
+    }
+    let (lo, hi) = aabb;
+    let t0 = (lo - o) / d;
+    let t1 = (hi - o) / d;
+    let (near, far) = (t0.min(t1), t0.max(t1));
+    let enter = near.max_element();
+    if enter <= far.min_element() && enter > 0.0 && best.is_none_or(|(t, _)| enter < t) {
+        let axis = if near.x == enter {
+            0
+        } else if near.y == enter {
+            1
+        } else {
+            2
+        };
+        let mut n = DVec3::ZERO;
+        n[axis] = -d[axis].signum();
+        best = Some((enter, n));
+    }
+    best.map(|(t, n)| (-(view.transform_point3(o + d * t)).z, n))
+}
+
+#[test]
+fn gbuffer_matches_closed_form_spheres_and_boxes() {
+    let mut scene = Scene::new("analytic");
+    scene.spheres.push(Sphere {
+        center: Vec3::new(0.3, 1.0, 0.2),
+        radius: 1.0,
+        color: [1.0; 3],
+    });
+    scene.boxes.push(AaBox {
+        min: Vec3::new(-2.0, -0.5, -2.0),
+        max: Vec3::new(2.0, 0.0, 2.0),
+        color: [1.0; 3],
+        inward: false,
+    });
+    for projection in [
+        Projection::Perspective { fov_y_deg: 50.0 },
+        Projection::Orthographic { half_height: 3.0 },
+    ] {
+        let camera = camera(projection);
+        let gb = render_gbuffer(&scene, &camera);
+        let view = camera.view_matrix().as_dmat4();
+        let (mut compared, mut silhouettes) = (0, 0);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let i = gb.index(x, y);
+                let expect = analytic(
+                    &camera,
+                    x,
+                    y,
+                    (DVec3::new(0.3, 1.0, 0.2), 1.0),
+                    (DVec3::new(-2.0, -0.5, -2.0), DVec3::new(2.0, 0.0, 2.0)),
+                );
+                match expect {
+                    Some((depth, normal)) => {
+                        assert!(gb.is_covered(i), "({x},{y}) should be covered");
+                        let n_view = view.transform_vector3(normal).normalize();
+                        let depth_error = (gb.depth[i] as f64 - depth).abs();
+                        let normal_error = (gb.normal[i].as_dvec3() - n_view).length();
+                        // Rays grazing a silhouette are ill-conditioned in f32; they are counted, not asserted.
+                        if depth_error > 1e-4 || normal_error > 1e-4 {
+                            silhouettes += 1;
+                            continue;
+                        }
+                        compared += 1;
+                    }
+                    None => assert!(!gb.is_covered(i), "({x},{y}) should be background"),
+                }
+            }
+        }
+        assert!(
+            compared > 500 && silhouettes * 100 < compared,
+            "{compared} agree within 1e-4, {silhouettes} do not"
+        );
+    }
+}
+
+#[test]
+fn isosurface_of_a_sphere_distance_field_matches_the_sphere() {
+    let (n, spacing, radius) = (41usize, 0.075f32, 1.0f32);
+    let center = Vec3::splat((n - 1) as f32 * spacing * 0.5);
+    let mut data = Vec::with_capacity(n * n * n);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let p = Vec3::new(i as f32, j as f32, k as f32) * spacing;
+                data.push(radius - p.distance(center));
+            }
+        }
+    }
+    let mut volume_scene = Scene::new("volume");
+    volume_scene.volumes.push(Volume {
+        dims: [n; 3],
+        spacing: Vec3::splat(spacing),
+        origin: Vec3::ZERO,
+        data,
+        iso: 0.0,
+        color: [1.0; 3],
+    });
+    let mut sphere_scene = Scene::new("sphere");
+    sphere_scene.spheres.push(Sphere {
+        center,
+        radius,
+        color: [1.0; 3],
+    });
+    let camera = Camera {
+        eye: center + Vec3::new(0.5, 0.8, 4.0),
+        target: center,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y_deg: 40.0 },
+        near: 0.1,
+        far: 50.0,
+        width: 48,
+        height: 48,
+    };
+    let a = render_gbuffer(&volume_scene, &camera);
+    let b = render_gbuffer(&sphere_scene, &camera);
+    let center_view = camera.world_to_view(center);
+    let positions = a.position.as_ref().unwrap();
+    let mut compared = 0;
+    for (i, position) in positions.iter().enumerate() {
+        if a.is_covered(i) && b.is_covered(i) {
+            // Trilinear interpolation of a distance field moves the surface by O(h^2 / R)
+            // (about 0.002 here); measure it radially, as depth exaggerates it at grazing angles.
+            let radial = (position.distance(center_view) - radius).abs();
+            assert!(radial < 0.005, "surface {radial} off the sphere");
+            let facing = b.normal[i].dot((-*position).normalize());
+            if facing > 0.2 {
+                assert!(
+                    (a.normal[i] - b.normal[i]).length() < 0.03,
+                    "normal {:?} vs {:?}",
+                    a.normal[i],
+                    b.normal[i]
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared > 600, "{compared}");
+    let mismatched = (0..a.len()).filter(|&i| a.is_covered(i) != b.is_covered(i)).count();
+    assert!(
+        mismatched <= 24,
+        "coverage differs on {mismatched} pixels (silhouette only)"
+    );
+}
