@@ -23,6 +23,20 @@ pub struct Sphere {
     pub color: [f32; 3],
 }
 
+/// A cylinder between two points (a bond of a ball-and-stick molecule); open at the ends, which
+/// the atoms' spheres cover.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cylinder {
+    /// One end of the axis.
+    pub a: Vec3,
+    /// The other end.
+    pub b: Vec3,
+    /// Radius.
+    pub radius: f32,
+    /// Linear RGB albedo.
+    pub color: [f32; 3],
+}
+
 /// An axis-aligned box. With `inward` the box is seen from inside (a room): its faces' normals
 /// point into the box and rays starting inside hit the far wall.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -148,6 +162,15 @@ pub enum ViewHint {
     },
 }
 
+/// What a molecule file held (for logs and the viewer's HUD).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MoleculeInfo {
+    /// Atoms drawn.
+    pub atoms: usize,
+    /// Distinct chains among them.
+    pub chains: usize,
+}
+
 /// Everything to render.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -155,12 +178,16 @@ pub struct Scene {
     pub name: String,
     /// Spheres.
     pub spheres: Vec<Sphere>,
+    /// Cylinders.
+    pub cylinders: Vec<Cylinder>,
     /// Boxes.
     pub boxes: Vec<AaBox>,
     /// Triangle meshes.
     pub meshes: Vec<Mesh>,
     /// Volumes shown as isosurfaces.
     pub volumes: Vec<Volume>,
+    /// Set by the molecule loaders.
+    pub molecule: Option<MoleculeInfo>,
     /// Default view.
     pub view: ViewHint,
 }
@@ -171,9 +198,11 @@ impl Scene {
         Scene {
             name: name.into(),
             spheres: Vec::new(),
+            cylinders: Vec::new(),
             boxes: Vec::new(),
             meshes: Vec::new(),
             volumes: Vec::new(),
+            molecule: None,
             view: ViewHint::Framing {
                 direction: Vec3::Z,
                 up: Vec3::Y,
@@ -192,6 +221,10 @@ impl Scene {
         for b in &self.boxes {
             min = min.min(b.min);
             max = max.max(b.max);
+        }
+        for c in &self.cylinders {
+            min = min.min(c.a.min(c.b) - c.radius);
+            max = max.max(c.a.max(c.b) + c.radius);
         }
         for m in &self.meshes {
             for &p in &m.positions {
@@ -215,6 +248,11 @@ impl Scene {
         let mut r: f32 = 0.0;
         for s in &self.spheres {
             r = r.max(c.distance(s.center) + s.radius);
+        }
+        for cylinder in &self.cylinders {
+            r = r
+                .max(c.distance(cylinder.a) + cylinder.radius)
+                .max(c.distance(cylinder.b) + cylinder.radius);
         }
         for b in &self.boxes {
             for i in 0..8 {
@@ -253,6 +291,7 @@ impl Scene {
     /// Number of primitives, for logs.
     pub fn primitive_count(&self) -> usize {
         self.spheres.len()
+            + self.cylinders.len()
             + self.boxes.len()
             + self.meshes.iter().map(|m| m.triangles.len()).sum::<usize>()
             + self.volumes.len()

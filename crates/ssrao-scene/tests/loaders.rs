@@ -96,6 +96,102 @@ fn ribosome_loads() {
     };
     let scene = load_default(&path);
     assert_eq!(scene.spheres.len(), 165_175);
+    assert_eq!(scene.molecule.map(|m| m.chains), Some(74));
+}
+
+#[test]
+fn pdb_with_hybrid36_serials_loads() {
+    // Beyond 99,999 atoms, PDB writers number atoms in hybrid-36 ("A0000" = 100,000).
+    let text = std::fs::read_to_string(repo_data("molecules/1ejg_crambin.pdb")).unwrap();
+    let mut serial = 0;
+    let patched: String = text
+        .lines()
+        .map(|line| {
+            if (line.starts_with("ATOM  ") || line.starts_with("HETATM")) && line.len() > 11 {
+                serial += 1;
+                let code = format!("A{:04}", serial % 10000);
+                format!("{}{}{}", &line[..6], code, &line[11..])
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hybrid36.pdb");
+    std::fs::write(&path, patched).unwrap();
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), 637);
+}
+
+#[test]
+fn ply_and_stl_in_ascii_and_binary() {
+    use glam::Vec3;
+    // A tetrahedron, written in the four encodings.
+    let v = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+    let faces = [[0u32, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+    let dir = tempfile::tempdir().unwrap();
+    let mut ascii_ply = String::from("ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n");
+    for p in v {
+        ascii_ply += &format!("{} {} {}\n", p.x, p.y, p.z);
+    }
+    for f in faces {
+        ascii_ply += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
+    }
+    std::fs::write(dir.path().join("a.ply"), ascii_ply).unwrap();
+    let mut binary_ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n".to_vec();
+    for p in v {
+        for c in p.to_array() {
+            binary_ply.extend(c.to_le_bytes());
+        }
+    }
+    for f in faces {
+        binary_ply.push(3);
+        for i in f {
+            binary_ply.extend((i as i32).to_le_bytes());
+        }
+    }
+    std::fs::write(dir.path().join("b.ply"), binary_ply).unwrap();
+    let mut ascii_stl = String::from("solid t\n");
+    let mut binary_stl = vec![0u8; 80];
+    binary_stl.extend(4u32.to_le_bytes());
+    for f in faces {
+        let [a, b, c] = f.map(|i| v[i as usize]);
+        let n = (b - a).cross(c - a).normalize();
+        ascii_stl += &format!("facet normal {} {} {}\nouter loop\n", n.x, n.y, n.z);
+        for p in [a, b, c] {
+            ascii_stl += &format!("vertex {} {} {}\n", p.x, p.y, p.z);
+        }
+        ascii_stl += "endloop\nendfacet\n";
+        for p in [n, a, b, c] {
+            for x in p.to_array() {
+                binary_stl.extend(x.to_le_bytes());
+            }
+        }
+        binary_stl.extend([0u8, 0]);
+    }
+    ascii_stl += "endsolid t\n";
+    std::fs::write(dir.path().join("a.stl"), ascii_stl).unwrap();
+    std::fs::write(dir.path().join("b.stl"), binary_stl).unwrap();
+    for name in ["a.ply", "b.ply", "a.stl", "b.stl"] {
+        let scene = load_default(&dir.path().join(name));
+        assert_eq!(triangles(&scene), 4, "{name}");
+        let (center, radius) = scene.bounding_sphere().unwrap();
+        assert!(
+            (center - Vec3::splat(0.5)).length() < 1e-6 && radius > 0.8 && radius < 0.9,
+            "{name}: {center:?} {radius}"
+        );
+        // Normals point out of the tetrahedron (it is closed and consistently wound).
+        let m = &scene.meshes[0];
+        for (tri, p) in m
+            .triangles
+            .iter()
+            .zip(m.triangles.iter().map(|t| m.positions[t[0] as usize]))
+        {
+            let n = m.normals[tri[0] as usize];
+            assert!(n.dot(p - Vec3::splat(0.25)) > 0.0, "{name}: inward normal");
+        }
+    }
 }
 
 #[test]
@@ -234,4 +330,71 @@ fn otsu_separates_two_populations() {
     let t = ssrao_scene::load::otsu_threshold(&values).unwrap();
     assert!(t > 0.9 && t < 10.0, "{t}");
     assert!(ssrao_scene::load::otsu_threshold(&[1.0; 10]).is_none());
+}
+
+#[test]
+fn ball_and_stick_finds_the_bonds_of_crambin() {
+    let options = LoadOptions {
+        molecule: MoleculeOptions {
+            style: ssrao_scene::load::MoleculeStyle::BallAndStick,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let scene = load(&repo_data("molecules/1ejg_crambin.pdb"), &options).unwrap();
+    assert_eq!(scene.spheres.len(), 637);
+    // Two half-sticks per bond; an organic molecule has about one bond per atom (hydrogens
+    // included), so between 0.9 and 1.2 bonds per atom.
+    let bonds = scene.cylinders.len() / 2;
+    assert!(
+        bonds * 10 > 637 * 9 && bonds * 10 < 637 * 12,
+        "{bonds} bonds for 637 atoms"
+    );
+    assert!(
+        scene.cylinders.iter().all(|c| c.a.distance(c.b) < 1.2),
+        "half-bonds are short"
+    );
+    assert!(scene.spheres.iter().all(|s| s.radius < 0.5));
+}
+
+#[test]
+fn raw_volume_with_sidecar() {
+    let dir = tempfile::tempdir().unwrap();
+    // An 8^3 int16 big-endian ball behind a 16-byte header.
+    let mut bytes = vec![0u8; 16];
+    for k in 0..8 {
+        for j in 0..8 {
+            for i in 0..8 {
+                let d = ((i as f32 - 3.5).powi(2) + (j as f32 - 3.5).powi(2) + (k as f32 - 3.5).powi(2)).sqrt();
+                bytes.extend(((100.0 - 20.0 * d) as i16).to_be_bytes());
+            }
+        }
+    }
+    let raw = dir.path().join("ball.raw");
+    std::fs::write(&raw, &bytes).unwrap();
+    let sidecar = ssrao_scene::load::raw_sidecar_path(&raw);
+    std::fs::write(
+        &sidecar,
+        "# test\ndims = 8 8 8\ntype = int16\nendian = big\noffset = 16\nspacing = 0.5 0.5 1\n",
+    )
+    .unwrap();
+    let scene = load_default(&raw);
+    let v = &scene.volumes[0];
+    assert_eq!((v.dims, v.spacing), ([8, 8, 8], glam::Vec3::new(0.5, 0.5, 1.0)));
+    assert_eq!(
+        v.voxel(0, 0, 0),
+        (100.0 - 20.0 * (3.0f32 * 3.5 * 3.5).sqrt()) as i16 as f32
+    );
+    std::fs::write(&sidecar, "dims = 8 8\ntype = int16\n").unwrap();
+    let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(
+        error.contains("ball.raw.txt:1") && error.contains("expected 3 numbers"),
+        "{error}"
+    );
+    std::fs::write(&sidecar, "dims = 8 8 9\ntype = int16\n").unwrap();
+    let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(error.contains("ball.raw") && error.contains("truncated"), "{error}");
+    std::fs::remove_file(&sidecar).unwrap();
+    let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(error.contains("sidecar"), "{error}");
 }

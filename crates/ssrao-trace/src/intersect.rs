@@ -3,7 +3,7 @@
 
 use glam::{Vec3, Vec3A};
 use obvhs::{aabb::Aabb, cwbvh::CwBvh, ray::RayHit, Boundable, BvhBuildParams};
-use ssrao_scene::{AaBox, Mesh, Scene, Sphere, Volume};
+use ssrao_scene::{AaBox, Cylinder, Mesh, Scene, Sphere, Volume};
 use std::time::Duration;
 
 /// A ray `origin + t * dir`, `dir` unit length.
@@ -30,6 +30,7 @@ pub struct Hit {
 #[derive(Clone, Copy, Debug)]
 enum Primitive {
     Sphere(u32),
+    Cylinder(u32),
     Box(u32),
     Triangle { mesh: u32, triangle: u32 },
     Volume(u32),
@@ -66,6 +67,12 @@ impl<'a> Tracer<'a> {
             primitives.push(Primitive::Sphere(i as u32));
             bounds.push(Bounded {
                 aabb: aabb(s.center - s.radius, s.center + s.radius),
+            });
+        }
+        for (i, c) in scene.cylinders.iter().enumerate() {
+            primitives.push(Primitive::Cylinder(i as u32));
+            bounds.push(Bounded {
+                aabb: aabb(c.a.min(c.b) - c.radius, c.a.max(c.b) + c.radius),
             });
         }
         for (i, b) in scene.boxes.iter().enumerate() {
@@ -105,6 +112,7 @@ impl<'a> Tracer<'a> {
     fn primitive_hit(&self, primitive: Primitive, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
         match primitive {
             Primitive::Sphere(i) => sphere(&self.scene.spheres[i as usize], ray, t_min, t_max),
+            Primitive::Cylinder(i) => cylinder(&self.scene.cylinders[i as usize], ray, t_min, t_max),
             Primitive::Box(i) => aabox(&self.scene.boxes[i as usize], ray, t_min, t_max),
             Primitive::Triangle { mesh, triangle } => {
                 mesh_triangle(&self.scene.meshes[mesh as usize], triangle as usize, ray, t_min, t_max)
@@ -175,6 +183,45 @@ pub fn sphere(s: &Sphere, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
         normal: (p - s.center) / s.radius,
         color: s.color,
     })
+}
+
+/// Ray intersection with the open cylinder of `c` (its lateral surface between the end points).
+pub fn cylinder(c: &Cylinder, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+    let axis = c.b - c.a;
+    let length = axis.length();
+    if length <= 0.0 {
+        return None;
+    }
+    let u = axis / length;
+    let w = ray.origin - c.a;
+    let d_perp = ray.dir - u * ray.dir.dot(u);
+    let w_perp = w - u * w.dot(u);
+    let a = d_perp.length_squared();
+    if a <= 1e-12 {
+        return None;
+    }
+    let b = w_perp.dot(d_perp);
+    let disc = b * b - a * (w_perp.length_squared() - c.radius * c.radius);
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    for t in [(-b - root) / a, (-b + root) / a] {
+        if t <= t_min || t >= t_max {
+            continue;
+        }
+        let along = (w + ray.dir * t).dot(u);
+        if (0.0..=length).contains(&along) {
+            let p = ray.origin + ray.dir * t;
+            let normal = (p - (c.a + u * along)) / c.radius;
+            return Some(Hit {
+                t,
+                normal,
+                color: c.color,
+            });
+        }
+    }
+    None
 }
 
 /// Ray-box intersection (slab test). Outside boxes return the entry face, inward boxes the exit

@@ -144,6 +144,9 @@ pub struct SceneArgs {
     /// Molecules: colour by chain instead of by element.
     #[arg(long)]
     pub color_by_chain: bool,
+    /// Molecules: ball-and-stick (bonds found by distance) instead of space-filling.
+    #[arg(long)]
+    pub ball_and_stick: bool,
     /// Meshes without normals: crease angle in degrees for smooth normals (0 = flat).
     #[arg(long, default_value_t = 60.0)]
     pub crease_angle: f32,

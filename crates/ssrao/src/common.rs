@@ -48,7 +48,11 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
                     } else {
                         ssrao_scene::load::MoleculeColoring::Element
                     },
-                    ..Default::default()
+                    style: if args.ball_and_stick {
+                        ssrao_scene::load::MoleculeStyle::BallAndStick
+                    } else {
+                        ssrao_scene::load::MoleculeStyle::SpaceFilling
+                    },
                 },
                 mesh: MeshOptions {
                     crease_angle_deg: args.crease_angle,
@@ -108,9 +112,10 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
 pub fn describe(scene: &Scene, camera: &Camera) -> String {
     let (_, radius) = scene.bounding_sphere().unwrap_or_default();
     format!(
-        "scene '{}' ({} spheres, {} boxes, {} triangles, {} voxels{}; bounding radius {:.4}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {:.4} far {:.4}",
+        "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; bounding radius {:.4}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {:.4} far {:.4}",
         scene.name,
         scene.spheres.len(),
+        scene.cylinders.len(),
         scene.boxes.len(),
         scene.meshes.iter().map(|m| m.triangles.len()).sum::<usize>(),
         scene.volumes.iter().map(|v| v.voxel_count()).sum::<usize>(),

@@ -7,7 +7,7 @@ mod volume;
 
 pub use mesh::{smooth_normals, MeshOptions};
 pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, MoleculeStyle};
-pub use volume::{otsu_threshold, VolumeOptions};
+pub use volume::{otsu_threshold, raw_sidecar_path, VolumeOptions};
 
 use crate::Scene;
 use std::io::Read;
@@ -77,6 +77,8 @@ pub enum Format {
     Nifti,
     /// INRIMAGE-4 volume.
     Inr,
+    /// Raw voxels with a sidecar header (`FILE.raw.txt`).
+    Raw,
 }
 
 /// Reads a whole file, decompressing gzip (by magic number, whatever the name).
@@ -109,6 +111,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "gltf" | "glb" => Some(Format::Gltf),
         "nii" => Some(Format::Nifti),
         "inr" => Some(Format::Inr),
+        "raw" => Some(Format::Raw),
         _ => None,
     };
     by_ext.or_else(|| {
@@ -145,7 +148,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .inr, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .inr, .raw with a .raw.txt header, optionally .gz)",
         )
     })?;
     let scene = match format {
@@ -158,6 +161,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Gltf => mesh::load_gltf(path, &bytes, &options.mesh)?,
         Format::Nifti => volume::load_nifti(path, &options.volume)?,
         Format::Inr => volume::load_inr(path, &bytes, &options.volume)?,
+        Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,
     };
     if scene.bounding_sphere().is_none() {
         return Err(LoadError::new(path, "the file holds no geometry"));

@@ -12,6 +12,71 @@ pub enum MoleculeStyle {
     /// Space-filling spheres at van der Waals radii.
     #[default]
     SpaceFilling,
+    /// Atoms at a quarter of their van der Waals radius joined by sticks, bonds found by distance.
+    BallAndStick,
+}
+
+/// Covalent radii in angstrom (Cordero et al. 2008), for finding bonds by distance.
+pub fn covalent_radius(element: &str) -> f32 {
+    match element.to_ascii_uppercase().as_str() {
+        "H" | "D" => 0.31,
+        "C" => 0.76,
+        "N" => 0.71,
+        "O" => 0.66,
+        "F" => 0.57,
+        "P" => 1.07,
+        "S" => 1.05,
+        "CL" => 1.02,
+        "BR" => 1.20,
+        "I" => 1.39,
+        "SE" => 1.20,
+        _ => 1.40,
+    }
+}
+
+/// Bond radius of the ball-and-stick style, angstrom.
+pub const STICK_RADIUS: f32 = 0.14;
+/// Atom radius of the ball-and-stick style, as a fraction of the van der Waals radius.
+pub const BALL_SCALE: f32 = 0.25;
+
+/// Pairs of atoms closer than the sum of their covalent radii plus 0.45 angstrom (and farther than
+/// 0.4), found with a uniform grid of 2.5-angstrom cells, so the cost is linear in the atom count.
+pub fn bonds_by_distance(positions: &[Vec3], elements: &[&str]) -> Vec<(usize, usize)> {
+    const CELL: f32 = 2.5;
+    let key = |p: Vec3| {
+        (
+            (p.x / CELL).floor() as i64,
+            (p.y / CELL).floor() as i64,
+            (p.z / CELL).floor() as i64,
+        )
+    };
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = std::collections::HashMap::new();
+    for (i, &p) in positions.iter().enumerate() {
+        grid.entry(key(p)).or_default().push(i);
+    }
+    let mut bonds = Vec::new();
+    for (i, &p) in positions.iter().enumerate() {
+        let (cx, cy, cz) = key(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(cell) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
+                        continue;
+                    };
+                    for &j in cell {
+                        if j <= i {
+                            continue;
+                        }
+                        let d = p.distance(positions[j]);
+                        if d > 0.4 && d < covalent_radius(elements[i]) + covalent_radius(elements[j]) + 0.45 {
+                            bonds.push((i, j));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    bonds
 }
 
 /// How atoms are coloured.
@@ -97,6 +162,35 @@ struct Builder {
     scene: Scene,
     options: MoleculeOptions,
     chains: Vec<String>,
+    elements: Vec<&'static str>,
+}
+
+impl Builder {
+    fn finish(mut self) -> Scene {
+        if self.options.style == MoleculeStyle::BallAndStick {
+            let positions: Vec<Vec3> = self.scene.spheres.iter().map(|s| s.center).collect();
+            for (i, j) in bonds_by_distance(&positions, &self.elements) {
+                let (a, b) = (self.scene.spheres[i], self.scene.spheres[j]);
+                let middle = (a.center + b.center) * 0.5;
+                for (end, color) in [(a.center, a.color), (b.center, b.color)] {
+                    self.scene.cylinders.push(crate::Cylinder {
+                        a: end,
+                        b: middle,
+                        radius: STICK_RADIUS,
+                        color,
+                    });
+                }
+            }
+            for s in &mut self.scene.spheres {
+                s.radius *= BALL_SCALE;
+            }
+        }
+        self.scene.molecule = Some(crate::MoleculeInfo {
+            atoms: self.scene.spheres.len(),
+            chains: self.chains.len(),
+        });
+        self.scene
+    }
 }
 
 impl Builder {
@@ -110,23 +204,26 @@ impl Builder {
             scene,
             options,
             chains: Vec::new(),
+            elements: Vec::new(),
         }
     }
 
-    fn atom(&mut self, position: Vec3, element: &str, residue: &str, chain: &str, radius: Option<f32>) {
+    fn atom(&mut self, position: Vec3, element: &'static str, residue: &str, chain: &str, radius: Option<f32>) {
         let hydrogen = matches!(element.to_ascii_uppercase().as_str(), "H" | "D");
         if (self.options.drop_water && is_water(residue)) || (self.options.drop_hydrogens && hydrogen) {
             return;
         }
+        // Chains appear in runs, so checking the last one first keeps this linear in practice.
+        let index = match self.chains.iter().rposition(|c| c == chain) {
+            Some(i) => i,
+            None => {
+                self.chains.push(chain.to_string());
+                self.chains.len() - 1
+            }
+        };
         let color = match self.options.coloring {
             MoleculeColoring::Element => cpk_color(element),
-            MoleculeColoring::Chain => {
-                let index = self.chains.iter().position(|c| c == chain).unwrap_or_else(|| {
-                    self.chains.push(chain.to_string());
-                    self.chains.len() - 1
-                });
-                CHAIN_PALETTE[index % CHAIN_PALETTE.len()]
-            }
+            MoleculeColoring::Chain => CHAIN_PALETTE[index % CHAIN_PALETTE.len()],
         };
         let radius = radius.unwrap_or_else(|| vdw_radius(element));
         self.scene.spheres.push(Sphere {
@@ -134,6 +231,8 @@ impl Builder {
             radius,
             color,
         });
+        // Kept in step with `spheres`: the ball-and-stick bonds index both by atom.
+        self.elements.push(element);
     }
 }
 
@@ -143,6 +242,69 @@ fn scene_name(path: &Path) -> String {
         .unwrap_or_default()
 }
 
+/// Decodes a hybrid-36 number of field width `width` (the PDB convention for atom serials past
+/// 99,999 and residue numbers past 9,999): decimal below `10^width`, then upper-case base 36
+/// (`A000...`), then lower-case base 36.
+pub fn decode_hybrid36(field: &str, width: u32) -> Option<u64> {
+    let text = field.trim();
+    let first = text.chars().next()?;
+    if first.is_ascii_digit() || first == '-' {
+        return text.parse::<i64>().ok().map(|v| v.unsigned_abs());
+    }
+    if text.len() as u32 != width || !text.chars().all(|c| c.is_ascii_alphanumeric()) {
+        return None;
+    }
+    let upper = first.is_ascii_uppercase();
+    if text
+        .chars()
+        .any(|c| c.is_ascii_alphabetic() && c.is_ascii_uppercase() != upper)
+    {
+        return None;
+    }
+    let value = u64::from_str_radix(&text.to_ascii_lowercase(), 36).ok()?;
+    let block = 36u64.pow(width - 1);
+    let decimal = 10u64.pow(width);
+    Some(if upper {
+        value - 10 * block + decimal
+    } else {
+        value + 16 * block + decimal
+    })
+}
+
+/// Rewrites hybrid-36 atom serials (columns 7-11) and residue numbers (23-26) of ATOM/HETATM
+/// records as decimals modulo the field width, which pdbtbx can parse; geometry does not depend on
+/// either number.
+fn decimal_serials(text: &str) -> std::borrow::Cow<'_, str> {
+    let needs = |line: &str, range: std::ops::Range<usize>| {
+        line.get(range)
+            .is_some_and(|f| f.trim().chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
+    };
+    let is_atom = |line: &str| line.starts_with("ATOM  ") || line.starts_with("HETATM");
+    if !text
+        .lines()
+        .any(|l| is_atom(l) && (needs(l, 6..11) || needs(l, 22..26)))
+    {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        let mut line = line.to_string();
+        if is_atom(&line) {
+            for (range, width) in [(6..11, 5u32), (22..26, 4u32)] {
+                if needs(&line, range.clone()) {
+                    if let Some(value) = line.get(range.clone()).and_then(|f| decode_hybrid36(f, width)) {
+                        let replacement = format!("{:>w$}", value % 10u64.pow(width), w = width as usize);
+                        line.replace_range(range, &replacement);
+                    }
+                }
+            }
+        }
+        out.push_str(&line);
+        out.push('\n');
+    }
+    std::borrow::Cow::Owned(out)
+}
+
 /// PDB or mmCIF through pdbtbx: first model only, first alternative location of each atom.
 pub(super) fn load_pdbtbx(
     path: &Path,
@@ -150,6 +312,15 @@ pub(super) fn load_pdbtbx(
     mmcif: bool,
     options: &MoleculeOptions,
 ) -> Result<Scene, LoadError> {
+    let text;
+    let bytes = if mmcif {
+        bytes
+    } else {
+        let decoded =
+            std::str::from_utf8(bytes).map_err(|e| LoadError::new(path, format!("PDB file is not text: {e}")))?;
+        text = decimal_serials(decoded);
+        text.as_bytes()
+    };
     let format = if mmcif {
         pdbtbx::Format::Mmcif
     } else {
@@ -195,7 +366,7 @@ pub(super) fn load_pdbtbx(
             }
         }
     }
-    Ok(builder.scene)
+    Ok(builder.finish())
 }
 
 /// Element from an atom name when the file gives none (first letter, as PDB conventions have it).
@@ -264,5 +435,21 @@ pub(super) fn load_pqr(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
             Some(values[4]),
         );
     }
-    Ok(builder.scene)
+    Ok(builder.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decode_hybrid36;
+
+    #[test]
+    fn hybrid36_decodes_like_the_reference_implementation() {
+        assert_eq!(decode_hybrid36("99999", 5), Some(99_999));
+        assert_eq!(decode_hybrid36("A0000", 5), Some(100_000));
+        assert_eq!(decode_hybrid36("A0001", 5), Some(100_001));
+        assert_eq!(decode_hybrid36("ZZZZZ", 5), Some(43_770_015));
+        assert_eq!(decode_hybrid36("a0000", 5), Some(43_770_016));
+        assert_eq!(decode_hybrid36("A000", 4), Some(10_000));
+        assert_eq!(decode_hybrid36("Ab00", 4), None);
+    }
 }

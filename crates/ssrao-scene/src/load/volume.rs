@@ -230,3 +230,126 @@ pub(super) fn load_nifti(path: &Path, options: &VolumeOptions) -> Result<Scene, 
     }
     volume_scene(path, dims, spacing, data, options)
 }
+
+/// The sidecar of a raw volume: `FILE.raw` is described by `FILE.raw.txt`, `key = value` lines:
+/// `dims = X Y Z` and `type = uint8|int8|uint16|int16|uint32|int32|float32|float64` (required),
+/// `spacing = SX SY SZ` (default 1 1 1), `endian = little|big` (default little), `offset = BYTES`
+/// (default 0). `#` starts a comment.
+pub fn raw_sidecar_path(path: &Path) -> std::path::PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".txt");
+    std::path::PathBuf::from(name)
+}
+
+/// A raw volume with its sidecar header (see [`raw_sidecar_path`]).
+pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
+    let sidecar = raw_sidecar_path(path);
+    let text = std::fs::read_to_string(&sidecar).map_err(|e| {
+        LoadError::new(
+            path,
+            format!(
+                "a raw volume needs a sidecar header {} (dims, type, spacing): {e}",
+                sidecar.display()
+            ),
+        )
+    })?;
+    let mut fields = std::collections::HashMap::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let (key, value) = line
+            .split_once('=')
+            .ok_or_else(|| LoadError::at_line(&sidecar, n + 1, format!("expected 'key = value', found '{line}'")))?;
+        fields.insert(key.trim().to_ascii_lowercase(), (n + 1, value.trim().to_string()));
+    }
+    let numbers = |key: &str, count: usize| -> Result<Option<Vec<f64>>, LoadError> {
+        let Some((line, value)) = fields.get(key) else {
+            return Ok(None);
+        };
+        let parsed: Vec<f64> = value
+            .split_whitespace()
+            .map(|t| t.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| LoadError::at_line(&sidecar, *line, format!("{key} = {value}: expected {count} numbers")))?;
+        if parsed.len() != count || parsed.iter().any(|v| !v.is_finite()) {
+            return Err(LoadError::at_line(
+                &sidecar,
+                *line,
+                format!("{key} = {value}: expected {count} numbers"),
+            ));
+        }
+        Ok(Some(parsed))
+    };
+    let dims = numbers("dims", 3)?.ok_or_else(|| LoadError::new(&sidecar, "missing 'dims = X Y Z'"))?;
+    if dims.iter().any(|&d| d < 1.0 || d.fract() != 0.0 || d > 65536.0) {
+        return Err(LoadError::new(&sidecar, format!("bad dims {dims:?}")));
+    }
+    let dims = [dims[0] as usize, dims[1] as usize, dims[2] as usize];
+    let spacing = numbers("spacing", 3)?
+        .map(|s| Vec3::new(s[0] as f32, s[1] as f32, s[2] as f32))
+        .unwrap_or(Vec3::ONE);
+    let offset = numbers("offset", 1)?.map(|o| o[0]).unwrap_or(0.0);
+    if offset < 0.0 || offset.fract() != 0.0 {
+        return Err(LoadError::new(&sidecar, format!("bad offset {offset}")));
+    }
+    let big = match fields.get("endian").map(|(l, v)| (*l, v.to_ascii_lowercase())) {
+        None => false,
+        Some((_, v)) if v == "little" => false,
+        Some((_, v)) if v == "big" => true,
+        Some((line, v)) => {
+            return Err(LoadError::at_line(
+                &sidecar,
+                line,
+                format!("endian = {v}: expected little or big"),
+            ))
+        }
+    };
+    let (line, kind) = fields
+        .get("type")
+        .cloned()
+        .ok_or_else(|| LoadError::new(&sidecar, "missing 'type = ...'"))?;
+    let size = match kind.as_str() {
+        "uint8" | "int8" => 1,
+        "uint16" | "int16" => 2,
+        "uint32" | "int32" | "float32" => 4,
+        "float64" => 8,
+        other => return Err(LoadError::at_line(&sidecar, line, format!("unknown type '{other}'"))),
+    };
+    let count = dims[0] * dims[1] * dims[2];
+    let start = offset as usize;
+    let needed = count * size;
+    if bytes.len() < start + needed {
+        return Err(LoadError::new(
+            path,
+            format!(
+                "truncated: {count} voxels of {size} bytes after offset {start} need {} bytes, file has {}",
+                start + needed,
+                bytes.len()
+            ),
+        ));
+    }
+    let body = &bytes[start..start + needed];
+    let data: Vec<f32> = body
+        .chunks_exact(size)
+        .map(|chunk| {
+            let mut b = [0u8; 8];
+            b[..size].copy_from_slice(chunk);
+            if big {
+                b[..size].reverse();
+            }
+            match kind.as_str() {
+                "uint8" => b[0] as f32,
+                "int8" => b[0] as i8 as f32,
+                "uint16" => u16::from_le_bytes([b[0], b[1]]) as f32,
+                "int16" => i16::from_le_bytes([b[0], b[1]]) as f32,
+                "uint32" => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+                "int32" => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+                "float32" => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+                _ => f64::from_le_bytes(b) as f32,
+            }
+        })
+        .collect();
+    volume_scene(path, dims, spacing, data, options)
+}
