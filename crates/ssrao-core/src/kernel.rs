@@ -24,7 +24,8 @@ use crate::camera::Camera;
 use crate::directions::{direction_sets, set_index};
 use crate::gbuffer::GBuffer;
 use crate::params::{
-    AoParams, ComputeSpace, NormalSource, Normalization, OcclusionTerm, OutputMapping, ParamError, RadiusMode,
+    AoParams, ComputeSpace, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping, ParamError,
+    RadiusMode,
 };
 use glam::{IVec2, Vec2, Vec3};
 use rayon::prelude::*;
@@ -472,6 +473,10 @@ impl PositionSource for DepthPositions<'_> {
     }
 }
 
+/// The truth-matched estimator ignores samples less than this (as a sine, about 0.57 degrees)
+/// above the tangent plane of the shaded point.
+pub const TANGENT_EPSILON: f32 = 0.01;
+
 /// Everything about the shaded pixel that its samples need.
 struct Shaded {
     index: usize,
@@ -530,6 +535,10 @@ impl Frame<'_> {
                 gb.width as usize,
             )
         });
+        if params.estimator == Estimator::HorizonIntegral {
+            let visibility = self.horizon_integral(positions, &shaded, table, x as i32, y as i32, radius.world, stats);
+            return map_occlusion(params, 1.0 - visibility);
+        }
         let (x_i, y_i, r) = (x as i32, y as i32, table.reach);
         let interior = x_i >= r && y_i >= r && x_i + r < gb.width as i32 && y_i + r < gb.height as i32;
         let total = if interior && self.allow_simd && simd::available() {
@@ -574,6 +583,86 @@ impl Frame<'_> {
             total += self.ray_value(&ray, table);
         }
         total
+    }
+
+    /// The truth-matched estimator (see [`Estimator::HorizonIntegral`]): cosine-weighted
+    /// visibility of the shaded point, hard cutoff at `world_radius`. Each direction is half a
+    /// slice; its horizon is the largest cosine to the view vector of the samples within the
+    /// radius, and `|n_p| a(h)` integrates its visible arc, with
+    /// `a(h) = (-cos(2h - gamma) + cos(gamma) + 2 h sin(gamma)) / 4`; the sum is divided by the
+    /// same sum for an unoccluded hemisphere.
+    #[allow(clippy::too_many_arguments)]
+    fn horizon_integral<P: PositionSource>(
+        &self,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        x: i32,
+        y: i32,
+        world_radius: f32,
+        stats: &mut AoStats,
+    ) -> f32 {
+        use std::f32::consts::FRAC_PI_2;
+        let (width, height) = (self.gbuffer.width, self.gbuffer.height);
+        let view = if self.camera.is_perspective() {
+            (-shaded.position).normalize_or(Vec3::Z)
+        } else {
+            Vec3::Z
+        };
+        let radius_sq = world_radius * world_radius;
+        let set = set_index(self.direction_sets.len(), x as u32, y as u32);
+        let (mut visibility, mut open) = (0.0f32, 0.0f32);
+        for (d, &(start, end)) in table.ranges.iter().enumerate() {
+            let screen_dir = self.direction_sets[set][d];
+            // Rows grow downwards; view-space y grows upwards.
+            let dir = Vec3::new(screen_dir.x, -screen_dir.y, 0.0);
+            let ortho = (dir - view * dir.dot(view)).normalize_or_zero();
+            let axis = ortho.cross(view);
+            let projected = shaded.normal - axis * shaded.normal.dot(axis);
+            let projected_length = projected.length();
+            if projected_length <= 1e-6 {
+                continue;
+            }
+            let cos_gamma = (projected.dot(view) / projected_length).clamp(-1.0, 1.0);
+            let gamma = cos_gamma.acos() * if ortho.dot(projected) < 0.0 { -1.0 } else { 1.0 };
+            let mut horizon_cos = -1.0f32;
+            for tap in &table.taps[start..end] {
+                let (qx, qy) = (x + tap.dx, y + tap.dy);
+                if qx as u32 >= width || qy as u32 >= height {
+                    break;
+                }
+                stats.taps += 1;
+                let q_index = (shaded.index as isize + tap.delta) as usize;
+                if !self.gbuffer.is_covered(q_index) {
+                    continue;
+                }
+                let offset = positions.at(qx as u32, qy as u32, q_index) - shaded.position;
+                let distance_sq = offset.length_squared();
+                if distance_sq <= 0.0 || distance_sq > radius_sq {
+                    continue;
+                }
+                let distance = distance_sq.sqrt();
+                // Samples at or below the tangent plane cannot occlude the hemisphere; skipping
+                // them also keeps snapped (slightly off-slice) samples of a flat surface, and
+                // depth-precision noise on it, from raising the horizon.
+                if offset.dot(shaded.normal) <= TANGENT_EPSILON * distance {
+                    continue;
+                }
+                horizon_cos = horizon_cos.max(offset.dot(view) / distance);
+            }
+            let arc = |h: f32| 0.25 * (-(2.0 * h - gamma).cos() + cos_gamma + 2.0 * h * gamma.sin());
+            let theta = horizon_cos.clamp(-1.0, 1.0).acos();
+            let h = gamma + (theta - gamma).min(FRAC_PI_2);
+            visibility += projected_length * arc(h);
+            open += projected_length * arc(gamma + FRAC_PI_2);
+        }
+        // Dividing by the same sum for an open hemisphere (rather than by N/2) cancels the error
+        // of the finite set of slices, so an open surface is exactly 1 whatever its tilt.
+        if open > 0.0 {
+            (visibility / open).clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
     }
 
     /// Eq. 2 for one finished ray.

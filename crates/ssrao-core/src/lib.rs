@@ -24,7 +24,7 @@ pub use kernel::{
 };
 pub use metrics::{compare, ErrorMetrics};
 pub use params::{
-    AoParams, ComputeSpace, DirectionLayout, NormalSource, Normalization, OcclusionTerm, OutputMapping, ParamError,
-    Preset, RadiusMode,
+    AoParams, ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping,
+    ParamError, Preset, RadiusMode,
 };
 pub use shading::{composite, LightProbe, ShadingMode, PROBES};

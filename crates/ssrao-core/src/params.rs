@@ -7,6 +7,19 @@
 use std::fmt;
 use std::str::FromStr;
 
+/// Which quantity is estimated from the marched samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Estimator {
+    /// The note's estimator: Eq. 3 over the samples that rise above the horizon, Eq. 2 and Eq. 1.
+    Seed,
+    /// The quantity ray-traced AO measures, cosine-weighted visibility with a hard cutoff at the
+    /// world radius: per direction, the horizon from every sample within R, then the visible arc
+    /// integrated in closed form about the normal projected into the slice (Jimenez et al. 2016,
+    /// "Practical Real-Time Strategies for Accurate Indirect Occlusion"). Occlusion = 1 -
+    /// visibility, then `occlusion_factor` and the mapping as for the seed estimator.
+    HorizonIntegral,
+}
+
 /// How the screen-space directions of Eq. 1 are laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DirectionLayout {
@@ -87,6 +100,8 @@ pub enum NormalSource {
 /// the GPU shader. Output convention: **ambient accessibility**, 1 = open, 0 = fully occluded.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AoParams {
+    /// The estimator (the note's, or the truth-matched horizon integral).
+    pub estimator: Estimator,
     /// Eq. 1: direction layout.
     pub layout: DirectionLayout,
     /// Eq. 1: number of directions N (`Even`), or the author's `num_samples` (`SquarePerimeter`).
@@ -144,15 +159,25 @@ pub enum Preset {
     /// The author's shader: square layout with 8 samples (6 rays), 1-pixel steps, radius
     /// fraction 0.1, no rotation.
     Author,
+    /// The truth-matched horizon integral (cosine-weighted visibility, hard cutoff at R), 8
+    /// directions x 16 steps, linear output.
+    Truth,
 }
 
 impl Preset {
     /// All presets, in order of cost.
-    pub const ALL: [Preset; 4] = [Preset::Fast, Preset::Default, Preset::High, Preset::Author];
+    pub const ALL: [Preset; 5] = [
+        Preset::Fast,
+        Preset::Default,
+        Preset::High,
+        Preset::Author,
+        Preset::Truth,
+    ];
 
     /// The parameter set of this preset.
     pub fn params(self) -> AoParams {
         let base = AoParams {
+            estimator: Estimator::Seed,
             layout: DirectionLayout::Even,
             directions: 8,
             rotate_per_pixel: true,
@@ -185,6 +210,12 @@ impl Preset {
                 max_radius_px: 64.0,
                 ..base
             },
+            Preset::Truth => AoParams {
+                estimator: Estimator::HorizonIntegral,
+                occlusion_factor: 1.0,
+                mapping: OutputMapping::Linear,
+                ..base
+            },
             Preset::Author => AoParams {
                 layout: DirectionLayout::SquarePerimeter,
                 directions: 8,
@@ -204,6 +235,7 @@ impl Preset {
             Preset::Default => "default",
             Preset::High => "high",
             Preset::Author => "author",
+            Preset::Truth => "truth",
         }
     }
 }
@@ -220,7 +252,7 @@ impl FromStr for Preset {
         Preset::ALL
             .into_iter()
             .find(|p| p.name() == s)
-            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, default, high, author)"))
+            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, default, high, author, truth)"))
     }
 }
 

@@ -60,8 +60,11 @@ fn planes_gbuffer(camera: &Camera, planes: &[HalfPlane]) -> GBuffer {
 
 fn all_modes() -> Vec<AoParams> {
     let mut out = Vec::new();
-    for preset in Preset::ALL {
-        let base = preset.params();
+    let truth_matched = AoParams {
+        estimator: Estimator::HorizonIntegral,
+        ..AoParams::default()
+    };
+    for base in Preset::ALL.iter().map(|p| p.params()).chain([truth_matched]) {
         for layout in [DirectionLayout::Even, DirectionLayout::SquarePerimeter] {
             for normalization in [Normalization::Hits, Normalization::Steps] {
                 for term in [OcclusionTerm::Direction, OcclusionTerm::OccluderNormal] {

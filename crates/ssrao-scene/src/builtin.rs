@@ -148,6 +148,32 @@ mod tests {
     }
 
     #[test]
+    fn ground_touches_the_lowest_point() {
+        let mut scene = Scene::new("ball");
+        scene.spheres.push(Sphere {
+            center: Vec3::new(1.0, 2.0, 3.0),
+            radius: 1.0,
+            color: GREY,
+        });
+        scene.add_ground(1.5, GREY);
+        let ground = scene.boxes[0];
+        assert!((ground.max.y - 1.0).abs() < 1e-6 && ground.min.y < 1.0);
+        assert!(ground.min.x < 0.0 && ground.max.x > 2.0);
+        let mut z_up = Scene::new("z");
+        z_up.spheres.push(Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+            color: GREY,
+        });
+        z_up.view = ViewHint::Framing {
+            direction: Vec3::Y,
+            up: Vec3::Z,
+        };
+        z_up.add_ground(1.5, GREY);
+        assert!((z_up.boxes[0].max.z + 1.0).abs() < 1e-6);
+    }
+
+    #[test]
     fn default_scene_matches_the_authors() {
         let s = default_scene();
         assert_eq!(s.spheres.len(), 4);

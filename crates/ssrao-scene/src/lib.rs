@@ -288,6 +288,38 @@ impl Scene {
         })
     }
 
+    /// Adds a ground slab under the scene: perpendicular to the view hint's up axis (the nearest
+    /// coordinate axis), touching the lowest point, extending `extent` bounding radii around the
+    /// centre, thickness 2% of the radius. For figures (contact shadows) and for the "object on a
+    /// plane" comparisons.
+    pub fn add_ground(&mut self, extent: f32, color: [f32; 3]) {
+        let (Some((min, max)), Some((center, radius))) = (self.bounds(), self.bounding_sphere()) else {
+            return;
+        };
+        let up = match self.view {
+            ViewHint::Framing { up, .. } | ViewHint::LookAt { up, .. } => up,
+        };
+        let axis = up.abs().max_position();
+        let sign = up[axis].signum();
+        let half = radius * extent;
+        let thickness = radius * 0.02;
+        let mut lo = center - Vec3::splat(half);
+        let mut hi = center + Vec3::splat(half);
+        if sign >= 0.0 {
+            hi[axis] = min[axis];
+            lo[axis] = min[axis] - thickness;
+        } else {
+            lo[axis] = max[axis];
+            hi[axis] = max[axis] + thickness;
+        }
+        self.boxes.push(AaBox {
+            min: lo,
+            max: hi,
+            color,
+            inward: false,
+        });
+    }
+
     /// Number of primitives, for logs.
     pub fn primitive_count(&self) -> usize {
         self.spheres.len()

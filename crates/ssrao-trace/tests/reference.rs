@@ -103,3 +103,59 @@ fn open_plane_is_fully_open_and_seeds_are_deterministic() {
     assert!(reference_ao(&tracer, &camera, &gb, &ReferenceParams { radius: -1.0, ..params }, None).is_err());
     assert!(reference_ao(&tracer, &camera, &gb, &ReferenceParams { samples: 0, ..params }, None).is_err());
 }
+
+/// The truth-matched estimator measures what the reference measures: on the room it must be
+/// closer to the reference than the seed estimator, and within the MAE goal of 0.03.
+#[test]
+fn horizon_integral_tracks_the_reference_on_the_room() {
+    use ssrao_core::{compare, compute_ao, AoParams, Estimator, OutputMapping, RadiusMode};
+    let scene = ssrao_scene::builtin::room();
+    let camera = scene
+        .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, 160, 100)
+        .unwrap();
+    let tracer = Tracer::new(&scene);
+    let gb = ssrao_trace::render_gbuffer_with(&tracer, &camera);
+    let (_, bounding) = scene.bounding_sphere().unwrap();
+    let radius = 0.1 * bounding;
+    let reference = reference_ao(
+        &tracer,
+        &camera,
+        &gb,
+        &ReferenceParams {
+            radius,
+            samples: 256,
+            seed: 3,
+        },
+        None,
+    )
+    .unwrap();
+    let mask: Vec<bool> = (0..gb.len()).map(|i| gb.is_covered(i)).collect();
+    let matched = |p: AoParams| AoParams {
+        radius: RadiusMode::World(radius),
+        max_radius_px: 4096.0,
+        ..p
+    };
+    let seed = compute_ao(&gb, &camera, bounding, &matched(AoParams::default())).unwrap();
+    let truth = AoParams {
+        estimator: Estimator::HorizonIntegral,
+        occlusion_factor: 1.0,
+        mapping: OutputMapping::Linear,
+        ..AoParams::default()
+    };
+    let horizon = compute_ao(&gb, &camera, bounding, &matched(truth)).unwrap();
+    let seed_error = compare(&seed, &reference, &mask);
+    let horizon_error = compare(&horizon, &reference, &mask);
+    assert!(horizon_error.mae < 0.03, "horizon integral MAE {}", horizon_error.mae);
+    assert!(
+        horizon_error.mae < seed_error.mae,
+        "horizon {} vs seed {}",
+        horizon_error.mae,
+        seed_error.mae
+    );
+    assert!(
+        horizon_error.ssim > seed_error.ssim,
+        "SSIM horizon {} vs seed {}",
+        horizon_error.ssim,
+        seed_error.ssim
+    );
+}

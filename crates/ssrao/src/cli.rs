@@ -44,6 +44,15 @@ pub enum Pass {
     All,
 }
 
+/// Estimators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum EstimatorArg {
+    /// The note's estimator (Eq. 1-4 over the samples that rise above the horizon).
+    Seed,
+    /// Cosine-weighted visibility with a hard cutoff at R (horizon integral).
+    Horizon,
+}
+
 /// Direction layouts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum LayoutArg {
@@ -153,6 +162,9 @@ pub struct SceneArgs {
     /// Meshes: recompute normals even when the file has them.
     #[arg(long)]
     pub recompute_normals: bool,
+    /// Add a ground slab under the scene (perpendicular to its up axis, touching its lowest point).
+    #[arg(long)]
+    pub ground: bool,
     /// Volumes: isovalue of the surface shown (default: Otsu threshold of the histogram).
     #[arg(long, allow_hyphen_values = true)]
     pub iso: Option<f32>,
@@ -187,9 +199,12 @@ pub struct ViewArgs {
 /// Every parameter of the AO estimator.
 #[derive(Debug, Clone, clap::Args)]
 pub struct AoArgs {
-    /// Parameter preset: fast, default, high, author. The flags below refine it.
+    /// Parameter preset: fast, default, high, author, truth. The flags below refine it.
     #[arg(long, default_value = "default")]
     pub preset: Preset,
+    /// Estimator: seed (the note's) or horizon (truth-matched) [default preset: seed].
+    #[arg(long, value_enum)]
+    pub estimator: Option<EstimatorArg>,
     /// Direction layout [default preset: even].
     #[arg(long, value_enum)]
     pub layout: Option<LayoutArg>,
@@ -338,6 +353,12 @@ impl AoArgs {
     /// The preset refined by the explicit flags.
     pub fn ao_params(&self) -> AoParams {
         let mut p = self.preset.params();
+        if let Some(e) = self.estimator {
+            p.estimator = match e {
+                EstimatorArg::Seed => ssrao_core::Estimator::Seed,
+                EstimatorArg::Horizon => ssrao_core::Estimator::HorizonIntegral,
+            };
+        }
         if let Some(l) = self.layout {
             p.layout = match l {
                 LayoutArg::Even => DirectionLayout::Even,

@@ -29,8 +29,16 @@ pub enum CliError {
     Write(#[from] WriteError),
 }
 
-/// The scene of a command: the file, or the built-in scene.
+/// The scene of a command: the file, or the built-in scene, with a ground slab on request.
 pub fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
+    let mut scene = load_scene_only(args)?;
+    if args.ground {
+        scene.add_ground(1.5, [0.8, 0.8, 0.8]);
+    }
+    Ok(scene)
+}
+
+fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
     match &args.file {
         Some(path) => {
             if !(args.crease_angle.is_finite() && (0.0..=180.0).contains(&args.crease_angle)) {
