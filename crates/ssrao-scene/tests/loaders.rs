@@ -398,3 +398,53 @@ fn raw_volume_with_sidecar() {
     let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
     assert!(error.contains("sidecar"), "{error}");
 }
+
+/// Random bytes and truncations of real files, under every extension: an error or a scene,
+/// never a panic (the loaders' own code, and the parsers they call).
+#[test]
+fn garbage_and_truncations_never_panic() {
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut inputs: Vec<Vec<u8>> = (0..40)
+        .map(|i| (0..(i * 37 % 700)).map(|_| next() as u8).collect())
+        .collect();
+    let real = [
+        std::fs::read(repo_data("molecules/1ejg_crambin.pdb")).unwrap(),
+        std::fs::read(repo_data("meshes/fence/fence.obj")).unwrap(),
+        std::fs::read(repo_data("molecules/3o21.cif.gz")).unwrap(),
+    ];
+    for file in &real {
+        for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
+            inputs.push(file[..cut.min(file.len())].to_vec());
+        }
+        // Flip bytes in the middle too.
+        let mut flipped = file.clone();
+        for k in 0..20 {
+            let at = (next() as usize) % flipped.len();
+            flipped[at] ^= 0x5a ^ k;
+        }
+        inputs.push(flipped);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let extensions = [
+        "pdb", "cif", "pqr", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "inr", "raw", "pdb.gz",
+    ];
+    for (i, bytes) in inputs.iter().enumerate() {
+        for ext in extensions {
+            let path = dir.path().join(format!("input{i}.{ext}"));
+            std::fs::write(&path, bytes).unwrap();
+            let outcome =
+                std::panic::catch_unwind(|| load(&path, &LoadOptions::default()).map(|s| s.primitive_count()));
+            match outcome {
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) => assert!(e.to_string().contains(&format!("input{i}.{ext}")), "{e}"),
+                Err(_) => panic!("loading input {i} as .{ext} panicked"),
+            }
+        }
+    }
+}

@@ -10,6 +10,14 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // A panic inside a third-party file parser becomes an ordinary error naming the file; keep
+    // the default report for every other panic (those are ssrao bugs).
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !ssrao_scene::load::in_foreign_parser() {
+            default_hook(info);
+        }
+    }));
     let cli = cli::Cli::parse();
     let command = cli
         .command

@@ -262,3 +262,32 @@ fn reference_and_eval_write_images_and_metrics() {
     assert_eq!((side.width(), side.height()), (120, 30));
     assert!(dir.path().join("ev-heatmap.png").exists());
 }
+
+#[test]
+fn corrupted_molecules_give_one_clean_error_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let original = std::fs::read(data("molecules/1ejg_crambin.pdb")).unwrap();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut failures = 0;
+    for round in 0..12 {
+        let mut bytes = original.clone();
+        for _ in 0..(5 + round * 5) {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let at = state as usize % bytes.len();
+            bytes[at] = (state >> 32) as u8;
+        }
+        std::fs::write(dir.path().join("bad.pdb"), &bytes).unwrap();
+        let out = ssrao(dir.path(), &["render", "bad.pdb", "--width", "16", "--height", "16", "-o", "bad.png"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "round {round}: {stderr}");
+        if !out.status.success() {
+            failures += 1;
+            assert_eq!(stderr.lines().count(), 1, "round {round}: {stderr}");
+            assert!(stderr.starts_with("error: ") && stderr.contains("bad.pdb"), "{stderr}");
+            assert!(!dir.path().join("bad.png").exists());
+        }
+    }
+    assert!(failures > 0, "the corruption must trip the parser at least once to test anything");
+}

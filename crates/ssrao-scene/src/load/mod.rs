@@ -43,6 +43,39 @@ impl LoadError {
     }
 }
 
+thread_local! {
+    static IN_FOREIGN_PARSER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// True while a third-party parser runs under [`guarded`] on this thread. A program's panic hook
+/// can stay silent then: the panic is turned into a [`LoadError`].
+pub fn in_foreign_parser() -> bool {
+    IN_FOREIGN_PARSER.with(|flag| flag.get())
+}
+
+/// Runs a third-party parser, turning a panic inside it (which some crates raise on malformed
+/// input) into an error that names the file.
+pub(crate) fn guarded<T>(
+    path: &Path,
+    parser: &str,
+    run: impl FnOnce() -> Result<T, LoadError>,
+) -> Result<T, LoadError> {
+    let previous = IN_FOREIGN_PARSER.with(|flag| flag.replace(true));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run));
+    IN_FOREIGN_PARSER.with(|flag| flag.set(previous));
+    outcome.unwrap_or_else(|payload| {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".into());
+        Err(LoadError::new(
+            path,
+            format!("malformed input: the {parser} parser failed ({message})"),
+        ))
+    })
+}
+
 /// Options of every loader.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LoadOptions {
@@ -152,14 +185,16 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         )
     })?;
     let scene = match format {
-        Format::Pdb | Format::Mmcif => molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)?,
+        Format::Pdb | Format::Mmcif => guarded(path, "pdbtbx", || {
+            molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)
+        })?,
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
-        Format::Obj => mesh::load_obj(path, &options.mesh)?,
-        Format::Ply => mesh::load_ply(path, &bytes, &options.mesh)?,
-        Format::Stl => mesh::load_stl(path, &bytes, &options.mesh)?,
+        Format::Obj => guarded(path, "tobj", || mesh::load_obj(path, &options.mesh))?,
+        Format::Ply => guarded(path, "ply-rs-bw", || mesh::load_ply(path, &bytes, &options.mesh))?,
+        Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, &bytes, &options.mesh))?,
         Format::Off => mesh::load_off(path, &bytes, &options.mesh)?,
-        Format::Gltf => mesh::load_gltf(path, &bytes, &options.mesh)?,
-        Format::Nifti => volume::load_nifti(path, &options.volume)?,
+        Format::Gltf => guarded(path, "gltf", || mesh::load_gltf(path, &bytes, &options.mesh))?,
+        Format::Nifti => guarded(path, "nifti", || volume::load_nifti(path, &options.volume))?,
         Format::Inr => volume::load_inr(path, &bytes, &options.volume)?,
         Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,
     };
