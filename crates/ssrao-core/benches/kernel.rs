@@ -1,4 +1,5 @@
-//! CPU AO kernel at 1280x720 on the default scene, 8 directions x 16 steps.
+//! CPU AO kernel (the note's estimator, preset `seed`) at 1280x720 on the default scene,
+//! 8 directions x 16 steps, and the truth-matched estimator (preset `default`) for its cost.
 //! Throughput is reported in taps (depth fetches along rays), counted by the kernel itself.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -14,15 +15,16 @@ fn kernel(c: &mut Criterion) {
     let mut group = c.benchmark_group("kernel_1280x720_default_scene");
     group.sample_size(20);
     for (name, params) in [
-        ("default_8x16", Preset::Default.params()),
+        ("seed_8x16", Preset::Seed.params()),
         (
-            "default_8x16_no_rotation",
+            "seed_8x16_no_rotation",
             AoParams {
                 rotate_per_pixel: false,
-                ..Preset::Default.params()
+                ..Preset::Seed.params()
             },
         ),
         ("author_square_6x32", Preset::Author.params()),
+        ("horizon_integral_8x16", Preset::Default.params()),
     ] {
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));

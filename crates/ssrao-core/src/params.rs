@@ -147,36 +147,36 @@ impl Default for AoParams {
     }
 }
 
-/// Named parameter sets. `Author` reproduces the author's shader settings.
+/// Named parameter sets, chosen by measurement against reference AO (BENCHMARKS.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Preset {
-    /// 4 directions x 8 steps.
+    /// The note's estimator, 4 directions x 8 steps (the cheapest).
     Fast,
-    /// 8 directions x 16 steps, rotated per pixel (blur recommended).
+    /// The note's estimator, 8 directions x 16 steps, rotated per pixel, occlusion factor 3.
+    Seed,
+    /// The truth-matched horizon integral, 8 directions x 16 steps, rotated per pixel: the
+    /// closest to ray-traced AO (about half the seed estimator's error).
     Default,
-    /// 16 directions x 32 steps, larger pixel radius cap.
+    /// The horizon integral with 16 directions x 32 steps and a larger pixel-radius cap.
     High,
-    /// The author's shader: square layout with 8 samples (6 rays), 1-pixel steps, radius
-    /// fraction 0.1, no rotation.
+    /// The author's shader: the note's estimator, square layout with 8 samples (6 rays), 1-pixel
+    /// steps, radius fraction 0.1, no rotation, occlusion factor 1.
     Author,
-    /// The truth-matched horizon integral (cosine-weighted visibility, hard cutoff at R), 8
-    /// directions x 16 steps, linear output.
-    Truth,
 }
 
 impl Preset {
     /// All presets, in order of cost.
     pub const ALL: [Preset; 5] = [
         Preset::Fast,
+        Preset::Seed,
         Preset::Default,
         Preset::High,
         Preset::Author,
-        Preset::Truth,
     ];
 
     /// The parameter set of this preset.
     pub fn params(self) -> AoParams {
-        let base = AoParams {
+        let seed = AoParams {
             estimator: Estimator::Seed,
             layout: DirectionLayout::Even,
             directions: 8,
@@ -191,30 +191,32 @@ impl Preset {
             min_cos_angle: 0.2,
             normalization: Normalization::Hits,
             // Measured against reference AO (BENCHMARKS.md, "occlusion factor"): 3 minimises the
-            // error on the room and nearly so on sphere-on-plane; the author's shader used 1.
+            // error of the note's estimator on the room and nearly so on sphere-on-plane; the
+            // author's shader used 1.
             occlusion_factor: 3.0,
             mapping: OutputMapping::Smoothstep,
             space: ComputeSpace::World,
             normals: NormalSource::GBuffer,
         };
+        let horizon = AoParams {
+            estimator: Estimator::HorizonIntegral,
+            occlusion_factor: 1.0,
+            mapping: OutputMapping::Linear,
+            ..seed
+        };
         match self {
             Preset::Fast => AoParams {
                 directions: 4,
                 steps: 8,
-                ..base
+                ..seed
             },
-            Preset::Default => base,
+            Preset::Seed => seed,
+            Preset::Default => horizon,
             Preset::High => AoParams {
                 directions: 16,
                 steps: 32,
                 max_radius_px: 64.0,
-                ..base
-            },
-            Preset::Truth => AoParams {
-                estimator: Estimator::HorizonIntegral,
-                occlusion_factor: 1.0,
-                mapping: OutputMapping::Linear,
-                ..base
+                ..horizon
             },
             Preset::Author => AoParams {
                 layout: DirectionLayout::SquarePerimeter,
@@ -223,7 +225,7 @@ impl Preset {
                 steps: 32,
                 step_px: 1.0,
                 occlusion_factor: 1.0,
-                ..base
+                ..seed
             },
         }
     }
@@ -232,10 +234,10 @@ impl Preset {
     pub fn name(self) -> &'static str {
         match self {
             Preset::Fast => "fast",
+            Preset::Seed => "seed",
             Preset::Default => "default",
             Preset::High => "high",
             Preset::Author => "author",
-            Preset::Truth => "truth",
         }
     }
 }
@@ -252,7 +254,7 @@ impl FromStr for Preset {
         Preset::ALL
             .into_iter()
             .find(|p| p.name() == s)
-            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, default, high, author, truth)"))
+            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, seed, default, high, author)"))
     }
 }
 

@@ -196,7 +196,8 @@ fn axis_params(steps: u32, normalization: Normalization, min_cos_angle: f32) -> 
         min_cos_angle,
         mapping: OutputMapping::Linear,
         occlusion_factor: 1.0,
-        ..AoParams::default()
+        // The closed forms are those of the note's estimator.
+        ..Preset::Seed.params()
     }
 }
 

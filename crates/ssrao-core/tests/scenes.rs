@@ -13,7 +13,8 @@ fn framed(scene: &ssrao_scene::Scene, width: u32, height: u32) -> Camera {
 
 fn variants() -> Vec<AoParams> {
     let mut out: Vec<AoParams> = Preset::ALL.iter().map(|p| p.params()).collect();
-    let base = AoParams::default();
+    // Variants of the note's estimator (the presets cover the horizon integral too).
+    let base = Preset::Seed.params();
     out.push(AoParams {
         normalization: Normalization::Steps,
         occlusion_factor: 4.0,

@@ -135,7 +135,7 @@ fn horizon_integral_tracks_the_reference_on_the_room() {
         max_radius_px: 4096.0,
         ..p
     };
-    let seed = compute_ao(&gb, &camera, bounding, &matched(AoParams::default())).unwrap();
+    let seed = compute_ao(&gb, &camera, bounding, &matched(ssrao_core::Preset::Seed.params())).unwrap();
     let truth = AoParams {
         estimator: Estimator::HorizonIntegral,
         occlusion_factor: 1.0,

@@ -199,10 +199,10 @@ pub struct ViewArgs {
 /// Every parameter of the AO estimator.
 #[derive(Debug, Clone, clap::Args)]
 pub struct AoArgs {
-    /// Parameter preset: fast, default, high, author, truth. The flags below refine it.
+    /// Parameter preset: fast, seed, default, high, author. The flags below refine it.
     #[arg(long, default_value = "default")]
     pub preset: Preset,
-    /// Estimator: seed (the note's) or horizon (truth-matched) [default preset: seed].
+    /// Estimator: seed (the note's) or horizon (truth-matched) [default preset: horizon].
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
     /// Direction layout [default preset: even].
@@ -247,10 +247,10 @@ pub struct AoArgs {
     /// Per-ray normalisation [default preset: hits].
     #[arg(long, value_enum)]
     pub normalization: Option<NormalizationArg>,
-    /// Occlusion factor [default preset: 3].
+    /// Occlusion factor [default preset: 1].
     #[arg(long, allow_hyphen_values = true)]
     pub occlusion_factor: Option<f32>,
-    /// Output mapping [default preset: smoothstep].
+    /// Output mapping [default preset: linear].
     #[arg(long, value_enum)]
     pub mapping: Option<MappingArg>,
     /// Space of O - P [default preset: world].

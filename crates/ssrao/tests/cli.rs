@@ -69,6 +69,10 @@ fn bad_input_gives_one_clear_error_and_no_output() {
         "unknown scene 'teapot'",
     );
     assert_clean_failure(&["render", "--preset", "ultra"], "preset");
+    assert_clean_failure(
+        &["render", "--preset", "truth"],
+        "expected fast, seed, default, high, author",
+    );
     assert_clean_failure(&["render", "--eye", "1,2", "-o", "x.png"], "three comma-separated");
     assert_clean_failure(
         &["render", "--eye", "0,1.15,0", "--target", "0,1.15,0", "-o", "x.png"],
@@ -120,7 +124,8 @@ fn pass_all_and_exr_write_every_buffer() {
     assert_eq!(files_in(dir.path()).len(), 5);
 }
 
-/// The default scene's AO pass against the committed golden image. Set SSRAO_BLESS=1 to
+/// The default scene's AO pass with the note's estimator (preset `seed`) against the committed
+/// golden image. Set SSRAO_BLESS=1 to
 /// regenerate it after an intended change (and look at it).
 #[test]
 fn default_scene_matches_the_golden_image() {
@@ -134,8 +139,8 @@ fn default_scene_matches_the_golden_image() {
         "160",
         "--pass",
         "ao",
-        "--occlusion-factor",
-        "3",
+        "--preset",
+        "seed",
         "--eye",
         "2.5,-1.5,6",
         "--target",
@@ -279,7 +284,10 @@ fn corrupted_molecules_give_one_clean_error_line() {
             bytes[at] = (state >> 32) as u8;
         }
         std::fs::write(dir.path().join("bad.pdb"), &bytes).unwrap();
-        let out = ssrao(dir.path(), &["render", "bad.pdb", "--width", "16", "--height", "16", "-o", "bad.png"]);
+        let out = ssrao(
+            dir.path(),
+            &["render", "bad.pdb", "--width", "16", "--height", "16", "-o", "bad.png"],
+        );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!stderr.contains("panicked"), "round {round}: {stderr}");
         if !out.status.success() {
@@ -289,5 +297,8 @@ fn corrupted_molecules_give_one_clean_error_line() {
             assert!(!dir.path().join("bad.png").exists());
         }
     }
-    assert!(failures > 0, "the corruption must trip the parser at least once to test anything");
+    assert!(
+        failures > 0,
+        "the corruption must trip the parser at least once to test anything"
+    );
 }
