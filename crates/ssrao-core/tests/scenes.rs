@@ -81,14 +81,19 @@ fn mirror_symmetric_scene_gives_mirror_symmetric_ao() {
         height: 60,
     };
     let gb = render_gbuffer(&scene, &camera);
-    for layout in [DirectionLayout::Even, DirectionLayout::SquarePerimeter] {
+    for (layout, estimator) in [
+        (DirectionLayout::Even, Estimator::Seed),
+        (DirectionLayout::SquarePerimeter, Estimator::Seed),
+        (DirectionLayout::Even, Estimator::HorizonIntegral),
+    ] {
         for directions in [4, 8, 16] {
             let params = AoParams {
+                estimator,
                 layout,
                 directions,
                 rotate_per_pixel: false,
                 occlusion_factor: 3.0,
-                ..AoParams::default()
+                ..Preset::Seed.params()
             };
             let ao = compute_ao(&gb, &camera, 5.0, &params).unwrap();
             let mut occluded = 0;
@@ -169,12 +174,12 @@ fn simd_and_scalar_paths_agree_bit_for_bit() {
         let mut params_list = variants();
         params_list.push(AoParams {
             directions: 13,
-            ..AoParams::default()
+            ..Preset::Seed.params()
         });
         params_list.push(AoParams {
             layout: DirectionLayout::SquarePerimeter,
             directions: 24,
-            ..AoParams::default()
+            ..Preset::Seed.params()
         });
         for params in params_list {
             for g in [gb.clone(), gb.clone().without_positions()] {
