@@ -603,16 +603,44 @@ impl Frame<'_> {
         stats: &mut AoStats,
     ) -> f32 {
         use std::f32::consts::FRAC_PI_2;
-        let (width, height) = (self.gbuffer.width, self.gbuffer.height);
         let view = if self.camera.is_perspective() {
             (-shaded.position).normalize_or(Vec3::Z)
         } else {
             Vec3::Z
         };
         let radius_sq = world_radius * world_radius;
+        let directions = table.ranges.len();
+        // Largest cosine to the view vector per direction, -1 where nothing rises above the
+        // tangent plane within the radius.
+        let mut horizons = [-1.0f32; crate::params::MAX_DIRECTIONS as usize];
+        let r = table.reach;
+        let interior = x >= r && y >= r && x + r < self.gbuffer.width as i32 && y + r < self.gbuffer.height as i32;
+        match positions.stored() {
+            Some(stored) if interior && self.allow_simd && simd::available() => {
+                stats.taps += table.tap_count;
+                // SAFETY: AVX2 is available and the pixel is at least `reach` pixels from every
+                // edge, so every sample index of the table is a valid pixel.
+                unsafe {
+                    simd::horizons(
+                        self,
+                        stored,
+                        shaded,
+                        table,
+                        view,
+                        radius_sq,
+                        &mut horizons[..directions],
+                    )
+                };
+            }
+            _ => {
+                for (d, horizon) in horizons[..directions].iter_mut().enumerate() {
+                    *horizon = self.scalar_horizon(positions, shaded, table, d, x, y, view, radius_sq, stats);
+                }
+            }
+        }
         let set = set_index(self.direction_sets.len(), x as u32, y as u32);
         let (mut visibility, mut open) = (0.0f32, 0.0f32);
-        for (d, &(start, end)) in table.ranges.iter().enumerate() {
+        for (d, &horizon_cos) in horizons[..directions].iter().enumerate() {
             let screen_dir = self.direction_sets[set][d];
             // Rows grow downwards; view-space y grows upwards.
             let dir = Vec3::new(screen_dir.x, -screen_dir.y, 0.0);
@@ -625,31 +653,6 @@ impl Frame<'_> {
             }
             let cos_gamma = (projected.dot(view) / projected_length).clamp(-1.0, 1.0);
             let gamma = cos_gamma.acos() * if ortho.dot(projected) < 0.0 { -1.0 } else { 1.0 };
-            let mut horizon_cos = -1.0f32;
-            for tap in &table.taps[start..end] {
-                let (qx, qy) = (x + tap.dx, y + tap.dy);
-                if qx as u32 >= width || qy as u32 >= height {
-                    break;
-                }
-                stats.taps += 1;
-                let q_index = (shaded.index as isize + tap.delta) as usize;
-                if !self.gbuffer.is_covered(q_index) {
-                    continue;
-                }
-                let offset = positions.at(qx as u32, qy as u32, q_index) - shaded.position;
-                let distance_sq = offset.length_squared();
-                if distance_sq <= 0.0 || distance_sq > radius_sq {
-                    continue;
-                }
-                let distance = distance_sq.sqrt();
-                // Samples at or below the tangent plane cannot occlude the hemisphere; skipping
-                // them also keeps snapped (slightly off-slice) samples of a flat surface, and
-                // depth-precision noise on it, from raising the horizon.
-                if offset.dot(shaded.normal) <= TANGENT_EPSILON * distance {
-                    continue;
-                }
-                horizon_cos = horizon_cos.max(offset.dot(view) / distance);
-            }
             let arc = |h: f32| 0.25 * (-(2.0 * h - gamma).cos() + cos_gamma + 2.0 * h * gamma.sin());
             let theta = horizon_cos.clamp(-1.0, 1.0).acos();
             let h = gamma + (theta - gamma).min(FRAC_PI_2);
@@ -663,6 +666,51 @@ impl Frame<'_> {
         } else {
             1.0
         }
+    }
+
+    /// The horizon of direction `d` (largest cosine to `view` of the samples within the radius
+    /// and above the tangent plane), one sample at a time.
+    #[allow(clippy::too_many_arguments)]
+    fn scalar_horizon<P: PositionSource>(
+        &self,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        d: usize,
+        x: i32,
+        y: i32,
+        view: Vec3,
+        radius_sq: f32,
+        stats: &mut AoStats,
+    ) -> f32 {
+        let (width, height) = (self.gbuffer.width, self.gbuffer.height);
+        let (start, end) = table.ranges[d];
+        let mut horizon_cos = -1.0f32;
+        for tap in &table.taps[start..end] {
+            let (qx, qy) = (x + tap.dx, y + tap.dy);
+            if qx as u32 >= width || qy as u32 >= height {
+                break;
+            }
+            stats.taps += 1;
+            let q_index = (shaded.index as isize + tap.delta) as usize;
+            if !self.gbuffer.is_covered(q_index) {
+                continue;
+            }
+            let offset = positions.at(qx as u32, qy as u32, q_index) - shaded.position;
+            let distance_sq = offset.length_squared();
+            if distance_sq <= 0.0 || distance_sq > radius_sq {
+                continue;
+            }
+            let distance = distance_sq.sqrt();
+            // Samples at or below the tangent plane cannot occlude the hemisphere; skipping them
+            // also keeps snapped (slightly off-slice) samples of a flat surface, and
+            // depth-precision noise on it, from raising the horizon.
+            if offset.dot(shaded.normal) <= TANGENT_EPSILON * distance {
+                continue;
+            }
+            horizon_cos = horizon_cos.max(offset.dot(view) / distance);
+        }
+        horizon_cos
     }
 
     /// Eq. 2 for one finished ray.
@@ -893,6 +941,118 @@ mod simd {
             }
         }
         total
+    }
+
+    /// The horizons of every direction of `table` for an interior pixel, 8 directions per vector:
+    /// the scalar path's arithmetic lane-wise, in the same order.
+    ///
+    /// # Safety
+    /// `available()` must be true and every `shaded.index + delta` of `table` must be a valid
+    /// pixel index of `stored` and `frame.keys`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn horizons(
+        frame: &Frame<'_>,
+        stored: &[Vec3],
+        shaded: &Shaded,
+        table: &TapTable,
+        view: Vec3,
+        radius_sq: f32,
+        out: &mut [f32],
+    ) {
+        use std::arch::x86_64::*;
+        let planned = table.planned as usize;
+        let keys = frame.keys.as_ptr();
+        let xyz = stored.as_ptr() as *const f32;
+        let base = _mm256_set1_epi32(shaded.index as i32);
+        let three = _mm256_set1_epi32(3);
+        let background = _mm256_set1_ps(if frame.camera.is_perspective() {
+            0.0
+        } else {
+            f32::NEG_INFINITY
+        });
+        let (px, py, pz) = (
+            _mm256_set1_ps(shaded.position.x),
+            _mm256_set1_ps(shaded.position.y),
+            _mm256_set1_ps(shaded.position.z),
+        );
+        let (nx, ny, nz) = (
+            _mm256_set1_ps(shaded.normal.x),
+            _mm256_set1_ps(shaded.normal.y),
+            _mm256_set1_ps(shaded.normal.z),
+        );
+        let (vx, vy, vz) = (_mm256_set1_ps(view.x), _mm256_set1_ps(view.y), _mm256_set1_ps(view.z));
+        let radius_sq = _mm256_set1_ps(radius_sq);
+        let epsilon = _mm256_set1_ps(TANGENT_EPSILON);
+        let zero = _mm256_setzero_ps();
+        for (chunk, lanes) in out.chunks_mut(LANES).enumerate() {
+            let mut horizon = _mm256_set1_ps(-1.0);
+            let first = chunk * planned * LANES;
+            for j in 0..planned {
+                let slot = first + j * LANES;
+                // SAFETY: `slot + LANES <= len` by construction of the lane layout.
+                let delta = unsafe { _mm256_loadu_si256(table.lane_delta.as_ptr().add(slot) as *const __m256i) };
+                let index = _mm256_add_epi32(base, delta);
+                let i3 = _mm256_mullo_epi32(index, three);
+                // SAFETY: every index is a valid pixel (interior pixel, see the caller).
+                let (key, ox, oy, oz) = unsafe {
+                    (
+                        _mm256_i32gather_ps::<4>(keys, index),
+                        _mm256_i32gather_ps::<4>(xyz, i3),
+                        _mm256_i32gather_ps::<4>(xyz.add(1), i3),
+                        _mm256_i32gather_ps::<4>(xyz.add(2), i3),
+                    )
+                };
+                let (dx, dy, dz) = (_mm256_sub_ps(ox, px), _mm256_sub_ps(oy, py), _mm256_sub_ps(oz, pz));
+                let d2 = _mm256_add_ps(
+                    _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                    _mm256_mul_ps(dz, dz),
+                );
+                let distance = _mm256_sqrt_ps(d2);
+                let above = _mm256_add_ps(
+                    _mm256_add_ps(_mm256_mul_ps(dx, nx), _mm256_mul_ps(dy, ny)),
+                    _mm256_mul_ps(dz, nz),
+                );
+                let toward_view = _mm256_add_ps(
+                    _mm256_add_ps(_mm256_mul_ps(dx, vx), _mm256_mul_ps(dy, vy)),
+                    _mm256_mul_ps(dz, vz),
+                );
+                let valid = _mm256_and_ps(
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(key, background),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero),
+                    ),
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_LE_OQ>(d2, radius_sq),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(above, _mm256_mul_ps(epsilon, distance)),
+                    ),
+                );
+                if _mm256_movemask_ps(valid) == 0 {
+                    continue;
+                }
+                let cosine = _mm256_div_ps(toward_view, _mm256_blendv_ps(_mm256_set1_ps(1.0), distance, valid));
+                horizon = _mm256_blendv_ps(horizon, _mm256_max_ps(horizon, cosine), valid);
+            }
+            let mut values = [0f32; LANES];
+            // SAFETY: `values` holds exactly one 256-bit vector.
+            unsafe { _mm256_storeu_ps(values.as_mut_ptr(), horizon) };
+            lanes.copy_from_slice(&values[..lanes.len()]);
+        }
+    }
+
+    /// Never called: `available()` is false off x86-64.
+    #[cfg(not(target_arch = "x86_64"))]
+    pub unsafe fn horizons(
+        frame: &Frame<'_>,
+        stored: &[Vec3],
+        shaded: &Shaded,
+        table: &TapTable,
+        view: Vec3,
+        radius_sq: f32,
+        out: &mut [f32],
+    ) {
+        let _ = (frame, stored, shaded, table, view, radius_sq, out);
+        unreachable!("the SIMD path is only selected on x86-64")
     }
 
     /// Never called: `available()` is false off x86-64.
