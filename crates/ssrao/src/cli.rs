@@ -27,6 +27,8 @@ pub enum Command {
     Reference(ReferenceArgs),
     /// Screen-space AO against the reference: MAE, RMSE, bias, SSIM, heat map.
     Eval(EvalArgs),
+    /// Time the AO kernel over scenes x presets x sizes: table and JSON.
+    Bench(BenchArgs),
 }
 
 /// Which image `render` writes.
@@ -345,6 +347,32 @@ pub struct EvalArgs {
     #[arg(long, short, default_value = "ssrao-eval")]
     pub output: PathBuf,
     /// Also write the metrics as JSON to this file ("-" for standard output).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// Arguments of `ssrao bench`.
+#[derive(Debug, Clone, Parser)]
+pub struct BenchArgs {
+    /// Loader options for file scenes (the positional file and --scene are ignored: see --scenes).
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Scenes: built-in names or files.
+    #[arg(long, value_delimiter = ',', default_values_t = ["default".to_string(), "sphere-on-plane".to_string(), "room".to_string()])]
+    pub scenes: Vec<String>,
+    /// Presets.
+    #[arg(long, value_delimiter = ',', default_values_t = ["fast".to_string(), "seed".to_string(), "default".to_string(), "high".to_string()])]
+    pub presets: Vec<String>,
+    /// Image sizes, WIDTHxHEIGHT.
+    #[arg(long, value_delimiter = ',', default_values_t = ["1280x720".to_string(), "1920x1080".to_string()])]
+    pub sizes: Vec<String>,
+    /// Runs per configuration (median and spread reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// A matrix that runs in seconds (CI): default and room, fast and default, 160x90, one run.
+    #[arg(long)]
+    pub tiny: bool,
+    /// Write the records as JSON to this file ("-" for standard output).
     #[arg(long)]
     pub json: Option<PathBuf>,
 }

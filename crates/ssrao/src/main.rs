@@ -1,5 +1,6 @@
 //! `ssrao`: screen-space ray-cast ambient occlusion from the command line.
 
+mod bench;
 mod cli;
 mod common;
 mod eval;
@@ -26,6 +27,7 @@ fn main() -> ExitCode {
         cli::Command::Render(args) => render::run(&args),
         cli::Command::Reference(args) => eval::run_reference(&args),
         cli::Command::Eval(args) => eval::run_eval(&args),
+        cli::Command::Bench(args) => bench::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -302,3 +302,41 @@ fn corrupted_molecules_give_one_clean_error_line() {
         "the corruption must trip the parser at least once to test anything"
     );
 }
+
+#[test]
+fn bench_tiny_matrix_writes_its_json_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ssrao(dir.path(), &["bench", "--tiny", "--json", "bench.json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap()).unwrap();
+    assert_eq!(json["schema"], "ssrao-bench/1");
+    let records = json["records"].as_array().unwrap();
+    assert_eq!(records.len(), 4, "2 scenes x 2 presets x 1 size");
+    for r in records {
+        for key in ["scene", "preset", "backend", "pass"] {
+            assert!(r[key].is_string(), "{key} in {r}");
+        }
+        for key in [
+            "width",
+            "height",
+            "median_ms",
+            "min_ms",
+            "max_ms",
+            "taps_per_pixel",
+            "taps_per_second",
+            "peak_memory_bytes",
+        ] {
+            assert!(r[key].is_number(), "{key} in {r}");
+        }
+        let (min, median, max) = (
+            r["min_ms"].as_f64().unwrap(),
+            r["median_ms"].as_f64().unwrap(),
+            r["max_ms"].as_f64().unwrap(),
+        );
+        assert!(min <= median && median <= max && min > 0.0, "{r}");
+        assert!(r["taps_per_pixel"].as_f64().unwrap() > 1.0);
+    }
+    let out = ssrao(dir.path(), &["bench", "--sizes", "12x", "--repeats", "1"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("WIDTHxHEIGHT"));
+}
