@@ -795,6 +795,27 @@ mod simd {
         }
     }
 
+    /// `v` broadcast to all lanes, one vector per component.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn splat3(v: Vec3) -> [std::arch::x86_64::__m256; 3] {
+        use std::arch::x86_64::_mm256_set1_ps;
+        [_mm256_set1_ps(v.x), _mm256_set1_ps(v.y), _mm256_set1_ps(v.z)]
+    }
+
+    /// Lane-wise `(a.x b.x + a.y b.y) + a.z b.z`: glam's scalar `Vec3::dot`, in its order.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn dot3(a: [std::arch::x86_64::__m256; 3], b: [std::arch::x86_64::__m256; 3]) -> std::arch::x86_64::__m256 {
+        use std::arch::x86_64::{_mm256_add_ps, _mm256_mul_ps};
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+            _mm256_mul_ps(a[2], b[2]),
+        )
+    }
+
     /// # Safety
     /// `available()` must be true and every `shaded.index + delta` of `table` must be a valid
     /// pixel index.
@@ -833,16 +854,8 @@ mod simd {
             }
             _ => None,
         };
-        let (px, py, pz) = (
-            _mm256_set1_ps(shaded.position.x),
-            _mm256_set1_ps(shaded.position.y),
-            _mm256_set1_ps(shaded.position.z),
-        );
-        let (nx, ny, nz) = (
-            _mm256_set1_ps(shaded.normal.x),
-            _mm256_set1_ps(shaded.normal.y),
-            _mm256_set1_ps(shaded.normal.z),
-        );
+        let [px, py, pz] = splat3(shaded.position);
+        let normal = splat3(shaded.normal);
         let min_cos = _mm256_set1_ps(params.min_cos_angle);
         let falloff_b = _mm256_set1_ps(shaded.falloff_b);
         let one = _mm256_set1_ps(1.0);
@@ -887,14 +900,9 @@ mod simd {
                         )
                     };
                     let (vx, vy, vz) = (_mm256_sub_ps(ox, px), _mm256_sub_ps(oy, py), _mm256_sub_ps(oz, pz));
-                    let d2 = _mm256_add_ps(
-                        _mm256_add_ps(_mm256_mul_ps(vx, vx), _mm256_mul_ps(vy, vy)),
-                        _mm256_mul_ps(vz, vz),
-                    );
-                    let dot = _mm256_add_ps(
-                        _mm256_add_ps(_mm256_mul_ps(nx, vx), _mm256_mul_ps(ny, vy)),
-                        _mm256_mul_ps(nz, vz),
-                    );
+                    let v = [vx, vy, vz];
+                    let d2 = dot3(v, v);
+                    let dot = dot3(normal, v);
                     let length = _mm256_sqrt_ps(d2);
                     let counted = _mm256_and_ps(
                         rose_mask,
@@ -971,17 +979,9 @@ mod simd {
         } else {
             f32::NEG_INFINITY
         });
-        let (px, py, pz) = (
-            _mm256_set1_ps(shaded.position.x),
-            _mm256_set1_ps(shaded.position.y),
-            _mm256_set1_ps(shaded.position.z),
-        );
-        let (nx, ny, nz) = (
-            _mm256_set1_ps(shaded.normal.x),
-            _mm256_set1_ps(shaded.normal.y),
-            _mm256_set1_ps(shaded.normal.z),
-        );
-        let (vx, vy, vz) = (_mm256_set1_ps(view.x), _mm256_set1_ps(view.y), _mm256_set1_ps(view.z));
+        let [px, py, pz] = splat3(shaded.position);
+        let normal = splat3(shaded.normal);
+        let view = splat3(view);
         let radius_sq = _mm256_set1_ps(radius_sq);
         let epsilon = _mm256_set1_ps(TANGENT_EPSILON);
         let zero = _mm256_setzero_ps();
@@ -1004,19 +1004,11 @@ mod simd {
                     )
                 };
                 let (dx, dy, dz) = (_mm256_sub_ps(ox, px), _mm256_sub_ps(oy, py), _mm256_sub_ps(oz, pz));
-                let d2 = _mm256_add_ps(
-                    _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-                    _mm256_mul_ps(dz, dz),
-                );
+                let offset = [dx, dy, dz];
+                let d2 = dot3(offset, offset);
                 let distance = _mm256_sqrt_ps(d2);
-                let above = _mm256_add_ps(
-                    _mm256_add_ps(_mm256_mul_ps(dx, nx), _mm256_mul_ps(dy, ny)),
-                    _mm256_mul_ps(dz, nz),
-                );
-                let toward_view = _mm256_add_ps(
-                    _mm256_add_ps(_mm256_mul_ps(dx, vx), _mm256_mul_ps(dy, vy)),
-                    _mm256_mul_ps(dz, vz),
-                );
+                let above = dot3(offset, normal);
+                let toward_view = dot3(offset, view);
                 let valid = _mm256_and_ps(
                     _mm256_and_ps(
                         _mm256_cmp_ps::<_CMP_GT_OQ>(key, background),
