@@ -349,6 +349,13 @@ pub struct EvalArgs {
     /// Also write the metrics as JSON to this file ("-" for standard output).
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Quality sweep instead of one estimate: estimator {seed, horizon} x directions {4, 8, 16} x
+    /// steps {8, 16, 32} against one reference, with the Pareto front of error against cost.
+    #[arg(long)]
+    pub sweep: bool,
+    /// With --sweep: plot MAE against milliseconds to this SVG file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 /// Arguments of `ssrao bench`.

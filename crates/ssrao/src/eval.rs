@@ -5,7 +5,7 @@ use crate::cli::{EvalArgs, ReferenceArgs};
 use crate::common::{describe, load_scene, make_camera, ms, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use indicatif::{ProgressBar, ProgressStyle};
-use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, BlurParams, ErrorMetrics, RadiusMode};
+use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, BlurParams, ErrorMetrics, RadiusMode};
 use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -71,6 +71,16 @@ pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// One screen-space estimate compared with the reference.
+pub struct Estimate {
+    /// The blurred AO image.
+    pub image: AoImage,
+    /// Its error against the reference.
+    pub metrics: ErrorMetrics,
+    /// Milliseconds for AO and blur.
+    pub ms: f64,
+}
+
 /// Signed error as colour: red where the estimate is darker than the truth, blue where it is
 /// lighter, white where they agree; saturates at 0.25.
 fn heat(estimate: f32, reference: f32) -> [f32; 3] {
@@ -116,17 +126,6 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     let tracer = Tracer::new(&scene);
     let gbuffer = render_gbuffer_with(&tracer, &camera);
     let t = Instant::now();
-    let ssao = compute_ao(&gbuffer, &camera, bounding_radius, &params)?;
-    let ssao = blur_ao(
-        &ssao,
-        &gbuffer,
-        &BlurParams {
-            radius: args.blur_radius,
-            ..BlurParams::default()
-        },
-    );
-    let t_ssao = t.elapsed();
-    let t = Instant::now();
     let bar = progress(camera.height, "reference AO");
     let reference_params = ReferenceParams {
         radius,
@@ -137,9 +136,35 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
         reference_ao(&tracer, &camera, &gbuffer, &reference_params, Some(&bar)).map_err(map_reference_error)?;
     bar.finish_and_clear();
     let t_reference = t.elapsed();
-
     let mask: Vec<bool> = (0..gbuffer.len()).map(|i| gbuffer.is_covered(i)).collect();
-    let metrics = compare(&ssao, &reference, &mask);
+    let blur = BlurParams {
+        radius: args.blur_radius,
+        ..BlurParams::default()
+    };
+    // One estimate, shared by eval and the sweep so both report identical figures.
+    let estimate = |params: &AoParams| -> Result<Estimate, CliError> {
+        let t = Instant::now();
+        let image = blur_ao(
+            &compute_ao(&gbuffer, &camera, bounding_radius, params)?,
+            &gbuffer,
+            &blur,
+        );
+        let elapsed = ms(t.elapsed());
+        let metrics = compare(&image, &reference, &mask);
+        Ok(Estimate {
+            image,
+            metrics,
+            ms: elapsed,
+        })
+    };
+    if args.sweep {
+        return crate::sweep::run(args, &scene.name, radius, &params, &estimate);
+    }
+    let Estimate {
+        image: ssao,
+        metrics,
+        ms: ssao_ms,
+    } = estimate(&params)?;
     println!(
         "  MAE {:.4}  RMSE {:.4}  bias {:+.4}  SSIM {:.4}  over {} pixels (ssao {:.1} ms, reference {:.1} ms)",
         metrics.mae,
@@ -147,7 +172,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
         metrics.bias,
         metrics.ssim,
         metrics.pixels,
-        ms(t_ssao),
+        ssao_ms,
         ms(t_reference)
     );
 

@@ -6,6 +6,7 @@ mod common;
 mod eval;
 mod output;
 mod render;
+mod sweep;
 
 use clap::Parser;
 use std::process::ExitCode;

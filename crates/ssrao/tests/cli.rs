@@ -340,3 +340,73 @@ fn bench_tiny_matrix_writes_its_json_schema() {
     let out = ssrao(dir.path(), &["bench", "--sizes", "12x", "--repeats", "1"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("WIDTHxHEIGHT"));
 }
+
+#[test]
+fn sweep_matches_eval_and_marks_a_pareto_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let common = [
+        "eval",
+        "--scene",
+        "room",
+        "--width",
+        "48",
+        "--height",
+        "32",
+        "--samples",
+        "16",
+    ];
+    let sweep_args: Vec<&str> = common
+        .iter()
+        .copied()
+        .chain(["--sweep", "--json", "s.json", "--plot", "s.svg", "-o", "sw"])
+        .collect();
+    let out = ssrao(dir.path(), &sweep_args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let sweep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
+    assert_eq!(sweep["schema"], "ssrao-sweep/1");
+    let records = sweep["records"].as_array().unwrap();
+    assert_eq!(records.len(), 18);
+    assert!(records.iter().any(|r| r["pareto"] == true));
+    for r in records {
+        for key in ["directions", "steps", "mae", "rmse", "bias", "ssim", "ms", "pixels"] {
+            assert!(r[key].is_number(), "{key} in {r}");
+        }
+    }
+    let svg = std::fs::read_to_string(dir.path().join("s.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("Pareto front"));
+    // The same case through plain eval gives the same numbers.
+    let eval_args: Vec<&str> = common
+        .iter()
+        .copied()
+        .chain([
+            "--preset",
+            "default",
+            "--directions",
+            "8",
+            "--steps",
+            "16",
+            "--json",
+            "e.json",
+            "-o",
+            "ev",
+        ])
+        .collect();
+    let out = ssrao(dir.path(), &eval_args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("e.json")).unwrap()).unwrap();
+    let same = records
+        .iter()
+        .find(|r| r["estimator"] == "horizon" && r["directions"] == 8 && r["steps"] == 16)
+        .unwrap();
+    for key in ["mae", "rmse", "bias", "ssim"] {
+        assert_eq!(
+            same[key].as_f64(),
+            eval[key].as_f64(),
+            "{key}: sweep {} vs eval {}",
+            same[key],
+            eval[key]
+        );
+    }
+}
