@@ -124,12 +124,10 @@ fn pass_all_and_exr_write_every_buffer() {
     assert_eq!(files_in(dir.path()).len(), 5);
 }
 
-/// The default scene's AO pass with the note's estimator (preset `seed`) against the committed
-/// golden image. Set SSRAO_BLESS=1 to
-/// regenerate it after an intended change (and look at it).
-#[test]
-fn default_scene_matches_the_golden_image() {
-    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/default-ao-240x160.png");
+/// Renders the AO pass of the default scene with `preset` and compares it with the committed
+/// golden image `name`. Set SSRAO_BLESS=1 to regenerate after an intended change (and look at it).
+fn check_golden(preset: &str, name: &str) {
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden").join(name);
     let dir = tempfile::tempdir().unwrap();
     let args = [
         "render",
@@ -140,7 +138,7 @@ fn default_scene_matches_the_golden_image() {
         "--pass",
         "ao",
         "--preset",
-        "seed",
+        preset,
         "--eye",
         "2.5,-1.5,6",
         "--target",
@@ -167,11 +165,23 @@ fn default_scene_matches_the_golden_image() {
     // Float rounding may differ across CPUs and compilers; a real change moves many pixels.
     assert!(
         within >= 0.995 && worst <= 24,
-        "{:.2}% of pixels within 2/255, worst {worst}",
+        "{name}: {:.2}% of pixels within 2/255, worst {worst}",
         within * 100.0
     );
     let dark = a.pixels().filter(|p| p[0] < 200).count();
-    assert!(dark > 200, "the golden scene must show occlusion");
+    assert!(dark > 200, "{name}: the golden scene must show occlusion");
+}
+
+/// The note's estimator (preset `seed`) on the default scene.
+#[test]
+fn default_scene_matches_the_golden_image() {
+    check_golden("seed", "default-ao-240x160.png");
+}
+
+/// The truth-matched estimator (preset `default`) on the default scene.
+#[test]
+fn default_scene_matches_the_golden_image_of_the_default_preset() {
+    check_golden("default", "default-preset-ao-240x160.png");
 }
 
 fn data(rel: &str) -> String {
