@@ -192,11 +192,6 @@ impl Camera {
         ((self.width as f32).powi(2) + (self.height as f32).powi(2)).sqrt()
     }
 
-    /// Rotation part of the world-to-view transform applied to a direction.
-    pub fn world_dir_to_view(&self, dir: Vec3) -> Vec3 {
-        self.view_matrix().transform_vector3(dir)
-    }
-
     /// Transforms a world-space point to view space.
     pub fn world_to_view(&self, point: Vec3) -> Vec3 {
         self.view_matrix().transform_point3(point)

@@ -176,16 +176,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             "threads": rayon::current_num_threads(),
             "records": records.iter().map(BenchRecord::to_json).collect::<Vec<_>>(),
         });
-        let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
-        if path.as_os_str() == "-" {
-            print!("{text}");
-        } else {
-            std::fs::write(path, text).map_err(|source| crate::output::WriteError::Io {
-                path: path.clone(),
-                source,
-            })?;
-            println!("wrote {}", path.display());
-        }
+        crate::output::write_json(path, &json)?;
     }
     Ok(())
 }

@@ -216,16 +216,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
                 ("preset", serde_json::Value::String(args.ao.preset.to_string())),
             ],
         );
-        let text = serde_json::to_string_pretty(&json).unwrap_or_default();
-        if json_path.as_os_str() == "-" {
-            println!("{text}");
-        } else {
-            std::fs::write(json_path, text + "\n").map_err(|source| crate::output::WriteError::Io {
-                path: json_path.clone(),
-                source,
-            })?;
-            println!("  wrote {}", json_path.display());
-        }
+        crate::output::write_json(json_path, &json)?;
     }
     Ok(())
 }

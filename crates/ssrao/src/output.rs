@@ -162,3 +162,24 @@ pub fn write_all(images: &[OutputImage], exr: bool) -> Result<(), WriteError> {
     }
     Ok(())
 }
+
+/// Writes `value` as pretty JSON to `path`, or to standard output when `path` is `-`. A file is
+/// written to a temporary sibling and renamed, like the images, so a failure leaves nothing.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), WriteError> {
+    let text = serde_json::to_string_pretty(value).unwrap_or_default() + "\n";
+    if path.as_os_str() == "-" {
+        print!("{text}");
+        return Ok(());
+    }
+    let tmp = temp_path(path);
+    let io = |source| WriteError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Err(e) = fs::write(&tmp, text).and_then(|()| fs::rename(&tmp, path)) {
+        let _ = fs::remove_file(&tmp);
+        return Err(io(e));
+    }
+    println!("  wrote {}", path.display());
+    Ok(())
+}

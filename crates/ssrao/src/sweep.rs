@@ -4,7 +4,6 @@
 use crate::cli::EvalArgs;
 use crate::common::CliError;
 use crate::eval::Estimate;
-use crate::output::WriteError;
 use ssrao_core::{AoParams, ErrorMetrics, Estimator, Preset};
 
 /// One configuration of the sweep.
@@ -167,16 +166,7 @@ pub fn run(
                 "pareto": r.pareto,
             })).collect::<Vec<_>>(),
         });
-        let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
-        if path.as_os_str() == "-" {
-            print!("{text}");
-        } else {
-            std::fs::write(path, text).map_err(|source| WriteError::Io {
-                path: path.clone(),
-                source,
-            })?;
-            println!("  wrote {}", path.display());
-        }
+        crate::output::write_json(path, &json)?;
     }
     Ok(())
 }

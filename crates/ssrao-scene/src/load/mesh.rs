@@ -294,9 +294,9 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             }
             polygon.push(index as u32);
         }
+        // Faces are read as a token stream: per-face colour values after the indices are not
+        // supported (they would be read as the next face's size).
         fan(&polygon, &mut triangles);
-        // Optional per-face colour values on the same line are skipped by the token stream only
-        // if present as extra numbers; the standard OFF files read here have none.
     }
     Ok(mesh_scene(
         path,
