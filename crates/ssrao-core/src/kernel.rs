@@ -309,6 +309,74 @@ pub fn compute_ao_with_stats(
     run_kernel(gbuffer, camera, bounding_radius, params, true)
 }
 
+/// The author's per-vertex variant: accessibility of each shaded point `(position, normal)`
+/// (view space; a mesh vertex), evaluated with the same kernel at the pixel it projects to,
+/// sampling the G-buffer around it. Points outside the view or the depth range get 1. The GPU
+/// twin is `vertex_main` in `ao.wgsl`; the renderer interpolates the values across triangles.
+pub fn vertex_ao(
+    gbuffer: &GBuffer,
+    camera: &Camera,
+    bounding_radius: f32,
+    params: &AoParams,
+    points: &[(Vec3, Vec3)],
+) -> Result<Vec<f32>, AoError> {
+    validate_inputs(gbuffer, camera, bounding_radius, params)?;
+    let frame = Frame::new(gbuffer, camera, bounding_radius, params, true);
+    let projection = camera.projection_matrix();
+    let (width, height) = (gbuffer.width as f32, gbuffer.height as f32);
+    Ok(points
+        .par_iter()
+        .map(|&(position, normal)| {
+            let depth = -position.z;
+            if !(depth >= camera.near && depth <= camera.far) {
+                return 1.0;
+            }
+            let clip = projection * position.extend(1.0);
+            let (ndc_x, ndc_y) = (clip.x / clip.w, clip.y / clip.w);
+            let px = ((ndc_x + 1.0) * 0.5 * width).floor();
+            let py = ((1.0 - ndc_y) * 0.5 * height).floor();
+            if !(px >= 0.0 && py >= 0.0 && px < width && py < height) {
+                return 1.0;
+            }
+            let (x, y) = (px as u32, py as u32);
+            let normal = normal.normalize_or_zero();
+            let key = horizon_key(depth, camera.is_perspective());
+            let mut stats = AoStats::default();
+            match &gbuffer.position {
+                Some(stored) => {
+                    frame.shade_point(&StoredPositions(stored), x, y, depth, key, position, normal, &mut stats)
+                }
+                None => frame.shade_point(
+                    &DepthPositions(gbuffer, camera),
+                    x,
+                    y,
+                    depth,
+                    key,
+                    position,
+                    normal,
+                    &mut stats,
+                ),
+            }
+        })
+        .collect())
+}
+
+fn validate_inputs(gbuffer: &GBuffer, camera: &Camera, bounding_radius: f32, params: &AoParams) -> Result<(), AoError> {
+    params.validate()?;
+    if gbuffer.width != camera.width || gbuffer.height != camera.height {
+        return Err(AoError::SizeMismatch {
+            gbuffer_width: gbuffer.width,
+            gbuffer_height: gbuffer.height,
+            camera_width: camera.width,
+            camera_height: camera.height,
+        });
+    }
+    if !(bounding_radius.is_finite() && bounding_radius > 0.0) {
+        return Err(AoError::BoundingRadius(bounding_radius));
+    }
+    Ok(())
+}
+
 /// [`compute_ao_with_stats`] restricted to the portable scalar path (the SIMD path must match it
 /// bit for bit; tests compare the two).
 #[doc(hidden)]
@@ -328,39 +396,8 @@ fn run_kernel(
     params: &AoParams,
     allow_simd: bool,
 ) -> Result<(AoImage, AoStats), AoError> {
-    params.validate()?;
-    if gbuffer.width != camera.width || gbuffer.height != camera.height {
-        return Err(AoError::SizeMismatch {
-            gbuffer_width: gbuffer.width,
-            gbuffer_height: gbuffer.height,
-            camera_width: camera.width,
-            camera_height: camera.height,
-        });
-    }
-    if !(bounding_radius.is_finite() && bounding_radius > 0.0) {
-        return Err(AoError::BoundingRadius(bounding_radius));
-    }
-    let perspective = camera.is_perspective();
-    let direction_sets = direction_sets(params);
-    let radius_slots = (params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1;
-    let frame = Frame {
-        gbuffer,
-        camera,
-        params,
-        bounding_radius,
-        keys: gbuffer.depth.iter().map(|&d| horizon_key(d, perspective)).collect(),
-        normals: match params.normals {
-            NormalSource::GBuffer => Cow::Borrowed(&gbuffer.normal),
-            NormalSource::Depth => Cow::Owned(gbuffer.normals_from_depth(camera)),
-        },
-        tables: (0..radius_slots * direction_sets.len())
-            .map(|_| OnceLock::new())
-            .collect(),
-        direction_sets,
-        allow_simd,
-        pixel_scale: camera.pixels_per_unit(1.0),
-        diagonal: camera.viewport_diagonal(),
-    };
+    validate_inputs(gbuffer, camera, bounding_radius, params)?;
+    let frame = Frame::new(gbuffer, camera, bounding_radius, params, allow_simd);
     let width = gbuffer.width as usize;
     let mut data = vec![1.0f32; gbuffer.len()];
     let stats = data
@@ -496,15 +533,72 @@ struct RayState {
     hits: u32,
 }
 
-impl Frame<'_> {
+impl<'a> Frame<'a> {
+    fn new(
+        gbuffer: &'a GBuffer,
+        camera: &'a Camera,
+        bounding_radius: f32,
+        params: &'a AoParams,
+        allow_simd: bool,
+    ) -> Frame<'a> {
+        let perspective = camera.is_perspective();
+        let direction_sets = direction_sets(params);
+        let radius_slots = (params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1;
+        Frame {
+            gbuffer,
+            camera,
+            params,
+            bounding_radius,
+            keys: gbuffer.depth.iter().map(|&d| horizon_key(d, perspective)).collect(),
+            normals: match params.normals {
+                NormalSource::GBuffer => Cow::Borrowed(&gbuffer.normal),
+                NormalSource::Depth => Cow::Owned(gbuffer.normals_from_depth(camera)),
+            },
+            tables: (0..radius_slots * direction_sets.len())
+                .map(|_| OnceLock::new())
+                .collect(),
+            direction_sets,
+            allow_simd,
+            pixel_scale: camera.pixels_per_unit(1.0),
+            diagonal: camera.viewport_diagonal(),
+        }
+    }
+
     /// Accessibility of one covered pixel.
     fn pixel<P: PositionSource>(&self, positions: &P, x: u32, y: u32, stats: &mut AoStats) -> f32 {
+        let index = self.gbuffer.index(x, y);
+        let depth = self.gbuffer.depth[index];
+        let key = self.keys[index];
+        self.shade_point(
+            positions,
+            x,
+            y,
+            depth,
+            key,
+            positions.at(x, y, index),
+            self.normals[index],
+            stats,
+        )
+    }
+
+    /// Accessibility of a shaded point (view-space `position` and `normal`, linear `depth`,
+    /// horizon `key`) whose samples are taken around pixel `(x, y)`: the pixel's own surface
+    /// point, or a mesh vertex projected there (the per-vertex variant).
+    #[allow(clippy::too_many_arguments)]
+    fn shade_point<P: PositionSource>(
+        &self,
+        positions: &P,
+        x: u32,
+        y: u32,
+        depth: f32,
+        key: f32,
+        position: Vec3,
+        normal: Vec3,
+        stats: &mut AoStats,
+    ) -> f32 {
         let gb = self.gbuffer;
         let params = self.params;
         let index = gb.index(x, y);
-        let depth = gb.depth[index];
-        let position = positions.at(x, y, index);
-        let normal = self.normals[index];
         // Same value as `Camera::pixels_per_unit(depth)`, without its per-call tangent.
         let pixels_per_unit = if self.camera.is_perspective() {
             self.pixel_scale / depth
@@ -514,7 +608,7 @@ impl Frame<'_> {
         let radius = integration_radius_at(params, pixels_per_unit, self.diagonal, self.bounding_radius);
         let shaded = Shaded {
             index,
-            key: self.keys[index],
+            key,
             position,
             normal,
             falloff_b: params.falloff_b(radius.world),

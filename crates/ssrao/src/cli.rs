@@ -291,6 +291,28 @@ pub struct RenderArgs {
     /// Write 32-bit float OpenEXR instead of 8-bit PNG.
     #[arg(long)]
     pub exr: bool,
+    /// Where the passes run: gpu (wgpu: rasterised / impostor G-buffer, compute-shader AO), cpu
+    /// (ray-cast G-buffer, the reference kernel), auto (the GPU when an adapter exists).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Print per-pass GPU times (median of 5 frames, from timestamp queries).
+    #[arg(long)]
+    pub timings: bool,
+    /// The author's per-vertex variant: AO evaluated at mesh vertices and interpolated (GPU
+    /// backend; impostors and volumes keep per-pixel AO).
+    #[arg(long)]
+    pub per_vertex: bool,
+}
+
+/// Where a command's passes run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// The GPU when an adapter exists, else the CPU (with a one-line notice).
+    Auto,
+    /// wgpu; fails if there is no adapter.
+    Gpu,
+    /// The CPU reference.
+    Cpu,
 }
 
 impl RenderArgs {

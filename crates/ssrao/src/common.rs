@@ -27,6 +27,26 @@ pub enum CliError {
     /// Output failed.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// The GPU backend failed.
+    #[error("GPU backend: {0}")]
+    Gpu(#[from] ssrao_wgpu::GpuError),
+}
+
+/// The GPU renderer the backend choice asks for: `None` for the CPU. `auto` falls back to the
+/// CPU with a one-line notice when there is no adapter; `gpu` fails instead.
+pub fn gpu_renderer(backend: crate::cli::Backend) -> Result<Option<ssrao_wgpu::Renderer>, CliError> {
+    use crate::cli::Backend;
+    if backend == Backend::Cpu {
+        return Ok(None);
+    }
+    match ssrao_wgpu::GpuContext::new() {
+        Ok(ctx) => Ok(Some(ssrao_wgpu::Renderer::new(ctx))),
+        Err(e) if backend == Backend::Auto => {
+            eprintln!("ssrao: {e}; using the CPU backend");
+            Ok(None)
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// The scene of a command: the file, or the built-in scene, with a ground slab on request.

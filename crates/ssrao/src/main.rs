@@ -12,6 +12,12 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan device-select layer connects to Wayland while listing adapters, and without
+    // a session (CI, ssh, containers) libwayland prints an error line to stderr. The layer only
+    // reorders adapters, so skip it when there is no session; still single-threaded here.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() && std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
     // A panic inside a third-party file parser becomes an ordinary error naming the file; keep
     // the default report for every other panic (those are ssrao bugs).
     let default_hook = std::panic::take_hook();

@@ -1,7 +1,7 @@
 //! `ssrao render`: G-buffer by ray casting, AO, blur, shading, output.
 
 use crate::cli::{Pass, RenderArgs};
-use crate::common::{describe, load_scene, make_camera, ms, CliError};
+use crate::common::{describe, gpu_renderer, load_scene, make_camera, ms, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use ssrao_core::{blur_ao, composite, compute_ao_with_stats, AoError, BlurParams, GBuffer};
 use std::path::{Path, PathBuf};
@@ -50,31 +50,36 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     println!("ssrao render: {}", describe(&scene, &camera));
     println!("  preset {} -> {:?}", args.ao.preset, params);
 
-    let t = Instant::now();
-    let tracer = ssrao_trace::Tracer::new(&scene);
-    let t_bvh = t.elapsed();
-    let t = Instant::now();
-    let mut gbuffer = ssrao_trace::render_gbuffer_with(&tracer, &camera);
-    if args.ao.depth_only {
-        gbuffer = gbuffer.without_positions();
-    }
-    let t_gbuffer = t.elapsed();
-
-    let t = Instant::now();
-    let (ao, stats) = compute_ao_with_stats(&gbuffer, &camera, bounding_radius, &params)?;
-    let t_ao = t.elapsed();
-
-    let t = Instant::now();
+    let background = [1.0, 1.0, 1.0];
     let blur = BlurParams {
         radius: args.blur_radius,
         ..BlurParams::default()
     };
-    let ao = blur_ao(&ao, &gbuffer, &blur);
-    let t_blur = t.elapsed();
+    let renderer = gpu_renderer(args.backend)?;
+    if args.per_vertex && renderer.is_none() {
+        return Err(CliError::Parameter(
+            "--per-vertex needs the GPU backend (no adapter, or --backend cpu)".into(),
+        ));
+    }
+    let (gbuffer, ao, gpu_colors) = match renderer {
+        Some(renderer) => render_gpu(
+            args,
+            renderer,
+            &scene,
+            &camera,
+            bounding_radius,
+            &params,
+            blur,
+            background,
+        )?,
+        None => {
+            let (gbuffer, ao) = render_cpu(args, &scene, &camera, bounding_radius, &params, blur)?;
+            (gbuffer, ao, None)
+        }
+    };
 
     let t = Instant::now();
     let (w, h) = (camera.width, camera.height);
-    let background = [1.0, 1.0, 1.0];
     let mut images = Vec::new();
     let wants = |p: Pass| args.pass == p || args.pass == Pass::All;
     let path_for = |name: &str| {
@@ -93,7 +98,10 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         });
     }
     if wants(Pass::Shaded) {
-        let rgb = composite(&gbuffer, &ao, &camera, args.shading, background);
+        let rgb = match &gpu_colors {
+            Some(colors) => colors.clone(),
+            None => composite(&gbuffer, &ao, &camera, args.shading, background),
+        };
         images.push(OutputImage {
             path: path_for("shaded"),
             width: w,
@@ -135,15 +143,8 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let t_write = t.elapsed();
 
     println!(
-        "  timings: load {:.1} ms, bvh {:.1} ms, gbuffer {:.1} ms, ao {:.1} ms ({} taps, {} visible, {:.2} G taps/s), blur {:.1} ms, shading {:.1} ms, write {:.1} ms",
+        "  load {:.1} ms, shading {:.1} ms, write {:.1} ms",
         ms(t_load),
-        ms(t_bvh),
-        ms(t_gbuffer),
-        ms(t_ao),
-        stats.taps,
-        stats.visible_samples,
-        stats.taps as f64 / t_ao.as_secs_f64().max(1e-9) / 1e9,
-        ms(t_blur),
         ms(t_shade),
         ms(t_write)
     );
@@ -151,4 +152,124 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         println!("  wrote {}", image.path.display());
     }
     Ok(())
+}
+
+/// The CPU backend: ray-cast G-buffer, reference kernel, CPU blur.
+fn render_cpu(
+    args: &RenderArgs,
+    scene: &ssrao_scene::Scene,
+    camera: &ssrao_core::Camera,
+    bounding_radius: f32,
+    params: &ssrao_core::AoParams,
+    blur: BlurParams,
+) -> Result<(GBuffer, ssrao_core::AoImage), CliError> {
+    let t = Instant::now();
+    let tracer = ssrao_trace::Tracer::new(scene);
+    let t_bvh = t.elapsed();
+    let t = Instant::now();
+    let mut gbuffer = ssrao_trace::render_gbuffer_with(&tracer, camera);
+    if args.ao.depth_only {
+        gbuffer = gbuffer.without_positions();
+    }
+    let t_gbuffer = t.elapsed();
+    let t = Instant::now();
+    let (ao, stats) = compute_ao_with_stats(&gbuffer, camera, bounding_radius, params)?;
+    let t_ao = t.elapsed();
+    let t = Instant::now();
+    let ao = blur_ao(&ao, &gbuffer, &blur);
+    let t_blur = t.elapsed();
+    println!("  backend cpu");
+    println!(
+        "  timings: bvh {:.1} ms, gbuffer {:.1} ms, ao {:.1} ms ({} taps, {} visible, {:.2} G taps/s), blur {:.1} ms",
+        ms(t_bvh),
+        ms(t_gbuffer),
+        ms(t_ao),
+        stats.taps,
+        stats.visible_samples,
+        stats.taps as f64 / t_ao.as_secs_f64().max(1e-9) / 1e9,
+        ms(t_blur),
+    );
+    Ok((gbuffer, ao))
+}
+
+/// A frame's G-buffer, blurred AO and, from the GPU, its composite.
+type RenderedFrame = (GBuffer, ssrao_core::AoImage, Option<Vec<[f32; 3]>>);
+
+/// The GPU backend: the four passes on wgpu, read back.
+#[allow(clippy::too_many_arguments)]
+fn render_gpu(
+    args: &RenderArgs,
+    mut renderer: ssrao_wgpu::Renderer,
+    scene: &ssrao_scene::Scene,
+    camera: &ssrao_core::Camera,
+    bounding_radius: f32,
+    params: &ssrao_core::AoParams,
+    blur: BlurParams,
+    background: [f32; 3],
+) -> Result<RenderedFrame, CliError> {
+    println!("  backend gpu: {}", renderer.ctx.describe());
+    let t = Instant::now();
+    let scene_gpu = renderer.upload(scene)?;
+    let t_upload = t.elapsed();
+    let options = ssrao_wgpu::RenderOptions {
+        params: *params,
+        blur,
+        shading: args.shading,
+        background,
+        stored_positions: !args.ao.depth_only,
+        per_vertex: args.per_vertex,
+    };
+    let t = Instant::now();
+    renderer.render(
+        ssrao_wgpu::FrameSource::Scene(&scene_gpu),
+        camera,
+        bounding_radius,
+        &options,
+    )?;
+    let t_frame = t.elapsed();
+    let t = Instant::now();
+    let frame = renderer.read_frame()?;
+    let t_read = t.elapsed();
+    println!(
+        "  timings: upload {:.1} ms, frame {:.1} ms (first, with pipeline warm-up), readback {:.1} ms",
+        ms(t_upload),
+        ms(t_frame),
+        ms(t_read)
+    );
+    if args.timings {
+        let mut runs = Vec::new();
+        for _ in 0..5 {
+            if let Some(t) = renderer.render(
+                ssrao_wgpu::FrameSource::Scene(&scene_gpu),
+                camera,
+                bounding_radius,
+                &options,
+            )? {
+                runs.push(t);
+            }
+        }
+        if runs.is_empty() {
+            println!("  GPU pass times: this adapter has no timestamp queries");
+        } else {
+            let median = |f: &dyn Fn(&ssrao_wgpu::PassTimings) -> f64| {
+                let mut v: Vec<f64> = runs.iter().map(f).collect();
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            };
+            println!(
+                "  GPU pass times (median of {}): gbuffer {:.3} ms, ao {:.3} ms, blur {:.3} ms, composite {:.3} ms, total {:.3} ms",
+                runs.len(),
+                median(&|t| t.gbuffer_ms.unwrap_or(0.0)),
+                median(&|t| t.ao_ms),
+                median(&|t| t.blur_ms),
+                median(&|t| t.composite_ms),
+                median(&|t| t.total_ms()),
+            );
+        }
+    }
+    let mut gbuffer = frame.gbuffer;
+    if args.ao.depth_only {
+        gbuffer = gbuffer.without_positions();
+    }
+    Ok((gbuffer, frame.ao, Some(frame.color)))
 }

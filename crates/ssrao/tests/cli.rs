@@ -127,10 +127,16 @@ fn pass_all_and_exr_write_every_buffer() {
 /// Renders the AO pass of the default scene with `preset` and compares it with the committed
 /// golden image `name`. Set SSRAO_BLESS=1 to regenerate after an intended change (and look at it).
 fn check_golden(preset: &str, name: &str) {
+    check_golden_on(preset, name, "cpu");
+}
+
+fn check_golden_on(preset: &str, name: &str, backend: &str) {
     let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden").join(name);
     let dir = tempfile::tempdir().unwrap();
     let args = [
         "render",
+        "--backend",
+        backend,
         "--width",
         "240",
         "--height",
@@ -147,9 +153,14 @@ fn check_golden(preset: &str, name: &str) {
         "ao.png",
     ];
     let out = ssrao(dir.path(), &args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if backend == "gpu" && stderr.contains("no GPU adapter") && std::env::var("CI").as_deref() != Ok("true") {
+        eprintln!("skipping: {stderr}");
+        return;
+    }
+    assert!(out.status.success(), "{stderr}");
     let rendered = dir.path().join("ao.png");
-    if std::env::var_os("SSRAO_BLESS").is_some() {
+    if std::env::var_os("SSRAO_BLESS").is_some() && backend == "cpu" {
         std::fs::copy(&rendered, &golden).unwrap();
     }
     let a = image::open(&rendered).unwrap().to_luma8();
@@ -419,4 +430,49 @@ fn sweep_matches_eval_and_marks_a_pareto_front() {
             eval[key]
         );
     }
+}
+
+/// The GPU backend (rasterised / impostor G-buffer, WGSL kernel, blur) reproduces the CPU
+/// reference's golden images through the same command line.
+#[test]
+fn gpu_backend_matches_the_cpu_golden_images() {
+    check_golden_on("seed", "default-ao-240x160.png", "gpu");
+    check_golden_on("default", "default-preset-ao-240x160.png", "gpu");
+}
+
+#[test]
+fn without_an_adapter_auto_falls_back_and_gpu_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |backend: &str| {
+        Command::new(env!("CARGO_BIN_EXE_ssrao"))
+            .current_dir(dir.path())
+            .env("SSRAO_NO_GPU", "1")
+            .args([
+                "render",
+                "--width",
+                "64",
+                "--height",
+                "48",
+                "--backend",
+                backend,
+                "-o",
+                "out.png",
+            ])
+            .output()
+            .unwrap()
+    };
+    let auto = run("auto");
+    assert!(auto.status.success());
+    let notice = String::from_utf8_lossy(&auto.stderr);
+    assert_eq!(notice.lines().count(), 1, "one notice line: {notice}");
+    assert!(notice.contains("using the CPU backend"), "{notice}");
+    assert!(String::from_utf8_lossy(&auto.stdout).contains("backend cpu"));
+    std::fs::remove_file(dir.path().join("out.png")).unwrap();
+
+    let gpu = run("gpu");
+    assert!(!gpu.status.success());
+    let error = String::from_utf8_lossy(&gpu.stderr);
+    assert_eq!(error.lines().count(), 1, "one error line: {error}");
+    assert!(error.contains("no GPU adapter"), "{error}");
+    assert!(!dir.path().join("out.png").exists(), "no output after a failure");
 }

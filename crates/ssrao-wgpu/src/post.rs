@@ -1,0 +1,269 @@
+//! Passes 3 and 4: edge-aware blur and composite.
+
+use crate::ao_pass::{
+    compute_pipeline, shader, storage_texture_entry, texture_entry, uniform_entry, workgroups, Target, AO_FORMAT,
+};
+use crate::uniforms::{BlurUniforms, CompositeUniforms, ViewInfo};
+use ssrao_core::{BlurParams, ShadingMode};
+
+fn uniform_buffer(device: &wgpu::Device, label: &str, size: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn entries<'a>(buffer: &'a wgpu::Buffer, views: &[&'a wgpu::TextureView]) -> Vec<wgpu::BindGroupEntry<'a>> {
+    let mut out = vec![wgpu::BindGroupEntry {
+        binding: 0,
+        resource: buffer.as_entire_binding(),
+    }];
+    for (i, view) in views.iter().enumerate() {
+        out.push(wgpu::BindGroupEntry {
+            binding: i as u32 + 1,
+            resource: wgpu::BindingResource::TextureView(view),
+        });
+    }
+    out
+}
+
+/// Pass 3: the edge-aware separable blur ([`ssrao_core::blur_ao`]), horizontal then vertical.
+pub struct BlurPass {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    uniforms: [wgpu::Buffer; 2],
+    intermediate: Option<Target>,
+    output: Option<Target>,
+}
+
+impl BlurPass {
+    /// Compiles the shader.
+    pub fn new(device: &wgpu::Device) -> BlurPass {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ssrao blur"),
+            entries: &[
+                uniform_entry(0),
+                texture_entry(1),
+                texture_entry(2),
+                texture_entry(3),
+                storage_texture_entry(4, AO_FORMAT),
+            ],
+        });
+        let module = shader(device, "ssrao blur", include_str!("shaders/blur.wgsl"));
+        BlurPass {
+            pipeline: compute_pipeline(device, "ssrao blur", &module, &layout),
+            layout,
+            uniforms: [0, 1]
+                .map(|_| uniform_buffer(device, "ssrao blur uniforms", std::mem::size_of::<BlurUniforms>())),
+            intermediate: None,
+            output: None,
+        }
+    }
+
+    /// Records both blur directions over `ao` (linear depth and normals from the G-buffer);
+    /// the result is [`BlurPass::output_view`]. `timestamps` = (query set, first index) records
+    /// the start of the first dispatch and the end of the second.
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        depth: &wgpu::TextureView,
+        normals: &wgpu::TextureView,
+        ao: &wgpu::TextureView,
+        (width, height): (u32, u32),
+        params: &BlurParams,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        Target::ensure(&mut self.intermediate, device, "ssrao blur h", width, height, AO_FORMAT);
+        Target::ensure(&mut self.output, device, "ssrao blur", width, height, AO_FORMAT);
+        let (intermediate, output) = (self.intermediate.as_ref().unwrap(), self.output.as_ref().unwrap());
+        for (direction, (source, destination)) in [(ao, &intermediate.view), (&intermediate.view, &output.view)]
+            .into_iter()
+            .enumerate()
+        {
+            let uniforms = BlurUniforms {
+                width,
+                height,
+                radius: params.radius,
+                horizontal: (direction == 0) as u32,
+                depth_sigma: params.depth_sigma,
+                normal_power: params.normal_power,
+                _pad: [0; 2],
+            };
+            queue.write_buffer(&self.uniforms[direction], 0, bytemuck::bytes_of(&uniforms));
+            let mut group = entries(&self.uniforms[direction], &[depth, normals, source]);
+            group.push(wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wgpu::BindingResource::TextureView(destination),
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("ssrao blur"),
+                layout: &self.layout,
+                entries: &group,
+            });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("ssrao blur"),
+                timestamp_writes: timestamps.map(|(query_set, index)| wgpu::ComputePassTimestampWrites {
+                    query_set,
+                    beginning_of_pass_write_index: (direction == 0).then_some(index),
+                    end_of_pass_write_index: (direction == 1).then_some(index + 1),
+                }),
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            let (gx, gy) = workgroups(width, height);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+    }
+
+    /// The blurred AO texture.
+    pub fn output_texture(&self) -> Option<&wgpu::Texture> {
+        self.output.as_ref().map(|t| &t.texture)
+    }
+
+    /// A view of the blurred AO texture.
+    pub fn output_view(&self) -> Option<&wgpu::TextureView> {
+        self.output.as_ref().map(|t| &t.view)
+    }
+}
+
+/// Format of the composite's output: linear RGB (the host or a later pass encodes it).
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// Pass 4: shading x AO ([`ssrao_core::composite`]) into a linear-RGB texture.
+pub struct CompositePass {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    uniforms: wgpu::Buffer,
+    output: Option<Target>,
+}
+
+/// The G-buffer and AO views the composite reads.
+pub struct CompositeInputs<'a> {
+    /// Linear depth.
+    pub depth: &'a wgpu::TextureView,
+    /// View-space positions.
+    pub positions: &'a wgpu::TextureView,
+    /// View-space normals.
+    pub normals: &'a wgpu::TextureView,
+    /// Albedo.
+    pub albedo: &'a wgpu::TextureView,
+    /// AO.
+    pub ao: &'a wgpu::TextureView,
+}
+
+impl CompositePass {
+    /// Compiles the shader.
+    pub fn new(device: &wgpu::Device) -> CompositePass {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ssrao composite"),
+            entries: &[
+                uniform_entry(0),
+                texture_entry(1),
+                texture_entry(2),
+                texture_entry(3),
+                texture_entry(4),
+                texture_entry(5),
+                storage_texture_entry(6, COLOR_FORMAT),
+            ],
+        });
+        let module = shader(device, "ssrao composite", include_str!("shaders/composite.wgsl"));
+        CompositePass {
+            pipeline: compute_pipeline(device, "ssrao composite", &module, &layout),
+            layout,
+            uniforms: uniform_buffer(
+                device,
+                "ssrao composite uniforms",
+                std::mem::size_of::<CompositeUniforms>(),
+            ),
+            output: None,
+        }
+    }
+
+    /// Records the composite. `stored_positions` selects the MRT positions over unprojection.
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &CompositeInputs<'_>,
+        view: &ViewInfo,
+        stored_positions: bool,
+        mode: ShadingMode,
+        background: [f32; 3],
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        let (mode_index, probe) = match mode {
+            ShadingMode::AoOnly => (0, None),
+            ShadingMode::Flat => (1, None),
+            ShadingMode::Lambert => (2, None),
+            ShadingMode::SphericalHarmonics(probe) => (3, Some(probe)),
+        };
+        let uniforms = CompositeUniforms {
+            width: view.width,
+            height: view.height,
+            perspective: view.perspective as u32,
+            mode: mode_index,
+            stored_positions: stored_positions as u32,
+            half_x: view.half_x,
+            half_y: view.half_y,
+            probe_scale: probe.map_or(1.0, |p| p.scale),
+            background: [background[0], background[1], background[2], 1.0],
+            probe: std::array::from_fn(|i| {
+                probe.map_or([0.0; 4], |p| {
+                    let c = p.coefficients[i];
+                    [c[0], c[1], c[2], 0.0]
+                })
+            }),
+        };
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        let output = Target::ensure(
+            &mut self.output,
+            device,
+            "ssrao color",
+            view.width,
+            view.height,
+            COLOR_FORMAT,
+        );
+        let mut group = entries(
+            &self.uniforms,
+            &[inputs.depth, inputs.positions, inputs.normals, inputs.albedo, inputs.ao],
+        );
+        group.push(wgpu::BindGroupEntry {
+            binding: 6,
+            resource: wgpu::BindingResource::TextureView(&output.view),
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ssrao composite"),
+            layout: &self.layout,
+            entries: &group,
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("ssrao composite"),
+            timestamp_writes: timestamps.map(|(query_set, index)| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(index),
+                end_of_pass_write_index: Some(index + 1),
+            }),
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        let (gx, gy) = workgroups(view.width, view.height);
+        pass.dispatch_workgroups(gx, gy, 1);
+    }
+
+    /// The linear-RGB output texture.
+    pub fn output_texture(&self) -> Option<&wgpu::Texture> {
+        self.output.as_ref().map(|t| &t.texture)
+    }
+
+    /// A view of the output.
+    pub fn output_view(&self) -> Option<&wgpu::TextureView> {
+        self.output.as_ref().map(|t| &t.view)
+    }
+}

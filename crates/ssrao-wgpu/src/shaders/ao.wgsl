@@ -1,0 +1,437 @@
+// Pass 2: the AO kernel. WGSL twin of `ssrao_core::kernel` (CPU reference): every function here
+// names the CPU function it mirrors. Tap distances come precomputed from the host
+// (`ssrao_core::tap_distances` per quarter-pixel radius slot) so both sides place samples at the
+// same pixels; offsets are rounded half away from zero as on the CPU.
+
+struct AoUniforms {
+    width: u32,
+    height: u32,
+    perspective: u32,
+    estimator: u32,          // 0 = seed (Eq. 1-4), 1 = horizon integral
+    directions: u32,
+    set_count: u32,          // 1, or 16 with the per-pixel rotation
+    steps: u32,
+    stored_positions: u32,   // 1 = MRT positions, 0 = unproject depth
+    half_x: f32,             // tan(fov/2) * aspect (perspective) or half width (orthographic)
+    half_y: f32,
+    pixel_scale: f32,        // pixels per world unit at depth 1 (perspective) or everywhere
+    diagonal: f32,
+    radius_mode: u32,        // 0 = object fraction, 1 = view fraction, 2 = world
+    radius_value: f32,
+    max_radius_px: f32,
+    falloff_target: f32,
+    term: u32,               // 0 = direction, 1 = occluder normal
+    min_cos_angle: f32,
+    normalization: u32,      // 0 = hits (author), 1 = steps (Eq. 2)
+    occlusion_factor: f32,
+    mapping: u32,            // 0 = smoothstep (author), 1 = linear
+    space: u32,              // 0 = world, 1 = screen
+    normal_source: u32,      // 0 = G-buffer, 1 = from depth
+    bounding_radius: f32,
+    radius_slots: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+@group(0) @binding(0) var<uniform> u: AoUniforms;
+@group(0) @binding(1) var depth_tex: texture_2d<f32>;     // linear depth, 0 = background
+@group(0) @binding(2) var position_tex: texture_2d<f32>;  // view-space position (MRT path)
+@group(0) @binding(3) var normal_tex: texture_2d<f32>;    // view-space unit normal
+@group(0) @binding(4) var<storage, read> directions: array<vec2<f32>>;
+// Per radius slot s: distances[s * (steps + 1)] = sample count, then the distances in pixels.
+@group(0) @binding(5) var<storage, read> distances: array<f32>;
+@group(0) @binding(6) var ao_out: texture_storage_2d<r32float, write>;
+
+const ROTATION_PATTERN = array<u32, 16>(0u, 8u, 2u, 10u, 12u, 4u, 14u, 6u, 3u, 11u, 1u, 9u, 15u, 7u, 13u, 5u);
+const TANGENT_EPSILON: f32 = 0.01;
+const FRAC_PI_2: f32 = 1.5707963267948966;
+const BACKGROUND_ORTHO_KEY: f32 = -3.0e38;
+
+fn load_depth(p: vec2<i32>) -> f32 {
+    return textureLoad(depth_tex, p, 0).x;
+}
+
+fn is_covered(depth: f32) -> bool {
+    return depth > 0.0;
+}
+
+fn in_image(p: vec2<i32>) -> bool {
+    return p.x >= 0 && p.y >= 0 && p.x < i32(u.width) && p.y < i32(u.height);
+}
+
+// kernel::horizon_key
+fn horizon_key(depth: f32) -> f32 {
+    if u.perspective == 1u {
+        return select(0.0, 1.0 / depth, is_covered(depth));
+    }
+    return select(BACKGROUND_ORTHO_KEY, -depth, is_covered(depth));
+}
+
+// Camera::unproject
+fn unproject(p: vec2<i32>, depth: f32) -> vec3<f32> {
+    let w = f32(u.width);
+    let h = f32(u.height);
+    let ndc = vec2<f32>((2.0 * f32(p.x) + 1.0 - w) / w, (h - 2.0 * f32(p.y) - 1.0) / h);
+    if u.perspective == 1u {
+        return vec3<f32>(ndc.x * u.half_x * depth, ndc.y * u.half_y * depth, -depth);
+    }
+    return vec3<f32>(ndc.x * u.half_x, ndc.y * u.half_y, -depth);
+}
+
+// GBuffer::position_at
+fn position_at(p: vec2<i32>) -> vec3<f32> {
+    if u.stored_positions == 1u {
+        return textureLoad(position_tex, p, 0).xyz;
+    }
+    return unproject(p, load_depth(p));
+}
+
+fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let l = length(v);
+    if l > 0.0 && l < 3.0e38 {
+        return v / l;
+    }
+    return vec3<f32>(0.0);
+}
+
+// One axis of GBuffer::normals_from_depth: the neighbour difference with the smaller depth step.
+fn depth_tangent(center: vec3<f32>, a: vec2<i32>, b: vec2<i32>, found: ptr<function, bool>) -> vec3<f32> {
+    let a_ok = in_image(a) && is_covered(load_depth(a));
+    let b_ok = in_image(b) && is_covered(load_depth(b));
+    *found = a_ok || b_ok;
+    if a_ok && b_ok {
+        let da = position_at(a) - center;
+        let db = center - position_at(b);
+        return select(db, da, abs(da.z) <= abs(db.z));
+    }
+    if a_ok {
+        return position_at(a) - center;
+    }
+    if b_ok {
+        return center - position_at(b);
+    }
+    return vec3<f32>(0.0);
+}
+
+// GBuffer::normals_from_depth at one pixel.
+fn normal_from_depth(p: vec2<i32>) -> vec3<f32> {
+    let center = position_at(p);
+    var has_x = false;
+    var has_y = false;
+    let dx = depth_tangent(center, p + vec2<i32>(1, 0), p - vec2<i32>(1, 0), &has_x);
+    // Rows grow downwards, so "up" in view space is the previous row.
+    let dy = depth_tangent(center, p - vec2<i32>(0, 1), p + vec2<i32>(0, 1), &has_y);
+    var toward_camera = vec3<f32>(0.0, 0.0, 1.0);
+    if u.perspective == 1u {
+        toward_camera = normalize_or_zero(-center);
+    }
+    var n = toward_camera;
+    if has_x && has_y {
+        n = normalize_or_zero(cross(dx, dy));
+    }
+    return select(n, -n, dot(n, toward_camera) < 0.0);
+}
+
+fn normal_at(p: vec2<i32>) -> vec3<f32> {
+    if u.normal_source == 0u {
+        return textureLoad(normal_tex, p, 0).xyz;
+    }
+    return normal_from_depth(p);
+}
+
+struct Radius {
+    pixels: f32,
+    world: f32,
+}
+
+// kernel::integration_radius_at
+fn integration_radius(pixels_per_unit: f32) -> Radius {
+    var world: f32;
+    var pixels: f32;
+    switch u.radius_mode {
+        case 0u: {
+            world = u.radius_value * u.bounding_radius;
+            pixels = world * pixels_per_unit;
+        }
+        case 1u: {
+            pixels = u.radius_value * u.diagonal;
+            world = pixels / pixels_per_unit;
+        }
+        default: {
+            world = u.radius_value;
+            pixels = world * pixels_per_unit;
+        }
+    }
+    let clamped = clamp(pixels, 1.0, u.max_radius_px);
+    return Radius(clamped, world * clamped / max(pixels, 1e-30));
+}
+
+// f32::round: halves away from zero (WGSL's round() goes to even).
+fn round_away(x: f32) -> f32 {
+    let a = abs(x);
+    let f = floor(a);
+    let r = select(f, f + 1.0, a - f >= 0.5);
+    return select(r, -r, x < 0.0);
+}
+
+// kernel::sample_offset
+fn sample_offset(dir: vec2<f32>, t: f32) -> vec2<i32> {
+    return vec2<i32>(i32(round_away(dir.x * t)), i32(round_away(dir.y * t)));
+}
+
+// kernel::map_occlusion
+fn map_occlusion(occlusion: f32) -> f32 {
+    let x = clamp(occlusion * u.occlusion_factor, 0.0, 1.0);
+    if u.mapping == 0u {
+        return 1.0 - x * x * (3.0 - 2.0 * x);
+    }
+    return 1.0 - x;
+}
+
+struct Shaded {
+    pixel: vec2<i32>,
+    key: f32,
+    position: vec3<f32>,
+    normal: vec3<f32>,
+    falloff_b: f32,
+    pixels_per_unit: f32,
+    // ScreenFrame
+    key_scale: f32,
+    depth: f32,
+    screen_normal: vec3<f32>,
+}
+
+// ScreenFrame::normal_of
+fn screen_normal_of(s: Shaded, n: vec3<f32>, x: vec3<f32>) -> vec3<f32> {
+    if u.perspective == 1u {
+        return normalize_or_zero(vec3<f32>(n.x, n.y, -dot(n, x) / s.depth));
+    }
+    return n;
+}
+
+// Frame::visible_sample: Eq. 3 and 4 for a sample above the horizon; returns (contribution, hit).
+fn visible_sample(s: Shaded, q: vec2<i32>, key_q: f32) -> vec2<f32> {
+    var dot_value: f32;
+    var len: f32;
+    var distance_sq: f32;
+    if u.space == 0u {
+        let to_occluder = position_at(q) - s.position;
+        distance_sq = dot(to_occluder, to_occluder);
+        if u.term == 0u {
+            dot_value = dot(s.normal, to_occluder);
+        } else {
+            dot_value = -dot(normal_at(q), to_occluder);
+        }
+        len = sqrt(distance_sq);
+    } else {
+        let offset = q - s.pixel;
+        let to_occluder = vec3<f32>(f32(offset.x), -f32(offset.y), (key_q - s.key) * s.key_scale);
+        let length_sq = dot(to_occluder, to_occluder);
+        if u.term == 0u {
+            dot_value = dot(s.screen_normal, to_occluder);
+        } else {
+            dot_value = -dot(screen_normal_of(s, normal_at(q), position_at(q)), to_occluder);
+        }
+        len = sqrt(length_sq);
+        distance_sq = length_sq / (s.pixels_per_unit * s.pixels_per_unit);
+    }
+    if len > 0.0 && dot_value > u.min_cos_angle * len {
+        return vec2<f32>(dot_value / (len * (s.falloff_b * distance_sq + 1.0)), 1.0);
+    }
+    return vec2<f32>(0.0, 0.0);
+}
+
+// Frame::scalar_pixel + ray_value: the note's estimator summed over directions.
+fn seed_total(s: Shaded, set_index: u32, base: u32, count: u32) -> f32 {
+    let planned = f32(max(count, 1u));
+    var total = 0.0;
+    for (var d = 0u; d < u.directions; d++) {
+        let dir = directions[set_index * u.directions + d];
+        var horizon = 0.0;
+        var sum = 0.0;
+        var hits = 0.0;
+        for (var j = 0u; j < count; j++) {
+            let offset = sample_offset(dir, distances[base + 1u + j]);
+            if offset.x == 0 && offset.y == 0 {
+                continue;
+            }
+            let q = s.pixel + offset;
+            // Offsets grow along the ray, so the first sample outside the image ends it.
+            if !in_image(q) {
+                break;
+            }
+            let key_q = horizon_key(load_depth(q));
+            let inv_distance = 1.0 / length(vec2<f32>(offset));
+            let coefficient = (key_q - s.key) * inv_distance;
+            if coefficient > horizon {
+                horizon = coefficient;
+                let contribution = visible_sample(s, q, key_q);
+                sum += contribution.x;
+                hits += contribution.y;
+            }
+        }
+        if u.normalization == 0u {
+            total += sum / max(hits, 1.0);
+        } else {
+            total += sum / planned;
+        }
+    }
+    return total;
+}
+
+// Frame::horizon_integral (with Frame::scalar_horizon): cosine-weighted visibility, hard cutoff
+// at the world radius, normalised by the open-hemisphere sum.
+fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_radius: f32) -> f32 {
+    var view = vec3<f32>(0.0, 0.0, 1.0);
+    if u.perspective == 1u {
+        let l = length(s.position);
+        view = select(vec3<f32>(0.0, 0.0, 1.0), -s.position / l, l > 0.0);
+    }
+    let radius_sq = world_radius * world_radius;
+    var visibility = 0.0;
+    var open = 0.0;
+    for (var d = 0u; d < u.directions; d++) {
+        let screen_dir = directions[set_index * u.directions + d];
+        var horizon_cos = -1.0;
+        for (var j = 0u; j < count; j++) {
+            let offset = sample_offset(screen_dir, distances[base + 1u + j]);
+            if offset.x == 0 && offset.y == 0 {
+                continue;
+            }
+            let q = s.pixel + offset;
+            if !in_image(q) {
+                break;
+            }
+            if !is_covered(load_depth(q)) {
+                continue;
+            }
+            let to_sample = position_at(q) - s.position;
+            let distance_sq = dot(to_sample, to_sample);
+            if distance_sq <= 0.0 || distance_sq > radius_sq {
+                continue;
+            }
+            let distance = sqrt(distance_sq);
+            if dot(to_sample, s.normal) <= TANGENT_EPSILON * distance {
+                continue;
+            }
+            horizon_cos = max(horizon_cos, dot(to_sample, view) / distance);
+        }
+        // Rows grow downwards; view-space y grows upwards.
+        let dir = vec3<f32>(screen_dir.x, -screen_dir.y, 0.0);
+        let ortho = normalize_or_zero(dir - view * dot(dir, view));
+        let axis = cross(ortho, view);
+        let projected = s.normal - axis * dot(s.normal, axis);
+        let projected_length = length(projected);
+        if projected_length <= 1e-6 {
+            continue;
+        }
+        let cos_gamma = clamp(dot(projected, view) / projected_length, -1.0, 1.0);
+        let gamma = acos(cos_gamma) * select(1.0, -1.0, dot(ortho, projected) < 0.0);
+        let theta = acos(clamp(horizon_cos, -1.0, 1.0));
+        let h = gamma + min(theta - gamma, FRAC_PI_2);
+        let h_open = gamma + FRAC_PI_2;
+        let sin_gamma = sin(gamma);
+        visibility += projected_length * 0.25 * (-cos(2.0 * h - gamma) + cos_gamma + 2.0 * h * sin_gamma);
+        open += projected_length * 0.25 * (-cos(2.0 * h_open - gamma) + cos_gamma + 2.0 * h_open * sin_gamma);
+    }
+    if open > 0.0 {
+        return clamp(visibility / open, 0.0, 1.0);
+    }
+    return 1.0;
+}
+
+// Frame::shade_point: accessibility of a shaded point (view-space position, normal, linear
+// depth) sampled around pixel p.
+fn accessibility(p: vec2<i32>, depth: f32, position: vec3<f32>, normal: vec3<f32>) -> f32 {
+    var pixels_per_unit = u.pixel_scale;
+    if u.perspective == 1u {
+        pixels_per_unit = u.pixel_scale / depth;
+    }
+    let radius = integration_radius(pixels_per_unit);
+    var s: Shaded;
+    s.pixel = p;
+    s.key = horizon_key(depth);
+    s.position = position;
+    s.normal = normal;
+    s.falloff_b = (1.0 / u.falloff_target - 1.0) / max(radius.world * radius.world, 1e-30);
+    s.pixels_per_unit = pixels_per_unit;
+    s.depth = depth;
+    if u.space == 1u {
+        if u.perspective == 1u {
+            s.key_scale = depth * depth * pixels_per_unit;
+        } else {
+            s.key_scale = pixels_per_unit;
+        }
+        s.screen_normal = screen_normal_of(s, normal, position);
+    }
+    var set_index = 0u;
+    if u.set_count > 1u {
+        set_index = ROTATION_PATTERN[(u32(p.y) & 3u) * 4u + (u32(p.x) & 3u)];
+    }
+    // quantized_radius: the pixel radius in quarter pixels (x4 is exact, as the CPU's /0.25).
+    let slot = min(u32(round_away(radius.pixels * 4.0)), u.radius_slots - 1u);
+    let base = slot * (u.steps + 1u);
+    let count = u32(distances[base]);
+    if u.estimator == 1u {
+        return map_occlusion(1.0 - horizon_visibility(s, set_index, base, count, radius.world));
+    }
+    return map_occlusion(seed_total(s, set_index, base, count) / f32(u.directions));
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= u.width || id.y >= u.height {
+        return;
+    }
+    let p = vec2<i32>(id.xy);
+    let depth = load_depth(p);
+    var value = 1.0;
+    if is_covered(depth) {
+        value = accessibility(p, depth, position_at(p), normal_at(p));
+    }
+    textureStore(ao_out, p, vec4<f32>(value, 0.0, 0.0, 1.0));
+}
+
+// The author's per-vertex variant (kernel::vertex_ao): AO of each mesh vertex, evaluated at the
+// pixel it projects to with the vertex's own position and normal as the shaded point.
+struct VertexFrame {
+    view: mat4x4<f32>,
+    proj: mat4x4<f32>,
+    vertex_count: u32,
+    near: f32,
+    far: f32,
+    _pad: u32,
+}
+
+@group(1) @binding(0) var<uniform> vertex_frame: VertexFrame;
+// Position, normal, colour: 9 floats per vertex (the G-buffer pass's vertex buffer).
+@group(1) @binding(1) var<storage, read> vertices: array<f32>;
+@group(1) @binding(2) var<storage, read_write> vertex_ao: array<f32>;
+
+@compute @workgroup_size(64)
+fn vertex_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let v = id.x;
+    if v >= vertex_frame.vertex_count {
+        return;
+    }
+    let b = v * 9u;
+    let world = vec3<f32>(vertices[b], vertices[b + 1u], vertices[b + 2u]);
+    let world_normal = vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]);
+    let position = (vertex_frame.view * vec4<f32>(world, 1.0)).xyz;
+    let normal = normalize_or_zero((vertex_frame.view * vec4<f32>(world_normal, 0.0)).xyz);
+    let depth = -position.z;
+    var value = 1.0;
+    if depth >= vertex_frame.near && depth <= vertex_frame.far {
+        let clip = vertex_frame.proj * vec4<f32>(position, 1.0);
+        let ndc = clip.xy / clip.w;
+        let pixel = vec2<i32>(
+            i32(floor((ndc.x + 1.0) * 0.5 * f32(u.width))),
+            i32(floor((1.0 - ndc.y) * 0.5 * f32(u.height))),
+        );
+        if in_image(pixel) {
+            value = accessibility(pixel, depth, position, normal);
+        }
+    }
+    vertex_ao[v] = value;
+}

@@ -1,0 +1,92 @@
+// Pass 4: shading x AO. WGSL twin of `ssrao_core::shading` (shade_pixel, composite,
+// LightProbe::irradiance). Output is linear RGB; the host encodes it like the CPU path.
+
+struct CompositeUniforms {
+    width: u32,
+    height: u32,
+    perspective: u32,
+    mode: u32,               // 0 = AO only, 1 = flat, 2 = Lambert, 3 = spherical harmonics
+    stored_positions: u32,
+    half_x: f32,
+    half_y: f32,
+    probe_scale: f32,
+    background: vec4<f32>,
+    probe: array<vec4<f32>, 9>,
+}
+
+@group(0) @binding(0) var<uniform> u: CompositeUniforms;
+@group(0) @binding(1) var depth_tex: texture_2d<f32>;
+@group(0) @binding(2) var position_tex: texture_2d<f32>;
+@group(0) @binding(3) var normal_tex: texture_2d<f32>;
+@group(0) @binding(4) var albedo_tex: texture_2d<f32>;
+@group(0) @binding(5) var ao_tex: texture_2d<f32>;
+@group(0) @binding(6) var color_out: texture_storage_2d<rgba32float, write>;
+
+const LAMBERT_AMBIENT: f32 = 0.25;
+const LAMBERT_DIFFUSE: f32 = 0.75;
+
+// LightProbe::irradiance (Ramamoorthi & Hanrahan 2001, Eq. 13)
+fn irradiance(n: vec3<f32>) -> vec3<f32> {
+    let c1 = 0.429043;
+    let c2 = 0.511664;
+    let c3 = 0.743125;
+    let c4 = 0.886227;
+    let c5 = 0.247708;
+    let l = u.probe;
+    let e = c1 * l[8].xyz * (n.x * n.x - n.y * n.y) + c3 * l[6].xyz * n.z * n.z + c4 * l[0].xyz - c5 * l[6].xyz
+        + 2.0 * c1 * (l[4].xyz * n.x * n.y + l[7].xyz * n.x * n.z + l[5].xyz * n.y * n.z)
+        + 2.0 * c2 * (l[3].xyz * n.x + l[1].xyz * n.y + l[2].xyz * n.z);
+    return max(e * u.probe_scale, vec3<f32>(0.0));
+}
+
+fn position_at(p: vec2<i32>, depth: f32) -> vec3<f32> {
+    if u.stored_positions == 1u {
+        return textureLoad(position_tex, p, 0).xyz;
+    }
+    let w = f32(u.width);
+    let h = f32(u.height);
+    let ndc = vec2<f32>((2.0 * f32(p.x) + 1.0 - w) / w, (h - 2.0 * f32(p.y) - 1.0) / h);
+    if u.perspective == 1u {
+        return vec3<f32>(ndc.x * u.half_x * depth, ndc.y * u.half_y * depth, -depth);
+    }
+    return vec3<f32>(ndc.x * u.half_x, ndc.y * u.half_y, -depth);
+}
+
+// shading::shade_pixel
+fn shade(albedo: vec3<f32>, position: vec3<f32>, normal: vec3<f32>) -> vec3<f32> {
+    switch u.mode {
+        case 0u: {
+            return vec3<f32>(1.0);
+        }
+        case 1u: {
+            return albedo;
+        }
+        case 2u: {
+            var to_eye = vec3<f32>(0.0, 0.0, 1.0);
+            if u.perspective == 1u {
+                let l = length(position);
+                to_eye = select(vec3<f32>(0.0), -position / l, l > 0.0);
+            }
+            return albedo * (LAMBERT_AMBIENT + LAMBERT_DIFFUSE * max(dot(normal, to_eye), 0.0));
+        }
+        default: {
+            return albedo * irradiance(normal);
+        }
+    }
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= u.width || id.y >= u.height {
+        return;
+    }
+    let p = vec2<i32>(id.xy);
+    let depth = textureLoad(depth_tex, p, 0).x;
+    var color = u.background.xyz;
+    if depth > 0.0 {
+        let albedo = textureLoad(albedo_tex, p, 0).xyz;
+        let normal = textureLoad(normal_tex, p, 0).xyz;
+        color = shade(albedo, position_at(p, depth), normal) * textureLoad(ao_tex, p, 0).x;
+    }
+    textureStore(color_out, p, vec4<f32>(color, 1.0));
+}

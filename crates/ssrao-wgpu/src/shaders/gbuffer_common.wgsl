@@ -1,0 +1,62 @@
+// Pass 1 (G-buffer), shared by every geometry kind: the camera and the render targets.
+// Conventions are the core's (`ssrao_core::camera`): view space right-handed, -Z forward,
+// linear depth = -z_view, clip depth in [0, 1], row 0 at the top.
+
+struct Frame {
+    view: mat4x4<f32>,
+    proj: mat4x4<f32>,
+    view_inverse: mat4x4<f32>,
+    width: f32,
+    height: f32,
+    half_x: f32,
+    half_y: f32,
+    perspective: u32,
+    near: f32,
+    far: f32,
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+// The multiple render targets of the note's MRT path.
+struct GBufferOut {
+    @location(0) linear_depth: f32,
+    @location(1) position: vec4<f32>,
+    @location(2) normal: vec4<f32>,
+    @location(3) albedo: vec4<f32>,
+    @builtin(frag_depth) frag_depth: f32,
+}
+
+struct ViewRay {
+    origin: vec3<f32>,
+    dir: vec3<f32>,
+}
+
+// Camera::view_ray through the centre of the pixel under `frag_xy` (which is that centre).
+fn view_ray(frag_xy: vec2<f32>) -> ViewRay {
+    let x = floor(frag_xy.x);
+    let y = floor(frag_xy.y);
+    let w = frame.width;
+    let h = frame.height;
+    let ndc = vec2<f32>((2.0 * x + 1.0 - w) / w, (h - 2.0 * y - 1.0) / h);
+    if frame.perspective == 1u {
+        return ViewRay(vec3<f32>(0.0), normalize(vec3<f32>(ndc.x * frame.half_x, ndc.y * frame.half_y, -1.0)));
+    }
+    return ViewRay(vec3<f32>(ndc.x * frame.half_x, ndc.y * frame.half_y, 0.0), vec3<f32>(0.0, 0.0, -1.0));
+}
+
+// Writes a surface point found by a fragment shader (impostors, volumes); false when it lies
+// outside the near/far range, as the CPU G-buffer drops such hits.
+fn surface_out(position: vec3<f32>, normal: vec3<f32>, color: vec3<f32>, out: ptr<function, GBufferOut>) -> bool {
+    let depth = -position.z;
+    if depth < frame.near || depth > frame.far {
+        return false;
+    }
+    let clip = frame.proj * vec4<f32>(position, 1.0);
+    (*out).linear_depth = depth;
+    (*out).position = vec4<f32>(position, 1.0);
+    (*out).normal = vec4<f32>(normal, 0.0);
+    (*out).albedo = vec4<f32>(color, 1.0);
+    (*out).frag_depth = clamp(clip.z / clip.w, 0.0, 1.0);
+    return true;
+}

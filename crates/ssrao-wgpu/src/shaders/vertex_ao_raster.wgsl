@@ -1,0 +1,38 @@
+// The per-vertex variant's second half: the mesh drawn again over the G-buffer's depth, the
+// vertices' AO interpolated across each triangle by the rasteriser.
+
+struct Frame {
+    view: mat4x4<f32>,
+    proj: mat4x4<f32>,
+    view_inverse: mat4x4<f32>,
+    width: f32,
+    height: f32,
+    half_x: f32,
+    half_y: f32,
+    perspective: u32,
+    near: f32,
+    far: f32,
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var<storage, read> vertex_ao: array<f32>;
+
+struct Varying {
+    @builtin(position) @invariant clip: vec4<f32>,
+    @location(0) ao: f32,
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) index: u32, @location(0) position: vec3<f32>) -> Varying {
+    let view_position = (frame.view * vec4<f32>(position, 1.0)).xyz;
+    var out: Varying;
+    out.clip = frame.proj * vec4<f32>(view_position, 1.0);
+    out.ao = vertex_ao[index];
+    return out;
+}
+
+@fragment
+fn fs_main(in: Varying) -> @location(0) vec4<f32> {
+    return vec4<f32>(in.ao, 0.0, 0.0, 1.0);
+}

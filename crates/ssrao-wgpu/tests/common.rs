@@ -1,0 +1,80 @@
+//! Shared helpers of the GPU tests.
+#![allow(dead_code)]
+
+use ssrao_core::{AoImage, Camera, GBuffer, Projection};
+use ssrao_scene::load::{load, LoadOptions};
+use ssrao_scene::Scene;
+use ssrao_wgpu::{GpuContext, Renderer};
+use std::path::PathBuf;
+
+/// The renderer on the first adapter. Without one the test is skipped locally, but fails under
+/// CI=true: CI installs the software Vulkan driver, so a missing adapter there is a broken setup.
+pub fn renderer() -> Option<Renderer> {
+    match GpuContext::new() {
+        Ok(ctx) => Some(Renderer::new(ctx)),
+        Err(e) => {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true but no GPU adapter: {e}");
+            }
+            eprintln!("skipping GPU test: {e}");
+            None
+        }
+    }
+}
+
+pub fn repo_file(relative: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(relative)
+}
+
+/// Scenes of each geometry kind, from files committed in the repository.
+pub fn scene(kind: &str) -> Scene {
+    let options = LoadOptions::default();
+    match kind {
+        "mesh" => {
+            let mut scene =
+                load(&repo_file("tests/data/meshes/teddyBear/teddyBear.obj"), &options).expect("teddy bear loads");
+            scene.add_ground(1.5, [0.8, 0.8, 0.8]);
+            scene
+        }
+        "molecule" => load(&repo_file("tests/data/molecules/1ejg_crambin.pdb"), &options).expect("crambin loads"),
+        "ball-and-stick" => {
+            let mut options = LoadOptions::default();
+            options.molecule.style = ssrao_scene::load::MoleculeStyle::BallAndStick;
+            load(&repo_file("tests/data/molecules/1ejg_crambin.pdb"), &options).expect("crambin loads")
+        }
+        "fence" => load(&repo_file("tests/data/meshes/fence/fence.obj"), &options).expect("fence loads"),
+        "volume" => load(&repo_file("tests/data/volumes/skull_2.9.inr.gz"), &options).expect("skull loads"),
+        builtin => ssrao_scene::builtin::builtin(builtin).expect("a built-in scene"),
+    }
+}
+
+pub fn camera(scene: &Scene, width: u32, height: u32, projection: Projection) -> Camera {
+    scene
+        .default_camera(projection, width, height)
+        .expect("scene is not empty")
+}
+
+pub fn perspective() -> Projection {
+    Projection::Perspective { fov_y_deg: 45.0 }
+}
+
+/// Fraction of covered pixels where the two AO images differ by at most `tolerance`, and the
+/// largest difference.
+pub fn agreement(a: &AoImage, b: &AoImage, gbuffer: &GBuffer, tolerance: f32) -> (f64, f32) {
+    let mut covered = 0usize;
+    let mut within = 0usize;
+    let mut worst = 0.0f32;
+    for i in 0..gbuffer.len() {
+        if !gbuffer.is_covered(i) {
+            continue;
+        }
+        covered += 1;
+        let d = (a.data[i] - b.data[i]).abs();
+        worst = worst.max(d);
+        if d <= tolerance {
+            within += 1;
+        }
+    }
+    assert!(covered > 0, "nothing covered");
+    (within as f64 / covered as f64, worst)
+}

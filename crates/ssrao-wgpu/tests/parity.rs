@@ -1,0 +1,153 @@
+//! CPU <-> GPU parity: every WGSL stage against its CPU twin, on real scenes.
+//!
+//! Tolerance for AO: |dAO| <= 2/255 on at least 99.9% of covered pixels. Both sides place every
+//! sample at the same pixel and run the same arithmetic in f32, so most pixels agree to ~1e-6;
+//! what remains is (a) the GPU's looser division, sqrt and acos (a few ulp), which can flip a
+//! horizon comparison between two nearly equal coefficients, and (b) the half-float normals of
+//! the G-buffer — both move a handful of pixels by up to one sample's contribution. 2/255 is one
+//! step of an 8-bit image either way: below what an output PNG can show.
+
+mod common;
+
+use common::*;
+use ssrao_core::params::{ComputeSpace, NormalSource, Normalization, OcclusionTerm, RadiusMode};
+use ssrao_core::{blur_ao, composite, compute_ao, AoParams, BlurParams, Preset, Projection, ShadingMode, PROBES};
+use ssrao_wgpu::{FrameSource, RenderOptions};
+
+const TOLERANCE: f32 = 2.0 / 255.0;
+const REQUIRED: f64 = 0.999;
+
+fn variants() -> Vec<(&'static str, AoParams)> {
+    let seed = Preset::Seed.params();
+    vec![
+        ("default (horizon integral)", Preset::Default.params()),
+        ("seed", seed),
+        ("author", Preset::Author.params()),
+        ("fast", Preset::Fast.params()),
+        (
+            "seed, screen space, occluder normal, Eq. 2",
+            AoParams {
+                space: ComputeSpace::Screen,
+                term: OcclusionTerm::OccluderNormal,
+                normalization: Normalization::Steps,
+                ..seed
+            },
+        ),
+        (
+            "seed, normals from depth, growing steps, view radius",
+            AoParams {
+                normals: NormalSource::Depth,
+                step_growth: 0.05,
+                radius: RadiusMode::ViewFraction(0.03),
+                ..seed
+            },
+        ),
+        (
+            "horizon, world radius",
+            AoParams {
+                radius: RadiusMode::World(0.5),
+                ..Preset::Default.params()
+            },
+        ),
+    ]
+}
+
+/// GPU AO on a CPU ray-cast G-buffer against the CPU kernel on the same (uploaded) data.
+fn check_ao_parity(kind: &str, projection: Projection, stored_positions: bool) {
+    let Some(mut renderer) = renderer() else { return };
+    let scene = scene(kind);
+    let camera = camera(&scene, 96, 72, projection);
+    let (_, bounding_radius) = scene.bounding_sphere().unwrap();
+    let traced = ssrao_trace::render_gbuffer(&scene, &camera);
+    for (name, params) in variants() {
+        let options = RenderOptions {
+            params,
+            blur: BlurParams {
+                radius: 0,
+                ..BlurParams::default()
+            },
+            stored_positions,
+            ..RenderOptions::default()
+        };
+        renderer
+            .render(FrameSource::GBuffer(&traced), &camera, bounding_radius, &options)
+            .expect("GPU frame");
+        let frame = renderer.read_frame().expect("readback");
+        // The CPU kernel on exactly what the GPU saw (half-float normals included).
+        let mut seen = frame.gbuffer.clone();
+        if !stored_positions {
+            seen = seen.without_positions();
+        }
+        let cpu = compute_ao(&seen, &camera, bounding_radius, &params).unwrap();
+        let (fraction, worst) = agreement(&cpu, &frame.ao_raw, &seen, TOLERANCE);
+        let mean = cpu.data.iter().sum::<f32>() / cpu.data.len() as f32;
+        eprintln!(
+            "{kind} / {name}: {:.4}% within 2/255, worst {worst:.5}, mean AO {mean:.3}",
+            fraction * 100.0
+        );
+        assert!(
+            fraction >= REQUIRED,
+            "{kind} / {name} / {projection:?} / stored {stored_positions}: only {:.3}% of pixels within 2/255 (worst {worst})",
+            fraction * 100.0
+        );
+    }
+}
+
+#[test]
+fn ao_parity_on_a_mesh() {
+    check_ao_parity("mesh", perspective(), true);
+}
+
+#[test]
+fn ao_parity_on_a_molecule() {
+    check_ao_parity("molecule", perspective(), true);
+}
+
+#[test]
+fn ao_parity_on_a_volume() {
+    check_ao_parity("volume", perspective(), true);
+}
+
+#[test]
+fn ao_parity_orthographic_and_depth_only() {
+    check_ao_parity("room", Projection::Orthographic { half_height: 1.0 }, false);
+    check_ao_parity("default", perspective(), false);
+}
+
+#[test]
+fn blur_and_composite_parity() {
+    let Some(mut renderer) = renderer() else { return };
+    let scene = scene("default");
+    let camera = camera(&scene, 96, 72, perspective());
+    let (_, bounding_radius) = scene.bounding_sphere().unwrap();
+    let traced = ssrao_trace::render_gbuffer(&scene, &camera);
+    for shading in [
+        ShadingMode::AoOnly,
+        ShadingMode::Flat,
+        ShadingMode::Lambert,
+        ShadingMode::SphericalHarmonics(&PROBES[2]),
+    ] {
+        let options = RenderOptions {
+            params: Preset::Seed.params(),
+            blur: BlurParams::default(),
+            shading,
+            background: [0.2, 0.3, 0.4],
+            ..RenderOptions::default()
+        };
+        renderer
+            .render(FrameSource::GBuffer(&traced), &camera, bounding_radius, &options)
+            .unwrap();
+        let frame = renderer.read_frame().unwrap();
+        // Each stage's CPU twin on the GPU's input to that stage.
+        let blurred = blur_ao(&frame.ao_raw, &frame.gbuffer, &options.blur);
+        let (fraction, worst) = agreement(&blurred, &frame.ao, &frame.gbuffer, 1e-4);
+        assert!(fraction >= 0.999, "blur: {fraction} within 1e-4 (worst {worst})");
+        let colors = composite(&frame.gbuffer, &frame.ao, &camera, shading, options.background);
+        let worst = colors
+            .iter()
+            .zip(&frame.color)
+            .flat_map(|(c, g)| (0..3).map(move |k| (c[k] - g[k]).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "composite {shading}: worst channel difference {worst}");
+    }
+}
