@@ -4,7 +4,7 @@ use crate::{AaBox, Scene, Sphere, ViewHint};
 use glam::Vec3;
 
 /// Names of the built-in scenes, the first being the default.
-pub const NAMES: [&str; 4] = ["default", "sphere-on-plane", "room", "slabs"];
+pub const NAMES: [&str; 5] = ["default", "sphere-on-plane", "room", "slabs", "lattice"];
 
 const GREY: [f32; 3] = [0.8, 0.8, 0.8];
 const WARM: [f32; 3] = [0.85, 0.55, 0.35];
@@ -18,6 +18,7 @@ pub fn builtin(name: &str) -> Option<Scene> {
         "sphere-on-plane" => Some(sphere_on_plane()),
         "room" => Some(room()),
         "slabs" => Some(slabs(1.0)),
+        "lattice" => Some(lattice(100)),
         _ => None,
     }
 }
@@ -128,6 +129,46 @@ pub fn slabs(gap: f32) -> Scene {
     scene.view = ViewHint::LookAt {
         eye: Vec3::new(0.0, gap * 0.5, half * 0.9),
         target: Vec3::new(0.0, gap * 0.5, 0.0),
+        up: Vec3::Y,
+    };
+    scene
+}
+
+/// A synthetic molecule of `n`^3 atoms (1 M for `lattice`): spheres of radius 0.6 on a cubic
+/// lattice of spacing 1, so neighbours overlap like bonded atoms, each row slightly jittered
+/// (deterministically) so the surface is not a perfect grid, coloured by octant. The scale test
+/// of the impostor pipeline.
+pub fn lattice(n: u32) -> Scene {
+    let mut scene = Scene::new("lattice");
+    let half = (n as f32 - 1.0) * 0.5;
+    scene.spheres.reserve((n * n * n) as usize);
+    for k in 0..n {
+        for j in 0..n {
+            // A fixed hash of the row: reproducible jitter without a random-number dependency.
+            let hash = (j.wrapping_mul(73_856_093) ^ k.wrapping_mul(19_349_663)) % 1000;
+            let shift = hash as f32 / 1000.0 * 0.3 - 0.15;
+            for i in 0..n {
+                let center = Vec3::new(i as f32 - half + shift, j as f32 - half, k as f32 - half);
+                let color = match (center.x > 0.0, center.y > 0.0, center.z > 0.0) {
+                    (true, true, _) => WARM,
+                    (false, true, _) => BLUE,
+                    (_, false, true) => GREEN,
+                    _ => GREY,
+                };
+                scene.spheres.push(Sphere {
+                    center,
+                    radius: 0.6,
+                    color,
+                });
+            }
+        }
+    }
+    scene.molecule = Some(crate::MoleculeInfo {
+        atoms: scene.spheres.len(),
+        chains: 1,
+    });
+    scene.view = ViewHint::Framing {
+        direction: Vec3::new(0.6, 0.5, 1.0),
         up: Vec3::Y,
     };
     scene

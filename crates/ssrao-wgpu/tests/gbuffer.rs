@@ -81,6 +81,12 @@ fn impostor_gbuffer_matches_ray_cast_spheres_and_cylinders() {
     check_gbuffer("default", Projection::Orthographic { half_height: 1.0 });
 }
 
+/// A million atoms through the impostor pipeline (the scale case), on the software driver too.
+#[test]
+fn a_million_atom_lattice_renders_like_the_ray_cast() {
+    check_gbuffer("lattice", perspective());
+}
+
 #[test]
 fn raymarched_gbuffer_matches_ray_cast_volume() {
     check_gbuffer("volume", perspective());

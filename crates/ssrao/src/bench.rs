@@ -1,8 +1,9 @@
-//! `ssrao bench`: the AO kernel over a matrix of scenes x presets x image sizes (CPU backend),
-//! with the median and spread of repeated runs, taps per pixel, taps/s and peak memory, as a
-//! table and as JSON.
+//! `ssrao bench`: the passes over a matrix of scenes x presets x image sizes x backends, with
+//! the median and spread of repeated runs, taps per pixel, taps/s and peak memory, as a table
+//! and as JSON. The CPU backend times the reference AO kernel; the GPU backend times every pass
+//! (G-buffer, AO, blur, composite) with timestamp queries.
 
-use crate::cli::BenchArgs;
+use crate::cli::{Backend, BenchArgs};
 use crate::common::{load_scene, CliError};
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{compute_ao_with_stats, Preset, Projection};
@@ -19,18 +20,21 @@ pub struct BenchRecord {
     pub width: u32,
     /// Image height.
     pub height: u32,
-    /// Backend ("cpu").
+    /// Backend ("cpu" or "gpu").
     pub backend: &'static str,
+    /// Pass ("gbuffer", "ao", "blur", "composite"; "frame" = all four, by wall clock, where the
+    /// GPU has no timestamps).
+    pub pass: &'static str,
     /// Median AO time, ms.
     pub median_ms: f64,
     /// Fastest run, ms.
     pub min_ms: f64,
     /// Slowest run, ms.
     pub max_ms: f64,
-    /// Taps per covered pixel.
-    pub taps_per_pixel: f64,
-    /// Taps per second at the median.
-    pub taps_per_second: f64,
+    /// Taps per covered pixel (AO pass only).
+    pub taps_per_pixel: Option<f64>,
+    /// Taps per second at the median (AO pass only).
+    pub taps_per_second: Option<f64>,
     /// Peak resident memory of the process so far, bytes (0 where unknown).
     pub peak_memory_bytes: u64,
 }
@@ -44,7 +48,7 @@ impl BenchRecord {
             "width": self.width,
             "height": self.height,
             "backend": self.backend,
-            "pass": "ao",
+            "pass": self.pass,
             "median_ms": self.median_ms,
             "min_ms": self.min_ms,
             "max_ms": self.max_ms,
@@ -99,7 +103,19 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             .collect::<Result<Vec<_>, _>>()?;
         (args.scenes.clone(), presets, sizes, args.repeats.max(1))
     };
-    let total = (scenes.len() * presets.len() * sizes.len()) as u64;
+    let mut gpu = None;
+    if args.backends.contains(&Backend::Gpu) {
+        match ssrao_wgpu::GpuContext::new() {
+            Ok(ctx) => {
+                eprintln!("bench: gpu backend on {}", ctx.describe());
+                gpu = Some(ssrao_wgpu::Renderer::new(ctx));
+            }
+            Err(e) => eprintln!("bench: {e}; skipping the gpu backend"),
+        }
+    }
+    let run_cpu = args.backends.contains(&Backend::Cpu);
+    let backends = run_cpu as u64 + gpu.is_some() as u64;
+    let total = (scenes.len() * presets.len() * sizes.len()) as u64 * backends;
     let bar = ProgressBar::new(total);
     if let Ok(style) = ProgressStyle::with_template("bench [{bar:30}] {pos}/{len} {msg}") {
         bar.set_style(style.progress_chars("=> "));
@@ -114,65 +130,120 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             scene_args.scene = scene_name.clone();
         }
         let scene = load_scene(&scene_args)?;
-        let tracer = ssrao_trace::Tracer::new(&scene);
+        let tracer = run_cpu.then(|| ssrao_trace::Tracer::new(&scene));
+        let scene_gpu = match &gpu {
+            Some(renderer) => Some(renderer.upload(&scene)?),
+            None => None,
+        };
         let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
         for &(width, height) in &sizes {
             let camera = scene
                 .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, width, height)
                 .ok_or_else(|| CliError::Parameter(format!("scene '{scene_name}' is empty")))?;
-            let gbuffer = ssrao_trace::render_gbuffer_with(&tracer, &camera);
-            let covered = gbuffer.covered_count().max(1) as f64;
+            let gbuffer = tracer.as_ref().map(|t| ssrao_trace::render_gbuffer_with(t, &camera));
             for &preset in &presets {
-                bar.set_message(format!("{scene_name} {preset} {width}x{height}"));
                 let params = preset.params();
-                let mut times = Vec::with_capacity(repeats);
-                let mut taps = 0;
-                for _ in 0..repeats {
-                    let t = Instant::now();
-                    let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, bounding_radius, &params)?;
-                    times.push(t.elapsed().as_secs_f64() * 1e3);
-                    taps = stats.taps;
+                let record = |backend, pass, times: &mut Vec<f64>, taps: Option<(u64, f64)>| {
+                    times.sort_by(f64::total_cmp);
+                    let median = times[times.len() / 2];
+                    BenchRecord {
+                        scene: scene_name.clone(),
+                        preset: preset.to_string(),
+                        width,
+                        height,
+                        backend,
+                        pass,
+                        median_ms: median,
+                        min_ms: times[0],
+                        max_ms: times[times.len() - 1],
+                        taps_per_pixel: taps.map(|(taps, covered)| taps as f64 / covered),
+                        taps_per_second: taps.map(|(taps, _)| taps as f64 / (median / 1e3).max(1e-12)),
+                        peak_memory_bytes: peak_memory(),
+                    }
+                };
+                let mut cpu_taps = None;
+                if let Some(gbuffer) = &gbuffer {
+                    bar.set_message(format!("cpu {scene_name} {preset} {width}x{height}"));
+                    let covered = gbuffer.covered_count().max(1) as f64;
+                    let mut times = Vec::with_capacity(repeats);
+                    let mut taps = 0;
+                    for _ in 0..repeats {
+                        let t = Instant::now();
+                        let (_, stats) = compute_ao_with_stats(gbuffer, &camera, bounding_radius, &params)?;
+                        times.push(t.elapsed().as_secs_f64() * 1e3);
+                        taps = stats.taps;
+                    }
+                    cpu_taps = Some((taps, covered));
+                    records.push(record("cpu", "ao", &mut times, cpu_taps));
+                    bar.inc(1);
                 }
-                times.sort_by(f64::total_cmp);
-                let median = times[times.len() / 2];
-                records.push(BenchRecord {
-                    scene: scene_name.clone(),
-                    preset: preset.to_string(),
-                    width,
-                    height,
-                    backend: "cpu",
-                    median_ms: median,
-                    min_ms: times[0],
-                    max_ms: times[times.len() - 1],
-                    taps_per_pixel: taps as f64 / covered,
-                    taps_per_second: taps as f64 / (median / 1e3).max(1e-12),
-                    peak_memory_bytes: peak_memory(),
-                });
-                bar.inc(1);
+                if let (Some(renderer), Some(scene_gpu)) = (gpu.as_mut(), scene_gpu.as_ref()) {
+                    bar.set_message(format!("gpu {scene_name} {preset} {width}x{height}"));
+                    let options = ssrao_wgpu::RenderOptions {
+                        params,
+                        ..Default::default()
+                    };
+                    let source = ssrao_wgpu::FrameSource::Scene(scene_gpu);
+                    // One frame to compile pipelines and allocate targets, not measured.
+                    renderer.render(source, &camera, bounding_radius, &options)?;
+                    let mut passes: [Vec<f64>; 4] = Default::default();
+                    let mut frame = Vec::new();
+                    for _ in 0..repeats {
+                        let t = Instant::now();
+                        let timings = renderer.render(source, &camera, bounding_radius, &options)?;
+                        frame.push(t.elapsed().as_secs_f64() * 1e3);
+                        if let Some(t) = timings {
+                            for (list, value) in
+                                passes
+                                    .iter_mut()
+                                    .zip([t.gbuffer_ms.unwrap_or(0.0), t.ao_ms, t.blur_ms, t.composite_ms])
+                            {
+                                list.push(value);
+                            }
+                        }
+                    }
+                    if passes[0].is_empty() {
+                        records.push(record("gpu", "frame", &mut frame, None));
+                    } else {
+                        for (name, list) in ["gbuffer", "ao", "blur", "composite"]
+                            .into_iter()
+                            .zip(passes.iter_mut())
+                        {
+                            // Taps are the kernel's, counted by the CPU run of the same frame.
+                            let taps = if name == "ao" { cpu_taps } else { None };
+                            records.push(record("gpu", name, list, taps));
+                        }
+                    }
+                    bar.inc(1);
+                }
             }
         }
     }
     bar.finish_and_clear();
     println!(
-        "{:<24} {:<8} {:>10} {:>10} {:>16} {:>11} {:>12} {:>10}",
-        "scene", "preset", "size", "median ms", "min-max ms", "taps/pixel", "G taps/s", "peak MiB"
+        "{:<24} {:<8} {:>10} {:<4} {:<10} {:>10} {:>16} {:>11} {:>10} {:>10}",
+        "scene", "preset", "size", "on", "pass", "median ms", "min-max ms", "taps/pixel", "G taps/s", "peak MiB"
     );
+    let optional =
+        |v: Option<f64>, scale: f64, digits: usize| v.map_or("-".to_string(), |v| format!("{:.digits$}", v * scale));
     for r in &records {
         println!(
-            "{:<24} {:<8} {:>10} {:>10.2} {:>16} {:>11.1} {:>12.3} {:>10.1}",
+            "{:<24} {:<8} {:>10} {:<4} {:<10} {:>10.3} {:>16} {:>11} {:>10} {:>10.1}",
             r.scene,
             r.preset,
             format!("{}x{}", r.width, r.height),
+            r.backend,
+            r.pass,
             r.median_ms,
-            format!("{:.2}-{:.2}", r.min_ms, r.max_ms),
-            r.taps_per_pixel,
-            r.taps_per_second / 1e9,
+            format!("{:.3}-{:.3}", r.min_ms, r.max_ms),
+            optional(r.taps_per_pixel, 1.0, 1),
+            optional(r.taps_per_second, 1e-9, 3),
             r.peak_memory_bytes as f64 / (1024.0 * 1024.0)
         );
     }
     if let Some(path) = &args.json {
         let json = serde_json::json!({
-            "schema": "ssrao-bench/1",
+            "schema": "ssrao-bench/2",
             "threads": rayon::current_num_threads(),
             "records": records.iter().map(BenchRecord::to_json).collect::<Vec<_>>(),
         });

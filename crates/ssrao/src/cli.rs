@@ -398,6 +398,10 @@ pub struct BenchArgs {
     /// Runs per configuration (median and spread reported).
     #[arg(long, default_value_t = 5)]
     pub repeats: usize,
+    /// Backends: cpu (the reference kernel, AO pass only) and gpu (every pass, GPU timestamps).
+    /// Without an adapter the gpu rows are skipped with a notice.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Backend::Cpu, Backend::Gpu])]
+    pub backends: Vec<Backend>,
     /// A matrix that runs in seconds (CI): default and room, fast and default, 160x90, one run.
     #[arg(long)]
     pub tiny: bool,
