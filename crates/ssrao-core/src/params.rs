@@ -9,6 +9,11 @@ use std::str::FromStr;
 
 /// Which quantity is estimated from the marched samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum Estimator {
     /// The note's estimator: Eq. 3 over the samples that rise above the horizon, Eq. 2 and Eq. 1.
     Seed,
@@ -22,6 +27,11 @@ pub enum Estimator {
 
 /// How the screen-space directions of Eq. 1 are laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum DirectionLayout {
     /// `directions` rays at evenly spaced angles `2 pi i / N` (optionally rotated per pixel).
     Even,
@@ -34,6 +44,11 @@ pub enum DirectionLayout {
 
 /// Where the integration radius (the note's `MAX_LENGTH`) comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum RadiusMode {
     /// World radius `R = fraction * scene bounding-sphere radius`, projected to pixels at the
     /// shaded point (the author's default, recomputed every frame).
@@ -47,6 +62,11 @@ pub enum RadiusMode {
 
 /// Which vector Eq. 3 dots with the sample direction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum OcclusionTerm {
     /// `max(0, N_P . (O - P) / |O - P|)`: the note's Eq. 3 as written (default).
     Direction,
@@ -58,6 +78,11 @@ pub enum OcclusionTerm {
 
 /// How the samples of one ray are averaged (Eq. 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum Normalization {
     /// The author's code: divide each ray's sum by the number of samples that contributed
     /// (`max(1, hits)`).
@@ -68,6 +93,11 @@ pub enum Normalization {
 
 /// How the averaged occlusion becomes the output value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum OutputMapping {
     /// The author's code: `1 - smoothstep(0, 1, occlusion * factor)`.
     Smoothstep,
@@ -77,6 +107,11 @@ pub enum OutputMapping {
 
 /// Where the vector `O - P` of Eq. 3 is formed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum ComputeSpace {
     /// From view-space positions (stored or unprojected): exact (default).
     World,
@@ -89,6 +124,11 @@ pub enum ComputeSpace {
 
 /// Where the shaded point's normal comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum NormalSource {
     /// The G-buffer's normals (default).
     GBuffer,
@@ -99,6 +139,11 @@ pub enum NormalSource {
 /// Parameters of the ambient-occlusion estimator. One struct, shared by the CPU reference and
 /// the GPU shader. Output convention: **ambient accessibility**, 1 = open, 0 = fully occluded.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub struct AoParams {
     /// The estimator (the note's, or the truth-matched horizon integral).
     pub estimator: Estimator,

@@ -184,7 +184,8 @@ impl CompositePass {
         }
     }
 
-    /// Records the composite. `stored_positions` selects the MRT positions over unprojection.
+    /// Records the composite. `stored_positions` selects the MRT positions over unprojection;
+    /// `colors` false shades white surfaces.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -195,6 +196,7 @@ impl CompositePass {
         view: &ViewInfo,
         stored_positions: bool,
         mode: ShadingMode,
+        colors: bool,
         background: [f32; 3],
         timestamps: Option<(&wgpu::QuerySet, u32)>,
     ) {
@@ -213,6 +215,8 @@ impl CompositePass {
             half_x: view.half_x,
             half_y: view.half_y,
             probe_scale: probe.map_or(1.0, |p| p.scale),
+            albedo_on: colors as u32,
+            _pad: [0; 3],
             background: [background[0], background[1], background[2], 1.0],
             probe: std::array::from_fn(|i| {
                 probe.map_or([0.0; 4], |p| {

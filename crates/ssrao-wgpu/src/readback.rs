@@ -9,7 +9,25 @@ pub fn read_texture(
     texture: &wgpu::Texture,
     bytes_per_pixel: u32,
 ) -> Result<Vec<u8>, GpuError> {
-    let (width, height) = (texture.width(), texture.height());
+    read_region(
+        device,
+        queue,
+        texture,
+        bytes_per_pixel,
+        (0, 0),
+        (texture.width(), texture.height()),
+    )
+}
+
+/// Reads the `size` texels at `origin` of a 2D texture (mip 0), rows tightly packed.
+pub fn read_region(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    bytes_per_pixel: u32,
+    origin: (u32, u32),
+    (width, height): (u32, u32),
+) -> Result<Vec<u8>, GpuError> {
     let row = width * bytes_per_pixel;
     let padded_row = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -25,7 +43,11 @@ pub fn read_texture(
         wgpu::TexelCopyTextureInfo {
             texture,
             mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
+            origin: wgpu::Origin3d {
+                x: origin.0,
+                y: origin.1,
+                z: 0,
+            },
             aspect: wgpu::TextureAspect::All,
         },
         wgpu::TexelCopyBufferInfo {

@@ -4,7 +4,7 @@
 use crate::ao_pass::{AoInputs, AoPass, DepthInput};
 use crate::gbuffer_pass::{GBufferPass, GBufferTargets, SceneGpu};
 use crate::post::{BlurPass, CompositeInputs, CompositePass};
-use crate::readback::{map_buffer, read_f32, read_texture};
+use crate::readback::{map_buffer, read_f32, read_region, read_texture};
 use crate::uniforms::ViewInfo;
 use crate::vertex_ao::VertexAoPass;
 use crate::{GpuContext, GpuError};
@@ -36,6 +36,8 @@ pub struct RenderOptions {
     /// The author's per-vertex variant: AO evaluated at mesh vertices and interpolated
     /// (meshes only; impostors and volumes keep per-pixel AO).
     pub per_vertex: bool,
+    /// Surface colours (false: white surfaces, the viewer's colour toggle).
+    pub colors: bool,
 }
 
 impl Default for RenderOptions {
@@ -47,6 +49,7 @@ impl Default for RenderOptions {
             background: [1.0; 3],
             stored_positions: true,
             per_vertex: false,
+            colors: true,
         }
     }
 }
@@ -285,6 +288,7 @@ impl Renderer {
             &view,
             options.stored_positions,
             options.shading,
+            options.colors,
             options.background,
             stamp(6),
         );
@@ -356,6 +360,27 @@ impl Renderer {
             height: texture.height(),
             data: read_f32(&self.ctx.device, &self.ctx.queue, texture)?,
         })
+    }
+
+    /// The view-space surface point under pixel `(x, y)` of the last frame, `None` on background
+    /// (the viewer's double-click picking).
+    pub fn read_position(&self, x: u32, y: u32) -> Result<Option<glam::Vec3>, GpuError> {
+        let targets = self
+            .targets
+            .as_ref()
+            .ok_or_else(|| GpuError::Readback("no frame has been rendered".into()))?;
+        if x >= targets.width || y >= targets.height {
+            return Ok(None);
+        }
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        let depth: Vec<f32> =
+            bytemuck::pod_collect_to_vec(&read_region(device, queue, &targets.linear_depth, 4, (x, y), (1, 1))?);
+        if depth[0] <= 0.0 {
+            return Ok(None);
+        }
+        let p: Vec<f32> =
+            bytemuck::pod_collect_to_vec(&read_region(device, queue, &targets.position, 16, (x, y), (1, 1))?);
+        Ok(Some(glam::Vec3::new(p[0], p[1], p[2])))
     }
 
     /// The composite of the last frame (linear RGB, `Rgba32Float`), for the viewer to display.

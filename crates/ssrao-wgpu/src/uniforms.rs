@@ -245,6 +245,8 @@ pub(crate) struct CompositeUniforms {
     pub half_x: f32,
     pub half_y: f32,
     pub probe_scale: f32,
+    pub albedo_on: u32,
+    pub _pad: [u32; 3],
     pub background: [f32; 4],
     pub probe: [[f32; 4]; 9],
 }

@@ -27,8 +27,43 @@ pub enum Command {
     Reference(ReferenceArgs),
     /// Screen-space AO against the reference: MAE, RMSE, bias, SSIM, heat map.
     Eval(EvalArgs),
-    /// Time the AO kernel over scenes x presets x sizes: table and JSON.
+    /// Time the passes over scenes x presets x sizes x backends: table and JSON.
     Bench(BenchArgs),
+    /// The interactive viewer: a window with every parameter in a panel (needs a GPU).
+    View(ViewerArgs),
+}
+
+/// Arguments of `ssrao view`.
+#[derive(Debug, Clone, Parser)]
+pub struct ViewerArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    /// Window width in pixels.
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(64..=16384))]
+    pub width: u32,
+    /// Window height in pixels.
+    #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(64..=16384))]
+    pub height: u32,
+    /// Edge-aware blur radius in pixels, 0 = off.
+    #[arg(long, default_value_t = 2)]
+    pub blur_radius: u32,
+    /// Shading: ao, flat, lambert, sh, sh:PROBE.
+    #[arg(long, default_value = "lambert")]
+    pub shading: ShadingMode,
+    /// Start from a parameter set and camera saved by the viewer (TOML).
+    #[arg(long)]
+    pub state: Option<PathBuf>,
+    /// Test hook: render this many frames of the loaded scene, then exit.
+    #[arg(long)]
+    pub frames: Option<u32>,
+    /// With --frames: write the rendered image (window size, no panel) here before exiting.
+    #[arg(long, requires = "frames")]
+    pub screenshot: Option<PathBuf>,
+    /// With --frames: write the whole window (panel included) here before exiting.
+    #[arg(long, requires = "frames")]
+    pub window_screenshot: Option<PathBuf>,
 }
 
 /// Which image `render` writes.

@@ -7,6 +7,7 @@ mod eval;
 mod output;
 mod render;
 mod sweep;
+mod view;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -35,6 +36,7 @@ fn main() -> ExitCode {
         cli::Command::Reference(args) => eval::run_reference(&args),
         cli::Command::Eval(args) => eval::run_eval(&args),
         cli::Command::Bench(args) => bench::run(&args),
+        cli::Command::View(args) => view::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

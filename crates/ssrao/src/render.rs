@@ -38,6 +38,21 @@ pub fn depth_image(gb: &GBuffer) -> Vec<f32> {
         .collect()
 }
 
+/// Normals as display colours `n / 2 + 1/2`; background black.
+pub fn normal_image(gb: &GBuffer) -> Vec<[f32; 3]> {
+    gb.normal
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            if !gb.is_covered(i) {
+                [0.0; 3]
+            } else {
+                (*n * 0.5 + 0.5).to_array()
+            }
+        })
+        .collect()
+}
+
 /// Runs `ssrao render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let params = args.ao.ao_params();
@@ -118,17 +133,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         });
     }
     if wants(Pass::Normal) {
-        let rgb = gbuffer
-            .normal
-            .iter()
-            .map(|n| {
-                if *n == glam::Vec3::ZERO {
-                    [0.0; 3]
-                } else {
-                    (*n * 0.5 + 0.5).to_array()
-                }
-            })
-            .collect();
+        let rgb = normal_image(&gbuffer);
         images.push(OutputImage {
             path: path_for("normal"),
             width: w,
@@ -218,6 +223,7 @@ fn render_gpu(
         background,
         stored_positions: !args.ao.depth_only,
         per_vertex: args.per_vertex,
+        colors: true,
     };
     let t = Instant::now();
     renderer.render(

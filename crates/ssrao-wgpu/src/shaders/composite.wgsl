@@ -10,6 +10,10 @@ struct CompositeUniforms {
     half_x: f32,
     half_y: f32,
     probe_scale: f32,
+    albedo_on: u32,          // 0: white surfaces (the viewer's colour toggle)
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
     background: vec4<f32>,
     probe: array<vec4<f32>, 9>,
 }
@@ -84,7 +88,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let depth = textureLoad(depth_tex, p, 0).x;
     var color = u.background.xyz;
     if depth > 0.0 {
-        let albedo = textureLoad(albedo_tex, p, 0).xyz;
+        var albedo = vec3<f32>(1.0);
+        if u.albedo_on == 1u {
+            albedo = textureLoad(albedo_tex, p, 0).xyz;
+        }
         let normal = textureLoad(normal_tex, p, 0).xyz;
         color = shade(albedo, position_at(p, depth), normal) * textureLoad(ao_tex, p, 0).x;
     }

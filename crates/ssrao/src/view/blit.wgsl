@@ -1,0 +1,60 @@
+// The viewer's display pass: the buffer chosen in the panel, drawn full-window. Encodes exactly
+// as the PNG writer does (shaded colour sRGB-encoded; AO, depth and normals as stored values),
+// so a window screenshot and `ssrao render` agree.
+
+struct BlitUniforms {
+    mode: u32,        // 0 = final colour, 1 = AO, 2 = depth, 3 = normal
+    depth_min: f32,
+    depth_max: f32,
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> u: BlitUniforms;
+@group(0) @binding(1) var color_tex: texture_2d<f32>;
+@group(0) @binding(2) var ao_tex: texture_2d<f32>;
+@group(0) @binding(3) var depth_tex: texture_2d<f32>;
+@group(0) @binding(4) var normal_tex: texture_2d<f32>;
+
+@vertex
+fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let p = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(p * 2.0 - 1.0, 0.0, 1.0);
+}
+
+fn linear_to_srgb(c: f32) -> f32 {
+    let x = clamp(c, 0.0, 1.0);
+    if x <= 0.0031308 {
+        return 12.92 * x;
+    }
+    return 1.055 * pow(x, 1.0 / 2.4) - 0.055;
+}
+
+@fragment
+fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = vec2<i32>(frag.xy);
+    let depth = textureLoad(depth_tex, p, 0).x;
+    switch u.mode {
+        case 1u: {
+            let a = textureLoad(ao_tex, p, 0).x;
+            return vec4<f32>(a, a, a, 1.0);
+        }
+        case 2u: {
+            if depth <= 0.0 {
+                return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+            }
+            let g = 1.0 - 0.9 * (depth - u.depth_min) / max(u.depth_max - u.depth_min, 1e-12);
+            return vec4<f32>(g, g, g, 1.0);
+        }
+        case 3u: {
+            if depth <= 0.0 {
+                return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+            }
+            let n = textureLoad(normal_tex, p, 0).xyz * 0.5 + 0.5;
+            return vec4<f32>(n, 1.0);
+        }
+        default: {
+            let c = textureLoad(color_tex, p, 0).xyz;
+            return vec4<f32>(linear_to_srgb(c.x), linear_to_srgb(c.y), linear_to_srgb(c.z), 1.0);
+        }
+    }
+}

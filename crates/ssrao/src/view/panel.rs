@@ -1,0 +1,428 @@
+//! The egui panel: every AO parameter, grouped, each with a one-sentence tooltip; the HUD.
+
+use super::{Shown, Viewer};
+use ssrao_core::params::{
+    ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping, RadiusMode,
+};
+use ssrao_core::{Preset, ShadingMode, PROBES};
+use std::path::PathBuf;
+
+/// What the panel asked for this frame (applied after drawing).
+#[derive(Default)]
+pub struct Actions {
+    /// Frame the bounding sphere again.
+    pub reset_view: bool,
+    /// Open this file.
+    pub open: Option<PathBuf>,
+    /// Screenshot at this scale.
+    pub screenshot: Option<u32>,
+    /// Save the state to the state path.
+    pub save_state: bool,
+    /// Load the state from the state path.
+    pub load_state: bool,
+}
+
+fn combo<T: PartialEq + Copy>(ui: &mut egui::Ui, label: &str, tip: &str, value: &mut T, options: &[(T, &str)]) {
+    let current = options.iter().find(|(v, _)| v == value).map_or("?", |(_, name)| *name);
+    ui.horizontal(|ui| {
+        ui.label(label).on_hover_text(tip);
+        egui::ComboBox::from_id_salt(label)
+            .selected_text(current)
+            .show_ui(ui, |ui| {
+                for (v, name) in options {
+                    ui.selectable_value(value, *v, *name);
+                }
+            })
+            .response
+            .on_hover_text(tip);
+    });
+}
+
+fn slider<N: egui::emath::Numeric>(
+    ui: &mut egui::Ui,
+    label: &str,
+    tip: &str,
+    value: &mut N,
+    range: std::ops::RangeInclusive<N>,
+) {
+    ui.add(egui::Slider::new(value, range).text(label)).on_hover_text(tip);
+}
+
+/// Draws the panel and the HUD.
+pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer) -> Actions {
+    let mut actions = Actions::default();
+    let ctx = ui.ctx().clone();
+    let screen_height = ctx.content_rect().height();
+    egui::Window::new("ssrao")
+        .default_pos([8.0, 8.0])
+        .default_width(300.0)
+        .default_height(screen_height - 16.0)
+        .resizable(true)
+        .collapsible(true)
+        .show(&ctx, |ui| {
+            egui::ScrollArea::vertical()
+                .max_height(ui.ctx().content_rect().height() - 60.0)
+                .show(ui, |ui| {
+                    hud(ui, viewer);
+                    ui.separator();
+                    file_section(ui, viewer, &mut actions);
+                    view_section(ui, viewer, &mut actions);
+                    ao_section(ui, viewer);
+                    blur_and_shading(ui, viewer);
+                });
+        });
+    actions
+}
+
+fn hud(ui: &mut egui::Ui, viewer: &Viewer) {
+    let size = viewer
+        .gfx
+        .as_ref()
+        .map(|g| format!("{} x {}", g.config.width, g.config.height))
+        .unwrap_or_default();
+    ui.label(format!("{:.1} fps   {size}", viewer.fps));
+    match &viewer.timings {
+        Some(t) => {
+            ui.monospace(format!(
+                "gbuffer {:.2} | ao {:.2} | blur {:.2} | composite {:.2} ms",
+                t.gbuffer_ms.unwrap_or(0.0),
+                t.ao_ms,
+                t.blur_ms,
+                t.composite_ms
+            ));
+        }
+        None => {
+            ui.label("GPU pass times: no timestamp queries on this adapter");
+        }
+    }
+    if !viewer.scene_label.is_empty() {
+        ui.label(format!("{}: {}", viewer.scene_label, viewer.counts));
+    }
+    ui.label(&viewer.radius_readout);
+    if let Some(loading) = &viewer.loading {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!(
+                "loading {} ({:.1} s)",
+                loading.path.display(),
+                loading.started.elapsed().as_secs_f64()
+            ));
+        });
+    }
+    if !viewer.message.is_empty() {
+        ui.label(&viewer.message);
+    }
+}
+
+fn file_section(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
+    egui::CollapsingHeader::new("File").default_open(false).show(ui, |ui| {
+        ui.horizontal(|ui| {
+            ui.text_edit_singleline(&mut viewer.open_path)
+                .on_hover_text("Path of a molecule, mesh or volume file (or drop a file on the window).");
+            if ui.button("Open").clicked() && !viewer.open_path.trim().is_empty() {
+                actions.open = Some(PathBuf::from(viewer.open_path.trim()));
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.text_edit_singleline(&mut viewer.state_path)
+                .on_hover_text("TOML file holding the parameters and the camera.");
+            if ui.button("Save").clicked() {
+                actions.save_state = true;
+            }
+            if ui.button("Load").clicked() {
+                actions.load_state = true;
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.text_edit_singleline(&mut viewer.screenshot_path)
+                .on_hover_text("PNG written by the screenshot button (or the P / F12 key).");
+        });
+        ui.horizontal(|ui| {
+            ui.add(egui::Slider::new(&mut viewer.screenshot_scale, 1..=8).text("x window"))
+                .on_hover_text("Screenshot size as a multiple of the window: rendered offscreen, for figures.");
+            if ui.button("Screenshot").clicked() {
+                actions.screenshot = Some(viewer.screenshot_scale);
+            }
+        });
+    });
+}
+
+fn view_section(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
+    egui::CollapsingHeader::new("View").default_open(true).show(ui, |ui| {
+        ui.horizontal(|ui| {
+            for (shown, name, tip) in [
+                (Shown::Final, "final", "Shading x AO."),
+                (Shown::Ao, "AO", "Ambient accessibility alone (white = open)."),
+                (Shown::Depth, "depth", "Linear depth, near = white."),
+                (Shown::Normal, "normal", "View-space normals as colours."),
+            ] {
+                ui.selectable_value(&mut viewer.shown, shown, name).on_hover_text(tip);
+            }
+        });
+        ui.horizontal(|ui| {
+            if ui
+                .button("Reset view")
+                .on_hover_text("Frame the scene's bounding sphere again (R).")
+                .clicked()
+            {
+                actions.reset_view = true;
+            }
+            ui.checkbox(&mut viewer.state.camera.orthographic, "orthographic")
+                .on_hover_text("Orthographic instead of perspective projection (O).");
+            ui.checkbox(&mut viewer.fly, "fly")
+                .on_hover_text("First-person: WASD moves, Q/E down/up, drag looks around (F).");
+        });
+        slider(
+            ui,
+            "field of view",
+            "Vertical field of view in degrees.",
+            &mut viewer.state.camera.fov_y_deg,
+            10.0..=100.0,
+        );
+        ui.label("drag: rotate | right/middle drag: pan | wheel: zoom | double-click: centre on point")
+            .on_hover_text("Keys of the original viewer: a AO, t colours, Up/Down radius, Left/Right step, PgUp/PgDn factor, Home/End max radius, ,/. directions, -/+ min cos.");
+    });
+}
+
+fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
+    egui::CollapsingHeader::new("Ambient occlusion")
+        .default_open(true)
+        .show(ui, |ui| {
+            let state = &mut viewer.state;
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut state.ao_enabled, "AO")
+                    .on_hover_text("Multiply the shading by AO (a).");
+                ui.checkbox(&mut state.per_vertex, "per vertex")
+                    .on_hover_text("The author's per-vertex variant: AO at mesh vertices, interpolated (meshes only).");
+            });
+            ui.horizontal(|ui| {
+                ui.label("preset")
+                    .on_hover_text("Replace every parameter below by a preset's values.");
+                for preset in Preset::ALL {
+                    if ui.button(preset.name()).on_hover_text("Apply this preset.").clicked() {
+                        state.ao = preset.params();
+                    }
+                }
+            });
+            let p = &mut state.ao;
+            combo(
+                ui,
+                "estimator",
+                "The note's estimator (Eq. 1-4) or the truth-matched horizon integral.",
+                &mut p.estimator,
+                &[
+                    (Estimator::Seed, "seed (note)"),
+                    (Estimator::HorizonIntegral, "horizon integral"),
+                ],
+            );
+            ui.label("Directions and steps");
+            combo(
+                ui,
+                "layout",
+                "Evenly spaced angles, or the author's square-perimeter layout (8 hw - 2 rays).",
+                &mut p.layout,
+                &[
+                    (DirectionLayout::Even, "even"),
+                    (DirectionLayout::SquarePerimeter, "square"),
+                ],
+            );
+            slider(
+                ui,
+                "directions",
+                "Number of screen-space directions N (Eq. 1).",
+                &mut p.directions,
+                1..=64,
+            );
+            ui.checkbox(&mut p.rotate_per_pixel, "rotate per pixel")
+                .on_hover_text("Rotate the directions in a 4x4 pattern (trades banding for noise the blur removes).");
+            slider(ui, "steps", "Samples per direction at most.", &mut p.steps, 1..=128);
+            slider(
+                ui,
+                "step px",
+                "Base step in pixels; 0 spreads the steps over the radius.",
+                &mut p.step_px,
+                0.0..=16.0,
+            );
+            slider(
+                ui,
+                "step growth k",
+                "Steps grow as k d^2 (0 = constant step).",
+                &mut p.step_growth,
+                0.0..=0.2,
+            );
+            ui.label("Radius");
+            let mut mode = match p.radius {
+                RadiusMode::ObjectFraction(_) => 0,
+                RadiusMode::ViewFraction(_) => 1,
+                RadiusMode::World(_) => 2,
+            };
+            let value = match p.radius {
+                RadiusMode::ObjectFraction(v) | RadiusMode::ViewFraction(v) | RadiusMode::World(v) => v,
+            };
+            combo(
+                ui,
+                "radius mode",
+                "MAX_LENGTH as a fraction of the projected bounding sphere, of the view diagonal, or a world radius.",
+                &mut mode,
+                &[(0, "object fraction"), (1, "view fraction"), (2, "world")],
+            );
+            let mut value = value;
+            let range = if mode == 2 {
+                1e-4..=viewer.bounds.1.max(1e-3)
+            } else {
+                0.001..=1.0
+            };
+            ui.add(egui::Slider::new(&mut value, range).logarithmic(true).text("radius"))
+                .on_hover_text("The integration radius d_radius in the mode above.");
+            p.radius = match mode {
+                0 => RadiusMode::ObjectFraction(value),
+                1 => RadiusMode::ViewFraction(value),
+                _ => RadiusMode::World(value),
+            };
+            slider(
+                ui,
+                "max pixel radius",
+                "Clamp of the ray length in pixels (the world radius scales with it).",
+                &mut p.max_radius_px,
+                1.0..=256.0,
+            );
+            ui.label("Occlusion term");
+            slider(
+                ui,
+                "falloff target",
+                "occ(d_max) / occ(0): sets B of Eq. 4.",
+                &mut p.falloff_target,
+                0.01..=1.0,
+            );
+            slider(
+                ui,
+                "min cos angle",
+                "Samples closer than this to the tangent plane do not count (Eq. 3).",
+                &mut p.min_cos_angle,
+                -0.99..=0.99,
+            );
+            slider(
+                ui,
+                "occlusion factor",
+                "Scales the averaged occlusion before mapping.",
+                &mut p.occlusion_factor,
+                0.0..=8.0,
+            );
+            combo(
+                ui,
+                "normalisation",
+                "Divide each ray by the samples that counted (author) or by the steps S (Eq. 2).",
+                &mut p.normalization,
+                &[
+                    (Normalization::Hits, "hits (author)"),
+                    (Normalization::Steps, "steps (Eq. 2)"),
+                ],
+            );
+            combo(
+                ui,
+                "term",
+                "N.(O-P)/|O-P| with the shaded normal, or with the occluder's normal.",
+                &mut p.term,
+                &[
+                    (OcclusionTerm::Direction, "direction"),
+                    (OcclusionTerm::OccluderNormal, "occluder normal"),
+                ],
+            );
+            combo(
+                ui,
+                "mapping",
+                "Occlusion to accessibility: 1 - smoothstep (author) or 1 - x.",
+                &mut p.mapping,
+                &[
+                    (OutputMapping::Smoothstep, "smoothstep"),
+                    (OutputMapping::Linear, "linear"),
+                ],
+            );
+            combo(
+                ui,
+                "space",
+                "Evaluate Eq. 3 with view-space positions or in screen space.",
+                &mut p.space,
+                &[(ComputeSpace::World, "world"), (ComputeSpace::Screen, "screen")],
+            );
+            combo(
+                ui,
+                "normals",
+                "Shaded normals from the G-buffer or reconstructed from depth.",
+                &mut p.normals,
+                &[(NormalSource::GBuffer, "G-buffer"), (NormalSource::Depth, "from depth")],
+            );
+            if let Err(e) = p.validate() {
+                ui.colored_label(egui::Color32::RED, e.to_string());
+                *p = Preset::Default.params();
+            }
+        });
+}
+
+fn blur_and_shading(ui: &mut egui::Ui, viewer: &mut Viewer) {
+    let state = &mut viewer.state;
+    egui::CollapsingHeader::new("Blur").default_open(false).show(ui, |ui| {
+        slider(
+            ui,
+            "radius",
+            "Edge-aware blur radius in pixels (0 = off).",
+            &mut state.blur_radius,
+            0..=8,
+        );
+        slider(
+            ui,
+            "depth tolerance",
+            "Relative depth difference that halves a tap's weight.",
+            &mut state.blur_depth_sigma,
+            0.001..=0.2,
+        );
+        slider(
+            ui,
+            "normal power",
+            "Exponent on normal agreement: higher keeps creases sharper.",
+            &mut state.blur_normal_power,
+            0.0..=32.0,
+        );
+    });
+    egui::CollapsingHeader::new("Shading")
+        .default_open(true)
+        .show(ui, |ui| {
+            let mut mode = state.shading_mode();
+            let mut kind = match mode {
+                ShadingMode::AoOnly => 0,
+                ShadingMode::Flat => 1,
+                ShadingMode::Lambert => 2,
+                ShadingMode::SphericalHarmonics(_) => 3,
+            };
+            combo(
+                ui,
+                "mode",
+                "AO only, flat colour, Lambert headlight, or spherical-harmonic light probe (all x AO).",
+                &mut kind,
+                &[(0, "AO only"), (1, "flat"), (2, "Lambert"), (3, "light probe")],
+            );
+            let mut probe = match mode {
+                ShadingMode::SphericalHarmonics(p) => PROBES.iter().position(|q| q.name == p.name).unwrap_or(0),
+                _ => 0,
+            };
+            if kind == 3 {
+                let names: Vec<(usize, &str)> = PROBES.iter().enumerate().map(|(i, p)| (i, p.name)).collect();
+                combo(
+                    ui,
+                    "probe",
+                    "Ramamoorthi & Hanrahan's irradiance probes.",
+                    &mut probe,
+                    &names,
+                );
+            }
+            mode = match kind {
+                0 => ShadingMode::AoOnly,
+                1 => ShadingMode::Flat,
+                2 => ShadingMode::Lambert,
+                _ => ShadingMode::SphericalHarmonics(&PROBES[probe]),
+            };
+            state.shading = mode.to_string();
+            ui.checkbox(&mut state.colors_enabled, "colours")
+                .on_hover_text("Surface colours (off: white), the original viewer's texture toggle (t).");
+        });
+}

@@ -1,0 +1,88 @@
+//! The viewer's parameter set and camera, saved and loaded as a small TOML file.
+
+use super::orbit::OrbitCamera;
+use ssrao_core::{AoParams, BlurParams, ShadingMode};
+
+/// What the panel controls, as saved.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub struct ViewState {
+    /// AO on (off shows the shading alone).
+    pub ao_enabled: bool,
+    /// Surface colours on (off: white, like the original viewer's texture toggle).
+    pub colors_enabled: bool,
+    /// Shading mode, as on the command line (`ao`, `flat`, `lambert`, `sh:PROBE`).
+    pub shading: String,
+    /// Blur radius in pixels (0 = off).
+    pub blur_radius: u32,
+    /// Blur depth tolerance (relative).
+    pub blur_depth_sigma: f32,
+    /// Blur normal exponent.
+    pub blur_normal_power: f32,
+    /// The per-vertex variant on meshes.
+    pub per_vertex: bool,
+    /// Every AO parameter.
+    pub ao: AoParams,
+    /// The camera.
+    pub camera: OrbitCamera,
+}
+
+impl ViewState {
+    /// The blur parameters.
+    pub fn blur(&self) -> BlurParams {
+        BlurParams {
+            radius: self.blur_radius,
+            depth_sigma: self.blur_depth_sigma,
+            normal_power: self.blur_normal_power,
+        }
+    }
+
+    /// The shading mode (Lambert if the saved name is unknown).
+    pub fn shading_mode(&self) -> ShadingMode {
+        self.shading.parse().unwrap_or(ShadingMode::Lambert)
+    }
+
+    /// TOML text of the state.
+    pub fn to_toml(&self) -> Result<String, String> {
+        toml::to_string_pretty(self).map_err(|e| e.to_string())
+    }
+
+    /// Parses a saved state; the error names what is wrong.
+    pub fn from_toml(text: &str) -> Result<ViewState, String> {
+        let state: ViewState = toml::from_str(text).map_err(|e| e.to_string())?;
+        state.ao.validate().map_err(|e| e.to_string())?;
+        Ok(state)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ssrao_core::params::RadiusMode;
+
+    #[test]
+    fn state_round_trips_through_toml() {
+        let scene = ssrao_scene::builtin::room();
+        let state = ViewState {
+            ao_enabled: true,
+            colors_enabled: false,
+            shading: "sh:st-peters".into(),
+            blur_radius: 3,
+            blur_depth_sigma: 0.05,
+            blur_normal_power: 4.0,
+            per_vertex: false,
+            ao: AoParams {
+                radius: RadiusMode::World(0.75),
+                directions: 12,
+                ..ssrao_core::Preset::Author.params()
+            },
+            camera: OrbitCamera::framing(&scene, 640, 480),
+        };
+        let text = state.to_toml().unwrap();
+        assert!(text.contains("directions = 12"), "{text}");
+        assert_eq!(ViewState::from_toml(&text).unwrap(), state);
+        let broken = text.replace("directions = 12", "directions = 0");
+        assert!(ViewState::from_toml(&broken).unwrap_err().contains("directions"));
+        assert!(ViewState::from_toml("not toml [").is_err());
+    }
+}

@@ -1,0 +1,165 @@
+//! `ssrao view` under a virtual X display (Xvfb) on the software Vulkan driver: the test hook
+//! renders a few frames, saves what the window shows, and that must match the headless render of
+//! the same camera.
+
+use std::path::Path;
+use std::process::{Child, Command, Output};
+
+fn ci() -> bool {
+    std::env::var("CI").as_deref() == Ok("true")
+}
+
+/// A private X display for the test (killed on drop).
+struct Display {
+    name: String,
+    server: Option<Child>,
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        if let Some(server) = &mut self.server {
+            let _ = server.kill();
+            let _ = server.wait();
+        }
+    }
+}
+
+fn display(slot: u32) -> Option<Display> {
+    let number = 90 + (std::process::id() % 100) * 4 + slot;
+    let name = format!(":{number}");
+    let server = Command::new("Xvfb")
+        .args([name.as_str(), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn();
+    match server {
+        Ok(server) => {
+            let socket = format!("/tmp/.X11-unix/X{number}");
+            for _ in 0..100 {
+                if Path::new(&socket).exists() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+            Some(Display {
+                name,
+                server: Some(server),
+            })
+        }
+        Err(e) => {
+            assert!(!ci(), "CI=true but Xvfb cannot start: {e}");
+            eprintln!("skipping: Xvfb not available ({e})");
+            None
+        }
+    }
+}
+
+fn ssrao(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_ssrao"));
+    command.current_dir(dir).args(args).env_remove("WAYLAND_DISPLAY");
+    match display {
+        Some(d) => command.env("DISPLAY", d),
+        None => command.env_remove("DISPLAY"),
+    };
+    command.output().unwrap()
+}
+
+#[test]
+fn viewer_screenshot_matches_the_headless_render() {
+    let Some(display) = display(0) else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let view = ssrao(
+        dir.path(),
+        Some(&display.name),
+        &[
+            "view",
+            "--scene",
+            "default",
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "--frames",
+            "3",
+            "--screenshot",
+            "shot.png",
+            "--window-screenshot",
+            "window.png",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&view.stderr);
+    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
+        eprintln!("skipping: {stderr}");
+        return;
+    }
+    assert!(view.status.success(), "{stderr}");
+    let shot = image::open(dir.path().join("shot.png")).unwrap().to_rgb8();
+    let (width, height) = shot.dimensions();
+    let (w, h) = (width.to_string(), height.to_string());
+    let render = ssrao(
+        dir.path(),
+        None,
+        &[
+            "render",
+            "--backend",
+            "gpu",
+            "--width",
+            &w,
+            "--height",
+            &h,
+            "-o",
+            "headless.png",
+        ],
+    );
+    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
+    let reference = image::open(dir.path().join("headless.png")).unwrap().to_rgb8();
+    let diffs: Vec<i32> = shot
+        .as_raw()
+        .iter()
+        .zip(reference.as_raw())
+        .map(|(&a, &b)| (a as i32 - b as i32).abs())
+        .collect();
+    let within = diffs.iter().filter(|&&d| d <= 2).count() as f64 / diffs.len() as f64;
+    let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+    assert!(
+        within >= 0.99 && mean < 0.5,
+        "{:.2}% within 2/255, mean {mean:.3}",
+        within * 100.0
+    );
+    let darker = shot.as_raw().iter().filter(|&&v| v < 200).count();
+    assert!(darker > 1000, "the screenshot shows the scene");
+    // The whole window (panel included) was captured too, at the same size.
+    let window = image::open(dir.path().join("window.png")).unwrap();
+    assert_eq!((window.width(), window.height()), (width, height));
+}
+
+#[test]
+fn viewer_without_a_display_fails_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ssrao(dir.path(), None, &["view", "--frames", "1"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("needs a display"), "{stderr}");
+}
+
+#[test]
+fn viewer_reports_a_broken_file_and_exits() {
+    let Some(display) = display(1) else { return };
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("broken.pdb"), "ATOM  garbage\n").unwrap();
+    let out = ssrao(
+        dir.path(),
+        Some(&display.name),
+        &["view", "broken.pdb", "--frames", "2"],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if stderr.contains("no GPU adapter") && !ci() {
+        return;
+    }
+    assert!(
+        !out.status.success(),
+        "a file that cannot be read fails the --frames run"
+    );
+    assert!(stderr.contains("broken.pdb"), "{stderr}");
+}
