@@ -183,9 +183,15 @@ mod tests {
         for name in NAMES {
             let scene = builtin(name).expect(name);
             let (_, r) = scene.bounding_sphere().unwrap();
-            assert!(r > 1.0 && r < 20.0, "{name}: {r}");
+            // The lattice is 100 atoms on a side: its half diagonal plus an atom radius.
+            let expected = if name == "lattice" { 1.0..100.0 } else { 1.0..20.0 };
+            assert!(expected.contains(&r), "{name}: {r}");
         }
         assert!(builtin("nope").is_none());
+        let lattice = lattice(100);
+        assert_eq!(lattice.spheres.len(), 1_000_000);
+        let (_, r) = lattice.bounding_sphere().unwrap();
+        assert!((r - (49.5f32 * 3f32.sqrt() + 0.75)).abs() < 1.0, "{r}");
     }
 
     #[test]
