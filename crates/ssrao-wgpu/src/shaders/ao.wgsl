@@ -242,6 +242,58 @@ fn visible_sample(s: Shaded, q: vec2<i32>, key_q: f32) -> vec2<f32> {
     return vec2<f32>(0.0, 0.0);
 }
 
+// seed_total for the common configuration (world space, direction term): Eq. 3 and 4 for every
+// sample without a divergent branch or calls, kept only where the sample rose (the same
+// arithmetic as visible_sample). Kept apart from the general loop so that the shader compiler
+// does not allocate registers for every option inside it.
+fn seed_total_common(s: Shaded, set_index: u32, base: u32, count: u32) -> f32 {
+    let planned = f32(max(count, 1u));
+    var total = 0.0;
+    for (var d = 0u; d < u.directions; d++) {
+        let dir = directions[set_index * u.directions + d];
+        var horizon = 0.0;
+        var sum = 0.0;
+        var hits = 0.0;
+        for (var j = 0u; j < count; j++) {
+            let offset = sample_offset(dir, distances[base + 1u + j]);
+            if offset.x == 0 && offset.y == 0 {
+                continue;
+            }
+            let q = s.pixel + offset;
+            // Offsets grow along the ray, so the first sample outside the image ends it.
+            if !in_image(q) {
+                break;
+            }
+            let depth_q = load_depth(q);
+            let key_q = horizon_key(depth_q);
+            let inv_distance = 1.0 / length(vec2<f32>(offset));
+            let coefficient = (key_q - s.key) * inv_distance;
+            let rose = coefficient > horizon;
+            horizon = max(horizon, coefficient);
+            {
+                var to_occluder: vec3<f32>;
+                if u.stored_positions == 1u {
+                    to_occluder = textureLoad(position_tex, q, 0).xyz - s.position;
+                } else {
+                    to_occluder = unproject(q, depth_q) - s.position;
+                }
+                let distance_sq = dot(to_occluder, to_occluder);
+                let dot_value = dot(s.normal, to_occluder);
+                let len = sqrt(distance_sq);
+                let counted = rose && len > 0.0 && dot_value > u.min_cos_angle * len;
+                sum += select(0.0, dot_value / (len * (s.falloff_b * distance_sq + 1.0)), counted);
+                hits += select(0.0, 1.0, counted);
+            }
+        }
+        if u.normalization == 0u {
+            total += sum / max(hits, 1.0);
+        } else {
+            total += sum / planned;
+        }
+    }
+    return total;
+}
+
 // Frame::scalar_pixel + ray_value: the note's estimator summed over directions.
 fn seed_total(s: Shaded, set_index: u32, base: u32, count: u32) -> f32 {
     let planned = f32(max(count, 1u));
@@ -261,11 +313,13 @@ fn seed_total(s: Shaded, set_index: u32, base: u32, count: u32) -> f32 {
             if !in_image(q) {
                 break;
             }
-            let key_q = horizon_key(load_depth(q));
+            let depth_q = load_depth(q);
+            let key_q = horizon_key(depth_q);
             let inv_distance = 1.0 / length(vec2<f32>(offset));
             let coefficient = (key_q - s.key) * inv_distance;
-            if coefficient > horizon {
-                horizon = coefficient;
+            let rose = coefficient > horizon;
+            horizon = max(horizon, coefficient);
+            if rose {
                 let contribution = visible_sample(s, q, key_q);
                 sum += contribution.x;
                 hits += contribution.y;
@@ -375,6 +429,9 @@ fn accessibility(p: vec2<i32>, depth: f32, position: vec3<f32>, normal: vec3<f32
     let count = u32(distances[base]);
     if u.estimator == 1u {
         return map_occlusion(1.0 - horizon_visibility(s, set_index, base, count, radius.world));
+    }
+    if u.space == 0u && u.term == 0u {
+        return map_occlusion(seed_total_common(s, set_index, base, count) / f32(u.directions));
     }
     return map_occlusion(seed_total(s, set_index, base, count) / f32(u.directions));
 }
