@@ -362,6 +362,18 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
 fn blur_and_shading(ui: &mut egui::Ui, viewer: &mut Viewer) {
     let state = &mut viewer.state;
     egui::CollapsingHeader::new("Blur").default_open(false).show(ui, |ui| {
+        let mut on = state.blur_radius > 0;
+        if ui
+            .checkbox(&mut on, "blur")
+            .on_hover_text("Edge-aware blur of the AO (removes the rotation pattern's noise).")
+            .changed()
+        {
+            state.blur_radius = if on {
+                ssrao_core::BlurParams::default().radius
+            } else {
+                0
+            };
+        }
         slider(
             ui,
             "radius",
