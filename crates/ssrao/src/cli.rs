@@ -21,7 +21,7 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene or file with ambient occlusion to an image, with no GPU.
+    /// Render a scene or file with ambient occlusion to an image (GPU, or CPU without one).
     Render(RenderArgs),
     /// Ray-traced reference AO (Monte Carlo, hard cutoff at the world radius).
     Reference(ReferenceArgs),
@@ -178,7 +178,7 @@ pub struct SceneArgs {
     /// Input file: .pdb .cif .pqr (molecules), .obj .ply .stl .off .gltf .glb (meshes), .nii
     /// .inr (volumes), optionally gzipped. Without a file, --scene is rendered.
     pub file: Option<PathBuf>,
-    /// Built-in scene (when no file is given): default, sphere-on-plane, room, slabs.
+    /// Built-in scene (when no file is given): default, sphere-on-plane, room, slabs, lattice.
     #[arg(long, default_value = "default")]
     pub scene: String,
     /// Molecules: leave out water.
