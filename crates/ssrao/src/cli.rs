@@ -410,6 +410,10 @@ pub struct EvalArgs {
     /// steps {8, 16, 32} against one reference, with the Pareto front of error against cost.
     #[arg(long)]
     pub sweep: bool,
+    /// Where the screen-space AO and blur run (on the same ray-cast G-buffer either way; the
+    /// reference is always the CPU ray tracer). The sweep's cost axis is then GPU time.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
     /// With --sweep: plot MAE against milliseconds to this SVG file.
     #[arg(long)]
     pub plot: Option<PathBuf>,

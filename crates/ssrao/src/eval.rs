@@ -141,15 +141,36 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
         radius: args.blur_radius,
         ..BlurParams::default()
     };
+    let renderer = crate::common::gpu_renderer(args.backend)?.map(std::cell::RefCell::new);
+    if let Some(r) = &renderer {
+        println!("  backend gpu: {}", r.borrow().ctx.describe());
+    }
     // One estimate, shared by eval and the sweep so both report identical figures.
     let estimate = |params: &AoParams| -> Result<Estimate, CliError> {
         let t = Instant::now();
-        let image = blur_ao(
-            &compute_ao(&gbuffer, &camera, bounding_radius, params)?,
-            &gbuffer,
-            &blur,
-        );
-        let elapsed = ms(t.elapsed());
+        let (image, elapsed) = match &renderer {
+            Some(renderer) => {
+                let mut renderer = renderer.borrow_mut();
+                let options = ssrao_wgpu::RenderOptions {
+                    params: *params,
+                    blur,
+                    ..Default::default()
+                };
+                let source = ssrao_wgpu::FrameSource::GBuffer(&gbuffer);
+                let timings = renderer.render(source, &camera, bounding_radius, &options)?;
+                let wall = ms(t.elapsed());
+                let image = renderer.read_frame()?.ao;
+                (image, timings.map_or(wall, |t| t.ao_ms + t.blur_ms))
+            }
+            None => {
+                let image = blur_ao(
+                    &compute_ao(&gbuffer, &camera, bounding_radius, params)?,
+                    &gbuffer,
+                    &blur,
+                );
+                (image, ms(t.elapsed()))
+            }
+        };
         let metrics = compare(&image, &reference, &mask);
         Ok(Estimate {
             image,

@@ -490,3 +490,47 @@ fn without_an_adapter_auto_falls_back_and_gpu_fails() {
     assert!(error.contains("no GPU adapter"), "{error}");
     assert!(!dir.path().join("out.png").exists(), "no output after a failure");
 }
+
+/// `eval --backend gpu` runs the WGSL kernel and blur on the same ray-cast G-buffer: the error
+/// figures against the reference must match the CPU's.
+#[test]
+fn eval_on_the_gpu_reports_the_cpu_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |backend: &str| {
+        let json = format!("{backend}.json");
+        let out = ssrao(
+            dir.path(),
+            &[
+                "eval",
+                "--scene",
+                "room",
+                "--width",
+                "96",
+                "--height",
+                "64",
+                "--samples",
+                "32",
+                "--backend",
+                backend,
+                "--json",
+                &json,
+            ],
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        if !out.status.success() {
+            return Err(stderr);
+        }
+        let text = std::fs::read_to_string(dir.path().join(&json)).unwrap();
+        Ok(serde_json::from_str::<serde_json::Value>(&text).unwrap())
+    };
+    let cpu = run("cpu").expect("cpu eval");
+    let gpu = match run("gpu") {
+        Ok(gpu) => gpu,
+        Err(e) if e.contains("no GPU adapter") && std::env::var("CI").as_deref() != Ok("true") => return,
+        Err(e) => panic!("{e}"),
+    };
+    for key in ["mae", "rmse", "bias", "ssim"] {
+        let (c, g) = (cpu[key].as_f64().unwrap(), gpu[key].as_f64().unwrap());
+        assert!((c - g).abs() < 1e-3, "{key}: cpu {c}, gpu {g}");
+    }
+}
