@@ -55,6 +55,9 @@ pub struct ViewerArgs {
     /// Start from a parameter set and camera saved by the viewer (TOML).
     #[arg(long)]
     pub state: Option<PathBuf>,
+    /// Buffer shown at start: final (shading x AO), ao, depth, normal.
+    #[arg(long, value_enum, default_value = "final")]
+    pub show: ShowArg,
     /// Test hook: render this many frames of the loaded scene, then exit.
     #[arg(long)]
     pub frames: Option<u32>,
@@ -337,6 +340,19 @@ pub struct RenderArgs {
     /// backend; impostors and volumes keep per-pixel AO).
     #[arg(long)]
     pub per_vertex: bool,
+}
+
+/// Buffers the viewer can show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ShowArg {
+    /// Shading x AO.
+    Final,
+    /// AO alone.
+    Ao,
+    /// Linear depth.
+    Depth,
+    /// Normals.
+    Normal,
 }
 
 /// Where a command's passes run.

@@ -131,7 +131,12 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         scene_label: String::new(),
         bounds: (Vec3::ZERO, 1.0),
         state,
-        shown: Shown::Final,
+        shown: match args.show {
+            crate::cli::ShowArg::Final => Shown::Final,
+            crate::cli::ShowArg::Ao => Shown::Ao,
+            crate::cli::ShowArg::Depth => Shown::Depth,
+            crate::cli::ShowArg::Normal => Shown::Normal,
+        },
         fly: false,
         loading: None,
         message: String::new(),
