@@ -163,3 +163,71 @@ fn viewer_reports_a_broken_file_and_exits() {
     );
     assert!(stderr.contains("broken.pdb"), "{stderr}");
 }
+
+/// Each buffer the viewer can show is what `ssrao render --pass` writes for the same camera.
+#[test]
+fn viewer_buffers_match_the_headless_passes() {
+    let Some(display) = display(2) else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for (show, pass) in [("ao", "ao"), ("depth", "depth"), ("normal", "normal")] {
+        let shot = format!("{show}-view.png");
+        let view = ssrao(
+            dir.path(),
+            Some(&display.name),
+            &[
+                "view",
+                "--scene",
+                "room",
+                "--width",
+                "200",
+                "--height",
+                "150",
+                "--frames",
+                "2",
+                "--show",
+                show,
+                "--screenshot",
+                &shot,
+            ],
+        );
+        let stderr = String::from_utf8_lossy(&view.stderr);
+        if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
+            return;
+        }
+        assert!(view.status.success(), "{stderr}");
+        let a = image::open(dir.path().join(&shot)).unwrap().to_rgb8();
+        let (w, h) = (a.width().to_string(), a.height().to_string());
+        let headless = format!("{show}-render.png");
+        let render = ssrao(
+            dir.path(),
+            None,
+            &[
+                "render",
+                "--scene",
+                "room",
+                "--backend",
+                "gpu",
+                "--width",
+                &w,
+                "--height",
+                &h,
+                "--pass",
+                pass,
+                "-o",
+                &headless,
+            ],
+        );
+        assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
+        let b = image::open(dir.path().join(&headless)).unwrap().to_rgb8();
+        let far = a
+            .as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .filter(|(x, y)| (**x as i32 - **y as i32).abs() > 2)
+            .count();
+        assert!(
+            (far as f64) < 0.01 * a.as_raw().len() as f64,
+            "{show}: {far} channels differ"
+        );
+    }
+}
