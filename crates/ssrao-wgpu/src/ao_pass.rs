@@ -65,6 +65,61 @@ struct LinearizeUniforms {
     _pad: u32,
 }
 
+/// A single-mip 2D texture.
+pub(crate) fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// Records one compute dispatch over a `width` x `height` image (8x8 workgroups), with
+/// optional timestamps at its start and end.
+pub(crate) fn dispatch(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    pipeline: &wgpu::ComputePipeline,
+    bind_group: &wgpu::BindGroup,
+    (width, height): (u32, u32),
+    timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, bind_group, &[]);
+    let (gx, gy) = workgroups(width, height);
+    pass.dispatch_workgroups(gx, gy, 1);
+}
+
+/// Timestamps at the start (`index`) and end (`index + 1`) of a pass.
+pub(crate) fn pass_timestamps(
+    timestamps: Option<(&wgpu::QuerySet, u32)>,
+) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+    timestamps.map(|(query_set, index)| wgpu::ComputePassTimestampWrites {
+        query_set,
+        beginning_of_pass_write_index: Some(index),
+        end_of_pass_write_index: Some(index + 1),
+    })
+}
+
 pub(crate) struct Target {
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
@@ -72,23 +127,16 @@ pub(crate) struct Target {
 
 impl Target {
     pub fn new(device: &wgpu::Device, label: &str, width: u32, height: u32, format: wgpu::TextureFormat) -> Target {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        let texture = texture_2d(
+            device,
+            label,
+            (width, height),
             format,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
+            wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        );
         let view = texture.create_view(&Default::default());
         Target { texture, view }
     }
@@ -373,14 +421,14 @@ impl AoPass {
                         },
                     ],
                 });
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("ssrao linearize"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.linearize_pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                let (gx, gy) = workgroups(width, height);
-                pass.dispatch_workgroups(gx, gy, 1);
+                dispatch(
+                    encoder,
+                    "ssrao linearize",
+                    &self.linearize_pipeline,
+                    &bind_group,
+                    (width, height),
+                    None,
+                );
                 target.view.clone()
             }
         };
@@ -428,19 +476,14 @@ impl AoPass {
                 },
             ],
         });
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("ssrao ao"),
-            timestamp_writes: timestamps.map(|(query_set, index)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(index),
-                end_of_pass_write_index: Some(index + 1),
-            }),
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        let (gx, gy) = workgroups(width, height);
-        pass.dispatch_workgroups(gx, gy, 1);
-        drop(pass);
+        dispatch(
+            encoder,
+            "ssrao ao",
+            &self.pipeline,
+            &bind_group,
+            (width, height),
+            pass_timestamps(timestamps),
+        );
         self.last_bind_group = Some(bind_group);
         Ok(())
     }

@@ -24,23 +24,16 @@ pub const ALBEDO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 fn target(device: &wgpu::Device, label: &str, width: u32, height: u32, format: wgpu::TextureFormat) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
+    crate::ao_pass::texture_2d(
+        device,
+        label,
+        (width, height),
         format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC
             | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    })
+    )
 }
 
 /// The render targets of pass 1, with a view of each.
@@ -490,7 +483,9 @@ fn render_pipeline(
     })
 }
 
-const COMMON: &str = include_str!("shaders/gbuffer_common.wgsl");
+/// The camera uniform and render-target outputs every pass-1 shader (and the per-vertex
+/// variant's re-raster) shares.
+pub(crate) const COMMON: &str = include_str!("shaders/gbuffer_common.wgsl");
 
 impl GBufferPass {
     /// Compiles the four geometry pipelines.

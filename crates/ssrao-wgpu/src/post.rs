@@ -1,7 +1,8 @@
 //! Passes 3 and 4: edge-aware blur and composite.
 
 use crate::ao_pass::{
-    compute_pipeline, shader, storage_texture_entry, texture_entry, uniform_entry, workgroups, Target, AO_FORMAT,
+    compute_pipeline, dispatch, pass_timestamps, shader, storage_texture_entry, texture_entry, uniform_entry, Target,
+    AO_FORMAT,
 };
 use crate::uniforms::{BlurUniforms, CompositeUniforms, ViewInfo};
 use ssrao_core::{BlurParams, ShadingMode};
@@ -105,18 +106,19 @@ impl BlurPass {
                 layout: &self.layout,
                 entries: &group,
             });
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("ssrao blur"),
-                timestamp_writes: timestamps.map(|(query_set, index)| wgpu::ComputePassTimestampWrites {
-                    query_set,
-                    beginning_of_pass_write_index: (direction == 0).then_some(index),
-                    end_of_pass_write_index: (direction == 1).then_some(index + 1),
-                }),
+            let writes = timestamps.map(|(query_set, index)| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: (direction == 0).then_some(index),
+                end_of_pass_write_index: (direction == 1).then_some(index + 1),
             });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &bind_group, &[]);
-            let (gx, gy) = workgroups(width, height);
-            pass.dispatch_workgroups(gx, gy, 1);
+            dispatch(
+                encoder,
+                "ssrao blur",
+                &self.pipeline,
+                &bind_group,
+                (width, height),
+                writes,
+            );
         }
     }
 
@@ -247,18 +249,14 @@ impl CompositePass {
             layout: &self.layout,
             entries: &group,
         });
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("ssrao composite"),
-            timestamp_writes: timestamps.map(|(query_set, index)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(index),
-                end_of_pass_write_index: Some(index + 1),
-            }),
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        let (gx, gy) = workgroups(view.width, view.height);
-        pass.dispatch_workgroups(gx, gy, 1);
+        dispatch(
+            encoder,
+            "ssrao composite",
+            &self.pipeline,
+            &bind_group,
+            (view.width, view.height),
+            pass_timestamps(timestamps),
+        );
     }
 
     /// The linear-RGB output texture.

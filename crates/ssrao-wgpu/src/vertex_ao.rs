@@ -60,7 +60,11 @@ impl VertexAoPass {
         let module = crate::ao_pass::shader(
             device,
             "ssrao vertex ao raster",
-            include_str!("shaders/vertex_ao_raster.wgsl"),
+            &format!(
+                "{}\n{}",
+                crate::gbuffer_pass::COMMON,
+                include_str!("shaders/vertex_ao_raster.wgsl")
+            ),
         );
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ssrao vertex ao raster"),
@@ -212,23 +216,16 @@ impl VertexAoPass {
             .as_ref()
             .is_none_or(|t| t.texture.width() != width || t.texture.height() != height);
         if stale {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("ssrao vertex ao image"),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: AO_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            let texture = crate::ao_pass::texture_2d(
+                device,
+                "ssrao vertex ao image",
+                (width, height),
+                AO_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT
                     | wgpu::TextureUsages::TEXTURE_BINDING
                     | wgpu::TextureUsages::COPY_SRC
                     | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
+            );
             let view = texture.create_view(&Default::default());
             self.output = Some(Target { texture, view });
         }

@@ -1,21 +1,7 @@
 // The per-vertex variant's second half: the mesh drawn again over the G-buffer's depth, the
 // vertices' AO interpolated across each triangle by the rasteriser.
 
-struct Frame {
-    view: mat4x4<f32>,
-    proj: mat4x4<f32>,
-    view_inverse: mat4x4<f32>,
-    width: f32,
-    height: f32,
-    half_x: f32,
-    half_y: f32,
-    perspective: u32,
-    near: f32,
-    far: f32,
-    _pad: u32,
-}
-
-@group(0) @binding(0) var<uniform> frame: Frame;
+// `Frame` and `frame` come from gbuffer_common.wgsl, prepended at load.
 @group(1) @binding(0) var<storage, read> vertex_ao: array<f32>;
 
 struct Varying {
