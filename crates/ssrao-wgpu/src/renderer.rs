@@ -348,11 +348,11 @@ impl Renderer {
         self.vertex_ao.read_values(&self.ctx.device, &self.ctx.queue)
     }
 
-    /// Reads back only the AO of the last frame before the blur (cheaper than
-    /// [`Renderer::read_frame`]).
+    /// Reads back only the final (blurred) AO of the last frame: what `read_frame().ao` holds,
+    /// without reading the G-buffer and the composite too.
     pub fn read_ao(&self) -> Result<AoImage, GpuError> {
         let texture = self
-            .ao_pass
+            .blur_pass
             .output_texture()
             .ok_or_else(|| GpuError::Readback("no frame has been rendered".into()))?;
         Ok(AoImage {

@@ -159,7 +159,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
                 let source = ssrao_wgpu::FrameSource::GBuffer(&gbuffer);
                 let timings = renderer.render(source, &camera, bounding_radius, &options)?;
                 let wall = ms(t.elapsed());
-                let image = renderer.read_frame()?.ao;
+                let image = renderer.read_ao()?;
                 (image, timings.map_or(wall, |t| t.ao_ms + t.blur_ms))
             }
             None => {

@@ -187,19 +187,6 @@ impl Viewer {
         self.reframe_on_load = reframe;
     }
 
-    /// Options of one frame from the panel's state.
-    fn render_options(&self) -> RenderOptions {
-        RenderOptions {
-            params: self.state.ao,
-            blur: self.state.blur(),
-            shading: self.state.shading_mode(),
-            background: [1.0; 3],
-            stored_positions: true,
-            per_vertex: self.state.per_vertex,
-            colors: self.state.colors_enabled,
-        }
-    }
-
     /// Picks up a finished load: uploads the scene, resets the camera if asked.
     fn poll_loading(&mut self) {
         let Some(loading) = &self.loading else { return };
@@ -460,15 +447,23 @@ impl Viewer {
 
     /// The panel's options with the AO and colour toggles applied.
     fn effective_options(&self) -> RenderOptions {
-        let mut options = self.render_options();
-        if !self.state.ao_enabled {
-            // An occlusion factor of 0 maps every pixel to 1 in both mappings.
-            options.params = AoParams {
-                occlusion_factor: 0.0,
-                ..options.params
-            };
+        RenderOptions {
+            // AO off: an occlusion factor of 0 maps every pixel to 1 in both mappings.
+            params: AoParams {
+                occlusion_factor: if self.state.ao_enabled {
+                    self.state.ao.occlusion_factor
+                } else {
+                    0.0
+                },
+                ..self.state.ao
+            },
+            blur: self.state.blur(),
+            shading: self.state.shading_mode(),
+            background: [1.0; 3],
+            stored_positions: true,
+            per_vertex: self.state.per_vertex,
+            colors: self.state.colors_enabled,
         }
-        options
     }
 
     fn draw(&mut self, event_loop: &ActiveEventLoop) {
