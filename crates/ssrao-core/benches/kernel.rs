@@ -1,9 +1,14 @@
 //! CPU AO kernel (the note's estimator, preset `seed`) at 1280x720 on the default scene,
 //! 8 directions x 16 steps, and the truth-matched estimator (preset `default`) for its cost.
 //! Throughput is reported in taps (depth fetches along rays), counted by the kernel itself.
+//!
+//! Frames are rendered as a real-time caller renders them: into one reused image
+//! ([`compute_ao_into`]), with the tap tables of the parameters cached across frames. The
+//! `_avx2` and `_scalar` variants cap the run-time dispatch to show what each SIMD path gains.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use ssrao_core::{compute_ao, compute_ao_with_stats, AoParams, Preset, Projection};
+use ssrao_core::kernel::{compute_ao_with_simd, SimdLevel};
+use ssrao_core::{compute_ao_into, compute_ao_with_stats, AoImage, AoParams, Preset, Projection};
 
 fn kernel(c: &mut Criterion) {
     let scene = ssrao_scene::builtin::default_scene();
@@ -13,7 +18,7 @@ fn kernel(c: &mut Criterion) {
         .unwrap();
     let gbuffer = ssrao_trace::render_gbuffer(&scene, &camera);
     let mut group = c.benchmark_group("kernel_1280x720_default_scene");
-    group.sample_size(20);
+    group.sample_size(30);
     for (name, params) in [
         ("seed_8x16", Preset::Seed.params()),
         (
@@ -28,8 +33,20 @@ fn kernel(c: &mut Criterion) {
     ] {
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
+        let mut image = AoImage::filled(1, 1, 1.0);
         group.bench_function(name, |b| {
-            b.iter(|| compute_ao(&gbuffer, &camera, radius, &params).unwrap())
+            b.iter(|| compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap())
+        });
+    }
+    let seed = Preset::Seed.params();
+    let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &seed).unwrap();
+    group.throughput(Throughput::Elements(stats.taps));
+    for (name, level) in [
+        ("seed_8x16_avx2", SimdLevel::Avx2),
+        ("seed_8x16_scalar", SimdLevel::Scalar),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| compute_ao_with_simd(&gbuffer, &camera, radius, &seed, level).unwrap())
         });
     }
     group.finish();

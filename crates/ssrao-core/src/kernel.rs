@@ -30,7 +30,7 @@ use crate::params::{
 use glam::{IVec2, Vec2, Vec3};
 use rayon::prelude::*;
 use std::borrow::Cow;
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// A single-channel float image (row-major, row 0 at the top).
 #[derive(Clone, Debug, PartialEq)]
@@ -164,6 +164,44 @@ fn horizon_key(depth: f32, perspective: bool) -> f32 {
     }
 }
 
+/// Key buffers of finished frames, reused by the next (a fresh multi-megabyte buffer per frame
+/// costs its page faults every frame).
+static KEY_BUFFERS: Mutex<Vec<Vec<f32>>> = Mutex::new(Vec::new());
+
+/// [`horizon_key`] of every pixel, in parallel (written branch-free so that it vectorises).
+fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
+    let mut keys = KEY_BUFFERS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+        .pop()
+        .unwrap_or_default();
+    keys.resize(depth.len(), 0.0);
+    keys.par_chunks_mut(1 << 14)
+        .zip(depth.par_chunks(1 << 14))
+        .for_each(|(keys, depth)| {
+            for (key, &d) in keys.iter_mut().zip(depth) {
+                let finite = d.is_finite();
+                *key = match perspective {
+                    true => {
+                        if finite {
+                            1.0 / d
+                        } else {
+                            0.0
+                        }
+                    }
+                    false => {
+                        if finite {
+                            -d
+                        } else {
+                            f32::NEG_INFINITY
+                        }
+                    }
+                };
+            }
+        });
+    keys
+}
+
 /// Maps averaged occlusion to accessibility (1 = open).
 #[inline]
 pub fn map_occlusion(params: &AoParams, occlusion: f32) -> f32 {
@@ -182,11 +220,10 @@ struct Frame<'a> {
     bounding_radius: f32,
     keys: Vec<f32>,
     normals: Cow<'a, [Vec3]>,
-    direction_sets: Vec<Vec<Vec2>>,
-    /// Tap tables by (quantised pixel radius, direction set), built on first use.
-    tables: Vec<OnceLock<TapTable>>,
-    /// Whether interior pixels may take the SIMD path.
-    allow_simd: bool,
+    /// Direction sets and tap tables (shared with other frames of the same parameters and width).
+    table_set: Arc<TableSet>,
+    /// The widest SIMD path interior pixels may take (detected at run time, capped by the caller).
+    simd: SimdLevel,
     /// Pixels per world unit at depth 1 (perspective) or everywhere (orthographic).
     pixel_scale: f32,
     /// Viewport diagonal in pixels.
@@ -200,7 +237,17 @@ pub const RADIUS_QUANTUM: f32 = 0.25;
 /// The pixel radius used to place samples: `radius` rounded to [`RADIUS_QUANTUM`].
 #[inline]
 pub fn quantized_radius(radius_px: f32) -> f32 {
-    (radius_px / RADIUS_QUANTUM).round() * RADIUS_QUANTUM
+    radius_slot(radius_px) as f32 * RADIUS_QUANTUM
+}
+
+/// `radius_px / RADIUS_QUANTUM` rounded half away from zero (`f32::round`, which is a library
+/// call on baseline x86-64), for the radii of the kernel (positive, far below 2^31 quanta):
+/// `x - trunc(x)` is exact, so the comparison decides exactly as `round` does.
+#[inline]
+fn radius_slot(radius_px: f32) -> usize {
+    let scaled = radius_px / RADIUS_QUANTUM;
+    let whole = scaled as u32;
+    (whole + (scaled - whole as f32 >= 0.5) as u32) as usize
 }
 
 /// One sample of a ray: its pixel offset, the matching row-major index offset and the inverse
@@ -306,7 +353,7 @@ pub fn compute_ao_with_stats(
     bounding_radius: f32,
     params: &AoParams,
 ) -> Result<(AoImage, AoStats), AoError> {
-    run_kernel(gbuffer, camera, bounding_radius, params, true)
+    run_kernel(gbuffer, camera, bounding_radius, params, SimdLevel::Avx512)
 }
 
 /// The author's per-vertex variant: accessibility of each shaded point `(position, normal)`
@@ -321,7 +368,7 @@ pub fn vertex_ao(
     points: &[(Vec3, Vec3)],
 ) -> Result<Vec<f32>, AoError> {
     validate_inputs(gbuffer, camera, bounding_radius, params)?;
-    let frame = Frame::new(gbuffer, camera, bounding_radius, params, true);
+    let frame = Frame::new(gbuffer, camera, bounding_radius, params, SimdLevel::Avx512);
     let projection = camera.projection_matrix();
     let (width, height) = (gbuffer.width as f32, gbuffer.height as f32);
     Ok(points
@@ -377,8 +424,8 @@ fn validate_inputs(gbuffer: &GBuffer, camera: &Camera, bounding_radius: f32, par
     Ok(())
 }
 
-/// [`compute_ao_with_stats`] restricted to the portable scalar path (the SIMD path must match it
-/// bit for bit; tests compare the two).
+/// [`compute_ao_with_stats`] restricted to the portable scalar path (the SIMD paths must match it
+/// bit for bit; tests compare them).
 #[doc(hidden)]
 pub fn compute_ao_scalar(
     gbuffer: &GBuffer,
@@ -386,7 +433,54 @@ pub fn compute_ao_scalar(
     bounding_radius: f32,
     params: &AoParams,
 ) -> Result<(AoImage, AoStats), AoError> {
-    run_kernel(gbuffer, camera, bounding_radius, params, false)
+    run_kernel(gbuffer, camera, bounding_radius, params, SimdLevel::Scalar)
+}
+
+/// [`compute_ao_with_stats`] with the SIMD paths capped at `level` (what this CPU supports is
+/// still detected at run time), for tests and benchmarks of each path.
+#[doc(hidden)]
+pub fn compute_ao_with_simd(
+    gbuffer: &GBuffer,
+    camera: &Camera,
+    bounding_radius: f32,
+    params: &AoParams,
+    level: SimdLevel,
+) -> Result<(AoImage, AoStats), AoError> {
+    run_kernel(gbuffer, camera, bounding_radius, params, level)
+}
+
+/// The kernel's instruction-set paths, narrowest first. Every path computes the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SimdLevel {
+    /// Portable scalar code.
+    Scalar,
+    /// AVX2: the directions of one pixel in 8 lanes.
+    Avx2,
+    /// AVX-512: two pixels (or 16 directions) in 16 lanes, rises compacted and evaluated 16 at a time.
+    Avx512,
+}
+
+impl SimdLevel {
+    /// The widest path this CPU runs, checked once. `SSRAO_NO_SIMD=1` forces the scalar path and
+    /// `SSRAO_NO_AVX512=1` caps it at AVX2 (to measure what each path gains).
+    pub fn detected() -> SimdLevel {
+        static LEVEL: OnceLock<SimdLevel> = OnceLock::new();
+        *LEVEL.get_or_init(|| {
+            if std::env::var_os("SSRAO_NO_SIMD").is_some() {
+                return SimdLevel::Scalar;
+            }
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::is_x86_feature_detected!("avx512f") && std::env::var_os("SSRAO_NO_AVX512").is_none() {
+                    return SimdLevel::Avx512;
+                }
+                if std::is_x86_feature_detected!("avx2") {
+                    return SimdLevel::Avx2;
+                }
+            }
+            SimdLevel::Scalar
+        })
+    }
 }
 
 fn run_kernel(
@@ -394,17 +488,55 @@ fn run_kernel(
     camera: &Camera,
     bounding_radius: f32,
     params: &AoParams,
-    allow_simd: bool,
+    simd: SimdLevel,
 ) -> Result<(AoImage, AoStats), AoError> {
+    let mut image = AoImage {
+        width: 0,
+        height: 0,
+        data: Vec::new(),
+    };
+    let stats = run_kernel_into(gbuffer, camera, bounding_radius, params, simd, &mut image)?;
+    Ok((image, stats))
+}
+
+/// [`compute_ao_with_stats`] writing into `out` (resized to the G-buffer), so that a caller
+/// rendering frame after frame reuses one image instead of allocating (and page-faulting in) a
+/// new one per frame.
+pub fn compute_ao_into(
+    gbuffer: &GBuffer,
+    camera: &Camera,
+    bounding_radius: f32,
+    params: &AoParams,
+    out: &mut AoImage,
+) -> Result<AoStats, AoError> {
+    run_kernel_into(gbuffer, camera, bounding_radius, params, SimdLevel::Avx512, out)
+}
+
+fn run_kernel_into(
+    gbuffer: &GBuffer,
+    camera: &Camera,
+    bounding_radius: f32,
+    params: &AoParams,
+    simd: SimdLevel,
+    out: &mut AoImage,
+) -> Result<AoStats, AoError> {
     validate_inputs(gbuffer, camera, bounding_radius, params)?;
-    let frame = Frame::new(gbuffer, camera, bounding_radius, params, allow_simd);
+    let frame = Frame::new(gbuffer, camera, bounding_radius, params, simd);
     let width = gbuffer.width as usize;
-    let mut data = vec![1.0f32; gbuffer.len()];
-    let stats = data
+    out.width = gbuffer.width;
+    out.height = gbuffer.height;
+    out.data.resize(gbuffer.len(), 1.0);
+    let stats = out
+        .data
         .par_chunks_mut(width.max(1))
         .enumerate()
         .map(|(y, row)| {
             let mut stats = AoStats::default();
+            row.fill(1.0);
+            if let Some(stored) = frame.wide_seed_positions() {
+                frame.wide_seed_row(stored, y as u32, row, &mut stats);
+                return stats;
+            }
             for (x, out) in row.iter_mut().enumerate() {
                 let index = y * width + x;
                 if gbuffer.is_covered(index) {
@@ -420,14 +552,7 @@ fn run_kernel(
             taps: a.taps + b.taps,
             visible_samples: a.visible_samples + b.visible_samples,
         });
-    Ok((
-        AoImage {
-            width: gbuffer.width,
-            height: gbuffer.height,
-            data,
-        },
-        stats,
-    ))
+    Ok(stats)
 }
 
 /// The screen-space frame of one shaded point (the note's "all the computation can be carried
@@ -437,7 +562,7 @@ fn run_kernel(
 /// planes, so a view-space plane `n . X = n . P` is a plane here too, with normal
 /// `(n_x, n_y, -(n . P) / z_p)` (perspective) or `n` (orthographic): an open plane stays exactly
 /// unoccluded, and no sample needs unprojecting.
-#[derive(Default)]
+#[derive(Clone, Copy, Default)]
 struct ScreenFrame {
     key_scale: f32,
     depth: f32,
@@ -515,6 +640,7 @@ impl PositionSource for DepthPositions<'_> {
 pub const TANGENT_EPSILON: f32 = 0.01;
 
 /// Everything about the shaded pixel that its samples need.
+#[derive(Clone, Copy)]
 struct Shaded {
     index: usize,
     key: f32,
@@ -533,32 +659,111 @@ struct RayState {
     hits: u32,
 }
 
+/// What the tap tables depend on: the direction sets, the sample distances, the pixel clamp and
+/// the row pitch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TableKey {
+    layout: crate::params::DirectionLayout,
+    directions: u32,
+    rotate_per_pixel: bool,
+    steps: u32,
+    step_px: f32,
+    step_growth: f32,
+    max_radius_px: f32,
+    width: u32,
+}
+
+/// The direction sets of a parameter set and its tap tables, kept across frames: a real-time
+/// caller renders many frames with the same parameters, and building the tables costs about as
+/// much as a tenth of a frame.
+struct TableSet {
+    key: TableKey,
+    direction_sets: Vec<Vec<Vec2>>,
+    tables: Vec<OnceLock<TapTable>>,
+}
+
+/// Table sets with at most this many slots are cached (the rest, e.g. `eval`'s lifted pixel clamp,
+/// are built per frame).
+const CACHED_TABLE_SLOTS: usize = 1 << 14;
+
+/// Recently used table sets, most recent first.
+static TABLE_SETS: Mutex<Vec<Arc<TableSet>>> = Mutex::new(Vec::new());
+
+impl TableSet {
+    fn for_params(params: &AoParams, width: u32) -> Arc<TableSet> {
+        let key = TableKey {
+            layout: params.layout,
+            directions: params.directions,
+            rotate_per_pixel: params.rotate_per_pixel,
+            steps: params.steps,
+            step_px: params.step_px,
+            step_growth: params.step_growth,
+            max_radius_px: params.max_radius_px,
+            width,
+        };
+        let build = || {
+            let direction_sets = direction_sets(params);
+            let radius_slots = (params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1;
+            Arc::new(TableSet {
+                key,
+                tables: (0..radius_slots * direction_sets.len())
+                    .map(|_| OnceLock::new())
+                    .collect(),
+                direction_sets,
+            })
+        };
+        let slots = ((params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1)
+            * if params.rotate_per_pixel {
+                crate::directions::ROTATION_COUNT
+            } else {
+                1
+            };
+        if slots > CACHED_TABLE_SLOTS {
+            return build();
+        }
+        let mut cache = TABLE_SETS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some(found) = cache.iter().position(|set| set.key == key) {
+            let set = cache.remove(found);
+            cache.insert(0, set.clone());
+            return set;
+        }
+        let set = build();
+        cache.insert(0, set.clone());
+        cache.truncate(4);
+        set
+    }
+}
+
+impl Drop for Frame<'_> {
+    fn drop(&mut self) {
+        let mut pool = KEY_BUFFERS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if pool.len() < 4 {
+            pool.push(std::mem::take(&mut self.keys));
+        }
+    }
+}
+
 impl<'a> Frame<'a> {
     fn new(
         gbuffer: &'a GBuffer,
         camera: &'a Camera,
         bounding_radius: f32,
         params: &'a AoParams,
-        allow_simd: bool,
+        simd: SimdLevel,
     ) -> Frame<'a> {
         let perspective = camera.is_perspective();
-        let direction_sets = direction_sets(params);
-        let radius_slots = (params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1;
         Frame {
             gbuffer,
             camera,
             params,
             bounding_radius,
-            keys: gbuffer.depth.iter().map(|&d| horizon_key(d, perspective)).collect(),
+            keys: horizon_keys(&gbuffer.depth, perspective),
             normals: match params.normals {
                 NormalSource::GBuffer => Cow::Borrowed(&gbuffer.normal),
                 NormalSource::Depth => Cow::Owned(gbuffer.normals_from_depth(camera)),
             },
-            tables: (0..radius_slots * direction_sets.len())
-                .map(|_| OnceLock::new())
-                .collect(),
-            direction_sets,
-            allow_simd,
+            table_set: TableSet::for_params(params, gbuffer.width),
+            simd: simd.min(SimdLevel::detected()),
             pixel_scale: camera.pixels_per_unit(1.0),
             diagonal: camera.viewport_diagonal(),
         }
@@ -581,6 +786,53 @@ impl<'a> Frame<'a> {
         )
     }
 
+    /// What every path needs about a shaded point (view-space `position` and `normal`, linear
+    /// `depth`, horizon `key`) whose samples are taken around pixel `(x, y)`: the integration
+    /// radius, B of Eq. 4 and the tap table of its radius and direction set.
+    #[inline(always)]
+    fn setup(&self, x: u32, y: u32, depth: f32, key: f32, position: Vec3, normal: Vec3) -> (Shaded, &TapTable, f32) {
+        let gb = self.gbuffer;
+        let params = self.params;
+        // Same value as `Camera::pixels_per_unit(depth)`, without its per-call tangent.
+        let pixels_per_unit = if self.camera.is_perspective() {
+            self.pixel_scale / depth
+        } else {
+            self.pixel_scale
+        };
+        let radius = integration_radius_at(params, pixels_per_unit, self.diagonal, self.bounding_radius);
+        let shaded = Shaded {
+            index: gb.index(x, y),
+            key,
+            position,
+            normal,
+            falloff_b: params.falloff_b(radius.world),
+            pixels_per_unit,
+            screen: if params.space == ComputeSpace::Screen {
+                ScreenFrame::new(self.camera, position, normal, depth, pixels_per_unit)
+            } else {
+                ScreenFrame::default()
+            },
+        };
+        let set = set_index(self.table_set.direction_sets.len(), x, y);
+        let radius_slot = radius_slot(radius.pixels);
+        let table = self.table_set.tables[radius_slot * self.table_set.direction_sets.len() + set].get_or_init(|| {
+            TapTable::new(
+                params,
+                &self.table_set.direction_sets[set],
+                radius_slot as f32 * RADIUS_QUANTUM,
+                gb.width as usize,
+            )
+        });
+        (shaded, table, radius.world)
+    }
+
+    /// Whether every sample of `table` around pixel `(x, y)` lies inside the image.
+    #[inline]
+    fn is_interior(&self, table: &TapTable, x: u32, y: u32) -> bool {
+        let (x, y, r) = (x as i32, y as i32, table.reach);
+        x >= r && y >= r && x + r < self.gbuffer.width as i32 && y + r < self.gbuffer.height as i32
+    }
+
     /// Accessibility of a shaded point (view-space `position` and `normal`, linear `depth`,
     /// horizon `key`) whose samples are taken around pixel `(x, y)`: the pixel's own surface
     /// point, or a mesh vertex projected there (the per-vertex variant).
@@ -596,54 +848,138 @@ impl<'a> Frame<'a> {
         normal: Vec3,
         stats: &mut AoStats,
     ) -> f32 {
-        let gb = self.gbuffer;
+        let (shaded, table, world_radius) = self.setup(x, y, depth, key, position, normal);
+        self.evaluate(positions, &shaded, table, world_radius, x, y, stats)
+    }
+
+    /// Accessibility of a set-up shaded point by the scalar or the AVX2 path.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate<P: PositionSource>(
+        &self,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        world_radius: f32,
+        x: u32,
+        y: u32,
+        stats: &mut AoStats,
+    ) -> f32 {
         let params = self.params;
-        let index = gb.index(x, y);
-        // Same value as `Camera::pixels_per_unit(depth)`, without its per-call tangent.
-        let pixels_per_unit = if self.camera.is_perspective() {
-            self.pixel_scale / depth
-        } else {
-            self.pixel_scale
-        };
-        let radius = integration_radius_at(params, pixels_per_unit, self.diagonal, self.bounding_radius);
-        let shaded = Shaded {
-            index,
-            key,
-            position,
-            normal,
-            falloff_b: params.falloff_b(radius.world),
-            pixels_per_unit,
-            screen: if params.space == ComputeSpace::Screen {
-                ScreenFrame::new(self.camera, position, normal, depth, pixels_per_unit)
-            } else {
-                ScreenFrame::default()
-            },
-        };
-        let set = set_index(self.direction_sets.len(), x, y);
-        let radius_slot = (quantized_radius(radius.pixels) / RADIUS_QUANTUM) as usize;
-        let table = self.tables[radius_slot * self.direction_sets.len() + set].get_or_init(|| {
-            TapTable::new(
-                params,
-                &self.direction_sets[set],
-                radius_slot as f32 * RADIUS_QUANTUM,
-                gb.width as usize,
-            )
-        });
         if params.estimator == Estimator::HorizonIntegral {
-            let visibility = self.horizon_integral(positions, &shaded, table, x as i32, y as i32, radius.world, stats);
+            let visibility = self.horizon_integral(positions, shaded, table, x as i32, y as i32, world_radius, stats);
             return map_occlusion(params, 1.0 - visibility);
         }
-        let (x_i, y_i, r) = (x as i32, y as i32, table.reach);
-        let interior = x_i >= r && y_i >= r && x_i + r < gb.width as i32 && y_i + r < gb.height as i32;
-        let total = if interior && self.allow_simd && simd::available() {
+        let total = if self.is_interior(table, x, y) && self.simd >= SimdLevel::Avx2 {
             stats.taps += table.tap_count;
             // SAFETY: the pixel is at least `reach` pixels from every edge, so every sample index
             // `index + delta` of the table lies inside the image.
-            unsafe { simd::interior_pixel(self, positions, &shaded, table, stats) }
+            unsafe { simd::interior_pixel(self, positions, shaded, table, stats) }
         } else {
-            self.scalar_pixel(positions, &shaded, table, x_i, y_i, stats)
+            self.scalar_pixel(positions, shaded, table, x as i32, y as i32, stats)
         };
         map_occlusion(params, total / table.ranges.len() as f32)
+    }
+
+    /// The stored positions when the AVX-512 path of the note's estimator applies: the common
+    /// configuration (world space, direction term, stored positions) with at most 16 directions.
+    fn wide_seed_positions(&self) -> Option<&'a [Vec3]> {
+        let params = self.params;
+        let common = params.estimator == Estimator::Seed
+            && params.space == ComputeSpace::World
+            && params.term == OcclusionTerm::Direction
+            && params.directions as usize <= 2 * LANES
+            // The rise lists pack a pixel index with a lane number into 32 bits.
+            && self.gbuffer.len() <= wide::MAX_PIXELS;
+        match &self.gbuffer.position {
+            Some(stored) if common && self.simd == SimdLevel::Avx512 => Some(stored),
+            _ => None,
+        }
+    }
+
+    /// One row by the AVX-512 path: interior pixels are gathered into blocks of up to
+    /// [`wide::BLOCK_PIECES`] pieces (a piece is 8 directions of one pixel) with the same number of
+    /// planned samples and run through [`wide::seed_block`]; the other pixels, and an odd piece
+    /// left over, go through [`Frame::evaluate`]'s paths. Every path gives the same bits.
+    fn wide_seed_row(&self, stored: &[Vec3], y: u32, row: &mut [f32], stats: &mut AoStats) {
+        let positions = StoredPositions(stored);
+        let directions = self.table_set.direction_sets[0].len();
+        let pieces_per_pixel = directions.div_ceil(LANES);
+        let row_start = y as usize * self.gbuffer.width as usize;
+        let mut scratch = wide::Scratch::default();
+        let mut block: Vec<wide::Piece<'_>> = Vec::with_capacity(wide::BLOCK_PIECES);
+        // The pixel (column) of each piece of the block.
+        let mut columns: Vec<usize> = Vec::with_capacity(wide::BLOCK_PIECES);
+        let mut values = [0f32; wide::BLOCK_PIECES * LANES];
+        // Runs the block and writes its pixels; an odd piece left over takes the AVX2 path.
+        let mut flush =
+            |block: &mut Vec<wide::Piece<'_>>, columns: &mut Vec<usize>, row: &mut [f32], stats: &mut AoStats| {
+                if !block.len().is_multiple_of(2) {
+                    let piece = block.pop().expect("odd block");
+                    let column = columns.pop().expect("odd block");
+                    row[column] = self.interior_avx2(&positions, &piece.shaded, piece.table, stats);
+                }
+                if block.is_empty() {
+                    return;
+                }
+                // SAFETY: AVX-512 is available (`wide_seed_positions`) and every piece is interior.
+                unsafe { wide::seed_block(self, stored, block, &mut scratch, stats, &mut values) };
+                for (pixel, chunk) in block.chunks(pieces_per_pixel).enumerate() {
+                    let first = pixel * pieces_per_pixel * LANES;
+                    let lanes = (0..directions).map(|d| values[first + d]);
+                    let total = lanes.fold(0.0f32, |total, value| total + value);
+                    row[columns[pixel * pieces_per_pixel]] = map_occlusion(self.params, total / directions as f32);
+                    debug_assert_eq!(chunk.len(), pieces_per_pixel);
+                }
+                block.clear();
+                columns.clear();
+            };
+        // With per-pixel rotation, pixels four apart share a direction set (and mostly a tap
+        // table); visiting them in that order keeps consecutive pixels' taps on the same cache
+        // lines. Each pixel's result is independent of the order.
+        let stride = if self.table_set.direction_sets.len() > 1 { 4 } else { 1 };
+        let len = row.len();
+        for x in (0..stride).flat_map(|phase| (phase..len).step_by(stride)) {
+            let index = row_start + x;
+            if !self.gbuffer.is_covered(index) {
+                continue;
+            }
+            let (shaded, table, world_radius) = self.setup(
+                x as u32,
+                y,
+                self.gbuffer.depth[index],
+                self.keys[index],
+                stored[index],
+                self.normals[index],
+            );
+            if !self.is_interior(table, x as u32, y) {
+                row[x] = self.evaluate(&positions, &shaded, table, world_radius, x as u32, y, stats);
+                continue;
+            }
+            stats.taps += table.tap_count;
+            if block.first().is_some_and(|first| first.table.planned != table.planned)
+                || block.len() + pieces_per_pixel > wide::BLOCK_PIECES
+            {
+                flush(&mut block, &mut columns, row, stats);
+            }
+            for chunk in 0..pieces_per_pixel {
+                block.push(wide::Piece::new(&shaded, table, chunk));
+                columns.push(x);
+            }
+        }
+        flush(&mut block, &mut columns, row, stats);
+    }
+
+    /// The AVX2 path of an interior pixel whose taps are already counted.
+    fn interior_avx2<P: PositionSource>(
+        &self,
+        positions: &P,
+        shaded: &Shaded,
+        table: &TapTable,
+        stats: &mut AoStats,
+    ) -> f32 {
+        // SAFETY: only called for interior pixels on a CPU with AVX-512 (hence AVX2).
+        let total = unsafe { simd::interior_pixel(self, positions, shaded, table, stats) };
+        map_occlusion(self.params, total / table.ranges.len() as f32)
     }
 
     /// Sum over directions of the per-ray values, one sample at a time.
@@ -710,7 +1046,7 @@ impl<'a> Frame<'a> {
         let r = table.reach;
         let interior = x >= r && y >= r && x + r < self.gbuffer.width as i32 && y + r < self.gbuffer.height as i32;
         match positions.stored() {
-            Some(stored) if interior && self.allow_simd && simd::available() => {
+            Some(stored) if interior && self.simd >= SimdLevel::Avx2 => {
                 stats.taps += table.tap_count;
                 // SAFETY: AVX2 is available and the pixel is at least `reach` pixels from every
                 // edge, so every sample index of the table is a valid pixel.
@@ -732,10 +1068,10 @@ impl<'a> Frame<'a> {
                 }
             }
         }
-        let set = set_index(self.direction_sets.len(), x as u32, y as u32);
+        let set = set_index(self.table_set.direction_sets.len(), x as u32, y as u32);
         let (mut visibility, mut open) = (0.0f32, 0.0f32);
         for (d, &horizon_cos) in horizons[..directions].iter().enumerate() {
-            let screen_dir = self.direction_sets[set][d];
+            let screen_dir = self.table_set.direction_sets[set][d];
             // Rows grow downwards; view-space y grows upwards.
             let dir = Vec3::new(screen_dir.x, -screen_dir.y, 0.0);
             let ortho = (dir - view * dir.dot(view)).normalize_or_zero();
@@ -868,26 +1204,14 @@ impl<'a> Frame<'a> {
     }
 }
 
+mod wide;
+
 /// The interior-pixel path with directions in SIMD lanes: for sample j of [`LANES`] directions at
 /// once, gather the keys, form the coefficients, compare with the lanes' horizons and take the
 /// maximum; lanes that rose are evaluated one by one by [`Frame::visible_sample`]. The arithmetic
 /// per lane and the order of every sum match the scalar path, so both give identical results.
 mod simd {
     use super::*;
-
-    /// True where the SIMD path can run on this CPU (checked once, at run time).
-    #[inline]
-    pub fn available() -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            static AVX2: OnceLock<bool> = OnceLock::new();
-            *AVX2.get_or_init(|| std::is_x86_feature_detected!("avx2") && std::env::var_os("SSRAO_NO_SIMD").is_none())
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
-    }
 
     /// `v` broadcast to all lanes, one vector per component.
     #[cfg(target_arch = "x86_64")]

@@ -1,6 +1,7 @@
 //! Invariants of the AO kernel on ray-cast built-in scenes.
 
 use glam::Vec3;
+use ssrao_core::kernel::{compute_ao_with_simd, SimdLevel};
 use ssrao_core::*;
 use ssrao_scene::builtin;
 use ssrao_trace::render_gbuffer;
@@ -181,16 +182,59 @@ fn simd_and_scalar_paths_agree_bit_for_bit() {
             directions: 24,
             ..Preset::Seed.params()
         });
+        // Fixed steps (tables of different lengths side by side), 4 and 12 directions (padded
+        // lanes, two pieces per pixel), Eq. 2's normalisation.
+        params_list.push(AoParams {
+            step_px: 1.5,
+            steps: 12,
+            directions: 4,
+            ..Preset::Seed.params()
+        });
+        params_list.push(AoParams {
+            directions: 12,
+            normalization: Normalization::Steps,
+            ..Preset::Seed.params()
+        });
         for params in params_list {
             for g in [gb.clone(), gb.clone().without_positions()] {
-                let (fast, fast_stats) = compute_ao_with_stats(&g, &camera, radius, &params).unwrap();
                 let (scalar, scalar_stats) =
                     ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
-                assert_eq!(fast_stats, scalar_stats, "{name}: {params:?}");
-                for (i, (a, b)) in fast.data.iter().zip(&scalar.data).enumerate() {
-                    assert_eq!(a.to_bits(), b.to_bits(), "{name}: pixel {i} {a} vs {b} for {params:?}");
+                // Every path this CPU has (the levels above it fall back to the widest it has).
+                for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
+                    let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
+                    assert_eq!(fast_stats, scalar_stats, "{name} {level:?}: {params:?}");
+                    for (i, (a, b)) in fast.data.iter().zip(&scalar.data).enumerate() {
+                        assert_eq!(
+                            a.to_bits(),
+                            b.to_bits(),
+                            "{name} {level:?}: pixel {i} {a} vs {b} for {params:?}"
+                        );
+                    }
                 }
             }
         }
+    }
+}
+
+#[test]
+fn reused_image_and_cached_tables_give_fresh_results() {
+    // One image reused across sizes and parameter sets (tables are cached per parameters and
+    // width): each frame must equal a fresh computation.
+    let scene = builtin::default_scene();
+    let radius = scene.bounding_sphere().unwrap().1;
+    let mut image = AoImage::filled(3, 3, 0.0);
+    for (width, height, preset) in [
+        (96, 64, Preset::Seed),
+        (64, 48, Preset::Default),
+        (96, 64, Preset::Seed),
+        (80, 60, Preset::Fast),
+    ] {
+        let camera = framed(&scene, width, height);
+        let gb = render_gbuffer(&scene, &camera);
+        let params = preset.params();
+        let stats = compute_ao_into(&gb, &camera, radius, &params, &mut image).unwrap();
+        let (fresh, fresh_stats) = ssrao_core::kernel::compute_ao_scalar(&gb, &camera, radius, &params).unwrap();
+        assert_eq!(stats, fresh_stats);
+        assert_eq!(image, fresh, "{width}x{height} {preset:?}");
     }
 }

@@ -1,0 +1,303 @@
+//! The AVX-512 path of the note's estimator (its common configuration: world space, direction
+//! term, stored positions).
+//!
+//! A *piece* is eight directions of one pixel (a pixel with 9 to 16 directions is two pieces);
+//! sixteen lanes hold two pieces. A block of up to [`BLOCK_PIECES`] pieces is done in two phases,
+//! because only about one tap in fourteen rises above its horizon:
+//! 1. the horizon march, two pieces at a time: per sample index, one 16-wide key gather, the
+//!    coefficients, the running maxima; the rising lanes are appended to one list for the block;
+//! 2. Eq. 3 and 4 for the listed rises, 16 at a time whatever piece they belong to (three
+//!    position gathers, a square root and a division per 16 rises), each then added to its ray.
+//!
+//! Each ray's rises are listed in sample order, so every ray sums its contributions in the scalar
+//! path's order, with the scalar path's arithmetic: the results are identical bit for bit.
+
+use super::{AoStats, Frame, Normalization, Shaded, TapTable, LANES};
+use glam::Vec3;
+
+/// Pieces per block: the lane numbers of a block (piece * 8 + direction) fit in 6 bits.
+pub const BLOCK_PIECES: usize = 8;
+
+/// Largest image (pixels) the path takes: a rise is listed as `pixel index * 64 + lane number`
+/// in a 32-bit integer.
+pub const MAX_PIXELS: usize = 1 << 26;
+
+/// Reusable rise list (one per row task).
+#[derive(Default)]
+pub struct Scratch {
+    rises: Vec<i32>,
+}
+
+/// Eight directions of one interior pixel.
+pub struct Piece<'t> {
+    /// The shaded pixel.
+    pub shaded: Shaded,
+    /// Its tap table.
+    pub table: &'t TapTable,
+    /// Which eight directions of the table (chunk of the lane layout).
+    pub chunk: usize,
+}
+
+impl<'t> Piece<'t> {
+    /// A piece of `shaded`.
+    pub fn new(shaded: &Shaded, table: &'t TapTable, chunk: usize) -> Piece<'t> {
+        Piece {
+            shaded: *shaded,
+            table,
+            chunk,
+        }
+    }
+}
+
+/// The value of every ray of a block (Eq. 2's normalisation applied): `values[piece * 8 + d]`.
+/// The block holds an even number of pieces, at most [`BLOCK_PIECES`], whose tables plan the
+/// same number of samples.
+///
+/// # Safety
+/// The CPU must support AVX-512F, every `index + delta` of every piece's table must be a valid
+/// pixel of `stored` and `frame.keys` (interior pixels), and the image must have at most
+/// [`MAX_PIXELS`] pixels.
+#[cfg(target_arch = "x86_64")]
+pub unsafe fn seed_block(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    pieces: &[Piece<'_>],
+    scratch: &mut Scratch,
+    stats: &mut AoStats,
+    values: &mut [f32; BLOCK_PIECES * LANES],
+) {
+    // SAFETY: forwarded from the caller.
+    unsafe { seed_block_avx512(frame, stored, pieces, scratch, stats, values) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn seed_block_avx512(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    pieces: &[Piece<'_>],
+    scratch: &mut Scratch,
+    stats: &mut AoStats,
+    values: &mut [f32; BLOCK_PIECES * LANES],
+) {
+    use std::arch::x86_64::*;
+    debug_assert!(pieces.len().is_multiple_of(2) && pieces.len() <= BLOCK_PIECES);
+    let planned = pieces[0].table.planned as usize;
+    // Phase 1 writes whole vectors past the end of the list, hence the slack of one vector.
+    let capacity = pieces.len() * LANES * planned + 2 * LANES;
+    if scratch.rises.len() < capacity {
+        scratch.rises.resize(capacity, 0);
+    }
+    let rise_list = scratch.rises.as_mut_ptr();
+    let halves_f32 = |low: __m256, high: __m256| -> __m512 {
+        _mm512_castpd_ps(_mm512_insertf64x4::<1>(
+            _mm512_castpd256_pd512(_mm256_castps_pd(low)),
+            _mm256_castps_pd(high),
+        ))
+    };
+    let halves_i32 =
+        |low: __m256i, high: __m256i| -> __m512i { _mm512_inserti64x4::<1>(_mm512_castsi256_si512(low), high) };
+
+    // Phase 1: the horizon march, two pieces per vector.
+    let keys = frame.keys.as_ptr();
+    let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let mut rises = 0usize;
+    for (pair, two) in pieces.chunks_exact(2).enumerate() {
+        let (a, b) = (&two[0], &two[1]);
+        debug_assert_eq!(a.table.planned, b.table.planned);
+        let rows = |piece: &Piece<'_>| {
+            let offset = piece.chunk * planned * LANES;
+            // SAFETY: the chunk's rows lie inside the lane layout of the table.
+            unsafe {
+                (
+                    piece.table.lane_delta.as_ptr().add(offset),
+                    piece.table.lane_inv_distance.as_ptr().add(offset),
+                )
+            }
+        };
+        let ((delta_a, inv_a), (delta_b, inv_b)) = (rows(a), rows(b));
+        // Pixels sharing a table row (same radius, direction set and chunk) load it once.
+        let shared = std::ptr::eq(delta_a, delta_b);
+        let base = halves_i32(
+            _mm256_set1_epi32(a.shaded.index as i32),
+            _mm256_set1_epi32(b.shaded.index as i32),
+        );
+        let key_p = halves_f32(_mm256_set1_ps(a.shaded.key), _mm256_set1_ps(b.shaded.key));
+        let ids = _mm512_add_epi32(lane_ids, _mm512_set1_epi32((pair * 2 * LANES) as i32));
+        let mut horizon = _mm512_setzero_ps();
+        for j in 0..planned {
+            let row = j * LANES;
+            // SAFETY: row `j` of each chunk holds LANES entries.
+            let (delta, inv) = unsafe {
+                if shared {
+                    (
+                        _mm512_broadcast_i64x4(_mm256_loadu_si256(delta_a.add(row) as *const __m256i)),
+                        _mm512_broadcast_f32x8_emulated(inv_a.add(row)),
+                    )
+                } else {
+                    (
+                        halves_i32(
+                            _mm256_loadu_si256(delta_a.add(row) as *const __m256i),
+                            _mm256_loadu_si256(delta_b.add(row) as *const __m256i),
+                        ),
+                        halves_f32(_mm256_loadu_ps(inv_a.add(row)), _mm256_loadu_ps(inv_b.add(row))),
+                    )
+                }
+            };
+            let index = _mm512_add_epi32(base, delta);
+            // SAFETY: every index is a valid pixel (interior pixels, see the caller).
+            let key = unsafe { _mm512_i32gather_ps::<4>(index, keys) };
+            let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, key_p), inv);
+            let rose = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, horizon);
+            horizon = _mm512_max_ps(horizon, coefficient);
+            // One list entry per rise, `index * 64 + lane`. Branch-free: rises are too frequent
+            // and irregular to predict.
+            let packed = _mm512_or_si512(_mm512_slli_epi32::<6>(index), ids);
+            // SAFETY: `rises + 16 <= capacity`: at most 16 rises per sample index and pair.
+            unsafe {
+                _mm512_storeu_si512(
+                    rise_list.add(rises) as *mut _,
+                    _mm512_maskz_compress_epi32(rose, packed),
+                )
+            };
+            rises += rose.count_ones() as usize;
+        }
+    }
+    stats.visible_samples += rises as u64;
+
+    // Phase 2: Eq. 3 and 4 for the listed rises, 16 at a time. Per-piece values are looked up
+    // by permutation from one vector each (lane p holds piece p's value).
+    let mut per_piece = [[0f32; 16]; 7];
+    for (p, piece) in pieces.iter().enumerate() {
+        let s = &piece.shaded;
+        for (k, v) in [
+            s.position.x,
+            s.position.y,
+            s.position.z,
+            s.normal.x,
+            s.normal.y,
+            s.normal.z,
+            s.falloff_b,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            per_piece[k][p] = v;
+        }
+    }
+    // SAFETY: each row holds exactly one 512-bit vector.
+    let [px, py, pz, nx, ny, nz, falloff_b] = per_piece.map(|row| unsafe { _mm512_loadu_ps(row.as_ptr()) });
+    let xyz = stored.as_ptr() as *const f32;
+    let three = _mm512_set1_epi32(3);
+    let min_cos = _mm512_set1_ps(frame.params.min_cos_angle);
+    let zero = _mm512_setzero_ps();
+    let one = _mm512_set1_ps(1.0);
+    let mut sums = [0f32; BLOCK_PIECES * LANES];
+    let mut hits = [0u32; BLOCK_PIECES * LANES];
+    let mut start = 0;
+    while start < rises {
+        let remaining = rises - start;
+        let valid: __mmask16 = if remaining >= 16 {
+            0xFFFF
+        } else {
+            (1u16 << remaining) - 1
+        };
+        // SAFETY: the list holds `rises` entries; masked lanes read nothing (and get index 0).
+        let packed = unsafe { _mm512_maskz_loadu_epi32(valid, rise_list.add(start) as *const i32) };
+        let index = _mm512_srli_epi32::<6>(packed);
+        let lane = _mm512_and_si512(packed, _mm512_set1_epi32(63));
+        let piece = _mm512_srli_epi32::<3>(lane);
+        let pick = |v: __m512| _mm512_permutexvar_ps(piece, v);
+        let i3 = _mm512_mullo_epi32(index, three);
+        // SAFETY: `3 * index + 2` lies inside the stored positions.
+        let (ox, oy, oz) = unsafe {
+            (
+                _mm512_i32gather_ps::<4>(i3, xyz),
+                _mm512_i32gather_ps::<4>(i3, xyz.add(1)),
+                _mm512_i32gather_ps::<4>(i3, xyz.add(2)),
+            )
+        };
+        // The scalar path's arithmetic, lane-wise and in the same order:
+        // v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz.
+        let (vx, vy, vz) = (
+            _mm512_sub_ps(ox, pick(px)),
+            _mm512_sub_ps(oy, pick(py)),
+            _mm512_sub_ps(oz, pick(pz)),
+        );
+        let d2 = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
+            _mm512_mul_ps(vz, vz),
+        );
+        let dot = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(pick(nx), vx), _mm512_mul_ps(pick(ny), vy)),
+            _mm512_mul_ps(pick(nz), vz),
+        );
+        let length = _mm512_sqrt_ps(d2);
+        let counted = valid
+            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(length, zero)
+            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(dot, _mm512_mul_ps(min_cos, length));
+        if counted != 0 {
+            let denominator = _mm512_mul_ps(length, _mm512_add_ps(_mm512_mul_ps(pick(falloff_b), d2), one));
+            let contribution = _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator));
+            let mut contributions = [0f32; 16];
+            let mut lanes = [0i32; 16];
+            // SAFETY: both arrays hold exactly one 512-bit vector.
+            unsafe {
+                _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);
+                _mm512_storeu_si512(lanes.as_mut_ptr() as *mut _, lane);
+            }
+            let mut bits = counted;
+            while bits != 0 {
+                let k = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let lane = lanes[k] as usize;
+                sums[lane] += contributions[k];
+                hits[lane] += 1;
+            }
+        }
+        start += 16;
+    }
+
+    // Eq. 2 per ray, as `Frame::ray_value` does it.
+    let lanes = pieces.len() * LANES;
+    match frame.params.normalization {
+        Normalization::Hits => {
+            for ((value, &sum), &hits) in values[..lanes].iter_mut().zip(&sums).zip(&hits) {
+                *value = sum / hits.max(1) as f32;
+            }
+        }
+        Normalization::Steps => {
+            let planned = pieces[0].table.planned;
+            for (value, &sum) in values[..lanes].iter_mut().zip(&sums) {
+                *value = sum / planned;
+            }
+        }
+    }
+}
+
+/// An 8-float row loaded into both halves of a vector.
+///
+/// # Safety
+/// `row` must point at 8 readable floats.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn _mm512_broadcast_f32x8_emulated(row: *const f32) -> std::arch::x86_64::__m512 {
+    use std::arch::x86_64::*;
+    // SAFETY: forwarded from the caller.
+    unsafe { _mm512_castpd_ps(_mm512_broadcast_f64x4(_mm256_loadu_pd(row as *const f64))) }
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn seed_block(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    pieces: &[Piece<'_>],
+    scratch: &mut Scratch,
+    stats: &mut AoStats,
+    values: &mut [f32; BLOCK_PIECES * LANES],
+) {
+    let _ = (frame, stored, pieces, scratch, stats, values);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
