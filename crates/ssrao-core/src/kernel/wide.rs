@@ -102,6 +102,17 @@ unsafe fn seed_block_avx512(
     let keys = frame.keys.as_ptr();
     let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
     let mut rises = 0usize;
+    // Per pair: its table rows, whether both pixels share them, base indices, keys, lane ids.
+    struct Pair {
+        delta: [*const i32; 2],
+        inv: [*const f32; 2],
+        shared: bool,
+        base: __m512i,
+        key_p: __m512,
+        ids: __m512i,
+        horizon: __m512,
+    }
+    let mut pairs: [Option<Pair>; BLOCK_PIECES / 2] = [const { None }; BLOCK_PIECES / 2];
     for (pair, two) in pieces.chunks_exact(2).enumerate() {
         let (a, b) = (&two[0], &two[1]);
         debug_assert_eq!(a.table.planned, b.table.planned);
@@ -116,43 +127,56 @@ unsafe fn seed_block_avx512(
             }
         };
         let ((delta_a, inv_a), (delta_b, inv_b)) = (rows(a), rows(b));
-        // Pixels sharing a table row (same radius, direction set and chunk) load it once.
-        let shared = std::ptr::eq(delta_a, delta_b);
-        let base = halves_i32(
-            _mm256_set1_epi32(a.shaded.index as i32),
-            _mm256_set1_epi32(b.shaded.index as i32),
-        );
-        let key_p = halves_f32(_mm256_set1_ps(a.shaded.key), _mm256_set1_ps(b.shaded.key));
-        let ids = _mm512_add_epi32(lane_ids, _mm512_set1_epi32((pair * 2 * LANES) as i32));
-        let mut horizon = _mm512_setzero_ps();
-        for j in 0..planned {
-            let row = j * LANES;
+        pairs[pair] = Some(Pair {
+            delta: [delta_a, delta_b],
+            inv: [inv_a, inv_b],
+            // Pixels sharing a table row (same radius, direction set and chunk) load it once.
+            shared: std::ptr::eq(delta_a, delta_b),
+            base: halves_i32(
+                _mm256_set1_epi32(a.shaded.index as i32),
+                _mm256_set1_epi32(b.shaded.index as i32),
+            ),
+            key_p: halves_f32(_mm256_set1_ps(a.shaded.key), _mm256_set1_ps(b.shaded.key)),
+            ids: _mm512_add_epi32(lane_ids, _mm512_set1_epi32((pair * 2 * LANES) as i32)),
+            horizon: _mm512_setzero_ps(),
+        });
+    }
+    let pairs = &mut pairs[..pieces.len() / 2];
+    // Sample index outermost, so that the pairs' independent gathers overlap; each lane's rises
+    // are still listed in sample order.
+    for j in 0..planned {
+        let row = j * LANES;
+        for pair in pairs.iter_mut() {
+            let pair = pair.as_mut().expect("filled above");
             // SAFETY: row `j` of each chunk holds LANES entries.
             let (delta, inv) = unsafe {
-                if shared {
+                if pair.shared {
                     (
-                        _mm512_broadcast_i64x4(_mm256_loadu_si256(delta_a.add(row) as *const __m256i)),
-                        _mm512_broadcast_f32x8_emulated(inv_a.add(row)),
+                        _mm512_broadcast_i64x4(_mm256_loadu_si256(pair.delta[0].add(row) as *const __m256i)),
+                        _mm512_broadcast_f32x8_emulated(pair.inv[0].add(row)),
                     )
                 } else {
                     (
                         halves_i32(
-                            _mm256_loadu_si256(delta_a.add(row) as *const __m256i),
-                            _mm256_loadu_si256(delta_b.add(row) as *const __m256i),
+                            _mm256_loadu_si256(pair.delta[0].add(row) as *const __m256i),
+                            _mm256_loadu_si256(pair.delta[1].add(row) as *const __m256i),
                         ),
-                        halves_f32(_mm256_loadu_ps(inv_a.add(row)), _mm256_loadu_ps(inv_b.add(row))),
+                        halves_f32(
+                            _mm256_loadu_ps(pair.inv[0].add(row)),
+                            _mm256_loadu_ps(pair.inv[1].add(row)),
+                        ),
                     )
                 }
             };
-            let index = _mm512_add_epi32(base, delta);
+            let index = _mm512_add_epi32(pair.base, delta);
             // SAFETY: every index is a valid pixel (interior pixels, see the caller).
             let key = unsafe { _mm512_i32gather_ps::<4>(index, keys) };
-            let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, key_p), inv);
-            let rose = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, horizon);
-            horizon = _mm512_max_ps(horizon, coefficient);
+            let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, pair.key_p), inv);
+            let rose = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, pair.horizon);
+            pair.horizon = _mm512_max_ps(pair.horizon, coefficient);
             // One list entry per rise, `index * 64 + lane`. Branch-free: rises are too frequent
             // and irregular to predict.
-            let packed = _mm512_or_si512(_mm512_slli_epi32::<6>(index), ids);
+            let packed = _mm512_or_si512(_mm512_slli_epi32::<6>(index), pair.ids);
             // SAFETY: `rises + 16 <= capacity`: at most 16 rises per sample index and pair.
             unsafe {
                 _mm512_storeu_si512(
