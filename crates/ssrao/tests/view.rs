@@ -24,25 +24,27 @@ impl Drop for Display {
     }
 }
 
-fn display(slot: u32) -> Option<Display> {
-    let number = 90 + (std::process::id() % 100) * 4 + slot;
-    let name = format!(":{number}");
+/// Starts Xvfb on a display number it picks itself (`-displayfd`): a fixed number can collide
+/// with a stale lock or socket left by an earlier run, and the test would then talk to nothing.
+fn display() -> Option<Display> {
     let server = Command::new("Xvfb")
-        .args([name.as_str(), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
-        .stdout(std::process::Stdio::null())
+        .args(["-displayfd", "1", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+        .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn();
     match server {
-        Ok(server) => {
-            let socket = format!("/tmp/.X11-unix/X{number}");
-            for _ in 0..100 {
-                if Path::new(&socket).exists() {
-                    break;
-                }
-                std::thread::sleep(std::time::Duration::from_millis(50));
-            }
+        Ok(mut server) => {
+            use std::io::BufRead;
+            let mut line = String::new();
+            let stdout = server.stdout.take().expect("piped stdout");
+            let read = std::io::BufReader::new(stdout).read_line(&mut line);
+            let number = line.trim();
+            assert!(
+                read.is_ok() && !number.is_empty() && number.chars().all(|c| c.is_ascii_digit()),
+                "Xvfb did not report a display number: {line:?}"
+            );
             Some(Display {
-                name,
+                name: format!(":{number}"),
                 server: Some(server),
             })
         }
@@ -66,7 +68,7 @@ fn ssrao(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
 
 #[test]
 fn viewer_screenshot_matches_the_headless_render() {
-    let Some(display) = display(0) else { return };
+    let Some(display) = display() else { return };
     let dir = tempfile::tempdir().unwrap();
     let view = ssrao(
         dir.path(),
@@ -145,7 +147,7 @@ fn viewer_without_a_display_fails_cleanly() {
 
 #[test]
 fn viewer_reports_a_broken_file_and_exits() {
-    let Some(display) = display(1) else { return };
+    let Some(display) = display() else { return };
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("broken.pdb"), "ATOM  garbage\n").unwrap();
     let out = ssrao(
@@ -167,7 +169,7 @@ fn viewer_reports_a_broken_file_and_exits() {
 /// Each buffer the viewer can show is what `ssrao render --pass` writes for the same camera.
 #[test]
 fn viewer_buffers_match_the_headless_passes() {
-    let Some(display) = display(2) else { return };
+    let Some(display) = display() else { return };
     let dir = tempfile::tempdir().unwrap();
     for (show, pass) in [("ao", "ao"), ("depth", "depth"), ("normal", "normal")] {
         let shot = format!("{show}-view.png");
