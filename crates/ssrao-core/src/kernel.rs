@@ -701,25 +701,17 @@ impl TableSet {
             max_radius_px: params.max_radius_px,
             width,
         };
-        let build = || {
-            let direction_sets = direction_sets(params);
-            let radius_slots = (params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1;
+        let direction_sets = direction_sets(params);
+        let slots = ((params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1) * direction_sets.len();
+        let build = |direction_sets| {
             Arc::new(TableSet {
                 key,
-                tables: (0..radius_slots * direction_sets.len())
-                    .map(|_| OnceLock::new())
-                    .collect(),
+                tables: (0..slots).map(|_| OnceLock::new()).collect(),
                 direction_sets,
             })
         };
-        let slots = ((params.max_radius_px / RADIUS_QUANTUM).ceil() as usize + 1)
-            * if params.rotate_per_pixel {
-                crate::directions::ROTATION_COUNT
-            } else {
-                1
-            };
         if slots > CACHED_TABLE_SLOTS {
-            return build();
+            return build(direction_sets);
         }
         let mut cache = TABLE_SETS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         if let Some(found) = cache.iter().position(|set| set.key == key) {
@@ -727,7 +719,7 @@ impl TableSet {
             cache.insert(0, set.clone());
             return set;
         }
-        let set = build();
+        let set = build(direction_sets);
         cache.insert(0, set.clone());
         cache.truncate(4);
         set
@@ -923,12 +915,10 @@ impl<'a> Frame<'a> {
                 }
                 // SAFETY: AVX-512 is available (`wide_seed_positions`) and every piece is interior.
                 unsafe { wide::seed_block(self, stored, block, &mut scratch, stats, &mut values) };
-                for (pixel, chunk) in block.chunks(pieces_per_pixel).enumerate() {
-                    let first = pixel * pieces_per_pixel * LANES;
-                    let lanes = (0..directions).map(|d| values[first + d]);
-                    let total = lanes.fold(0.0f32, |total, value| total + value);
-                    row[columns[pixel * pieces_per_pixel]] = map_occlusion(self.params, total / directions as f32);
-                    debug_assert_eq!(chunk.len(), pieces_per_pixel);
+                for first_piece in (0..block.len()).step_by(pieces_per_pixel) {
+                    let rays = &values[first_piece * LANES..first_piece * LANES + directions];
+                    let total = rays.iter().fold(0.0f32, |total, value| total + value);
+                    row[columns[first_piece]] = map_occlusion(self.params, total / directions as f32);
                 }
                 block.clear();
                 columns.clear();
@@ -1043,8 +1033,7 @@ impl<'a> Frame<'a> {
         // Largest cosine to the view vector per direction, -1 where nothing rises above the
         // tangent plane within the radius.
         let mut horizons = [-1.0f32; crate::params::MAX_DIRECTIONS as usize];
-        let r = table.reach;
-        let interior = x >= r && y >= r && x + r < self.gbuffer.width as i32 && y + r < self.gbuffer.height as i32;
+        let interior = self.is_interior(table, x as u32, y as u32);
         match positions.stored() {
             Some(stored) if interior && self.simd >= SimdLevel::Avx2 => {
                 stats.taps += table.tap_count;

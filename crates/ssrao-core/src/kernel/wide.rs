@@ -153,7 +153,7 @@ unsafe fn seed_block_avx512(
                 if pair.shared {
                     (
                         _mm512_broadcast_i64x4(_mm256_loadu_si256(pair.delta[0].add(row) as *const __m256i)),
-                        _mm512_broadcast_f32x8_emulated(pair.inv[0].add(row)),
+                        broadcast_row(pair.inv[0].add(row)),
                     )
                 } else {
                     (
@@ -306,7 +306,7 @@ unsafe fn seed_block_avx512(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
-unsafe fn _mm512_broadcast_f32x8_emulated(row: *const f32) -> std::arch::x86_64::__m512 {
+unsafe fn broadcast_row(row: *const f32) -> std::arch::x86_64::__m512 {
     use std::arch::x86_64::*;
     // SAFETY: forwarded from the caller.
     unsafe { _mm512_castpd_ps(_mm512_broadcast_f64x4(_mm256_loadu_pd(row as *const f64))) }
