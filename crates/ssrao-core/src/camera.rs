@@ -150,6 +150,24 @@ impl Camera {
         }
     }
 
+    /// View-plane coordinates `c` of the centre of pixel `(x, y)`: the point there at linear depth
+    /// `d` is `(c.x d, c.y d, -d)` (perspective) or `(c.x, c.y, -d)` (orthographic), exactly as
+    /// [`Camera::unproject`] computes it.
+    pub fn view_plane_coords(&self, x: u32, y: u32) -> Vec2 {
+        self.pixel_center_ndc(x, y) * self.half_extents()
+    }
+
+    /// The factor of [`Camera::view_plane_coords`]: [`Camera::pixel_center_ndc`] times this.
+    pub fn view_plane_coords_scale(&self) -> Vec2 {
+        self.half_extents()
+    }
+
+    /// Change of [`Camera::view_plane_coords`] per pixel to the right (`x`) and down (`y`).
+    pub fn view_plane_pixel_step(&self) -> Vec2 {
+        let half = self.half_extents();
+        Vec2::new(2.0 * half.x / self.width as f32, -2.0 * half.y / self.height as f32)
+    }
+
     /// View-space position of the point at pixel `(x, y)` (integer pixel, centre sampled) and
     /// linear depth `depth`: the note's depth-only reconstruction (inverse projection).
     pub fn unproject(&self, x: u32, y: u32, depth: f32) -> Vec3 {
@@ -235,6 +253,26 @@ mod tests {
                 let expect = camera.pixel_to_ndc(x as f32 + 0.5, y as f32 + 0.5);
                 assert!((ndc.x - expect.x).abs() < 1e-5 && (ndc.y - expect.y).abs() < 1e-5);
                 assert!((0.0..=1.0).contains(&ndc.z));
+            }
+        }
+    }
+
+    #[test]
+    fn view_plane_coords_step_by_pixel_and_unproject() {
+        for projection in [
+            Projection::Perspective { fov_y_deg: 50.0 },
+            Projection::Orthographic { half_height: 3.0 },
+        ] {
+            let camera = cam(projection);
+            let step = camera.view_plane_pixel_step();
+            let origin = camera.view_plane_coords(10, 20);
+            for (x, y) in [(11, 20), (10, 21), (40, 3)] {
+                let coords = camera.view_plane_coords(x, y);
+                let stepped = origin + step * Vec2::new(x as f32 - 10.0, y as f32 - 20.0);
+                assert!((coords - stepped).abs().max_element() < 1e-5, "{coords} vs {stepped}");
+                let p = camera.unproject(x, y, 7.5);
+                let expect = if camera.is_perspective() { coords * 7.5 } else { coords };
+                assert_eq!((p.x, p.y), (expect.x, expect.y));
             }
         }
     }

@@ -228,6 +228,10 @@ struct Frame<'a> {
     pixel_scale: f32,
     /// Viewport diagonal in pixels.
     diagonal: f32,
+    /// [`Camera::view_plane_pixel_step`]: how the horizon integral reconstructs its samples.
+    plane_step: Vec2,
+    /// [`Camera::view_plane_coords`] is the pixel's NDC times this (cached: it costs a tangent).
+    plane_half: Vec2,
 }
 
 /// Pixel radii are quantised to this fraction of a pixel for placing samples, so that the
@@ -279,6 +283,10 @@ struct TapTable {
     /// such lanes produce a coefficient of exactly 0, which never rises above the horizon).
     lane_delta: Vec<i32>,
     lane_inv_distance: Vec<f32>,
+    /// The pixel offset of each lane (`dx`, `dy`) as floats, 0 likewise: the horizon integral
+    /// reconstructs its samples' positions from these and the sampled depth.
+    lane_dx: Vec<f32>,
+    lane_dy: Vec<f32>,
 }
 
 /// Directions processed together by the SIMD path.
@@ -294,6 +302,8 @@ impl TapTable {
         let mut ranges = Vec::with_capacity(dirs.len());
         let mut lane_delta = vec![0i32; chunks * planned * LANES];
         let mut lane_inv_distance = vec![0f32; chunks * planned * LANES];
+        let mut lane_dx = vec![0f32; chunks * planned * LANES];
+        let mut lane_dy = vec![0f32; chunks * planned * LANES];
         let mut reach = 0;
         for (d, dir) in dirs.iter().enumerate() {
             let start = taps.len();
@@ -312,6 +322,8 @@ impl TapTable {
                 let slot = ((d / LANES) * planned + j) * LANES + d % LANES;
                 lane_delta[slot] = tap.delta as i32;
                 lane_inv_distance[slot] = tap.inv_distance;
+                lane_dx[slot] = tap.dx as f32;
+                lane_dy[slot] = tap.dy as f32;
                 taps.push(tap);
             }
             ranges.push((start, taps.len()));
@@ -324,6 +336,8 @@ impl TapTable {
             reach,
             lane_delta,
             lane_inv_distance,
+            lane_dx,
+            lane_dy,
         }
     }
 }
@@ -537,10 +551,13 @@ fn run_kernel_into(
                 frame.wide_seed_row(stored, y as u32, row, &mut stats);
                 return stats;
             }
-            for (x, out) in row.iter_mut().enumerate() {
+            // Pixels four apart share a direction set (see `wide_seed_row`): visiting them in
+            // that order keeps consecutive pixels' taps on the same cache lines.
+            let stride = if frame.table_set.direction_sets.len() > 1 { 4 } else { 1 };
+            for x in (0..stride).flat_map(|phase| (phase..width).step_by(stride)) {
                 let index = y * width + x;
                 if gbuffer.is_covered(index) {
-                    *out = match &gbuffer.position {
+                    row[x] = match &gbuffer.position {
                         Some(positions) => frame.pixel(&StoredPositions(positions), x as u32, y as u32, &mut stats),
                         None => frame.pixel(&DepthPositions(gbuffer, camera), x as u32, y as u32, &mut stats),
                     };
@@ -638,6 +655,7 @@ impl PositionSource for DepthPositions<'_> {
 /// The truth-matched estimator ignores samples less than this (as a sine, about 0.57 degrees)
 /// above the tangent plane of the shaded point.
 pub const TANGENT_EPSILON: f32 = 0.01;
+const TANGENT_EPSILON_SQ: f32 = TANGENT_EPSILON * TANGENT_EPSILON;
 
 /// Everything about the shaded pixel that its samples need.
 #[derive(Clone, Copy)]
@@ -758,6 +776,8 @@ impl<'a> Frame<'a> {
             simd: simd.min(SimdLevel::detected()),
             pixel_scale: camera.pixels_per_unit(1.0),
             diagonal: camera.viewport_diagonal(),
+            plane_step: camera.view_plane_pixel_step(),
+            plane_half: camera.view_plane_coords_scale(),
         }
     }
 
@@ -858,7 +878,7 @@ impl<'a> Frame<'a> {
     ) -> f32 {
         let params = self.params;
         if params.estimator == Estimator::HorizonIntegral {
-            let visibility = self.horizon_integral(positions, shaded, table, x as i32, y as i32, world_radius, stats);
+            let visibility = self.horizon_integral(shaded, table, x as i32, y as i32, world_radius, stats);
             return map_occlusion(params, 1.0 - visibility);
         }
         let total = if self.is_interior(table, x, y) && self.simd >= SimdLevel::Avx2 {
@@ -1008,13 +1028,15 @@ impl<'a> Frame<'a> {
     /// The truth-matched estimator (see [`Estimator::HorizonIntegral`]): cosine-weighted
     /// visibility of the shaded point, hard cutoff at `world_radius`. Each direction is half a
     /// slice; its horizon is the largest cosine to the view vector of the samples within the
-    /// radius, and `|n_p| a(h)` integrates its visible arc, with
-    /// `a(h) = (-cos(2h - gamma) + cos(gamma) + 2 h sin(gamma)) / 4`; the sum is divided by the
-    /// same sum for an unoccluded hemisphere.
+    /// radius ([`Frame::scalar_horizon`] and its SIMD twins), and [`slice_visibility`] integrates
+    /// the visible arcs.
+    ///
+    /// The samples' positions are reconstructed from their depth (one fetch per tap rather than
+    /// three, stored positions or not); the shaded point keeps its own position (stored,
+    /// reconstructed, or a projected vertex).
     #[allow(clippy::too_many_arguments)]
-    fn horizon_integral<P: PositionSource>(
+    fn horizon_integral(
         &self,
-        positions: &P,
         shaded: &Shaded,
         table: &TapTable,
         x: i32,
@@ -1022,114 +1044,92 @@ impl<'a> Frame<'a> {
         world_radius: f32,
         stats: &mut AoStats,
     ) -> f32 {
-        use std::f32::consts::FRAC_PI_2;
         let view = if self.camera.is_perspective() {
             (-shaded.position).normalize_or(Vec3::Z)
         } else {
             Vec3::Z
         };
-        let radius_sq = world_radius * world_radius;
         let directions = table.ranges.len();
+        let plane = self.camera.pixel_center_ndc(x as u32, y as u32) * self.plane_half;
         // Largest cosine to the view vector per direction, -1 where nothing rises above the
         // tangent plane within the radius.
-        let mut horizons = [-1.0f32; crate::params::MAX_DIRECTIONS as usize];
-        let interior = self.is_interior(table, x as u32, y as u32);
-        match positions.stored() {
-            Some(stored) if interior && self.simd >= SimdLevel::Avx2 => {
-                stats.taps += table.tap_count;
-                // SAFETY: AVX2 is available and the pixel is at least `reach` pixels from every
-                // edge, so every sample index of the table is a valid pixel.
-                unsafe {
-                    simd::horizons(
-                        self,
-                        stored,
-                        shaded,
-                        table,
-                        view,
-                        radius_sq,
-                        &mut horizons[..directions],
-                    )
-                };
-            }
-            _ => {
-                for (d, horizon) in horizons[..directions].iter_mut().enumerate() {
-                    *horizon = self.scalar_horizon(positions, shaded, table, d, x, y, view, radius_sq, stats);
+        let (mut few, mut many) = ([-1.0f32; 2 * LANES], Vec::new());
+        let horizons = if directions <= few.len() {
+            &mut few[..]
+        } else {
+            many.resize(directions, -1.0f32);
+            &mut many[..]
+        };
+        let march = HorizonMarch {
+            shaded,
+            table,
+            plane,
+            view,
+            radius_sq: world_radius * world_radius,
+        };
+        if self.is_interior(table, x as u32, y as u32) && self.simd >= SimdLevel::Avx2 {
+            stats.taps += table.tap_count;
+            // SAFETY: the CPU has the selected level and the pixel is at least `reach` pixels
+            // from every edge, so every sample index of the table is a valid pixel.
+            unsafe {
+                if self.simd == SimdLevel::Avx512 {
+                    wide::horizons(self, &march, &mut horizons[..directions]);
+                } else {
+                    simd::horizons(self, &march, &mut horizons[..directions]);
                 }
+            }
+        } else {
+            for (d, horizon) in horizons[..directions].iter_mut().enumerate() {
+                *horizon = self.scalar_horizon(&march, d, x, y, stats);
             }
         }
         let set = set_index(self.table_set.direction_sets.len(), x as u32, y as u32);
-        let (mut visibility, mut open) = (0.0f32, 0.0f32);
-        for (d, &horizon_cos) in horizons[..directions].iter().enumerate() {
-            let screen_dir = self.table_set.direction_sets[set][d];
-            // Rows grow downwards; view-space y grows upwards.
-            let dir = Vec3::new(screen_dir.x, -screen_dir.y, 0.0);
-            let ortho = (dir - view * dir.dot(view)).normalize_or_zero();
-            let axis = ortho.cross(view);
-            let projected = shaded.normal - axis * shaded.normal.dot(axis);
-            let projected_length = projected.length();
-            if projected_length <= 1e-6 {
-                continue;
-            }
-            let cos_gamma = (projected.dot(view) / projected_length).clamp(-1.0, 1.0);
-            let gamma = cos_gamma.acos() * if ortho.dot(projected) < 0.0 { -1.0 } else { 1.0 };
-            let arc = |h: f32| 0.25 * (-(2.0 * h - gamma).cos() + cos_gamma + 2.0 * h * gamma.sin());
-            let theta = horizon_cos.clamp(-1.0, 1.0).acos();
-            let h = gamma + (theta - gamma).min(FRAC_PI_2);
-            visibility += projected_length * arc(h);
-            open += projected_length * arc(gamma + FRAC_PI_2);
-        }
-        // Dividing by the same sum for an open hemisphere (rather than by N/2) cancels the error
-        // of the finite set of slices, so an open surface is exactly 1 whatever its tilt.
-        if open > 0.0 {
-            (visibility / open).clamp(0.0, 1.0)
+        let dirs = &self.table_set.direction_sets[set];
+        if self.simd >= SimdLevel::Avx2 {
+            // SAFETY: the CPU has AVX2 (`simd` never exceeds the detected level).
+            unsafe { simd::slice_visibility(dirs, &horizons[..directions], view, shaded.normal) }
         } else {
-            1.0
+            slice_visibility(dirs, &horizons[..directions], view, shaded.normal)
         }
     }
 
-    /// The horizon of direction `d` (largest cosine to `view` of the samples within the radius
-    /// and above the tangent plane), one sample at a time.
-    #[allow(clippy::too_many_arguments)]
-    fn scalar_horizon<P: PositionSource>(
-        &self,
-        positions: &P,
-        shaded: &Shaded,
-        table: &TapTable,
-        d: usize,
-        x: i32,
-        y: i32,
-        view: Vec3,
-        radius_sq: f32,
-        stats: &mut AoStats,
-    ) -> f32 {
+    /// The horizon of direction `d` (largest cosine to the view vector of the samples within
+    /// the radius and above the tangent plane), one sample at a time, as the largest
+    /// [`HorizonMarch::key`]. The maximum does not depend on the order of the samples, so the SIMD
+    /// twins, which run the same operations per sample, give the same bits.
+    fn scalar_horizon(&self, march: &HorizonMarch<'_>, d: usize, x: i32, y: i32, stats: &mut AoStats) -> f32 {
         let (width, height) = (self.gbuffer.width, self.gbuffer.height);
-        let (start, end) = table.ranges[d];
-        let mut horizon_cos = -1.0f32;
-        for tap in &table.taps[start..end] {
+        let shaded = march.shaded;
+        let (start, end) = march.table.ranges[d];
+        let perspective = self.camera.is_perspective();
+        let mut horizon_key = -1.0f32;
+        for tap in &march.table.taps[start..end] {
             let (qx, qy) = (x + tap.dx, y + tap.dy);
             if qx as u32 >= width || qy as u32 >= height {
                 break;
             }
             stats.taps += 1;
             let q_index = (shaded.index as isize + tap.delta) as usize;
-            if !self.gbuffer.is_covered(q_index) {
+            let depth = self.gbuffer.depth[q_index];
+            if !depth.is_finite() {
                 continue;
             }
-            let offset = positions.at(qx as u32, qy as u32, q_index) - shaded.position;
+            let offset = march.sample_position(self.plane_step, tap.dx as f32, tap.dy as f32, depth, perspective)
+                - shaded.position;
             let distance_sq = offset.length_squared();
-            if distance_sq <= 0.0 || distance_sq > radius_sq {
+            if distance_sq <= 0.0 || distance_sq > march.radius_sq {
                 continue;
             }
-            let distance = distance_sq.sqrt();
             // Samples at or below the tangent plane cannot occlude the hemisphere; skipping them
             // also keeps snapped (slightly off-slice) samples of a flat surface, and
-            // depth-precision noise on it, from raising the horizon.
-            if offset.dot(shaded.normal) <= TANGENT_EPSILON * distance {
+            // depth-precision noise on it, from raising the horizon. `above > eps |offset|`:
+            let above = offset.dot(shaded.normal);
+            if above <= 0.0 || above * above <= TANGENT_EPSILON_SQ * distance_sq {
                 continue;
             }
-            horizon_cos = horizon_cos.max(offset.dot(view) / distance);
+            horizon_key = horizon_key.max(HorizonMarch::key(offset.dot(march.view), distance_sq));
         }
-        horizon_cos
+        HorizonMarch::cosine(horizon_key)
     }
 
     /// Eq. 2 for one finished ray.
@@ -1190,6 +1190,162 @@ impl<'a> Frame<'a> {
             ray.sum += dot / (length * (shaded.falloff_b * distance_sq + 1.0));
             ray.hits += 1;
         }
+    }
+}
+
+/// What the horizon march of one shaded point needs besides the frame.
+struct HorizonMarch<'t> {
+    shaded: &'t Shaded,
+    table: &'t TapTable,
+    /// [`Camera::view_plane_coords`] of the shaded pixel.
+    plane: Vec2,
+    /// Unit vector from the shaded point towards the eye (perspective) or `+z`.
+    view: Vec3,
+    /// The world radius squared.
+    radius_sq: f32,
+}
+
+impl HorizonMarch<'_> {
+    /// View-space position of the sample `(dx, dy)` pixels away with linear depth `depth`:
+    /// [`Camera::unproject`] with the sample's view-plane coordinates stepped from the shaded
+    /// pixel's. The SIMD twins compute it with the same operations in the same order.
+    #[inline(always)]
+    fn sample_position(&self, step: Vec2, dx: f32, dy: f32, depth: f32, perspective: bool) -> Vec3 {
+        let coords_x = self.plane.x + dx * step.x;
+        let coords_y = self.plane.y + dy * step.y;
+        if perspective {
+            Vec3::new(coords_x * depth, coords_y * depth, -depth)
+        } else {
+            Vec3::new(coords_x, coords_y, -depth)
+        }
+    }
+
+    /// A sample's horizon key `c |c|` for its cosine `c = toward_view / |O-P|` to the view
+    /// vector, from `toward_view = (O-P) . view` and `distance_sq = |O-P|^2`: it grows with `c`,
+    /// and costs a division but no square root. `+ 0.0` turns `-0` into `+0`, so that every
+    /// maximum instruction picks the same bits.
+    #[inline(always)]
+    fn key(toward_view: f32, distance_sq: f32) -> f32 {
+        toward_view * toward_view.abs() / distance_sq + 0.0
+    }
+
+    /// The cosine of a horizon key ([`HorizonMarch::key`]); the empty horizon, key -1, is -1.
+    #[inline(always)]
+    fn cosine(key: f32) -> f32 {
+        if key < 0.0 {
+            -(-key).sqrt()
+        } else {
+            key.sqrt()
+        }
+    }
+}
+
+/// `acos` on `[-1, 1]` by Abramowitz & Stegun 4.4.46 (absolute error below 2e-8 in exact
+/// arithmetic, about 2e-7 in f32): a polynomial the compiler can vectorise, where the library
+/// call cannot be.
+#[inline(always)]
+// The coefficients as published, rounded to f32 by the compiler.
+#[allow(clippy::excessive_precision)]
+pub fn acos_poly(x: f32) -> f32 {
+    let a = x.abs();
+    let p = ((((((-0.001_262_491_1 * a + 0.006_670_090_1) * a - 0.017_088_125_6) * a + 0.030_891_881) * a
+        - 0.050_174_304_6)
+        * a
+        + 0.088_978_987_4)
+        * a
+        - 0.214_598_801_6)
+        * a
+        + 1.570_796_305;
+    let r = (1.0 - a).max(0.0).sqrt() * p;
+    if x < 0.0 {
+        std::f32::consts::PI - r
+    } else {
+        r
+    }
+}
+
+/// The visible arc of one half-slice (Jimenez et al. 2016): for screen direction `dir` (image
+/// rows grow downwards), the slice plane holds `view` and `dir`; `normal` is projected into it,
+/// its length `|n_p|` weighting the slice and its angle `gamma` to `view` centring the
+/// cosine-weighted arc, and the visible arc ends at the horizon angle
+/// `h = min(acos(horizon_cos), gamma + pi/2)`:
+/// `|n_p| a(h)` with `a(h) = (-cos(2h - gamma) + cos(gamma) + 2 h sin(gamma)) / 4`, and the same
+/// for an open horizon, `a(gamma + pi/2) = (2 cos(gamma) + (2 gamma + pi) sin(gamma)) / 4`.
+///
+/// With `u` the unit vector of the slice orthogonal to `view`, `|n_p| cos(gamma) = n . view` and
+/// `|n_p| sin(gamma) = n . u`, and `cos(2h - gamma)` expands by the double-angle identities, so
+/// the only transcendental functions are two [`acos_poly`]. Returns `(visible, open)`; `(0, 0)`
+/// for a normal perpendicular to the slice.
+#[inline(always)]
+fn half_slice(dir_x: f32, dir_y: f32, horizon_cos: f32, view: Vec3, normal: Vec3) -> (f32, f32) {
+    use std::f32::consts::{FRAC_PI_2, PI};
+    let dir_y = -dir_y;
+    let normal_on_view = normal.x * view.x + normal.y * view.y + normal.z * view.z;
+    // u = (dir - view (dir . view)) / |...|, and |...|^2 = |dir|^2 - (dir . view)^2.
+    let dir_on_view = dir_x * view.x + dir_y * view.y;
+    let ortho_sq = (dir_x * dir_x + dir_y * dir_y) - dir_on_view * dir_on_view;
+    let normal_on_dir = normal.x * dir_x + normal.y * dir_y;
+    let normal_on_ortho = if ortho_sq > 0.0 {
+        (normal_on_dir - normal_on_view * dir_on_view) / ortho_sq.sqrt()
+    } else {
+        0.0
+    };
+    let proj_length = (normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho).sqrt();
+    let in_slice = proj_length > 1e-6;
+    let safe_length = if in_slice { proj_length } else { 1.0 };
+    let cos_gamma = (normal_on_view / safe_length).clamp(-1.0, 1.0);
+    let gamma = if normal_on_ortho < 0.0 {
+        -acos_poly(cos_gamma)
+    } else {
+        acos_poly(cos_gamma)
+    };
+    let cos_theta = horizon_cos.clamp(-1.0, 1.0);
+    let theta = acos_poly(cos_theta);
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    let clamped = theta - gamma >= FRAC_PI_2;
+    let h = if clamped { gamma + FRAC_PI_2 } else { theta };
+    // |n_p| cos(2h - gamma), with |n_p| cos(gamma) and |n_p| sin(gamma) as above.
+    let weighted_cos_2h_minus_gamma = if clamped {
+        -normal_on_view
+    } else {
+        (2.0 * cos_theta * cos_theta - 1.0) * normal_on_view + (2.0 * cos_theta * sin_theta) * normal_on_ortho
+    };
+    let visible = 0.25 * (normal_on_view - weighted_cos_2h_minus_gamma + 2.0 * h * normal_on_ortho);
+    let open = 0.25 * (2.0 * normal_on_view + (2.0 * gamma + PI) * normal_on_ortho);
+    if in_slice {
+        (visible, open)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// Cosine-weighted visibility from the horizons of every direction of `dirs` (see
+/// [`half_slice`]): the visible arcs summed and divided by the same sum for an open hemisphere
+/// (rather than by N/2), which cancels the error of the finite set of slices, so an open surface
+/// is exactly 1 whatever its tilt. Directions go [`LANES`] at a time through straight-line code
+/// the compiler vectorises; the sums run in direction order, so every instruction set gives the
+/// same bits.
+#[inline(always)]
+fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, normal: Vec3) -> f32 {
+    let (mut visible_total, mut open_total) = (0.0f32, 0.0f32);
+    for (dirs, horizons) in dirs.chunks(LANES).zip(horizons.chunks(LANES)) {
+        let (mut dir_x, mut dir_y, mut horizon) = ([0f32; LANES], [0f32; LANES], [-1f32; LANES]);
+        for (l, dir) in dirs.iter().enumerate() {
+            (dir_x[l], dir_y[l], horizon[l]) = (dir.x, dir.y, horizons[l]);
+        }
+        let (mut visible, mut open) = ([0f32; LANES], [0f32; LANES]);
+        for l in 0..LANES {
+            (visible[l], open[l]) = half_slice(dir_x[l], dir_y[l], horizon[l], view, normal);
+        }
+        for l in 0..dirs.len() {
+            visible_total += visible[l];
+            open_total += open[l];
+        }
+    }
+    if open_total > 0.0 {
+        (visible_total / open_total).clamp(0.0, 1.0)
+    } else {
+        1.0
     }
 }
 
@@ -1358,80 +1514,110 @@ mod simd {
         total
     }
 
-    /// The horizons of every direction of `table` for an interior pixel, 8 directions per vector:
-    /// the scalar path's arithmetic lane-wise, in the same order.
+    /// The horizons of every direction of `march.table` for an interior pixel, 8 directions per
+    /// vector: [`Frame::scalar_horizon`]'s arithmetic lane-wise, in the same order (the maximum
+    /// does not depend on the order of the samples).
     ///
     /// # Safety
-    /// `available()` must be true and every `shaded.index + delta` of `table` must be a valid
-    /// pixel index of `stored` and `frame.keys`.
+    /// `available()` must be true and every `shaded.index + delta` of the table must be a valid
+    /// pixel index of the G-buffer.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    pub unsafe fn horizons(
-        frame: &Frame<'_>,
-        stored: &[Vec3],
-        shaded: &Shaded,
-        table: &TapTable,
-        view: Vec3,
-        radius_sq: f32,
-        out: &mut [f32],
-    ) {
-        use std::arch::x86_64::*;
-        let planned = table.planned as usize;
-        let keys = frame.keys.as_ptr();
-        let xyz = stored.as_ptr() as *const f32;
-        let base = _mm256_set1_epi32(shaded.index as i32);
-        let three = _mm256_set1_epi32(3);
-        let background = _mm256_set1_ps(if frame.camera.is_perspective() {
-            0.0
+    pub unsafe fn horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
+        if frame.camera.is_perspective() {
+            unsafe { horizons_for::<true>(frame, march, out) }
         } else {
-            f32::NEG_INFINITY
-        });
+            unsafe { horizons_for::<false>(frame, march, out) }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn horizons_for<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
+        use std::arch::x86_64::*;
+        let (shaded, table) = (march.shaded, march.table);
+        let planned = table.planned as usize;
+        let depths = frame.gbuffer.depth.as_ptr();
+        let base = _mm256_set1_epi32(shaded.index as i32);
         let [px, py, pz] = splat3(shaded.position);
         let normal = splat3(shaded.normal);
-        let view = splat3(view);
-        let radius_sq = _mm256_set1_ps(radius_sq);
-        let epsilon = _mm256_set1_ps(TANGENT_EPSILON);
+        let view = splat3(march.view);
+        let (plane_x, plane_y) = (_mm256_set1_ps(march.plane.x), _mm256_set1_ps(march.plane.y));
+        let (step_x, step_y) = (_mm256_set1_ps(frame.plane_step.x), _mm256_set1_ps(frame.plane_step.y));
+        let radius_sq = _mm256_set1_ps(march.radius_sq);
+        let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
         let zero = _mm256_setzero_ps();
+        let one = _mm256_set1_ps(1.0);
+        let infinity = _mm256_set1_ps(f32::INFINITY);
+        let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+        let sign_mask = _mm256_set1_ps(-0.0);
         for (chunk, lanes) in out.chunks_mut(LANES).enumerate() {
             let mut horizon = _mm256_set1_ps(-1.0);
             let first = chunk * planned * LANES;
             for j in 0..planned {
                 let slot = first + j * LANES;
                 // SAFETY: `slot + LANES <= len` by construction of the lane layout.
-                let delta = unsafe { _mm256_loadu_si256(table.lane_delta.as_ptr().add(slot) as *const __m256i) };
-                let index = _mm256_add_epi32(base, delta);
-                let i3 = _mm256_mullo_epi32(index, three);
-                // SAFETY: every index is a valid pixel (interior pixel, see the caller).
-                let (key, ox, oy, oz) = unsafe {
+                let (delta, dx, dy) = unsafe {
                     (
-                        _mm256_i32gather_ps::<4>(keys, index),
-                        _mm256_i32gather_ps::<4>(xyz, i3),
-                        _mm256_i32gather_ps::<4>(xyz.add(1), i3),
-                        _mm256_i32gather_ps::<4>(xyz.add(2), i3),
+                        _mm256_loadu_si256(table.lane_delta.as_ptr().add(slot) as *const __m256i),
+                        _mm256_loadu_ps(table.lane_dx.as_ptr().add(slot)),
+                        _mm256_loadu_ps(table.lane_dy.as_ptr().add(slot)),
                     )
                 };
-                let (dx, dy, dz) = (_mm256_sub_ps(ox, px), _mm256_sub_ps(oy, py), _mm256_sub_ps(oz, pz));
-                let offset = [dx, dy, dz];
+                // Padding lanes and samples that round to the centre pixel have offset 0.
+                let live = _mm256_xor_ps(
+                    _mm256_castsi256_ps(_mm256_cmpeq_epi32(delta, _mm256_setzero_si256())),
+                    _mm256_castsi256_ps(_mm256_set1_epi32(-1)),
+                );
+                let index = _mm256_add_epi32(base, delta);
+                // SAFETY: every index is a valid pixel (interior pixel, see the caller).
+                let depth = unsafe { _mm256_i32gather_ps::<4>(depths, index) };
+                let covered = _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity);
+                let coords_x = _mm256_add_ps(plane_x, _mm256_mul_ps(dx, step_x));
+                let coords_y = _mm256_add_ps(plane_y, _mm256_mul_ps(dy, step_y));
+                let (qx, qy) = if PERSPECTIVE {
+                    (_mm256_mul_ps(coords_x, depth), _mm256_mul_ps(coords_y, depth))
+                } else {
+                    (coords_x, coords_y)
+                };
+                let qz = _mm256_xor_ps(depth, sign_mask);
+                let offset = [_mm256_sub_ps(qx, px), _mm256_sub_ps(qy, py), _mm256_sub_ps(qz, pz)];
                 let d2 = dot3(offset, offset);
-                let distance = _mm256_sqrt_ps(d2);
                 let above = dot3(offset, normal);
                 let toward_view = dot3(offset, view);
                 let valid = _mm256_and_ps(
                     _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(key, background),
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero),
+                        _mm256_and_ps(live, covered),
+                        _mm256_and_ps(
+                            _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero),
+                            _mm256_cmp_ps::<_CMP_LE_OQ>(d2, radius_sq),
+                        ),
                     ),
                     _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_LE_OQ>(d2, radius_sq),
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(above, _mm256_mul_ps(epsilon, distance)),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(above, zero),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_mul_ps(above, above), _mm256_mul_ps(epsilon_sq, d2)),
                     ),
                 );
                 if _mm256_movemask_ps(valid) == 0 {
                     continue;
                 }
-                let cosine = _mm256_div_ps(toward_view, _mm256_blendv_ps(_mm256_set1_ps(1.0), distance, valid));
-                horizon = _mm256_blendv_ps(horizon, _mm256_max_ps(horizon, cosine), valid);
+                // `HorizonMarch::key`.
+                let key = _mm256_add_ps(
+                    _mm256_div_ps(
+                        _mm256_mul_ps(toward_view, _mm256_and_ps(toward_view, abs_mask)),
+                        _mm256_blendv_ps(one, d2, valid),
+                    ),
+                    zero,
+                );
+                horizon = _mm256_blendv_ps(horizon, _mm256_max_ps(horizon, key), valid);
             }
+            // `HorizonMarch::cosine`, lane-wise.
+            let magnitude = _mm256_sqrt_ps(_mm256_and_ps(horizon, abs_mask));
+            let horizon = _mm256_blendv_ps(
+                magnitude,
+                _mm256_xor_ps(magnitude, sign_mask),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(horizon, zero),
+            );
             let mut values = [0f32; LANES];
             // SAFETY: `values` holds exactly one 256-bit vector.
             unsafe { _mm256_storeu_ps(values.as_mut_ptr(), horizon) };
@@ -1439,18 +1625,27 @@ mod simd {
         }
     }
 
+    /// [`super::slice_visibility`] compiled for AVX2 (8 directions per vector); same bits.
+    ///
+    /// # Safety
+    /// `available()` must be true.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, normal: Vec3) -> f32 {
+        super::slice_visibility(dirs, horizons, view, normal)
+    }
+
     /// Never called: `available()` is false off x86-64.
     #[cfg(not(target_arch = "x86_64"))]
-    pub unsafe fn horizons(
-        frame: &Frame<'_>,
-        stored: &[Vec3],
-        shaded: &Shaded,
-        table: &TapTable,
-        view: Vec3,
-        radius_sq: f32,
-        out: &mut [f32],
-    ) {
-        let _ = (frame, stored, shaded, table, view, radius_sq, out);
+    pub unsafe fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, normal: Vec3) -> f32 {
+        let _ = (dirs, horizons, view, normal);
+        unreachable!("the SIMD path is only selected on x86-64")
+    }
+
+    /// Never called: `available()` is false off x86-64.
+    #[cfg(not(target_arch = "x86_64"))]
+    pub unsafe fn horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
+        let _ = (frame, march, out);
         unreachable!("the SIMD path is only selected on x86-64")
     }
 
@@ -1465,5 +1660,64 @@ mod simd {
     ) -> f32 {
         let _ = (frame, positions, shaded, table, stats);
         unreachable!("the SIMD path is only selected on x86-64")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f32::consts::{FRAC_PI_2, PI};
+
+    #[test]
+    fn acos_poly_matches_the_library_acos() {
+        let mut worst = 0.0f32;
+        for i in 0..=20_000 {
+            let x = -1.0 + i as f32 / 10_000.0;
+            worst = worst.max((acos_poly(x) - x.acos()).abs());
+        }
+        assert!(worst < 5e-7, "largest error {worst}");
+        assert_eq!(acos_poly(1.0), 0.0);
+    }
+
+    /// The slice integral as first written, with library trigonometry.
+    fn half_slice_by_trig(dir: Vec2, horizon_cos: f32, view: Vec3, normal: Vec3) -> (f32, f32) {
+        let dir = Vec3::new(dir.x, -dir.y, 0.0);
+        let ortho = (dir - view * dir.dot(view)).normalize_or_zero();
+        let axis = ortho.cross(view);
+        let projected = normal - axis * normal.dot(axis);
+        let length = projected.length();
+        if length <= 1e-6 {
+            return (0.0, 0.0);
+        }
+        let cos_gamma = (projected.dot(view) / length).clamp(-1.0, 1.0);
+        let gamma = cos_gamma.acos() * if ortho.dot(projected) < 0.0 { -1.0 } else { 1.0 };
+        let arc = |h: f32| 0.25 * (-(2.0 * h - gamma).cos() + cos_gamma + 2.0 * h * gamma.sin());
+        let theta = horizon_cos.clamp(-1.0, 1.0).acos();
+        let h = gamma + (theta - gamma).min(FRAC_PI_2);
+        (length * arc(h), length * arc(gamma + FRAC_PI_2))
+    }
+
+    #[test]
+    fn half_slice_matches_the_trigonometric_form() {
+        let mut worst = 0.0f32;
+        for v in 0..6 {
+            let view = Vec3::new(0.3 * (v as f32 - 2.5), 0.2 * (v as f32 - 3.0), 1.0).normalize();
+            for n in 0..12 {
+                let (a, b) = (n as f32 * 0.52, (n % 5) as f32 * 0.31 - 0.6);
+                let normal = (view + Vec3::new(a.cos() * b, a.sin(), b)).normalize();
+                for d in 0..8 {
+                    let angle = d as f32 * PI / 4.0 + 0.1;
+                    let dir = Vec2::new(angle.cos(), angle.sin());
+                    for h in 0..21 {
+                        let horizon_cos = -1.0 + h as f32 * 0.1;
+                        let fast = half_slice(dir.x, dir.y, horizon_cos, view, normal);
+                        let slow = half_slice_by_trig(dir, horizon_cos, view, normal);
+                        worst = worst.max((fast.0 - slow.0).abs()).max((fast.1 - slow.1).abs());
+                    }
+                }
+            }
+        }
+        // Both are f32: near |cos| = 1, where acos is ill-conditioned, each is off by a few 1e-6.
+        assert!(worst < 1e-5, "largest difference {worst}");
     }
 }

@@ -12,7 +12,7 @@
 //! Each ray's rises are listed in sample order, so every ray sums its contributions in the scalar
 //! path's order, with the scalar path's arithmetic: the results are identical bit for bit.
 
-use super::{AoStats, Frame, Normalization, Shaded, TapTable, LANES};
+use super::{AoStats, Frame, HorizonMarch, Normalization, Shaded, TapTable, LANES, TANGENT_EPSILON_SQ};
 use glam::Vec3;
 
 /// Pieces per block: the lane numbers of a block (piece * 8 + direction) fit in 6 bits.
@@ -323,5 +323,121 @@ pub unsafe fn seed_block(
     values: &mut [f32; BLOCK_PIECES * LANES],
 ) {
     let _ = (frame, stored, pieces, scratch, stats, values);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
+/// The horizons of the horizon integral for an interior pixel (see
+/// [`Frame::scalar_horizon`](super::Frame)): 16 lanes hold 8 directions at two consecutive sample
+/// indices, and the two halves are merged at the end by a maximum, which does not depend on the
+/// order of the samples, so the result equals the scalar path's bit for bit.
+///
+/// # Safety
+/// The CPU must support AVX-512F and every `shaded.index + delta` of the table must be a valid
+/// pixel index of the G-buffer.
+#[cfg(target_arch = "x86_64")]
+pub unsafe fn horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        if frame.camera.is_perspective() {
+            horizons_avx512::<true>(frame, march, out)
+        } else {
+            horizons_avx512::<false>(frame, march, out)
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
+    use std::arch::x86_64::*;
+    let (shaded, table) = (march.shaded, march.table);
+    let planned = table.planned as usize;
+    let depths = frame.gbuffer.depth.as_ptr();
+    let splat = |v: Vec3| [_mm512_set1_ps(v.x), _mm512_set1_ps(v.y), _mm512_set1_ps(v.z)];
+    // glam's scalar `Vec3::dot` order: `(a.x b.x + a.y b.y) + a.z b.z`.
+    let dot3 = |a: [__m512; 3], b: [__m512; 3]| {
+        _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(a[0], b[0]), _mm512_mul_ps(a[1], b[1])),
+            _mm512_mul_ps(a[2], b[2]),
+        )
+    };
+    let base = _mm512_set1_epi32(shaded.index as i32);
+    let [px, py, pz] = splat(shaded.position);
+    let normal = splat(shaded.normal);
+    let view = splat(march.view);
+    let (plane_x, plane_y) = (_mm512_set1_ps(march.plane.x), _mm512_set1_ps(march.plane.y));
+    let (step_x, step_y) = (_mm512_set1_ps(frame.plane_step.x), _mm512_set1_ps(frame.plane_step.y));
+    let radius_sq = _mm512_set1_ps(march.radius_sq);
+    let epsilon_sq = _mm512_set1_ps(TANGENT_EPSILON_SQ);
+    let zero = _mm512_setzero_ps();
+    let infinity = _mm512_set1_ps(f32::INFINITY);
+    for (chunk, lanes) in out.chunks_mut(LANES).enumerate() {
+        let mut horizon = _mm512_set1_ps(-1.0);
+        let first = chunk * planned * LANES;
+        for j in (0..planned).step_by(2) {
+            // Samples j and j + 1 are adjacent rows of the lane layout; an odd last one is half.
+            let rows: __mmask16 = if j + 1 < planned { 0xffff } else { 0x00ff };
+            let slot = first + j * LANES;
+            // SAFETY: the masked rows lie inside the lane layout.
+            let (delta, dx, dy) = unsafe {
+                (
+                    _mm512_maskz_loadu_epi32(rows, table.lane_delta.as_ptr().add(slot)),
+                    _mm512_maskz_loadu_ps(rows, table.lane_dx.as_ptr().add(slot)),
+                    _mm512_maskz_loadu_ps(rows, table.lane_dy.as_ptr().add(slot)),
+                )
+            };
+            // Padding lanes and samples that round to the centre pixel have offset 0.
+            let live = _mm512_mask_cmpneq_epi32_mask(rows, delta, _mm512_setzero_si512());
+            let index = _mm512_add_epi32(base, delta);
+            // SAFETY: every live index is a valid pixel (interior pixel, see the caller).
+            let depth = unsafe { _mm512_mask_i32gather_ps::<4>(zero, live, index, depths) };
+            let covered = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(live, _mm512_abs_ps(depth), infinity);
+            let coords_x = _mm512_add_ps(plane_x, _mm512_mul_ps(dx, step_x));
+            let coords_y = _mm512_add_ps(plane_y, _mm512_mul_ps(dy, step_y));
+            let (qx, qy) = if PERSPECTIVE {
+                (_mm512_mul_ps(coords_x, depth), _mm512_mul_ps(coords_y, depth))
+            } else {
+                (coords_x, coords_y)
+            };
+            let qz = _mm512_castsi512_ps(_mm512_xor_si512(
+                _mm512_castps_si512(depth),
+                _mm512_set1_epi32(i32::MIN),
+            ));
+            let offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
+            let d2 = dot3(offset, offset);
+            let above = dot3(offset, normal);
+            let toward_view = dot3(offset, view);
+            let near = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered, d2, zero)
+                & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(d2, radius_sq);
+            let above_plane = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(near, above, zero);
+            let valid = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(
+                above_plane,
+                _mm512_mul_ps(above, above),
+                _mm512_mul_ps(epsilon_sq, d2),
+            );
+            // `HorizonMarch::key`.
+            let key = _mm512_add_ps(
+                _mm512_maskz_div_ps(valid, _mm512_mul_ps(toward_view, _mm512_abs_ps(toward_view)), d2),
+                zero,
+            );
+            horizon = _mm512_mask_max_ps(horizon, valid, horizon, key);
+        }
+        // Merge the two sample indices of each direction.
+        let horizon = _mm512_max_ps(horizon, _mm512_shuffle_f32x4::<0b01_00_11_10>(horizon, horizon));
+        // `HorizonMarch::cosine`, lane-wise.
+        let magnitude = _mm512_sqrt_ps(_mm512_abs_ps(horizon));
+        let negative = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(horizon, zero);
+        let horizon = _mm512_mask_sub_ps(magnitude, negative, zero, magnitude);
+        let mut values = [0f32; 2 * LANES];
+        // SAFETY: `values` holds exactly one 512-bit vector.
+        unsafe { _mm512_storeu_ps(values.as_mut_ptr(), horizon) };
+        lanes.copy_from_slice(&values[..lanes.len()]);
+    }
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
+    let _ = (frame, march, out);
     unreachable!("the AVX-512 path is only selected on x86-64")
 }

@@ -46,6 +46,7 @@ struct AoUniforms {
 const ROTATION_PATTERN = array<u32, 16>(0u, 8u, 2u, 10u, 12u, 4u, 14u, 6u, 3u, 11u, 1u, 9u, 15u, 7u, 13u, 5u);
 const TANGENT_EPSILON: f32 = 0.01;
 const FRAC_PI_2: f32 = 1.5707963267948966;
+const PI: f32 = 3.14159265358979;
 const BACKGROUND_ORTHO_KEY: f32 = -3.0e38;
 
 fn load_depth(p: vec2<i32>) -> f32 {
@@ -334,20 +335,27 @@ fn seed_total(s: Shaded, set_index: u32, base: u32, count: u32) -> f32 {
     return total;
 }
 
-// Frame::horizon_integral (with Frame::scalar_horizon): cosine-weighted visibility, hard cutoff
-// at the world radius, normalised by the open-hemisphere sum.
+// Frame::horizon_integral (with Frame::scalar_horizon and half_slice): cosine-weighted
+// visibility, hard cutoff at the world radius, normalised by the open-hemisphere sum. Samples'
+// positions are reconstructed from their depth (HorizonMarch::sample_position), horizons kept as
+// the key c|c| (HorizonMarch::key).
 fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_radius: f32) -> f32 {
     var view = vec3<f32>(0.0, 0.0, 1.0);
     if u.perspective == 1u {
         let l = length(s.position);
         view = select(vec3<f32>(0.0, 0.0, 1.0), -s.position / l, l > 0.0);
     }
+    let w = f32(u.width);
+    let h = f32(u.height);
+    let plane = vec2<f32>((2.0 * f32(s.pixel.x) + 1.0 - w) / w * u.half_x, (h - 2.0 * f32(s.pixel.y) - 1.0) / h * u.half_y);
+    let plane_step = vec2<f32>(2.0 * u.half_x / w, -2.0 * u.half_y / h);
     let radius_sq = world_radius * world_radius;
+    let normal_on_view = dot(s.normal, view);
     var visibility = 0.0;
     var open = 0.0;
     for (var d = 0u; d < u.directions; d++) {
         let screen_dir = directions[set_index * u.directions + d];
-        var horizon_cos = -1.0;
+        var horizon_key = -1.0;
         for (var j = 0u; j < count; j++) {
             let offset = sample_offset(screen_dir, distances[base + 1u + j]);
             if offset.x == 0 && offset.y == 0 {
@@ -357,37 +365,52 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
             if !in_image(q) {
                 break;
             }
-            if !is_covered(load_depth(q)) {
+            let depth_q = load_depth(q);
+            if !is_covered(depth_q) {
                 continue;
             }
-            let to_sample = position_at(q) - s.position;
+            var coords = plane + vec2<f32>(offset) * plane_step;
+            if u.perspective == 1u {
+                coords = coords * depth_q;
+            }
+            let to_sample = vec3<f32>(coords, -depth_q) - s.position;
             let distance_sq = dot(to_sample, to_sample);
             if distance_sq <= 0.0 || distance_sq > radius_sq {
                 continue;
             }
-            let distance = sqrt(distance_sq);
-            if dot(to_sample, s.normal) <= TANGENT_EPSILON * distance {
+            let above = dot(to_sample, s.normal);
+            if above <= 0.0 || above * above <= TANGENT_EPSILON * TANGENT_EPSILON * distance_sq {
                 continue;
             }
-            horizon_cos = max(horizon_cos, dot(to_sample, view) / distance);
+            let toward_view = dot(to_sample, view);
+            horizon_key = max(horizon_key, toward_view * abs(toward_view) / distance_sq);
         }
-        // Rows grow downwards; view-space y grows upwards.
-        let dir = vec3<f32>(screen_dir.x, -screen_dir.y, 0.0);
-        let ortho = normalize_or_zero(dir - view * dot(dir, view));
-        let axis = cross(ortho, view);
-        let projected = s.normal - axis * dot(s.normal, axis);
-        let projected_length = length(projected);
+        let cos_theta = clamp(select(sqrt(horizon_key), -sqrt(-horizon_key), horizon_key < 0.0), -1.0, 1.0);
+        // half_slice: |n_p| cos(gamma) = n . view, |n_p| sin(gamma) = n . u.
+        let dir = vec2<f32>(screen_dir.x, -screen_dir.y);
+        let dir_on_view = dir.x * view.x + dir.y * view.y;
+        let ortho_sq = dot(dir, dir) - dir_on_view * dir_on_view;
+        var normal_on_ortho = 0.0;
+        if ortho_sq > 0.0 {
+            normal_on_ortho = (s.normal.x * dir.x + s.normal.y * dir.y - normal_on_view * dir_on_view) / sqrt(ortho_sq);
+        }
+        let projected_length = sqrt(normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho);
         if projected_length <= 1e-6 {
             continue;
         }
-        let cos_gamma = clamp(dot(projected, view) / projected_length, -1.0, 1.0);
-        let gamma = acos(cos_gamma) * select(1.0, -1.0, dot(ortho, projected) < 0.0);
-        let theta = acos(clamp(horizon_cos, -1.0, 1.0));
-        let h = gamma + min(theta - gamma, FRAC_PI_2);
-        let h_open = gamma + FRAC_PI_2;
-        let sin_gamma = sin(gamma);
-        visibility += projected_length * 0.25 * (-cos(2.0 * h - gamma) + cos_gamma + 2.0 * h * sin_gamma);
-        open += projected_length * 0.25 * (-cos(2.0 * h_open - gamma) + cos_gamma + 2.0 * h_open * sin_gamma);
+        let cos_gamma = clamp(normal_on_view / projected_length, -1.0, 1.0);
+        let gamma = acos(cos_gamma) * select(1.0, -1.0, normal_on_ortho < 0.0);
+        let theta = acos(cos_theta);
+        let sin_theta = sqrt(max(1.0 - cos_theta * cos_theta, 0.0));
+        let clamped = theta - gamma >= FRAC_PI_2;
+        let h_end = select(theta, gamma + FRAC_PI_2, clamped);
+        let weighted_cos = select(
+            (2.0 * cos_theta * cos_theta - 1.0) * normal_on_view + (2.0 * cos_theta * sin_theta) * normal_on_ortho,
+            -normal_on_view,
+            clamped,
+        );
+        visibility += 0.25 * (normal_on_view - weighted_cos + 2.0 * h_end * normal_on_ortho);
+        open += 0.25 * (2.0 * normal_on_view + (2.0 * gamma + PI) * normal_on_ortho);
     }
     if open > 0.0 {
         return clamp(visibility / open, 0.0, 1.0);
