@@ -89,6 +89,28 @@ impl Camera {
         }
     }
 
+    /// The same view with `margin` more pixels on every side (a guard band): pixel
+    /// `(x + margin, y + margin)` of the result looks along the ray of pixel `(x, y)` of `self`, so
+    /// AO computed on the larger image and cropped by [`crate::AoImage::crop`] sees occluders
+    /// up to `margin` pixels outside the frame.
+    pub fn with_guard_band(&self, margin: u32) -> Camera {
+        let grow = (self.height + 2 * margin) as f32 / self.height.max(1) as f32;
+        let projection = match self.projection {
+            Projection::Perspective { fov_y_deg } => Projection::Perspective {
+                fov_y_deg: ((fov_y_deg.to_radians() * 0.5).tan() * grow).atan().to_degrees() * 2.0,
+            },
+            Projection::Orthographic { half_height } => Projection::Orthographic {
+                half_height: half_height * grow,
+            },
+        };
+        Camera {
+            projection,
+            width: self.width + 2 * margin,
+            height: self.height + 2 * margin,
+            ..*self
+        }
+    }
+
     /// Width over height.
     pub fn aspect(&self) -> f32 {
         self.width as f32 / self.height.max(1) as f32
@@ -273,6 +295,23 @@ mod tests {
                 let p = camera.unproject(x, y, 7.5);
                 let expect = if camera.is_perspective() { coords * 7.5 } else { coords };
                 assert_eq!((p.x, p.y), (expect.x, expect.y));
+            }
+        }
+    }
+
+    #[test]
+    fn guard_band_keeps_every_pixel_ray() {
+        for projection in [
+            Projection::Perspective { fov_y_deg: 50.0 },
+            Projection::Orthographic { half_height: 3.0 },
+        ] {
+            let camera = cam(projection);
+            let guarded = camera.with_guard_band(7);
+            assert_eq!((guarded.width, guarded.height), (camera.width + 14, camera.height + 14));
+            for (x, y) in [(0, 0), (63, 47), (10, 30)] {
+                let (o1, d1) = camera.view_ray(x, y);
+                let (o2, d2) = guarded.view_ray(x + 7, y + 7);
+                assert!((o1 - o2).length() < 1e-5 && (d1 - d2).length() < 1e-5, "{x},{y}");
             }
         }
     }

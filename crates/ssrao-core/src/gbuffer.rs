@@ -71,6 +71,36 @@ impl GBuffer {
         self
     }
 
+    /// The `width` x `height` window whose top-left pixel is `(left, top)` (clamped to the
+    /// buffer): a guard band ([`Camera::with_guard_band`]) cut back to the frame. View-space
+    /// values are unchanged, as the guard band keeps every pixel's ray.
+    pub fn crop(&self, left: u32, top: u32, width: u32, height: u32) -> GBuffer {
+        let left = left.min(self.width);
+        let top = top.min(self.height);
+        let width = width.min(self.width - left);
+        let height = height.min(self.height - top);
+        fn window<T: Copy>(data: &[T], stride: u32, left: u32, top: u32, width: u32, height: u32) -> Vec<T> {
+            let mut out = Vec::with_capacity(width as usize * height as usize);
+            for y in top..top + height {
+                let start = y as usize * stride as usize + left as usize;
+                out.extend_from_slice(&data[start..start + width as usize]);
+            }
+            out
+        }
+        let stride = self.width;
+        GBuffer {
+            width,
+            height,
+            depth: window(&self.depth, stride, left, top, width, height),
+            position: self
+                .position
+                .as_ref()
+                .map(|p| window(p, stride, left, top, width, height)),
+            normal: window(&self.normal, stride, left, top, width, height),
+            albedo: window(&self.albedo, stride, left, top, width, height),
+        }
+    }
+
     /// View-space position of a covered pixel: stored, or unprojected from depth.
     #[inline]
     pub fn position_at(&self, camera: &Camera, x: u32, y: u32) -> Vec3 {

@@ -395,6 +395,20 @@ impl AoParams {
         Ok(())
     }
 
+    /// The parameters that give a frame rendered with a guard band (`guarded`, from
+    /// [`crate::Camera::with_guard_band`] of `camera`) the radii of the frame itself: a
+    /// view-fraction radius is a fraction of the viewport diagonal, which the guard band
+    /// enlarges; the other modes do not depend on the image size.
+    pub fn for_guard_band(&self, camera: &crate::Camera, guarded: &crate::Camera) -> AoParams {
+        let radius = match self.radius {
+            RadiusMode::ViewFraction(fraction) => {
+                RadiusMode::ViewFraction(fraction * camera.viewport_diagonal() / guarded.viewport_diagonal())
+            }
+            other => other,
+        };
+        AoParams { radius, ..*self }
+    }
+
     /// Eq. 4's coefficient: `B` such that `1 / (B d_max^2 + 1) = falloff_target`.
     pub fn falloff_b(&self, world_radius: f32) -> f32 {
         (1.0 / self.falloff_target - 1.0) / (world_radius * world_radius).max(1e-30)

@@ -238,3 +238,44 @@ fn reused_image_and_cached_tables_give_fresh_results() {
         assert_eq!(image, fresh, "{width}x{height} {preset:?}");
     }
 }
+
+#[test]
+fn guard_band_adds_the_occluders_outside_the_frame() {
+    // The room's default view has the ceiling crease just above the frame.
+    let scene = builtin::room();
+    let radius = scene.bounding_sphere().unwrap().1;
+    let (width, height, margin) = (160, 100, 24);
+    let camera = framed(&scene, width, height);
+    let guarded = camera.with_guard_band(margin);
+    let params = Preset::Default.params();
+    let plain = compute_ao(&render_gbuffer(&scene, &camera), &camera, radius, &params).unwrap();
+    let cropped = compute_ao(
+        &render_gbuffer(&scene, &guarded),
+        &guarded,
+        radius,
+        &params.for_guard_band(&camera, &guarded),
+    )
+    .unwrap()
+    .crop(margin, margin, width, height);
+    assert_eq!((cropped.width, cropped.height), (width, height));
+    // Pixels farther from the edges than the pixel-radius clamp take every sample inside the
+    // frame either way: the same values. The others gain the occluders outside.
+    let reach = params.max_radius_px.ceil() as u32 + 1;
+    let (mut interior_worst, mut edge_plain, mut edge_guarded) = (0.0f32, 0.0f32, 0.0f32);
+    for y in 0..height {
+        for x in 0..width {
+            let (a, b) = (plain.get(x, y), cropped.get(x, y));
+            if x >= reach && y >= reach && x + reach < width && y + reach < height {
+                interior_worst = interior_worst.max((a - b).abs());
+            } else {
+                edge_plain += a;
+                edge_guarded += b;
+            }
+        }
+    }
+    assert!(interior_worst < 1e-3, "interior differs by {interior_worst}");
+    assert!(
+        edge_guarded < edge_plain - 20.0,
+        "edges: {edge_plain} without the guard band, {edge_guarded} with it"
+    );
+}

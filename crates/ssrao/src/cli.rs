@@ -49,6 +49,12 @@ pub struct ViewerArgs {
     /// Edge-aware blur radius in pixels, 0 = off.
     #[arg(long, default_value_t = 2)]
     pub blur_radius: u32,
+    /// Guard band in pixels: the G-buffer and AO are rendered this much larger on every side
+    /// (same pixel rays) and cropped back, so occluders just outside the frame darken its edges
+    /// as they should. Default: the pixel-radius clamp (--max-radius-px), at most a quarter of
+    /// the smaller image side; 0 = off.
+    #[arg(long)]
+    pub guard_band: Option<u32>,
     /// Shading: ao, flat, lambert, sh, sh:PROBE.
     #[arg(long, default_value = "lambert")]
     pub shading: ShadingMode,
@@ -316,6 +322,12 @@ pub struct RenderArgs {
     /// Edge-aware blur radius in pixels, 0 = off.
     #[arg(long, default_value_t = 2)]
     pub blur_radius: u32,
+    /// Guard band in pixels: the G-buffer and AO are rendered this much larger on every side
+    /// (same pixel rays) and cropped back, so occluders just outside the frame darken its edges
+    /// as they should. Default: the pixel-radius clamp (--max-radius-px), at most a quarter of
+    /// the smaller image side; 0 = off.
+    #[arg(long)]
+    pub guard_band: Option<u32>,
     /// Shading: ao, flat, lambert, sh, sh:PROBE (grace-cathedral, st-peters, galileos-tomb,
     /// vine-street-kitchen, campus-sunset, funston-beach-sunset).
     #[arg(long, default_value = "lambert")]
@@ -410,6 +422,11 @@ pub struct EvalArgs {
     /// Edge-aware blur radius of the screen-space AO, 0 = off.
     #[arg(long, default_value_t = 2)]
     pub blur_radius: u32,
+    /// Guard band of the screen-space AO in pixels: its G-buffer is rendered this much larger
+    /// on every side (same pixel rays) and the AO cropped back, so occluders just outside the
+    /// frame count. Default: the preset's pixel-radius clamp, at most a quarter of the image.
+    #[arg(long)]
+    pub guard_band: Option<u32>,
     /// Reference rays per pixel.
     #[arg(long, default_value_t = 256)]
     pub samples: u32,

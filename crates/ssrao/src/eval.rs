@@ -2,7 +2,7 @@
 //! measured against it at a matched world radius.
 
 use crate::cli::{EvalArgs, ReferenceArgs};
-use crate::common::{describe, load_scene, make_camera, ms, CliError};
+use crate::common::{default_guard_band, describe, load_scene, make_camera, ms, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, BlurParams, ErrorMetrics, RadiusMode};
@@ -111,6 +111,9 @@ pub fn metrics_json(metrics: &ErrorMetrics, radius: f32, extra: &[(&str, serde_j
 /// Runs `ssrao eval`.
 pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     let mut params = args.ao.ao_params();
+    let guard = args
+        .guard_band
+        .unwrap_or_else(|| default_guard_band(params.max_radius_px, args.view.width, args.view.height));
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
@@ -122,6 +125,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     params.validate().map_err(AoError::from)?;
     println!("ssrao eval: {}", describe(&scene, &camera));
     println!("  world radius {radius}; preset {} -> {:?}", args.ao.preset, params);
+    println!("  guard band {guard} px");
 
     let tracer = Tracer::new(&scene);
     let gbuffer = render_gbuffer_with(&tracer, &camera);
@@ -137,6 +141,14 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     bar.finish_and_clear();
     let t_reference = t.elapsed();
     let mask: Vec<bool> = (0..gbuffer.len()).map(|i| gbuffer.is_covered(i)).collect();
+    // The screen-space estimate works on the guard-banded G-buffer and is cropped back.
+    let guarded_camera = camera.with_guard_band(guard);
+    let guarded_gbuffer = if guard > 0 {
+        render_gbuffer_with(&tracer, &guarded_camera)
+    } else {
+        gbuffer.clone()
+    };
+    let crop = |image: AoImage| image.crop(guard, guard, camera.width, camera.height);
     let blur = BlurParams {
         radius: args.blur_radius,
         ..BlurParams::default()
@@ -156,19 +168,19 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
                     blur,
                     ..Default::default()
                 };
-                let source = ssrao_wgpu::FrameSource::GBuffer(&gbuffer);
-                let timings = renderer.render(source, &camera, bounding_radius, &options)?;
+                let source = ssrao_wgpu::FrameSource::GBuffer(&guarded_gbuffer);
+                let timings = renderer.render(source, &guarded_camera, bounding_radius, &options)?;
                 let wall = ms(t.elapsed());
-                let image = renderer.read_ao()?;
+                let image = crop(renderer.read_ao()?);
                 (image, timings.map_or(wall, |t| t.ao_ms + t.blur_ms))
             }
             None => {
                 let image = blur_ao(
-                    &compute_ao(&gbuffer, &camera, bounding_radius, params)?,
-                    &gbuffer,
+                    &compute_ao(&guarded_gbuffer, &guarded_camera, bounding_radius, params)?,
+                    &guarded_gbuffer,
                     &blur,
                 );
-                (image, ms(t.elapsed()))
+                (crop(image), ms(t.elapsed()))
             }
         };
         let metrics = compare(&image, &reference, &mask);

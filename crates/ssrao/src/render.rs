@@ -1,7 +1,7 @@
 //! `ssrao render`: G-buffer by ray casting, AO, blur, shading, output.
 
 use crate::cli::{Pass, RenderArgs};
-use crate::common::{describe, gpu_renderer, load_scene, make_camera, ms, CliError};
+use crate::common::{default_guard_band, describe, gpu_renderer, load_scene, make_camera, ms, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use ssrao_core::{blur_ao, composite, compute_ao_with_stats, AoError, BlurParams, GBuffer};
 use std::path::{Path, PathBuf};
@@ -76,21 +76,40 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             "--per-vertex needs the GPU backend (no adapter, or --backend cpu)".into(),
         ));
     }
+    // Rendered with a guard band, then cut back to the frame.
+    let guard = args
+        .guard_band
+        .unwrap_or_else(|| default_guard_band(params.max_radius_px, camera.width, camera.height));
+    let guarded_camera = camera.with_guard_band(guard);
+    let guarded_params = params.for_guard_band(&camera, &guarded_camera);
+    if guard > 0 {
+        println!("  guard band {guard} px");
+    }
     let (gbuffer, ao, gpu_colors) = match renderer {
         Some(renderer) => render_gpu(
             args,
             renderer,
             &scene,
-            &camera,
+            &guarded_camera,
             bounding_radius,
-            &params,
+            &guarded_params,
             blur,
             background,
         )?,
         None => {
-            let (gbuffer, ao) = render_cpu(args, &scene, &camera, bounding_radius, &params, blur)?;
+            let (gbuffer, ao) = render_cpu(args, &scene, &guarded_camera, bounding_radius, &guarded_params, blur)?;
             (gbuffer, ao, None)
         }
+    };
+    let (gbuffer, ao, gpu_colors) = if guard > 0 {
+        let (w, h) = (camera.width, camera.height);
+        (
+            gbuffer.crop(guard, guard, w, h),
+            ao.crop(guard, guard, w, h),
+            gpu_colors.map(|colors| crop_rows(&colors, guarded_camera.width, guard, guard, w, h)),
+        )
+    } else {
+        (gbuffer, ao, gpu_colors)
     };
 
     let t = Instant::now();
@@ -157,6 +176,16 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         println!("  wrote {}", image.path.display());
     }
     Ok(())
+}
+
+/// The `width` x `height` window at `(left, top)` of a row-major image `stride` pixels wide.
+pub(crate) fn crop_rows<T: Copy>(data: &[T], stride: u32, left: u32, top: u32, width: u32, height: u32) -> Vec<T> {
+    (top..top + height)
+        .flat_map(|y| {
+            let start = y as usize * stride as usize + left as usize;
+            data[start..start + width as usize].iter().copied()
+        })
+        .collect()
 }
 
 /// The CPU backend: ray-cast G-buffer, reference kernel, CPU blur.

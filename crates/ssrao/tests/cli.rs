@@ -534,3 +534,40 @@ fn eval_on_the_gpu_reports_the_cpu_figures() {
         assert!((c - g).abs() < 1e-3, "{key}: cpu {c}, gpu {g}");
     }
 }
+
+/// The room's default view has the ceiling crease just above the frame: with the default guard
+/// band the edge pixels see it, and the error against the ray-traced truth drops.
+#[test]
+fn the_guard_band_brings_eval_closer_to_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let mae = |guard: Option<&str>| {
+        let mut args = vec![
+            "eval",
+            "--scene",
+            "room",
+            "--width",
+            "96",
+            "--height",
+            "64",
+            "--samples",
+            "64",
+            "-o",
+            "ev",
+            "--json",
+            "m.json",
+        ];
+        if let Some(guard) = guard {
+            args.extend(["--guard-band", guard]);
+        }
+        let out = ssrao(dir.path(), &args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("m.json")).unwrap()).unwrap();
+        json["mae"].as_f64().unwrap()
+    };
+    let (without, with) = (mae(Some("0")), mae(None));
+    assert!(
+        with < 0.8 * without,
+        "MAE {without} without the guard band, {with} with it"
+    );
+}

@@ -6,7 +6,7 @@ struct BlitUniforms {
     mode: u32,        // 0 = final colour, 1 = AO, 2 = depth, 3 = normal
     depth_min: f32,
     depth_max: f32,
-    _pad: u32,
+    guard: u32,       // guard band: the frame is the window of the targets offset by this
 }
 
 @group(0) @binding(0) var<uniform> u: BlitUniforms;
@@ -31,7 +31,7 @@ fn linear_to_srgb(c: f32) -> f32 {
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let p = vec2<i32>(frag.xy);
+    let p = vec2<i32>(frag.xy) + vec2<i32>(i32(u.guard));
     let depth = textureLoad(depth_tex, p, 0).x;
     switch u.mode {
         case 1u: {

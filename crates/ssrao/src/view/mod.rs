@@ -405,22 +405,47 @@ impl Viewer {
         self.state.camera.camera(width, height, self.bounds)
     }
 
+    /// The guard band of a `width` x `height` frame (as `ssrao render` chooses it).
+    fn guard_band(&self, width: u32, height: u32) -> u32 {
+        self.args
+            .guard_band
+            .unwrap_or_else(|| crate::common::default_guard_band(self.state.ao.max_radius_px, width, height))
+    }
+
+    /// The camera and options a `width` x `height` frame is rendered with: the guard band
+    /// added ([`Viewer::guard_band`]), so the frame is the central window of the targets.
+    fn guarded_frame(&self, width: u32, height: u32) -> (ssrao_core::Camera, RenderOptions, u32) {
+        let camera = self.frame_camera(width, height);
+        let guard = self.guard_band(width, height);
+        let guarded = camera.with_guard_band(guard);
+        let mut options = self.effective_options();
+        options.params = options.params.for_guard_band(&camera, &guarded);
+        (guarded, options, guard)
+    }
+
     /// Renders the four passes at `width` x `height` and returns the images of the shown
     /// buffer (what a screenshot writes).
     fn capture(&mut self, width: u32, height: u32) -> Result<ImageData, CliError> {
-        let camera = self.frame_camera(width, height);
-        let options = self.effective_options();
+        let (camera, options, guard) = self.guarded_frame(width, height);
         let (Some(gfx), Some((_, scene_gpu))) = (&mut self.gfx, &self.scene) else {
             return Err(CliError::Parameter("nothing to capture yet".into()));
         };
         gfx.renderer
             .render(FrameSource::Scene(scene_gpu), &camera, self.bounds.1, &options)?;
         let frame = gfx.renderer.read_frame()?;
+        let gbuffer = || frame.gbuffer.crop(guard, guard, width, height);
         Ok(match self.shown {
-            Shown::Final => ImageData::Rgb(frame.color),
-            Shown::Ao => ImageData::Grey(frame.ao.data),
-            Shown::Depth => ImageData::Grey(crate::render::depth_image(&frame.gbuffer)),
-            Shown::Normal => ImageData::DisplayRgb(crate::render::normal_image(&frame.gbuffer)),
+            Shown::Final => ImageData::Rgb(crate::render::crop_rows(
+                &frame.color,
+                camera.width,
+                guard,
+                guard,
+                width,
+                height,
+            )),
+            Shown::Ao => ImageData::Grey(frame.ao.crop(guard, guard, width, height).data),
+            Shown::Depth => ImageData::Grey(crate::render::depth_image(&gbuffer())),
+            Shown::Normal => ImageData::DisplayRgb(crate::render::normal_image(&gbuffer())),
         })
     }
 
@@ -489,12 +514,12 @@ impl Viewer {
             "radius at the view centre: {:.4} world, {:.1} px",
             radius.world, radius.pixels
         );
-        let options = self.effective_options();
+        let (guarded_camera, options, guard) = self.guarded_frame(width, height);
         let mut depth_range = (0.0f32, 1.0f32);
         if let (Some(gfx), Some((_, scene_gpu))) = (&mut self.gfx, &self.scene) {
             match gfx
                 .renderer
-                .render(FrameSource::Scene(scene_gpu), &camera, self.bounds.1, &options)
+                .render(FrameSource::Scene(scene_gpu), &guarded_camera, self.bounds.1, &options)
             {
                 Ok(t) => self.timings = t,
                 Err(e) => self.message = format!("error: {e}"),
@@ -556,14 +581,16 @@ impl Viewer {
             gfx.renderer.ao_view(),
             gfx.renderer.targets(),
         ) {
-            (Some(color), Some(ao), Some(targets)) if targets.width == width && targets.height == height => {
+            (Some(color), Some(ao), Some(targets))
+                if targets.width == width + 2 * guard && targets.height == height + 2 * guard =>
+            {
                 let mode = match self.shown {
                     Shown::Final => 0u32,
                     Shown::Ao => 1,
                     Shown::Depth => 2,
                     Shown::Normal => 3,
                 };
-                let uniforms: [u32; 4] = [mode, depth_range.0.to_bits(), depth_range.1.to_bits(), 0];
+                let uniforms: [u32; 4] = [mode, depth_range.0.to_bits(), depth_range.1.to_bits(), guard];
                 queue.write_buffer(&gfx.blit_uniforms, 0, bytemuck::cast_slice(&uniforms));
                 let entries = [
                     wgpu::BindGroupEntry {
