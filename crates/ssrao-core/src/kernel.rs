@@ -1081,6 +1081,7 @@ impl<'a> Frame<'a> {
             plane,
             view,
             radius_sq: world_radius * world_radius,
+            thickness: self.params.thickness * world_radius,
         };
         if self.is_interior(table, x as u32, y as u32) && self.simd >= SimdLevel::Avx2 {
             stats.taps += table.tap_count;
@@ -1129,9 +1130,8 @@ impl<'a> Frame<'a> {
             if !depth.is_finite() {
                 continue;
             }
-            let offset = march.sample_position(self.plane_step, tap.dx as f32, tap.dy as f32, depth, perspective)
-                - shaded.position;
-            let distance_sq = offset.length_squared();
+            let front = march.sample_position(self.plane_step, tap.dx as f32, tap.dy as f32, depth, perspective);
+            let (offset, distance_sq) = march.occluder_offset(front, front - shaded.position, perspective);
             if distance_sq <= 0.0 || distance_sq > march.radius_sq {
                 continue;
             }
@@ -1218,6 +1218,8 @@ struct HorizonMarch<'t> {
     view: Vec3,
     /// The world radius squared.
     radius_sq: f32,
+    /// [`AoParams::thickness`] in world units.
+    thickness: f32,
 }
 
 impl HorizonMarch<'_> {
@@ -1232,6 +1234,41 @@ impl HorizonMarch<'_> {
             Vec3::new(coords_x * depth, coords_y * depth, -depth)
         } else {
             Vec3::new(coords_x, coords_y, -depth)
+        }
+    }
+
+    /// The offset from the shaded point of the highest occluding point behind a sample's front
+    /// surface `front` (offset `offset`), and its squared length: the front surface itself
+    /// within the radius; beyond it, the first point of the line of sight behind the front
+    /// surface, `front + t dir` with `0 <= t <= thickness`, that lies within the radius (seen
+    /// from P, the angle of a point moves monotonically along a line, so the first such point is
+    /// the highest). Its squared length is then set to exactly `R^2`. A sample with neither keeps
+    /// its squared length beyond `R^2`, which the march rejects.
+    #[inline(always)]
+    fn occluder_offset(&self, front: Vec3, offset: Vec3, perspective: bool) -> (Vec3, f32) {
+        let distance_sq = (offset.x * offset.x + offset.y * offset.y) + offset.z * offset.z;
+        if distance_sq <= self.radius_sq || self.thickness <= 0.0 {
+            return (offset, distance_sq);
+        }
+        // Away from the eye along the sample's line of sight.
+        let dir = if perspective {
+            let inverse = 1.0 / ((front.x * front.x + front.y * front.y) + front.z * front.z).sqrt();
+            Vec3::new(front.x * inverse, front.y * inverse, front.z * inverse)
+        } else {
+            Vec3::NEG_Z
+        };
+        let along = (dir.x * offset.x + dir.y * offset.y) + dir.z * offset.z;
+        let discriminant = along * along - (distance_sq - self.radius_sq);
+        let entry = -along - discriminant.max(0.0).sqrt();
+        if along < 0.0 && discriminant >= 0.0 && entry <= self.thickness {
+            let moved = Vec3::new(
+                offset.x + dir.x * entry,
+                offset.y + dir.y * entry,
+                offset.z + dir.z * entry,
+            );
+            (moved, self.radius_sq)
+        } else {
+            (offset, distance_sq)
         }
     }
 
@@ -1560,6 +1597,7 @@ mod simd {
         let (plane_x, plane_y) = (_mm256_set1_ps(march.plane.x), _mm256_set1_ps(march.plane.y));
         let (step_x, step_y) = (_mm256_set1_ps(frame.plane_step.x), _mm256_set1_ps(frame.plane_step.y));
         let radius_sq = _mm256_set1_ps(march.radius_sq);
+        let thickness = _mm256_set1_ps(march.thickness);
         let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
         let zero = _mm256_setzero_ps();
         let one = _mm256_set1_ps(1.0);
@@ -1596,8 +1634,41 @@ mod simd {
                     (coords_x, coords_y)
                 };
                 let qz = _mm256_xor_ps(depth, sign_mask);
-                let offset = [_mm256_sub_ps(qx, px), _mm256_sub_ps(qy, py), _mm256_sub_ps(qz, pz)];
-                let d2 = dot3(offset, offset);
+                let mut offset = [_mm256_sub_ps(qx, px), _mm256_sub_ps(qy, py), _mm256_sub_ps(qz, pz)];
+                let mut d2 = dot3(offset, offset);
+                // `HorizonMarch::occluder_offset`, lane-wise.
+                let beyond = _mm256_and_ps(_mm256_and_ps(live, covered), _mm256_cmp_ps::<_CMP_GT_OQ>(d2, radius_sq));
+                if march.thickness > 0.0 && _mm256_movemask_ps(beyond) != 0 {
+                    let dir = if PERSPECTIVE {
+                        let front = [qx, qy, qz];
+                        let inverse = _mm256_div_ps(one, _mm256_sqrt_ps(dot3(front, front)));
+                        [
+                            _mm256_mul_ps(qx, inverse),
+                            _mm256_mul_ps(qy, inverse),
+                            _mm256_mul_ps(qz, inverse),
+                        ]
+                    } else {
+                        [zero, zero, _mm256_set1_ps(-1.0)]
+                    };
+                    let along = dot3(dir, offset);
+                    let discriminant = _mm256_sub_ps(_mm256_mul_ps(along, along), _mm256_sub_ps(d2, radius_sq));
+                    let entry = _mm256_sub_ps(
+                        _mm256_xor_ps(along, sign_mask),
+                        _mm256_sqrt_ps(_mm256_max_ps(discriminant, zero)),
+                    );
+                    let enter = _mm256_and_ps(
+                        _mm256_and_ps(beyond, _mm256_cmp_ps::<_CMP_LT_OQ>(along, zero)),
+                        _mm256_and_ps(
+                            _mm256_cmp_ps::<_CMP_GE_OQ>(discriminant, zero),
+                            _mm256_cmp_ps::<_CMP_LE_OQ>(entry, thickness),
+                        ),
+                    );
+                    for (component, dir) in offset.iter_mut().zip(dir) {
+                        *component =
+                            _mm256_blendv_ps(*component, _mm256_add_ps(*component, _mm256_mul_ps(dir, entry)), enter);
+                    }
+                    d2 = _mm256_blendv_ps(d2, radius_sq, enter);
+                }
                 let above = dot3(offset, normal);
                 let toward_view = dot3(offset, view);
                 let valid = _mm256_and_ps(

@@ -184,6 +184,23 @@ pub struct AoParams {
     pub space: ComputeSpace,
     /// Source of the shaded point's normal.
     pub normals: NormalSource,
+    /// Horizon integral only: how far behind its visible surface an occluder is assumed to
+    /// extend, in units of the world radius R. A depth buffer holds front surfaces only; a
+    /// sample whose front surface lies beyond R can still hide the shaded point if its solid
+    /// part reaches into the radius (a sphere's hidden top over the slab it touches). 0 counts
+    /// visible surfaces only; a large value is the height-field assumption (dark halos behind
+    /// every silhouette). Default 0.75, chosen by measurement (BENCHMARKS.md); scenes of thin
+    /// structures (fences, foliage) want less.
+    #[cfg_attr(feature = "serde", serde(default = "default_thickness"))]
+    pub thickness: f32,
+}
+
+/// [`AoParams::thickness`] of the presets (and of saved parameter sets that predate it).
+pub const DEFAULT_THICKNESS: f32 = 0.75;
+
+#[cfg(feature = "serde")]
+fn default_thickness() -> f32 {
+    DEFAULT_THICKNESS
 }
 
 impl Default for AoParams {
@@ -242,6 +259,7 @@ impl Preset {
             mapping: OutputMapping::Smoothstep,
             space: ComputeSpace::World,
             normals: NormalSource::GBuffer,
+            thickness: DEFAULT_THICKNESS,
         };
         let horizon = AoParams {
             estimator: Estimator::HorizonIntegral,
@@ -391,6 +409,12 @@ impl AoParams {
             "occlusion-factor",
             "a finite number >= 0",
             self.occlusion_factor,
+        )?;
+        check(
+            self.thickness.is_finite() && self.thickness >= 0.0,
+            "thickness",
+            "a finite number >= 0",
+            self.thickness,
         )?;
         Ok(())
     }

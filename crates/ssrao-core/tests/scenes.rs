@@ -195,6 +195,16 @@ fn simd_and_scalar_paths_agree_bit_for_bit() {
             normalization: Normalization::Steps,
             ..Preset::Seed.params()
         });
+        // The horizon integral without the thickness assumption, and with 12 directions.
+        params_list.push(AoParams {
+            thickness: 0.0,
+            ..Preset::Default.params()
+        });
+        params_list.push(AoParams {
+            directions: 12,
+            thickness: 3.0,
+            ..Preset::Default.params()
+        });
         for params in params_list {
             for g in [gb.clone(), gb.clone().without_positions()] {
                 let (scalar, scalar_stats) =
@@ -278,4 +288,29 @@ fn guard_band_adds_the_occluders_outside_the_frame() {
         edge_guarded < edge_plain - 20.0,
         "edges: {edge_plain} without the guard band, {edge_guarded} with it"
     );
+}
+
+#[test]
+fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
+    for name in builtin::NAMES {
+        let scene = builtin::builtin(name).unwrap();
+        let camera = scene
+            .default_camera(Projection::Orthographic { half_height: 1.0 }, 120, 80)
+            .unwrap();
+        let radius = scene.bounding_sphere().unwrap().1;
+        let g = render_gbuffer(&scene, &camera);
+        for params in [Preset::Default.params(), Preset::High.params()] {
+            let (scalar, scalar_stats) = ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
+            for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
+                let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
+                assert_eq!(fast_stats, scalar_stats, "{name} {level:?}");
+                let same = fast
+                    .data
+                    .iter()
+                    .zip(&scalar.data)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{name} {level:?}: images differ");
+            }
+        }
+    }
 }

@@ -100,7 +100,8 @@ pub(crate) struct AoUniforms {
     pub normal_source: u32,
     pub bounding_radius: f32,
     pub radius_slots: u32,
-    pub _pad: [u32; 3],
+    pub thickness: f32,
+    pub _pad: [u32; 2],
 }
 
 /// Number of quarter-pixel radius slots the kernel can reach, as on the CPU.
@@ -156,7 +157,8 @@ pub(crate) fn ao_uniforms(
         normal_source: (normals_from_depth || params.normals == NormalSource::Depth) as u32,
         bounding_radius,
         radius_slots: radius_slots(params),
-        _pad: [0; 3],
+        thickness: params.thickness,
+        _pad: [0; 2],
     }
 }
 

@@ -290,6 +290,11 @@ pub struct AoArgs {
     /// Minimum cosine for a sample to count [default preset: 0.2].
     #[arg(long, allow_hyphen_values = true)]
     pub min_cos_angle: Option<f32>,
+    /// Horizon integral: how far behind its visible surface an occluder is assumed to extend,
+    /// in units of the world radius; 0 = visible surfaces only (thin structures such as fences
+    /// want little) [default preset: 0.75].
+    #[arg(long, allow_hyphen_values = true)]
+    pub thickness: Option<f32>,
     /// Per-ray normalisation [default preset: hits].
     #[arg(long, value_enum)]
     pub normalization: Option<NormalizationArg>,
@@ -546,6 +551,9 @@ impl AoArgs {
         if let Some(v) = self.min_cos_angle {
             p.min_cos_angle = v;
         }
+        if let Some(v) = self.thickness {
+            p.thickness = v;
+        }
         if let Some(n) = self.normalization {
             p.normalization = match n {
                 NormalizationArg::Hits => Normalization::Hits,
@@ -602,6 +610,7 @@ mod tests {
             ("max_radius_px", p.max_radius_px.to_string()),
             ("falloff_target", p.falloff_target.to_string()),
             ("min_cos_angle", p.min_cos_angle.to_string()),
+            ("thickness", p.thickness.to_string()),
             ("occlusion_factor", p.occlusion_factor.to_string()),
         ];
         let command = Cli::command();

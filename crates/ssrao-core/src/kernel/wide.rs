@@ -368,6 +368,8 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
     let (plane_x, plane_y) = (_mm512_set1_ps(march.plane.x), _mm512_set1_ps(march.plane.y));
     let (step_x, step_y) = (_mm512_set1_ps(frame.plane_step.x), _mm512_set1_ps(frame.plane_step.y));
     let radius_sq = _mm512_set1_ps(march.radius_sq);
+    let thickness = _mm512_set1_ps(march.thickness);
+    let one = _mm512_set1_ps(1.0);
     let epsilon_sq = _mm512_set1_ps(TANGENT_EPSILON_SQ);
     let zero = _mm512_setzero_ps();
     let infinity = _mm512_set1_ps(f32::INFINITY);
@@ -403,8 +405,39 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
                 _mm512_castps_si512(depth),
                 _mm512_set1_epi32(i32::MIN),
             ));
-            let offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
-            let d2 = dot3(offset, offset);
+            let mut offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
+            let mut d2 = dot3(offset, offset);
+            // `HorizonMarch::occluder_offset`, lane-wise.
+            let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered, d2, radius_sq);
+            if march.thickness > 0.0 && beyond != 0 {
+                let dir = if PERSPECTIVE {
+                    let front = [qx, qy, qz];
+                    let inverse = _mm512_div_ps(one, _mm512_sqrt_ps(dot3(front, front)));
+                    [
+                        _mm512_mul_ps(qx, inverse),
+                        _mm512_mul_ps(qy, inverse),
+                        _mm512_mul_ps(qz, inverse),
+                    ]
+                } else {
+                    [zero, zero, _mm512_set1_ps(-1.0)]
+                };
+                let along = dot3(dir, offset);
+                let discriminant = _mm512_sub_ps(_mm512_mul_ps(along, along), _mm512_sub_ps(d2, radius_sq));
+                let entry = _mm512_sub_ps(
+                    _mm512_castsi512_ps(_mm512_xor_si512(
+                        _mm512_castps_si512(along),
+                        _mm512_set1_epi32(i32::MIN),
+                    )),
+                    _mm512_sqrt_ps(_mm512_max_ps(discriminant, zero)),
+                );
+                let enter = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(beyond, along, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_GE_OQ>(discriminant, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(entry, thickness);
+                for (component, dir) in offset.iter_mut().zip(dir) {
+                    *component = _mm512_mask_add_ps(*component, enter, *component, _mm512_mul_ps(dir, entry));
+                }
+                d2 = _mm512_mask_mov_ps(d2, enter, radius_sq);
+            }
             let above = dot3(offset, normal);
             let toward_view = dot3(offset, view);
             let near = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered, d2, zero)

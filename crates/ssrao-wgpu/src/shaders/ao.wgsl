@@ -29,7 +29,7 @@ struct AoUniforms {
     normal_source: u32,      // 0 = G-buffer, 1 = from depth
     bounding_radius: f32,
     radius_slots: u32,
-    _pad0: u32,
+    thickness: f32,          // horizon integral: occluder thickness behind its surface, x R
     _pad1: u32,
     _pad2: u32,
 }
@@ -350,6 +350,7 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
     let plane = vec2<f32>((2.0 * f32(s.pixel.x) + 1.0 - w) / w * u.half_x, (h - 2.0 * f32(s.pixel.y) - 1.0) / h * u.half_y);
     let plane_step = vec2<f32>(2.0 * u.half_x / w, -2.0 * u.half_y / h);
     let radius_sq = world_radius * world_radius;
+    let thickness = u.thickness * world_radius;
     let normal_on_view = dot(s.normal, view);
     var visibility = 0.0;
     var open = 0.0;
@@ -373,8 +374,24 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
             if u.perspective == 1u {
                 coords = coords * depth_q;
             }
-            let to_sample = vec3<f32>(coords, -depth_q) - s.position;
-            let distance_sq = dot(to_sample, to_sample);
+            let front = vec3<f32>(coords, -depth_q);
+            var to_sample = front - s.position;
+            var distance_sq = dot(to_sample, to_sample);
+            // HorizonMarch::occluder_offset: beyond the radius, the first point of the line of
+            // sight behind the front surface (within the thickness) that lies inside it.
+            if distance_sq > radius_sq && thickness > 0.0 {
+                var dir = vec3<f32>(0.0, 0.0, -1.0);
+                if u.perspective == 1u {
+                    dir = front / sqrt(dot(front, front));
+                }
+                let along = dot(dir, to_sample);
+                let discriminant = along * along - (distance_sq - radius_sq);
+                let entry = -along - sqrt(max(discriminant, 0.0));
+                if along < 0.0 && discriminant >= 0.0 && entry <= thickness {
+                    to_sample = to_sample + dir * entry;
+                    distance_sq = radius_sq;
+                }
+            }
             if distance_sq <= 0.0 || distance_sq > radius_sq {
                 continue;
             }

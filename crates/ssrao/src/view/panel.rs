@@ -303,6 +303,13 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
             );
             slider(
                 ui,
+                "thickness",
+                "Horizon integral: how far behind its visible surface an occluder is assumed to extend, in units of the radius (0 = visible surfaces only).",
+                &mut p.thickness,
+                0.0..=4.0,
+            );
+            slider(
+                ui,
                 "occlusion factor",
                 "Scales the averaged occlusion before mapping.",
                 &mut p.occlusion_factor,
