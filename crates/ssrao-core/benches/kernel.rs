@@ -4,7 +4,8 @@
 //!
 //! Frames are rendered as a real-time caller renders them: into one reused image
 //! ([`compute_ao_into`]), with the tap tables of the parameters cached across frames. The
-//! `_avx2` and `_scalar` variants cap the run-time dispatch to show what each SIMD path gains.
+//! `_avx2` and `_scalar` variants cap the run-time dispatch to show what each SIMD path gains
+//! (they allocate their image per frame).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ssrao_core::kernel::{compute_ao_with_simd, SimdLevel};
@@ -38,16 +39,15 @@ fn kernel(c: &mut Criterion) {
             b.iter(|| compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap())
         });
     }
-    let seed = Preset::Seed.params();
-    let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &seed).unwrap();
-    group.throughput(Throughput::Elements(stats.taps));
-    for (name, level) in [
-        ("seed_8x16_avx2", SimdLevel::Avx2),
-        ("seed_8x16_scalar", SimdLevel::Scalar),
-    ] {
-        group.bench_function(name, |b| {
-            b.iter(|| compute_ao_with_simd(&gbuffer, &camera, radius, &seed, level).unwrap())
-        });
+    for (prefix, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Default)] {
+        let params = preset.params();
+        let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
+        group.throughput(Throughput::Elements(stats.taps));
+        for (suffix, level) in [("avx2", SimdLevel::Avx2), ("scalar", SimdLevel::Scalar)] {
+            group.bench_function(format!("{prefix}_{suffix}"), |b| {
+                b.iter(|| compute_ao_with_simd(&gbuffer, &camera, radius, &params, level).unwrap())
+            });
+        }
     }
     group.finish();
 }
