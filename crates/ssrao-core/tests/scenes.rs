@@ -257,13 +257,30 @@ fn guard_band_adds_the_occluders_outside_the_frame() {
     let (width, height, margin) = (160, 100, 24);
     let camera = framed(&scene, width, height);
     let guarded = camera.with_guard_band(margin);
-    let params = Preset::Default.params();
-    let plain = compute_ao(&render_gbuffer(&scene, &camera), &camera, radius, &params).unwrap();
+    for radius_mode in [RadiusMode::ObjectFraction(0.1), RadiusMode::ViewFraction(0.03)] {
+        let params = AoParams {
+            radius: radius_mode,
+            ..Preset::Default.params()
+        };
+        check_guard_band(&scene, &camera, &guarded, radius, margin, &params);
+    }
+}
+
+fn check_guard_band(
+    scene: &ssrao_scene::Scene,
+    camera: &Camera,
+    guarded: &Camera,
+    radius: f32,
+    margin: u32,
+    params: &AoParams,
+) {
+    let (width, height) = (camera.width, camera.height);
+    let plain = compute_ao(&render_gbuffer(scene, camera), camera, radius, params).unwrap();
     let cropped = compute_ao(
-        &render_gbuffer(&scene, &guarded),
-        &guarded,
+        &render_gbuffer(scene, guarded),
+        guarded,
         radius,
-        &params.for_guard_band(&camera, &guarded),
+        &params.for_guard_band(camera, guarded),
     )
     .unwrap()
     .crop(margin, margin, width, height);
@@ -283,10 +300,15 @@ fn guard_band_adds_the_occluders_outside_the_frame() {
             }
         }
     }
-    assert!(interior_worst < 1e-3, "interior differs by {interior_worst}");
+    assert!(
+        interior_worst < 1e-3,
+        "{:?}: interior differs by {interior_worst}",
+        params.radius
+    );
     assert!(
         edge_guarded < edge_plain - 20.0,
-        "edges: {edge_plain} without the guard band, {edge_guarded} with it"
+        "{:?}: edges: {edge_plain} without the guard band, {edge_guarded} with it",
+        params.radius
     );
 }
 
