@@ -173,3 +173,17 @@ pub fn default_guard_band(max_radius_px: f32, width: u32, height: u32) -> u32 {
     let wanted = (max_radius_px.ceil().max(0.0) as u32).div_ceil(4) * 4;
     wanted.min(width.min(height) / 16 * 4)
 }
+
+/// The guard band of a `width` x `height` frame: `given`, or [`default_guard_band`]. A given band
+/// wider than the image's larger side is refused (it would multiply the frame's memory for no
+/// gain: occluders that far out are beyond any pixel radius the image can show).
+pub fn resolve_guard_band(given: Option<u32>, max_radius_px: f32, width: u32, height: u32) -> Result<u32, CliError> {
+    match given {
+        Some(band) if band > width.max(height) => Err(CliError::Parameter(format!(
+            "guard-band must be at most the image's larger side ({}), got {band}",
+            width.max(height)
+        ))),
+        Some(band) => Ok(band),
+        None => Ok(default_guard_band(max_radius_px, width, height)),
+    }
+}

@@ -2,7 +2,7 @@
 //! measured against it at a matched world radius.
 
 use crate::cli::{EvalArgs, ReferenceArgs};
-use crate::common::{default_guard_band, describe, load_scene, make_camera, ms, CliError};
+use crate::common::{describe, load_scene, make_camera, ms, resolve_guard_band, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, BlurParams, ErrorMetrics, RadiusMode};
@@ -111,9 +111,7 @@ pub fn metrics_json(metrics: &ErrorMetrics, radius: f32, extra: &[(&str, serde_j
 /// Runs `ssrao eval`.
 pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     let mut params = args.ao.ao_params();
-    let guard = args
-        .guard_band
-        .unwrap_or_else(|| default_guard_band(params.max_radius_px, args.view.width, args.view.height));
+    let guard = resolve_guard_band(args.guard_band, params.max_radius_px, args.view.width, args.view.height)?;
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();

@@ -1,7 +1,7 @@
 //! `ssrao render`: G-buffer by ray casting, AO, blur, shading, output.
 
 use crate::cli::{Pass, RenderArgs};
-use crate::common::{default_guard_band, describe, gpu_renderer, load_scene, make_camera, ms, CliError};
+use crate::common::{describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use ssrao_core::{blur_ao, composite, compute_ao_with_stats, AoError, BlurParams, GBuffer};
 use std::path::{Path, PathBuf};
@@ -77,9 +77,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         ));
     }
     // Rendered with a guard band, then cut back to the frame.
-    let guard = args
-        .guard_band
-        .unwrap_or_else(|| default_guard_band(params.max_radius_px, camera.width, camera.height));
+    let guard = resolve_guard_band(args.guard_band, params.max_radius_px, camera.width, camera.height)?;
     let guarded_camera = camera.with_guard_band(guard);
     let guarded_params = params.for_guard_band(&camera, &guarded_camera);
     if guard > 0 {

@@ -69,6 +69,21 @@ fn bad_input_gives_one_clear_error_and_no_output() {
         "unknown scene 'teapot'",
     );
     assert_clean_failure(&["render", "--preset", "ultra"], "preset");
+    assert_clean_failure(&["render", "--thickness", "-1", "-o", "x.png"], "thickness");
+    assert_clean_failure(
+        &[
+            "render",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--guard-band",
+            "100000",
+            "-o",
+            "x.png",
+        ],
+        "guard-band must be at most",
+    );
     assert_clean_failure(
         &["render", "--preset", "truth"],
         "expected fast, seed, default, high, author",

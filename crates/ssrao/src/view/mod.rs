@@ -115,6 +115,7 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         camera: OrbitCamera::framing(&ssrao_scene::builtin::default_scene(), args.width, args.height),
     };
     state.ao.validate().map_err(ssrao_core::AoError::from)?;
+    crate::common::resolve_guard_band(args.guard_band, state.ao.max_radius_px, args.width, args.height)?;
     let mut camera_from_state = false;
     if let Some(path) = &args.state {
         let text =
@@ -407,9 +408,11 @@ impl Viewer {
 
     /// The guard band of a `width` x `height` frame (as `ssrao render` chooses it).
     fn guard_band(&self, width: u32, height: u32) -> u32 {
-        self.args
-            .guard_band
-            .unwrap_or_else(|| crate::common::default_guard_band(self.state.ao.max_radius_px, width, height))
+        match self.args.guard_band {
+            // Checked against the window at start-up; a window resized smaller keeps it sane.
+            Some(band) => band.min(width.max(height)),
+            None => crate::common::default_guard_band(self.state.ao.max_radius_px, width, height),
+        }
     }
 
     /// The camera and options a `width` x `height` frame is rendered with: the guard band
