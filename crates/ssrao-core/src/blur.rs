@@ -6,12 +6,13 @@
 
 use crate::gbuffer::GBuffer;
 use crate::kernel::AoImage;
+use crate::params::Estimator;
 use rayon::prelude::*;
 
 /// Blur settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BlurParams {
-    /// Half-width of the kernel in pixels (0 disables the blur). 2 covers the 4x4 rotation pattern.
+    /// Half-width of the kernel in pixels (0 disables the blur).
     pub radius: u32,
     /// Depth tolerance as a fraction of the centre depth (Gaussian sigma).
     pub depth_sigma: f32,
@@ -19,13 +20,31 @@ pub struct BlurParams {
     pub normal_power: f32,
 }
 
-impl Default for BlurParams {
-    fn default() -> Self {
-        BlurParams {
-            radius: 2,
-            depth_sigma: 0.02,
-            normal_power: 8.0,
+impl BlurParams {
+    /// The blur measured best against ray-traced AO for an estimator (BENCHMARKS.md, "Blur"):
+    /// the note's estimator, whose per-pixel rotation leaves more noise, wants the wider kernel
+    /// (radius 2, depth tolerance 2%); the horizon integral is smooth enough for radius 1, and
+    /// its tighter depth tolerance (0.5%) keeps fine structure (fins, atoms) from being smeared.
+    pub fn for_estimator(estimator: Estimator) -> BlurParams {
+        match estimator {
+            Estimator::Seed => BlurParams {
+                radius: 2,
+                depth_sigma: 0.02,
+                normal_power: 8.0,
+            },
+            Estimator::HorizonIntegral => BlurParams {
+                radius: 1,
+                depth_sigma: 0.005,
+                normal_power: 8.0,
+            },
         }
+    }
+}
+
+impl Default for BlurParams {
+    /// The blur of the default preset's estimator.
+    fn default() -> Self {
+        BlurParams::for_estimator(crate::AoParams::default().estimator)
     }
 }
 

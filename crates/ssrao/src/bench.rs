@@ -181,6 +181,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     bar.set_message(format!("gpu {scene_name} {preset} {width}x{height}"));
                     let options = ssrao_wgpu::RenderOptions {
                         params,
+                        blur: ssrao_core::BlurParams::for_estimator(params.estimator),
                         ..Default::default()
                     };
                     let source = ssrao_wgpu::FrameSource::Scene(scene_gpu);

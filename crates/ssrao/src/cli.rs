@@ -46,9 +46,14 @@ pub struct ViewerArgs {
     /// Window height in pixels.
     #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(64..=16384))]
     pub height: u32,
-    /// Edge-aware blur radius in pixels, 0 = off.
-    #[arg(long, default_value_t = 2)]
-    pub blur_radius: u32,
+    /// Edge-aware blur radius in pixels, 0 = off [default: 1 for the horizon integral, 2 for the
+    /// note's estimator].
+    #[arg(long)]
+    pub blur_radius: Option<u32>,
+    /// Blur depth tolerance as a fraction of the centre depth [default: 0.005 for the horizon
+    /// integral, 0.02 for the note's estimator].
+    #[arg(long)]
+    pub blur_depth_sigma: Option<f32>,
     /// Guard band in pixels: the G-buffer and AO are rendered this much larger on every side
     /// (same pixel rays) and cropped back, so occluders just outside the frame darken its edges
     /// as they should. Default: the pixel-radius clamp (--max-radius-px), at most a quarter of
@@ -324,9 +329,14 @@ pub struct RenderArgs {
     pub view: ViewArgs,
     #[command(flatten)]
     pub ao: AoArgs,
-    /// Edge-aware blur radius in pixels, 0 = off.
-    #[arg(long, default_value_t = 2)]
-    pub blur_radius: u32,
+    /// Edge-aware blur radius in pixels, 0 = off [default: 1 for the horizon integral, 2 for the
+    /// note's estimator].
+    #[arg(long)]
+    pub blur_radius: Option<u32>,
+    /// Blur depth tolerance as a fraction of the centre depth [default: 0.005 for the horizon
+    /// integral, 0.02 for the note's estimator].
+    #[arg(long)]
+    pub blur_depth_sigma: Option<f32>,
     /// Guard band in pixels: the G-buffer and AO are rendered this much larger on every side
     /// (same pixel rays) and cropped back, so occluders just outside the frame darken its edges
     /// as they should. Default: the pixel-radius clamp (--max-radius-px), at most a quarter of
@@ -424,9 +434,14 @@ pub struct EvalArgs {
     pub view: ViewArgs,
     #[command(flatten)]
     pub ao: AoArgs,
-    /// Edge-aware blur radius of the screen-space AO, 0 = off.
-    #[arg(long, default_value_t = 2)]
-    pub blur_radius: u32,
+    /// Edge-aware blur radius of the screen-space AO, 0 = off [default: 1 for the horizon
+    /// integral, 2 for the note's estimator].
+    #[arg(long)]
+    pub blur_radius: Option<u32>,
+    /// Blur depth tolerance as a fraction of the centre depth [default: 0.005 for the horizon
+    /// integral, 0.02 for the note's estimator].
+    #[arg(long)]
+    pub blur_depth_sigma: Option<f32>,
     /// Guard band of the screen-space AO in pixels: its G-buffer is rendered this much larger
     /// on every side (same pixel rays) and the AO cropped back, so occluders just outside the
     /// frame count. Default: the preset's pixel-radius clamp, at most a quarter of the image.
@@ -625,4 +640,24 @@ mod tests {
         }
         assert_eq!(RenderArgs::defaults().ao.ao_params(), p);
     }
+}
+
+/// The blur of a command: the estimator's ([`BlurParams::for_estimator`]) with the flags given.
+pub fn blur_params(
+    estimator: ssrao_core::Estimator,
+    radius: Option<u32>,
+    depth_sigma: Option<f32>,
+) -> Result<ssrao_core::BlurParams, String> {
+    let base = ssrao_core::BlurParams::for_estimator(estimator);
+    let depth_sigma = depth_sigma.unwrap_or(base.depth_sigma);
+    if !(depth_sigma.is_finite() && depth_sigma > 0.0) {
+        return Err(format!(
+            "blur-depth-sigma must be a finite number > 0, got {depth_sigma}"
+        ));
+    }
+    Ok(ssrao_core::BlurParams {
+        radius: radius.unwrap_or(base.radius),
+        depth_sigma,
+        ..base
+    })
 }

@@ -5,7 +5,7 @@ use crate::cli::{EvalArgs, ReferenceArgs};
 use crate::common::{describe, load_scene, make_camera, ms, resolve_guard_band, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use indicatif::{ProgressBar, ProgressStyle};
-use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, BlurParams, ErrorMetrics, RadiusMode};
+use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, ErrorMetrics, RadiusMode};
 use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -147,16 +147,18 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
         gbuffer.clone()
     };
     let crop = |image: AoImage| image.crop(guard, guard, camera.width, camera.height);
-    let blur = BlurParams {
-        radius: args.blur_radius,
-        ..BlurParams::default()
+    // Each estimate takes its estimator's blur (the sweep mixes estimators) unless one is given.
+    let blur_for = |params: &AoParams| {
+        crate::cli::blur_params(params.estimator, args.blur_radius, args.blur_depth_sigma).map_err(CliError::Parameter)
     };
+    blur_for(&params)?;
     let renderer = crate::common::gpu_renderer(args.backend)?.map(std::cell::RefCell::new);
     if let Some(r) = &renderer {
         println!("  backend gpu: {}", r.borrow().ctx.describe());
     }
     // One estimate, shared by eval and the sweep so both report identical figures.
     let estimate = |params: &AoParams| -> Result<Estimate, CliError> {
+        let blur = blur_for(params)?;
         let t = Instant::now();
         let (image, elapsed) = match &renderer {
             Some(renderer) => {

@@ -66,10 +66,8 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     println!("  preset {} -> {:?}", args.ao.preset, params);
 
     let background = [1.0, 1.0, 1.0];
-    let blur = BlurParams {
-        radius: args.blur_radius,
-        ..BlurParams::default()
-    };
+    let blur = crate::cli::blur_params(params.estimator, args.blur_radius, args.blur_depth_sigma)
+        .map_err(CliError::Parameter)?;
     let renderer = gpu_renderer(args.backend)?;
     if args.per_vertex && renderer.is_none() {
         return Err(CliError::Parameter(

@@ -103,13 +103,15 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
                 .into(),
         ));
     }
+    let blur = crate::cli::blur_params(args.ao.ao_params().estimator, args.blur_radius, args.blur_depth_sigma)
+        .map_err(CliError::Parameter)?;
     let mut state = ViewState {
         ao_enabled: true,
         colors_enabled: true,
         shading: args.shading.to_string(),
-        blur_radius: args.blur_radius,
-        blur_depth_sigma: ssrao_core::BlurParams::default().depth_sigma,
-        blur_normal_power: ssrao_core::BlurParams::default().normal_power,
+        blur_radius: blur.radius,
+        blur_depth_sigma: blur.depth_sigma,
+        blur_normal_power: blur.normal_power,
         per_vertex: false,
         ao: args.ao.ao_params(),
         camera: OrbitCamera::framing(&ssrao_scene::builtin::default_scene(), args.width, args.height),

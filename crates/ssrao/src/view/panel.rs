@@ -199,8 +199,10 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
                 ui.label("preset")
                     .on_hover_text("Replace every parameter below by a preset's values.");
                 for preset in Preset::ALL {
-                    if ui.button(preset.name()).on_hover_text("Apply this preset.").clicked() {
+                    if ui.button(preset.name()).on_hover_text("Apply this preset (and its estimator's blur).").clicked() {
                         state.ao = preset.params();
+                        let blur = ssrao_core::BlurParams::for_estimator(state.ao.estimator);
+                        (state.blur_radius, state.blur_depth_sigma) = (blur.radius, blur.depth_sigma);
                     }
                 }
             });
