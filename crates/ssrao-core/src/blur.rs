@@ -24,7 +24,9 @@ impl BlurParams {
     /// The blur measured best against ray-traced AO for an estimator (BENCHMARKS.md, "Blur"):
     /// the note's estimator, whose per-pixel rotation leaves more noise, wants the wider kernel
     /// (radius 2, depth tolerance 2%); the horizon integral is smooth enough for radius 1, and
-    /// its tighter depth tolerance (0.5%) keeps fine structure (fins, atoms) from being smeared.
+    /// its tighter depth tolerance (1%) keeps fine structure (fins, atoms) from being smeared.
+    /// (Tighter still helps fine structure more but leaves noise on surfaces seen at grazing
+    /// angles, whose depth changes fast from pixel to pixel.)
     pub fn for_estimator(estimator: Estimator) -> BlurParams {
         match estimator {
             Estimator::Seed => BlurParams {
@@ -34,7 +36,7 @@ impl BlurParams {
             },
             Estimator::HorizonIntegral => BlurParams {
                 radius: 1,
-                depth_sigma: 0.005,
+                depth_sigma: 0.01,
                 normal_power: 8.0,
             },
         }

@@ -50,7 +50,7 @@ pub struct ViewerArgs {
     /// note's estimator].
     #[arg(long)]
     pub blur_radius: Option<u32>,
-    /// Blur depth tolerance as a fraction of the centre depth [default: 0.005 for the horizon
+    /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the horizon
     /// integral, 0.02 for the note's estimator].
     #[arg(long)]
     pub blur_depth_sigma: Option<f32>,
@@ -333,7 +333,7 @@ pub struct RenderArgs {
     /// note's estimator].
     #[arg(long)]
     pub blur_radius: Option<u32>,
-    /// Blur depth tolerance as a fraction of the centre depth [default: 0.005 for the horizon
+    /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the horizon
     /// integral, 0.02 for the note's estimator].
     #[arg(long)]
     pub blur_depth_sigma: Option<f32>,
@@ -438,7 +438,7 @@ pub struct EvalArgs {
     /// integral, 2 for the note's estimator].
     #[arg(long)]
     pub blur_radius: Option<u32>,
-    /// Blur depth tolerance as a fraction of the centre depth [default: 0.005 for the horizon
+    /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the horizon
     /// integral, 0.02 for the note's estimator].
     #[arg(long)]
     pub blur_depth_sigma: Option<f32>,
