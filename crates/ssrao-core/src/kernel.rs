@@ -12,6 +12,11 @@
 //! 4. each ray's sum is normalised (Eq. 2 or the author's hit count), rays are averaged (Eq. 1),
 //!    and the result is mapped to accessibility.
 //!
+//! The truth-matched estimator ([`Estimator::HorizonIntegral`]) marches the same tap tables but
+//! keeps, per direction, the highest sample within the radius (positions from depth, with the
+//! occluder thickness of [`AoParams::thickness`]) and integrates the visible arcs in closed form
+//! ([`acos_poly`] and the slice integral); ARCHITECTURE.md explains both.
+//!
 //! **Depth used by the horizon test.** The author compares window-space depth. Window depth is
 //! affine in `1/z` for a perspective projection, and so is the depth of a 3D segment along its
 //! projected 2D line; therefore `c_o >= max c_q` over the samples before `o` is *exactly* the

@@ -1,5 +1,5 @@
-//! The AVX-512 path of the note's estimator (its common configuration: world space, direction
-//! term, stored positions).
+//! The AVX-512 paths: the note's estimator in its common configuration (world space, direction
+//! term, stored positions), and the horizon integral's march.
 //!
 //! A *piece* is eight directions of one pixel (a pixel with 9 to 16 directions is two pieces);
 //! sixteen lanes hold two pieces. A block of up to [`BLOCK_PIECES`] pieces is done in two phases,
@@ -11,6 +11,11 @@
 //!
 //! Each ray's rises are listed in sample order, so every ray sums its contributions in the scalar
 //! path's order, with the scalar path's arithmetic: the results are identical bit for bit.
+//!
+//! [`horizons`] is the AVX-512 march of the truth-matched horizon integral: one pixel's eight
+//! directions at two consecutive sample indices per vector, positions reconstructed from one
+//! 16-wide depth gather; its result is a maximum, which needs no ordering to match the scalar
+//! path.
 
 use super::{AoStats, Frame, HorizonMarch, Normalization, Shaded, TapTable, LANES, TANGENT_EPSILON_SQ};
 use glam::Vec3;
