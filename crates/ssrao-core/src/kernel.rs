@@ -1086,7 +1086,8 @@ impl<'a> Frame<'a> {
             plane,
             view,
             radius_sq: world_radius * world_radius,
-            thickness: self.params.thickness * world_radius,
+            thickness_sq: (self.params.thickness * world_radius) * (self.params.thickness * world_radius),
+            line_scale: 1.0 / (-shaded.position.z).max(f32::MIN_POSITIVE),
         };
         if self.is_interior(table, x as u32, y as u32) && self.simd >= SimdLevel::Avx2 {
             stats.taps += table.tap_count;
@@ -1136,8 +1137,10 @@ impl<'a> Frame<'a> {
                 continue;
             }
             let front = march.sample_position(self.plane_step, tap.dx as f32, tap.dy as f32, depth, perspective);
-            let (offset, distance_sq) = march.occluder_offset(front, front - shaded.position, perspective);
-            if distance_sq <= 0.0 || distance_sq > march.radius_sq {
+            let Some((offset, distance_sq)) = march.occluder(front, front - shaded.position, perspective) else {
+                continue;
+            };
+            if distance_sq <= 0.0 {
                 continue;
             }
             // Samples at or below the tangent plane cannot occlude the hemisphere; skipping them
@@ -1223,8 +1226,10 @@ struct HorizonMarch<'t> {
     view: Vec3,
     /// The world radius squared.
     radius_sq: f32,
-    /// [`AoParams::thickness`] in world units.
-    thickness: f32,
+    /// [`AoParams::thickness`] in world units, squared.
+    thickness_sq: f32,
+    /// `1 / depth` of the shaded point: scales lines of sight to about unit length.
+    line_scale: f32,
 }
 
 impl HorizonMarch<'_> {
@@ -1242,38 +1247,49 @@ impl HorizonMarch<'_> {
         }
     }
 
-    /// The offset from the shaded point of the highest occluding point behind a sample's front
-    /// surface `front` (offset `offset`), and its squared length: the front surface itself
-    /// within the radius; beyond it, the first point of the line of sight behind the front
-    /// surface, `front + t dir` with `0 <= t <= thickness`, that lies within the radius (seen
-    /// from P, the angle of a point moves monotonically along a line, so the first such point is
-    /// the highest). Its squared length is then set to exactly `R^2`. A sample with neither keeps
-    /// its squared length beyond `R^2`, which the march rejects.
+    /// The highest occluding point of a sample, as an offset from the shaded point (scaled, see
+    /// below) and its squared length, or `None` when the sample cannot occlude: the front surface
+    /// `front` itself (offset `offset`) within the radius; beyond it, the first point of the
+    /// line of sight behind the front surface, `front + t dir` with `0 <= t <= thickness`, that
+    /// lies within the radius (seen from P, the angle of a point moves monotonically along a
+    /// line, so the first such point is the highest).
+    ///
+    /// The line is `offset + s l` with `l = front / depth_P` (perspective) or `-z`, entered at
+    /// `s = e / |l|^2`, `e = -(l . o) - sqrt((l . o)^2 - |l|^2 (|o|^2 - R^2))`; the thickness test
+    /// is `e^2 <= T^2 |l|^2`. Instead of the point itself this returns `|l|^2` times its offset,
+    /// `|l|^2 o + e l`, with squared length `|l|^4 R^2`: the same direction, so the same
+    /// tangent-plane test and horizon key, without the division (and without normalising `l`).
     #[inline(always)]
-    fn occluder_offset(&self, front: Vec3, offset: Vec3, perspective: bool) -> (Vec3, f32) {
+    fn occluder(&self, front: Vec3, offset: Vec3, perspective: bool) -> Option<(Vec3, f32)> {
         let distance_sq = (offset.x * offset.x + offset.y * offset.y) + offset.z * offset.z;
-        if distance_sq <= self.radius_sq || self.thickness <= 0.0 {
-            return (offset, distance_sq);
+        if distance_sq <= self.radius_sq {
+            return Some((offset, distance_sq));
         }
-        // Away from the eye along the sample's line of sight.
-        let dir = if perspective {
-            let inverse = 1.0 / ((front.x * front.x + front.y * front.y) + front.z * front.z).sqrt();
-            Vec3::new(front.x * inverse, front.y * inverse, front.z * inverse)
+        if self.thickness_sq <= 0.0 {
+            return None;
+        }
+        let line = if perspective {
+            Vec3::new(
+                front.x * self.line_scale,
+                front.y * self.line_scale,
+                front.z * self.line_scale,
+            )
         } else {
             Vec3::NEG_Z
         };
-        let along = (dir.x * offset.x + dir.y * offset.y) + dir.z * offset.z;
-        let discriminant = along * along - (distance_sq - self.radius_sq);
+        let line_sq = (line.x * line.x + line.y * line.y) + line.z * line.z;
+        let along = (line.x * offset.x + line.y * offset.y) + line.z * offset.z;
+        let discriminant = along * along - line_sq * (distance_sq - self.radius_sq);
         let entry = -along - discriminant.max(0.0).sqrt();
-        if along < 0.0 && discriminant >= 0.0 && entry <= self.thickness {
-            let moved = Vec3::new(
-                offset.x + dir.x * entry,
-                offset.y + dir.y * entry,
-                offset.z + dir.z * entry,
+        if along < 0.0 && discriminant >= 0.0 && entry * entry <= self.thickness_sq * line_sq {
+            let scaled = Vec3::new(
+                offset.x * line_sq + line.x * entry,
+                offset.y * line_sq + line.y * entry,
+                offset.z * line_sq + line.z * entry,
             );
-            (moved, self.radius_sq)
+            Some((scaled, (line_sq * line_sq) * self.radius_sq))
         } else {
-            (offset, distance_sq)
+            None
         }
     }
 
@@ -1602,7 +1618,8 @@ mod simd {
         let (plane_x, plane_y) = (_mm256_set1_ps(march.plane.x), _mm256_set1_ps(march.plane.y));
         let (step_x, step_y) = (_mm256_set1_ps(frame.plane_step.x), _mm256_set1_ps(frame.plane_step.y));
         let radius_sq = _mm256_set1_ps(march.radius_sq);
-        let thickness = _mm256_set1_ps(march.thickness);
+        let thickness_sq = _mm256_set1_ps(march.thickness_sq);
+        let line_scale = _mm256_set1_ps(march.line_scale);
         let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
         let zero = _mm256_setzero_ps();
         let one = _mm256_set1_ps(1.0);
@@ -1641,22 +1658,26 @@ mod simd {
                 let qz = _mm256_xor_ps(depth, sign_mask);
                 let mut offset = [_mm256_sub_ps(qx, px), _mm256_sub_ps(qy, py), _mm256_sub_ps(qz, pz)];
                 let mut d2 = dot3(offset, offset);
-                // `HorizonMarch::occluder_offset`, lane-wise.
-                let beyond = _mm256_and_ps(_mm256_and_ps(live, covered), _mm256_cmp_ps::<_CMP_GT_OQ>(d2, radius_sq));
-                if march.thickness > 0.0 && _mm256_movemask_ps(beyond) != 0 {
-                    let dir = if PERSPECTIVE {
-                        let front = [qx, qy, qz];
-                        let inverse = _mm256_div_ps(one, _mm256_sqrt_ps(dot3(front, front)));
+                // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept.
+                let live_covered = _mm256_and_ps(live, covered);
+                let beyond = _mm256_and_ps(live_covered, _mm256_cmp_ps::<_CMP_GT_OQ>(d2, radius_sq));
+                let mut inside = _mm256_and_ps(live_covered, _mm256_cmp_ps::<_CMP_LE_OQ>(d2, radius_sq));
+                if march.thickness_sq > 0.0 && _mm256_movemask_ps(beyond) != 0 {
+                    let line = if PERSPECTIVE {
                         [
-                            _mm256_mul_ps(qx, inverse),
-                            _mm256_mul_ps(qy, inverse),
-                            _mm256_mul_ps(qz, inverse),
+                            _mm256_mul_ps(qx, line_scale),
+                            _mm256_mul_ps(qy, line_scale),
+                            _mm256_mul_ps(qz, line_scale),
                         ]
                     } else {
                         [zero, zero, _mm256_set1_ps(-1.0)]
                     };
-                    let along = dot3(dir, offset);
-                    let discriminant = _mm256_sub_ps(_mm256_mul_ps(along, along), _mm256_sub_ps(d2, radius_sq));
+                    let line_sq = dot3(line, line);
+                    let along = dot3(line, offset);
+                    let discriminant = _mm256_sub_ps(
+                        _mm256_mul_ps(along, along),
+                        _mm256_mul_ps(line_sq, _mm256_sub_ps(d2, radius_sq)),
+                    );
                     let entry = _mm256_sub_ps(
                         _mm256_xor_ps(along, sign_mask),
                         _mm256_sqrt_ps(_mm256_max_ps(discriminant, zero)),
@@ -1665,25 +1686,23 @@ mod simd {
                         _mm256_and_ps(beyond, _mm256_cmp_ps::<_CMP_LT_OQ>(along, zero)),
                         _mm256_and_ps(
                             _mm256_cmp_ps::<_CMP_GE_OQ>(discriminant, zero),
-                            _mm256_cmp_ps::<_CMP_LE_OQ>(entry, thickness),
+                            _mm256_cmp_ps::<_CMP_LE_OQ>(
+                                _mm256_mul_ps(entry, entry),
+                                _mm256_mul_ps(thickness_sq, line_sq),
+                            ),
                         ),
                     );
-                    for (component, dir) in offset.iter_mut().zip(dir) {
-                        *component =
-                            _mm256_blendv_ps(*component, _mm256_add_ps(*component, _mm256_mul_ps(dir, entry)), enter);
+                    for (component, line) in offset.iter_mut().zip(line) {
+                        let scaled = _mm256_add_ps(_mm256_mul_ps(*component, line_sq), _mm256_mul_ps(line, entry));
+                        *component = _mm256_blendv_ps(*component, scaled, enter);
                     }
-                    d2 = _mm256_blendv_ps(d2, radius_sq, enter);
+                    d2 = _mm256_blendv_ps(d2, _mm256_mul_ps(_mm256_mul_ps(line_sq, line_sq), radius_sq), enter);
+                    inside = _mm256_or_ps(inside, enter);
                 }
                 let above = dot3(offset, normal);
                 let toward_view = dot3(offset, view);
                 let valid = _mm256_and_ps(
-                    _mm256_and_ps(
-                        _mm256_and_ps(live, covered),
-                        _mm256_and_ps(
-                            _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero),
-                            _mm256_cmp_ps::<_CMP_LE_OQ>(d2, radius_sq),
-                        ),
-                    ),
+                    _mm256_and_ps(inside, _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero)),
                     _mm256_and_ps(
                         _mm256_cmp_ps::<_CMP_GT_OQ>(above, zero),
                         _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_mul_ps(above, above), _mm256_mul_ps(epsilon_sq, d2)),

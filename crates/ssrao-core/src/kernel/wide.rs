@@ -373,8 +373,8 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
     let (plane_x, plane_y) = (_mm512_set1_ps(march.plane.x), _mm512_set1_ps(march.plane.y));
     let (step_x, step_y) = (_mm512_set1_ps(frame.plane_step.x), _mm512_set1_ps(frame.plane_step.y));
     let radius_sq = _mm512_set1_ps(march.radius_sq);
-    let thickness = _mm512_set1_ps(march.thickness);
-    let one = _mm512_set1_ps(1.0);
+    let thickness_sq = _mm512_set1_ps(march.thickness_sq);
+    let line_scale = _mm512_set1_ps(march.line_scale);
     let epsilon_sq = _mm512_set1_ps(TANGENT_EPSILON_SQ);
     let zero = _mm512_setzero_ps();
     let infinity = _mm512_set1_ps(f32::INFINITY);
@@ -412,22 +412,25 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
             ));
             let mut offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
             let mut d2 = dot3(offset, offset);
-            // `HorizonMarch::occluder_offset`, lane-wise.
+            // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept.
             let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered, d2, radius_sq);
-            if march.thickness > 0.0 && beyond != 0 {
-                let dir = if PERSPECTIVE {
-                    let front = [qx, qy, qz];
-                    let inverse = _mm512_div_ps(one, _mm512_sqrt_ps(dot3(front, front)));
+            let mut inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(covered, d2, radius_sq);
+            if march.thickness_sq > 0.0 && beyond != 0 {
+                let line = if PERSPECTIVE {
                     [
-                        _mm512_mul_ps(qx, inverse),
-                        _mm512_mul_ps(qy, inverse),
-                        _mm512_mul_ps(qz, inverse),
+                        _mm512_mul_ps(qx, line_scale),
+                        _mm512_mul_ps(qy, line_scale),
+                        _mm512_mul_ps(qz, line_scale),
                     ]
                 } else {
                     [zero, zero, _mm512_set1_ps(-1.0)]
                 };
-                let along = dot3(dir, offset);
-                let discriminant = _mm512_sub_ps(_mm512_mul_ps(along, along), _mm512_sub_ps(d2, radius_sq));
+                let line_sq = dot3(line, line);
+                let along = dot3(line, offset);
+                let discriminant = _mm512_sub_ps(
+                    _mm512_mul_ps(along, along),
+                    _mm512_mul_ps(line_sq, _mm512_sub_ps(d2, radius_sq)),
+                );
                 let entry = _mm512_sub_ps(
                     _mm512_castsi512_ps(_mm512_xor_si512(
                         _mm512_castps_si512(along),
@@ -437,16 +440,20 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
                 );
                 let enter = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(beyond, along, zero)
                     & _mm512_cmp_ps_mask::<_CMP_GE_OQ>(discriminant, zero)
-                    & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(entry, thickness);
-                for (component, dir) in offset.iter_mut().zip(dir) {
-                    *component = _mm512_mask_add_ps(*component, enter, *component, _mm512_mul_ps(dir, entry));
+                    & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(
+                        _mm512_mul_ps(entry, entry),
+                        _mm512_mul_ps(thickness_sq, line_sq),
+                    );
+                for (component, line) in offset.iter_mut().zip(line) {
+                    let scaled = _mm512_add_ps(_mm512_mul_ps(*component, line_sq), _mm512_mul_ps(line, entry));
+                    *component = _mm512_mask_mov_ps(*component, enter, scaled);
                 }
-                d2 = _mm512_mask_mov_ps(d2, enter, radius_sq);
+                d2 = _mm512_mask_mov_ps(d2, enter, _mm512_mul_ps(_mm512_mul_ps(line_sq, line_sq), radius_sq));
+                inside |= enter;
             }
             let above = dot3(offset, normal);
             let toward_view = dot3(offset, view);
-            let near = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered, d2, zero)
-                & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(d2, radius_sq);
+            let near = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(inside, d2, zero);
             let above_plane = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(near, above, zero);
             let valid = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(
                 above_plane,

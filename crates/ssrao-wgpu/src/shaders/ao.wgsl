@@ -350,7 +350,8 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
     let plane = vec2<f32>((2.0 * f32(s.pixel.x) + 1.0 - w) / w * u.half_x, (h - 2.0 * f32(s.pixel.y) - 1.0) / h * u.half_y);
     let plane_step = vec2<f32>(2.0 * u.half_x / w, -2.0 * u.half_y / h);
     let radius_sq = world_radius * world_radius;
-    let thickness = u.thickness * world_radius;
+    let thickness_sq = (u.thickness * world_radius) * (u.thickness * world_radius);
+    let line_scale = 1.0 / max(-s.position.z, 1.17549435e-38);
     let normal_on_view = dot(s.normal, view);
     var visibility = 0.0;
     var open = 0.0;
@@ -377,22 +378,28 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
             let front = vec3<f32>(coords, -depth_q);
             var to_sample = front - s.position;
             var distance_sq = dot(to_sample, to_sample);
-            // HorizonMarch::occluder_offset: beyond the radius, the first point of the line of
-            // sight behind the front surface (within the thickness) that lies inside it.
-            if distance_sq > radius_sq && thickness > 0.0 {
-                var dir = vec3<f32>(0.0, 0.0, -1.0);
+            // HorizonMarch::occluder: beyond the radius, the first point of the line of sight
+            // behind the front surface (within the thickness) inside it, as |l|^2 times its
+            // offset (squared length |l|^4 R^2).
+            if distance_sq > radius_sq {
+                if thickness_sq <= 0.0 {
+                    continue;
+                }
+                var line = vec3<f32>(0.0, 0.0, -1.0);
                 if u.perspective == 1u {
-                    dir = front / sqrt(dot(front, front));
+                    line = front * line_scale;
                 }
-                let along = dot(dir, to_sample);
-                let discriminant = along * along - (distance_sq - radius_sq);
+                let line_sq = dot(line, line);
+                let along = dot(line, to_sample);
+                let discriminant = along * along - line_sq * (distance_sq - radius_sq);
                 let entry = -along - sqrt(max(discriminant, 0.0));
-                if along < 0.0 && discriminant >= 0.0 && entry <= thickness {
-                    to_sample = to_sample + dir * entry;
-                    distance_sq = radius_sq;
+                if !(along < 0.0 && discriminant >= 0.0 && entry * entry <= thickness_sq * line_sq) {
+                    continue;
                 }
+                to_sample = to_sample * line_sq + line * entry;
+                distance_sq = (line_sq * line_sq) * radius_sq;
             }
-            if distance_sq <= 0.0 || distance_sq > radius_sq {
+            if distance_sq <= 0.0 {
                 continue;
             }
             let above = dot(to_sample, s.normal);
