@@ -46,20 +46,8 @@ pub struct ViewerArgs {
     /// Window height in pixels.
     #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(64..=16384))]
     pub height: u32,
-    /// Edge-aware blur radius in pixels, 0 = off [default: 1 for the horizon integral, 2 for the
-    /// note's estimator].
-    #[arg(long)]
-    pub blur_radius: Option<u32>,
-    /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the horizon
-    /// integral, 0.02 for the note's estimator].
-    #[arg(long)]
-    pub blur_depth_sigma: Option<f32>,
-    /// Guard band in pixels: the G-buffer and AO are rendered this much larger on every side
-    /// (same pixel rays) and cropped back, so occluders just outside the frame darken its edges
-    /// as they should. Default: the pixel-radius clamp (--max-radius-px), at most a quarter of
-    /// the smaller image side; 0 = off.
-    #[arg(long)]
-    pub guard_band: Option<u32>,
+    #[command(flatten)]
+    pub frame: FrameArgs,
     /// Shading: ao, flat, lambert, sh, sh:PROBE.
     #[arg(long, default_value = "lambert")]
     pub shading: ShadingMode,
@@ -320,15 +308,10 @@ pub struct AoArgs {
     pub depth_only: bool,
 }
 
-/// Arguments of `ssrao render`.
+/// What happens around the AO kernel in every command that renders frames: the blur and the
+/// guard band.
 #[derive(Debug, Clone, Parser)]
-pub struct RenderArgs {
-    #[command(flatten)]
-    pub scene: SceneArgs,
-    #[command(flatten)]
-    pub view: ViewArgs,
-    #[command(flatten)]
-    pub ao: AoArgs,
+pub struct FrameArgs {
     /// Edge-aware blur radius in pixels, 0 = off [default: 1 for the horizon integral, 2 for the
     /// note's estimator].
     #[arg(long)]
@@ -343,6 +326,27 @@ pub struct RenderArgs {
     /// the smaller image side; 0 = off.
     #[arg(long)]
     pub guard_band: Option<u32>,
+}
+
+impl FrameArgs {
+    /// The blur for `estimator`: its own ([`ssrao_core::BlurParams::for_estimator`]) with the
+    /// flags given.
+    pub fn blur(&self, estimator: ssrao_core::Estimator) -> Result<ssrao_core::BlurParams, String> {
+        blur_params(estimator, self.blur_radius, self.blur_depth_sigma)
+    }
+}
+
+/// Arguments of `ssrao render`.
+#[derive(Debug, Clone, Parser)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    #[command(flatten)]
+    pub frame: FrameArgs,
     /// Shading: ao, flat, lambert, sh, sh:PROBE (grace-cathedral, st-peters, galileos-tomb,
     /// vine-street-kitchen, campus-sunset, funston-beach-sunset).
     #[arg(long, default_value = "lambert")]
@@ -434,19 +438,8 @@ pub struct EvalArgs {
     pub view: ViewArgs,
     #[command(flatten)]
     pub ao: AoArgs,
-    /// Edge-aware blur radius of the screen-space AO, 0 = off [default: 1 for the horizon
-    /// integral, 2 for the note's estimator].
-    #[arg(long)]
-    pub blur_radius: Option<u32>,
-    /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the horizon
-    /// integral, 0.02 for the note's estimator].
-    #[arg(long)]
-    pub blur_depth_sigma: Option<f32>,
-    /// Guard band of the screen-space AO in pixels: its G-buffer is rendered this much larger
-    /// on every side (same pixel rays) and the AO cropped back, so occluders just outside the
-    /// frame count. Default: the preset's pixel-radius clamp, at most a quarter of the image.
-    #[arg(long)]
-    pub guard_band: Option<u32>,
+    #[command(flatten)]
+    pub frame: FrameArgs,
     /// Reference rays per pixel.
     #[arg(long, default_value_t = 256)]
     pub samples: u32,

@@ -111,7 +111,12 @@ pub fn metrics_json(metrics: &ErrorMetrics, radius: f32, extra: &[(&str, serde_j
 /// Runs `ssrao eval`.
 pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     let mut params = args.ao.ao_params();
-    let guard = resolve_guard_band(args.guard_band, params.max_radius_px, args.view.width, args.view.height)?;
+    let guard = resolve_guard_band(
+        args.frame.guard_band,
+        params.max_radius_px,
+        args.view.width,
+        args.view.height,
+    )?;
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
@@ -148,9 +153,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     };
     let crop = |image: AoImage| image.crop(guard, guard, camera.width, camera.height);
     // Each estimate takes its estimator's blur (the sweep mixes estimators) unless one is given.
-    let blur_for = |params: &AoParams| {
-        crate::cli::blur_params(params.estimator, args.blur_radius, args.blur_depth_sigma).map_err(CliError::Parameter)
-    };
+    let blur_for = |params: &AoParams| args.frame.blur(params.estimator).map_err(CliError::Parameter);
     blur_for(&params)?;
     let renderer = crate::common::gpu_renderer(args.backend)?.map(std::cell::RefCell::new);
     if let Some(r) = &renderer {

@@ -66,8 +66,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     println!("  preset {} -> {:?}", args.ao.preset, params);
 
     let background = [1.0, 1.0, 1.0];
-    let blur = crate::cli::blur_params(params.estimator, args.blur_radius, args.blur_depth_sigma)
-        .map_err(CliError::Parameter)?;
+    let blur = args.frame.blur(params.estimator).map_err(CliError::Parameter)?;
     let renderer = gpu_renderer(args.backend)?;
     if args.per_vertex && renderer.is_none() {
         return Err(CliError::Parameter(
@@ -75,7 +74,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         ));
     }
     // Rendered with a guard band, then cut back to the frame.
-    let guard = resolve_guard_band(args.guard_band, params.max_radius_px, camera.width, camera.height)?;
+    let guard = resolve_guard_band(args.frame.guard_band, params.max_radius_px, camera.width, camera.height)?;
     let guarded_camera = camera.with_guard_band(guard);
     let guarded_params = params.for_guard_band(&camera, &guarded_camera);
     if guard > 0 {

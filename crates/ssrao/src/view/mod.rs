@@ -103,7 +103,9 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
                 .into(),
         ));
     }
-    let blur = crate::cli::blur_params(args.ao.ao_params().estimator, args.blur_radius, args.blur_depth_sigma)
+    let blur = args
+        .frame
+        .blur(args.ao.ao_params().estimator)
         .map_err(CliError::Parameter)?;
     let mut state = ViewState {
         ao_enabled: true,
@@ -117,7 +119,7 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         camera: OrbitCamera::framing(&ssrao_scene::builtin::default_scene(), args.width, args.height),
     };
     state.ao.validate().map_err(ssrao_core::AoError::from)?;
-    crate::common::resolve_guard_band(args.guard_band, state.ao.max_radius_px, args.width, args.height)?;
+    crate::common::resolve_guard_band(args.frame.guard_band, state.ao.max_radius_px, args.width, args.height)?;
     let mut camera_from_state = false;
     if let Some(path) = &args.state {
         let text =
@@ -410,7 +412,7 @@ impl Viewer {
 
     /// The guard band of a `width` x `height` frame (as `ssrao render` chooses it).
     fn guard_band(&self, width: u32, height: u32) -> u32 {
-        match self.args.guard_band {
+        match self.args.frame.guard_band {
             // Checked against the window at start-up; a window resized smaller keeps it sane.
             Some(band) => band.min(width.max(height)),
             None => crate::common::default_guard_band(self.state.ao.max_radius_px, width, height),
