@@ -193,12 +193,11 @@ impl Camera {
     /// View-space position of the point at pixel `(x, y)` (integer pixel, centre sampled) and
     /// linear depth `depth`: the note's depth-only reconstruction (inverse projection).
     pub fn unproject(&self, x: u32, y: u32, depth: f32) -> Vec3 {
-        let ndc = self.pixel_center_ndc(x, y);
-        let half = self.half_extents();
+        let coords = self.view_plane_coords(x, y);
         if self.is_perspective() {
-            Vec3::new(ndc.x * half.x * depth, ndc.y * half.y * depth, -depth)
+            Vec3::new(coords.x * depth, coords.y * depth, -depth)
         } else {
-            Vec3::new(ndc.x * half.x, ndc.y * half.y, -depth)
+            Vec3::new(coords.x, coords.y, -depth)
         }
     }
 

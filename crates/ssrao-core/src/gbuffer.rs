@@ -75,29 +75,17 @@ impl GBuffer {
     /// buffer): a guard band ([`Camera::with_guard_band`]) cut back to the frame. View-space
     /// values are unchanged, as the guard band keeps every pixel's ray.
     pub fn crop(&self, left: u32, top: u32, width: u32, height: u32) -> GBuffer {
-        let left = left.min(self.width);
-        let top = top.min(self.height);
-        let width = width.min(self.width - left);
-        let height = height.min(self.height - top);
-        fn window<T: Copy>(data: &[T], stride: u32, left: u32, top: u32, width: u32, height: u32) -> Vec<T> {
-            let mut out = Vec::with_capacity(width as usize * height as usize);
-            for y in top..top + height {
-                let start = y as usize * stride as usize + left as usize;
-                out.extend_from_slice(&data[start..start + width as usize]);
-            }
-            out
-        }
-        let stride = self.width;
+        let (left, top, width, height) = clamp_window(self.width, self.height, left, top, width, height);
         GBuffer {
             width,
             height,
-            depth: window(&self.depth, stride, left, top, width, height),
+            depth: crop_window(&self.depth, self.width, left, top, width, height),
             position: self
                 .position
                 .as_ref()
-                .map(|p| window(p, stride, left, top, width, height)),
-            normal: window(&self.normal, stride, left, top, width, height),
-            albedo: window(&self.albedo, stride, left, top, width, height),
+                .map(|p| crop_window(p, self.width, left, top, width, height)),
+            normal: crop_window(&self.normal, self.width, left, top, width, height),
+            albedo: crop_window(&self.albedo, self.width, left, top, width, height),
         }
     }
 
@@ -164,4 +152,29 @@ impl GBuffer {
         }
         out
     }
+}
+
+/// `(left, top, width, height)` of a window clamped to an `image_width` x `image_height` image.
+pub(crate) fn clamp_window(
+    image_width: u32,
+    image_height: u32,
+    left: u32,
+    top: u32,
+    width: u32,
+    height: u32,
+) -> (u32, u32, u32, u32) {
+    let left = left.min(image_width);
+    let top = top.min(image_height);
+    (left, top, width.min(image_width - left), height.min(image_height - top))
+}
+
+/// The `width` x `height` window at `(left, top)` of a row-major image `stride` pixels wide (the
+/// window must lie inside the image): how guard-banded buffers of any pixel type are cut back.
+pub fn crop_window<T: Copy>(data: &[T], stride: u32, left: u32, top: u32, width: u32, height: u32) -> Vec<T> {
+    let mut out = Vec::with_capacity(width as usize * height as usize);
+    for y in top..top + height {
+        let start = y as usize * stride as usize + left as usize;
+        out.extend_from_slice(&data[start..start + width as usize]);
+    }
+    out
 }

@@ -67,15 +67,9 @@ impl AoImage {
     /// The `width` x `height` window whose top-left pixel is `(left, top)` (clamped to the
     /// image): what a guard band ([`Camera::with_guard_band`]) is cut back to.
     pub fn crop(&self, left: u32, top: u32, width: u32, height: u32) -> AoImage {
-        let left = left.min(self.width);
-        let top = top.min(self.height);
-        let width = width.min(self.width - left);
-        let height = height.min(self.height - top);
-        let mut data = Vec::with_capacity(width as usize * height as usize);
-        for y in top..top + height {
-            let start = y as usize * self.width as usize + left as usize;
-            data.extend_from_slice(&self.data[start..start + width as usize]);
-        }
+        let (left, top, width, height) =
+            crate::gbuffer::clamp_window(self.width, self.height, left, top, width, height);
+        let data = crate::gbuffer::crop_window(&self.data, self.width, left, top, width, height);
         AoImage { width, height, data }
     }
 }

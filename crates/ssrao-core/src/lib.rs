@@ -18,7 +18,7 @@ pub mod shading;
 
 pub use blur::{blur_ao, BlurParams};
 pub use camera::{Camera, Projection};
-pub use gbuffer::GBuffer;
+pub use gbuffer::{crop_window, GBuffer};
 pub use kernel::{
     compute_ao, compute_ao_into, compute_ao_with_stats, integration_radius, tap_distances, vertex_ao, AoError, AoImage,
     AoStats, Radius,

@@ -147,9 +147,9 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     // The screen-space estimate works on the guard-banded G-buffer and is cropped back.
     let guarded_camera = camera.with_guard_band(guard);
     let guarded_gbuffer = if guard > 0 {
-        render_gbuffer_with(&tracer, &guarded_camera)
+        std::borrow::Cow::Owned(render_gbuffer_with(&tracer, &guarded_camera))
     } else {
-        gbuffer.clone()
+        std::borrow::Cow::Borrowed(&gbuffer)
     };
     let crop = |image: AoImage| image.crop(guard, guard, camera.width, camera.height);
     // Each estimate takes its estimator's blur (the sweep mixes estimators) unless one is given.

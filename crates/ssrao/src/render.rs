@@ -101,7 +101,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         (
             gbuffer.crop(guard, guard, w, h),
             ao.crop(guard, guard, w, h),
-            gpu_colors.map(|colors| crop_rows(&colors, guarded_camera.width, guard, guard, w, h)),
+            gpu_colors.map(|colors| ssrao_core::crop_window(&colors, guarded_camera.width, guard, guard, w, h)),
         )
     } else {
         (gbuffer, ao, gpu_colors)
@@ -171,16 +171,6 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         println!("  wrote {}", image.path.display());
     }
     Ok(())
-}
-
-/// The `width` x `height` window at `(left, top)` of a row-major image `stride` pixels wide.
-pub(crate) fn crop_rows<T: Copy>(data: &[T], stride: u32, left: u32, top: u32, width: u32, height: u32) -> Vec<T> {
-    (top..top + height)
-        .flat_map(|y| {
-            let start = y as usize * stride as usize + left as usize;
-            data[start..start + width as usize].iter().copied()
-        })
-        .collect()
 }
 
 /// The CPU backend: ray-cast G-buffer, reference kernel, CPU blur.

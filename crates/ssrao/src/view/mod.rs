@@ -442,7 +442,7 @@ impl Viewer {
         let frame = gfx.renderer.read_frame()?;
         let gbuffer = || frame.gbuffer.crop(guard, guard, width, height);
         Ok(match self.shown {
-            Shown::Final => ImageData::Rgb(crate::render::crop_rows(
+            Shown::Final => ImageData::Rgb(ssrao_core::crop_window(
                 &frame.color,
                 camera.width,
                 guard,
