@@ -182,13 +182,18 @@ fn horizon_key(depth: f32, perspective: bool) -> f32 {
 /// costs its page faults every frame).
 static KEY_BUFFERS: Mutex<Vec<Vec<f32>>> = Mutex::new(Vec::new());
 
-/// [`horizon_key`] of every pixel, in parallel (written branch-free so that it vectorises).
-fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
-    let mut keys = KEY_BUFFERS
+/// A key buffer from the pool (or a new one).
+fn pooled_key_buffer() -> Vec<f32> {
+    KEY_BUFFERS
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner())
         .pop()
-        .unwrap_or_default();
+        .unwrap_or_default()
+}
+
+/// [`horizon_key`] of every pixel, in parallel (written branch-free so that it vectorises).
+fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
+    let mut keys = pooled_key_buffer();
     keys.resize(depth.len(), 0.0);
     keys.par_chunks_mut(1 << 14)
         .zip(depth.par_chunks(1 << 14))
@@ -216,6 +221,42 @@ fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
     keys
 }
 
+/// The horizon keys in the *split* layout: each image row as four sub-rows of
+/// `quarter = ceil(width / 4)` entries, sub-row `r` holding the columns `x = r (mod 4)` in order,
+/// i.e. pixel `(x, y)` at `(4 y + x % 4) * quarter + x / 4`. Pixels four columns apart share a
+/// direction set (the rotation pattern repeats every four columns), so sixteen of them with the
+/// same tap table find the samples of each tap side by side here: one contiguous load where the
+/// row-major layout needs a gather.
+struct SplitKeys {
+    keys: Vec<f32>,
+    quarter: usize,
+}
+
+impl SplitKeys {
+    /// The horizon keys of `depth` (`width` per row) in both layouts, in one pass: row-major into
+    /// `keys` (resized) and split (returned; padding entries are background).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    unsafe fn new(depth: &[f32], width: usize, perspective: bool, keys: &mut Vec<f32>) -> SplitKeys {
+        let quarter = width.div_ceil(4);
+        let mut split = pooled_key_buffer();
+        let width = width.max(1);
+        split.resize(depth.len() / width * 4 * quarter, 0.0);
+        keys.resize(depth.len(), 0.0);
+        split
+            .par_chunks_mut(4 * quarter)
+            .zip(keys.par_chunks_mut(width))
+            .zip(depth.par_chunks(width))
+            .for_each(|((split_row, keys_row), depth_row)| {
+                // SAFETY: AVX-512 is available (the caller's contract); the rows have the sizes
+                // `keys_of_row` requires.
+                unsafe { split::keys_of_row(depth_row, keys_row, split_row, quarter, perspective) }
+            });
+        SplitKeys { keys: split, quarter }
+    }
+}
+
 /// Maps averaged occlusion to accessibility (1 = open).
 #[inline]
 pub fn map_occlusion(params: &AoParams, occlusion: f32) -> f32 {
@@ -233,6 +274,8 @@ struct Frame<'a> {
     params: &'a AoParams,
     bounding_radius: f32,
     keys: Vec<f32>,
+    /// The keys in the split layout, when the row-vectorised path runs ([`Frame::split_seed_row`]).
+    split: Option<SplitKeys>,
     normals: Cow<'a, [Vec3]>,
     /// Direction sets and tap tables (shared with other frames of the same parameters and width).
     table_set: Arc<TableSet>,
@@ -301,7 +344,30 @@ struct TapTable {
     /// reconstructs its samples' positions from these and the sampled depth.
     lane_dx: Vec<f32>,
     lane_dy: Vec<f32>,
+    /// The samples for the row-vectorised path ([`split`]), direction-major and padded like the
+    /// lane layout: `row_taps[d * planned + j]` (offset 0 and inverse distance 0 where the sample
+    /// rounds to the centre pixel, which never rises above a horizon).
+    row_taps: Vec<RowTap>,
 }
+
+/// One sample of the row-vectorised path.
+#[derive(Clone, Copy, Debug, Default)]
+struct RowTap {
+    /// Index offset in the split layout ([`SplitKeys`]) for a pixel whose column is `residue
+    /// (mod 4)`: `split_delta[residue]`.
+    split_delta: [i32; 4],
+    /// `delta * 256 + direction * 16`: added to a lane's `pixel * 256 + lane` it names the sample
+    /// and the ray in the rise list.
+    packed: i32,
+    inv_distance: f32,
+}
+
+/// Rows per task of the row-vectorised path.
+const SPLIT_BAND: usize = 8;
+
+/// Fewest pixels of one tap table that the row-vectorised path takes as a group (its cost per
+/// group does not depend on how many lanes are active).
+const MIN_GROUP_LANES: u32 = 4;
 
 /// Directions processed together by the SIMD path.
 const LANES: usize = 8;
@@ -342,7 +408,23 @@ impl TapTable {
             }
             ranges.push((start, taps.len()));
         }
+        let quarter = width.div_ceil(4) as i32;
+        let mut row_taps = vec![RowTap::default(); dirs.len() * planned];
+        for (d, dir) in dirs.iter().enumerate() {
+            for (j, &t) in distances.iter().enumerate() {
+                let offset = sample_offset(*dir, t);
+                let row_tap = &mut row_taps[d * planned + j];
+                row_tap.packed = (d as i32) << 4;
+                if offset != IVec2::ZERO {
+                    row_tap.split_delta =
+                        [0, 1, 2, 3].map(|residue| split_offset(residue, offset.x, offset.y, quarter));
+                    row_tap.packed += (offset.y * width as i32 + offset.x) << 8;
+                    row_tap.inv_distance = 1.0 / offset.as_vec2().length();
+                }
+            }
+        }
         TapTable {
+            row_taps,
             tap_count: taps.len() as u64,
             taps,
             ranges,
@@ -354,6 +436,13 @@ impl TapTable {
             lane_dy,
         }
     }
+}
+
+/// Index offset in the split layout ([`SplitKeys`], sub-rows of `quarter` pixels) of the pixel
+/// `(dx, dy)` away from a pixel whose column is `residue (mod 4)`.
+fn split_offset(residue: i32, dx: i32, dy: i32, quarter: i32) -> i32 {
+    let column = residue + dx;
+    dy * 4 * quarter + (column.rem_euclid(4) - residue) * quarter + column.div_euclid(4)
 }
 
 /// Pixel offset of the sample at distance `t` along unit direction `dir`: the nearest pixel,
@@ -484,7 +573,9 @@ pub enum SimdLevel {
     Scalar,
     /// AVX2: the directions of one pixel in 8 lanes.
     Avx2,
-    /// AVX-512: two pixels (or 16 directions) in 16 lanes, rises compacted and evaluated 16 at a time.
+    /// AVX-512: the note's estimator with 16 pixels of a row in 16 lanes (contiguous loads from
+    /// the split layout) or two pixels' directions in 16 lanes, rises compacted and evaluated 16 at
+    /// a time; the horizon integral with 8 directions at two sample indices in 16 lanes.
     Avx512,
 }
 
@@ -499,7 +590,10 @@ impl SimdLevel {
             }
             #[cfg(target_arch = "x86_64")]
             {
-                if std::is_x86_feature_detected!("avx512f") && std::env::var_os("SSRAO_NO_AVX512").is_none() {
+                if std::is_x86_feature_detected!("avx512f")
+                    && std::is_x86_feature_detected!("popcnt")
+                    && std::env::var_os("SSRAO_NO_AVX512").is_none()
+                {
                     return SimdLevel::Avx512;
                 }
                 if std::is_x86_feature_detected!("avx2") {
@@ -554,6 +648,22 @@ fn run_kernel_into(
     out.width = gbuffer.width;
     out.height = gbuffer.height;
     out.data.resize(gbuffer.len(), 1.0);
+    if let (Some(stored), Some(split)) = (frame.wide_seed_positions(), &frame.split) {
+        return Ok(out
+            .data
+            .par_chunks_mut(width * SPLIT_BAND)
+            .enumerate()
+            .map(|(band, rows)| {
+                let mut stats = AoStats::default();
+                rows.fill(1.0);
+                frame.split_seed_rows(stored, split, (band * SPLIT_BAND) as u32, rows, &mut stats);
+                stats
+            })
+            .reduce(AoStats::default, |a, b| AoStats {
+                taps: a.taps + b.taps,
+                visible_samples: a.visible_samples + b.visible_samples,
+            }));
+    }
     let stats = out
         .data
         .par_chunks_mut(width.max(1))
@@ -761,8 +871,16 @@ impl TableSet {
 impl Drop for Frame<'_> {
     fn drop(&mut self) {
         let mut pool = KEY_BUFFERS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        if pool.len() < 4 {
-            pool.push(std::mem::take(&mut self.keys));
+        for buffer in [
+            Some(std::mem::take(&mut self.keys)),
+            self.split.take().map(|split| split.keys),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if pool.len() < 4 {
+                pool.push(buffer);
+            }
         }
     }
 }
@@ -776,18 +894,29 @@ impl<'a> Frame<'a> {
         simd: SimdLevel,
     ) -> Frame<'a> {
         let perspective = camera.is_perspective();
+        let simd = simd.min(SimdLevel::detected());
+        let (keys, split) =
+            if simd == SimdLevel::Avx512 && split_seed_applies(params, gbuffer) && gbuffer.position.is_some() {
+                let mut keys = pooled_key_buffer();
+                // SAFETY: AVX-512 is available (`simd` is capped by what the CPU has).
+                let split = unsafe { SplitKeys::new(&gbuffer.depth, gbuffer.width as usize, perspective, &mut keys) };
+                (keys, Some(split))
+            } else {
+                (horizon_keys(&gbuffer.depth, perspective), None)
+            };
         Frame {
             gbuffer,
             camera,
             params,
             bounding_radius,
-            keys: horizon_keys(&gbuffer.depth, perspective),
+            keys,
+            split,
             normals: match params.normals {
                 NormalSource::GBuffer => Cow::Borrowed(&gbuffer.normal),
                 NormalSource::Depth => Cow::Owned(gbuffer.normals_from_depth(camera)),
             },
             table_set: TableSet::for_params(params, gbuffer.width),
-            simd: simd.min(SimdLevel::detected()),
+            simd,
             pixel_scale: camera.pixels_per_unit(1.0),
             diagonal: camera.viewport_diagonal(),
             plane_step: camera.view_plane_pixel_step(),
@@ -819,13 +948,7 @@ impl<'a> Frame<'a> {
     fn setup(&self, x: u32, y: u32, depth: f32, key: f32, position: Vec3, normal: Vec3) -> (Shaded, &TapTable, f32) {
         let gb = self.gbuffer;
         let params = self.params;
-        // Same value as `Camera::pixels_per_unit(depth)`, without its per-call tangent.
-        let pixels_per_unit = if self.camera.is_perspective() {
-            self.pixel_scale / depth
-        } else {
-            self.pixel_scale
-        };
-        let radius = integration_radius_at(params, pixels_per_unit, self.diagonal, self.bounding_radius);
+        let (pixels_per_unit, radius) = self.radius_at(depth);
         let shaded = Shaded {
             index: gb.index(x, y),
             key,
@@ -840,16 +963,36 @@ impl<'a> Frame<'a> {
             },
         };
         let set = set_index(self.table_set.direction_sets.len(), x, y);
-        let radius_slot = radius_slot(radius.pixels);
-        let table = self.table_set.tables[radius_slot * self.table_set.direction_sets.len() + set].get_or_init(|| {
+        let table = self.table(set, radius_slot(radius.pixels));
+        (shaded, table, radius.world)
+    }
+
+    /// Pixels per world unit at a shaded point of linear `depth`, and its integration radius.
+    #[inline(always)]
+    fn radius_at(&self, depth: f32) -> (f32, Radius) {
+        // Same value as `Camera::pixels_per_unit(depth)`, without its per-call tangent.
+        let pixels_per_unit = if self.camera.is_perspective() {
+            self.pixel_scale / depth
+        } else {
+            self.pixel_scale
+        };
+        (
+            pixels_per_unit,
+            integration_radius_at(self.params, pixels_per_unit, self.diagonal, self.bounding_radius),
+        )
+    }
+
+    /// The tap table of direction set `set` at radius slot `radius_slot` (built on first use).
+    #[inline]
+    fn table(&self, set: usize, radius_slot: usize) -> &TapTable {
+        self.table_set.tables[radius_slot * self.table_set.direction_sets.len() + set].get_or_init(|| {
             TapTable::new(
-                params,
+                self.params,
                 &self.table_set.direction_sets[set],
                 radius_slot as f32 * RADIUS_QUANTUM,
-                gb.width as usize,
+                self.gbuffer.width as usize,
             )
-        });
-        (shaded, table, radius.world)
+        })
     }
 
     /// Whether every sample of `table` around pixel `(x, y)` lies inside the image.
@@ -909,13 +1052,7 @@ impl<'a> Frame<'a> {
     /// The stored positions when the AVX-512 path of the note's estimator applies: the common
     /// configuration (world space, direction term, stored positions) with at most 16 directions.
     fn wide_seed_positions(&self) -> Option<&'a [Vec3]> {
-        let params = self.params;
-        let common = params.estimator == Estimator::Seed
-            && params.space == ComputeSpace::World
-            && params.term == OcclusionTerm::Direction
-            && params.directions as usize <= 2 * LANES
-            // The rise lists pack a pixel index with a lane number into 32 bits.
-            && self.gbuffer.len() <= wide::MAX_PIXELS;
+        let common = wide_seed_applies(self.params, self.gbuffer);
         match &self.gbuffer.position {
             Some(stored) if common && self.simd == SimdLevel::Avx512 => Some(stored),
             _ => None,
@@ -927,6 +1064,24 @@ impl<'a> Frame<'a> {
     /// planned samples and run through [`wide::seed_block`]; the other pixels, and an odd piece
     /// left over, go through [`Frame::evaluate`]'s paths. Every path gives the same bits.
     fn wide_seed_row(&self, stored: &[Vec3], y: u32, row: &mut [f32], stats: &mut AoStats) {
+        // With per-pixel rotation, pixels four apart share a direction set (and mostly a tap
+        // table); visiting them in that order keeps consecutive pixels' taps on the same cache
+        // lines. Each pixel's result is independent of the order.
+        let stride = if self.table_set.direction_sets.len() > 1 { 4 } else { 1 };
+        let len = row.len();
+        let columns = (0..stride).flat_map(|phase| (phase..len).step_by(stride));
+        self.wide_seed_pixels(stored, y, columns, row, stats);
+    }
+
+    /// [`Frame::wide_seed_row`] for the pixels of row `y` at columns `xs`.
+    fn wide_seed_pixels(
+        &self,
+        stored: &[Vec3],
+        y: u32,
+        xs: impl Iterator<Item = usize>,
+        row: &mut [f32],
+        stats: &mut AoStats,
+    ) {
         let positions = StoredPositions(stored);
         let directions = self.table_set.direction_sets[0].len();
         let pieces_per_pixel = directions.div_ceil(LANES);
@@ -957,12 +1112,7 @@ impl<'a> Frame<'a> {
                 block.clear();
                 columns.clear();
             };
-        // With per-pixel rotation, pixels four apart share a direction set (and mostly a tap
-        // table); visiting them in that order keeps consecutive pixels' taps on the same cache
-        // lines. Each pixel's result is independent of the order.
-        let stride = if self.table_set.direction_sets.len() > 1 { 4 } else { 1 };
-        let len = row.len();
-        for x in (0..stride).flat_map(|phase| (phase..len).step_by(stride)) {
+        for x in xs {
             let index = row_start + x;
             if !self.gbuffer.is_covered(index) {
                 continue;
@@ -991,6 +1141,94 @@ impl<'a> Frame<'a> {
             }
         }
         flush(&mut block, &mut columns, row, stats);
+    }
+
+    /// The rows of one band (from row `y0`) by the row-vectorised path ([`split`]): in each row,
+    /// the pixels of each residue class of the columns (mod 4) are taken sixteen at a time; those with the same radius slot (hence tap
+    /// table) and far enough from the edges form a group when there are at least
+    /// [`MIN_GROUP_LANES`] of them. The rest go through [`Frame::wide_seed_pixels`]. Every path
+    /// gives the same bits.
+    fn split_seed_rows(&self, stored: &[Vec3], split: &SplitKeys, y0: u32, rows: &mut [f32], stats: &mut AoStats) {
+        let gb = self.gbuffer;
+        let width = gb.width as usize;
+        let sets = self.table_set.direction_sets.len();
+        let directions = self.table_set.direction_sets[0].len() as f32;
+        let mut scratch = split::Scratch::default();
+        let background = horizon_key(f32::INFINITY, self.camera.is_perspective());
+        let band = rows.len() / width;
+        let mut others: Vec<Vec<usize>> = vec![Vec::new(); band];
+        // Along each sub-row of the split layout in order, which the hardware prefetcher follows.
+        for (band_row, (row, others)) in rows.chunks_mut(width).zip(&mut others).enumerate() {
+            let y = y0 + band_row as u32;
+            let row_start = y as usize * width;
+            for residue in 0..width.min(4) {
+                let set = set_index(sets, residue as u32, y);
+                let count = (width - residue).div_ceil(4);
+                for first in (0..count).step_by(split::GROUP) {
+                    let lanes = (count - first).min(split::GROUP);
+                    let column = |lane: usize| 4 * (first + lane) + residue;
+                    let mut slots = [usize::MAX; split::GROUP];
+                    let mut falloff_b = [0f32; split::GROUP];
+                    let split_base = (4 * y as usize + residue) * split.quarter + first;
+                    // Covered pixels are those whose key is not the background's (see `horizon_key`),
+                    // read side by side from the split layout.
+                    // SAFETY: AVX-512 is available (the split keys exist only then); the lanes lie
+                    // inside the sub-row.
+                    let mut covered = unsafe { split::covered_lanes(&split.keys, split_base, lanes, background) };
+                    let mut pending = covered;
+                    while covered != 0 {
+                        let lane = covered.trailing_zeros() as usize;
+                        covered &= covered - 1;
+                        let (_, radius) = self.radius_at(gb.depth[row_start + column(lane)]);
+                        slots[lane] = radius_slot(radius.pixels);
+                        falloff_b[lane] = self.params.falloff_b(radius.world);
+                    }
+                    while pending != 0 {
+                        let slot = slots[pending.trailing_zeros() as usize];
+                        let mut same = 0u16;
+                        for (lane, &lane_slot) in slots.iter().enumerate() {
+                            if lane_slot == slot && pending & (1 << lane) != 0 {
+                                same |= 1 << lane;
+                            }
+                        }
+                        pending &= !same;
+                        let table = self.table(set, slot);
+                        let mut interior = 0u16;
+                        for lane in (0..lanes).filter(|lane| same & (1 << lane) != 0) {
+                            if self.is_interior(table, column(lane) as u32, y) {
+                                interior |= 1 << lane;
+                            } else {
+                                others.push(column(lane));
+                            }
+                        }
+                        if interior.count_ones() < MIN_GROUP_LANES {
+                            others.extend((0..lanes).filter(|lane| interior & (1 << lane) != 0).map(column));
+                            continue;
+                        }
+                        let group = split::Group {
+                            table,
+                            residue,
+                            active: interior,
+                            split_base,
+                            base: row_start + column(0),
+                            falloff_b,
+                        };
+                        stats.taps += table.tap_count * interior.count_ones() as u64;
+                        // SAFETY: AVX-512 is available (the split keys exist only then), the active
+                        // lanes are covered interior pixels of the table, and the image and the
+                        // direction count are within the path's limits (`split_seed_applies`).
+                        let totals =
+                            unsafe { split::seed_group(self, stored, &split.keys, &group, &mut scratch, stats) };
+                        for lane in (0..lanes).filter(|lane| interior & (1 << lane) != 0) {
+                            row[column(lane)] = map_occlusion(self.params, totals[lane] / directions);
+                        }
+                    }
+                }
+            }
+        }
+        for (band_row, (row, others)) in rows.chunks_mut(width).zip(others).enumerate() {
+            self.wide_seed_pixels(stored, y0 + band_row as u32, others.into_iter(), row, stats);
+        }
     }
 
     /// The AVX2 path of an interior pixel whose taps are already counted.
@@ -1416,7 +1654,26 @@ fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, normal: Vec3) -
     }
 }
 
+mod split;
 mod wide;
+
+/// Whether the note's estimator runs in its common configuration (world space, direction term),
+/// which the AVX-512 paths take when the G-buffer stores positions.
+fn wide_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
+    params.estimator == Estimator::Seed
+        && params.space == ComputeSpace::World
+        && params.term == OcclusionTerm::Direction
+        && params.directions as usize <= 2 * LANES
+        // The rise lists pack a pixel index with a lane number into 32 bits.
+        && gbuffer.len() <= wide::MAX_PIXELS
+}
+
+/// Whether the row-vectorised path ([`Frame::split_seed_row`]) takes these parameters and image.
+fn split_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
+    wide_seed_applies(params, gbuffer)
+        && params.directions as usize <= split::MAX_DIRECTIONS
+        && gbuffer.len() <= split::MAX_PIXELS
+}
 
 /// The interior-pixel path with directions in SIMD lanes: for sample j of [`LANES`] directions at
 /// once, gather the keys, form the coefficients, compare with the lanes' horizons and take the

@@ -336,3 +336,59 @@ fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
         }
     }
 }
+
+#[test]
+fn row_vectorised_seed_path_agrees_bit_for_bit_on_odd_sizes_and_both_projections() {
+    // The AVX-512 row path takes 16 pixels four columns apart: widths that are not a multiple of
+    // 4 (padding in the split layout) or of 64 (partial groups), groups that split by radius slot
+    // (the room's depth range), orthographic keys, one direction set (no rotation), Eq. 2's
+    // normalisation, and 16 directions (the most it takes) must all give the scalar path's bits.
+    let base = Preset::Seed.params();
+    let params_list = [
+        base,
+        AoParams {
+            rotate_per_pixel: false,
+            ..base
+        },
+        AoParams {
+            normalization: Normalization::Steps,
+            directions: 16,
+            ..base
+        },
+        AoParams {
+            radius: RadiusMode::World(0.6),
+            max_radius_px: 12.0,
+            ..base
+        },
+    ];
+    for name in ["room", "default", "lattice"] {
+        let scene = builtin::builtin(name).unwrap();
+        let radius = scene.bounding_sphere().unwrap().1;
+        for (width, height) in [(203, 117), (130, 61)] {
+            for projection in [
+                Projection::Perspective { fov_y_deg: 50.0 },
+                Projection::Orthographic { half_height: 1.5 },
+            ] {
+                let camera = scene.default_camera(projection, width, height).unwrap();
+                let g = render_gbuffer(&scene, &camera);
+                for params in &params_list {
+                    let (scalar, scalar_stats) =
+                        ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, params).unwrap();
+                    let (fast, fast_stats) =
+                        compute_ao_with_simd(&g, &camera, radius, params, SimdLevel::Avx512).unwrap();
+                    assert_eq!(
+                        fast_stats, scalar_stats,
+                        "{name} {width}x{height} {projection:?}: {params:?}"
+                    );
+                    let differing = fast
+                        .data
+                        .iter()
+                        .zip(&scalar.data)
+                        .filter(|(a, b)| a.to_bits() != b.to_bits())
+                        .count();
+                    assert_eq!(differing, 0, "{name} {width}x{height} {projection:?}: {params:?}");
+                }
+            }
+        }
+    }
+}

@@ -76,7 +76,7 @@ pub unsafe fn seed_block(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,popcnt")]
 unsafe fn seed_block_avx512(
     frame: &Frame<'_>,
     stored: &[Vec3],
@@ -309,7 +309,7 @@ unsafe fn seed_block_avx512(
 /// # Safety
 /// `row` must point at 8 readable floats.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,popcnt")]
 #[inline]
 unsafe fn broadcast_row(row: *const f32) -> std::arch::x86_64::__m512 {
     use std::arch::x86_64::*;
@@ -352,7 +352,7 @@ pub unsafe fn horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,popcnt")]
 unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
     use std::arch::x86_64::*;
     let (shaded, table) = (march.shaded, march.table);

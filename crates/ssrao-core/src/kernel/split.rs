@@ -1,0 +1,350 @@
+//! The row-vectorised AVX-512 path of the note's estimator (world space, direction term, stored
+//! positions): sixteen pixels of one row, four columns apart, in sixteen lanes.
+//!
+//! The per-pixel rotation repeats every four columns, so pixels four apart share a direction set,
+//! and where they also share a radius slot they share a tap table: at each tap, their samples are
+//! the same offset away. In the split layout of the keys ([`SplitKeys`](super::SplitKeys)) those
+//! samples lie side by side, so the march loads each tap's 16 keys with one contiguous load
+//! instead of a gather. Rises are listed and evaluated 16 at a time as in the block path
+//! ([`wide`](super::wide)), in sample order per ray, with the scalar path's arithmetic: the
+//! results are identical bit for bit.
+
+use super::{AoStats, Frame, Normalization, TapTable};
+use glam::Vec3;
+
+/// Pixels in one group (one per lane).
+pub const GROUP: usize = 16;
+
+/// Largest image (pixels) the path takes: a rise is listed as `sample index * 256 + ray` in 32
+/// bits (ray = direction * 16 + lane).
+pub const MAX_PIXELS: usize = 1 << 24;
+
+/// Most directions the path takes (rays per group must fit 8 bits).
+pub const MAX_DIRECTIONS: usize = 16;
+
+/// Reusable rise list and per-ray sums (one per row task).
+#[derive(Default)]
+pub struct Scratch {
+    rises: Vec<u32>,
+}
+
+/// Sixteen pixels of one row, columns `4 * (first + lane) + residue`, that share `table`.
+pub struct Group<'t> {
+    /// Their tap table.
+    pub table: &'t TapTable,
+    /// Their column modulo 4.
+    pub residue: usize,
+    /// Lanes holding a pixel of the group.
+    pub active: u16,
+    /// Split-layout index of lane 0's pixel.
+    pub split_base: usize,
+    /// Row-major index of lane 0's pixel.
+    pub base: usize,
+    /// B of Eq. 4 per lane.
+    pub falloff_b: [f32; GROUP],
+}
+
+/// The sum over directions of the per-ray values (Eq. 2's normalisation applied) of every active
+/// lane of `group`.
+///
+/// # Safety
+/// The CPU must support AVX-512F; every active lane's pixel must be covered and at least the
+/// table's reach from every image edge; the image must have at most [`MAX_PIXELS`] pixels and the
+/// table at most [`MAX_DIRECTIONS`] directions.
+#[cfg(target_arch = "x86_64")]
+pub unsafe fn seed_group(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    split_keys: &[f32],
+    group: &Group<'_>,
+    scratch: &mut Scratch,
+    stats: &mut AoStats,
+) -> [f32; GROUP] {
+    // SAFETY: forwarded from the caller.
+    unsafe { seed_group_avx512(frame, stored, split_keys, group, scratch, stats) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,popcnt")]
+unsafe fn seed_group_avx512(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    split_keys: &[f32],
+    group: &Group<'_>,
+    scratch: &mut Scratch,
+    stats: &mut AoStats,
+) -> [f32; GROUP] {
+    use std::arch::x86_64::*;
+    let table = group.table;
+    let active = group.active;
+    debug_assert!(table.ranges.len() <= MAX_DIRECTIONS);
+    // Phase 1 writes whole vectors past the end of the list, hence the slack of one vector.
+    let capacity = table.row_taps.len() * GROUP + GROUP;
+    if scratch.rises.len() < capacity {
+        scratch.rises.resize(capacity, 0);
+    }
+    let rise_list = scratch.rises.as_mut_ptr();
+    let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    // Lane l's pixel is `base + 4 l` (row-major) and `split_base + l` (split layout).
+    let pixel = _mm512_add_epi32(_mm512_set1_epi32(group.base as i32), _mm512_slli_epi32::<2>(lane_ids));
+    let keys = split_keys.as_ptr().add(group.split_base);
+    let key_p = _mm512_maskz_loadu_ps(active, keys);
+    let packed_base = _mm512_or_si512(_mm512_slli_epi32::<8>(pixel), lane_ids);
+
+    // Phase 1: the horizon march, four directions at a time (independent chains of maxima),
+    // samples nearest first; each ray's rises are listed in sample order.
+    let planned = table.planned as usize;
+    let directions = table.ranges.len();
+    let residue = group.residue;
+    let mut rises = 0usize;
+    let mut march = |first: usize, count: usize| {
+        let mut horizons = [_mm512_setzero_ps(); 4];
+        for j in 0..planned {
+            for (i, horizon) in horizons.iter_mut().enumerate().take(count) {
+                let tap = table.row_taps.get_unchecked((first + i) * planned + j);
+                // SAFETY: active lanes' samples are inside the image (interior pixels); inactive
+                // lanes load nothing.
+                let key = _mm512_maskz_loadu_ps(active, keys.offset(*tap.split_delta.get_unchecked(residue) as isize));
+                let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, key_p), _mm512_set1_ps(tap.inv_distance));
+                let rose = active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, *horizon);
+                *horizon = _mm512_max_ps(*horizon, coefficient);
+                // One entry per rise, `sample pixel * 256 + direction * 16 + lane`, branch-free.
+                let packed = _mm512_add_epi32(packed_base, _mm512_set1_epi32(tap.packed));
+                // SAFETY: `rises + 16 <= capacity`: at most 16 rises per tap.
+                _mm512_storeu_si512(
+                    rise_list.add(rises) as *mut _,
+                    _mm512_maskz_compress_epi32(rose, packed),
+                );
+                rises += rose.count_ones() as usize;
+            }
+        }
+    };
+    let mut first = 0;
+    while first + 4 <= directions {
+        march(first, 4);
+        first += 4;
+    }
+    while first < directions {
+        march(first, 1);
+        first += 1;
+    }
+    stats.visible_samples += rises as u64;
+
+    // Phase 2: Eq. 3 and 4 for the listed rises, 16 at a time; the shaded point's values are
+    // looked up by lane.
+    let xyz = stored.as_ptr() as *const f32;
+    let normals = frame.normals.as_ptr() as *const f32;
+    let pixel3 = _mm512_mullo_epi32(pixel, _mm512_set1_epi32(3));
+    let zero = _mm512_setzero_ps();
+    let gather = |base: *const f32| _mm512_mask_i32gather_ps::<4>(zero, active, pixel3, base);
+    let (px, py, pz) = (gather(xyz), gather(xyz.add(1)), gather(xyz.add(2)));
+    let (nx, ny, nz) = (gather(normals), gather(normals.add(1)), gather(normals.add(2)));
+    let falloff_b = _mm512_loadu_ps(group.falloff_b.as_ptr());
+    let three = _mm512_set1_epi32(3);
+    let min_cos = _mm512_set1_ps(frame.params.min_cos_angle);
+    let one = _mm512_set1_ps(1.0);
+    let mut sums = [0f32; MAX_DIRECTIONS * GROUP];
+    let mut hits = [0u32; MAX_DIRECTIONS * GROUP];
+    let mut start = 0;
+    while start < rises {
+        let remaining = rises - start;
+        let valid: __mmask16 = if remaining >= 16 {
+            0xFFFF
+        } else {
+            (1u16 << remaining) - 1
+        };
+        // SAFETY: the list holds `rises` entries; masked lanes read nothing.
+        let packed = _mm512_maskz_loadu_epi32(valid, rise_list.add(start) as *const i32);
+        let index = _mm512_srli_epi32::<8>(packed);
+        let ray = _mm512_and_si512(packed, _mm512_set1_epi32(255));
+        let lane = _mm512_and_si512(packed, _mm512_set1_epi32(15));
+        let pick = |v: __m512| _mm512_permutexvar_ps(lane, v);
+        let i3 = _mm512_mullo_epi32(index, three);
+        // SAFETY: `3 * index + 2` lies inside the stored positions for valid lanes.
+        let (ox, oy, oz) = (
+            _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz),
+            _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(1)),
+            _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(2)),
+        );
+        // The scalar path's arithmetic, lane-wise and in the same order:
+        // v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz.
+        let (vx, vy, vz) = (
+            _mm512_sub_ps(ox, pick(px)),
+            _mm512_sub_ps(oy, pick(py)),
+            _mm512_sub_ps(oz, pick(pz)),
+        );
+        let d2 = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
+            _mm512_mul_ps(vz, vz),
+        );
+        let dot = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(pick(nx), vx), _mm512_mul_ps(pick(ny), vy)),
+            _mm512_mul_ps(pick(nz), vz),
+        );
+        let length = _mm512_sqrt_ps(d2);
+        let counted = valid
+            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(length, zero)
+            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(dot, _mm512_mul_ps(min_cos, length));
+        if counted != 0 {
+            let denominator = _mm512_mul_ps(length, _mm512_add_ps(_mm512_mul_ps(pick(falloff_b), d2), one));
+            let contribution = _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator));
+            let mut contributions = [0f32; 16];
+            let mut rays = [0i32; 16];
+            _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);
+            _mm512_storeu_si512(rays.as_mut_ptr() as *mut _, ray);
+            let mut bits = counted;
+            while bits != 0 {
+                let k = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let ray = rays[k] as usize;
+                sums[ray] += contributions[k];
+                hits[ray] += 1;
+            }
+        }
+        start += 16;
+    }
+
+    // Eq. 2 per ray, as `Frame::ray_value` does it, summed over directions in order (lane-wise
+    // IEEE operations: the scalar path's bits).
+    let mut totals = _mm512_setzero_ps();
+    for d in 0..table.ranges.len() {
+        let sum = _mm512_loadu_ps(sums.as_ptr().add(d * GROUP));
+        let value = match frame.params.normalization {
+            Normalization::Hits => {
+                let count = _mm512_max_epu32(
+                    _mm512_loadu_si512(hits.as_ptr().add(d * GROUP) as *const _),
+                    _mm512_set1_epi32(1),
+                );
+                _mm512_div_ps(sum, _mm512_cvtepu32_ps(count))
+            }
+            Normalization::Steps => _mm512_div_ps(sum, _mm512_set1_ps(table.planned)),
+        };
+        totals = _mm512_add_ps(totals, value);
+    }
+    let mut out = [0f32; GROUP];
+    _mm512_storeu_ps(out.as_mut_ptr(), totals);
+    out
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn seed_group(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    split_keys: &[f32],
+    group: &Group<'_>,
+    scratch: &mut Scratch,
+    stats: &mut AoStats,
+) -> [f32; GROUP] {
+    let _ = (frame, stored, split_keys, group, scratch, stats);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
+/// [`horizon_key`](super::horizon_key) of one image row of `depth`, written to `keys` (row-major)
+/// and to `split` (the row's four sub-rows of `quarter` entries; padding entries get the
+/// background key) in one pass.
+///
+/// # Safety
+/// The CPU must support AVX-512F; `keys.len() == depth.len()` and `split.len() == 4 * quarter`
+/// with `quarter == depth.len().div_ceil(4)`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+pub unsafe fn keys_of_row(depth: &[f32], keys: &mut [f32], split: &mut [f32], quarter: usize, perspective: bool) {
+    use std::arch::x86_64::*;
+    debug_assert!(keys.len() == depth.len() && split.len() == 4 * quarter && quarter == depth.len().div_ceil(4));
+    let width = depth.len();
+    let background = _mm512_set1_ps(super::horizon_key(f32::INFINITY, perspective));
+    let exponent = _mm512_set1_epi32(0x7f80_0000);
+    let one = _mm512_set1_ps(1.0);
+    let key_of = |d: __m512| {
+        // Finite: the exponent bits are not all ones.
+        let finite =
+            _mm512_cmp_epi32_mask::<_MM_CMPINT_NE>(_mm512_and_si512(_mm512_castps_si512(d), exponent), exponent);
+        let key = if perspective {
+            _mm512_div_ps(one, d)
+        } else {
+            _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(d), _mm512_set1_epi32(i32::MIN)))
+        };
+        _mm512_mask_blend_ps(finite, background, key)
+    };
+    // Picks elements r, r + 4, ..., r + 28 of a 32-element pair into the low eight lanes.
+    let pick = |residue: i32| {
+        _mm512_setr_epi32(
+            residue,
+            residue + 4,
+            residue + 8,
+            residue + 12,
+            residue + 16,
+            residue + 20,
+            residue + 24,
+            residue + 28,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+        )
+    };
+    let picks = [pick(0), pick(1), pick(2), pick(3)];
+    let halves = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23);
+    let mut column = 0;
+    while column < width {
+        // 64 columns, the last chunk masked; masked lanes read nothing and hold background.
+        let mut chunk = [background; 4];
+        for (v, vector) in chunk.iter_mut().enumerate() {
+            let start = column + 16 * v;
+            if start < width {
+                let lanes = (width - start).min(16);
+                let mask: __mmask16 = if lanes == 16 { 0xFFFF } else { (1u16 << lanes) - 1 };
+                // SAFETY: the masked lanes lie inside the row.
+                let d = unsafe { _mm512_mask_loadu_ps(_mm512_set1_ps(f32::INFINITY), mask, depth.as_ptr().add(start)) };
+                *vector = key_of(d);
+                // SAFETY: as above.
+                unsafe { _mm512_mask_storeu_ps(keys.as_mut_ptr().add(start), mask, *vector) };
+            }
+        }
+        let m = column / 4;
+        let lanes = (quarter - m).min(16);
+        let mask: __mmask16 = if lanes == 16 { 0xFFFF } else { (1u16 << lanes) - 1 };
+        for (residue, pick) in picks.iter().enumerate() {
+            let low = _mm512_permutex2var_ps(chunk[0], *pick, chunk[1]);
+            let high = _mm512_permutex2var_ps(chunk[2], *pick, chunk[3]);
+            let sub_row = _mm512_permutex2var_ps(low, halves, high);
+            // SAFETY: the masked lanes lie inside the sub-row.
+            unsafe { _mm512_mask_storeu_ps(split.as_mut_ptr().add(residue * quarter + m), mask, sub_row) };
+        }
+        column += 64;
+    }
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn keys_of_row(depth: &[f32], keys: &mut [f32], split: &mut [f32], quarter: usize, perspective: bool) {
+    let _ = (depth, keys, split, quarter, perspective);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
+/// The lanes of a group whose pixels are covered: keys differ from the background's. `lanes`
+/// pixels from `keys[base]` are read.
+///
+/// # Safety
+/// The CPU must support AVX-512F and `keys[base..base + lanes]` must exist, `lanes <= 16`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+pub unsafe fn covered_lanes(keys: &[f32], base: usize, lanes: usize, background: f32) -> u16 {
+    use std::arch::x86_64::*;
+    let mask: __mmask16 = if lanes >= 16 { 0xFFFF } else { (1u16 << lanes) - 1 };
+    // SAFETY: the masked lanes lie inside `keys`.
+    let key = unsafe { _mm512_maskz_loadu_ps(mask, keys.as_ptr().add(base)) };
+    mask & _mm512_cmp_ps_mask::<_CMP_NEQ_OQ>(key, _mm512_set1_ps(background))
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn covered_lanes(keys: &[f32], base: usize, lanes: usize, background: f32) -> u16 {
+    let _ = (keys, base, lanes, background);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
