@@ -360,6 +360,9 @@ struct RowTap {
     /// and the ray in the rise list.
     packed: i32,
     inv_distance: f32,
+    /// The pixel offset (for the bounds of pixels near the edges).
+    dx: i32,
+    dy: i32,
 }
 
 /// Rows per task of the row-vectorised path.
@@ -420,6 +423,7 @@ impl TapTable {
                         [0, 1, 2, 3].map(|residue| split_offset(residue, offset.x, offset.y, quarter));
                     row_tap.packed += (offset.y * width as i32 + offset.x) << 8;
                     row_tap.inv_distance = 1.0 / offset.as_vec2().length();
+                    (row_tap.dx, row_tap.dy) = (offset.x, offset.y);
                 }
             }
         }
@@ -1144,10 +1148,10 @@ impl<'a> Frame<'a> {
     }
 
     /// The rows of one band (from row `y0`) by the row-vectorised path ([`split`]): in each row,
-    /// the pixels of each residue class of the columns (mod 4) are taken sixteen at a time; those with the same radius slot (hence tap
-    /// table) and far enough from the edges form a group when there are at least
-    /// [`MIN_GROUP_LANES`] of them. The rest go through [`Frame::wide_seed_pixels`]. Every path
-    /// gives the same bits.
+    /// the pixels of each residue class of the columns (mod 4) are taken sixteen at a time; those
+    /// with the same radius slot (hence tap table) form a group when there are at least
+    /// [`MIN_GROUP_LANES`] of them (near the edges, a bounded one). The rest go through
+    /// [`Frame::wide_seed_pixels`]. Every path gives the same bits.
     fn split_seed_rows(&self, stored: &[Vec3], split: &SplitKeys, y0: u32, rows: &mut [f32], stats: &mut AoStats) {
         let gb = self.gbuffer;
         let width = gb.width as usize;
@@ -1192,34 +1196,35 @@ impl<'a> Frame<'a> {
                             }
                         }
                         pending &= !same;
-                        let table = self.table(set, slot);
-                        let mut interior = 0u16;
-                        for lane in (0..lanes).filter(|lane| same & (1 << lane) != 0) {
-                            if self.is_interior(table, column(lane) as u32, y) {
-                                interior |= 1 << lane;
-                            } else {
-                                others.push(column(lane));
-                            }
-                        }
-                        if interior.count_ones() < MIN_GROUP_LANES {
-                            others.extend((0..lanes).filter(|lane| interior & (1 << lane) != 0).map(column));
+                        if same.count_ones() < MIN_GROUP_LANES {
+                            others.extend((0..lanes).filter(|lane| same & (1 << lane) != 0).map(column));
                             continue;
                         }
+                        let table = self.table(set, slot);
+                        // Near the edges, rays end at their first sample outside the image.
+                        let bounded = (0..lanes)
+                            .any(|lane| same & (1 << lane) != 0 && !self.is_interior(table, column(lane) as u32, y));
                         let group = split::Group {
                             table,
                             residue,
-                            active: interior,
+                            active: same,
+                            bounded,
+                            y: y as i32,
+                            column: column(0) as i32,
                             split_base,
                             base: row_start + column(0),
                             falloff_b,
                         };
-                        stats.taps += table.tap_count * interior.count_ones() as u64;
+                        if !bounded {
+                            stats.taps += table.tap_count * same.count_ones() as u64;
+                        }
                         // SAFETY: AVX-512 is available (the split keys exist only then), the active
-                        // lanes are covered interior pixels of the table, and the image and the
-                        // direction count are within the path's limits (`split_seed_applies`).
+                        // lanes are covered pixels of the table, interior unless `bounded`, and the
+                        // image and the direction count are within the path's limits
+                        // (`split_seed_applies`).
                         let totals =
                             unsafe { split::seed_group(self, stored, &split.keys, &group, &mut scratch, stats) };
-                        for lane in (0..lanes).filter(|lane| interior & (1 << lane) != 0) {
+                        for lane in (0..lanes).filter(|lane| same & (1 << lane) != 0) {
                             row[column(lane)] = map_occlusion(self.params, totals[lane] / directions);
                         }
                     }

@@ -36,6 +36,12 @@ pub struct Group<'t> {
     pub residue: usize,
     /// Lanes holding a pixel of the group.
     pub active: u16,
+    /// Whether some lane's samples may leave the image (its rays then end at the first sample
+    /// outside, as in the scalar path, and the group counts its own taps).
+    pub bounded: bool,
+    /// The row of the pixels and the column of lane 0's.
+    pub y: i32,
+    pub column: i32,
     /// Split-layout index of lane 0's pixel.
     pub split_base: usize,
     /// Row-major index of lane 0's pixel.
@@ -45,12 +51,13 @@ pub struct Group<'t> {
 }
 
 /// The sum over directions of the per-ray values (Eq. 2's normalisation applied) of every active
-/// lane of `group`.
+/// lane of `group`. A bounded group adds its taps to `stats.taps` (the caller counts an
+/// unbounded group's: the table's taps per lane).
 ///
 /// # Safety
-/// The CPU must support AVX-512F; every active lane's pixel must be covered and at least the
-/// table's reach from every image edge; the image must have at most [`MAX_PIXELS`] pixels and the
-/// table at most [`MAX_DIRECTIONS`] directions.
+/// The CPU must support AVX-512F; every active lane's pixel must be covered and, unless the group
+/// is bounded, at least the table's reach from every image edge; the image must have at most
+/// [`MAX_PIXELS`] pixels and the table at most [`MAX_DIRECTIONS`] directions.
 #[cfg(target_arch = "x86_64")]
 pub unsafe fn seed_group(
     frame: &Frame<'_>,
@@ -97,16 +104,39 @@ unsafe fn seed_group_avx512(
     let directions = table.ranges.len();
     let residue = group.residue;
     let mut rises = 0usize;
+    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+    let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
+    let mut taps = 0u64;
     let mut march = |first: usize, count: usize| {
         let mut horizons = [_mm512_setzero_ps(); 4];
+        // The lanes whose ray in each direction is still inside the image.
+        let mut alive = [active; 4];
         for j in 0..planned {
             for (i, horizon) in horizons.iter_mut().enumerate().take(count) {
                 let tap = table.row_taps.get_unchecked((first + i) * planned + j);
-                // SAFETY: active lanes' samples are inside the image (interior pixels); inactive
-                // lanes load nothing.
-                let key = _mm512_maskz_loadu_ps(active, keys.offset(*tap.split_delta.get_unchecked(residue) as isize));
+                let lanes = if group.bounded {
+                    let row = group.y + tap.dy;
+                    let inside = if row >= 0 && row < height {
+                        let sample_columns = _mm512_add_epi32(columns, _mm512_set1_epi32(tap.dx));
+                        _mm512_cmpge_epi32_mask(sample_columns, _mm512_setzero_si512())
+                            & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
+                    } else {
+                        0
+                    };
+                    alive[i] &= inside;
+                    // Samples that round to the centre pixel are padding, not taps.
+                    if tap.inv_distance != 0.0 {
+                        taps += alive[i].count_ones() as u64;
+                    }
+                    alive[i]
+                } else {
+                    active
+                };
+                // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or
+                // lanes still alive); the other lanes load nothing.
+                let key = _mm512_maskz_loadu_ps(lanes, keys.offset(*tap.split_delta.get_unchecked(residue) as isize));
                 let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, key_p), _mm512_set1_ps(tap.inv_distance));
-                let rose = active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, *horizon);
+                let rose = lanes & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, *horizon);
                 *horizon = _mm512_max_ps(*horizon, coefficient);
                 // One entry per rise, `sample pixel * 256 + direction * 16 + lane`, branch-free.
                 let packed = _mm512_add_epi32(packed_base, _mm512_set1_epi32(tap.packed));
@@ -129,6 +159,7 @@ unsafe fn seed_group_avx512(
         first += 1;
     }
     stats.visible_samples += rises as u64;
+    stats.taps += taps;
 
     // Phase 2: Eq. 3 and 4 for the listed rises, 16 at a time; the shaded point's values are
     // looked up by lane.
