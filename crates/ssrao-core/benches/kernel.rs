@@ -1,5 +1,6 @@
 //! CPU AO kernel (the note's estimator, preset `seed`) at 1280x720 on the default scene,
-//! 8 directions x 16 steps, and the truth-matched estimator (preset `default`) for its cost.
+//! 8 directions x 16 steps, and the truth-matched estimator (preset `default`) for its cost; both
+//! again on the fully covered room.
 //! Throughput is reported in taps (depth fetches along rays), counted by the kernel itself.
 //!
 //! Frames are rendered as a real-time caller renders them: into one reused image
@@ -48,6 +49,26 @@ fn kernel(c: &mut Criterion) {
                 b.iter(|| compute_ao_with_simd(&gbuffer, &camera, radius, &params, level).unwrap())
             });
         }
+    }
+    group.finish();
+
+    // A fully covered frame (the default camera sees 12% geometry): per-tap costs dominate.
+    let scene = ssrao_scene::builtin::builtin("room").unwrap();
+    let (_, radius) = scene.bounding_sphere().unwrap();
+    let camera = scene
+        .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, 1280, 720)
+        .unwrap();
+    let gbuffer = ssrao_trace::render_gbuffer(&scene, &camera);
+    let mut group = c.benchmark_group("kernel_1280x720_room");
+    group.sample_size(10);
+    for (name, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Default)] {
+        let params = preset.params();
+        let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
+        group.throughput(Throughput::Elements(stats.taps));
+        let mut image = AoImage::filled(1, 1, 1.0);
+        group.bench_function(name, |b| {
+            b.iter(|| compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap())
+        });
     }
     group.finish();
 }

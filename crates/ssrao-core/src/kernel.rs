@@ -1326,7 +1326,11 @@ impl<'a> Frame<'a> {
             thickness_sq: (self.params.thickness * world_radius) * (self.params.thickness * world_radius),
             line_scale: 1.0 / (-shaded.position.z).max(f32::MIN_POSITIVE),
         };
-        if self.is_interior(table, x as u32, y as u32) && self.simd >= SimdLevel::Avx2 {
+        let interior = self.is_interior(table, x as u32, y as u32);
+        if !interior && self.simd == SimdLevel::Avx512 {
+            // SAFETY: the CPU has AVX-512 and `march.shaded` is pixel (x, y).
+            stats.taps += unsafe { wide::bounded_horizons(self, &march, x, y, &mut horizons[..directions]) };
+        } else if interior && self.simd >= SimdLevel::Avx2 {
             stats.taps += table.tap_count;
             // SAFETY: the CPU has the selected level and the pixel is at least `reach` pixels
             // from every edge, so every sample index of the table is a valid pixel.

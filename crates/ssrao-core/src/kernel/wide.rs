@@ -344,16 +344,46 @@ pub unsafe fn horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f
     // SAFETY: forwarded from the caller.
     unsafe {
         if frame.camera.is_perspective() {
-            horizons_avx512::<true>(frame, march, out)
+            horizons_avx512::<true>(frame, march, None, out);
         } else {
-            horizons_avx512::<false>(frame, march, out)
+            horizons_avx512::<false>(frame, march, None, out);
         }
     }
 }
 
+/// [`horizons`] for a pixel `(x, y)` whose samples may leave the image: each direction's march
+/// ends at its first sample outside, as [`Frame::scalar_horizon`](super::Frame) does. Returns the
+/// taps taken (samples inside the image up to there).
+///
+/// # Safety
+/// The CPU must support AVX-512F and `march.shaded` must be pixel `(x, y)`.
+#[cfg(target_arch = "x86_64")]
+pub unsafe fn bounded_horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, x: i32, y: i32, out: &mut [f32]) -> u64 {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        if frame.camera.is_perspective() {
+            horizons_avx512::<true>(frame, march, Some((x, y)), out)
+        } else {
+            horizons_avx512::<false>(frame, march, Some((x, y)), out)
+        }
+    }
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn bounded_horizons(frame: &Frame<'_>, march: &HorizonMarch<'_>, x: i32, y: i32, out: &mut [f32]) -> u64 {
+    let _ = (frame, march, x, y, out);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,popcnt")]
-unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &HorizonMarch<'_>, out: &mut [f32]) {
+unsafe fn horizons_avx512<const PERSPECTIVE: bool>(
+    frame: &Frame<'_>,
+    march: &HorizonMarch<'_>,
+    bounds: Option<(i32, i32)>,
+    out: &mut [f32],
+) -> u64 {
     use std::arch::x86_64::*;
     let (shaded, table) = (march.shaded, march.table);
     let planned = table.planned as usize;
@@ -378,8 +408,22 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
     let epsilon_sq = _mm512_set1_ps(TANGENT_EPSILON_SQ);
     let zero = _mm512_setzero_ps();
     let infinity = _mm512_set1_ps(f32::INFINITY);
+    // Bounds of the sample offsets that stay inside the image: `-x <= dx < width - x`, likewise
+    // for y (exact in floats: small integers).
+    let (low_x, high_x, low_y, high_y) = match bounds {
+        Some((x, y)) => (
+            _mm512_set1_ps(-x as f32),
+            _mm512_set1_ps((frame.gbuffer.width as i32 - x) as f32),
+            _mm512_set1_ps(-y as f32),
+            _mm512_set1_ps((frame.gbuffer.height as i32 - y) as f32),
+        ),
+        None => (zero, zero, zero, zero),
+    };
+    let mut taps = 0u64;
     for (chunk, lanes) in out.chunks_mut(LANES).enumerate() {
         let mut horizon = _mm512_set1_ps(-1.0);
+        // The directions (bit d) whose march is still inside the image.
+        let mut alive = 0xffu16;
         let first = chunk * planned * LANES;
         for j in (0..planned).step_by(2) {
             // Samples j and j + 1 are adjacent rows of the lane layout; an odd last one is half.
@@ -394,7 +438,20 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
                 )
             };
             // Padding lanes and samples that round to the centre pixel have offset 0.
-            let live = _mm512_mask_cmpneq_epi32_mask(rows, delta, _mm512_setzero_si512());
+            let mut live = _mm512_mask_cmpneq_epi32_mask(rows, delta, _mm512_setzero_si512());
+            if bounds.is_some() {
+                let inside = _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dx, low_x)
+                    & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(dx, high_x)
+                    & _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dy, low_y)
+                    & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(dy, high_y);
+                // Sample j (low half), then j + 1 (high half): a direction stays alive while its
+                // samples are inside.
+                let alive_j = alive & inside;
+                let alive_next = alive_j & (inside >> 8) & (rows >> 8);
+                alive = if j + 1 < planned { alive_next } else { alive_j };
+                live &= (alive_j & 0xff) | (alive_next << 8);
+                taps += live.count_ones() as u64;
+            }
             let index = _mm512_add_epi32(base, delta);
             // SAFETY: every live index is a valid pixel (interior pixel, see the caller).
             let depth = unsafe { _mm512_mask_i32gather_ps::<4>(zero, live, index, depths) };
@@ -478,6 +535,7 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(frame: &Frame<'_>, march: &Ho
         unsafe { _mm512_storeu_ps(values.as_mut_ptr(), horizon) };
         lanes.copy_from_slice(&values[..lanes.len()]);
     }
+    taps
 }
 
 /// Never called: the AVX-512 path is only selected on x86-64.
