@@ -9,6 +9,7 @@
 //! ([`wide`](super::wide)), in sample order per ray, with the scalar path's arithmetic: the
 //! results are identical bit for bit.
 
+use super::wide::rise_contributions;
 use super::{AoStats, Frame, Normalization, TapTable};
 use glam::Vec3;
 
@@ -173,7 +174,6 @@ unsafe fn seed_group_avx512(
     let falloff_b = _mm512_loadu_ps(group.falloff_b.as_ptr());
     let three = _mm512_set1_epi32(3);
     let min_cos = _mm512_set1_ps(frame.params.min_cos_angle);
-    let one = _mm512_set1_ps(1.0);
     let mut sums = [0f32; MAX_DIRECTIONS * GROUP];
     let mut hits = [0u32; MAX_DIRECTIONS * GROUP];
     let mut start = 0;
@@ -197,28 +197,15 @@ unsafe fn seed_group_avx512(
             _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(1)),
             _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(2)),
         );
-        // The scalar path's arithmetic, lane-wise and in the same order:
-        // v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz.
-        let (vx, vy, vz) = (
-            _mm512_sub_ps(ox, pick(px)),
-            _mm512_sub_ps(oy, pick(py)),
-            _mm512_sub_ps(oz, pick(pz)),
+        let (counted, contribution) = rise_contributions(
+            valid,
+            [ox, oy, oz],
+            [pick(px), pick(py), pick(pz)],
+            [pick(nx), pick(ny), pick(nz)],
+            pick(falloff_b),
+            min_cos,
         );
-        let d2 = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
-            _mm512_mul_ps(vz, vz),
-        );
-        let dot = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(pick(nx), vx), _mm512_mul_ps(pick(ny), vy)),
-            _mm512_mul_ps(pick(nz), vz),
-        );
-        let length = _mm512_sqrt_ps(d2);
-        let counted = valid
-            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(length, zero)
-            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(dot, _mm512_mul_ps(min_cos, length));
         if counted != 0 {
-            let denominator = _mm512_mul_ps(length, _mm512_add_ps(_mm512_mul_ps(pick(falloff_b), d2), one));
-            let contribution = _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator));
             let mut contributions = [0f32; 16];
             let mut rays = [0i32; 16];
             _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);

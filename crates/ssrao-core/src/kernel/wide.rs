@@ -219,8 +219,6 @@ unsafe fn seed_block_avx512(
     let xyz = stored.as_ptr() as *const f32;
     let three = _mm512_set1_epi32(3);
     let min_cos = _mm512_set1_ps(frame.params.min_cos_angle);
-    let zero = _mm512_setzero_ps();
-    let one = _mm512_set1_ps(1.0);
     let mut sums = [0f32; BLOCK_PIECES * LANES];
     let mut hits = [0u32; BLOCK_PIECES * LANES];
     let mut start = 0;
@@ -246,28 +244,15 @@ unsafe fn seed_block_avx512(
                 _mm512_i32gather_ps::<4>(i3, xyz.add(2)),
             )
         };
-        // The scalar path's arithmetic, lane-wise and in the same order:
-        // v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz.
-        let (vx, vy, vz) = (
-            _mm512_sub_ps(ox, pick(px)),
-            _mm512_sub_ps(oy, pick(py)),
-            _mm512_sub_ps(oz, pick(pz)),
+        let (counted, contribution) = rise_contributions(
+            valid,
+            [ox, oy, oz],
+            [pick(px), pick(py), pick(pz)],
+            [pick(nx), pick(ny), pick(nz)],
+            pick(falloff_b),
+            min_cos,
         );
-        let d2 = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
-            _mm512_mul_ps(vz, vz),
-        );
-        let dot = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(pick(nx), vx), _mm512_mul_ps(pick(ny), vy)),
-            _mm512_mul_ps(pick(nz), vz),
-        );
-        let length = _mm512_sqrt_ps(d2);
-        let counted = valid
-            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(length, zero)
-            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(dot, _mm512_mul_ps(min_cos, length));
         if counted != 0 {
-            let denominator = _mm512_mul_ps(length, _mm512_add_ps(_mm512_mul_ps(pick(falloff_b), d2), one));
-            let contribution = _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator));
             let mut contributions = [0f32; 16];
             let mut lanes = [0i32; 16];
             // SAFETY: both arrays hold exactly one 512-bit vector.
@@ -302,6 +287,48 @@ unsafe fn seed_block_avx512(
             }
         }
     }
+}
+
+/// Eq. 3 and 4, lane-wise, for 16 listed rises (occluders `o`; the shaded points' `p`, `n` and B
+/// already picked per lane), with the scalar path's operations in its order
+/// (`v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz`): the lanes of
+/// `valid` that count (`|v| > 0` and `dot > min_cos |v|`) and their contributions
+/// `dot / (|v| (B d2 + 1))` (other lanes: unspecified).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub fn rise_contributions(
+    valid: std::arch::x86_64::__mmask16,
+    o: [std::arch::x86_64::__m512; 3],
+    p: [std::arch::x86_64::__m512; 3],
+    n: [std::arch::x86_64::__m512; 3],
+    falloff_b: std::arch::x86_64::__m512,
+    min_cos: std::arch::x86_64::__m512,
+) -> (std::arch::x86_64::__mmask16, std::arch::x86_64::__m512) {
+    use std::arch::x86_64::*;
+    let (vx, vy, vz) = (
+        _mm512_sub_ps(o[0], p[0]),
+        _mm512_sub_ps(o[1], p[1]),
+        _mm512_sub_ps(o[2], p[2]),
+    );
+    let d2 = _mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
+        _mm512_mul_ps(vz, vz),
+    );
+    let dot = _mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(n[0], vx), _mm512_mul_ps(n[1], vy)),
+        _mm512_mul_ps(n[2], vz),
+    );
+    let length = _mm512_sqrt_ps(d2);
+    let counted = valid
+        & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(length, _mm512_setzero_ps())
+        & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(dot, _mm512_mul_ps(min_cos, length));
+    let one = _mm512_set1_ps(1.0);
+    let denominator = _mm512_mul_ps(length, _mm512_add_ps(_mm512_mul_ps(falloff_b, d2), one));
+    (
+        counted,
+        _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator)),
+    )
 }
 
 /// An 8-float row loaded into both halves of a vector.
