@@ -9,7 +9,7 @@
 //! ([`wide`](super::wide)), in sample order per ray, with the scalar path's arithmetic: the
 //! results are identical bit for bit.
 
-use super::wide::rise_contributions;
+use super::wide::{add_rises, rise_contributions};
 use super::{AoStats, Frame, Normalization, TapTable};
 use glam::Vec3;
 
@@ -206,18 +206,7 @@ unsafe fn seed_group_avx512(
             min_cos,
         );
         if counted != 0 {
-            let mut contributions = [0f32; 16];
-            let mut rays = [0i32; 16];
-            _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);
-            _mm512_storeu_si512(rays.as_mut_ptr() as *mut _, ray);
-            let mut bits = counted;
-            while bits != 0 {
-                let k = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let ray = rays[k] as usize;
-                sums[ray] += contributions[k];
-                hits[ray] += 1;
-            }
+            add_rises(counted, contribution, ray, &mut sums, &mut hits);
         }
         start += 16;
     }

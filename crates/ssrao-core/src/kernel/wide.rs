@@ -253,21 +253,7 @@ unsafe fn seed_block_avx512(
             min_cos,
         );
         if counted != 0 {
-            let mut contributions = [0f32; 16];
-            let mut lanes = [0i32; 16];
-            // SAFETY: both arrays hold exactly one 512-bit vector.
-            unsafe {
-                _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);
-                _mm512_storeu_si512(lanes.as_mut_ptr() as *mut _, lane);
-            }
-            let mut bits = counted;
-            while bits != 0 {
-                let k = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let lane = lanes[k] as usize;
-                sums[lane] += contributions[k];
-                hits[lane] += 1;
-            }
+            add_rises(counted, contribution, lane, &mut sums, &mut hits);
         }
         start += 16;
     }
@@ -329,6 +315,36 @@ pub fn rise_contributions(
         counted,
         _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator)),
     )
+}
+
+/// Adds each counted rise's contribution to its ray's sum and hit count (in list order, so every
+/// ray sums in sample order): `rays` holds each lane's ray number.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub fn add_rises(
+    counted: std::arch::x86_64::__mmask16,
+    contribution: std::arch::x86_64::__m512,
+    rays: std::arch::x86_64::__m512i,
+    sums: &mut [f32],
+    hits: &mut [u32],
+) {
+    use std::arch::x86_64::*;
+    let mut contributions = [0f32; 16];
+    let mut ray_of = [0i32; 16];
+    // SAFETY: both arrays hold exactly one 512-bit vector.
+    unsafe {
+        _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);
+        _mm512_storeu_si512(ray_of.as_mut_ptr() as *mut _, rays);
+    }
+    let mut bits = counted;
+    while bits != 0 {
+        let k = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let ray = ray_of[k] as usize;
+        sums[ray] += contributions[k];
+        hits[ray] += 1;
+    }
 }
 
 /// An 8-float row loaded into both halves of a vector.
