@@ -10,15 +10,20 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ssrao_core::kernel::{compute_ao_with_simd, SimdLevel};
-use ssrao_core::{compute_ao_into, compute_ao_with_stats, AoImage, AoParams, Preset, Projection};
+use ssrao_core::{compute_ao_into, compute_ao_with_stats, AoImage, AoParams, Camera, GBuffer, Preset, Projection};
 
-fn kernel(c: &mut Criterion) {
-    let scene = ssrao_scene::builtin::default_scene();
+/// The G-buffer, camera and bounding radius of a built-in scene at 1280x720, default camera.
+fn frame(scene_name: &str) -> (GBuffer, Camera, f32) {
+    let scene = ssrao_scene::builtin::builtin(scene_name).unwrap();
     let (_, radius) = scene.bounding_sphere().unwrap();
     let camera = scene
         .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, 1280, 720)
         .unwrap();
-    let gbuffer = ssrao_trace::render_gbuffer(&scene, &camera);
+    (ssrao_trace::render_gbuffer(&scene, &camera), camera, radius)
+}
+
+fn kernel(c: &mut Criterion) {
+    let (gbuffer, camera, radius) = frame("default");
     let mut group = c.benchmark_group("kernel_1280x720_default_scene");
     group.sample_size(30);
     for (name, params) in [
@@ -53,12 +58,7 @@ fn kernel(c: &mut Criterion) {
     group.finish();
 
     // A fully covered frame (the default camera sees 12% geometry): per-tap costs dominate.
-    let scene = ssrao_scene::builtin::builtin("room").unwrap();
-    let (_, radius) = scene.bounding_sphere().unwrap();
-    let camera = scene
-        .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, 1280, 720)
-        .unwrap();
-    let gbuffer = ssrao_trace::render_gbuffer(&scene, &camera);
+    let (gbuffer, camera, radius) = frame("room");
     let mut group = c.benchmark_group("kernel_1280x720_room");
     group.sample_size(10);
     for (name, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Default)] {

@@ -106,6 +106,16 @@ pub struct AoStats {
     pub visible_samples: u64,
 }
 
+impl AoStats {
+    /// The counters of two runs together.
+    fn sum(self, other: AoStats) -> AoStats {
+        AoStats {
+            taps: self.taps + other.taps,
+            visible_samples: self.visible_samples + other.visible_samples,
+        }
+    }
+}
+
 /// The integration radius at one shaded point, after the pixel clamp.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Radius {
@@ -274,7 +284,7 @@ struct Frame<'a> {
     params: &'a AoParams,
     bounding_radius: f32,
     keys: Vec<f32>,
-    /// The keys in the split layout, when the row-vectorised path runs ([`Frame::split_seed_row`]).
+    /// The keys in the split layout, when the row-vectorised path runs ([`Frame::split_seed_rows`]).
     split: Option<SplitKeys>,
     normals: Cow<'a, [Vec3]>,
     /// Direction sets and tap tables (shared with other frames of the same parameters and width).
@@ -663,10 +673,7 @@ fn run_kernel_into(
                 frame.split_seed_rows(stored, split, (band * SPLIT_BAND) as u32, rows, &mut stats);
                 stats
             })
-            .reduce(AoStats::default, |a, b| AoStats {
-                taps: a.taps + b.taps,
-                visible_samples: a.visible_samples + b.visible_samples,
-            }));
+            .reduce(AoStats::default, AoStats::sum));
     }
     let stats = out
         .data
@@ -693,10 +700,7 @@ fn run_kernel_into(
             }
             stats
         })
-        .reduce(AoStats::default, |a, b| AoStats {
-            taps: a.taps + b.taps,
-            visible_samples: a.visible_samples + b.visible_samples,
-        });
+        .reduce(AoStats::default, AoStats::sum);
     Ok(stats)
 }
 
@@ -1212,12 +1216,8 @@ impl<'a> Frame<'a> {
                             y: y as i32,
                             column: column(0) as i32,
                             split_base,
-                            base: row_start + column(0),
                             falloff_b,
                         };
-                        if !bounded {
-                            stats.taps += table.tap_count * same.count_ones() as u64;
-                        }
                         // SAFETY: AVX-512 is available (the split keys exist only then), the active
                         // lanes are covered pixels of the table, interior unless `bounded`, and the
                         // image and the direction count are within the path's limits
@@ -1677,7 +1677,7 @@ fn wide_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
         && gbuffer.len() <= wide::MAX_PIXELS
 }
 
-/// Whether the row-vectorised path ([`Frame::split_seed_row`]) takes these parameters and image.
+/// Whether the row-vectorised path ([`Frame::split_seed_rows`]) takes these parameters and image.
 fn split_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
     wide_seed_applies(params, gbuffer)
         && params.directions as usize <= split::MAX_DIRECTIONS

@@ -9,21 +9,21 @@
 //! ([`wide`](super::wide)), in sample order per ray, with the scalar path's arithmetic: the
 //! results are identical bit for bit.
 
-use super::wide::{add_rises, rise_contributions};
+use super::wide::{evaluate_rises, ShadedLanes};
 use super::{AoStats, Frame, Normalization, TapTable};
 use glam::Vec3;
 
 /// Pixels in one group (one per lane).
 pub const GROUP: usize = 16;
 
-/// Largest image (pixels) the path takes: a rise is listed as `sample index * 256 + ray` in 32
-/// bits (ray = direction * 16 + lane).
+/// Largest image (pixels) the path takes: a rise is listed as `sample pixel index * 256 + ray`
+/// in 32 bits (ray = direction * 16 + lane).
 pub const MAX_PIXELS: usize = 1 << 24;
 
 /// Most directions the path takes (rays per group must fit 8 bits).
 pub const MAX_DIRECTIONS: usize = 16;
 
-/// Reusable rise list and per-ray sums (one per row task).
+/// Reusable rise list (one per band task).
 #[derive(Default)]
 pub struct Scratch {
     rises: Vec<u32>,
@@ -45,15 +45,12 @@ pub struct Group<'t> {
     pub column: i32,
     /// Split-layout index of lane 0's pixel.
     pub split_base: usize,
-    /// Row-major index of lane 0's pixel.
-    pub base: usize,
     /// B of Eq. 4 per lane.
     pub falloff_b: [f32; GROUP],
 }
 
 /// The sum over directions of the per-ray values (Eq. 2's normalisation applied) of every active
-/// lane of `group`. A bounded group adds its taps to `stats.taps` (the caller counts an
-/// unbounded group's: the table's taps per lane).
+/// lane of `group`; its taps and rises are added to `stats`.
 ///
 /// # Safety
 /// The CPU must support AVX-512F; every active lane's pixel must be covered and, unless the group
@@ -93,8 +90,11 @@ unsafe fn seed_group_avx512(
     }
     let rise_list = scratch.rises.as_mut_ptr();
     let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    // Lane l's pixel is `base + 4 l` (row-major) and `split_base + l` (split layout).
-    let pixel = _mm512_add_epi32(_mm512_set1_epi32(group.base as i32), _mm512_slli_epi32::<2>(lane_ids));
+    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+    // Lane l's column is `column + 4 l`; its pixel `y * width + column + 4 l` (row-major) and
+    // `split_base + l` (split layout).
+    let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
+    let pixel = _mm512_add_epi32(columns, _mm512_set1_epi32(group.y * width));
     let keys = split_keys.as_ptr().add(group.split_base);
     let key_p = _mm512_maskz_loadu_ps(active, keys);
     let packed_base = _mm512_or_si512(_mm512_slli_epi32::<8>(pixel), lane_ids);
@@ -105,9 +105,12 @@ unsafe fn seed_group_avx512(
     let directions = table.ranges.len();
     let residue = group.residue;
     let mut rises = 0usize;
-    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
-    let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
-    let mut taps = 0u64;
+    // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
+    let mut taps = if group.bounded {
+        0
+    } else {
+        table.tap_count * active.count_ones() as u64
+    };
     let mut march = |first: usize, count: usize| {
         let mut horizons = [_mm512_setzero_ps(); 4];
         // The lanes whose ray in each direction is still inside the image.
@@ -171,45 +174,27 @@ unsafe fn seed_group_avx512(
     let gather = |base: *const f32| _mm512_mask_i32gather_ps::<4>(zero, active, pixel3, base);
     let (px, py, pz) = (gather(xyz), gather(xyz.add(1)), gather(xyz.add(2)));
     let (nx, ny, nz) = (gather(normals), gather(normals.add(1)), gather(normals.add(2)));
-    let falloff_b = _mm512_loadu_ps(group.falloff_b.as_ptr());
-    let three = _mm512_set1_epi32(3);
-    let min_cos = _mm512_set1_ps(frame.params.min_cos_angle);
+    let shaded = ShadedLanes {
+        position: [px, py, pz],
+        normal: [nx, ny, nz],
+        falloff_b: _mm512_loadu_ps(group.falloff_b.as_ptr()),
+    };
     let mut sums = [0f32; MAX_DIRECTIONS * GROUP];
     let mut hits = [0u32; MAX_DIRECTIONS * GROUP];
-    let mut start = 0;
-    while start < rises {
-        let remaining = rises - start;
-        let valid: __mmask16 = if remaining >= 16 {
-            0xFFFF
-        } else {
-            (1u16 << remaining) - 1
-        };
-        // SAFETY: the list holds `rises` entries; masked lanes read nothing.
-        let packed = _mm512_maskz_loadu_epi32(valid, rise_list.add(start) as *const i32);
-        let index = _mm512_srli_epi32::<8>(packed);
-        let ray = _mm512_and_si512(packed, _mm512_set1_epi32(255));
-        let lane = _mm512_and_si512(packed, _mm512_set1_epi32(15));
-        let pick = |v: __m512| _mm512_permutexvar_ps(lane, v);
-        let i3 = _mm512_mullo_epi32(index, three);
-        // SAFETY: `3 * index + 2` lies inside the stored positions for valid lanes.
-        let (ox, oy, oz) = (
-            _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz),
-            _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(1)),
-            _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(2)),
-        );
-        let (counted, contribution) = rise_contributions(
-            valid,
-            [ox, oy, oz],
-            [pick(px), pick(py), pick(pz)],
-            [pick(nx), pick(ny), pick(nz)],
-            pick(falloff_b),
-            min_cos,
-        );
-        if counted != 0 {
-            add_rises(counted, contribution, ray, &mut sums, &mut hits);
-        }
-        start += 16;
-    }
+    // A ray is `direction * 16 + lane`.
+    let lane_of = |ray: __m512i| _mm512_and_si512(ray, _mm512_set1_epi32(15));
+    // SAFETY: the list holds `rises` entries whose pixel indices lie inside `stored`.
+    evaluate_rises(
+        rise_list as *const i32,
+        rises,
+        8,
+        lane_of,
+        stored,
+        &shaded,
+        frame.params.min_cos_angle,
+        &mut sums,
+        &mut hits,
+    );
 
     // Eq. 2 per ray, as `Frame::ray_value` does it, summed over directions in order (lane-wise
     // IEEE operations: the scalar path's bits).

@@ -216,47 +216,29 @@ unsafe fn seed_block_avx512(
     }
     // SAFETY: each row holds exactly one 512-bit vector.
     let [px, py, pz, nx, ny, nz, falloff_b] = per_piece.map(|row| unsafe { _mm512_loadu_ps(row.as_ptr()) });
-    let xyz = stored.as_ptr() as *const f32;
-    let three = _mm512_set1_epi32(3);
-    let min_cos = _mm512_set1_ps(frame.params.min_cos_angle);
     let mut sums = [0f32; BLOCK_PIECES * LANES];
     let mut hits = [0u32; BLOCK_PIECES * LANES];
-    let mut start = 0;
-    while start < rises {
-        let remaining = rises - start;
-        let valid: __mmask16 = if remaining >= 16 {
-            0xFFFF
-        } else {
-            (1u16 << remaining) - 1
-        };
-        // SAFETY: the list holds `rises` entries; masked lanes read nothing (and get index 0).
-        let packed = unsafe { _mm512_maskz_loadu_epi32(valid, rise_list.add(start) as *const i32) };
-        let index = _mm512_srli_epi32::<6>(packed);
-        let lane = _mm512_and_si512(packed, _mm512_set1_epi32(63));
-        let piece = _mm512_srli_epi32::<3>(lane);
-        let pick = |v: __m512| _mm512_permutexvar_ps(piece, v);
-        let i3 = _mm512_mullo_epi32(index, three);
-        // SAFETY: `3 * index + 2` lies inside the stored positions.
-        let (ox, oy, oz) = unsafe {
-            (
-                _mm512_i32gather_ps::<4>(i3, xyz),
-                _mm512_i32gather_ps::<4>(i3, xyz.add(1)),
-                _mm512_i32gather_ps::<4>(i3, xyz.add(2)),
-            )
-        };
-        let (counted, contribution) = rise_contributions(
-            valid,
-            [ox, oy, oz],
-            [pick(px), pick(py), pick(pz)],
-            [pick(nx), pick(ny), pick(nz)],
-            pick(falloff_b),
-            min_cos,
-        );
-        if counted != 0 {
-            add_rises(counted, contribution, lane, &mut sums, &mut hits);
-        }
-        start += 16;
-    }
+    let shaded = ShadedLanes {
+        position: [px, py, pz],
+        normal: [nx, ny, nz],
+        falloff_b,
+    };
+    // A ray is `piece * 8 + direction`.
+    let piece_of = |ray: __m512i| _mm512_srli_epi32::<3>(ray);
+    // SAFETY: the list holds `rises` entries whose pixel indices lie inside `stored`.
+    unsafe {
+        evaluate_rises(
+            rise_list,
+            rises,
+            6,
+            piece_of,
+            stored,
+            &shaded,
+            frame.params.min_cos_angle,
+            &mut sums,
+            &mut hits,
+        )
+    };
 
     // Eq. 2 per ray, as `Frame::ray_value` does it.
     let lanes = pieces.len() * LANES;
@@ -275,75 +257,107 @@ unsafe fn seed_block_avx512(
     }
 }
 
-/// Eq. 3 and 4, lane-wise, for 16 listed rises (occluders `o`; the shaded points' `p`, `n` and B
-/// already picked per lane), with the scalar path's operations in its order
-/// (`v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz`): the lanes of
-/// `valid` that count (`|v| > 0` and `dot > min_cos |v|`) and their contributions
-/// `dot / (|v| (B d2 + 1))` (other lanes: unspecified).
+/// The shaded points of the rays of a block or group, lane by lane: view-space position,
+/// normal, B of Eq. 4.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-pub fn rise_contributions(
-    valid: std::arch::x86_64::__mmask16,
-    o: [std::arch::x86_64::__m512; 3],
-    p: [std::arch::x86_64::__m512; 3],
-    n: [std::arch::x86_64::__m512; 3],
-    falloff_b: std::arch::x86_64::__m512,
-    min_cos: std::arch::x86_64::__m512,
-) -> (std::arch::x86_64::__mmask16, std::arch::x86_64::__m512) {
-    use std::arch::x86_64::*;
-    let (vx, vy, vz) = (
-        _mm512_sub_ps(o[0], p[0]),
-        _mm512_sub_ps(o[1], p[1]),
-        _mm512_sub_ps(o[2], p[2]),
-    );
-    let d2 = _mm512_add_ps(
-        _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
-        _mm512_mul_ps(vz, vz),
-    );
-    let dot = _mm512_add_ps(
-        _mm512_add_ps(_mm512_mul_ps(n[0], vx), _mm512_mul_ps(n[1], vy)),
-        _mm512_mul_ps(n[2], vz),
-    );
-    let length = _mm512_sqrt_ps(d2);
-    let counted = valid
-        & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(length, _mm512_setzero_ps())
-        & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(dot, _mm512_mul_ps(min_cos, length));
-    let one = _mm512_set1_ps(1.0);
-    let denominator = _mm512_mul_ps(length, _mm512_add_ps(_mm512_mul_ps(falloff_b, d2), one));
-    (
-        counted,
-        _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator)),
-    )
+pub struct ShadedLanes {
+    pub position: [std::arch::x86_64::__m512; 3],
+    pub normal: [std::arch::x86_64::__m512; 3],
+    pub falloff_b: std::arch::x86_64::__m512,
 }
 
-/// Adds each counted rise's contribution to its ray's sum and hit count (in list order, so every
-/// ray sums in sample order): `rays` holds each lane's ray number.
+/// Phase 2 of both AVX-512 paths of the note's estimator: Eq. 3 and 4 for the `rises` entries
+/// of `rise_list`, each `occluder pixel index << index_shift | ray`, 16 at a time, with the scalar
+/// path's operations in its order (`v = O - P; d2 = (vx vx + vy vy) + vz vz;
+/// dot = (nx vx + ny vy) + nz vz`), counted where `|v| > 0` and `dot > min_cos |v|`, and added to
+/// `sums[ray]` (`dot / (|v| (B d2 + 1))`) and `hits[ray]` in list order, so that every ray sums
+/// in sample order. Ray `r`'s shaded point is lane `shaded_lane(r)` of `shaded`.
+///
+/// # Safety
+/// The list must hold `rises` entries (and be readable 16 entries at a time from each multiple
+/// of 16 below `rises`, masked), every listed pixel index must lie inside `stored`, and every ray
+/// inside `sums` and `hits`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-#[inline]
-pub fn add_rises(
-    counted: std::arch::x86_64::__mmask16,
-    contribution: std::arch::x86_64::__m512,
-    rays: std::arch::x86_64::__m512i,
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn evaluate_rises(
+    rise_list: *const i32,
+    rises: usize,
+    index_shift: u32,
+    shaded_lane: impl Fn(std::arch::x86_64::__m512i) -> std::arch::x86_64::__m512i,
+    stored: &[Vec3],
+    shaded: &ShadedLanes,
+    min_cos: f32,
     sums: &mut [f32],
     hits: &mut [u32],
 ) {
     use std::arch::x86_64::*;
+    let xyz = stored.as_ptr() as *const f32;
+    let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
+    let min_cos = _mm512_set1_ps(min_cos);
+    let shift = _mm_cvtsi32_si128(index_shift as i32);
+    let ray_mask = _mm512_set1_epi32((1 << index_shift) - 1);
     let mut contributions = [0f32; 16];
     let mut ray_of = [0i32; 16];
-    // SAFETY: both arrays hold exactly one 512-bit vector.
-    unsafe {
-        _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);
-        _mm512_storeu_si512(ray_of.as_mut_ptr() as *mut _, rays);
-    }
-    let mut bits = counted;
-    while bits != 0 {
-        let k = bits.trailing_zeros() as usize;
-        bits &= bits - 1;
-        let ray = ray_of[k] as usize;
-        sums[ray] += contributions[k];
-        hits[ray] += 1;
+    for start in (0..rises).step_by(16) {
+        let remaining = rises - start;
+        let valid: __mmask16 = if remaining >= 16 {
+            0xFFFF
+        } else {
+            (1u16 << remaining) - 1
+        };
+        // SAFETY: the list holds `rises` entries; masked lanes read nothing.
+        let packed = unsafe { _mm512_maskz_loadu_epi32(valid, rise_list.add(start)) };
+        let ray = _mm512_and_si512(packed, ray_mask);
+        let lane = shaded_lane(ray);
+        let pick = |v: __m512| _mm512_permutexvar_ps(lane, v);
+        let i3 = _mm512_mullo_epi32(_mm512_srl_epi32(packed, shift), _mm512_set1_epi32(3));
+        // SAFETY: `3 * index + 2` lies inside the stored positions for valid lanes; the others
+        // read nothing.
+        let o = unsafe {
+            [
+                _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz),
+                _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(1)),
+                _mm512_mask_i32gather_ps::<4>(zero, valid, i3, xyz.add(2)),
+            ]
+        };
+        let [px, py, pz] = shaded.position.map(pick);
+        let [nx, ny, nz] = shaded.normal.map(pick);
+        let (vx, vy, vz) = (
+            _mm512_sub_ps(o[0], px),
+            _mm512_sub_ps(o[1], py),
+            _mm512_sub_ps(o[2], pz),
+        );
+        let d2 = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
+            _mm512_mul_ps(vz, vz),
+        );
+        let dot = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(nx, vx), _mm512_mul_ps(ny, vy)),
+            _mm512_mul_ps(nz, vz),
+        );
+        let length = _mm512_sqrt_ps(d2);
+        let counted = valid
+            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(length, zero)
+            & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(dot, _mm512_mul_ps(min_cos, length));
+        if counted == 0 {
+            continue;
+        }
+        let denominator = _mm512_mul_ps(length, _mm512_add_ps(_mm512_mul_ps(pick(shaded.falloff_b), d2), one));
+        let contribution = _mm512_div_ps(dot, _mm512_mask_blend_ps(counted, one, denominator));
+        // SAFETY: both arrays hold exactly one 512-bit vector.
+        unsafe {
+            _mm512_storeu_ps(contributions.as_mut_ptr(), contribution);
+            _mm512_storeu_si512(ray_of.as_mut_ptr() as *mut _, ray);
+        }
+        let mut bits = counted;
+        while bits != 0 {
+            let k = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let ray = ray_of[k] as usize;
+            sums[ray] += contributions[k];
+            hits[ray] += 1;
+        }
     }
 }
 
