@@ -237,33 +237,58 @@ fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
 /// direction set (the rotation pattern repeats every four columns), so sixteen of them with the
 /// same tap table find the samples of each tap side by side here: one contiguous load where the
 /// row-major layout needs a gather.
-struct SplitKeys {
-    keys: Vec<f32>,
+struct SplitLayout {
+    values: Vec<f32>,
     quarter: usize,
 }
 
-impl SplitKeys {
+impl SplitLayout {
     /// The horizon keys of `depth` (`width` per row) in both layouts, in one pass: row-major into
     /// `keys` (resized) and split (returned; padding entries are background).
     ///
     /// # Safety
     /// The CPU must support AVX-512F.
-    unsafe fn new(depth: &[f32], width: usize, perspective: bool, keys: &mut Vec<f32>) -> SplitKeys {
+    unsafe fn keys(depth: &[f32], width: usize, perspective: bool, keys: &mut Vec<f32>) -> SplitLayout {
+        let width = width.max(1);
+        keys.resize(depth.len(), 0.0);
+        // SAFETY: forwarded from the caller.
+        unsafe { SplitLayout::build(depth, width, Some(keys.par_chunks_mut(width)), Some(perspective)) }
+    }
+
+    /// The depths themselves in the split layout (padding entries infinite): what the horizon
+    /// integral's row path samples.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    unsafe fn depth(depth: &[f32], width: usize) -> SplitLayout {
+        // SAFETY: forwarded from the caller.
+        unsafe { SplitLayout::build(depth, width.max(1), None::<rayon::slice::ChunksMut<'_, f32>>, None) }
+    }
+
+    /// # Safety
+    /// The CPU must support AVX-512F; `keys` (when given) yields one row of `width` per row of
+    /// `depth`.
+    unsafe fn build<'k>(
+        depth: &[f32],
+        width: usize,
+        keys: Option<impl IndexedParallelIterator<Item = &'k mut [f32]>>,
+        key_projection: Option<bool>,
+    ) -> SplitLayout {
         let quarter = width.div_ceil(4);
         let mut split = pooled_key_buffer();
-        let width = width.max(1);
         split.resize(depth.len() / width * 4 * quarter, 0.0);
-        keys.resize(depth.len(), 0.0);
-        split
-            .par_chunks_mut(4 * quarter)
-            .zip(keys.par_chunks_mut(width))
-            .zip(depth.par_chunks(width))
-            .for_each(|((split_row, keys_row), depth_row)| {
-                // SAFETY: AVX-512 is available (the caller's contract); the rows have the sizes
-                // `keys_of_row` requires.
-                unsafe { split::keys_of_row(depth_row, keys_row, split_row, quarter, perspective) }
-            });
-        SplitKeys { keys: split, quarter }
+        let rows = split.par_chunks_mut(4 * quarter).zip(depth.par_chunks(width));
+        // SAFETY (both): AVX-512 is available (the caller's contract); the rows have the sizes
+        // `split_row` requires.
+        match keys {
+            Some(keys) => rows.zip(keys).for_each(|((split_row, depth_row), keys_row)| unsafe {
+                split::split_row(depth_row, Some(keys_row), split_row, quarter, key_projection)
+            }),
+            None => rows.for_each(|(split_row, depth_row)| unsafe {
+                split::split_row(depth_row, None, split_row, quarter, key_projection)
+            }),
+        }
+        SplitLayout { values: split, quarter }
     }
 }
 
@@ -283,9 +308,14 @@ struct Frame<'a> {
     camera: &'a Camera,
     params: &'a AoParams,
     bounding_radius: f32,
+    /// The horizon keys, row-major (empty for the horizon integral, which reads depths).
     keys: Vec<f32>,
-    /// The keys in the split layout, when the row-vectorised path runs ([`Frame::split_seed_rows`]).
-    split: Option<SplitKeys>,
+    /// The keys in the split layout, when the note's estimator takes the row-vectorised path
+    /// ([`Frame::split_seed_rows`]).
+    split_keys: Option<SplitLayout>,
+    /// The depths in the split layout, when the horizon integral takes the row-vectorised path
+    /// ([`Frame::split_horizon_rows`]).
+    split_depth: Option<SplitLayout>,
     normals: Cow<'a, [Vec3]>,
     /// Direction sets and tap tables (shared with other frames of the same parameters and width).
     table_set: Arc<TableSet>,
@@ -499,7 +529,7 @@ pub fn vertex_ao(
     points: &[(Vec3, Vec3)],
 ) -> Result<Vec<f32>, AoError> {
     validate_inputs(gbuffer, camera, bounding_radius, params)?;
-    let frame = Frame::new(gbuffer, camera, bounding_radius, params, SimdLevel::Avx512);
+    let frame = Frame::new(gbuffer, camera, bounding_radius, params, SimdLevel::Avx512, false);
     let projection = camera.projection_matrix();
     let (width, height) = (gbuffer.width as f32, gbuffer.height as f32);
     Ok(points
@@ -657,12 +687,13 @@ fn run_kernel_into(
     out: &mut AoImage,
 ) -> Result<AoStats, AoError> {
     validate_inputs(gbuffer, camera, bounding_radius, params)?;
-    let frame = Frame::new(gbuffer, camera, bounding_radius, params, simd);
+    let frame = Frame::new(gbuffer, camera, bounding_radius, params, simd, true);
     let width = gbuffer.width as usize;
     out.width = gbuffer.width;
     out.height = gbuffer.height;
     out.data.resize(gbuffer.len(), 1.0);
-    if let (Some(stored), Some(split)) = (frame.wide_seed_positions(), &frame.split) {
+    let seed_rows = frame.wide_seed_positions().zip(frame.split_keys.as_ref());
+    if seed_rows.is_some() || frame.split_depth.is_some() {
         return Ok(out
             .data
             .par_chunks_mut(width * SPLIT_BAND)
@@ -670,7 +701,17 @@ fn run_kernel_into(
             .map(|(band, rows)| {
                 let mut stats = AoStats::default();
                 rows.fill(1.0);
-                frame.split_seed_rows(stored, split, (band * SPLIT_BAND) as u32, rows, &mut stats);
+                let y0 = (band * SPLIT_BAND) as u32;
+                match (seed_rows, &frame.split_depth, &gbuffer.position) {
+                    (Some((stored, split)), _, _) => frame.split_seed_rows(stored, split, y0, rows, &mut stats),
+                    (None, Some(split), Some(stored)) => {
+                        frame.split_horizon_rows(&StoredPositions(stored), split, y0, rows, &mut stats)
+                    }
+                    (None, Some(split), None) => {
+                        frame.split_horizon_rows(&DepthPositions(gbuffer, camera), split, y0, rows, &mut stats)
+                    }
+                    (None, None, _) => unreachable!("checked above"),
+                }
                 stats
             })
             .reduce(AoStats::default, AoStats::sum));
@@ -881,12 +922,13 @@ impl Drop for Frame<'_> {
         let mut pool = KEY_BUFFERS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         for buffer in [
             Some(std::mem::take(&mut self.keys)),
-            self.split.take().map(|split| split.keys),
+            self.split_keys.take().map(|split| split.values),
+            self.split_depth.take().map(|split| split.values),
         ]
         .into_iter()
         .flatten()
         {
-            if pool.len() < 4 {
+            if pool.len() < 4 && buffer.capacity() > 0 {
                 pool.push(buffer);
             }
         }
@@ -894,31 +936,43 @@ impl Drop for Frame<'_> {
 }
 
 impl<'a> Frame<'a> {
+    /// A frame for `params` on `gbuffer`; with `row_paths`, it also prepares what the
+    /// row-vectorised paths read (the caller walks the image by rows, not point by point).
     fn new(
         gbuffer: &'a GBuffer,
         camera: &'a Camera,
         bounding_radius: f32,
         params: &'a AoParams,
         simd: SimdLevel,
+        row_paths: bool,
     ) -> Frame<'a> {
         let perspective = camera.is_perspective();
         let simd = simd.min(SimdLevel::detected());
-        let (keys, split) =
-            if simd == SimdLevel::Avx512 && split_seed_applies(params, gbuffer) && gbuffer.position.is_some() {
-                let mut keys = pooled_key_buffer();
+        let width = gbuffer.width as usize;
+        let rows = row_paths && simd == SimdLevel::Avx512;
+        let (mut split_keys, mut split_depth) = (None, None);
+        let keys = if params.estimator == Estimator::HorizonIntegral {
+            if rows && split_horizon_applies(params) {
                 // SAFETY: AVX-512 is available (`simd` is capped by what the CPU has).
-                let split = unsafe { SplitKeys::new(&gbuffer.depth, gbuffer.width as usize, perspective, &mut keys) };
-                (keys, Some(split))
-            } else {
-                (horizon_keys(&gbuffer.depth, perspective), None)
-            };
+                split_depth = Some(unsafe { SplitLayout::depth(&gbuffer.depth, width) });
+            }
+            Vec::new()
+        } else if rows && split_seed_applies(params, gbuffer) && gbuffer.position.is_some() {
+            let mut keys = pooled_key_buffer();
+            // SAFETY: AVX-512 is available (`simd` is capped by what the CPU has).
+            split_keys = Some(unsafe { SplitLayout::keys(&gbuffer.depth, width, perspective, &mut keys) });
+            keys
+        } else {
+            horizon_keys(&gbuffer.depth, perspective)
+        };
         Frame {
             gbuffer,
             camera,
             params,
             bounding_radius,
             keys,
-            split,
+            split_keys,
+            split_depth,
             normals: match params.normals {
                 NormalSource::GBuffer => Cow::Borrowed(&gbuffer.normal),
                 NormalSource::Depth => Cow::Owned(gbuffer.normals_from_depth(camera)),
@@ -936,7 +990,8 @@ impl<'a> Frame<'a> {
     fn pixel<P: PositionSource>(&self, positions: &P, x: u32, y: u32, stats: &mut AoStats) -> f32 {
         let index = self.gbuffer.index(x, y);
         let depth = self.gbuffer.depth[index];
-        let key = self.keys[index];
+        // The horizon integral reads no keys, and none are built for it.
+        let key = self.keys.get(index).copied().unwrap_or(0.0);
         self.shade_point(
             positions,
             x,
@@ -1151,64 +1206,64 @@ impl<'a> Frame<'a> {
         flush(&mut block, &mut columns, row, stats);
     }
 
-    /// The rows of one band (from row `y0`) by the row-vectorised path ([`split`]): in each row,
-    /// the pixels of each residue class of the columns (mod 4) are taken sixteen at a time; those
-    /// with the same radius slot (hence tap table) form a group when there are at least
-    /// [`MIN_GROUP_LANES`] of them (near the edges, a bounded one). The rest go through
-    /// [`Frame::wide_seed_pixels`]. Every path gives the same bits.
-    fn split_seed_rows(&self, stored: &[Vec3], split: &SplitKeys, y0: u32, rows: &mut [f32], stats: &mut AoStats) {
+    /// The groups of one image row `y` for the row-vectorised paths ([`split`]): the pixels of
+    /// each residue class of the columns (mod 4), sixteen at a time, whose lanes `covered` (by
+    /// split-layout index of lane 0 and lane count) reports covered; those with the same radius
+    /// slot (hence tap table) form a group when there are at least [`MIN_GROUP_LANES`] of them
+    /// (near the edges, a bounded one), passed to `group` with every lane's radius. The columns
+    /// of the other covered pixels are pushed to `others`.
+    fn split_groups(
+        &self,
+        quarter: usize,
+        y: u32,
+        covered: impl Fn(usize, usize) -> u16,
+        mut group: impl FnMut(&split::Group<'_>, &[Radius; split::GROUP]),
+        others: &mut Vec<usize>,
+    ) {
         let gb = self.gbuffer;
         let width = gb.width as usize;
         let sets = self.table_set.direction_sets.len();
-        let directions = self.table_set.direction_sets[0].len() as f32;
-        let mut scratch = split::Scratch::default();
-        let background = horizon_key(f32::INFINITY, self.camera.is_perspective());
-        let band = rows.len() / width;
-        let mut others: Vec<Vec<usize>> = vec![Vec::new(); band];
+        let row_start = y as usize * width;
         // Along each sub-row of the split layout in order, which the hardware prefetcher follows.
-        for (band_row, (row, others)) in rows.chunks_mut(width).zip(&mut others).enumerate() {
-            let y = y0 + band_row as u32;
-            let row_start = y as usize * width;
-            for residue in 0..width.min(4) {
-                let set = set_index(sets, residue as u32, y);
-                let count = (width - residue).div_ceil(4);
-                for first in (0..count).step_by(split::GROUP) {
-                    let lanes = (count - first).min(split::GROUP);
-                    let column = |lane: usize| 4 * (first + lane) + residue;
-                    let mut slots = [usize::MAX; split::GROUP];
-                    let mut falloff_b = [0f32; split::GROUP];
-                    let split_base = (4 * y as usize + residue) * split.quarter + first;
-                    // Covered pixels are those whose key is not the background's (see `horizon_key`),
-                    // read side by side from the split layout.
-                    // SAFETY: AVX-512 is available (the split keys exist only then); the lanes lie
-                    // inside the sub-row.
-                    let mut covered = unsafe { split::covered_lanes(&split.keys, split_base, lanes, background) };
-                    let mut pending = covered;
-                    while covered != 0 {
-                        let lane = covered.trailing_zeros() as usize;
-                        covered &= covered - 1;
-                        let (_, radius) = self.radius_at(gb.depth[row_start + column(lane)]);
-                        slots[lane] = radius_slot(radius.pixels);
-                        falloff_b[lane] = self.params.falloff_b(radius.world);
+        for residue in 0..width.min(4) {
+            let set = set_index(sets, residue as u32, y);
+            let count = (width - residue).div_ceil(4);
+            for first in (0..count).step_by(split::GROUP) {
+                let lanes = (count - first).min(split::GROUP);
+                let column = |lane: usize| 4 * (first + lane) + residue;
+                let mut slots = [usize::MAX; split::GROUP];
+                let mut radii = [Radius {
+                    pixels: 0.0,
+                    world: 0.0,
+                }; split::GROUP];
+                let split_base = (4 * y as usize + residue) * quarter + first;
+                let mut pending = covered(split_base, lanes);
+                let mut lanes_left = pending;
+                while lanes_left != 0 {
+                    let lane = lanes_left.trailing_zeros() as usize;
+                    lanes_left &= lanes_left - 1;
+                    radii[lane] = self.radius_at(gb.depth[row_start + column(lane)]).1;
+                    slots[lane] = radius_slot(radii[lane].pixels);
+                }
+                while pending != 0 {
+                    let slot = slots[pending.trailing_zeros() as usize];
+                    let mut same = 0u16;
+                    for (lane, &lane_slot) in slots.iter().enumerate() {
+                        if lane_slot == slot && pending & (1 << lane) != 0 {
+                            same |= 1 << lane;
+                        }
                     }
-                    while pending != 0 {
-                        let slot = slots[pending.trailing_zeros() as usize];
-                        let mut same = 0u16;
-                        for (lane, &lane_slot) in slots.iter().enumerate() {
-                            if lane_slot == slot && pending & (1 << lane) != 0 {
-                                same |= 1 << lane;
-                            }
-                        }
-                        pending &= !same;
-                        if same.count_ones() < MIN_GROUP_LANES {
-                            others.extend((0..lanes).filter(|lane| same & (1 << lane) != 0).map(column));
-                            continue;
-                        }
-                        let table = self.table(set, slot);
-                        // Near the edges, rays end at their first sample outside the image.
-                        let bounded = (0..lanes)
-                            .any(|lane| same & (1 << lane) != 0 && !self.is_interior(table, column(lane) as u32, y));
-                        let group = split::Group {
+                    pending &= !same;
+                    if same.count_ones() < MIN_GROUP_LANES {
+                        others.extend((0..lanes).filter(|lane| same & (1 << lane) != 0).map(column));
+                        continue;
+                    }
+                    let table = self.table(set, slot);
+                    // Near the edges, rays end at their first sample outside the image.
+                    let bounded = (0..lanes)
+                        .any(|lane| same & (1 << lane) != 0 && !self.is_interior(table, column(lane) as u32, y));
+                    group(
+                        &split::Group {
                             table,
                             residue,
                             active: same,
@@ -1216,23 +1271,127 @@ impl<'a> Frame<'a> {
                             y: y as i32,
                             column: column(0) as i32,
                             split_base,
-                            falloff_b,
-                        };
-                        // SAFETY: AVX-512 is available (the split keys exist only then), the active
-                        // lanes are covered pixels of the table, interior unless `bounded`, and the
-                        // image and the direction count are within the path's limits
-                        // (`split_seed_applies`).
-                        let totals =
-                            unsafe { split::seed_group(self, stored, &split.keys, &group, &mut scratch, stats) };
-                        for lane in (0..lanes).filter(|lane| same & (1 << lane) != 0) {
-                            row[column(lane)] = map_occlusion(self.params, totals[lane] / directions);
-                        }
-                    }
+                            set,
+                        },
+                        &radii,
+                    );
                 }
             }
         }
+    }
+
+    /// The rows of one band (from row `y0`) of the note's estimator by the row-vectorised path
+    /// ([`Frame::split_groups`], [`split::seed_group`]); the other pixels go through
+    /// [`Frame::wide_seed_pixels`]. Every path gives the same bits.
+    fn split_seed_rows(&self, stored: &[Vec3], split: &SplitLayout, y0: u32, rows: &mut [f32], stats: &mut AoStats) {
+        let width = self.gbuffer.width as usize;
+        let directions = self.table_set.direction_sets[0].len() as f32;
+        let mut scratch = split::Scratch::default();
+        let background = horizon_key(f32::INFINITY, self.camera.is_perspective());
+        let band = rows.len() / width;
+        let mut others: Vec<Vec<usize>> = vec![Vec::new(); band];
+        for (band_row, (row, others)) in rows.chunks_mut(width).zip(&mut others).enumerate() {
+            let y = y0 + band_row as u32;
+            // Covered pixels are those whose key is not the background's (see `horizon_key`),
+            // read side by side from the split layout.
+            // SAFETY: AVX-512 is available (the split keys exist only then); the lanes lie inside
+            // the sub-row.
+            let covered = |base, lanes| unsafe { split::covered_lanes(&split.values, base, lanes, background) };
+            let group = |group: &split::Group<'_>, radii: &[Radius; split::GROUP]| {
+                let falloff_b = std::array::from_fn(|lane| {
+                    if group.active & (1 << lane) != 0 {
+                        self.params.falloff_b(radii[lane].world)
+                    } else {
+                        0.0
+                    }
+                });
+                // SAFETY: AVX-512 is available (the split keys exist only then), the active lanes
+                // are covered pixels of the table, interior unless `bounded`, and the image and
+                // the direction count are within the path's limits (`split_seed_applies`).
+                let totals =
+                    unsafe { split::seed_group(self, stored, &split.values, group, &falloff_b, &mut scratch, stats) };
+                for lane in (0..split::GROUP).filter(|lane| group.active & (1 << lane) != 0) {
+                    row[group.column as usize + 4 * lane] = map_occlusion(self.params, totals[lane] / directions);
+                }
+            };
+            self.split_groups(split.quarter, y, covered, group, others);
+        }
         for (band_row, (row, others)) in rows.chunks_mut(width).zip(others).enumerate() {
             self.wide_seed_pixels(stored, y0 + band_row as u32, others.into_iter(), row, stats);
+        }
+    }
+
+    /// The rows of one band (from row `y0`) of the horizon integral by the row-vectorised path
+    /// ([`Frame::split_groups`], [`split::horizon_group`], [`split::slice_visibility_lanes`]); the
+    /// other pixels go through [`Frame::pixel`]. Every path gives the same bits.
+    fn split_horizon_rows<P: PositionSource>(
+        &self,
+        positions: &P,
+        split: &SplitLayout,
+        y0: u32,
+        rows: &mut [f32],
+        stats: &mut AoStats,
+    ) {
+        let gb = self.gbuffer;
+        let width = gb.width as usize;
+        let perspective = self.camera.is_perspective();
+        let thickness = self.params.thickness;
+        let mut others = Vec::new();
+        let mut horizons = [[0f32; split::GROUP]; split::MAX_DIRECTIONS];
+        for (band_row, row) in rows.chunks_mut(width).enumerate() {
+            let y = y0 + band_row as u32;
+            let row_start = y as usize * width;
+            // SAFETY: AVX-512 is available (the split depths exist only then); the lanes lie
+            // inside the sub-row.
+            let covered = |base, lanes| unsafe { split::finite_lanes(&split.values, base, lanes) };
+            let group = |group: &split::Group<'_>, radii: &[Radius; split::GROUP]| {
+                // What `Frame::horizon_integral` sets up per pixel, lane by lane.
+                let mut lanes = split::HorizonLanes {
+                    plane_y: self.camera.pixel_center_ndc(0, y).y * self.plane_half.y,
+                    ..Default::default()
+                };
+                for lane in (0..split::GROUP).filter(|lane| group.active & (1 << lane) != 0) {
+                    let x = group.column as u32 + 4 * lane as u32;
+                    let index = row_start + x as usize;
+                    let position = positions.at(x, y, index);
+                    let normal = self.normals[index];
+                    let view = if perspective {
+                        (-position).normalize_or(Vec3::Z)
+                    } else {
+                        Vec3::Z
+                    };
+                    for axis in 0..3 {
+                        lanes.position[axis][lane] = position[axis];
+                        lanes.normal[axis][lane] = normal[axis];
+                        lanes.view[axis][lane] = view[axis];
+                    }
+                    lanes.plane_x[lane] = self.camera.pixel_center_ndc(x, y).x * self.plane_half.x;
+                    let world_radius = radii[lane].world;
+                    lanes.radius_sq[lane] = world_radius * world_radius;
+                    lanes.thickness_sq[lane] = (thickness * world_radius) * (thickness * world_radius);
+                    lanes.line_scale[lane] = 1.0 / (-position.z).max(f32::MIN_POSITIVE);
+                }
+                let directions = group.table.ranges.len();
+                // SAFETY: AVX-512 is available (the split depths exist only then); the active
+                // lanes are covered pixels of the table, interior unless `bounded`; the table has
+                // at most `split::MAX_DIRECTIONS` directions (`split_horizon_applies`).
+                let visibility = unsafe {
+                    stats.taps += split::horizon_group(self, &split.values, group, &lanes, &mut horizons[..directions]);
+                    split::slice_visibility_lanes(
+                        &self.table_set.direction_sets[group.set],
+                        &horizons[..directions],
+                        &lanes,
+                    )
+                };
+                for lane in (0..split::GROUP).filter(|lane| group.active & (1 << lane) != 0) {
+                    row[group.column as usize + 4 * lane] = map_occlusion(self.params, 1.0 - visibility[lane]);
+                }
+            };
+            others.clear();
+            self.split_groups(split.quarter, y, covered, group, &mut others);
+            for &x in &others {
+                row[x] = self.pixel(positions, x as u32, y, stats);
+            }
         }
     }
 
@@ -1675,6 +1834,12 @@ fn wide_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
         && params.directions as usize <= 2 * LANES
         // The rise lists pack a pixel index with a lane number into 32 bits.
         && gbuffer.len() <= wide::MAX_PIXELS
+}
+
+/// Whether the horizon integral's row-vectorised path ([`Frame::split_horizon_rows`]) takes
+/// these parameters.
+fn split_horizon_applies(params: &AoParams) -> bool {
+    params.estimator == Estimator::HorizonIntegral && params.directions as usize <= split::MAX_DIRECTIONS
 }
 
 /// Whether the row-vectorised path ([`Frame::split_seed_rows`]) takes these parameters and image.

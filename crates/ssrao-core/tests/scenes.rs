@@ -338,12 +338,15 @@ fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
 }
 
 #[test]
-fn row_vectorised_seed_path_agrees_bit_for_bit_on_odd_sizes_and_both_projections() {
-    // The AVX-512 row path takes 16 pixels four columns apart: widths that are not a multiple of
+fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
+    // The AVX-512 row paths take 16 pixels four columns apart: widths that are not a multiple of
     // 4 (padding in the split layout) or of 64 (partial groups), groups that split by radius slot
-    // (the room's depth range), orthographic keys, one direction set (no rotation), Eq. 2's
-    // normalisation, and 16 directions (the most it takes) must all give the scalar path's bits.
+    // (the room's depth range), orthographic keys and depths, one direction set (no rotation),
+    // Eq. 2's normalisation, and 16 directions (the most they take) must all give the scalar
+    // path's bits. The horizon integral's row path also runs on reconstructed positions, with
+    // and without the thickness assumption, and with normals from depth.
     let base = Preset::Seed.params();
+    let horizon = Preset::Default.params();
     let params_list = [
         base,
         AoParams {
@@ -360,6 +363,24 @@ fn row_vectorised_seed_path_agrees_bit_for_bit_on_odd_sizes_and_both_projections
             max_radius_px: 12.0,
             ..base
         },
+        horizon,
+        AoParams {
+            thickness: 0.0,
+            rotate_per_pixel: false,
+            ..horizon
+        },
+        AoParams {
+            directions: 16,
+            steps: 24,
+            normals: NormalSource::Depth,
+            ..horizon
+        },
+        AoParams {
+            radius: RadiusMode::World(0.6),
+            max_radius_px: 12.0,
+            thickness: 2.0,
+            ..horizon
+        },
     ];
     for name in ["room", "default", "lattice"] {
         let scene = builtin::builtin(name).unwrap();
@@ -370,23 +391,31 @@ fn row_vectorised_seed_path_agrees_bit_for_bit_on_odd_sizes_and_both_projections
                 Projection::Orthographic { half_height: 1.5 },
             ] {
                 let camera = scene.default_camera(projection, width, height).unwrap();
-                let g = render_gbuffer(&scene, &camera);
+                let stored = render_gbuffer(&scene, &camera);
                 for params in &params_list {
-                    let (scalar, scalar_stats) =
-                        ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, params).unwrap();
-                    let (fast, fast_stats) =
-                        compute_ao_with_simd(&g, &camera, radius, params, SimdLevel::Avx512).unwrap();
-                    assert_eq!(
-                        fast_stats, scalar_stats,
-                        "{name} {width}x{height} {projection:?}: {params:?}"
-                    );
-                    let differing = fast
-                        .data
-                        .iter()
-                        .zip(&scalar.data)
-                        .filter(|(a, b)| a.to_bits() != b.to_bits())
-                        .count();
-                    assert_eq!(differing, 0, "{name} {width}x{height} {projection:?}: {params:?}");
+                    let reconstructed = stored.clone().without_positions();
+                    let gbuffers = match params.estimator {
+                        Estimator::HorizonIntegral => vec![&stored, &reconstructed],
+                        Estimator::Seed => vec![&stored],
+                    };
+                    for g in gbuffers {
+                        let (scalar, scalar_stats) =
+                            ssrao_core::kernel::compute_ao_scalar(g, &camera, radius, params).unwrap();
+                        let (fast, fast_stats) =
+                            compute_ao_with_simd(g, &camera, radius, params, SimdLevel::Avx512).unwrap();
+                        let context = format!(
+                            "{name} {width}x{height} {projection:?} stored {}: {params:?}",
+                            g.position.is_some()
+                        );
+                        assert_eq!(fast_stats, scalar_stats, "{context}");
+                        let differing = fast
+                            .data
+                            .iter()
+                            .zip(&scalar.data)
+                            .filter(|(a, b)| a.to_bits() != b.to_bits())
+                            .count();
+                        assert_eq!(differing, 0, "{context}");
+                    }
                 }
             }
         }

@@ -45,8 +45,8 @@ pub struct Group<'t> {
     pub column: i32,
     /// Split-layout index of lane 0's pixel.
     pub split_base: usize,
-    /// B of Eq. 4 per lane.
-    pub falloff_b: [f32; GROUP],
+    /// Their direction set.
+    pub set: usize,
 }
 
 /// The sum over directions of the per-ray values (Eq. 2's normalisation applied) of every active
@@ -62,11 +62,12 @@ pub unsafe fn seed_group(
     stored: &[Vec3],
     split_keys: &[f32],
     group: &Group<'_>,
+    falloff_b: &[f32; GROUP],
     scratch: &mut Scratch,
     stats: &mut AoStats,
 ) -> [f32; GROUP] {
     // SAFETY: forwarded from the caller.
-    unsafe { seed_group_avx512(frame, stored, split_keys, group, scratch, stats) }
+    unsafe { seed_group_avx512(frame, stored, split_keys, group, falloff_b, scratch, stats) }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -76,6 +77,7 @@ unsafe fn seed_group_avx512(
     stored: &[Vec3],
     split_keys: &[f32],
     group: &Group<'_>,
+    falloff_b: &[f32; GROUP],
     scratch: &mut Scratch,
     stats: &mut AoStats,
 ) -> [f32; GROUP] {
@@ -177,7 +179,7 @@ unsafe fn seed_group_avx512(
     let shaded = ShadedLanes {
         position: [px, py, pz],
         normal: [nx, ny, nz],
-        falloff_b: _mm512_loadu_ps(group.falloff_b.as_ptr()),
+        falloff_b: _mm512_loadu_ps(falloff_b.as_ptr()),
     };
     let mut sums = [0f32; MAX_DIRECTIONS * GROUP];
     let mut hits = [0u32; MAX_DIRECTIONS * GROUP];
@@ -225,34 +227,231 @@ pub unsafe fn seed_group(
     stored: &[Vec3],
     split_keys: &[f32],
     group: &Group<'_>,
+    falloff_b: &[f32; GROUP],
     scratch: &mut Scratch,
     stats: &mut AoStats,
 ) -> [f32; GROUP] {
-    let _ = (frame, stored, split_keys, group, scratch, stats);
+    let _ = (frame, stored, split_keys, group, falloff_b, scratch, stats);
     unreachable!("the AVX-512 path is only selected on x86-64")
 }
 
-/// [`horizon_key`](super::horizon_key) of one image row of `depth`, written to `keys` (row-major)
-/// and to `split` (the row's four sub-rows of `quarter` entries; padding entries get the
-/// background key) in one pass.
+/// The shaded points of a group for the horizon integral, lane by lane (what
+/// [`HorizonMarch`](super::HorizonMarch) holds per pixel); inactive lanes are ignored.
+#[derive(Default)]
+pub struct HorizonLanes {
+    pub position: [[f32; GROUP]; 3],
+    pub normal: [[f32; GROUP]; 3],
+    pub view: [[f32; GROUP]; 3],
+    /// The view-plane x coordinate of each lane's pixel; y is the row's.
+    pub plane_x: [f32; GROUP],
+    pub plane_y: f32,
+    pub radius_sq: [f32; GROUP],
+    pub thickness_sq: [f32; GROUP],
+    pub line_scale: [f32; GROUP],
+}
+
+/// The horizon integral's horizons (cosines, -1 where none) of every active lane of `group`,
+/// `horizons[d][lane]` for each direction `d` of its table, from the depths in the split layout:
+/// per tap, one contiguous load of the 16 lanes' samples, then [`sample_key`](super::wide::sample_key),
+/// the scalar path's arithmetic. Returns the taps taken.
 ///
 /// # Safety
-/// The CPU must support AVX-512F; `keys.len() == depth.len()` and `split.len() == 4 * quarter`
-/// with `quarter == depth.len().div_ceil(4)`.
+/// The CPU must support AVX-512F; every active lane's pixel must be covered and, unless the group
+/// is bounded, at least the table's reach from every image edge; `horizons` must have an entry
+/// per direction of the table.
+#[cfg(target_arch = "x86_64")]
+pub unsafe fn horizon_group(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    horizons: &mut [[f32; GROUP]],
+) -> u64 {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        if frame.camera.is_perspective() {
+            horizon_group_avx512::<true>(frame, split_depth, group, lanes, horizons)
+        } else {
+            horizon_group_avx512::<false>(frame, split_depth, group, lanes, horizons)
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,popcnt")]
+unsafe fn horizon_group_avx512<const PERSPECTIVE: bool>(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    horizons: &mut [[f32; GROUP]],
+) -> u64 {
+    use super::wide::{cosine, sample_key, MarchLanes};
+    use std::arch::x86_64::*;
+    let table = group.table;
+    let active = group.active;
+    let planned = table.planned as usize;
+    let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(|c| _mm512_loadu_ps(c.as_ptr()));
+    let thickness_sq = _mm512_loadu_ps(lanes.thickness_sq.as_ptr());
+    let march = MarchLanes {
+        position: load3(&lanes.position),
+        normal: load3(&lanes.normal),
+        view: load3(&lanes.view),
+        radius_sq: _mm512_loadu_ps(lanes.radius_sq.as_ptr()),
+        thickness_sq,
+        line_scale: _mm512_loadu_ps(lanes.line_scale.as_ptr()),
+        thick: active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(thickness_sq, _mm512_setzero_ps()),
+    };
+    let plane_x = _mm512_loadu_ps(lanes.plane_x.as_ptr());
+    let step = frame.plane_step;
+    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+    let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
+    let depths = split_depth.as_ptr().add(group.split_base);
+    // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
+    let mut taps = if group.bounded {
+        0
+    } else {
+        table.tap_count * active.count_ones() as u64
+    };
+    for (d, out) in horizons.iter_mut().enumerate().take(table.ranges.len()) {
+        let mut horizon = _mm512_set1_ps(-1.0);
+        // The lanes whose ray is still inside the image.
+        let mut alive = active;
+        for tap in table.row_taps.get_unchecked(d * planned..(d + 1) * planned) {
+            if group.bounded {
+                let row = group.y + tap.dy;
+                let inside = if row >= 0 && row < height {
+                    let sample_columns = _mm512_add_epi32(columns, _mm512_set1_epi32(tap.dx));
+                    _mm512_cmpge_epi32_mask(sample_columns, _mm512_setzero_si512())
+                        & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
+                } else {
+                    0
+                };
+                alive &= inside;
+                if alive == 0 {
+                    break;
+                }
+            }
+            // Samples that round to the centre pixel are padding, not taps.
+            if tap.inv_distance == 0.0 {
+                continue;
+            }
+            if group.bounded {
+                taps += alive.count_ones() as u64;
+            }
+            // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
+            // still alive); the other lanes load nothing.
+            let depth = _mm512_maskz_loadu_ps(
+                alive,
+                depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
+            );
+            // `HorizonMarch::sample_position`'s coordinates, the tap's part computed once.
+            let coords_x = _mm512_add_ps(plane_x, _mm512_set1_ps(tap.dx as f32 * step.x));
+            let coords_y = _mm512_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
+            let (valid, key) = sample_key::<PERSPECTIVE>(&march, alive, depth, coords_x, coords_y);
+            horizon = _mm512_mask_max_ps(horizon, valid, horizon, key);
+        }
+        _mm512_storeu_ps(out.as_mut_ptr(), cosine(horizon));
+    }
+    taps
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn horizon_group(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    horizons: &mut [[f32; GROUP]],
+) -> u64 {
+    let _ = (frame, split_depth, group, lanes, horizons);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
+/// The visibility of the horizon integral ([`slice_visibility`](super::slice_visibility)) for
+/// the 16 lanes of a group at once: the same per-lane operations and sums in direction order, in
+/// straight-line code the compiler vectorises over lanes.
+///
+/// # Safety
+/// The CPU must support AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-pub unsafe fn keys_of_row(depth: &[f32], keys: &mut [f32], split: &mut [f32], quarter: usize, perspective: bool) {
+pub unsafe fn slice_visibility_lanes(
+    dirs: &[glam::Vec2],
+    horizons: &[[f32; GROUP]],
+    lanes: &HorizonLanes,
+) -> [f32; GROUP] {
+    let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
+    for (dir, horizon) in dirs.iter().zip(horizons) {
+        for l in 0..GROUP {
+            let view = Vec3::new(lanes.view[0][l], lanes.view[1][l], lanes.view[2][l]);
+            let normal = Vec3::new(lanes.normal[0][l], lanes.normal[1][l], lanes.normal[2][l]);
+            let (visible, open) = super::half_slice(dir.x, dir.y, horizon[l], view, normal);
+            visible_total[l] += visible;
+            open_total[l] += open;
+        }
+    }
+    std::array::from_fn(|l| {
+        if open_total[l] > 0.0 {
+            (visible_total[l] / open_total[l]).clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
+    })
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn slice_visibility_lanes(
+    dirs: &[glam::Vec2],
+    horizons: &[[f32; GROUP]],
+    lanes: &HorizonLanes,
+) -> [f32; GROUP] {
+    let _ = (dirs, horizons, lanes);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
+/// One image row of `depth` in the split layout: its [`horizon_key`](super::horizon_key)s
+/// (`Some(perspective)`), written to `keys` (row-major, when given) and to `split` (the row's four
+/// sub-rows of `quarter` entries; padding entries get the background key), or the depths
+/// themselves (`None`; padding entries infinite), in one pass.
+///
+/// # Safety
+/// The CPU must support AVX-512F; `keys`, when given, has `depth.len()` entries and
+/// `split.len() == 4 * quarter` with `quarter == depth.len().div_ceil(4)`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+pub unsafe fn split_row(
+    depth: &[f32],
+    mut keys: Option<&mut [f32]>,
+    split: &mut [f32],
+    quarter: usize,
+    key_projection: Option<bool>,
+) {
     use std::arch::x86_64::*;
-    debug_assert!(keys.len() == depth.len() && split.len() == 4 * quarter && quarter == depth.len().div_ceil(4));
+    debug_assert!(keys.as_ref().is_none_or(|keys| keys.len() == depth.len()));
+    debug_assert!(split.len() == 4 * quarter && quarter == depth.len().div_ceil(4));
     let width = depth.len();
-    let background = _mm512_set1_ps(super::horizon_key(f32::INFINITY, perspective));
+    let perspective = key_projection == Some(true);
+    let background = _mm512_set1_ps(match key_projection {
+        Some(perspective) => super::horizon_key(f32::INFINITY, perspective),
+        None => f32::INFINITY,
+    });
     let exponent = _mm512_set1_epi32(0x7f80_0000);
     let one = _mm512_set1_ps(1.0);
     let key_of = |d: __m512| {
+        if key_projection.is_none() {
+            return d;
+        }
         // Finite: the exponent bits are not all ones.
         let finite =
             _mm512_cmp_epi32_mask::<_MM_CMPINT_NE>(_mm512_and_si512(_mm512_castps_si512(d), exponent), exponent);
-        let key = if perspective {
+        // Most vectors of a sparse frame are all background: no division for them.
+        let key = if perspective && finite == 0 {
+            background
+        } else if perspective {
             _mm512_div_ps(one, d)
         } else {
             _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(d), _mm512_set1_epi32(i32::MIN)))
@@ -294,8 +493,10 @@ pub unsafe fn keys_of_row(depth: &[f32], keys: &mut [f32], split: &mut [f32], qu
                 // SAFETY: the masked lanes lie inside the row.
                 let d = unsafe { _mm512_mask_loadu_ps(_mm512_set1_ps(f32::INFINITY), mask, depth.as_ptr().add(start)) };
                 *vector = key_of(d);
-                // SAFETY: as above.
-                unsafe { _mm512_mask_storeu_ps(keys.as_mut_ptr().add(start), mask, *vector) };
+                if let Some(keys) = keys.as_deref_mut() {
+                    // SAFETY: as above.
+                    unsafe { _mm512_mask_storeu_ps(keys.as_mut_ptr().add(start), mask, *vector) };
+                }
             }
         }
         let m = column / 4;
@@ -314,8 +515,14 @@ pub unsafe fn keys_of_row(depth: &[f32], keys: &mut [f32], split: &mut [f32], qu
 
 /// Never called: the AVX-512 path is only selected on x86-64.
 #[cfg(not(target_arch = "x86_64"))]
-pub unsafe fn keys_of_row(depth: &[f32], keys: &mut [f32], split: &mut [f32], quarter: usize, perspective: bool) {
-    let _ = (depth, keys, split, quarter, perspective);
+pub unsafe fn split_row(
+    depth: &[f32],
+    keys: Option<&mut [f32]>,
+    split: &mut [f32],
+    quarter: usize,
+    key_projection: Option<bool>,
+) {
+    let _ = (depth, keys, split, quarter, key_projection);
     unreachable!("the AVX-512 path is only selected on x86-64")
 }
 
@@ -332,6 +539,28 @@ pub unsafe fn covered_lanes(keys: &[f32], base: usize, lanes: usize, background:
     // SAFETY: the masked lanes lie inside `keys`.
     let key = unsafe { _mm512_maskz_loadu_ps(mask, keys.as_ptr().add(base)) };
     mask & _mm512_cmp_ps_mask::<_CMP_NEQ_OQ>(key, _mm512_set1_ps(background))
+}
+
+/// The lanes of a group whose pixels are covered, from the depths in the split layout: finite
+/// depths. `lanes` pixels from `depth[base]` are read.
+///
+/// # Safety
+/// The CPU must support AVX-512F and `depth[base..base + lanes]` must exist, `lanes <= 16`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+pub unsafe fn finite_lanes(depth: &[f32], base: usize, lanes: usize) -> u16 {
+    use std::arch::x86_64::*;
+    let mask: __mmask16 = if lanes >= 16 { 0xFFFF } else { (1u16 << lanes) - 1 };
+    // SAFETY: the masked lanes lie inside `depth`.
+    let value = unsafe { _mm512_maskz_loadu_ps(mask, depth.as_ptr().add(base)) };
+    _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(mask, _mm512_abs_ps(value), _mm512_set1_ps(f32::INFINITY))
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn finite_lanes(depth: &[f32], base: usize, lanes: usize) -> u16 {
+    let _ = (depth, base, lanes);
+    unreachable!("the AVX-512 path is only selected on x86-64")
 }
 
 /// Never called: the AVX-512 path is only selected on x86-64.

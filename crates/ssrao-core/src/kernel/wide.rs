@@ -446,25 +446,19 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(
     let planned = table.planned as usize;
     let depths = frame.gbuffer.depth.as_ptr();
     let splat = |v: Vec3| [_mm512_set1_ps(v.x), _mm512_set1_ps(v.y), _mm512_set1_ps(v.z)];
-    // glam's scalar `Vec3::dot` order: `(a.x b.x + a.y b.y) + a.z b.z`.
-    let dot3 = |a: [__m512; 3], b: [__m512; 3]| {
-        _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(a[0], b[0]), _mm512_mul_ps(a[1], b[1])),
-            _mm512_mul_ps(a[2], b[2]),
-        )
-    };
     let base = _mm512_set1_epi32(shaded.index as i32);
-    let [px, py, pz] = splat(shaded.position);
-    let normal = splat(shaded.normal);
-    let view = splat(march.view);
+    let lanes = MarchLanes {
+        position: splat(shaded.position),
+        normal: splat(shaded.normal),
+        view: splat(march.view),
+        radius_sq: _mm512_set1_ps(march.radius_sq),
+        thickness_sq: _mm512_set1_ps(march.thickness_sq),
+        line_scale: _mm512_set1_ps(march.line_scale),
+        thick: if march.thickness_sq > 0.0 { 0xFFFF } else { 0 },
+    };
     let (plane_x, plane_y) = (_mm512_set1_ps(march.plane.x), _mm512_set1_ps(march.plane.y));
     let (step_x, step_y) = (_mm512_set1_ps(frame.plane_step.x), _mm512_set1_ps(frame.plane_step.y));
-    let radius_sq = _mm512_set1_ps(march.radius_sq);
-    let thickness_sq = _mm512_set1_ps(march.thickness_sq);
-    let line_scale = _mm512_set1_ps(march.line_scale);
-    let epsilon_sq = _mm512_set1_ps(TANGENT_EPSILON_SQ);
     let zero = _mm512_setzero_ps();
-    let infinity = _mm512_set1_ps(f32::INFINITY);
     // Bounds of the sample offsets that stay inside the image: `-x <= dx < width - x`, likewise
     // for y (exact in floats: small integers).
     let (low_x, high_x, low_y, high_y) = match bounds {
@@ -477,7 +471,7 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(
         None => (zero, zero, zero, zero),
     };
     let mut taps = 0u64;
-    for (chunk, lanes) in out.chunks_mut(LANES).enumerate() {
+    for (chunk, out) in out.chunks_mut(LANES).enumerate() {
         let mut horizon = _mm512_set1_ps(-1.0);
         // The directions (bit d) whose march is still inside the image.
         let mut alive = 0xffu16;
@@ -512,87 +506,134 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(
             let index = _mm512_add_epi32(base, delta);
             // SAFETY: every live index is a valid pixel (interior pixel, see the caller).
             let depth = unsafe { _mm512_mask_i32gather_ps::<4>(zero, live, index, depths) };
-            let covered = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(live, _mm512_abs_ps(depth), infinity);
             let coords_x = _mm512_add_ps(plane_x, _mm512_mul_ps(dx, step_x));
             let coords_y = _mm512_add_ps(plane_y, _mm512_mul_ps(dy, step_y));
-            let (qx, qy) = if PERSPECTIVE {
-                (_mm512_mul_ps(coords_x, depth), _mm512_mul_ps(coords_y, depth))
-            } else {
-                (coords_x, coords_y)
-            };
-            let qz = _mm512_castsi512_ps(_mm512_xor_si512(
-                _mm512_castps_si512(depth),
-                _mm512_set1_epi32(i32::MIN),
-            ));
-            let mut offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
-            let mut d2 = dot3(offset, offset);
-            // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept.
-            let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered, d2, radius_sq);
-            let mut inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(covered, d2, radius_sq);
-            if march.thickness_sq > 0.0 && beyond != 0 {
-                let line = if PERSPECTIVE {
-                    [
-                        _mm512_mul_ps(qx, line_scale),
-                        _mm512_mul_ps(qy, line_scale),
-                        _mm512_mul_ps(qz, line_scale),
-                    ]
-                } else {
-                    [zero, zero, _mm512_set1_ps(-1.0)]
-                };
-                let line_sq = dot3(line, line);
-                let along = dot3(line, offset);
-                let discriminant = _mm512_sub_ps(
-                    _mm512_mul_ps(along, along),
-                    _mm512_mul_ps(line_sq, _mm512_sub_ps(d2, radius_sq)),
-                );
-                let entry = _mm512_sub_ps(
-                    _mm512_castsi512_ps(_mm512_xor_si512(
-                        _mm512_castps_si512(along),
-                        _mm512_set1_epi32(i32::MIN),
-                    )),
-                    _mm512_sqrt_ps(_mm512_max_ps(discriminant, zero)),
-                );
-                let enter = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(beyond, along, zero)
-                    & _mm512_cmp_ps_mask::<_CMP_GE_OQ>(discriminant, zero)
-                    & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(
-                        _mm512_mul_ps(entry, entry),
-                        _mm512_mul_ps(thickness_sq, line_sq),
-                    );
-                for (component, line) in offset.iter_mut().zip(line) {
-                    let scaled = _mm512_add_ps(_mm512_mul_ps(*component, line_sq), _mm512_mul_ps(line, entry));
-                    *component = _mm512_mask_mov_ps(*component, enter, scaled);
-                }
-                d2 = _mm512_mask_mov_ps(d2, enter, _mm512_mul_ps(_mm512_mul_ps(line_sq, line_sq), radius_sq));
-                inside |= enter;
-            }
-            let above = dot3(offset, normal);
-            let toward_view = dot3(offset, view);
-            let near = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(inside, d2, zero);
-            let above_plane = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(near, above, zero);
-            let valid = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(
-                above_plane,
-                _mm512_mul_ps(above, above),
-                _mm512_mul_ps(epsilon_sq, d2),
-            );
-            // `HorizonMarch::key`.
-            let key = _mm512_add_ps(
-                _mm512_maskz_div_ps(valid, _mm512_mul_ps(toward_view, _mm512_abs_ps(toward_view)), d2),
-                zero,
-            );
+            // SAFETY: AVX-512F is available (this function's features).
+            let (valid, key) = unsafe { sample_key::<PERSPECTIVE>(&lanes, live, depth, coords_x, coords_y) };
             horizon = _mm512_mask_max_ps(horizon, valid, horizon, key);
         }
         // Merge the two sample indices of each direction.
         let horizon = _mm512_max_ps(horizon, _mm512_shuffle_f32x4::<0b01_00_11_10>(horizon, horizon));
-        // `HorizonMarch::cosine`, lane-wise.
-        let magnitude = _mm512_sqrt_ps(_mm512_abs_ps(horizon));
-        let negative = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(horizon, zero);
-        let horizon = _mm512_mask_sub_ps(magnitude, negative, zero, magnitude);
         let mut values = [0f32; 2 * LANES];
-        // SAFETY: `values` holds exactly one 512-bit vector.
-        unsafe { _mm512_storeu_ps(values.as_mut_ptr(), horizon) };
-        lanes.copy_from_slice(&values[..lanes.len()]);
+        // SAFETY: AVX-512F is available; `values` holds exactly one 512-bit vector.
+        unsafe { _mm512_storeu_ps(values.as_mut_ptr(), cosine(horizon)) };
+        out.copy_from_slice(&values[..out.len()]);
     }
     taps
+}
+
+/// The shaded points of a horizon march, lane by lane (one point broadcast, or one per lane):
+/// what [`HorizonMarch`] holds per point.
+#[cfg(target_arch = "x86_64")]
+pub struct MarchLanes {
+    pub position: [std::arch::x86_64::__m512; 3],
+    pub normal: [std::arch::x86_64::__m512; 3],
+    pub view: [std::arch::x86_64::__m512; 3],
+    pub radius_sq: std::arch::x86_64::__m512,
+    pub thickness_sq: std::arch::x86_64::__m512,
+    pub line_scale: std::arch::x86_64::__m512,
+    /// Lanes whose thickness is positive (the others have no line of sight behind the front).
+    pub thick: u16,
+}
+
+/// [`HorizonMarch::occluder`] and [`HorizonMarch::key`] lane-wise, with the scalar path's
+/// operations in its order: for the `live` lanes' samples of linear `depth` at view-plane
+/// coordinates `coords` (see [`HorizonMarch::sample_position`]), the lanes whose sample counts
+/// (covered, occluding within the radius, above the tangent plane) and its horizon key.
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,popcnt")]
+#[inline]
+pub unsafe fn sample_key<const PERSPECTIVE: bool>(
+    lanes: &MarchLanes,
+    live: u16,
+    depth: std::arch::x86_64::__m512,
+    coords_x: std::arch::x86_64::__m512,
+    coords_y: std::arch::x86_64::__m512,
+) -> (u16, std::arch::x86_64::__m512) {
+    use std::arch::x86_64::*;
+    // glam's scalar `Vec3::dot` order: `(a.x b.x + a.y b.y) + a.z b.z`.
+    let dot3 = |a: [__m512; 3], b: [__m512; 3]| {
+        _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(a[0], b[0]), _mm512_mul_ps(a[1], b[1])),
+            _mm512_mul_ps(a[2], b[2]),
+        )
+    };
+    let zero = _mm512_setzero_ps();
+    let negate = |v: __m512| _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(v), _mm512_set1_epi32(i32::MIN)));
+    let [px, py, pz] = lanes.position;
+    let radius_sq = lanes.radius_sq;
+    let covered = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(live, _mm512_abs_ps(depth), _mm512_set1_ps(f32::INFINITY));
+    let (qx, qy) = if PERSPECTIVE {
+        (_mm512_mul_ps(coords_x, depth), _mm512_mul_ps(coords_y, depth))
+    } else {
+        (coords_x, coords_y)
+    };
+    let qz = negate(depth);
+    let mut offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
+    let mut d2 = dot3(offset, offset);
+    // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept.
+    let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered & lanes.thick, d2, radius_sq);
+    let mut inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(covered, d2, radius_sq);
+    if beyond != 0 {
+        let line = if PERSPECTIVE {
+            [
+                _mm512_mul_ps(qx, lanes.line_scale),
+                _mm512_mul_ps(qy, lanes.line_scale),
+                _mm512_mul_ps(qz, lanes.line_scale),
+            ]
+        } else {
+            [zero, zero, _mm512_set1_ps(-1.0)]
+        };
+        let line_sq = dot3(line, line);
+        let along = dot3(line, offset);
+        let discriminant = _mm512_sub_ps(
+            _mm512_mul_ps(along, along),
+            _mm512_mul_ps(line_sq, _mm512_sub_ps(d2, radius_sq)),
+        );
+        let entry = _mm512_sub_ps(negate(along), _mm512_sqrt_ps(_mm512_max_ps(discriminant, zero)));
+        let enter = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(beyond, along, zero)
+            & _mm512_cmp_ps_mask::<_CMP_GE_OQ>(discriminant, zero)
+            & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(_mm512_mul_ps(entry, entry), _mm512_mul_ps(lanes.thickness_sq, line_sq));
+        for (component, line) in offset.iter_mut().zip(line) {
+            let scaled = _mm512_add_ps(_mm512_mul_ps(*component, line_sq), _mm512_mul_ps(line, entry));
+            *component = _mm512_mask_mov_ps(*component, enter, scaled);
+        }
+        d2 = _mm512_mask_mov_ps(d2, enter, _mm512_mul_ps(_mm512_mul_ps(line_sq, line_sq), radius_sq));
+        inside |= enter;
+    }
+    let above = dot3(offset, lanes.normal);
+    let toward_view = dot3(offset, lanes.view);
+    let near = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(inside, d2, zero);
+    let above_plane = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(near, above, zero);
+    let valid = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(
+        above_plane,
+        _mm512_mul_ps(above, above),
+        _mm512_mul_ps(_mm512_set1_ps(TANGENT_EPSILON_SQ), d2),
+    );
+    // `HorizonMarch::key`.
+    let key = _mm512_add_ps(
+        _mm512_maskz_div_ps(valid, _mm512_mul_ps(toward_view, _mm512_abs_ps(toward_view)), d2),
+        zero,
+    );
+    (valid, key)
+}
+
+/// [`HorizonMarch::cosine`] lane-wise.
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,popcnt")]
+#[inline]
+pub unsafe fn cosine(key: std::arch::x86_64::__m512) -> std::arch::x86_64::__m512 {
+    use std::arch::x86_64::*;
+    let zero = _mm512_setzero_ps();
+    let magnitude = _mm512_sqrt_ps(_mm512_abs_ps(key));
+    let negative = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(key, zero);
+    _mm512_mask_sub_ps(magnitude, negative, zero, magnitude)
 }
 
 /// Never called: the AVX-512 path is only selected on x86-64.
