@@ -1369,6 +1369,7 @@ impl<'a> Frame<'a> {
                     let world_radius = radii[lane].world;
                     lanes.radius_sq[lane] = world_radius * world_radius;
                     lanes.thickness_sq[lane] = (thickness * world_radius) * (thickness * world_radius);
+                    lanes.reach_sq[lane] = reach_sq(lanes.radius_sq[lane], lanes.thickness_sq[lane]);
                     lanes.line_scale[lane] = 1.0 / (-position.z).max(f32::MIN_POSITIVE);
                 }
                 let directions = group.table.ranges.len();
@@ -1633,6 +1634,15 @@ struct HorizonMarch<'t> {
 }
 
 impl HorizonMarch<'_> {
+    /// A bound on the squared distance of the samples whose line of sight can enter the radius
+    /// behind their front surface: a point within the radius R of P at most T beyond the front
+    /// point O along the line has `|O - P| <= R + T`. With 2% to spare, so that rounding in
+    /// [`HorizonMarch::occluder`] cannot pass a sample beyond it: the SIMD paths skip the line of
+    /// sight for vectors with no sample within it, which then gives the same bits.
+    fn reach_sq(&self) -> f32 {
+        reach_sq(self.radius_sq, self.thickness_sq)
+    }
+
     /// View-space position of the sample `(dx, dy)` pixels away with linear depth `depth`:
     /// [`Camera::unproject`] with the sample's view-plane coordinates stepped from the shaded
     /// pixel's. The SIMD twins compute it with the same operations in the same order.
@@ -1711,6 +1721,13 @@ impl HorizonMarch<'_> {
             key.sqrt()
         }
     }
+}
+
+/// [`HorizonMarch::reach_sq`] from the squared radius and thickness.
+#[inline]
+fn reach_sq(radius_sq: f32, thickness_sq: f32) -> f32 {
+    let reach = radius_sq.sqrt() + thickness_sq.sqrt();
+    reach * reach * 1.02
 }
 
 /// `acos` on `[-1, 1]` by Abramowitz & Stegun 4.4.46 (absolute error below 2e-8 in exact

@@ -248,6 +248,7 @@ pub struct HorizonLanes {
     pub radius_sq: [f32; GROUP],
     pub thickness_sq: [f32; GROUP],
     pub line_scale: [f32; GROUP],
+    pub reach_sq: [f32; GROUP],
 }
 
 /// The horizon integral's horizons (cosines, -1 where none) of every active lane of `group`,
@@ -300,6 +301,7 @@ unsafe fn horizon_group_avx512<const PERSPECTIVE: bool>(
         radius_sq: _mm512_loadu_ps(lanes.radius_sq.as_ptr()),
         thickness_sq,
         line_scale: _mm512_loadu_ps(lanes.line_scale.as_ptr()),
+        reach_sq: _mm512_loadu_ps(lanes.reach_sq.as_ptr()),
         thick: active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(thickness_sq, _mm512_setzero_ps()),
     };
     let plane_x = _mm512_loadu_ps(lanes.plane_x.as_ptr());

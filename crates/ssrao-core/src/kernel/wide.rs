@@ -454,6 +454,7 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(
         radius_sq: _mm512_set1_ps(march.radius_sq),
         thickness_sq: _mm512_set1_ps(march.thickness_sq),
         line_scale: _mm512_set1_ps(march.line_scale),
+        reach_sq: _mm512_set1_ps(march.reach_sq()),
         thick: if march.thickness_sq > 0.0 { 0xFFFF } else { 0 },
     };
     let (plane_x, plane_y) = (_mm512_set1_ps(march.plane.x), _mm512_set1_ps(march.plane.y));
@@ -532,6 +533,8 @@ pub struct MarchLanes {
     pub radius_sq: std::arch::x86_64::__m512,
     pub thickness_sq: std::arch::x86_64::__m512,
     pub line_scale: std::arch::x86_64::__m512,
+    /// [`HorizonMarch::reach_sq`].
+    pub reach_sq: std::arch::x86_64::__m512,
     /// Lanes whose thickness is positive (the others have no line of sight behind the front).
     pub thick: u16,
 }
@@ -574,8 +577,10 @@ pub unsafe fn sample_key<const PERSPECTIVE: bool>(
     let qz = negate(depth);
     let mut offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
     let mut d2 = dot3(offset, offset);
-    // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept.
-    let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered & lanes.thick, d2, radius_sq);
+    // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept; only samples beyond the
+    // radius but within reach may enter it behind their front surface.
+    let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered & lanes.thick, d2, radius_sq)
+        & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(d2, lanes.reach_sq);
     let mut inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(covered, d2, radius_sq);
     if beyond != 0 {
         let line = if PERSPECTIVE {
