@@ -10,7 +10,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ssrao_core::kernel::{compute_ao_with_simd, SimdLevel};
-use ssrao_core::{compute_ao_into, compute_ao_with_stats, AoImage, AoParams, Camera, GBuffer, Preset, Projection};
+use ssrao_core::{
+    blur_ao, compute_ao, compute_ao_into, compute_ao_with_stats, AoImage, AoParams, BlurParams, Camera, GBuffer,
+    Preset, Projection,
+};
 
 /// The G-buffer, camera and bounding radius of a built-in scene at 1280x720, default camera.
 fn frame(scene_name: &str) -> (GBuffer, Camera, f32) {
@@ -69,6 +72,14 @@ fn kernel(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap())
         });
+    }
+    // The edge-aware blur after each estimator (pass 3), on the room's AO.
+    for (name, preset) in [("blur_seed", Preset::Seed), ("blur_horizon_integral", Preset::Default)] {
+        let params = preset.params();
+        let image = compute_ao(&gbuffer, &camera, radius, &params).unwrap();
+        let blur = BlurParams::for_estimator(params.estimator);
+        group.throughput(Throughput::Elements(gbuffer.len() as u64));
+        group.bench_function(name, |b| b.iter(|| blur_ao(&image, &gbuffer, &blur)));
     }
     group.finish();
 }

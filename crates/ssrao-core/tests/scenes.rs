@@ -421,3 +421,82 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
         }
     }
 }
+
+/// The blur by its definition: every tap weighted by `blur_weight`, one pixel at a time.
+fn blur_by_definition(image: &AoImage, gb: &GBuffer, params: &BlurParams) -> AoImage {
+    let (w, h) = (image.width as i32, image.height as i32);
+    let r = params.radius as i32;
+    let mut current = image.clone();
+    for horizontal in [true, false] {
+        let mut next = current.clone();
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                if !gb.is_covered(i) {
+                    continue;
+                }
+                let (mut sum, mut weight) = (0.0f32, 0.0f32);
+                for o in -r..=r {
+                    let (qx, qy) = if horizontal { (x + o, y) } else { (x, y + o) };
+                    if qx < 0 || qy < 0 || qx >= w || qy >= h {
+                        continue;
+                    }
+                    let q = (qy * w + qx) as usize;
+                    if gb.is_covered(q) {
+                        let tap = ssrao_core::blur::blur_weight(
+                            params,
+                            o,
+                            gb.depth[i],
+                            gb.depth[q],
+                            gb.normal[i].dot(gb.normal[q]),
+                        );
+                        sum += tap * current.data[q];
+                        weight += tap;
+                    }
+                }
+                if weight > 0.0 {
+                    next.data[i] = sum / weight;
+                }
+            }
+        }
+        current = next;
+    }
+    current
+}
+
+#[test]
+fn blur_matches_its_definition_on_real_scenes() {
+    // The vectorised blur (tap by tap over whole rows, polynomial exp, powers by squaring) against
+    // the weighted mean written out per pixel with the library's exp and powf.
+    for name in ["room", "default", "lattice"] {
+        let scene = builtin::builtin(name).unwrap();
+        let camera = framed(&scene, 97, 61);
+        let gb = render_gbuffer(&scene, &camera);
+        let radius = scene.bounding_sphere().unwrap().1;
+        let ao = compute_ao(&gb, &camera, radius, &Preset::Seed.params()).unwrap();
+        for params in [
+            BlurParams::for_estimator(Estimator::Seed),
+            BlurParams::for_estimator(Estimator::HorizonIntegral),
+            BlurParams {
+                radius: 3,
+                depth_sigma: 0.05,
+                normal_power: 2.5,
+            },
+        ] {
+            let fast = blur_ao(&ao, &gb, &params);
+            let reference = blur_by_definition(&ao, &gb, &params);
+            let worst = fast
+                .data
+                .iter()
+                .zip(&reference.data)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            assert!(worst < 1e-5, "{name} {params:?}: worst difference {worst}");
+            // The blur must change something, or this test compares nothing.
+            assert!(
+                fast.data.iter().zip(&ao.data).any(|(a, b)| (a - b).abs() > 1e-3),
+                "{name}"
+            );
+        }
+    }
+}
