@@ -240,6 +240,10 @@ fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
 struct SplitLayout {
     values: Vec<f32>,
     quarter: usize,
+    /// Which lanes of each group of 16 entries of each sub-row are covered pixels:
+    /// `coverage[sub_row * groups + g]`, `groups = quarter.div_ceil(16)` (read instead of the
+    /// values themselves to skip the background, most of a sparse frame).
+    coverage: Vec<u16>,
 }
 
 impl SplitLayout {
@@ -275,20 +279,47 @@ impl SplitLayout {
         key_projection: Option<bool>,
     ) -> SplitLayout {
         let quarter = width.div_ceil(4);
+        let groups = quarter.div_ceil(split::GROUP);
         let mut split = pooled_key_buffer();
-        split.resize(depth.len() / width * 4 * quarter, 0.0);
-        let rows = split.par_chunks_mut(4 * quarter).zip(depth.par_chunks(width));
+        let height = depth.len() / width;
+        split.resize(height * 4 * quarter, 0.0);
+        let mut coverage = vec![0u16; height * 4 * groups];
+        let rows = split
+            .par_chunks_mut(4 * quarter)
+            .zip(coverage.par_chunks_mut(4 * groups))
+            .zip(depth.par_chunks(width));
         // SAFETY (both): AVX-512 is available (the caller's contract); the rows have the sizes
         // `split_row` requires.
         match keys {
-            Some(keys) => rows.zip(keys).for_each(|((split_row, depth_row), keys_row)| unsafe {
-                split::split_row(depth_row, Some(keys_row), split_row, quarter, key_projection)
-            }),
-            None => rows.for_each(|(split_row, depth_row)| unsafe {
-                split::split_row(depth_row, None, split_row, quarter, key_projection)
+            Some(keys) => rows
+                .zip(keys)
+                .for_each(|(((split_row, coverage_row), depth_row), keys_row)| unsafe {
+                    split::split_row(
+                        depth_row,
+                        Some(keys_row),
+                        split_row,
+                        coverage_row,
+                        quarter,
+                        key_projection,
+                    )
+                }),
+            None => rows.for_each(|((split_row, coverage_row), depth_row)| unsafe {
+                split::split_row(depth_row, None, split_row, coverage_row, quarter, key_projection)
             }),
         }
-        SplitLayout { values: split, quarter }
+        SplitLayout {
+            values: split,
+            quarter,
+            coverage,
+        }
+    }
+
+    /// The covered lanes of the group of 16 entries from split-layout index `base` (a multiple
+    /// of 16 within its sub-row).
+    #[inline]
+    fn covered(&self, base: usize) -> u16 {
+        let (sub_row, first) = (base / self.quarter, base % self.quarter);
+        self.coverage[sub_row * self.quarter.div_ceil(split::GROUP) + first / split::GROUP]
     }
 }
 
@@ -1206,17 +1237,15 @@ impl<'a> Frame<'a> {
         flush(&mut block, &mut columns, row, stats);
     }
 
-    /// The groups of one image row `y` for the row-vectorised paths ([`split`]): the pixels of
-    /// each residue class of the columns (mod 4), sixteen at a time, whose lanes `covered` (by
-    /// split-layout index of lane 0 and lane count) reports covered; those with the same radius
-    /// slot (hence tap table) form a group when there are at least [`MIN_GROUP_LANES`] of them
-    /// (near the edges, a bounded one), passed to `group` with every lane's radius. The columns
-    /// of the other covered pixels are pushed to `others`.
+    /// The groups of one image row `y` for the row-vectorised paths ([`split`]): the covered
+    /// pixels (`split`'s coverage) of each residue class of the columns (mod 4), sixteen at a
+    /// time; those with the same radius slot (hence tap table) form a group when there are at
+    /// least [`MIN_GROUP_LANES`] of them (near the edges, a bounded one), passed to `group` with
+    /// every lane's radius. The columns of the other covered pixels are pushed to `others`.
     fn split_groups(
         &self,
-        quarter: usize,
+        split: &SplitLayout,
         y: u32,
-        covered: impl Fn(usize, usize) -> u16,
         mut group: impl FnMut(&split::Group<'_>, &[Radius; split::GROUP]),
         others: &mut Vec<usize>,
     ) {
@@ -1236,8 +1265,8 @@ impl<'a> Frame<'a> {
                     pixels: 0.0,
                     world: 0.0,
                 }; split::GROUP];
-                let split_base = (4 * y as usize + residue) * quarter + first;
-                let mut pending = covered(split_base, lanes);
+                let split_base = (4 * y as usize + residue) * split.quarter + first;
+                let mut pending = split.covered(split_base);
                 let mut lanes_left = pending;
                 while lanes_left != 0 {
                     let lane = lanes_left.trailing_zeros() as usize;
@@ -1287,16 +1316,10 @@ impl<'a> Frame<'a> {
         let width = self.gbuffer.width as usize;
         let directions = self.table_set.direction_sets[0].len() as f32;
         let mut scratch = split::Scratch::default();
-        let background = horizon_key(f32::INFINITY, self.camera.is_perspective());
         let band = rows.len() / width;
         let mut others: Vec<Vec<usize>> = vec![Vec::new(); band];
         for (band_row, (row, others)) in rows.chunks_mut(width).zip(&mut others).enumerate() {
             let y = y0 + band_row as u32;
-            // Covered pixels are those whose key is not the background's (see `horizon_key`),
-            // read side by side from the split layout.
-            // SAFETY: AVX-512 is available (the split keys exist only then); the lanes lie inside
-            // the sub-row.
-            let covered = |base, lanes| unsafe { split::covered_lanes(&split.values, base, lanes, background) };
             let group = |group: &split::Group<'_>, radii: &[Radius; split::GROUP]| {
                 let falloff_b = std::array::from_fn(|lane| {
                     if group.active & (1 << lane) != 0 {
@@ -1314,7 +1337,7 @@ impl<'a> Frame<'a> {
                     row[group.column as usize + 4 * lane] = map_occlusion(self.params, totals[lane] / directions);
                 }
             };
-            self.split_groups(split.quarter, y, covered, group, others);
+            self.split_groups(split, y, group, others);
         }
         for (band_row, (row, others)) in rows.chunks_mut(width).zip(others).enumerate() {
             self.wide_seed_pixels(stored, y0 + band_row as u32, others.into_iter(), row, stats);
@@ -1341,9 +1364,6 @@ impl<'a> Frame<'a> {
         for (band_row, row) in rows.chunks_mut(width).enumerate() {
             let y = y0 + band_row as u32;
             let row_start = y as usize * width;
-            // SAFETY: AVX-512 is available (the split depths exist only then); the lanes lie
-            // inside the sub-row.
-            let covered = |base, lanes| unsafe { split::finite_lanes(&split.values, base, lanes) };
             let group = |group: &split::Group<'_>, radii: &[Radius; split::GROUP]| {
                 // What `Frame::horizon_integral` sets up per pixel, lane by lane.
                 let mut lanes = split::HorizonLanes {
@@ -1389,7 +1409,7 @@ impl<'a> Frame<'a> {
                 }
             };
             others.clear();
-            self.split_groups(split.quarter, y, covered, group, &mut others);
+            self.split_groups(split, y, group, &mut others);
             for &x in &others {
                 row[x] = self.pixel(positions, x as u32, y, stats);
             }

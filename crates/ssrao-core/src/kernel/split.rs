@@ -418,23 +418,28 @@ pub unsafe fn slice_visibility_lanes(
 /// One image row of `depth` in the split layout: its [`horizon_key`](super::horizon_key)s
 /// (`Some(perspective)`), written to `keys` (row-major, when given) and to `split` (the row's four
 /// sub-rows of `quarter` entries; padding entries get the background key), or the depths
-/// themselves (`None`; padding entries infinite), in one pass.
+/// themselves (`None`; padding entries infinite), in one pass; `coverage[residue * groups + g]`
+/// gets which lanes of group `g` of each sub-row are covered (`groups = quarter.div_ceil(16)`).
 ///
 /// # Safety
-/// The CPU must support AVX-512F; `keys`, when given, has `depth.len()` entries and
-/// `split.len() == 4 * quarter` with `quarter == depth.len().div_ceil(4)`.
+/// The CPU must support AVX-512F; `keys`, when given, has `depth.len()` entries,
+/// `split.len() == 4 * quarter` with `quarter == depth.len().div_ceil(4)`, and
+/// `coverage.len() == 4 * groups`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 pub unsafe fn split_row(
     depth: &[f32],
     mut keys: Option<&mut [f32]>,
     split: &mut [f32],
+    coverage: &mut [u16],
     quarter: usize,
     key_projection: Option<bool>,
 ) {
     use std::arch::x86_64::*;
     debug_assert!(keys.as_ref().is_none_or(|keys| keys.len() == depth.len()));
     debug_assert!(split.len() == 4 * quarter && quarter == depth.len().div_ceil(4));
+    let groups = quarter.div_ceil(GROUP);
+    debug_assert!(coverage.len() == 4 * groups);
     let width = depth.len();
     let perspective = key_projection == Some(true);
     let background = _mm512_set1_ps(match key_projection {
@@ -510,6 +515,11 @@ pub unsafe fn split_row(
             let sub_row = _mm512_permutex2var_ps(low, halves, high);
             // SAFETY: the masked lanes lie inside the sub-row.
             unsafe { _mm512_mask_storeu_ps(split.as_mut_ptr().add(residue * quarter + m), mask, sub_row) };
+            // Covered: keys other than the background's, or finite depths (`GBuffer::is_covered`).
+            coverage[residue * groups + m / GROUP] = match key_projection {
+                Some(_) => _mm512_mask_cmp_ps_mask::<_CMP_NEQ_OQ>(mask, sub_row, background),
+                None => _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(mask, _mm512_abs_ps(sub_row), background),
+            };
         }
         column += 64;
     }
@@ -521,53 +531,10 @@ pub unsafe fn split_row(
     depth: &[f32],
     keys: Option<&mut [f32]>,
     split: &mut [f32],
+    coverage: &mut [u16],
     quarter: usize,
     key_projection: Option<bool>,
 ) {
-    let _ = (depth, keys, split, quarter, key_projection);
-    unreachable!("the AVX-512 path is only selected on x86-64")
-}
-
-/// The lanes of a group whose pixels are covered: keys differ from the background's. `lanes`
-/// pixels from `keys[base]` are read.
-///
-/// # Safety
-/// The CPU must support AVX-512F and `keys[base..base + lanes]` must exist, `lanes <= 16`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-pub unsafe fn covered_lanes(keys: &[f32], base: usize, lanes: usize, background: f32) -> u16 {
-    use std::arch::x86_64::*;
-    let mask: __mmask16 = if lanes >= 16 { 0xFFFF } else { (1u16 << lanes) - 1 };
-    // SAFETY: the masked lanes lie inside `keys`.
-    let key = unsafe { _mm512_maskz_loadu_ps(mask, keys.as_ptr().add(base)) };
-    mask & _mm512_cmp_ps_mask::<_CMP_NEQ_OQ>(key, _mm512_set1_ps(background))
-}
-
-/// The lanes of a group whose pixels are covered, from the depths in the split layout: finite
-/// depths. `lanes` pixels from `depth[base]` are read.
-///
-/// # Safety
-/// The CPU must support AVX-512F and `depth[base..base + lanes]` must exist, `lanes <= 16`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-pub unsafe fn finite_lanes(depth: &[f32], base: usize, lanes: usize) -> u16 {
-    use std::arch::x86_64::*;
-    let mask: __mmask16 = if lanes >= 16 { 0xFFFF } else { (1u16 << lanes) - 1 };
-    // SAFETY: the masked lanes lie inside `depth`.
-    let value = unsafe { _mm512_maskz_loadu_ps(mask, depth.as_ptr().add(base)) };
-    _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(mask, _mm512_abs_ps(value), _mm512_set1_ps(f32::INFINITY))
-}
-
-/// Never called: the AVX-512 path is only selected on x86-64.
-#[cfg(not(target_arch = "x86_64"))]
-pub unsafe fn finite_lanes(depth: &[f32], base: usize, lanes: usize) -> u16 {
-    let _ = (depth, base, lanes);
-    unreachable!("the AVX-512 path is only selected on x86-64")
-}
-
-/// Never called: the AVX-512 path is only selected on x86-64.
-#[cfg(not(target_arch = "x86_64"))]
-pub unsafe fn covered_lanes(keys: &[f32], base: usize, lanes: usize, background: f32) -> u16 {
-    let _ = (keys, base, lanes, background);
+    let _ = (depth, keys, split, coverage, quarter, key_projection);
     unreachable!("the AVX-512 path is only selected on x86-64")
 }
