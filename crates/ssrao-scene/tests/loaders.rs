@@ -125,6 +125,45 @@ fn pdb_with_hybrid36_serials_loads() {
 }
 
 #[test]
+fn pdb_records_without_element_columns_load_with_inferred_elements() {
+    // Older programs and trimmed files end ATOM records at the B-factor (column 66), leaving out
+    // the element columns that pdbtbx requires: crambin cut so must give the same atoms, with
+    // the same van der Waals radii (hydrogens named HG21 etc. included).
+    let text = std::fs::read_to_string(repo_data("molecules/1ejg_crambin.pdb")).unwrap();
+    let cut: String = text
+        .lines()
+        .map(|line| {
+            if line.starts_with("ATOM  ") || line.starts_with("HETATM") {
+                line[..66.min(line.len())].to_string()
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cut.pdb");
+    std::fs::write(&path, cut).unwrap();
+    let original = load_default(&repo_data("molecules/1ejg_crambin.pdb"));
+    let trimmed = load_default(&path);
+    assert_eq!(trimmed.spheres.len(), original.spheres.len());
+    for (a, b) in trimmed.spheres.iter().zip(&original.spheres) {
+        assert_eq!((a.center, a.radius), (b.center, b.radius));
+    }
+    // A two-letter element in columns 13-14 of a HETATM record (calcium, zinc) against the
+    // C-alpha " CA " of an ATOM record.
+    let records = "ATOM      1  CA  ALA A   1       0.000   0.000   0.000  1.00 10.00\n\
+                   HETATM    2 CA    CA A 101       5.000   0.000   0.000  1.00 10.00\n\
+                   HETATM    3 ZN    ZN A 102      10.000   0.000   0.000  1.00 10.00\n";
+    let path = dir.path().join("ions.pdb");
+    std::fs::write(&path, records).unwrap();
+    let radii: Vec<f32> = load_default(&path).spheres.iter().map(|s| s.radius).collect();
+    use ssrao_scene::load::vdw_radius;
+    assert_eq!(radii, [vdw_radius("C"), vdw_radius("CA"), vdw_radius("ZN")]);
+    assert_ne!(vdw_radius("CA"), vdw_radius("C"));
+}
+
+#[test]
 fn ply_and_stl_in_ascii_and_binary() {
     use glam::Vec3;
     // A tetrahedron, written in the four encodings.

@@ -271,32 +271,73 @@ pub fn decode_hybrid36(field: &str, width: u32) -> Option<u64> {
     })
 }
 
-/// Rewrites hybrid-36 atom serials (columns 7-11) and residue numbers (23-26) of ATOM/HETATM
-/// records as decimals modulo the field width, which pdbtbx can parse; geometry does not depend on
-/// either number.
-fn decimal_serials(text: &str) -> std::borrow::Cow<'_, str> {
-    let needs = |line: &str, range: std::ops::Range<usize>| {
+/// Two-letter element symbols an atom name may start with in a HETATM record (ions, metals,
+/// halogens): the PDB convention puts them in columns 13-14, one-letter symbols in column 14.
+const TWO_LETTER_ELEMENTS: &[&str] = &[
+    "AG", "AL", "AS", "AU", "BA", "BE", "BR", "CA", "CD", "CE", "CL", "CO", "CR", "CS", "CU", "FE", "GA", "GD", "HG",
+    "IR", "LI", "MG", "MN", "MO", "NA", "NI", "OS", "PB", "PD", "PT", "RB", "RU", "SB", "SE", "SI", "SN", "SR", "TB",
+    "TE", "TI", "TL", "XE", "YB", "ZN",
+];
+
+/// The element of an ATOM/HETATM record whose element columns (77-78) are blank, from its atom
+/// name (columns 13-16) by the PDB convention: a two-letter symbol fills columns 13-14 (only
+/// HETATM records hold such elements; in ATOM records a letter in column 13 starts a
+/// four-character hydrogen name such as `HG21`), a one-letter symbol is the name's first letter
+/// (names like `1HB2` start with a digit).
+fn element_from_name(line: &str) -> Option<String> {
+    let name = line.get(12..16)?;
+    let bytes = name.as_bytes();
+    if line.starts_with("HETATM") && bytes[0].is_ascii_alphabetic() && bytes[1].is_ascii_alphabetic() {
+        let two = name[..2].to_ascii_uppercase();
+        if TWO_LETTER_ELEMENTS.contains(&two.as_str()) {
+            return Some(two);
+        }
+    }
+    name.chars()
+        .find(|c| c.is_ascii_alphabetic())
+        .map(|c| c.to_ascii_uppercase().to_string())
+}
+
+/// Brings ATOM/HETATM records to the form pdbtbx parses, without touching the geometry:
+/// hybrid-36 atom serials (columns 7-11) and residue numbers (23-26), which PDB writers use
+/// beyond 99,999 atoms, become decimals modulo the field width (nothing depends on them); lines
+/// shorter than 80 columns are padded (pdbtbx rejects records that end before the element
+/// columns, which older programs and trimmed files leave out), and blank element columns are
+/// filled from the atom name ([`element_from_name`]).
+fn normalize_atom_records(text: &str) -> std::borrow::Cow<'_, str> {
+    let needs_decimal = |line: &str, range: std::ops::Range<usize>| {
         line.get(range)
             .is_some_and(|f| f.trim().chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
     };
     let is_atom = |line: &str| line.starts_with("ATOM  ") || line.starts_with("HETATM");
-    if !text
-        .lines()
-        .any(|l| is_atom(l) && (needs(l, 6..11) || needs(l, 22..26)))
-    {
+    let element_missing = |line: &str| line.get(76..78).is_none_or(|e| e.trim().is_empty());
+    let needs_change = |line: &str| {
+        is_atom(line)
+            && line.is_ascii()
+            && (needs_decimal(line, 6..11) || needs_decimal(line, 22..26) || line.len() < 80 || element_missing(line))
+    };
+    if !text.lines().any(needs_change) {
         return std::borrow::Cow::Borrowed(text);
     }
-    let mut out = String::with_capacity(text.len());
+    let mut out = String::with_capacity(text.len() + text.len() / 4);
     for line in text.lines() {
-        let mut line = line.to_string();
-        if is_atom(&line) {
-            for (range, width) in [(6..11, 5u32), (22..26, 4u32)] {
-                if needs(&line, range.clone()) {
-                    if let Some(value) = line.get(range.clone()).and_then(|f| decode_hybrid36(f, width)) {
-                        let replacement = format!("{:>w$}", value % 10u64.pow(width), w = width as usize);
-                        line.replace_range(range, &replacement);
-                    }
+        if !needs_change(line) {
+            out.push_str(line);
+            out.push('\n');
+            continue;
+        }
+        let mut line = format!("{line:<80}");
+        for (range, width) in [(6..11, 5u32), (22..26, 4u32)] {
+            if needs_decimal(&line, range.clone()) {
+                if let Some(value) = line.get(range.clone()).and_then(|f| decode_hybrid36(f, width)) {
+                    let replacement = format!("{:>w$}", value % 10u64.pow(width), w = width as usize);
+                    line.replace_range(range, &replacement);
                 }
+            }
+        }
+        if element_missing(&line) {
+            if let Some(element) = element_from_name(&line) {
+                line.replace_range(76..78, &format!("{element:>2}"));
             }
         }
         out.push_str(&line);
@@ -318,7 +359,7 @@ pub(super) fn load_pdbtbx(
     } else {
         let decoded =
             std::str::from_utf8(bytes).map_err(|e| LoadError::new(path, format!("PDB file is not text: {e}")))?;
-        text = decimal_serials(decoded);
+        text = normalize_atom_records(decoded);
         text.as_bytes()
     };
     let format = if mmcif {
