@@ -31,6 +31,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// The interactive viewer: a window with every parameter in a panel (needs a GPU).
     View(ViewerArgs),
+    /// AO from another renderer's depth (and normal) images, on the CPU.
+    Ao(crate::buffers::BuffersArgs),
 }
 
 /// Arguments of `ssrao view`.
@@ -75,9 +77,9 @@ pub enum Pass {
     Ao,
     /// Shaded colour x AO.
     Shaded,
-    /// Linear depth (near = white).
+    /// Linear depth: near = white (PNG), or the view depth itself, 0 for background (EXR).
     Depth,
-    /// View-space normals as RGB.
+    /// View-space normals: as RGB `n * 0.5 + 0.5` (PNG), or signed (EXR).
     Normal,
     /// All four, as FILE-ao.png, FILE-shaded.png, FILE-depth.png, FILE-normal.png.
     All,

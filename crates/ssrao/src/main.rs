@@ -1,6 +1,7 @@
 //! `ssrao`: screen-space ray-cast ambient occlusion from the command line.
 
 mod bench;
+mod buffers;
 mod cli;
 mod common;
 mod eval;
@@ -37,6 +38,7 @@ fn main() -> ExitCode {
         cli::Command::Eval(args) => eval::run_eval(&args),
         cli::Command::Bench(args) => bench::run(&args),
         cli::Command::View(args) => view::run(&args),
+        cli::Command::Ao(args) => buffers::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

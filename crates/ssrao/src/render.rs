@@ -138,16 +138,31 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             data: ImageData::Rgb(rgb),
         });
     }
+    // Float files hold the buffers themselves (linear view depth, 0 for background; signed
+    // view-space normals), which `ssrao ao` reads back; 8-bit files a picture of them.
     if wants(Pass::Depth) {
+        let depth = if args.exr {
+            gbuffer
+                .depth
+                .iter()
+                .map(|&d| if d.is_finite() { d } else { 0.0 })
+                .collect()
+        } else {
+            depth_image(&gbuffer)
+        };
         images.push(OutputImage {
             path: path_for("depth"),
             width: w,
             height: h,
-            data: ImageData::Grey(depth_image(&gbuffer)),
+            data: ImageData::Grey(depth),
         });
     }
     if wants(Pass::Normal) {
-        let rgb = normal_image(&gbuffer);
+        let rgb = if args.exr {
+            gbuffer.normal.iter().map(|n| n.to_array()).collect()
+        } else {
+            normal_image(&gbuffer)
+        };
         images.push(OutputImage {
             path: path_for("normal"),
             width: w,

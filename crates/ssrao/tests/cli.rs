@@ -590,3 +590,169 @@ fn the_guard_band_brings_eval_closer_to_the_truth() {
         "MAE {without} without the guard band, {with} with it"
     );
 }
+
+/// The first channel of an OpenEXR file, with its size.
+fn read_exr(path: &Path) -> (usize, usize, Vec<f32>) {
+    let image = exr::prelude::read_first_flat_layer_from_file(path).unwrap();
+    let layer = &image.layer_data;
+    let samples = layer.channel_data.list[0].sample_data.values_as_f32().collect();
+    (layer.size.width(), layer.size.height(), samples)
+}
+
+#[test]
+fn ao_from_exported_depth_and_normal_images_matches_the_render() {
+    // `ssrao render --pass all --exr` exports the G-buffer's linear depth and view normals;
+    // `ssrao ao` fed those files and the same projection and radius must compute the AO of the
+    // render's depth-only CPU path.
+    let dir = tempfile::tempdir().unwrap();
+    let render = ssrao(
+        dir.path(),
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "--scene",
+            "room",
+            "--width",
+            "96",
+            "--height",
+            "64",
+            "--pass",
+            "all",
+            "--exr",
+            "--guard-band",
+            "0",
+            "--depth-only",
+            "--radius-world",
+            "0.5",
+            "-o",
+            "r.exr",
+        ],
+    );
+    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
+    let stdout = String::from_utf8_lossy(&render.stdout);
+    let fov = stdout
+        .split("fov_y_deg: ")
+        .nth(1)
+        .and_then(|rest| rest.split(|c: char| c != '.' && !c.is_ascii_digit()).next())
+        .expect("the render prints its projection")
+        .to_string();
+    let from_files = ssrao(
+        dir.path(),
+        &[
+            "ao",
+            "--depth",
+            "r-depth.exr",
+            "--normal",
+            "r-normal.exr",
+            "--fov",
+            &fov,
+            "--radius-world",
+            "0.5",
+            "--exr",
+            "-o",
+            "a.exr",
+        ],
+    );
+    assert!(
+        from_files.status.success(),
+        "{}",
+        String::from_utf8_lossy(&from_files.stderr)
+    );
+    let (w, h, rendered) = read_exr(&dir.path().join("r-ao.exr"));
+    let (w2, h2, from_images) = read_exr(&dir.path().join("a.exr"));
+    assert_eq!((w, h), (w2, h2));
+    let worst = rendered
+        .iter()
+        .zip(&from_images)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "largest difference {worst}");
+    assert!(rendered.iter().any(|&v| v < 0.9), "the room has occluded pixels");
+
+    // A 16-bit PNG of the depth normalised from near to far, without normals (reconstructed from
+    // depth): close to the same AO, not equal (quantised depth, depth normals).
+    let (_, _, depth) = read_exr(&dir.path().join("r-depth.exr"));
+    let (near, far) = (1.0f32, 20.0f32);
+    let grey: Vec<u16> = depth
+        .iter()
+        .map(|&d| {
+            if d > 0.0 {
+                ((d - near) / (far - near) * 65535.0).round() as u16
+            } else {
+                65535
+            }
+        })
+        .collect();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w as u32, h as u32, grey)
+        .unwrap()
+        .save(dir.path().join("d.png"))
+        .unwrap();
+    let from_png = ssrao(
+        dir.path(),
+        &[
+            "ao",
+            "--depth",
+            "d.png",
+            "--near",
+            "1",
+            "--far",
+            "20",
+            "--fov",
+            &fov,
+            "--radius-world",
+            "0.5",
+            "--exr",
+            "-o",
+            "p.exr",
+        ],
+    );
+    assert!(
+        from_png.status.success(),
+        "{}",
+        String::from_utf8_lossy(&from_png.stderr)
+    );
+    let (_, _, from_png) = read_exr(&dir.path().join("p.exr"));
+    let mean_error = rendered.iter().zip(&from_png).map(|(a, b)| (a - b).abs()).sum::<f32>() / rendered.len() as f32;
+    assert!(mean_error < 0.02, "mean difference {mean_error}");
+}
+
+#[test]
+fn ao_from_images_rejects_bad_input_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    image::GrayImage::from_raw(4, 4, vec![128; 16])
+        .unwrap()
+        .save(dir.path().join("d.png"))
+        .unwrap();
+    image::RgbImage::from_raw(2, 2, vec![128; 12])
+        .unwrap()
+        .save(dir.path().join("n.png"))
+        .unwrap();
+    let run = |args: &[&str], needle: &str| {
+        let out = ssrao(dir.path(), args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: '{stderr}' should mention '{needle}'"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!dir.path().join("ao.png").exists(), "{args:?} left ao.png behind");
+    };
+    run(&["ao", "--depth", "missing.exr"], "missing.exr");
+    run(&["ao", "--depth", "d.png"], "--near and --far");
+    run(
+        &[
+            "ao", "--depth", "d.png", "--near", "1", "--far", "2", "--normal", "n.png",
+        ],
+        "2x2 pixels",
+    );
+    run(
+        &["ao", "--depth", "d.png", "--near", "2", "--far", "1"],
+        "0 < --near < --far",
+    );
+    run(
+        &["ao", "--depth", "d.png", "--near", "1", "--far", "2", "--fov", "200"],
+        "--fov",
+    );
+}

@@ -1,0 +1,415 @@
+//! `ssrao ao`: ambient occlusion from another renderer's depth (and normal) images, on the CPU.
+//!
+//! The images become a depth-only [`GBuffer`] (positions are reconstructed from depth and the
+//! camera given on the command line), and the frame goes through the same kernel and blur as
+//! `ssrao render --backend cpu`. Decisions, written down once:
+//! - the view is the camera's own space (x right, y up, looking down -z), so only the projection
+//!   is needed: `--fov` (vertical, degrees) or `--ortho-half-height`;
+//! - depth is linear view depth (`-z`) in EXR files unless `--depth-encoding` says otherwise,
+//!   and a normalised 0..1 ramp from `--near` to `--far` in PNG files; `--ray-distance` converts a
+//!   distance along each pixel's ray (what some renderers store) to view depth;
+//! - background: values that are not finite or not positive once decoded, beyond `--far` when
+//!   given, and the far-plane value 1 of normalised and hardware depth;
+//! - normals (optional; reconstructed from depth without them) are view-space unit vectors,
+//!   stored signed in EXR and as `n * 0.5 + 0.5` in PNG unless `--normal-encoding` says
+//!   otherwise, turned to face the camera; `--flip-normal-y` / `--flip-normal-z` adapt other
+//!   axis conventions;
+//! - the scene's bounding sphere (for the default radius, a fraction of it) is the sphere around
+//!   the box of the reconstructed points.
+
+use crate::cli::{AoArgs, FrameArgs};
+use crate::common::{ms, CliError};
+use crate::output::{write_all, ImageData, OutputImage};
+use clap::{Parser, ValueEnum};
+use glam::Vec3;
+use ssrao_core::{blur_ao, compute_ao_with_stats, Camera, GBuffer, NormalSource, Projection};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `ssrao ao`.
+#[derive(Debug, Clone, Parser)]
+pub struct BuffersArgs {
+    /// Depth image: OpenEXR (the channel Z, depth, R, Y or V, else the first) or PNG (8- or
+    /// 16-bit grey; the first channel of colour images).
+    #[arg(long)]
+    pub depth: PathBuf,
+    /// Normal image, same size: OpenEXR (channels X, Y, Z or R, G, B) or PNG (RGB). Without it,
+    /// normals are reconstructed from depth.
+    #[arg(long)]
+    pub normal: Option<PathBuf>,
+    /// What the depth values are [default: linear for EXR, normalized for PNG].
+    #[arg(long, value_enum)]
+    pub depth_encoding: Option<DepthEncoding>,
+    /// The depth is the distance from the eye along each pixel's ray, not along the view axis.
+    #[arg(long)]
+    pub ray_distance: bool,
+    /// Near plane (world units): needed by the normalized and ndc encodings.
+    #[arg(long)]
+    pub near: Option<f32>,
+    /// Far plane (world units): needed by the normalized and ndc encodings; linear depth beyond
+    /// it is background.
+    #[arg(long)]
+    pub far: Option<f32>,
+    /// Vertical field of view in degrees of the perspective camera that rendered the images.
+    #[arg(long, default_value_t = 45.0)]
+    pub fov: f32,
+    /// Orthographic camera instead: half the view height in world units.
+    #[arg(long)]
+    pub ortho_half_height: Option<f32>,
+    /// How the normal values are stored [default: signed for EXR, unsigned for PNG].
+    #[arg(long, value_enum)]
+    pub normal_encoding: Option<NormalEncoding>,
+    /// Negate the normals' y (image-down conventions).
+    #[arg(long)]
+    pub flip_normal_y: bool,
+    /// Negate the normals' z (left-handed view spaces, +z into the screen).
+    #[arg(long)]
+    pub flip_normal_z: bool,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    #[command(flatten)]
+    pub frame: FrameArgs,
+    /// Output AO image (PNG, or EXR with --exr): ambient accessibility, 1 = open.
+    #[arg(long, short, default_value = "ao.png")]
+    pub output: PathBuf,
+    /// Write 32-bit float OpenEXR instead of 8-bit PNG.
+    #[arg(long)]
+    pub exr: bool,
+}
+
+/// Depth encodings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DepthEncoding {
+    /// Linear view depth in world units.
+    Linear,
+    /// 0 at --near, 1 at --far, linear in between (1 = background).
+    Normalized,
+    /// A [0, 1] hardware depth buffer of a perspective projection from --near to --far (OpenGL
+    /// or wgpu/D3D/Vulkan depth: 0 near, 1 far; 1 = background).
+    Ndc,
+    /// Reversed-Z hardware depth: 1 near, 0 far (0 = background).
+    ReversedNdc,
+}
+
+/// Normal encodings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NormalEncoding {
+    /// Components in [-1, 1].
+    Signed,
+    /// Components in [0, 1]: `n * 0.5 + 0.5`.
+    Unsigned,
+}
+
+/// A decoded image: `channels` values per pixel, row 0 at the top.
+struct Channels {
+    width: u32,
+    height: u32,
+    /// Per pixel, in the order asked for.
+    values: Vec<Vec<f32>>,
+    /// Whether it came from an EXR file (floats as stored) rather than PNG (0..1).
+    float: bool,
+}
+
+fn is_exr(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+}
+
+/// Reads one channel per entry of `preferred` from `path`: in EXR files the channel with one of
+/// the entry's names (a single entry falls back to the first channel), in PNG files the first
+/// one or three colour channels.
+fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliError> {
+    let fail = |message: String| CliError::Parameter(format!("{}: {message}", path.display()));
+    if is_exr(path) {
+        let image = exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| fail(e.to_string()))?;
+        let layer = &image.layer_data;
+        let (width, height) = (layer.size.width(), layer.size.height());
+        let channels = &layer.channel_data.list;
+        // Exact names first, then names ending in `.candidate` (multi-pass files such as
+        // Blender's: `ViewLayer.Depth.Z`), candidates in the order given.
+        let name_of = |c: &exr::prelude::AnyChannel<exr::prelude::FlatSamples>| c.name.to_string().to_ascii_lowercase();
+        let mut picked = Vec::new();
+        for names in preferred {
+            let names: Vec<String> = names.iter().map(|n| n.to_ascii_lowercase()).collect();
+            let found = names
+                .iter()
+                .find_map(|name| channels.iter().find(|c| name_of(c) == *name))
+                .or_else(|| {
+                    names
+                        .iter()
+                        .find_map(|name| channels.iter().find(|c| name_of(c).ends_with(&format!(".{name}"))))
+                })
+                .or(if preferred.len() == 1 { channels.first() } else { None });
+            let channel = found.ok_or_else(|| {
+                fail(format!(
+                    "no channel named {} (channels: {})",
+                    names.join(" or "),
+                    channels
+                        .iter()
+                        .map(|c| c.name.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?;
+            picked.push(channel.sample_data.values_as_f32().collect::<Vec<f32>>());
+        }
+        let pixels = width * height;
+        let values = (0..pixels).map(|i| picked.iter().map(|c| c[i]).collect()).collect();
+        return Ok(Channels {
+            width: width as u32,
+            height: height as u32,
+            values,
+            float: true,
+        });
+    }
+    let image = image::open(path).map_err(|e| fail(e.to_string()))?;
+    let (width, height) = (image.width(), image.height());
+    let count = preferred.len();
+    let values = if count == 1 {
+        // Grey, or the first channel of a colour image.
+        let rgb = image.to_rgb32f();
+        rgb.pixels().map(|p| vec![p.0[0]]).collect()
+    } else {
+        let rgb = image.to_rgb32f();
+        rgb.pixels().map(|p| p.0[..count].to_vec()).collect()
+    };
+    Ok(Channels {
+        width,
+        height,
+        values,
+        float: false,
+    })
+}
+
+/// Runs `ssrao ao`.
+pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
+    let t = Instant::now();
+    if args.frame.guard_band.is_some_and(|g| g > 0) {
+        return Err(CliError::Parameter(
+            "--guard-band needs the scene beyond the frame, which depth images do not hold".into(),
+        ));
+    }
+    let depth_image = read_channels(&args.depth, &[&["depth.Z", "depth", "Z", "R", "Y", "V"]])?;
+    let (width, height) = (depth_image.width, depth_image.height);
+    if width == 0 || height == 0 {
+        return Err(CliError::Parameter(format!(
+            "{}: the image is empty",
+            args.depth.display()
+        )));
+    }
+    let projection = match args.ortho_half_height {
+        Some(h) if h.is_finite() && h > 0.0 => Projection::Orthographic { half_height: h },
+        Some(h) => return Err(CliError::Parameter(format!("--ortho-half-height must be > 0, got {h}"))),
+        None if args.fov.is_finite() && args.fov > 0.0 && args.fov < 180.0 => {
+            Projection::Perspective { fov_y_deg: args.fov }
+        }
+        None => {
+            return Err(CliError::Parameter(format!(
+                "--fov must be in (0, 180) degrees, got {}",
+                args.fov
+            )))
+        }
+    };
+    let encoding = args.depth_encoding.unwrap_or(if depth_image.float {
+        DepthEncoding::Linear
+    } else {
+        DepthEncoding::Normalized
+    });
+    let planes = || {
+        match (args.near, args.far) {
+        (Some(n), Some(f)) if n.is_finite() && f.is_finite() && n > 0.0 && f > n => Ok((n, f)),
+        (Some(n), Some(f)) => Err(CliError::Parameter(format!("need 0 < --near < --far, got {n} and {f}"))),
+        _ => Err(CliError::Parameter(format!(
+            "the {encoding:?} depth encoding needs --near and --far (PNG depth is read as normalized unless --depth-encoding says otherwise)"
+        ))),
+    }
+    };
+    let decode: Box<dyn Fn(f32) -> f32> = match encoding {
+        DepthEncoding::Linear => {
+            let far = args.far.unwrap_or(f32::INFINITY);
+            Box::new(move |v| if v > 0.0 && v < far { v } else { f32::INFINITY })
+        }
+        DepthEncoding::Normalized => {
+            let (n, f) = planes()?;
+            Box::new(move |v| {
+                if (0.0..1.0).contains(&v) {
+                    n + v * (f - n)
+                } else {
+                    f32::INFINITY
+                }
+            })
+        }
+        // Perspective [0, 1] depth: d = f (z - n) / (z (f - n)), so z = n f / (f - d (f - n)).
+        DepthEncoding::Ndc => {
+            let (n, f) = planes()?;
+            Box::new(move |d| {
+                if (0.0..1.0).contains(&d) {
+                    n * f / (f - d * (f - n))
+                } else {
+                    f32::INFINITY
+                }
+            })
+        }
+        DepthEncoding::ReversedNdc => {
+            let (n, f) = planes()?;
+            Box::new(move |d| {
+                if d > 0.0 && d <= 1.0 {
+                    n * f / (n + d * (f - n))
+                } else {
+                    f32::INFINITY
+                }
+            })
+        }
+    };
+    // The camera's own space is the world: eye at the origin looking down -z.
+    let mut camera = Camera {
+        eye: Vec3::ZERO,
+        target: Vec3::NEG_Z,
+        up: Vec3::Y,
+        projection,
+        near: 1e-6,
+        far: f32::MAX,
+        width,
+        height,
+    };
+    let mut gbuffer = GBuffer::new(width, height).without_positions();
+    for (i, value) in depth_image.values.iter().enumerate() {
+        let mut depth = decode(value[0]);
+        if args.ray_distance && depth.is_finite() && camera.is_perspective() {
+            // The pixel's ray at unit view depth has length |(ndc * half extents, 1)|.
+            let (x, y) = ((i % width as usize) as u32, (i / width as usize) as u32);
+            depth /= camera.unproject(x, y, 1.0).length();
+        }
+        gbuffer.depth[i] = if depth.is_finite() { depth } else { f32::INFINITY };
+    }
+    let covered = gbuffer.covered_count();
+    if covered == 0 {
+        return Err(CliError::Parameter(format!(
+            "{}: no pixel has a depth in range ({encoding:?} encoding): nothing to shade",
+            args.depth.display()
+        )));
+    }
+    let (mut low, mut high) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    let mut nearest = f32::MAX;
+    for y in 0..height {
+        for x in 0..width {
+            let i = gbuffer.index(x, y);
+            if gbuffer.is_covered(i) {
+                let p = gbuffer.position_at(&camera, x, y);
+                (low, high) = (low.min(p), high.max(p));
+                nearest = nearest.min(gbuffer.depth[i]);
+            }
+        }
+    }
+    let farthest = gbuffer
+        .depth
+        .iter()
+        .filter(|d| d.is_finite())
+        .fold(0.0f32, |a, &b| a.max(b));
+    camera.near = (nearest * 0.5).max(1e-6);
+    camera.far = farthest * 2.0;
+    let bounding_radius = (0.5 * (high - low).length()).max(1e-6);
+    let from_depth = gbuffer.normals_from_depth(&camera);
+    let normal_image = match &args.normal {
+        Some(path) => {
+            let image = read_channels(
+                path,
+                &[
+                    &["normal.X", "X", "R"],
+                    &["normal.Y", "Y", "G"],
+                    &["normal.Z", "Z", "B"],
+                ],
+            )?;
+            if (image.width, image.height) != (width, height) {
+                return Err(CliError::Parameter(format!(
+                    "{}: {}x{} pixels, the depth image has {width}x{height}",
+                    path.display(),
+                    image.width,
+                    image.height
+                )));
+            }
+            Some(image)
+        }
+        None => None,
+    };
+    let signed = args
+        .normal_encoding
+        .map_or(normal_image.as_ref().is_some_and(|n| n.float), |e| {
+            e == NormalEncoding::Signed
+        });
+    for y in 0..height {
+        for x in 0..width {
+            let i = gbuffer.index(x, y);
+            if !gbuffer.is_covered(i) {
+                continue;
+            }
+            let mut normal = from_depth[i];
+            if let Some(image) = &normal_image {
+                let v = &image.values[i];
+                let mut n = Vec3::new(v[0], v[1], v[2]);
+                if !signed {
+                    n = n * 2.0 - Vec3::ONE;
+                }
+                if args.flip_normal_y {
+                    n.y = -n.y;
+                }
+                if args.flip_normal_z {
+                    n.z = -n.z;
+                }
+                // A normal that does not decode to a direction falls back to the depth's.
+                if let Some(n) = n.try_normalize() {
+                    normal = n;
+                }
+            }
+            // Facing the camera, as every G-buffer of ssrao holds them.
+            let toward_eye = if camera.is_perspective() {
+                -gbuffer.position_at(&camera, x, y)
+            } else {
+                Vec3::Z
+            };
+            gbuffer.normal[i] = if normal.dot(toward_eye) < 0.0 { -normal } else { normal };
+        }
+    }
+    let t_load = t.elapsed();
+
+    let mut params = args.ao.ao_params();
+    if args.normal.is_none() {
+        params.normals = NormalSource::Depth;
+    }
+    let blur = args.frame.blur(params.estimator).map_err(CliError::Parameter)?;
+    println!(
+        "ssrao ao: {} ({width}x{height}, {covered} covered pixels, {encoding:?} depth {:.4}..{:.4}, normals {}), {:?}",
+        args.depth.display(),
+        nearest,
+        farthest,
+        match &args.normal {
+            Some(path) => path.display().to_string(),
+            None => "from depth".into(),
+        },
+        projection
+    );
+    println!("  bounding radius {bounding_radius:.4}; {params:?}");
+    let t = Instant::now();
+    let (ao, stats) = compute_ao_with_stats(&gbuffer, &camera, bounding_radius, &params)?;
+    let t_ao = t.elapsed();
+    let t = Instant::now();
+    let ao = blur_ao(&ao, &gbuffer, &blur);
+    let t_blur = t.elapsed();
+    write_all(
+        &[OutputImage {
+            path: args.output.clone(),
+            width,
+            height,
+            data: ImageData::Grey(ao.data),
+        }],
+        args.exr,
+    )?;
+    println!(
+        "  timings: load {:.1} ms, ao {:.1} ms ({} taps), blur {:.1} ms",
+        ms(t_load),
+        ms(t_ao),
+        stats.taps,
+        ms(t_blur)
+    );
+    println!("  wrote {}", args.output.display());
+    Ok(())
+}
