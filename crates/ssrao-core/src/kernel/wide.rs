@@ -568,7 +568,6 @@ pub unsafe fn sample_key<const PERSPECTIVE: bool>(
     let negate = |v: __m512| _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(v), _mm512_set1_epi32(i32::MIN)));
     let [px, py, pz] = lanes.position;
     let radius_sq = lanes.radius_sq;
-    let covered = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(live, _mm512_abs_ps(depth), _mm512_set1_ps(f32::INFINITY));
     let (qx, qy) = if PERSPECTIVE {
         (_mm512_mul_ps(coords_x, depth), _mm512_mul_ps(coords_y, depth))
     } else {
@@ -578,10 +577,12 @@ pub unsafe fn sample_key<const PERSPECTIVE: bool>(
     let mut offset = [_mm512_sub_ps(qx, px), _mm512_sub_ps(qy, py), _mm512_sub_ps(qz, pz)];
     let mut d2 = dot3(offset, offset);
     // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept; only samples beyond the
-    // radius but within reach may enter it behind their front surface.
-    let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(covered & lanes.thick, d2, radius_sq)
+    // radius but within reach may enter it behind their front surface. A background sample
+    // (depth not finite, which the scalar path skips) has an infinite or NaN distance, so it
+    // passes neither test: no separate coverage test is needed.
+    let beyond = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(live & lanes.thick, d2, radius_sq)
         & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(d2, lanes.reach_sq);
-    let mut inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(covered, d2, radius_sq);
+    let mut inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(live, d2, radius_sq);
     if beyond != 0 {
         let line = if PERSPECTIVE {
             [
