@@ -39,6 +39,7 @@ fn kernel(c: &mut Criterion) {
             },
         ),
         ("author_square_6x32", Preset::Author.params()),
+        ("fast_4x8", Preset::Fast.params()),
         ("horizon_integral_8x16", Preset::Default.params()),
     ] {
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
