@@ -591,6 +591,17 @@ fn the_guard_band_brings_eval_closer_to_the_truth() {
     );
 }
 
+/// `ssrao` with `args`, which must succeed.
+fn ssrao_ok(dir: &Path, args: &[&str]) -> Output {
+    let out = ssrao(dir, args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// The first channel of an OpenEXR file, with its size.
 fn read_exr(path: &Path) -> (usize, usize, Vec<f32>) {
     let image = exr::prelude::read_first_flat_layer_from_file(path).unwrap();
@@ -605,7 +616,7 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     // `ssrao ao` fed those files and the same projection and radius must compute the AO of the
     // render's depth-only CPU path.
     let dir = tempfile::tempdir().unwrap();
-    let render = ssrao(
+    let render = ssrao_ok(
         dir.path(),
         &[
             "render",
@@ -629,7 +640,6 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
             "r.exr",
         ],
     );
-    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
     let stdout = String::from_utf8_lossy(&render.stdout);
     let fov = stdout
         .split("fov_y_deg: ")
@@ -637,7 +647,7 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         .and_then(|rest| rest.split(|c: char| c != '.' && !c.is_ascii_digit()).next())
         .expect("the render prints its projection")
         .to_string();
-    let from_files = ssrao(
+    ssrao_ok(
         dir.path(),
         &[
             "ao",
@@ -653,11 +663,6 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
             "-o",
             "a.exr",
         ],
-    );
-    assert!(
-        from_files.status.success(),
-        "{}",
-        String::from_utf8_lossy(&from_files.stderr)
     );
     let (w, h, rendered) = read_exr(&dir.path().join("r-ao.exr"));
     let (w2, h2, from_images) = read_exr(&dir.path().join("a.exr"));
@@ -688,7 +693,7 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         .unwrap()
         .save(dir.path().join("d.png"))
         .unwrap();
-    let from_png = ssrao(
+    ssrao_ok(
         dir.path(),
         &[
             "ao",
@@ -706,11 +711,6 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
             "-o",
             "p.exr",
         ],
-    );
-    assert!(
-        from_png.status.success(),
-        "{}",
-        String::from_utf8_lossy(&from_png.stderr)
     );
     let (_, _, from_png) = read_exr(&dir.path().join("p.exr"));
     let mean_error = rendered.iter().zip(&from_png).map(|(a, b)| (a - b).abs()).sum::<f32>() / rendered.len() as f32;
