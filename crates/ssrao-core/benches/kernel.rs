@@ -49,6 +49,12 @@ fn kernel(c: &mut Criterion) {
             b.iter(|| compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap())
         });
     }
+    // The blur of a sparse frame (88% background).
+    let params = Preset::Default.params();
+    let image = compute_ao(&gbuffer, &camera, radius, &params).unwrap();
+    let blur = BlurParams::for_estimator(params.estimator);
+    group.throughput(Throughput::Elements(gbuffer.len() as u64));
+    group.bench_function("blur_horizon_integral", |b| b.iter(|| blur_ao(&image, &gbuffer, &blur)));
     for (prefix, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Default)] {
         let params = preset.params();
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();

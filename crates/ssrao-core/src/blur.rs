@@ -167,11 +167,19 @@ impl RowPass<'_> {
         let start = y * w;
         let depth_p = &gbuffer.depth[start..start + w];
         let normal_p = &gbuffer.normal[start..start + w];
+        let ao_p = &image.data[start..start + w];
+        // Only the span from the row's first to its last covered pixel is blurred (sparse frames
+        // are mostly background); the rest keeps its value.
+        let Some(covered_first) = depth_p.iter().position(|d| d.is_finite()) else {
+            row.copy_from_slice(ao_p);
+            return;
+        };
+        let covered_end = w - depth_p.iter().rev().position(|d| d.is_finite()).unwrap_or(0);
         scratch.sum.fill(0.0);
         scratch.weight.fill(0.0);
         for (o, &spatial_w) in (-r..=r).zip(self.spatial) {
-            // The pixels whose neighbour at this offset is inside the image, and where that
-            // neighbour's row starts.
+            // The pixels of the span whose neighbour at this offset is inside the image, and
+            // where that neighbour's row starts.
             let (first, last, q_start) = if self.horizontal {
                 let first = (-o).max(0) as usize;
                 let last = (w as i32 - o).clamp(0, w as i32) as usize;
@@ -183,6 +191,7 @@ impl RowPass<'_> {
                 }
                 (0, w, (qy as usize * w) as isize)
             };
+            let (first, last) = (first.max(covered_first), last.min(covered_end));
             if first >= last {
                 continue;
             }
@@ -216,7 +225,6 @@ impl RowPass<'_> {
                 *weight += tw;
             }
         }
-        let ao_p = &image.data[start..start + w];
         for ((out, (&sum, &weight)), (&ao, &dp)) in row
             .iter_mut()
             .zip(scratch.sum.iter().zip(&scratch.weight))
