@@ -8,8 +8,9 @@
 //! - depth is linear view depth (`-z`) in EXR files unless `--depth-encoding` says otherwise,
 //!   and a normalised 0..1 ramp from `--near` to `--far` in PNG files; `--ray-distance` converts a
 //!   distance along each pixel's ray (what some renderers store) to view depth;
-//! - background: values that are not finite or not positive once decoded, beyond `--far` when
-//!   given, and the far-plane value 1 of normalised and hardware depth;
+//! - background: values that are not finite or not positive once decoded, beyond `--far` (linear
+//!   depth without `--far`: 1e9 and beyond, the empty-pixel value renderers such as Blender
+//!   write), and the far-plane value 1 of normalised and hardware depth;
 //! - normals (optional; reconstructed from depth without them) are view-space unit vectors,
 //!   stored signed in EXR and as `n * 0.5 + 0.5` in PNG unless `--normal-encoding` says
 //!   otherwise, turned to face the camera; `--flip-normal-y` / `--flip-normal-z` adapt other
@@ -25,6 +26,9 @@ use glam::Vec3;
 use ssrao_core::{blur_ao, compute_ao_with_stats, Camera, GBuffer, NormalSource, Projection};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Linear depths from here on are background unless `--far` says otherwise.
+const BACKGROUND_DEPTH: f32 = 1e9;
 
 /// Arguments of `ssrao ao`.
 #[derive(Debug, Clone, Parser)]
@@ -47,7 +51,7 @@ pub struct BuffersArgs {
     #[arg(long)]
     pub near: Option<f32>,
     /// Far plane (world units): needed by the normalized and ndc encodings; linear depth beyond
-    /// it is background.
+    /// it is background (without it, from 1e9 on).
     #[arg(long)]
     pub far: Option<f32>,
     /// Vertical field of view in degrees of the perspective camera that rendered the images.
@@ -225,7 +229,9 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     };
     let decode: Box<dyn Fn(f32) -> f32> = match encoding {
         DepthEncoding::Linear => {
-            let far = args.far.unwrap_or(f32::INFINITY);
+            // Without --far, 1e9 and beyond is the "nothing here" marker renderers write for
+            // empty pixels (Blender: 1e10) rather than geometry.
+            let far = args.far.unwrap_or(BACKGROUND_DEPTH);
             Box::new(move |v| if v > 0.0 && v < far { v } else { f32::INFINITY })
         }
         DepthEncoding::Normalized => {

@@ -623,7 +623,7 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
             "--backend",
             "cpu",
             "--scene",
-            "room",
+            "default",
             "--width",
             "96",
             "--height",
@@ -673,12 +673,45 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0f32, f32::max);
     assert!(worst < 1e-4, "largest difference {worst}");
-    assert!(rendered.iter().any(|&v| v < 0.9), "the room has occluded pixels");
+    assert!(rendered.iter().any(|&v| v < 0.9), "the scene has occluded pixels");
+    let (_, _, depth) = read_exr(&dir.path().join("r-depth.exr"));
+    assert!(depth.contains(&0.0), "the scene has background");
+
+    // Blender-style empty pixels (depth 1e10) are background too.
+    let marked: Vec<f32> = depth.iter().map(|&d| if d > 0.0 { d } else { 1e10 }).collect();
+    let channel = exr::prelude::AnyChannel::new("Z", exr::prelude::FlatSamples::F32(marked));
+    let layer = exr::prelude::Layer::new(
+        (w, h),
+        exr::prelude::LayerAttributes::default(),
+        exr::prelude::Encoding::FAST_LOSSLESS,
+        exr::prelude::AnyChannels::sort(exr::prelude::SmallVec::from_vec(vec![channel])),
+    );
+    exr::prelude::WritableImage::write(&exr::prelude::Image::from_layer(layer))
+        .to_file(dir.path().join("z.exr"))
+        .unwrap();
+    ssrao_ok(
+        dir.path(),
+        &[
+            "ao",
+            "--depth",
+            "z.exr",
+            "--normal",
+            "r-normal.exr",
+            "--fov",
+            &fov,
+            "--radius-world",
+            "0.5",
+            "--exr",
+            "-o",
+            "z-ao.exr",
+        ],
+    );
+    assert_eq!(read_exr(&dir.path().join("z-ao.exr")).2, from_images);
 
     // A 16-bit PNG of the depth normalised from near to far, without normals (reconstructed from
     // depth): close to the same AO, not equal (quantised depth, depth normals).
-    let (_, _, depth) = read_exr(&dir.path().join("r-depth.exr"));
-    let (near, far) = (1.0f32, 20.0f32);
+    let (near, far) = (1.0f32, 40.0f32);
+    assert!(depth.iter().all(|&d| d == 0.0 || (near..far).contains(&d)));
     let grey: Vec<u16> = depth
         .iter()
         .map(|&d| {
@@ -702,7 +735,7 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
             "--near",
             "1",
             "--far",
-            "20",
+            "40",
             "--fov",
             &fov,
             "--radius-world",
@@ -713,7 +746,9 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         ],
     );
     let (_, _, from_png) = read_exr(&dir.path().join("p.exr"));
-    let mean_error = rendered.iter().zip(&from_png).map(|(a, b)| (a - b).abs()).sum::<f32>() / rendered.len() as f32;
+    // Over the covered pixels (the background is 1 in both).
+    let covered: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
+    let mean_error = covered.iter().map(|&i| (rendered[i] - from_png[i]).abs()).sum::<f32>() / covered.len() as f32;
     assert!(mean_error < 0.02, "mean difference {mean_error}");
 }
 
