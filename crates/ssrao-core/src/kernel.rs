@@ -231,7 +231,7 @@ fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
     keys
 }
 
-/// The horizon keys in the *split* layout: each image row as four sub-rows of
+/// A per-pixel value (horizon keys, or depths) in the *split* layout: each image row as four sub-rows of
 /// `quarter = ceil(width / 4)` entries, sub-row `r` holding the columns `x = r (mod 4)` in order,
 /// i.e. pixel `(x, y)` at `(4 y + x % 4) * quarter + x / 4`. Pixels four columns apart share a
 /// direction set (the rotation pattern repeats every four columns), so sixteen of them with the
@@ -424,7 +424,7 @@ struct TapTable {
 /// One sample of the row-vectorised path.
 #[derive(Clone, Copy, Debug, Default)]
 struct RowTap {
-    /// Index offset in the split layout ([`SplitKeys`]) for a pixel whose column is `residue
+    /// Index offset in the split layout ([`SplitLayout`]) for a pixel whose column is `residue
     /// (mod 4)`: `split_delta[residue]`.
     split_delta: [i32; 4],
     /// `delta * 256 + direction * 16`: added to a lane's `pixel * 256 + lane` it names the sample
@@ -513,7 +513,7 @@ impl TapTable {
     }
 }
 
-/// Index offset in the split layout ([`SplitKeys`], sub-rows of `quarter` pixels) of the pixel
+/// Index offset in the split layout ([`SplitLayout`], sub-rows of `quarter` pixels) of the pixel
 /// `(dx, dy)` away from a pixel whose column is `residue (mod 4)`.
 fn split_offset(residue: i32, dx: i32, dy: i32, quarter: i32) -> i32 {
     let column = residue + dx;

@@ -3,11 +3,15 @@
 //!
 //! The per-pixel rotation repeats every four columns, so pixels four apart share a direction set,
 //! and where they also share a radius slot they share a tap table: at each tap, their samples are
-//! the same offset away. In the split layout of the keys ([`SplitKeys`](super::SplitKeys)) those
+//! the same offset away. In the split layout of the keys ([`SplitLayout`](super::SplitLayout)) those
 //! samples lie side by side, so the march loads each tap's 16 keys with one contiguous load
 //! instead of a gather. Rises are listed and evaluated 16 at a time as in the block path
 //! ([`wide`](super::wide)), in sample order per ray, with the scalar path's arithmetic: the
 //! results are identical bit for bit.
+//!
+//! The horizon integral takes the same groups ([`horizon_group`]) over the depths in the split
+//! layout: its horizon is a maximum, so each lane's march only has to run the scalar path's
+//! operations per sample.
 
 use super::wide::{evaluate_rises, ShadedLanes};
 use super::{AoStats, Frame, Normalization, TapTable};
@@ -239,15 +243,23 @@ pub unsafe fn seed_group(
 /// [`HorizonMarch`](super::HorizonMarch) holds per pixel); inactive lanes are ignored.
 #[derive(Default)]
 pub struct HorizonLanes {
+    /// View-space position of each lane's shaded point, by axis.
     pub position: [[f32; GROUP]; 3],
+    /// Its unit normal, by axis.
     pub normal: [[f32; GROUP]; 3],
+    /// Its unit vector towards the eye, by axis.
     pub view: [[f32; GROUP]; 3],
-    /// The view-plane x coordinate of each lane's pixel; y is the row's.
+    /// The view-plane x coordinate of each lane's pixel.
     pub plane_x: [f32; GROUP],
+    /// The view-plane y coordinate of the row.
     pub plane_y: f32,
+    /// The world radius squared, per lane.
     pub radius_sq: [f32; GROUP],
+    /// The thickness in world units squared, per lane.
     pub thickness_sq: [f32; GROUP],
+    /// `1 / depth` of the shaded point, per lane.
     pub line_scale: [f32; GROUP],
+    /// [`HorizonMarch::reach_sq`](super::HorizonMarch), per lane.
     pub reach_sq: [f32; GROUP],
 }
 

@@ -15,7 +15,8 @@
 //! [`horizons`] is the AVX-512 march of the truth-matched horizon integral: one pixel's eight
 //! directions at two consecutive sample indices per vector, positions reconstructed from one
 //! 16-wide depth gather; its result is a maximum, which needs no ordering to match the scalar
-//! path.
+//! path. [`sample_key`], its per-sample arithmetic, serves the row path
+//! ([`split::horizon_group`](super::split::horizon_group)) too.
 
 use super::{AoStats, Frame, HorizonMarch, Normalization, Shaded, TapTable, LANES, TANGENT_EPSILON_SQ};
 use glam::Vec3;
@@ -527,11 +528,17 @@ unsafe fn horizons_avx512<const PERSPECTIVE: bool>(
 /// what [`HorizonMarch`] holds per point.
 #[cfg(target_arch = "x86_64")]
 pub struct MarchLanes {
+    /// View-space position of the shaded point, by axis.
     pub position: [std::arch::x86_64::__m512; 3],
+    /// Its unit normal, by axis.
     pub normal: [std::arch::x86_64::__m512; 3],
+    /// Its unit vector towards the eye, by axis.
     pub view: [std::arch::x86_64::__m512; 3],
+    /// The world radius squared.
     pub radius_sq: std::arch::x86_64::__m512,
+    /// The thickness in world units squared.
     pub thickness_sq: std::arch::x86_64::__m512,
+    /// `1 / depth` of the shaded point.
     pub line_scale: std::arch::x86_64::__m512,
     /// [`HorizonMarch::reach_sq`].
     pub reach_sq: std::arch::x86_64::__m512,
