@@ -314,11 +314,10 @@ impl SplitLayout {
         }
     }
 
-    /// The covered lanes of the group of 16 entries from split-layout index `base` (a multiple
-    /// of 16 within its sub-row).
+    /// The covered lanes of the group of 16 entries from entry `first` (a multiple of 16) of
+    /// sub-row `sub_row` (`4 y + residue`).
     #[inline]
-    fn covered(&self, base: usize) -> u16 {
-        let (sub_row, first) = (base / self.quarter, base % self.quarter);
+    fn covered(&self, sub_row: usize, first: usize) -> u16 {
         self.coverage[sub_row * self.quarter.div_ceil(split::GROUP) + first / split::GROUP]
     }
 }
@@ -1265,8 +1264,9 @@ impl<'a> Frame<'a> {
                     pixels: 0.0,
                     world: 0.0,
                 }; split::GROUP];
-                let split_base = (4 * y as usize + residue) * split.quarter + first;
-                let mut pending = split.covered(split_base);
+                let sub_row = 4 * y as usize + residue;
+                let split_base = sub_row * split.quarter + first;
+                let mut pending = split.covered(sub_row, first);
                 let mut lanes_left = pending;
                 while lanes_left != 0 {
                     let lane = lanes_left.trailing_zeros() as usize;

@@ -23,7 +23,7 @@ use crate::common::{ms, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use glam::Vec3;
-use ssrao_core::{blur_ao, compute_ao_with_stats, Camera, GBuffer, NormalSource, Projection};
+use ssrao_core::{blur_ao, compute_ao_with_stats, Camera, GBuffer, Projection};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -104,12 +104,12 @@ pub enum NormalEncoding {
     Unsigned,
 }
 
-/// A decoded image: `channels` values per pixel, row 0 at the top.
+/// A decoded image, row 0 at the top.
 struct Channels {
     width: u32,
     height: u32,
-    /// Per pixel, in the order asked for.
-    values: Vec<Vec<f32>>,
+    /// One row-major plane per channel asked for, in that order.
+    planes: Vec<Vec<f32>>,
     /// Whether it came from an EXR file (floats as stored) rather than PNG (0..1).
     float: bool,
 }
@@ -130,19 +130,22 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
         let channels = &layer.channel_data.list;
         // Exact names first, then names ending in `.candidate` (multi-pass files such as
         // Blender's: `ViewLayer.Depth.Z`), candidates in the order given.
-        let name_of = |c: &exr::prelude::AnyChannel<exr::prelude::FlatSamples>| c.name.to_string().to_ascii_lowercase();
-        let mut picked = Vec::new();
+        let lower: Vec<String> = channels
+            .iter()
+            .map(|c| c.name.to_string().to_ascii_lowercase())
+            .collect();
+        let mut planes = Vec::new();
         for names in preferred {
             let names: Vec<String> = names.iter().map(|n| n.to_ascii_lowercase()).collect();
-            let found = names
-                .iter()
-                .find_map(|name| channels.iter().find(|c| name_of(c) == *name))
-                .or_else(|| {
-                    names
-                        .iter()
-                        .find_map(|name| channels.iter().find(|c| name_of(c).ends_with(&format!(".{name}"))))
-                })
-                .or(if preferred.len() == 1 { channels.first() } else { None });
+            let position = |matches: &dyn Fn(&str, &str) -> bool| {
+                names
+                    .iter()
+                    .find_map(|name| lower.iter().position(|channel| matches(channel, name)))
+            };
+            let found = position(&|channel, name| channel == name)
+                .or_else(|| position(&|channel, name| channel.ends_with(&format!(".{name}"))))
+                .or(if preferred.len() == 1 { Some(0) } else { None })
+                .and_then(|index| channels.get(index));
             let channel = found.ok_or_else(|| {
                 fail(format!(
                     "no channel named {} (channels: {})",
@@ -154,32 +157,24 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
                         .join(", ")
                 ))
             })?;
-            picked.push(channel.sample_data.values_as_f32().collect::<Vec<f32>>());
+            planes.push(channel.sample_data.values_as_f32().collect());
         }
-        let pixels = width * height;
-        let values = (0..pixels).map(|i| picked.iter().map(|c| c[i]).collect()).collect();
         return Ok(Channels {
             width: width as u32,
             height: height as u32,
-            values,
+            planes,
             float: true,
         });
     }
-    let image = image::open(path).map_err(|e| fail(e.to_string()))?;
-    let (width, height) = (image.width(), image.height());
-    let count = preferred.len();
-    let values = if count == 1 {
-        // Grey, or the first channel of a colour image.
-        let rgb = image.to_rgb32f();
-        rgb.pixels().map(|p| vec![p.0[0]]).collect()
-    } else {
-        let rgb = image.to_rgb32f();
-        rgb.pixels().map(|p| p.0[..count].to_vec()).collect()
-    };
+    // Grey images expand to three equal channels; one channel asked for is the first.
+    let image = image::open(path).map_err(|e| fail(e.to_string()))?.to_rgb32f();
+    let planes = (0..preferred.len())
+        .map(|k| image.pixels().map(|p| p.0[k]).collect())
+        .collect();
     Ok(Channels {
-        width,
-        height,
-        values,
+        width: image.width(),
+        height: image.height(),
+        planes,
         float: false,
     })
 }
@@ -218,52 +213,33 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     } else {
         DepthEncoding::Normalized
     });
-    let planes = || {
-        match (args.near, args.far) {
-        (Some(n), Some(f)) if n.is_finite() && f.is_finite() && n > 0.0 && f > n => Ok((n, f)),
-        (Some(n), Some(f)) => Err(CliError::Parameter(format!("need 0 < --near < --far, got {n} and {f}"))),
-        _ => Err(CliError::Parameter(format!(
+    let (near, far) = match (encoding, args.near, args.far) {
+        (DepthEncoding::Linear, _, far) => (0.0, far.unwrap_or(BACKGROUND_DEPTH)),
+        (_, Some(n), Some(f)) if n.is_finite() && f.is_finite() && n > 0.0 && f > n => (n, f),
+        (_, Some(n), Some(f)) => {
+            return Err(CliError::Parameter(format!(
+                "need 0 < --near < --far, got {n} and {f}"
+            )))
+        }
+        _ => return Err(CliError::Parameter(format!(
             "the {encoding:?} depth encoding needs --near and --far (PNG depth is read as normalized unless --depth-encoding says otherwise)"
         ))),
-    }
     };
-    let decode: Box<dyn Fn(f32) -> f32> = match encoding {
-        DepthEncoding::Linear => {
+    // Linear view depth of a stored value, infinite for background.
+    let decode = |v: f32| -> f32 {
+        let (inside, depth) = match encoding {
             // Without --far, 1e9 and beyond is the "nothing here" marker renderers write for
             // empty pixels (Blender: 1e10) rather than geometry.
-            let far = args.far.unwrap_or(BACKGROUND_DEPTH);
-            Box::new(move |v| if v > 0.0 && v < far { v } else { f32::INFINITY })
-        }
-        DepthEncoding::Normalized => {
-            let (n, f) = planes()?;
-            Box::new(move |v| {
-                if (0.0..1.0).contains(&v) {
-                    n + v * (f - n)
-                } else {
-                    f32::INFINITY
-                }
-            })
-        }
-        // Perspective [0, 1] depth: d = f (z - n) / (z (f - n)), so z = n f / (f - d (f - n)).
-        DepthEncoding::Ndc => {
-            let (n, f) = planes()?;
-            Box::new(move |d| {
-                if (0.0..1.0).contains(&d) {
-                    n * f / (f - d * (f - n))
-                } else {
-                    f32::INFINITY
-                }
-            })
-        }
-        DepthEncoding::ReversedNdc => {
-            let (n, f) = planes()?;
-            Box::new(move |d| {
-                if d > 0.0 && d <= 1.0 {
-                    n * f / (n + d * (f - n))
-                } else {
-                    f32::INFINITY
-                }
-            })
+            DepthEncoding::Linear => (v > 0.0 && v < far, v),
+            DepthEncoding::Normalized => ((0.0..1.0).contains(&v), near + v * (far - near)),
+            // Perspective [0, 1] depth: d = f (z - n) / (z (f - n)), so z = n f / (f - d (f - n)).
+            DepthEncoding::Ndc => ((0.0..1.0).contains(&v), near * far / (far - v * (far - near))),
+            DepthEncoding::ReversedNdc => (v > 0.0 && v <= 1.0, near * far / (near + v * (far - near))),
+        };
+        if inside {
+            depth
+        } else {
+            f32::INFINITY
         }
     };
     // The camera's own space is the world: eye at the origin looking down -z.
@@ -278,8 +254,8 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         height,
     };
     let mut gbuffer = GBuffer::new(width, height).without_positions();
-    for (i, value) in depth_image.values.iter().enumerate() {
-        let mut depth = decode(value[0]);
+    for (i, &value) in depth_image.planes[0].iter().enumerate() {
+        let mut depth = decode(value);
         if args.ray_distance && depth.is_finite() && camera.is_perspective() {
             // The pixel's ray at unit view depth has length |(ndc * half extents, 1)|.
             let (x, y) = ((i % width as usize) as u32, (i / width as usize) as u32);
@@ -295,22 +271,17 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         )));
     }
     let (mut low, mut high) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-    let mut nearest = f32::MAX;
+    let (mut nearest, mut farthest) = (f32::MAX, 0.0f32);
     for y in 0..height {
         for x in 0..width {
             let i = gbuffer.index(x, y);
             if gbuffer.is_covered(i) {
                 let p = gbuffer.position_at(&camera, x, y);
                 (low, high) = (low.min(p), high.max(p));
-                nearest = nearest.min(gbuffer.depth[i]);
+                (nearest, farthest) = (nearest.min(gbuffer.depth[i]), farthest.max(gbuffer.depth[i]));
             }
         }
     }
-    let farthest = gbuffer
-        .depth
-        .iter()
-        .filter(|d| d.is_finite())
-        .fold(0.0f32, |a, &b| a.max(b));
     camera.near = (nearest * 0.5).max(1e-6);
     camera.far = farthest * 2.0;
     let bounding_radius = (0.5 * (high - low).length()).max(1e-6);
@@ -350,8 +321,7 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             }
             let mut normal = from_depth[i];
             if let Some(image) = &normal_image {
-                let v = &image.values[i];
-                let mut n = Vec3::new(v[0], v[1], v[2]);
+                let mut n = Vec3::new(image.planes[0][i], image.planes[1][i], image.planes[2][i]);
                 if !signed {
                     n = n * 2.0 - Vec3::ONE;
                 }
@@ -377,10 +347,9 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     }
     let t_load = t.elapsed();
 
-    let mut params = args.ao.ao_params();
-    if args.normal.is_none() {
-        params.normals = NormalSource::Depth;
-    }
+    // Without a normal image the G-buffer already holds the normals from depth, so the
+    // kernel takes them as they are (`NormalSource::Depth` would compute them again).
+    let params = args.ao.ao_params();
     let blur = args.frame.blur(params.estimator).map_err(CliError::Parameter)?;
     println!(
         "ssrao ao: {} ({width}x{height}, {covered} covered pixels, {encoding:?} depth {:.4}..{:.4}, normals {}), {:?}",
