@@ -350,6 +350,22 @@ fn volumes_load_with_dimensions_spacing_and_a_histogram_isovalue() {
             ..Default::default()
         };
         assert_eq!(load(&p, &options).unwrap().volumes[0].iso, 2.9);
+        // An isovalue no voxel reaches (or every voxel does) draws nothing: an error, not an
+        // empty picture.
+        for iso in [1e6f32, -1e6] {
+            let options = LoadOptions {
+                volume: ssrao_scene::load::VolumeOptions { iso: Some(iso) },
+                ..Default::default()
+            };
+            let Err(error) = load(&p, &options) else {
+                panic!("isovalue {iso}: loaded a volume with no surface");
+            };
+            let error = error.to_string();
+            assert!(
+                error.contains("skull_2.9.inr") && error.contains("outside the volume's values"),
+                "{error}"
+            );
+        }
     }
     if let Some(p) = shared_data("volumes/itk_T1UCharRaw.nii.gz") {
         let v = load_default(&p).volumes.remove(0);

@@ -52,6 +52,11 @@ pub struct Tracer<'a> {
     scene: &'a Scene,
     primitives: Vec<Primitive>,
     bvh: Option<CwBvh>,
+    /// The BVH is built and traversed in world units times this power of two, chosen so the
+    /// scene's extent is about 1: obvhs' node test ignores the first `1e-4` of every ray, which
+    /// in world units would hide a whole scene a few micrometres across (or millimetres in
+    /// metres). Scaling by a power of two is exact, so hits are unchanged.
+    to_bvh_units: f32,
 }
 
 fn aabb(min: Vec3, max: Vec3) -> Aabb {
@@ -98,10 +103,24 @@ impl<'a> Tracer<'a> {
             primitives.push(Primitive::Volume(i as u32));
             bounds.push(Bounded { aabb: aabb(lo, hi) });
         }
+        let extent = bounds
+            .iter()
+            .map(|b| b.aabb.max - b.aabb.min)
+            .filter(|e| e.is_finite())
+            .fold(0.0f32, |largest, e| largest.max(e.max_element()));
+        let to_bvh_units = bvh_scale(extent);
+        for b in &mut bounds {
+            b.aabb = Aabb::new(b.aabb.min * to_bvh_units, b.aabb.max * to_bvh_units);
+        }
         let bvh = (!bounds.is_empty()).then(|| {
             obvhs::cwbvh::builder::build_cwbvh(&bounds, BvhBuildParams::medium_build(), &mut Duration::default())
         });
-        Tracer { scene, primitives, bvh }
+        Tracer {
+            scene,
+            primitives,
+            bvh,
+            to_bvh_units,
+        }
     }
 
     /// Number of primitives in the BVH.
@@ -121,8 +140,16 @@ impl<'a> Tracer<'a> {
         }
     }
 
-    fn obvhs_ray(ray: &Ray, t_min: f32, t_max: f32) -> obvhs::ray::Ray {
-        obvhs::ray::Ray::new(Vec3A::from(ray.origin), Vec3A::from(ray.dir), t_min, t_max)
+    /// The ray in BVH units ([`Tracer::to_bvh_units`]); the direction stays unit length, so ray
+    /// parameters scale by the same factor.
+    fn obvhs_ray(&self, ray: &Ray, t_min: f32, t_max: f32) -> obvhs::ray::Ray {
+        let scale = self.to_bvh_units;
+        obvhs::ray::Ray::new(
+            Vec3A::from(ray.origin * scale),
+            Vec3A::from(ray.dir),
+            t_min * scale,
+            t_max * scale,
+        )
     }
 
     /// Nearest hit with `t_min < t < t_max`; its normal faces against the ray.
@@ -132,12 +159,13 @@ impl<'a> Tracer<'a> {
         // Keep the whole hit of the nearest primitive so far: re-evaluating the winner afterwards
         // would need a slightly larger t_max, which a marched surface can fall outside of.
         let mut nearest: Option<Hit> = None;
-        bvh.ray_traverse(Self::obvhs_ray(ray, t_min, t_max), &mut found, |r, id| {
+        let to_world = 1.0 / self.to_bvh_units;
+        bvh.ray_traverse(self.obvhs_ray(ray, t_min, t_max), &mut found, |r, id| {
             let primitive = self.primitives[bvh.primitive_indices[id] as usize];
-            match self.primitive_hit(primitive, ray, t_min, r.tmax) {
+            match self.primitive_hit(primitive, ray, t_min, r.tmax * to_world) {
                 Some(hit) => {
                     nearest = Some(hit);
-                    hit.t
+                    hit.t * self.to_bvh_units
                 }
                 None => f32::INFINITY,
             }
@@ -152,12 +180,23 @@ impl<'a> Tracer<'a> {
     /// True if anything is hit with `t_min < t < t_max` (stops at the first hit found).
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         let Some(bvh) = self.bvh.as_ref() else { return false };
-        !bvh.ray_traverse_miss(Self::obvhs_ray(ray, t_min, t_max), |r, id| {
+        let to_world = 1.0 / self.to_bvh_units;
+        !bvh.ray_traverse_miss(self.obvhs_ray(ray, t_min, t_max), |r, id| {
             let primitive = self.primitives[bvh.primitive_indices[id] as usize];
-            self.primitive_hit(primitive, ray, t_min, r.tmax)
-                .map_or(f32::INFINITY, |h| h.t)
+            self.primitive_hit(primitive, ray, t_min, r.tmax * to_world)
+                .map_or(f32::INFINITY, |h| h.t * self.to_bvh_units)
         })
     }
+}
+
+/// The power of two that brings a scene extent into `[1, 2)` (1 for an empty or degenerate
+/// extent), so that scaling coordinates by it is exact.
+fn bvh_scale(extent: f32) -> f32 {
+    if !(extent > 0.0 && extent.is_finite()) {
+        return 1.0;
+    }
+    let exponent = (-extent.log2().floor()).clamp(-100.0, 100.0) as i32;
+    2f32.powi(exponent)
 }
 
 /// Ray-sphere intersection (the numerically stable form: `b` from the offset to the centre).

@@ -98,9 +98,10 @@ pub fn reference_ao(
             }
             let p = view_to_world.transform_point3(gbuffer.position_at(camera, x as u32, y as u32));
             let n = view_to_world.transform_vector3(gbuffer.normal[i]).normalize();
-            // Leave the surface by a distance that scales with the point's magnitude, so the
-            // start is off the surface in f32 whatever the scene's units.
-            let epsilon = 1e-4 * (1.0 + p.abs().max_element()).max(params.radius * 1e-3);
+            // Leave the surface by a distance that scales with the point's magnitude (so the
+            // start is off the surface in f32) or, near the origin, with the radius: relative
+            // both ways, so a scene micrometres across is traced as one metres across.
+            let epsilon = 1e-4 * p.abs().max_element().max(params.radius);
             let origin = p + n * epsilon;
             let mut open = 0u32;
             let pixel_seed = mix(params.seed ^ mix(i as u64 + 1));

@@ -182,3 +182,64 @@ fn isosurface_of_a_sphere_distance_field_matches_the_sphere() {
         "coverage differs on {mismatched} pixels (silhouette only)"
     );
 }
+
+/// The scene and camera of [`gbuffer_matches_closed_form_spheres_and_boxes`], every length
+/// times `scale`.
+fn scaled_view(scale: f32) -> (Scene, Camera) {
+    let mut scene = Scene::new("scaled");
+    scene.spheres.push(Sphere {
+        center: Vec3::new(0.3, 1.0, 0.2) * scale,
+        radius: scale,
+        color: [1.0; 3],
+    });
+    scene.boxes.push(AaBox {
+        min: Vec3::new(-2.0, -0.5, -2.0) * scale,
+        max: Vec3::new(2.0, 0.0, 2.0) * scale,
+        color: [1.0; 3],
+        inward: false,
+    });
+    let base = camera(Projection::Perspective { fov_y_deg: 50.0 });
+    let camera = Camera {
+        eye: base.eye * scale,
+        target: base.target * scale,
+        near: base.near * scale,
+        far: base.far * scale,
+        ..base
+    };
+    (scene, camera)
+}
+
+/// Micrometre-sized and kilometre-sized scenes render as the unit scene does: the BVH library
+/// ignores the first 1e-4 of every ray, which in world units hid any scene closer than that.
+#[test]
+fn gbuffer_does_not_depend_on_the_scene_scale() {
+    let (unit_scene, unit_camera) = scaled_view(1.0);
+    let unit = render_gbuffer(&unit_scene, &unit_camera);
+    let covered = (0..unit.depth.len()).filter(|&i| unit.is_covered(i)).count();
+    assert!(covered > 700, "{covered} covered pixels");
+    for scale in [1e-6f32, 3e-5, 4e4] {
+        let (scene, camera) = scaled_view(scale);
+        let gb = render_gbuffer(&scene, &camera);
+        let (mut same, mut differ) = (0, 0);
+        for i in 0..unit.depth.len() {
+            match (unit.is_covered(i), gb.is_covered(i)) {
+                (true, true) => {
+                    let depth_error = (gb.depth[i] / scale - unit.depth[i]).abs() / unit.depth[i];
+                    let normal_error = (gb.normal[i] - unit.normal[i]).length();
+                    if depth_error < 1e-4 && normal_error < 1e-3 {
+                        same += 1;
+                    } else {
+                        differ += 1;
+                    }
+                }
+                (false, false) => {}
+                _ => differ += 1,
+            }
+        }
+        // Silhouette pixels may flip with the rounding of the scaled coordinates.
+        assert!(
+            same >= covered - covered / 50 && differ <= covered / 50,
+            "scale {scale}: {same} of {covered} pixels agree, {differ} differ"
+        );
+    }
+}

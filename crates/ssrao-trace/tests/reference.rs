@@ -18,31 +18,39 @@ fn slab(min: Vec3, max: Vec3) -> AaBox {
 /// `cos(theta) > h / R`; under cosine weighting `sin^2(theta)` is uniform, so the open fraction is
 /// `(h / R)^2`. Each pixel is a binomial estimate over n stratified rays (variance at most the
 /// binomial `p (1 - p) / n`); the mean over M pixels has standard error `sqrt(p (1 - p) / (n M))`.
+/// The same at micrometre and kilometre scale: nothing in the tracer may assume the scene's units.
 #[test]
 fn two_parallel_planes_give_h_over_r_squared() {
-    let (h, half) = (1.0f32, 20.0f32);
+    for scale in [1.0f32, 1e-5, 1e4] {
+        two_planes_at_scale(scale);
+    }
+}
+
+fn two_planes_at_scale(scale: f32) {
+    let (h, half) = (scale, 20.0 * scale);
     let mut scene = Scene::new("two planes");
     scene
         .boxes
-        .push(slab(Vec3::new(-half, -1.0, -half), Vec3::new(half, 0.0, half)));
+        .push(slab(Vec3::new(-half, -scale, -half), Vec3::new(half, 0.0, half)));
     scene
         .boxes
-        .push(slab(Vec3::new(-half, h, -half), Vec3::new(half, h + 1.0, half)));
+        .push(slab(Vec3::new(-half, h, -half), Vec3::new(half, h + scale, half)));
     // Looking straight down from just under the ceiling: every pixel is floor near the centre.
     let camera = Camera {
-        eye: Vec3::new(0.0, 0.95, 0.0),
+        eye: Vec3::new(0.0, 0.95 * scale, 0.0),
         target: Vec3::new(0.0, 0.0, 0.0),
         up: Vec3::Z,
         projection: Projection::Perspective { fov_y_deg: 60.0 },
-        near: 0.01,
-        far: 10.0,
+        near: 0.01 * scale,
+        far: 10.0 * scale,
         width: 24,
         height: 24,
     };
     let gb = render_gbuffer(&scene, &camera);
     assert_eq!(gb.covered_count(), gb.len());
     let tracer = Tracer::new(&scene);
-    for radius in [1.25f32, 2.0, 4.0] {
+    for radius_in_h in [1.25f32, 2.0, 4.0] {
+        let radius = radius_in_h * scale;
         let samples = 256;
         let ao = reference_ao(
             &tracer,
@@ -56,18 +64,18 @@ fn two_parallel_planes_give_h_over_r_squared() {
             None,
         )
         .unwrap();
-        let p = (h / radius).powi(2) as f64;
+        let p = (1.0 / radius_in_h).powi(2) as f64;
         let sigma_pixel = (p * (1.0 - p) / samples as f64).sqrt();
         let mean = ao.data.iter().map(|&v| v as f64).sum::<f64>() / ao.data.len() as f64;
         let sigma_mean = sigma_pixel / (ao.data.len() as f64).sqrt();
         assert!(
             (mean - p).abs() < 4.0 * sigma_mean + 1e-3,
-            "R = {radius}: mean {mean}, expected {p} (sigma {sigma_mean})"
+            "scale {scale}, R = {radius}: mean {mean}, expected {p} (sigma {sigma_mean})"
         );
         for &v in &ao.data {
             assert!(
                 (v as f64 - p).abs() < 5.0 * sigma_pixel + 0.02,
-                "R = {radius}: pixel {v}, expected {p}"
+                "scale {scale}, R = {radius}: pixel {v}, expected {p}"
             );
         }
     }

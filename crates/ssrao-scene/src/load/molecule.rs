@@ -382,6 +382,9 @@ pub(super) fn load_pdbtbx(
                 .or(errors.first())
                 .map(|e| e.to_string())
                 .unwrap_or_else(|| "unreadable".into());
+            if errors.iter().any(|e| e.short_description() == "No Atoms") {
+                return LoadError::new(path, "the file holds no atoms (no ATOM or HETATM records)");
+            }
             LoadError::new(path, first.replace('\n', " ").trim().to_string())
         })?;
     let mut builder = Builder::new(scene_name(path), *options);

@@ -75,6 +75,20 @@ fn volume_scene(
         Some(iso) => iso,
         None => otsu_threshold(&data).ok_or_else(|| LoadError::new(path, "the volume is constant: no isosurface"))?,
     };
+    let (lowest, highest) = data
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    // A voxel is inside where its value is at least the isovalue: above every value nothing is
+    // inside, at or below the lowest everything is (the surface would be the volume's box).
+    if !(iso > lowest && iso <= highest) {
+        return Err(LoadError::new(
+            path,
+            format!("isovalue {iso} is outside the volume's values ({lowest} to {highest}]: no isosurface"),
+        ));
+    }
     let mut scene = Scene::new(
         path.file_name()
             .map(|n| n.to_string_lossy().into_owned())
