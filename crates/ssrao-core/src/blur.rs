@@ -34,7 +34,7 @@ impl BlurParams {
                 depth_sigma: 0.02,
                 normal_power: 8.0,
             },
-            Estimator::HorizonIntegral => BlurParams {
+            Estimator::HorizonIntegral | Estimator::VisibilityBitmask => BlurParams {
                 radius: 1,
                 depth_sigma: 0.01,
                 normal_power: 8.0,

@@ -981,7 +981,7 @@ impl<'a> Frame<'a> {
         let width = gbuffer.width as usize;
         let rows = row_paths && simd == SimdLevel::Avx512;
         let (mut split_keys, mut split_depth) = (None, None);
-        let keys = if params.estimator == Estimator::HorizonIntegral {
+        let keys = if params.estimator.is_visibility() {
             if rows && split_horizon_applies(params) {
                 // SAFETY: AVX-512 is available (`simd` is capped by what the CPU has).
                 split_depth = Some(unsafe { SplitLayout::depth(&gbuffer.depth, width) });
@@ -1129,6 +1129,10 @@ impl<'a> Frame<'a> {
         let params = self.params;
         if params.estimator == Estimator::HorizonIntegral {
             let visibility = self.horizon_integral(shaded, table, x as i32, y as i32, world_radius, stats);
+            return map_occlusion(params, 1.0 - visibility);
+        }
+        if params.estimator == Estimator::VisibilityBitmask {
+            let visibility = self.bitmask_visibility(shaded, table, x as i32, y as i32, world_radius, stats);
             return map_occlusion(params, 1.0 - visibility);
         }
         let total = if self.is_interior(table, x, y) && self.simd >= SimdLevel::Avx2 {
@@ -1536,6 +1540,136 @@ impl<'a> Frame<'a> {
         }
     }
 
+    /// The visibility-bitmask estimator (see [`Estimator::VisibilityBitmask`]): per direction,
+    /// the [`BITMASK_SECTORS`] sectors of the half-slice that samples occlude
+    /// ([`Frame::sector_mask`]), integrated by [`HalfSlice::occluded`]; normalised by the
+    /// open-hemisphere sum as [`slice_visibility`] is, so an open surface is exactly 1.
+    fn bitmask_visibility(
+        &self,
+        shaded: &Shaded,
+        table: &TapTable,
+        x: i32,
+        y: i32,
+        world_radius: f32,
+        stats: &mut AoStats,
+    ) -> f32 {
+        let view = if self.camera.is_perspective() {
+            (-shaded.position).normalize_or(Vec3::Z)
+        } else {
+            Vec3::Z
+        };
+        let march = HorizonMarch {
+            shaded,
+            table,
+            plane: self.camera.pixel_center_ndc(x as u32, y as u32) * self.plane_half,
+            view,
+            radius_sq: world_radius * world_radius,
+            thickness_sq: (self.params.thickness * world_radius) * (self.params.thickness * world_radius),
+            line_scale: 1.0 / (-shaded.position.z).max(f32::MIN_POSITIVE),
+        };
+        let set = set_index(self.table_set.direction_sets.len(), x as u32, y as u32);
+        let dirs = &self.table_set.direction_sets[set];
+        let (mut visible_total, mut open_total) = (0.0f32, 0.0f32);
+        for (d, dir) in dirs.iter().enumerate() {
+            let Some(slice) = HalfSlice::new(dir.x, dir.y, view, shaded.normal) else {
+                continue;
+            };
+            let occluded = if slice.sector_scale.is_finite() {
+                let mask = self.sector_mask(&march, &slice, d, x, y, stats);
+                slice.occluded(mask)
+            } else {
+                0.0
+            };
+            visible_total += slice.open - occluded;
+            open_total += slice.open;
+        }
+        if open_total > 0.0 {
+            (visible_total / open_total).clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
+    }
+
+    /// The sectors of direction `d`'s half-slice hidden by its samples. The march is cut into
+    /// occluders: runs of consecutive covered samples each within [`RUN_LINK`] lateral pixel
+    /// spacings (at its depth) of the previous one, i.e. one continuous surface. An occluder
+    /// whose samples span `extent` (at least one spacing) is taken to reach
+    /// `depth_ratio x extent` behind its front surface, and each of its samples hides the
+    /// segment of its line of sight from the front surface to that depth ([`segment_sectors`]).
+    /// A run's depth is known only at its end, so its samples are visited twice (the second
+    /// time from cache; [`AoStats::taps`] counts each tap once).
+    #[allow(clippy::too_many_arguments)]
+    fn sector_mask(
+        &self,
+        march: &HorizonMarch<'_>,
+        slice: &HalfSlice,
+        d: usize,
+        x: i32,
+        y: i32,
+        stats: &mut AoStats,
+    ) -> u32 {
+        let (width, height) = (self.gbuffer.width, self.gbuffer.height);
+        let shaded = march.shaded;
+        let (start, end) = march.table.ranges[d];
+        let taps = &march.table.taps[start..end];
+        let perspective = self.camera.is_perspective();
+        let front_of = |tap: &Tap| -> Option<Vec3> {
+            let depth = self.gbuffer.depth[(shaded.index as isize + tap.delta) as usize];
+            depth
+                .is_finite()
+                .then(|| march.sample_position(self.plane_step, tap.dx as f32, tap.dy as f32, depth, perspective))
+        };
+        let mut mask = 0u32;
+        let mut emit = |run: &Run, end: usize| {
+            let thickness = self.params.depth_ratio * (run.last - run.first).length().max(run.first_spacing);
+            for tap in &taps[run.start..end] {
+                if let Some(front) = front_of(tap) {
+                    mask |= segment_sectors(march, slice, front, front - shaded.position, thickness, perspective);
+                }
+            }
+        };
+        let mut run: Option<Run> = None;
+        let mut previous = (0i32, 0i32);
+        let mut marched = taps.len();
+        for (k, tap) in taps.iter().enumerate() {
+            let (qx, qy) = (x + tap.dx, y + tap.dy);
+            if qx as u32 >= width || qy as u32 >= height {
+                marched = k;
+                break;
+            }
+            stats.taps += 1;
+            let step = Vec2::new((tap.dx - previous.0) as f32, (tap.dy - previous.1) as f32).length();
+            previous = (tap.dx, tap.dy);
+            let Some(front) = front_of(tap) else {
+                if let Some(open) = run.take() {
+                    emit(&open, k);
+                }
+                continue;
+            };
+            let offset = front - shaded.position;
+            // The lateral length of one pixel step at the sample's depth.
+            let spacing = step * if perspective { -front.z } else { 1.0 } / self.pixel_scale;
+            match &mut run {
+                Some(open) if (offset - open.last).length() <= RUN_LINK * spacing => open.last = offset,
+                _ => {
+                    if let Some(open) = run.take() {
+                        emit(&open, k);
+                    }
+                    run = Some(Run {
+                        start: k,
+                        first: offset,
+                        last: offset,
+                        first_spacing: spacing,
+                    });
+                }
+            }
+        }
+        if let Some(open) = run.take() {
+            emit(&open, marched);
+        }
+        mask
+    }
+
     /// The horizon of direction `d` (largest cosine to the view vector of the samples within
     /// the radius and above the tangent plane), one sample at a time, as the largest
     /// [`HorizonMarch::key`]. The maximum does not depend on the order of the samples, so the SIMD
@@ -1856,6 +1990,187 @@ fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, normal: Vec3) -
         (visible_total / open_total).clamp(0.0, 1.0)
     } else {
         1.0
+    }
+}
+
+/// The sectors of `slice` that one sample hides (see [`Frame::sector_mask`]): the segment of
+/// the line of sight from its front surface `front` (`offset` from the shaded point) to
+/// `thickness` behind it, clipped to the ball of the world radius.
+#[inline(always)]
+fn segment_sectors(
+    march: &HorizonMarch<'_>,
+    slice: &HalfSlice,
+    front: Vec3,
+    offset: Vec3,
+    thickness: f32,
+    perspective: bool,
+) -> u32 {
+    // The line of sight through O, away from the eye, unit length.
+    let line = if perspective {
+        front * (1.0 / front.length())
+    } else {
+        Vec3::NEG_Z
+    };
+    // |offset + t line|^2 <= R^2 for t between the roots of
+    // t^2 + 2 t (line . offset) + |offset|^2 - R^2.
+    let along = line.dot(offset);
+    let discriminant = along * along - (offset.length_squared() - march.radius_sq);
+    if discriminant < 0.0 {
+        return 0;
+    }
+    let root = discriminant.sqrt();
+    let (near, far) = ((-along - root).max(0.0), (-along + root).min(thickness));
+    if near >= far {
+        return 0;
+    }
+    let (first, last) = (offset + line * near, offset + line * far);
+    let (first_sq, last_sq) = (first.length_squared(), last.length_squared());
+    let above = first.dot(march.shaded.normal);
+    if above <= 0.0 || above * above <= TANGENT_EPSILON_SQ * first_sq || last_sq <= 0.0 {
+        return 0;
+    }
+    let first_cos = first.dot(march.view) / first_sq.sqrt();
+    let last_cos = last.dot(march.view) / last_sq.sqrt();
+    let (from, to) = (
+        slice.sector(first_cos.max(last_cos)),
+        slice.sector(first_cos.min(last_cos)),
+    );
+    sectors_below(to) & !sectors_below(from)
+}
+
+/// Consecutive samples of a march belong to one occluder when they are at most this many
+/// lateral pixel spacings apart in view space (a surface up to about 83 degrees from facing the
+/// camera stays one occluder; a depth jump to another surface starts a new one). Chosen with
+/// [`AoParams::depth_ratio`] by measurement (BENCHMARKS.md, "Visibility bitmask").
+pub const RUN_LINK: f32 = 8.0;
+
+/// One occluder of [`Frame::sector_mask`] being marched: its first tap (in the direction's
+/// taps), the offsets from the shaded point of its first and latest samples, and the lateral
+/// spacing at its first sample.
+struct Run {
+    start: usize,
+    first: Vec3,
+    last: Vec3,
+    first_spacing: f32,
+}
+
+/// Sectors per half-slice of [`Estimator::VisibilityBitmask`] (one bit each of a `u32`).
+pub const BITMASK_SECTORS: u32 = 32;
+
+/// The bits of the sectors `0..count` (`count <= 32`).
+#[inline(always)]
+fn sectors_below(count: u32) -> u32 {
+    if count >= 32 {
+        u32::MAX
+    } else {
+        (1u32 << count) - 1
+    }
+}
+
+/// One half-slice of the visibility bitmask, as [`half_slice`] sees it: the slice holds `view`
+/// and the screen direction, `normal_on_view = n . view = |n_p| cos(gamma)` and
+/// `normal_on_ortho = n . u = |n_p| sin(gamma)`. The hemisphere on this side spans angles
+/// `theta` from the view vector up to the tangent plane at `gamma + pi/2`, whose cosine is
+/// `-sin(gamma)`; the sectors divide that range evenly in `cos(theta)`, sector `i` covering
+/// cosines `1 - i w .. 1 - (i + 1) w` with `w = (1 + sin(gamma)) / 32`. Even in the cosine
+/// because the slice's measure `cos(theta - gamma) sin(theta) dtheta` is then a bounded weight
+/// times `d cos(theta)`; and it needs no `acos` per sample.
+struct HalfSlice {
+    normal_on_view: f32,
+    normal_on_ortho: f32,
+    gamma: f32,
+    /// `cos(gamma + pi/2)`, the cosine of the tangent-plane end.
+    limit_cos: f32,
+    /// `32 / (1 - limit_cos)`: sectors per unit of cosine (infinite for a vanishing side).
+    sector_scale: f32,
+    /// The cosine-weighted measure of the whole side, `a(gamma + pi/2)` of [`half_slice`].
+    open: f32,
+}
+
+impl HalfSlice {
+    /// The half-slice of screen direction `(dir_x, dir_y)` (image rows grow downwards); `None`
+    /// for a normal perpendicular to the slice (no weight).
+    #[inline]
+    fn new(dir_x: f32, dir_y: f32, view: Vec3, normal: Vec3) -> Option<HalfSlice> {
+        use std::f32::consts::PI;
+        let dir_y = -dir_y;
+        let normal_on_view = normal.x * view.x + normal.y * view.y + normal.z * view.z;
+        let dir_on_view = dir_x * view.x + dir_y * view.y;
+        let ortho_sq = (dir_x * dir_x + dir_y * dir_y) - dir_on_view * dir_on_view;
+        let normal_on_dir = normal.x * dir_x + normal.y * dir_y;
+        let normal_on_ortho = if ortho_sq > 0.0 {
+            (normal_on_dir - normal_on_view * dir_on_view) / ortho_sq.sqrt()
+        } else {
+            0.0
+        };
+        let proj_length = (normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho).sqrt();
+        if proj_length <= 1e-6 {
+            return None;
+        }
+        let cos_gamma = (normal_on_view / proj_length).clamp(-1.0, 1.0);
+        let gamma = if normal_on_ortho < 0.0 {
+            -acos_poly(cos_gamma)
+        } else {
+            acos_poly(cos_gamma)
+        };
+        let limit_cos = (-normal_on_ortho / proj_length).clamp(-1.0, 1.0);
+        let span = 1.0 - limit_cos;
+        Some(HalfSlice {
+            normal_on_view,
+            normal_on_ortho,
+            gamma,
+            limit_cos,
+            sector_scale: if span > 1e-6 {
+                BITMASK_SECTORS as f32 / span
+            } else {
+                f32::INFINITY
+            },
+            open: 0.25 * (2.0 * normal_on_view + (2.0 * gamma + PI) * normal_on_ortho),
+        })
+    }
+
+    /// The sector boundary nearest to cosine `cos_theta` (0 at the view vector, 32 at the
+    /// tangent plane and below): rounding to the nearest boundary rather than outwards, so that
+    /// an interval narrower than half a sector (a flat surface's own samples, within rounding of
+    /// the tangent plane) sets nothing and quantisation errs both ways.
+    #[inline(always)]
+    fn sector(&self, cos_theta: f32) -> u32 {
+        ((1.0 - cos_theta) * self.sector_scale + 0.5).clamp(0.0, BITMASK_SECTORS as f32 + 0.5) as u32
+    }
+
+    /// `a(theta)` of [`half_slice`] without its constant: `(-|n_p| cos(2 theta - gamma) + 2
+    /// theta |n_p| sin(gamma)) / 4`, from `cos(theta)`, `sin(theta)` and `theta`.
+    #[inline(always)]
+    fn antiderivative(&self, cos_theta: f32, sin_theta: f32, theta: f32) -> f32 {
+        let weighted_cos_2theta_minus_gamma = (2.0 * cos_theta * cos_theta - 1.0) * self.normal_on_view
+            + (2.0 * cos_theta * sin_theta) * self.normal_on_ortho;
+        0.25 * (2.0 * theta * self.normal_on_ortho - weighted_cos_2theta_minus_gamma)
+    }
+
+    /// `a` at sector boundary `i`; the last boundary is the tangent plane itself, so that the
+    /// whole side integrates to [`HalfSlice::open`] exactly.
+    #[inline(always)]
+    fn antiderivative_at(&self, i: u32) -> f32 {
+        if i >= BITMASK_SECTORS {
+            let sin_limit = (1.0 - self.limit_cos * self.limit_cos).max(0.0).sqrt();
+            return self.antiderivative(self.limit_cos, sin_limit, self.gamma + std::f32::consts::FRAC_PI_2);
+        }
+        let cos_theta = (1.0 - i as f32 / self.sector_scale).clamp(-1.0, 1.0);
+        let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+        self.antiderivative(cos_theta, sin_theta, acos_poly(cos_theta))
+    }
+
+    /// The cosine-weighted measure of the sectors set in `mask`, one closed-form term per run
+    /// of set bits.
+    fn occluded(&self, mut mask: u32) -> f32 {
+        let mut total = 0.0;
+        while mask != 0 {
+            let from = mask.trailing_zeros();
+            let to = from + (mask >> from).trailing_ones();
+            total += self.antiderivative_at(to) - self.antiderivative_at(from);
+            mask &= !sectors_below(to);
+        }
+        total.clamp(0.0, self.open.max(0.0))
     }
 }
 
@@ -2291,5 +2606,87 @@ mod tests {
         }
         // Both are f32: near |cos| = 1, where acos is ill-conditioned, each is off by a few 1e-6.
         assert!(worst < 1e-5, "largest difference {worst}");
+    }
+
+    /// The bitmask's closed form against quadrature of the slice measure
+    /// `|n_p| cos(theta - gamma) sin(theta)` over each run's angles, and its bookkeeping: a full
+    /// mask is the open side, disjoint masks add, an empty mask is 0, and a mask equal to the
+    /// horizon's occluded arc gives the horizon integral's answer.
+    #[test]
+    fn bitmask_sectors_integrate_the_slice_measure() {
+        let quadrature = |slice: &HalfSlice, projected: f32, from: f32, to: f32| {
+            let steps = 4000;
+            let (a, b) = (from as f64, to as f64);
+            let gamma = slice.gamma as f64;
+            (0..steps)
+                .map(|k| {
+                    let theta = a + (b - a) * (k as f64 + 0.5) / steps as f64;
+                    (theta - gamma).cos() * theta.sin() * (b - a) / steps as f64
+                })
+                .sum::<f64>() as f32
+                * projected
+        };
+        let mut checked = 0;
+        for v in 0..4 {
+            let view = Vec3::new(0.3 * (v as f32 - 1.5), 0.2 * (v as f32 - 2.0), 1.0).normalize();
+            for n in 0..10 {
+                let (a, b) = (n as f32 * 0.61, (n % 4) as f32 * 0.35 - 0.5);
+                let normal = (view + Vec3::new(a.cos() * b, a.sin(), b)).normalize();
+                for d in 0..8 {
+                    let angle = d as f32 * PI / 4.0 + 0.2;
+                    let Some(slice) = HalfSlice::new(angle.cos(), angle.sin(), view, normal) else {
+                        continue;
+                    };
+                    if !slice.sector_scale.is_finite() {
+                        continue;
+                    }
+                    let projected = (slice.normal_on_view.powi(2) + slice.normal_on_ortho.powi(2)).sqrt();
+                    let theta_at = |i: u32| (1.0 - i as f32 / slice.sector_scale).clamp(-1.0, 1.0).acos();
+                    assert!((slice.occluded(u32::MAX) - slice.open).abs() < 1e-6);
+                    assert_eq!(slice.occluded(0), 0.0);
+                    let whole = quadrature(&slice, projected, 0.0, slice.gamma + FRAC_PI_2);
+                    assert!((whole - slice.open).abs() < 1e-4, "{whole} vs {}", slice.open);
+                    for (from, to) in [(0u32, 5u32), (3, 17), (10, 32), (31, 32), (0, 1)] {
+                        let mask = sectors_below(to) & !sectors_below(from);
+                        let end = if to == 32 {
+                            slice.gamma + FRAC_PI_2
+                        } else {
+                            theta_at(to)
+                        };
+                        let expect = quadrature(&slice, projected, theta_at(from), end);
+                        let got = slice.occluded(mask);
+                        assert!((got - expect).abs() < 2e-5, "sectors {from}..{to}: {got} vs {expect}");
+                        let other = !mask & 0x0f0f_0f0f;
+                        let sum = slice.occluded(mask) + slice.occluded(other);
+                        assert!((slice.occluded(mask | other) - sum).abs() < 1e-5);
+                        checked += 1;
+                    }
+                    // Occluding everything from a horizon down equals the horizon integral.
+                    for i in [4u32, 12, 20, 28] {
+                        let horizon_cos = 1.0 - i as f32 / slice.sector_scale;
+                        let (visible, open) = half_slice(angle.cos(), angle.sin(), horizon_cos, view, normal);
+                        let from_mask = slice.open - slice.occluded(!sectors_below(i));
+                        assert!((open - slice.open).abs() < 1e-6);
+                        assert!((visible - from_mask).abs() < 2e-5, "{visible} vs {from_mask}");
+                    }
+                }
+            }
+        }
+        assert!(checked > 1000, "{checked} runs checked");
+    }
+
+    #[test]
+    fn sector_rounding_ignores_slivers_and_clamps_to_the_tangent_plane() {
+        let view = Vec3::Z;
+        let slice = HalfSlice::new(1.0, 0.0, view, Vec3::new(0.3, 0.0, 1.0).normalize()).unwrap();
+        let width = 1.0 / slice.sector_scale;
+        // A cosine just inside the tangent plane rounds to the last boundary: nothing is set.
+        assert_eq!(slice.sector(slice.limit_cos + 0.4 * width), BITMASK_SECTORS);
+        assert_eq!(slice.sector(slice.limit_cos - 1.0), BITMASK_SECTORS);
+        assert_eq!(slice.sector(1.0), 0);
+        assert_eq!(slice.sector(1.0 - 2.6 * width), 3);
+        assert_eq!(sectors_below(0), 0);
+        assert_eq!(sectors_below(32), u32::MAX);
+        assert_eq!(sectors_below(3), 0b111);
     }
 }

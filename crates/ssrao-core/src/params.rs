@@ -23,6 +23,26 @@ pub enum Estimator {
     /// "Practical Real-Time Strategies for Accurate Indirect Occlusion"). Occlusion = 1 -
     /// visibility, then `occlusion_factor` and the mapping as for the seed estimator.
     HorizonIntegral,
+    /// Cosine-weighted visibility with a hard cutoff at the world radius, like
+    /// [`Estimator::HorizonIntegral`], but each half-slice keeps a visibility bitmask of 32
+    /// sectors instead of one horizon (Therrien, Levesque & Gilet 2023, "Screen Space Indirect
+    /// Lighting with Visibility Bitmask"): a sample occludes only the sectors between its front
+    /// surface and a point behind it, so a thin occluder (a railing, a wall lamp, a bond stick)
+    /// hides only its own angular extent, where a horizon hides everything below it. How deep
+    /// behind its surface an occluder reaches is not in a depth buffer; ssrao estimates it per
+    /// occluder: consecutive samples of a march that lie on one continuous surface form one
+    /// occluder, assumed [`AoParams::depth_ratio`] times as deep as its extent along the march
+    /// (a sphere is as deep as it is wide, a bar seen across is thin). The occluded sector runs
+    /// are integrated in closed form.
+    VisibilityBitmask,
+}
+
+impl Estimator {
+    /// Whether the estimator integrates cosine-weighted visibility (the horizon integral or the
+    /// bitmask), as opposed to the note's Eq. 1-4.
+    pub fn is_visibility(self) -> bool {
+        matches!(self, Estimator::HorizonIntegral | Estimator::VisibilityBitmask)
+    }
 }
 
 /// How the screen-space directions of Eq. 1 are laid out.
@@ -184,7 +204,7 @@ pub struct AoParams {
     pub space: ComputeSpace,
     /// Source of the shaded point's normal.
     pub normals: NormalSource,
-    /// Horizon integral only: how far behind its visible surface an occluder is assumed to
+    /// Horizon integral: how far behind its visible surface an occluder is assumed to
     /// extend, in units of the world radius R. A depth buffer holds front surfaces only; a
     /// sample whose front surface lies beyond R can still hide the shaded point if its solid
     /// part reaches into the radius (a sphere's hidden top over the slab it touches). 0 counts
@@ -193,6 +213,20 @@ pub struct AoParams {
     /// structures (fences, foliage) want less.
     #[cfg_attr(feature = "serde", serde(default = "default_thickness"))]
     pub thickness: f32,
+    /// Visibility bitmask: how deep an occluder is assumed to reach behind its visible surface,
+    /// as a multiple of its extent along the march (see [`Estimator::VisibilityBitmask`]).
+    /// Default 2, chosen by measurement (BENCHMARKS.md, "Visibility bitmask"); larger values
+    /// tend towards the horizon integral's solid occluders, smaller ones towards shells.
+    #[cfg_attr(feature = "serde", serde(default = "default_depth_ratio"))]
+    pub depth_ratio: f32,
+}
+
+/// [`AoParams::depth_ratio`] of the presets (and of saved parameter sets that predate it).
+pub const DEFAULT_DEPTH_RATIO: f32 = 2.0;
+
+#[cfg(feature = "serde")]
+fn default_depth_ratio() -> f32 {
+    DEFAULT_DEPTH_RATIO
 }
 
 /// [`AoParams::thickness`] of the presets (and of saved parameter sets that predate it).
@@ -260,6 +294,7 @@ impl Preset {
             space: ComputeSpace::World,
             normals: NormalSource::GBuffer,
             thickness: DEFAULT_THICKNESS,
+            depth_ratio: DEFAULT_DEPTH_RATIO,
         };
         let horizon = AoParams {
             estimator: Estimator::HorizonIntegral,
@@ -415,6 +450,12 @@ impl AoParams {
             "thickness",
             "a finite number >= 0",
             self.thickness,
+        )?;
+        check(
+            self.depth_ratio.is_finite() && self.depth_ratio >= 0.0,
+            "depth-ratio",
+            "a finite number >= 0",
+            self.depth_ratio,
         )?;
         Ok(())
     }

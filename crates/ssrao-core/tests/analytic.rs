@@ -64,7 +64,11 @@ fn all_modes() -> Vec<AoParams> {
         estimator: Estimator::HorizonIntegral,
         ..AoParams::default()
     };
-    for base in Preset::ALL.iter().map(|p| p.params()).chain([truth_matched]) {
+    let bitmask = AoParams {
+        estimator: Estimator::VisibilityBitmask,
+        ..AoParams::default()
+    };
+    for base in Preset::ALL.iter().map(|p| p.params()).chain([truth_matched, bitmask]) {
         for layout in [DirectionLayout::Even, DirectionLayout::SquarePerimeter] {
             for normalization in [Normalization::Hits, Normalization::Steps] {
                 for term in [OcclusionTerm::Direction, OcclusionTerm::OccluderNormal] {

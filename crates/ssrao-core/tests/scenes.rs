@@ -86,6 +86,7 @@ fn mirror_symmetric_scene_gives_mirror_symmetric_ao() {
         (DirectionLayout::Even, Estimator::Seed),
         (DirectionLayout::SquarePerimeter, Estimator::Seed),
         (DirectionLayout::Even, Estimator::HorizonIntegral),
+        (DirectionLayout::Even, Estimator::VisibilityBitmask),
     ] {
         for directions in [4, 8, 16] {
             let params = AoParams {
@@ -395,7 +396,7 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
                 for params in &params_list {
                     let reconstructed = stored.clone().without_positions();
                     let gbuffers = match params.estimator {
-                        Estimator::HorizonIntegral => vec![&stored, &reconstructed],
+                        Estimator::HorizonIntegral | Estimator::VisibilityBitmask => vec![&stored, &reconstructed],
                         Estimator::Seed => vec![&stored],
                     };
                     for g in gbuffers {

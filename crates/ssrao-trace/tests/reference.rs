@@ -167,3 +167,63 @@ fn horizon_integral_tracks_the_reference_on_the_room() {
         seed_error.ssim
     );
 }
+
+/// MAE of the horizon integral and of the visibility bitmask (both as shipped) against the
+/// reference on `scene`, at a matched world radius of 0.1 bounding radii.
+fn visibility_errors(scene: &Scene, size: u32) -> (f32, f32) {
+    use ssrao_core::{compare, compute_ao, AoParams, Estimator, RadiusMode};
+    let camera = scene
+        .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, size, size * 3 / 4)
+        .unwrap();
+    let tracer = Tracer::new(scene);
+    let gb = ssrao_trace::render_gbuffer_with(&tracer, &camera);
+    let (_, bounding) = scene.bounding_sphere().unwrap();
+    let radius = 0.1 * bounding;
+    let params = ReferenceParams {
+        radius,
+        samples: 256,
+        seed: 5,
+    };
+    let reference = reference_ao(&tracer, &camera, &gb, &params, None).unwrap();
+    let mask: Vec<bool> = (0..gb.len()).map(|i| gb.is_covered(i)).collect();
+    let mae = |estimator: Estimator| {
+        let params = AoParams {
+            estimator,
+            radius: RadiusMode::World(radius),
+            max_radius_px: 4096.0,
+            ..AoParams::default()
+        };
+        compare(&compute_ao(&gb, &camera, bounding, &params).unwrap(), &reference, &mask).mae as f32
+    };
+    (mae(Estimator::HorizonIntegral), mae(Estimator::VisibilityBitmask))
+}
+
+/// Thin structures: a ball-and-stick molecule's sticks hide only their own width, which a
+/// horizon (everything below the highest sample occluded) cannot express and the bitmask can.
+/// Solid scenes: the bitmask's occluders, as deep as they are wide, stay solid: on the room it
+/// is as close to the reference as the horizon integral.
+#[test]
+fn visibility_bitmask_keeps_thin_structures_thin() {
+    use ssrao_scene::load::{load, LoadOptions, MoleculeOptions, MoleculeStyle};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/molecules/1ejg_crambin.pdb");
+    let options = LoadOptions {
+        molecule: MoleculeOptions {
+            style: MoleculeStyle::BallAndStick,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let sticks = load(&path, &options).unwrap();
+    let (horizon, bitmask) = visibility_errors(&sticks, 240);
+    eprintln!("ball and stick: horizon MAE {horizon:.4}, bitmask {bitmask:.4}");
+    assert!(
+        bitmask < 0.05 && bitmask < 0.5 * horizon,
+        "bitmask {bitmask} vs horizon {horizon}"
+    );
+    let (horizon, bitmask) = visibility_errors(&ssrao_scene::builtin::room(), 160);
+    eprintln!("room: horizon MAE {horizon:.4}, bitmask {bitmask:.4}");
+    assert!(
+        bitmask < 0.03 && bitmask < 1.1 * horizon,
+        "bitmask {bitmask} vs horizon {horizon} on the room"
+    );
+}

@@ -101,7 +101,8 @@ pub(crate) struct AoUniforms {
     pub bounding_radius: f32,
     pub radius_slots: u32,
     pub thickness: f32,
-    pub _pad: [u32; 2],
+    pub depth_ratio: f32,
+    pub _pad: u32,
 }
 
 /// Number of quarter-pixel radius slots the kernel can reach, as on the CPU.
@@ -135,7 +136,11 @@ pub(crate) fn ao_uniforms(
         width: view.width,
         height: view.height,
         perspective: view.perspective as u32,
-        estimator: (params.estimator == Estimator::HorizonIntegral) as u32,
+        estimator: match params.estimator {
+            Estimator::Seed => 0,
+            Estimator::HorizonIntegral => 1,
+            Estimator::VisibilityBitmask => 2,
+        },
         directions,
         set_count,
         steps: params.steps,
@@ -158,7 +163,8 @@ pub(crate) fn ao_uniforms(
         bounding_radius,
         radius_slots: radius_slots(params),
         thickness: params.thickness,
-        _pad: [0; 2],
+        depth_ratio: params.depth_ratio,
+        _pad: 0,
     }
 }
 

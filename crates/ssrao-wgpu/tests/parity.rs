@@ -43,6 +43,14 @@ fn variants() -> Vec<(&'static str, AoParams)> {
             },
         ),
         (
+            "visibility bitmask",
+            AoParams {
+                estimator: ssrao_core::Estimator::VisibilityBitmask,
+                depth_ratio: 3.0,
+                ..Preset::Default.params()
+            },
+        ),
+        (
             "horizon, world radius",
             AoParams {
                 radius: RadiusMode::World(0.5),

@@ -92,6 +92,10 @@ pub enum EstimatorArg {
     Seed,
     /// Cosine-weighted visibility with a hard cutoff at R (horizon integral).
     Horizon,
+    /// Cosine-weighted visibility with a hard cutoff at R from a 32-sector visibility bitmask
+    /// per half-slice: each occluder only --depth-ratio times as deep as it is wide, so thin
+    /// structures (bonds, railings, lamps) stay thin.
+    Bitmask,
 }
 
 /// Direction layouts.
@@ -243,7 +247,8 @@ pub struct AoArgs {
     /// Parameter preset: fast, seed, default, high, author. The flags below refine it.
     #[arg(long, default_value = "default")]
     pub preset: Preset,
-    /// Estimator: seed (the note's) or horizon (truth-matched) [default preset: horizon].
+    /// Estimator: seed (the note's), horizon (truth-matched horizon integral) or bitmask
+    /// (truth-matched visibility bitmask) [default preset: horizon].
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
     /// Direction layout [default preset: even].
@@ -290,6 +295,10 @@ pub struct AoArgs {
     /// want little) [default preset: 0.75].
     #[arg(long, allow_hyphen_values = true)]
     pub thickness: Option<f32>,
+    /// Visibility bitmask: how deep an occluder reaches behind its visible surface, as a
+    /// multiple of its extent along the march [default preset: 2].
+    #[arg(long, allow_hyphen_values = true)]
+    pub depth_ratio: Option<f32>,
     /// Per-ray normalisation [default preset: hits].
     #[arg(long, value_enum)]
     pub normalization: Option<NormalizationArg>,
@@ -516,6 +525,7 @@ impl AoArgs {
             p.estimator = match e {
                 EstimatorArg::Seed => ssrao_core::Estimator::Seed,
                 EstimatorArg::Horizon => ssrao_core::Estimator::HorizonIntegral,
+                EstimatorArg::Bitmask => ssrao_core::Estimator::VisibilityBitmask,
             };
         }
         if let Some(l) = self.layout {
@@ -575,6 +585,9 @@ impl AoArgs {
         if let Some(v) = self.thickness {
             p.thickness = v;
         }
+        if let Some(v) = self.depth_ratio {
+            p.depth_ratio = v;
+        }
         if let Some(n) = self.normalization {
             p.normalization = match n {
                 NormalizationArg::Hits => Normalization::Hits,
@@ -632,6 +645,7 @@ mod tests {
             ("falloff_target", p.falloff_target.to_string()),
             ("min_cos_angle", p.min_cos_angle.to_string()),
             ("thickness", p.thickness.to_string()),
+            ("depth_ratio", p.depth_ratio.to_string()),
             ("occlusion_factor", p.occlusion_factor.to_string()),
         ];
         let command = Cli::command();

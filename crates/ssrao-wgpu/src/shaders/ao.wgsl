@@ -7,7 +7,7 @@ struct AoUniforms {
     width: u32,
     height: u32,
     perspective: u32,
-    estimator: u32,          // 0 = seed (Eq. 1-4), 1 = horizon integral
+    estimator: u32,          // 0 = seed (Eq. 1-4), 1 = horizon integral, 2 = visibility bitmask
     directions: u32,
     set_count: u32,          // 1, or 16 with the per-pixel rotation
     steps: u32,
@@ -30,7 +30,7 @@ struct AoUniforms {
     bounding_radius: f32,
     radius_slots: u32,
     thickness: f32,          // horizon integral: occluder thickness behind its surface, x R
-    _pad1: u32,
+    depth_ratio: f32,        // visibility bitmask: occluder depth / its extent along the march
     _pad2: u32,
 }
 
@@ -442,6 +442,243 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
     return 1.0;
 }
 
+const BITMASK_SECTORS: u32 = 32u;
+
+// sectors_below
+fn sectors_below(count: u32) -> u32 {
+    return select((1u << min(count, 31u)) - 1u, 0xffffffffu, count >= 32u);
+}
+
+// HalfSlice (kernel.rs): one half-slice of the visibility bitmask.
+struct HalfSlice {
+    normal_on_view: f32,
+    normal_on_ortho: f32,
+    gamma: f32,
+    limit_cos: f32,
+    sector_scale: f32,   // 0 = a vanishing side (the CPU's infinity)
+    open: f32,
+    valid: bool,
+}
+
+// HalfSlice::new
+fn half_slice_of(screen_dir: vec2<f32>, view: vec3<f32>, normal: vec3<f32>) -> HalfSlice {
+    var slice: HalfSlice;
+    let dir = vec2<f32>(screen_dir.x, -screen_dir.y);
+    let normal_on_view = dot(normal, view);
+    let dir_on_view = dir.x * view.x + dir.y * view.y;
+    let ortho_sq = dot(dir, dir) - dir_on_view * dir_on_view;
+    var normal_on_ortho = 0.0;
+    if ortho_sq > 0.0 {
+        normal_on_ortho = (normal.x * dir.x + normal.y * dir.y - normal_on_view * dir_on_view) / sqrt(ortho_sq);
+    }
+    let projected_length = sqrt(normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho);
+    slice.valid = projected_length > 1e-6;
+    if !slice.valid {
+        return slice;
+    }
+    let cos_gamma = clamp(normal_on_view / projected_length, -1.0, 1.0);
+    slice.normal_on_view = normal_on_view;
+    slice.normal_on_ortho = normal_on_ortho;
+    slice.gamma = acos(cos_gamma) * select(1.0, -1.0, normal_on_ortho < 0.0);
+    slice.limit_cos = clamp(-normal_on_ortho / projected_length, -1.0, 1.0);
+    let span = 1.0 - slice.limit_cos;
+    slice.sector_scale = select(0.0, f32(BITMASK_SECTORS) / span, span > 1e-6);
+    slice.open = 0.25 * (2.0 * normal_on_view + (2.0 * slice.gamma + PI) * normal_on_ortho);
+    return slice;
+}
+
+// HalfSlice::sector
+fn slice_sector(slice: HalfSlice, cos_theta: f32) -> u32 {
+    return u32(clamp((1.0 - cos_theta) * slice.sector_scale + 0.5, 0.0, f32(BITMASK_SECTORS) + 0.5));
+}
+
+// HalfSlice::antiderivative
+fn slice_antiderivative(slice: HalfSlice, cos_theta: f32, sin_theta: f32, theta: f32) -> f32 {
+    let weighted = (2.0 * cos_theta * cos_theta - 1.0) * slice.normal_on_view + (2.0 * cos_theta * sin_theta) * slice.normal_on_ortho;
+    return 0.25 * (2.0 * theta * slice.normal_on_ortho - weighted);
+}
+
+// HalfSlice::antiderivative_at
+fn slice_antiderivative_at(slice: HalfSlice, i: u32) -> f32 {
+    if i >= BITMASK_SECTORS {
+        let sin_limit = sqrt(max(1.0 - slice.limit_cos * slice.limit_cos, 0.0));
+        return slice_antiderivative(slice, slice.limit_cos, sin_limit, slice.gamma + FRAC_PI_2);
+    }
+    let cos_theta = clamp(1.0 - f32(i) / slice.sector_scale, -1.0, 1.0);
+    let sin_theta = sqrt(max(1.0 - cos_theta * cos_theta, 0.0));
+    return slice_antiderivative(slice, cos_theta, sin_theta, acos(cos_theta));
+}
+
+// HalfSlice::occluded
+fn slice_occluded(slice: HalfSlice, mask_in: u32) -> f32 {
+    var mask = mask_in;
+    var total = 0.0;
+    while mask != 0u {
+        let run_start = countTrailingZeros(mask);
+        let run_end = run_start + countTrailingZeros(~(mask >> run_start));
+        total += slice_antiderivative_at(slice, run_end) - slice_antiderivative_at(slice, run_start);
+        mask &= ~sectors_below(run_end);
+    }
+    return clamp(total, 0.0, max(slice.open, 0.0));
+}
+
+// RUN_LINK (kernel.rs)
+const RUN_LINK: f32 = 8.0;
+
+// What Frame::sector_mask needs about the shaded point and the direction.
+struct MaskMarch {
+    plane: vec2<f32>,
+    plane_step: vec2<f32>,
+    view: vec3<f32>,
+    radius_sq: f32,
+}
+
+// HorizonMarch::sample_position for tap j of the direction; w = 0 for background.
+fn mask_front(s: Shaded, m: MaskMarch, offset: vec2<i32>) -> vec4<f32> {
+    let depth_q = load_depth(s.pixel + offset);
+    if !is_covered(depth_q) {
+        return vec4<f32>(0.0);
+    }
+    var coords = m.plane + vec2<f32>(offset) * m.plane_step;
+    if u.perspective == 1u {
+        coords = coords * depth_q;
+    }
+    return vec4<f32>(coords, -depth_q, 1.0);
+}
+
+// segment_sectors
+fn segment_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, front: vec3<f32>, thickness: f32) -> u32 {
+    let to_sample = front - s.position;
+    var line = vec3<f32>(0.0, 0.0, -1.0);
+    if u.perspective == 1u {
+        line = front * (1.0 / length(front));
+    }
+    let along = dot(line, to_sample);
+    let discriminant = along * along - (dot(to_sample, to_sample) - m.radius_sq);
+    if discriminant < 0.0 {
+        return 0u;
+    }
+    let root = sqrt(discriminant);
+    let near = max(-along - root, 0.0);
+    let far = min(-along + root, thickness);
+    if near >= far {
+        return 0u;
+    }
+    let first = to_sample + line * near;
+    let last = to_sample + line * far;
+    let first_sq = dot(first, first);
+    let last_sq = dot(last, last);
+    let above = dot(first, s.normal);
+    if above <= 0.0 || above * above <= TANGENT_EPSILON * TANGENT_EPSILON * first_sq || last_sq <= 0.0 {
+        return 0u;
+    }
+    let first_cos = dot(first, m.view) / sqrt(first_sq);
+    let last_cos = dot(last, m.view) / sqrt(last_sq);
+    let nearest = slice_sector(slice, max(first_cos, last_cos));
+    let farthest = slice_sector(slice, min(first_cos, last_cos));
+    return sectors_below(farthest) & ~sectors_below(nearest);
+}
+
+// The second visit of Frame::sector_mask's `emit`: the samples of taps start..end of one
+// occluder, each hiding `thickness` of its line of sight.
+fn run_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, screen_dir: vec2<f32>, base: u32, start: u32, end: u32, thickness: f32) -> u32 {
+    var mask = 0u;
+    for (var j = start; j < end; j++) {
+        let offset = sample_offset(screen_dir, distances[base + 1u + j]);
+        if offset.x == 0 && offset.y == 0 {
+            continue;
+        }
+        let front = mask_front(s, m, offset);
+        if front.w > 0.0 {
+            mask |= segment_sectors(s, m, slice, front.xyz, thickness);
+        }
+    }
+    return mask;
+}
+
+// Frame::bitmask_visibility with Frame::sector_mask.
+fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_radius: f32) -> f32 {
+    var m: MaskMarch;
+    m.view = vec3<f32>(0.0, 0.0, 1.0);
+    if u.perspective == 1u {
+        let l = length(s.position);
+        m.view = select(vec3<f32>(0.0, 0.0, 1.0), -s.position / l, l > 0.0);
+    }
+    let w = f32(u.width);
+    let h = f32(u.height);
+    m.plane = vec2<f32>((2.0 * f32(s.pixel.x) + 1.0 - w) / w * u.half_x, (h - 2.0 * f32(s.pixel.y) - 1.0) / h * u.half_y);
+    m.plane_step = vec2<f32>(2.0 * u.half_x / w, -2.0 * u.half_y / h);
+    m.radius_sq = world_radius * world_radius;
+    var visibility = 0.0;
+    var open = 0.0;
+    for (var d = 0u; d < u.directions; d++) {
+        let screen_dir = directions[set_index * u.directions + d];
+        let slice = half_slice_of(screen_dir, m.view, s.normal);
+        if !slice.valid {
+            continue;
+        }
+        var mask = 0u;
+        if slice.sector_scale > 0.0 {
+            // The open occluder: its first tap (count = none), first and latest offsets, and
+            // the spacing at its first sample.
+            var run_start = count;
+            var run_first = vec3<f32>(0.0);
+            var run_last = vec3<f32>(0.0);
+            var run_spacing = 0.0;
+            var previous = vec2<i32>(0, 0);
+            var marched = count;
+            for (var j = 0u; j < count; j++) {
+                let offset = sample_offset(screen_dir, distances[base + 1u + j]);
+                if offset.x == 0 && offset.y == 0 {
+                    continue;
+                }
+                if !in_image(s.pixel + offset) {
+                    marched = j;
+                    break;
+                }
+                let step = length(vec2<f32>(offset - previous));
+                previous = offset;
+                let front = mask_front(s, m, offset);
+                if front.w == 0.0 {
+                    if run_start < count {
+                        let thickness = u.depth_ratio * max(length(run_last - run_first), run_spacing);
+                        mask |= run_sectors(s, m, slice, screen_dir, base, run_start, j, thickness);
+                        run_start = count;
+                    }
+                    continue;
+                }
+                let to_sample = front.xyz - s.position;
+                var spacing = step / u.pixel_scale;
+                if u.perspective == 1u {
+                    spacing = step * (-front.z) / u.pixel_scale;
+                }
+                if run_start < count && length(to_sample - run_last) <= RUN_LINK * spacing {
+                    run_last = to_sample;
+                } else {
+                    if run_start < count {
+                        let thickness = u.depth_ratio * max(length(run_last - run_first), run_spacing);
+                        mask |= run_sectors(s, m, slice, screen_dir, base, run_start, j, thickness);
+                    }
+                    run_start = j;
+                    run_first = to_sample;
+                    run_last = to_sample;
+                    run_spacing = spacing;
+                }
+            }
+            if run_start < count {
+                let thickness = u.depth_ratio * max(length(run_last - run_first), run_spacing);
+                mask |= run_sectors(s, m, slice, screen_dir, base, run_start, marched, thickness);
+            }
+        }
+        visibility += slice.open - slice_occluded(slice, mask);
+        open += slice.open;
+    }
+    if open > 0.0 {
+        return clamp(visibility / open, 0.0, 1.0);
+    }
+    return 1.0;
+}
+
 // Frame::shade_point: accessibility of a shaded point (view-space position, normal, linear
 // depth) sampled around pixel p.
 fn accessibility(p: vec2<i32>, depth: f32, position: vec3<f32>, normal: vec3<f32>) -> f32 {
@@ -476,6 +713,9 @@ fn accessibility(p: vec2<i32>, depth: f32, position: vec3<f32>, normal: vec3<f32
     let count = u32(distances[base]);
     if u.estimator == 1u {
         return map_occlusion(1.0 - horizon_visibility(s, set_index, base, count, radius.world));
+    }
+    if u.estimator == 2u {
+        return map_occlusion(1.0 - bitmask_visibility(s, set_index, base, count, radius.world));
     }
     if u.space == 0u && u.term == 0u {
         return map_occlusion(seed_total_common(s, set_index, base, count) / f32(u.directions));

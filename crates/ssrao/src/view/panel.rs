@@ -210,11 +210,12 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
             combo(
                 ui,
                 "estimator",
-                "The note's estimator (Eq. 1-4) or the truth-matched horizon integral.",
+                "The note's estimator (Eq. 1-4), the truth-matched horizon integral, or the visibility bitmask (each occluder only `depth ratio` times as deep as it is wide).",
                 &mut p.estimator,
                 &[
                     (Estimator::Seed, "seed (note)"),
                     (Estimator::HorizonIntegral, "horizon integral"),
+                    (Estimator::VisibilityBitmask, "visibility bitmask"),
                 ],
             );
             ui.label("Directions and steps");
@@ -309,6 +310,13 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
                 "Horizon integral: how far behind its visible surface an occluder is assumed to extend, in units of the radius (0 = visible surfaces only).",
                 &mut p.thickness,
                 0.0..=4.0,
+            );
+            slider(
+                ui,
+                "depth ratio",
+                "Visibility bitmask: how deep an occluder reaches behind its visible surface, as a multiple of its extent along the march.",
+                &mut p.depth_ratio,
+                0.0..=8.0,
             );
             slider(
                 ui,
