@@ -40,7 +40,8 @@ fn kernel(c: &mut Criterion) {
         ),
         ("author_square_6x32", Preset::Author.params()),
         ("fast_4x8", Preset::Fast.params()),
-        ("horizon_integral_8x16", Preset::Default.params()),
+        ("horizon_integral_8x16", Preset::Horizon.params()),
+        ("bitmask_8x16", Preset::Default.params()),
     ] {
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
@@ -55,7 +56,7 @@ fn kernel(c: &mut Criterion) {
     let blur = BlurParams::for_estimator(params.estimator);
     group.throughput(Throughput::Elements(gbuffer.len() as u64));
     group.bench_function("blur_horizon_integral", |b| b.iter(|| blur_ao(&image, &gbuffer, &blur)));
-    for (prefix, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Default)] {
+    for (prefix, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Horizon)] {
         let params = preset.params();
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
@@ -71,7 +72,7 @@ fn kernel(c: &mut Criterion) {
     let (gbuffer, camera, radius) = frame("room");
     let mut group = c.benchmark_group("kernel_1280x720_room");
     group.sample_size(10);
-    for (name, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Default)] {
+    for (name, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Horizon)] {
         let params = preset.params();
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
@@ -81,7 +82,7 @@ fn kernel(c: &mut Criterion) {
         });
     }
     // The edge-aware blur after each estimator (pass 3), on the room's AO.
-    for (name, preset) in [("blur_seed", Preset::Seed), ("blur_horizon_integral", Preset::Default)] {
+    for (name, preset) in [("blur_seed", Preset::Seed), ("blur_horizon_integral", Preset::Horizon)] {
         let params = preset.params();
         let image = compute_ao(&gbuffer, &camera, radius, &params).unwrap();
         let blur = BlurParams::for_estimator(params.estimator);

@@ -23,7 +23,8 @@ pub struct BlurParams {
 impl BlurParams {
     /// The blur measured best against ray-traced AO for an estimator (BENCHMARKS.md, "Blur"):
     /// the note's estimator, whose per-pixel rotation leaves more noise, wants the wider kernel
-    /// (radius 2, depth tolerance 2%); the horizon integral is smooth enough for radius 1, and
+    /// (radius 2, depth tolerance 2%); the visibility estimators (horizon integral and bitmask)
+    /// are smooth enough for radius 1, and
     /// its tighter depth tolerance (1%) keeps fine structure (fins, atoms) from being smeared.
     /// (Tighter still helps fine structure more but leaves noise on surfaces seen at grazing
     /// angles, whose depth changes fast from pixel to pixel.)

@@ -1649,8 +1649,9 @@ impl<'a> Frame<'a> {
             let offset = front - shaded.position;
             // The lateral length of one pixel step at the sample's depth.
             let spacing = step * if perspective { -front.z } else { 1.0 } / self.pixel_scale;
+            let link = RUN_LINK * spacing;
             match &mut run {
-                Some(open) if (offset - open.last).length() <= RUN_LINK * spacing => open.last = offset,
+                Some(open) if (offset - open.last).length_squared() <= link * link => open.last = offset,
                 _ => {
                     if let Some(open) = run.take() {
                         emit(&open, k);
@@ -2005,6 +2006,13 @@ fn segment_sectors(
     thickness: f32,
     perspective: bool,
 ) -> u32 {
+    // A front surface not above the tangent plane hides nothing: the line of sight behind it
+    // only sinks further (for a surface facing the camera). Tested first, as it is cheap and
+    // holds for about half of all samples (the shaded point's own surface).
+    let front_above = offset.dot(march.shaded.normal);
+    if front_above <= 0.0 || front_above * front_above <= TANGENT_EPSILON_SQ * offset.length_squared() {
+        return 0;
+    }
     // The line of sight through O, away from the eye, unit length.
     let line = if perspective {
         front * (1.0 / front.length())

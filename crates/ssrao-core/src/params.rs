@@ -250,10 +250,16 @@ pub enum Preset {
     Fast,
     /// The note's estimator, 8 directions x 16 steps, rotated per pixel, occlusion factor 3.
     Seed,
-    /// The truth-matched horizon integral, 8 directions x 16 steps, rotated per pixel: the
-    /// closest to ray-traced AO (about half the seed estimator's error).
+    /// The truth-matched horizon integral, 8 directions x 16 steps, rotated per pixel: about a
+    /// third of the seed estimator's error, and the fastest truth-matched preset on the CPU
+    /// (its AVX-512 and AVX2 paths); occluders are solid below their horizon, so thin
+    /// structures (bonds, railings) come out too dark.
+    Horizon,
+    /// The truth-matched visibility bitmask, 8 directions x 16 steps, rotated per pixel: the
+    /// closest to ray-traced AO on solid and thin structures alike (BENCHMARKS.md); on the GPU
+    /// about as fast as `horizon`, on the CPU several times slower (no SIMD path yet).
     Default,
-    /// The horizon integral with 16 directions x 32 steps and a larger pixel-radius cap.
+    /// The visibility bitmask with 16 directions x 32 steps and a larger pixel-radius cap.
     High,
     /// The author's shader: the note's estimator, square layout with 8 samples (6 rays), 1-pixel
     /// steps, radius fraction 0.1, no rotation, occlusion factor 1.
@@ -262,9 +268,10 @@ pub enum Preset {
 
 impl Preset {
     /// All presets, in order of cost.
-    pub const ALL: [Preset; 5] = [
+    pub const ALL: [Preset; 6] = [
         Preset::Fast,
         Preset::Seed,
+        Preset::Horizon,
         Preset::Default,
         Preset::High,
         Preset::Author,
@@ -302,6 +309,10 @@ impl Preset {
             mapping: OutputMapping::Linear,
             ..seed
         };
+        let bitmask = AoParams {
+            estimator: Estimator::VisibilityBitmask,
+            ..horizon
+        };
         match self {
             Preset::Fast => AoParams {
                 directions: 4,
@@ -309,12 +320,13 @@ impl Preset {
                 ..seed
             },
             Preset::Seed => seed,
-            Preset::Default => horizon,
+            Preset::Horizon => horizon,
+            Preset::Default => bitmask,
             Preset::High => AoParams {
                 directions: 16,
                 steps: 32,
                 max_radius_px: 64.0,
-                ..horizon
+                ..bitmask
             },
             Preset::Author => AoParams {
                 layout: DirectionLayout::SquarePerimeter,
@@ -333,6 +345,7 @@ impl Preset {
         match self {
             Preset::Fast => "fast",
             Preset::Seed => "seed",
+            Preset::Horizon => "horizon",
             Preset::Default => "default",
             Preset::High => "high",
             Preset::Author => "author",
@@ -352,7 +365,7 @@ impl FromStr for Preset {
         Preset::ALL
             .into_iter()
             .find(|p| p.name() == s)
-            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, seed, default, high, author)"))
+            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, seed, horizon, default, high, author)"))
     }
 }
 

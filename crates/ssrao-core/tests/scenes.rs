@@ -199,12 +199,12 @@ fn simd_and_scalar_paths_agree_bit_for_bit() {
         // The horizon integral without the thickness assumption, and with 12 directions.
         params_list.push(AoParams {
             thickness: 0.0,
-            ..Preset::Default.params()
+            ..Preset::Horizon.params()
         });
         params_list.push(AoParams {
             directions: 12,
             thickness: 3.0,
-            ..Preset::Default.params()
+            ..Preset::Horizon.params()
         });
         for params in params_list {
             for g in [gb.clone(), gb.clone().without_positions()] {
@@ -322,7 +322,7 @@ fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
             .unwrap();
         let radius = scene.bounding_sphere().unwrap().1;
         let g = render_gbuffer(&scene, &camera);
-        for params in [Preset::Default.params(), Preset::High.params()] {
+        for params in [Preset::Horizon.params(), Preset::Default.params(), Preset::High.params()] {
             let (scalar, scalar_stats) = ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
             for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
                 let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
@@ -347,7 +347,7 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
     // path's bits. The horizon integral's row path also runs on reconstructed positions, with
     // and without the thickness assumption, and with normals from depth.
     let base = Preset::Seed.params();
-    let horizon = Preset::Default.params();
+    let horizon = Preset::Horizon.params();
     let params_list = [
         base,
         AoParams {

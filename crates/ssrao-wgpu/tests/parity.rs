@@ -20,7 +20,8 @@ const REQUIRED: f64 = 0.999;
 fn variants() -> Vec<(&'static str, AoParams)> {
     let seed = Preset::Seed.params();
     vec![
-        ("default (horizon integral)", Preset::Default.params()),
+        ("default (visibility bitmask)", Preset::Default.params()),
+        ("horizon integral", Preset::Horizon.params()),
         ("seed", seed),
         ("author", Preset::Author.params()),
         ("fast", Preset::Fast.params()),
@@ -43,10 +44,10 @@ fn variants() -> Vec<(&'static str, AoParams)> {
             },
         ),
         (
-            "visibility bitmask",
+            "visibility bitmask, deeper occluders, 12 directions",
             AoParams {
-                estimator: ssrao_core::Estimator::VisibilityBitmask,
                 depth_ratio: 3.0,
+                directions: 12,
                 ..Preset::Default.params()
             },
         ),
@@ -54,7 +55,7 @@ fn variants() -> Vec<(&'static str, AoParams)> {
             "horizon, world radius",
             AoParams {
                 radius: RadiusMode::World(0.5),
-                ..Preset::Default.params()
+                ..Preset::Horizon.params()
             },
         ),
     ]

@@ -244,11 +244,11 @@ pub struct ViewArgs {
 /// Every parameter of the AO estimator.
 #[derive(Debug, Clone, clap::Args)]
 pub struct AoArgs {
-    /// Parameter preset: fast, seed, default, high, author. The flags below refine it.
+    /// Parameter preset: fast, seed, horizon, default, high, author. The flags below refine it.
     #[arg(long, default_value = "default")]
     pub preset: Preset,
     /// Estimator: seed (the note's), horizon (truth-matched horizon integral) or bitmask
-    /// (truth-matched visibility bitmask) [default preset: horizon].
+    /// (truth-matched visibility bitmask) [default preset: bitmask].
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
     /// Direction layout [default preset: even].
@@ -323,12 +323,12 @@ pub struct AoArgs {
 /// guard band.
 #[derive(Debug, Clone, Parser)]
 pub struct FrameArgs {
-    /// Edge-aware blur radius in pixels, 0 = off [default: 1 for the horizon integral, 2 for the
-    /// note's estimator].
+    /// Edge-aware blur radius in pixels, 0 = off [default: 1 for the visibility estimators
+    /// (bitmask, horizon), 2 for the note's estimator].
     #[arg(long)]
     pub blur_radius: Option<u32>,
-    /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the horizon
-    /// integral, 0.02 for the note's estimator].
+    /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the visibility
+    /// estimators, 0.02 for the note's estimator].
     #[arg(long)]
     pub blur_depth_sigma: Option<f32>,
     /// Guard band in pixels: the G-buffer and AO are rendered this much larger on every side
@@ -474,7 +474,7 @@ pub struct EvalArgs {
     /// Also write the metrics as JSON to this file ("-" for standard output).
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Quality sweep instead of one estimate: estimator {seed, horizon} x directions {4, 8, 16} x
+    /// Quality sweep instead of one estimate: estimator {seed, horizon, bitmask} x directions {4, 8, 16} x
     /// steps {8, 16, 32} against one reference, with the Pareto front of error against cost.
     #[arg(long)]
     pub sweep: bool,

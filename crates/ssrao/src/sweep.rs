@@ -47,7 +47,11 @@ fn plot(path: &std::path::Path, records: &[SweepRecord], title: &str) -> Result<
         .y_desc("MAE against reference AO")
         .draw()
         .map_err(|e| e.to_string())?;
-    for (estimator, color) in [("seed", RGBColor(200, 90, 40)), ("horizon", RGBColor(40, 90, 200))] {
+    for (estimator, color) in [
+        ("seed", RGBColor(200, 90, 40)),
+        ("horizon", RGBColor(40, 90, 200)),
+        ("bitmask", RGBColor(40, 160, 70)),
+    ] {
         let points: Vec<(f64, f64)> = records
             .iter()
             .filter(|r| r.estimator == estimator)
@@ -89,7 +93,8 @@ pub fn run(
     let mut records = Vec::new();
     for (name, estimator, preset) in [
         ("seed", Estimator::Seed, Preset::Seed),
-        ("horizon", Estimator::HorizonIntegral, Preset::Default),
+        ("horizon", Estimator::HorizonIntegral, Preset::Horizon),
+        ("bitmask", Estimator::VisibilityBitmask, Preset::Default),
     ] {
         for directions in [4u32, 8, 16] {
             for steps in [8u32, 16, 32] {

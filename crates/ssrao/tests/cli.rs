@@ -90,7 +90,7 @@ fn bad_input_gives_one_clear_error_and_no_output() {
     );
     assert_clean_failure(
         &["render", "--preset", "truth"],
-        "expected fast, seed, default, high, author",
+        "expected fast, seed, horizon, default, high, author",
     );
     assert_clean_failure(&["render", "--eye", "1,2", "-o", "x.png"], "three comma-separated");
     assert_clean_failure(
@@ -420,7 +420,7 @@ fn sweep_matches_eval_and_marks_a_pareto_front() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
     assert_eq!(sweep["schema"], "ssrao-sweep/1");
     let records = sweep["records"].as_array().unwrap();
-    assert_eq!(records.len(), 18);
+    assert_eq!(records.len(), 27);
     assert!(records.iter().any(|r| r["pareto"] == true));
     for r in records {
         for key in ["directions", "steps", "mae", "rmse", "bias", "ssim", "ms", "pixels"] {
@@ -452,7 +452,7 @@ fn sweep_matches_eval_and_marks_a_pareto_front() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("e.json")).unwrap()).unwrap();
     let same = records
         .iter()
-        .find(|r| r["estimator"] == "horizon" && r["directions"] == 8 && r["steps"] == 16)
+        .find(|r| r["estimator"] == "bitmask" && r["directions"] == 8 && r["steps"] == 16)
         .unwrap();
     for key in ["mae", "rmse", "bias", "ssim"] {
         assert_eq!(

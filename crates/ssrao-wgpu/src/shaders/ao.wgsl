@@ -549,6 +549,10 @@ fn mask_front(s: Shaded, m: MaskMarch, offset: vec2<i32>) -> vec4<f32> {
 // segment_sectors
 fn segment_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, front: vec3<f32>, thickness: f32) -> u32 {
     let to_sample = front - s.position;
+    let front_above = dot(to_sample, s.normal);
+    if front_above <= 0.0 || front_above * front_above <= TANGENT_EPSILON * TANGENT_EPSILON * dot(to_sample, to_sample) {
+        return 0u;
+    }
     var line = vec3<f32>(0.0, 0.0, -1.0);
     if u.perspective == 1u {
         line = front * (1.0 / length(front));
@@ -652,7 +656,9 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
                 if u.perspective == 1u {
                     spacing = step * (-front.z) / u.pixel_scale;
                 }
-                if run_start < count && length(to_sample - run_last) <= RUN_LINK * spacing {
+                let link = RUN_LINK * spacing;
+                let gap = to_sample - run_last;
+                if run_start < count && dot(gap, gap) <= link * link {
                     run_last = to_sample;
                 } else {
                     if run_start < count {
