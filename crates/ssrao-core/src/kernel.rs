@@ -1127,12 +1127,13 @@ impl<'a> Frame<'a> {
         stats: &mut AoStats,
     ) -> f32 {
         let params = self.params;
-        if params.estimator == Estimator::HorizonIntegral {
-            let visibility = self.horizon_integral(shaded, table, x as i32, y as i32, world_radius, stats);
-            return map_occlusion(params, 1.0 - visibility);
-        }
-        if params.estimator == Estimator::VisibilityBitmask {
-            let visibility = self.bitmask_visibility(shaded, table, x as i32, y as i32, world_radius, stats);
+        if params.estimator.is_visibility() {
+            let march = self.visibility_march(shaded, table, x, y, world_radius);
+            let visibility = if params.estimator == Estimator::HorizonIntegral {
+                self.horizon_integral(&march, x as i32, y as i32, stats)
+            } else {
+                self.bitmask_visibility(&march, x as i32, y as i32, stats)
+            };
             return map_occlusion(params, 1.0 - visibility);
         }
         let total = if self.is_interior(table, x, y) && self.simd >= SimdLevel::Avx2 {
@@ -1466,6 +1467,32 @@ impl<'a> Frame<'a> {
         total
     }
 
+    /// What the visibility estimators' marches need about shaded point `shaded` of pixel
+    /// `(x, y)` with tap table `table` and world radius `world_radius`.
+    fn visibility_march<'t>(
+        &self,
+        shaded: &'t Shaded,
+        table: &'t TapTable,
+        x: u32,
+        y: u32,
+        world_radius: f32,
+    ) -> HorizonMarch<'t> {
+        let thickness = self.params.thickness * world_radius;
+        HorizonMarch {
+            shaded,
+            table,
+            plane: self.camera.pixel_center_ndc(x, y) * self.plane_half,
+            view: if self.camera.is_perspective() {
+                (-shaded.position).normalize_or(Vec3::Z)
+            } else {
+                Vec3::Z
+            },
+            radius_sq: world_radius * world_radius,
+            thickness_sq: thickness * thickness,
+            line_scale: 1.0 / (-shaded.position.z).max(f32::MIN_POSITIVE),
+        }
+    }
+
     /// The truth-matched estimator (see [`Estimator::HorizonIntegral`]): cosine-weighted
     /// visibility of the shaded point, hard cutoff at `world_radius`. Each direction is half a
     /// slice; its horizon is the largest cosine to the view vector of the samples within the
@@ -1475,23 +1502,9 @@ impl<'a> Frame<'a> {
     /// The samples' positions are reconstructed from their depth (one fetch per tap rather than
     /// three, stored positions or not); the shaded point keeps its own position (stored,
     /// reconstructed, or a projected vertex).
-    #[allow(clippy::too_many_arguments)]
-    fn horizon_integral(
-        &self,
-        shaded: &Shaded,
-        table: &TapTable,
-        x: i32,
-        y: i32,
-        world_radius: f32,
-        stats: &mut AoStats,
-    ) -> f32 {
-        let view = if self.camera.is_perspective() {
-            (-shaded.position).normalize_or(Vec3::Z)
-        } else {
-            Vec3::Z
-        };
+    fn horizon_integral(&self, march: &HorizonMarch<'_>, x: i32, y: i32, stats: &mut AoStats) -> f32 {
+        let (shaded, table, view) = (march.shaded, march.table, march.view);
         let directions = table.ranges.len();
-        let plane = self.camera.pixel_center_ndc(x as u32, y as u32) * self.plane_half;
         // Largest cosine to the view vector per direction, -1 where nothing rises above the
         // tangent plane within the radius.
         let (mut few, mut many) = ([-1.0f32; 2 * LANES], Vec::new());
@@ -1501,33 +1514,24 @@ impl<'a> Frame<'a> {
             many.resize(directions, -1.0f32);
             &mut many[..]
         };
-        let march = HorizonMarch {
-            shaded,
-            table,
-            plane,
-            view,
-            radius_sq: world_radius * world_radius,
-            thickness_sq: (self.params.thickness * world_radius) * (self.params.thickness * world_radius),
-            line_scale: 1.0 / (-shaded.position.z).max(f32::MIN_POSITIVE),
-        };
         let interior = self.is_interior(table, x as u32, y as u32);
         if !interior && self.simd == SimdLevel::Avx512 {
             // SAFETY: the CPU has AVX-512 and `march.shaded` is pixel (x, y).
-            stats.taps += unsafe { wide::bounded_horizons(self, &march, x, y, &mut horizons[..directions]) };
+            stats.taps += unsafe { wide::bounded_horizons(self, march, x, y, &mut horizons[..directions]) };
         } else if interior && self.simd >= SimdLevel::Avx2 {
             stats.taps += table.tap_count;
             // SAFETY: the CPU has the selected level and the pixel is at least `reach` pixels
             // from every edge, so every sample index of the table is a valid pixel.
             unsafe {
                 if self.simd == SimdLevel::Avx512 {
-                    wide::horizons(self, &march, &mut horizons[..directions]);
+                    wide::horizons(self, march, &mut horizons[..directions]);
                 } else {
-                    simd::horizons(self, &march, &mut horizons[..directions]);
+                    simd::horizons(self, march, &mut horizons[..directions]);
                 }
             }
         } else {
             for (d, horizon) in horizons[..directions].iter_mut().enumerate() {
-                *horizon = self.scalar_horizon(&march, d, x, y, stats);
+                *horizon = self.scalar_horizon(march, d, x, y, stats);
             }
         }
         let set = set_index(self.table_set.direction_sets.len(), x as u32, y as u32);
@@ -1544,29 +1548,8 @@ impl<'a> Frame<'a> {
     /// the [`BITMASK_SECTORS`] sectors of the half-slice that samples occlude
     /// ([`Frame::sector_mask`]), integrated by [`HalfSlice::occluded`]; normalised by the
     /// open-hemisphere sum as [`slice_visibility`] is, so an open surface is exactly 1.
-    fn bitmask_visibility(
-        &self,
-        shaded: &Shaded,
-        table: &TapTable,
-        x: i32,
-        y: i32,
-        world_radius: f32,
-        stats: &mut AoStats,
-    ) -> f32 {
-        let view = if self.camera.is_perspective() {
-            (-shaded.position).normalize_or(Vec3::Z)
-        } else {
-            Vec3::Z
-        };
-        let march = HorizonMarch {
-            shaded,
-            table,
-            plane: self.camera.pixel_center_ndc(x as u32, y as u32) * self.plane_half,
-            view,
-            radius_sq: world_radius * world_radius,
-            thickness_sq: (self.params.thickness * world_radius) * (self.params.thickness * world_radius),
-            line_scale: 1.0 / (-shaded.position.z).max(f32::MIN_POSITIVE),
-        };
+    fn bitmask_visibility(&self, march: &HorizonMarch<'_>, x: i32, y: i32, stats: &mut AoStats) -> f32 {
+        let (shaded, view) = (march.shaded, march.view);
         let set = set_index(self.table_set.direction_sets.len(), x as u32, y as u32);
         let dirs = &self.table_set.direction_sets[set];
         let (mut visible_total, mut open_total) = (0.0f32, 0.0f32);
@@ -1575,7 +1558,7 @@ impl<'a> Frame<'a> {
                 continue;
             };
             let occluded = if slice.sector_scale.is_finite() {
-                let mask = self.sector_mask(&march, &slice, d, x, y, stats);
+                let mask = self.sector_mask(march, &slice, d, x, y, stats);
                 slice.occluded(mask)
             } else {
                 0.0
@@ -1909,6 +1892,26 @@ pub fn acos_poly(x: f32) -> f32 {
     }
 }
 
+/// The normal projected into the half-slice of screen direction `(dir_x, dir_y)` (image rows
+/// grow downwards): `(n . view, n . u, |n_p|)` with `u` the unit vector of the slice orthogonal
+/// to `view`, i.e. `|n_p| cos(gamma)`, `|n_p| sin(gamma)` and `|n_p|` (see [`half_slice`]).
+#[inline(always)]
+fn slice_normal(dir_x: f32, dir_y: f32, view: Vec3, normal: Vec3) -> (f32, f32, f32) {
+    let dir_y = -dir_y;
+    let normal_on_view = normal.x * view.x + normal.y * view.y + normal.z * view.z;
+    // u = (dir - view (dir . view)) / |...|, and |...|^2 = |dir|^2 - (dir . view)^2.
+    let dir_on_view = dir_x * view.x + dir_y * view.y;
+    let ortho_sq = (dir_x * dir_x + dir_y * dir_y) - dir_on_view * dir_on_view;
+    let normal_on_dir = normal.x * dir_x + normal.y * dir_y;
+    let normal_on_ortho = if ortho_sq > 0.0 {
+        (normal_on_dir - normal_on_view * dir_on_view) / ortho_sq.sqrt()
+    } else {
+        0.0
+    };
+    let proj_length = (normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho).sqrt();
+    (normal_on_view, normal_on_ortho, proj_length)
+}
+
 /// The visible arc of one half-slice (Jimenez et al. 2016): for screen direction `dir` (image
 /// rows grow downwards), the slice plane holds `view` and `dir`; `normal` is projected into it,
 /// its length `|n_p|` weighting the slice and its angle `gamma` to `view` centring the
@@ -1924,18 +1927,7 @@ pub fn acos_poly(x: f32) -> f32 {
 #[inline(always)]
 fn half_slice(dir_x: f32, dir_y: f32, horizon_cos: f32, view: Vec3, normal: Vec3) -> (f32, f32) {
     use std::f32::consts::{FRAC_PI_2, PI};
-    let dir_y = -dir_y;
-    let normal_on_view = normal.x * view.x + normal.y * view.y + normal.z * view.z;
-    // u = (dir - view (dir . view)) / |...|, and |...|^2 = |dir|^2 - (dir . view)^2.
-    let dir_on_view = dir_x * view.x + dir_y * view.y;
-    let ortho_sq = (dir_x * dir_x + dir_y * dir_y) - dir_on_view * dir_on_view;
-    let normal_on_dir = normal.x * dir_x + normal.y * dir_y;
-    let normal_on_ortho = if ortho_sq > 0.0 {
-        (normal_on_dir - normal_on_view * dir_on_view) / ortho_sq.sqrt()
-    } else {
-        0.0
-    };
-    let proj_length = (normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho).sqrt();
+    let (normal_on_view, normal_on_ortho, proj_length) = slice_normal(dir_x, dir_y, view, normal);
     let in_slice = proj_length > 1e-6;
     let safe_length = if in_slice { proj_length } else { 1.0 };
     let cos_gamma = (normal_on_view / safe_length).clamp(-1.0, 1.0);
@@ -2101,17 +2093,7 @@ impl HalfSlice {
     #[inline]
     fn new(dir_x: f32, dir_y: f32, view: Vec3, normal: Vec3) -> Option<HalfSlice> {
         use std::f32::consts::PI;
-        let dir_y = -dir_y;
-        let normal_on_view = normal.x * view.x + normal.y * view.y + normal.z * view.z;
-        let dir_on_view = dir_x * view.x + dir_y * view.y;
-        let ortho_sq = (dir_x * dir_x + dir_y * dir_y) - dir_on_view * dir_on_view;
-        let normal_on_dir = normal.x * dir_x + normal.y * dir_y;
-        let normal_on_ortho = if ortho_sq > 0.0 {
-            (normal_on_dir - normal_on_view * dir_on_view) / ortho_sq.sqrt()
-        } else {
-            0.0
-        };
-        let proj_length = (normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho).sqrt();
+        let (normal_on_view, normal_on_ortho, proj_length) = slice_normal(dir_x, dir_y, view, normal);
         if proj_length <= 1e-6 {
             return None;
         }

@@ -322,7 +322,11 @@ fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
             .unwrap();
         let radius = scene.bounding_sphere().unwrap().1;
         let g = render_gbuffer(&scene, &camera);
-        for params in [Preset::Horizon.params(), Preset::Default.params(), Preset::High.params()] {
+        for params in [
+            Preset::Horizon.params(),
+            Preset::Default.params(),
+            Preset::High.params(),
+        ] {
             let (scalar, scalar_stats) = ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
             for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
                 let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
