@@ -1574,13 +1574,17 @@ impl<'a> Frame<'a> {
     }
 
     /// The sectors of direction `d`'s half-slice hidden by its samples. The march is cut into
-    /// occluders: runs of consecutive covered samples each within [`RUN_LINK`] lateral pixel
-    /// spacings (at its depth) of the previous one, i.e. one continuous surface. An occluder
-    /// whose samples span `extent` (at least one spacing) is taken to reach
-    /// `depth_ratio x extent` behind its front surface, and each of its samples hides the
-    /// segment of its line of sight from the front surface to that depth ([`segment_sectors`]).
-    /// A run's depth is known only at its end, so its samples are visited twice (the second
-    /// time from cache; [`AoStats::taps`] counts each tap once).
+    /// occluders, runs of consecutive covered samples on one continuous surface: each sample
+    /// within [`RUN_LINK`] lateral pixel spacings (at its depth) of the previous one, or, for a
+    /// plane seen at a grazing angle (whose samples lie far apart in depth), with nearly the same
+    /// normal ([`PLANE_LINK_COS`]) and within that distance of the previous sample's tangent
+    /// plane. An occluder whose samples above the shaded point's tangent plane span `extent`
+    /// (at least one spacing; the part of a run below that plane is the surface it stands on,
+    /// not the occluder) is taken to reach `depth_ratio x extent` behind its front surface, and
+    /// each of its samples hides the segment of its line of sight from the front surface to
+    /// that depth ([`segment_sectors`]).
+    /// A run's depth is known only at its end, so its samples above the tangent plane are visited
+    /// twice (the second time from cache; [`AoStats::taps`] counts each tap once).
     #[allow(clippy::too_many_arguments)]
     fn sector_mask(
         &self,
@@ -1603,9 +1607,13 @@ impl<'a> Frame<'a> {
                 .then(|| march.sample_position(self.plane_step, tap.dx as f32, tap.dy as f32, depth, perspective))
         };
         let mut mask = 0u32;
-        let mut emit = |run: &Run, end: usize| {
-            let thickness = self.params.depth_ratio * (run.last - run.first).length().max(run.first_spacing);
-            for tap in &taps[run.start..end] {
+        // Only the samples above the tangent plane can hide anything (`segment_sectors` tests
+        // the same), so the second visit covers the run's taps from its first such sample to
+        // its last, and a run with none is not visited again.
+        let mut emit = |run: &Run| {
+            let Some(above) = run.above else { return };
+            let thickness = self.params.depth_ratio * (above.last - above.first).length().max(run.first_spacing);
+            for tap in &taps[above.first_tap..=above.last_tap] {
                 if let Some(front) = front_of(tap) {
                     mask |= segment_sectors(march, slice, front, front - shaded.position, thickness, perspective);
                 }
@@ -1613,11 +1621,9 @@ impl<'a> Frame<'a> {
         };
         let mut run: Option<Run> = None;
         let mut previous = (0i32, 0i32);
-        let mut marched = taps.len();
         for (k, tap) in taps.iter().enumerate() {
             let (qx, qy) = (x + tap.dx, y + tap.dy);
             if qx as u32 >= width || qy as u32 >= height {
-                marched = k;
                 break;
             }
             stats.taps += 1;
@@ -1625,7 +1631,7 @@ impl<'a> Frame<'a> {
             previous = (tap.dx, tap.dy);
             let Some(front) = front_of(tap) else {
                 if let Some(open) = run.take() {
-                    emit(&open, k);
+                    emit(&open);
                 }
                 continue;
             };
@@ -1633,23 +1639,50 @@ impl<'a> Frame<'a> {
             // The lateral length of one pixel step at the sample's depth.
             let spacing = step * if perspective { -front.z } else { 1.0 } / self.pixel_scale;
             let link = RUN_LINK * spacing;
+            let normal = self.normals[(shaded.index as isize + tap.delta) as usize];
+            let continues = |open: &Run| {
+                let gap = offset - open.last;
+                gap.length_squared() <= link * link
+                    || (normal.dot(open.normal) > PLANE_LINK_COS && open.normal.dot(gap).abs() <= link)
+            };
             match &mut run {
-                Some(open) if (offset - open.last).length_squared() <= link * link => open.last = offset,
+                Some(open) if continues(open) => {
+                    open.last = offset;
+                    open.normal = normal;
+                }
                 _ => {
                     if let Some(open) = run.take() {
-                        emit(&open, k);
+                        emit(&open);
                     }
                     run = Some(Run {
-                        start: k,
-                        first: offset,
                         last: offset,
+                        normal,
                         first_spacing: spacing,
+                        above: None,
+                    });
+                }
+            }
+            let rise = offset.dot(shaded.normal);
+            if let Some(open) = &mut run {
+                if rise > 0.0 && rise * rise > TANGENT_EPSILON_SQ * offset.length_squared() {
+                    open.above = Some(match open.above {
+                        Some(above) => Above {
+                            last: offset,
+                            last_tap: k,
+                            ..above
+                        },
+                        None => Above {
+                            first: offset,
+                            last: offset,
+                            first_tap: k,
+                            last_tap: k,
+                        },
                     });
                 }
             }
         }
         if let Some(open) = run.take() {
-            emit(&open, marched);
+            emit(&open);
         }
         mask
     }
@@ -2040,18 +2073,34 @@ fn segment_sectors(
 
 /// Consecutive samples of a march belong to one occluder when they are at most this many
 /// lateral pixel spacings apart in view space (a surface up to about 83 degrees from facing the
-/// camera stays one occluder; a depth jump to another surface starts a new one). Chosen with
-/// [`AoParams::depth_ratio`] by measurement (BENCHMARKS.md, "Visibility bitmask").
+/// camera stays one occluder; a depth jump to another surface starts a new one; planes at more
+/// grazing angles are linked by [`PLANE_LINK_COS`]). Chosen with [`AoParams::depth_ratio`] by
+/// measurement (BENCHMARKS.md, "Visibility bitmask").
 pub const RUN_LINK: f32 = 8.0;
 
-/// One occluder of [`Frame::sector_mask`] being marched: its first tap (in the direction's
-/// taps), the offsets from the shaded point of its first and latest samples, and the lateral
-/// spacing at its first sample.
+/// Two samples of a plane seen at a grazing angle belong to one occluder when their normals
+/// are within about 8 degrees of each other (see [`Frame::sector_mask`]). Measured with
+/// [`RUN_LINK`] (BENCHMARKS.md, "Visibility bitmask").
+pub const PLANE_LINK_COS: f32 = 0.99;
+
+/// One occluder of [`Frame::sector_mask`] being marched: the offset from the shaded point and
+/// the normal of its latest sample, the lateral spacing at its first sample, and its samples
+/// above the shaded point's tangent plane.
 struct Run {
-    start: usize,
+    last: Vec3,
+    normal: Vec3,
+    first_spacing: f32,
+    above: Option<Above>,
+}
+
+/// The first and latest samples of a [`Run`] above the shaded point's tangent plane: their
+/// offsets from the shaded point and their taps (in the direction's taps).
+#[derive(Clone, Copy)]
+struct Above {
     first: Vec3,
     last: Vec3,
-    first_spacing: f32,
+    first_tap: usize,
+    last_tap: usize,
 }
 
 /// Sectors per half-slice of [`Estimator::VisibilityBitmask`] (one bit each of a `u32`).

@@ -522,8 +522,9 @@ fn slice_occluded(slice: HalfSlice, mask_in: u32) -> f32 {
     return clamp(total, 0.0, max(slice.open, 0.0));
 }
 
-// RUN_LINK (kernel.rs)
+// RUN_LINK and PLANE_LINK_COS (kernel.rs)
 const RUN_LINK: f32 = 8.0;
+const PLANE_LINK_COS: f32 = 0.99;
 
 // What Frame::sector_mask needs about the shaded point and the direction.
 struct MaskMarch {
@@ -584,7 +585,8 @@ fn segment_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, front: vec3<f32>, 
 }
 
 // The second visit of Frame::sector_mask's `emit`: the samples of taps start..end of one
-// occluder, each hiding `thickness` of its line of sight.
+// occluder (from its first sample above the tangent plane to its last), each hiding `thickness`
+// of its line of sight.
 fn run_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, screen_dir: vec2<f32>, base: u32, start: u32, end: u32, thickness: f32) -> u32 {
     var mask = 0u;
     for (var j = start; j < end; j++) {
@@ -623,32 +625,36 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
         }
         var mask = 0u;
         if slice.sector_scale > 0.0 {
-            // The open occluder: its first tap (count = none), first and latest offsets, and
-            // the spacing at its first sample.
-            var run_start = count;
-            var run_first = vec3<f32>(0.0);
+            // The open occluder (Run): the offset and normal of its latest sample, the spacing
+            // at its first sample, and its first and latest samples above the tangent plane
+            // (Above: offsets and tap indices; has_above: any yet).
+            var run_open = false;
             var run_last = vec3<f32>(0.0);
+            var run_normal = vec3<f32>(0.0);
             var run_spacing = 0.0;
+            var has_above = false;
+            var above_first = vec3<f32>(0.0);
+            var above_last = vec3<f32>(0.0);
+            var above_first_j = 0u;
+            var above_last_j = 0u;
             var previous = vec2<i32>(0, 0);
-            var marched = count;
             for (var j = 0u; j < count; j++) {
                 let offset = sample_offset(screen_dir, distances[base + 1u + j]);
                 if offset.x == 0 && offset.y == 0 {
                     continue;
                 }
                 if !in_image(s.pixel + offset) {
-                    marched = j;
                     break;
                 }
                 let step = length(vec2<f32>(offset - previous));
                 previous = offset;
                 let front = mask_front(s, m, offset);
                 if front.w == 0.0 {
-                    if run_start < count {
-                        let thickness = u.depth_ratio * max(length(run_last - run_first), run_spacing);
-                        mask |= run_sectors(s, m, slice, screen_dir, base, run_start, j, thickness);
-                        run_start = count;
+                    if run_open && has_above {
+                        let thickness = u.depth_ratio * max(length(above_last - above_first), run_spacing);
+                        mask |= run_sectors(s, m, slice, screen_dir, base, above_first_j, above_last_j + 1u, thickness);
                     }
+                    run_open = false;
                     continue;
                 }
                 let to_sample = front.xyz - s.position;
@@ -657,23 +663,38 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
                     spacing = step * (-front.z) / u.pixel_scale;
                 }
                 let link = RUN_LINK * spacing;
+                let normal = normal_at(s.pixel + offset);
                 let gap = to_sample - run_last;
-                if run_start < count && dot(gap, gap) <= link * link {
+                let continues = dot(gap, gap) <= link * link
+                    || (dot(normal, run_normal) > PLANE_LINK_COS && abs(dot(run_normal, gap)) <= link);
+                if run_open && continues {
                     run_last = to_sample;
+                    run_normal = normal;
                 } else {
-                    if run_start < count {
-                        let thickness = u.depth_ratio * max(length(run_last - run_first), run_spacing);
-                        mask |= run_sectors(s, m, slice, screen_dir, base, run_start, j, thickness);
+                    if run_open && has_above {
+                        let thickness = u.depth_ratio * max(length(above_last - above_first), run_spacing);
+                        mask |= run_sectors(s, m, slice, screen_dir, base, above_first_j, above_last_j + 1u, thickness);
                     }
-                    run_start = j;
-                    run_first = to_sample;
+                    run_open = true;
                     run_last = to_sample;
+                    run_normal = normal;
                     run_spacing = spacing;
+                    has_above = false;
+                }
+                let rise = dot(to_sample, s.normal);
+                if rise > 0.0 && rise * rise > TANGENT_EPSILON * TANGENT_EPSILON * dot(to_sample, to_sample) {
+                    if !has_above {
+                        above_first = to_sample;
+                        above_first_j = j;
+                    }
+                    above_last = to_sample;
+                    above_last_j = j;
+                    has_above = true;
                 }
             }
-            if run_start < count {
-                let thickness = u.depth_ratio * max(length(run_last - run_first), run_spacing);
-                mask |= run_sectors(s, m, slice, screen_dir, base, run_start, marched, thickness);
+            if run_open && has_above {
+                let thickness = u.depth_ratio * max(length(above_last - above_first), run_spacing);
+                mask |= run_sectors(s, m, slice, screen_dir, base, above_first_j, above_last_j + 1u, thickness);
             }
         }
         visibility += slice.open - slice_occluded(slice, mask);
