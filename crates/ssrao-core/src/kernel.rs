@@ -1575,10 +1575,7 @@ impl<'a> Frame<'a> {
 
     /// The sectors of direction `d`'s half-slice hidden by its samples. The march is cut into
     /// occluders, runs of consecutive covered samples on one continuous surface: each sample
-    /// within [`RUN_LINK`] lateral pixel spacings (at its depth) of the previous one, or, for a
-    /// plane seen at a grazing angle (whose samples lie far apart in depth), with nearly the same
-    /// normal ([`PLANE_LINK_COS`]) and within that distance of the previous sample's tangent
-    /// plane. An occluder whose samples above the shaded point's tangent plane span `extent`
+    /// within [`RUN_LINK`] lateral pixel spacings (at its depth) of the previous one. An occluder whose samples above the shaded point's tangent plane span `extent`
     /// (at least one spacing; the part of a run below that plane is the surface it stands on,
     /// not the occluder) is taken to reach `depth_ratio x extent` behind its front surface, and
     /// each of its samples hides the segment of its line of sight from the front surface to
@@ -1639,24 +1636,14 @@ impl<'a> Frame<'a> {
             // The lateral length of one pixel step at the sample's depth.
             let spacing = step * if perspective { -front.z } else { 1.0 } / self.pixel_scale;
             let link = RUN_LINK * spacing;
-            let normal = self.normals[(shaded.index as isize + tap.delta) as usize];
-            let continues = |open: &Run| {
-                let gap = offset - open.last;
-                gap.length_squared() <= link * link
-                    || (normal.dot(open.normal) > PLANE_LINK_COS && open.normal.dot(gap).abs() <= link)
-            };
             match &mut run {
-                Some(open) if continues(open) => {
-                    open.last = offset;
-                    open.normal = normal;
-                }
+                Some(open) if (offset - open.last).length_squared() <= link * link => open.last = offset,
                 _ => {
                     if let Some(open) = run.take() {
                         emit(&open);
                     }
                     run = Some(Run {
                         last: offset,
-                        normal,
                         first_spacing: spacing,
                         above: None,
                     });
@@ -2073,22 +2060,16 @@ fn segment_sectors(
 
 /// Consecutive samples of a march belong to one occluder when they are at most this many
 /// lateral pixel spacings apart in view space (a surface up to about 83 degrees from facing the
-/// camera stays one occluder; a depth jump to another surface starts a new one; planes at more
-/// grazing angles are linked by [`PLANE_LINK_COS`]). Chosen with [`AoParams::depth_ratio`] by
-/// measurement (BENCHMARKS.md, "Visibility bitmask").
+/// camera stays one occluder; a depth jump to another surface starts a new one, and so does a
+/// plane seen at a more grazing angle). Chosen with [`AoParams::depth_ratio`] by measurement
+/// (BENCHMARKS.md, "Visibility bitmask").
 pub const RUN_LINK: f32 = 8.0;
 
-/// Two samples of a plane seen at a grazing angle belong to one occluder when their normals
-/// are within about 8 degrees of each other (see [`Frame::sector_mask`]). Measured with
-/// [`RUN_LINK`] (BENCHMARKS.md, "Visibility bitmask").
-pub const PLANE_LINK_COS: f32 = 0.99;
-
-/// One occluder of [`Frame::sector_mask`] being marched: the offset from the shaded point and
-/// the normal of its latest sample, the lateral spacing at its first sample, and its samples
-/// above the shaded point's tangent plane.
+/// One occluder of [`Frame::sector_mask`] being marched: the offset from the shaded point of
+/// its latest sample, the lateral spacing at its first sample, and its samples above the
+/// shaded point's tangent plane.
 struct Run {
     last: Vec3,
-    normal: Vec3,
     first_spacing: f32,
     above: Option<Above>,
 }

@@ -522,9 +522,8 @@ fn slice_occluded(slice: HalfSlice, mask_in: u32) -> f32 {
     return clamp(total, 0.0, max(slice.open, 0.0));
 }
 
-// RUN_LINK and PLANE_LINK_COS (kernel.rs)
+// RUN_LINK (kernel.rs)
 const RUN_LINK: f32 = 8.0;
-const PLANE_LINK_COS: f32 = 0.99;
 
 // What Frame::sector_mask needs about the shaded point and the direction.
 struct MaskMarch {
@@ -625,12 +624,11 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
         }
         var mask = 0u;
         if slice.sector_scale > 0.0 {
-            // The open occluder (Run): the offset and normal of its latest sample, the spacing
+            // The open occluder (Run): the offset of its latest sample, the spacing
             // at its first sample, and its first and latest samples above the tangent plane
             // (Above: offsets and tap indices; has_above: any yet).
             var run_open = false;
             var run_last = vec3<f32>(0.0);
-            var run_normal = vec3<f32>(0.0);
             var run_spacing = 0.0;
             var has_above = false;
             var above_first = vec3<f32>(0.0);
@@ -663,13 +661,9 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
                     spacing = step * (-front.z) / u.pixel_scale;
                 }
                 let link = RUN_LINK * spacing;
-                let normal = normal_at(s.pixel + offset);
                 let gap = to_sample - run_last;
-                let continues = dot(gap, gap) <= link * link
-                    || (dot(normal, run_normal) > PLANE_LINK_COS && abs(dot(run_normal, gap)) <= link);
-                if run_open && continues {
+                if run_open && dot(gap, gap) <= link * link {
                     run_last = to_sample;
-                    run_normal = normal;
                 } else {
                     if run_open && has_above {
                         let thickness = u.depth_ratio * max(length(above_last - above_first), run_spacing);
@@ -677,7 +671,6 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
                     }
                     run_open = true;
                     run_last = to_sample;
-                    run_normal = normal;
                     run_spacing = spacing;
                     has_above = false;
                 }
