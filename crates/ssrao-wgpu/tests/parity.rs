@@ -117,6 +117,13 @@ fn ao_parity_on_a_volume() {
     check_ao_parity("volume", perspective(), true);
 }
 
+/// Thin structures, where the visibility bitmask's runs break and start most often.
+#[test]
+fn ao_parity_on_thin_structures() {
+    check_ao_parity("ball-and-stick", perspective(), true);
+    check_ao_parity("fence", perspective(), true);
+}
+
 #[test]
 fn ao_parity_orthographic_and_depth_only() {
     check_ao_parity("room", Projection::Orthographic { half_height: 1.0 }, false);
