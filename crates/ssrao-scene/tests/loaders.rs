@@ -315,7 +315,23 @@ fn broken_files_give_errors_not_panics() {
         b"ply\nformat ascii 1.0\nelement vertex two\nend_header\n",
         "PLY",
     );
-    expect_error("nothing.xyz", b"hello", "unknown file format");
+    expect_error("nothing.abc", b"hello", "unknown file format");
+    expect_error(
+        "count.xyz",
+        b"three\nwater\nO 0 0 0\n",
+        ":1: expected the number of atoms",
+    );
+    expect_error(
+        "short.xyz",
+        b"3\nwater\nO 0 0 0\nH 0.96 0 0\n",
+        "ends after 2 of its 3 atoms",
+    );
+    expect_error(
+        "word.xyz",
+        b"2\n\nO 0 0 0\nH 0.96 zero 0\n",
+        ":4: 'zero' is not a number",
+    );
+    expect_error("element.xyz", b"1\n\nQq 0 0 0\n", ":3: 'Qq' is not an element");
     expect_error("empty.pdb", b"", "no atoms");
     expect_error("empty.obj", b"# nothing\n", "no geometry");
     expect_error(
@@ -502,4 +518,33 @@ fn garbage_and_truncations_never_panic() {
             }
         }
     }
+}
+
+/// XYZ: symbols, labels and atomic numbers, extra columns ignored, only the first frame of a
+/// trajectory; the radii and colours of the elements as for PDB files.
+#[test]
+fn xyz_files_load_their_first_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("water.xyz");
+    std::fs::write(
+        &path,
+        "3\nwater, two frames\nO 0.0 0.0 0.117 0.5\nH1 0.0 0.757 -0.469\n1 0.0 -0.757 -0.469\n\
+         3\nsecond frame\nO 9 9 9\nH 9 9 9\nH 9 9 9\n",
+    )
+    .unwrap();
+    let scene = load(&path, &LoadOptions::default()).unwrap();
+    assert_eq!(scene.spheres.len(), 3);
+    assert_eq!(scene.spheres[0].center, glam::Vec3::new(0.0, 0.0, 0.117));
+    assert_eq!(scene.spheres[2].center, glam::Vec3::new(0.0, -0.757, -0.469));
+    let radii: Vec<f32> = scene.spheres.iter().map(|s| s.radius).collect();
+    assert_eq!(radii, vec![1.52, 1.20, 1.20]);
+    assert_eq!(scene.molecule.map(|m| m.atoms), Some(3));
+    let options = LoadOptions {
+        molecule: MoleculeOptions {
+            drop_hydrogens: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    assert_eq!(load(&path, &options).unwrap().spheres.len(), 1);
 }

@@ -96,6 +96,8 @@ pub enum Format {
     Mmcif,
     /// PQR (PDB-like with charge and radius columns).
     Pqr,
+    /// XYZ (an atom count, a comment, then `element x y z` per atom).
+    Xyz,
     /// Wavefront OBJ (+ MTL).
     Obj,
     /// Stanford PLY, ASCII or binary.
@@ -137,6 +139,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "pdb" | "ent" | "pdb1" => Some(Format::Pdb),
         "cif" | "mmcif" => Some(Format::Mmcif),
         "pqr" => Some(Format::Pqr),
+        "xyz" => Some(Format::Xyz),
         "obj" => Some(Format::Obj),
         "ply" => Some(Format::Ply),
         "stl" => Some(Format::Stl),
@@ -181,7 +184,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .inr, .raw with a .raw.txt header, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .inr, .raw with a .raw.txt header, optionally .gz)",
         )
     })?;
     let scene = match format {
@@ -189,6 +192,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
             molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)
         })?,
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
+        Format::Xyz => molecule::load_xyz(path, &bytes, &options.molecule)?,
         Format::Obj => guarded(path, "tobj", || mesh::load_obj(path, &options.mesh))?,
         Format::Ply => guarded(path, "ply-rs-bw", || mesh::load_ply(path, &bytes, &options.mesh))?,
         Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, &bytes, &options.mesh))?,

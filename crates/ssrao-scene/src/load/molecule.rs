@@ -482,6 +482,65 @@ pub(super) fn load_pqr(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
     Ok(builder.finish())
 }
 
+/// XYZ, the chemists' plain format: the number of atoms, a comment line, then one atom per line,
+/// `element x y z` (the element as a symbol, a label such as `C12`, or an atomic number; further
+/// columns, such as forces, are ignored). Of a file of several frames (a trajectory), the first.
+pub(super) fn load_xyz(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> Result<Scene, LoadError> {
+    let text = std::str::from_utf8(bytes).map_err(|_| LoadError::new(path, "XYZ file is not text"))?;
+    let mut lines = text.lines().enumerate();
+    let (number, first) = lines
+        .by_ref()
+        .find(|(_, line)| !line.trim().is_empty())
+        .ok_or_else(|| LoadError::new(path, "the file holds no atoms"))?;
+    let count: usize = first.trim().parse().map_err(|_| {
+        LoadError::at_line(
+            path,
+            number + 1,
+            format!("expected the number of atoms, found '{}'", first.trim()),
+        )
+    })?;
+    if count == 0 {
+        return Err(LoadError::at_line(path, number + 1, "the file holds no atoms"));
+    }
+    // The comment line.
+    lines.next();
+    let mut builder = Builder::new(scene_name(path), *options);
+    for read in 0..count {
+        let (number, line) = lines
+            .next()
+            .ok_or_else(|| LoadError::new(path, format!("the file ends after {read} of its {count} atoms")))?;
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        if fields.len() < 4 {
+            return Err(LoadError::at_line(
+                path,
+                number + 1,
+                format!("expected an element and three coordinates, found '{}'", line.trim()),
+            ));
+        }
+        let element = xyz_element(fields[0])
+            .ok_or_else(|| LoadError::at_line(path, number + 1, format!("'{}' is not an element", fields[0])))?;
+        let mut position = [0.0f32; 3];
+        for (value, field) in position.iter_mut().zip(&fields[1..4]) {
+            *value = field
+                .parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| LoadError::at_line(path, number + 1, format!("'{field}' is not a number")))?;
+        }
+        builder.atom(Vec3::from_array(position), element, "", "", None);
+    }
+    Ok(builder.finish())
+}
+
+/// The element of an XYZ atom: an atomic number, or the letters a symbol or label starts with.
+fn xyz_element(token: &str) -> Option<&'static str> {
+    if let Ok(number) = token.parse::<usize>() {
+        return pdbtbx::Element::new(number).map(|e| e.symbol());
+    }
+    let letters: String = token.chars().take_while(|c| c.is_ascii_alphabetic()).collect();
+    pdbtbx::Element::from_symbol(letters).map(|e| e.symbol())
+}
+
 #[cfg(test)]
 mod tests {
     use super::decode_hybrid36;
