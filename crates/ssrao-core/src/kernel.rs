@@ -389,6 +389,8 @@ struct Tap {
     dy: i32,
     delta: isize,
     inv_distance: f32,
+    /// Pixel distance from the direction's previous tap (the first: from the shaded pixel).
+    step_px: f32,
 }
 
 /// The samples of every direction of one direction set at one pixel radius, in two layouts:
@@ -460,6 +462,7 @@ impl TapTable {
         let mut reach = 0;
         for (d, dir) in dirs.iter().enumerate() {
             let start = taps.len();
+            let mut previous = IVec2::ZERO;
             for (j, &t) in distances.iter().enumerate() {
                 let offset = sample_offset(*dir, t);
                 if offset == IVec2::ZERO {
@@ -470,7 +473,9 @@ impl TapTable {
                     dy: offset.y,
                     delta: offset.y as isize * width as isize + offset.x as isize,
                     inv_distance: 1.0 / offset.as_vec2().length(),
+                    step_px: (offset - previous).as_vec2().length(),
                 };
+                previous = offset;
                 reach = reach.max(offset.x.abs()).max(offset.y.abs());
                 let slot = ((d / LANES) * planned + j) * LANES + d % LANES;
                 lane_delta[slot] = tap.delta as i32;
@@ -1617,15 +1622,13 @@ impl<'a> Frame<'a> {
             }
         };
         let mut run: Option<Run> = None;
-        let mut previous = (0i32, 0i32);
+        let units_per_pixel = 1.0 / self.pixel_scale;
         for (k, tap) in taps.iter().enumerate() {
             let (qx, qy) = (x + tap.dx, y + tap.dy);
             if qx as u32 >= width || qy as u32 >= height {
                 break;
             }
             stats.taps += 1;
-            let step = Vec2::new((tap.dx - previous.0) as f32, (tap.dy - previous.1) as f32).length();
-            previous = (tap.dx, tap.dy);
             let Some(front) = front_of(tap) else {
                 if let Some(open) = run.take() {
                     emit(&open);
@@ -1634,7 +1637,7 @@ impl<'a> Frame<'a> {
             };
             let offset = front - shaded.position;
             // The lateral length of one pixel step at the sample's depth.
-            let spacing = step * if perspective { -front.z } else { 1.0 } / self.pixel_scale;
+            let spacing = tap.step_px * if perspective { -front.z } else { 1.0 } * units_per_pixel;
             let link = RUN_LINK * spacing;
             match &mut run {
                 Some(open) if (offset - open.last).length_squared() <= link * link => open.last = offset,

@@ -656,9 +656,10 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
                     continue;
                 }
                 let to_sample = front.xyz - s.position;
-                var spacing = step / u.pixel_scale;
+                let units_per_pixel = 1.0 / u.pixel_scale;
+                var spacing = step * units_per_pixel;
                 if u.perspective == 1u {
-                    spacing = step * (-front.z) / u.pixel_scale;
+                    spacing = step * (-front.z) * units_per_pixel;
                 }
                 let link = RUN_LINK * spacing;
                 let gap = to_sample - run_last;
