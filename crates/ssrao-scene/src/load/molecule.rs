@@ -453,14 +453,7 @@ pub(super) fn load_pqr(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
             ));
         }
         let tail = &fields[fields.len() - 5..];
-        let mut values = [0.0f32; 5];
-        for (v, f) in values.iter_mut().zip(tail) {
-            *v = f
-                .parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| LoadError::at_line(path, number + 1, format!("'{f}' is not a number")))?;
-        }
+        let values = numbers::<5>(path, number + 1, tail)?;
         if values[4] <= 0.0 {
             return Err(LoadError::at_line(
                 path,
@@ -519,17 +512,23 @@ pub(super) fn load_xyz(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
         }
         let element = xyz_element(fields[0])
             .ok_or_else(|| LoadError::at_line(path, number + 1, format!("'{}' is not an element", fields[0])))?;
-        let mut position = [0.0f32; 3];
-        for (value, field) in position.iter_mut().zip(&fields[1..4]) {
-            *value = field
-                .parse::<f32>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| LoadError::at_line(path, number + 1, format!("'{field}' is not a number")))?;
-        }
+        let position = numbers::<3>(path, number + 1, &fields[1..4])?;
         builder.atom(Vec3::from_array(position), element, "", "", None);
     }
     Ok(builder.finish())
+}
+
+/// The first `N` of `fields` (of line `line` of `path`) as finite numbers.
+fn numbers<const N: usize>(path: &Path, line: usize, fields: &[&str]) -> Result<[f32; N], LoadError> {
+    let mut values = [0.0f32; N];
+    for (value, field) in values.iter_mut().zip(fields) {
+        *value = field
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| LoadError::at_line(path, line, format!("'{field}' is not a number")))?;
+    }
+    Ok(values)
 }
 
 /// The element of an XYZ atom: an atomic number, or the letters a symbol or label starts with.
