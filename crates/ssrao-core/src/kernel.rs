@@ -2046,10 +2046,16 @@ fn segment_sectors(
     if near >= far {
         return 0;
     }
+    // A front surface inside the ball is the segment's first point, already tested above.
     let (first, last) = (offset + line * near, offset + line * far);
     let (first_sq, last_sq) = (first.length_squared(), last.length_squared());
-    let above = first.dot(march.shaded.normal);
-    if above <= 0.0 || above * above <= TANGENT_EPSILON_SQ * first_sq || last_sq <= 0.0 {
+    if near > 0.0 {
+        let above = first.dot(march.shaded.normal);
+        if above <= 0.0 || above * above <= TANGENT_EPSILON_SQ * first_sq {
+            return 0;
+        }
+    }
+    if last_sq <= 0.0 {
         return 0;
     }
     let first_cos = first.dot(march.view) / first_sq.sqrt();

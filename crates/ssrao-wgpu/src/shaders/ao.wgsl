@@ -340,19 +340,11 @@ fn seed_total(s: Shaded, set_index: u32, base: u32, count: u32) -> f32 {
 // positions are reconstructed from their depth (HorizonMarch::sample_position), horizons kept as
 // the key c|c| (HorizonMarch::key).
 fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_radius: f32) -> f32 {
-    var view = vec3<f32>(0.0, 0.0, 1.0);
-    if u.perspective == 1u {
-        let l = length(s.position);
-        view = select(vec3<f32>(0.0, 0.0, 1.0), -s.position / l, l > 0.0);
-    }
-    let w = f32(u.width);
-    let h = f32(u.height);
-    let plane = vec2<f32>((2.0 * f32(s.pixel.x) + 1.0 - w) / w * u.half_x, (h - 2.0 * f32(s.pixel.y) - 1.0) / h * u.half_y);
-    let plane_step = vec2<f32>(2.0 * u.half_x / w, -2.0 * u.half_y / h);
-    let radius_sq = world_radius * world_radius;
+    let m = march_of(s, world_radius);
+    let view = m.view;
+    let radius_sq = m.radius_sq;
     let thickness_sq = (u.thickness * world_radius) * (u.thickness * world_radius);
     let line_scale = 1.0 / max(-s.position.z, 1.17549435e-38);
-    let normal_on_view = dot(s.normal, view);
     var visibility = 0.0;
     var open = 0.0;
     for (var d = 0u; d < u.directions; d++) {
@@ -363,19 +355,14 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
             if offset.x == 0 && offset.y == 0 {
                 continue;
             }
-            let q = s.pixel + offset;
-            if !in_image(q) {
+            if !in_image(s.pixel + offset) {
                 break;
             }
-            let depth_q = load_depth(q);
-            if !is_covered(depth_q) {
+            let sample = sample_front(s, m, offset);
+            if sample.w == 0.0 {
                 continue;
             }
-            var coords = plane + vec2<f32>(offset) * plane_step;
-            if u.perspective == 1u {
-                coords = coords * depth_q;
-            }
-            let front = vec3<f32>(coords, -depth_q);
+            let front = sample.xyz;
             var to_sample = front - s.position;
             var distance_sq = dot(to_sample, to_sample);
             // HorizonMarch::occluder: beyond the radius, the first point of the line of sight
@@ -411,19 +398,13 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
         }
         let cos_theta = clamp(select(sqrt(horizon_key), -sqrt(-horizon_key), horizon_key < 0.0), -1.0, 1.0);
         // half_slice: |n_p| cos(gamma) = n . view, |n_p| sin(gamma) = n . u.
-        let dir = vec2<f32>(screen_dir.x, -screen_dir.y);
-        let dir_on_view = dir.x * view.x + dir.y * view.y;
-        let ortho_sq = dot(dir, dir) - dir_on_view * dir_on_view;
-        var normal_on_ortho = 0.0;
-        if ortho_sq > 0.0 {
-            normal_on_ortho = (s.normal.x * dir.x + s.normal.y * dir.y - normal_on_view * dir_on_view) / sqrt(ortho_sq);
-        }
-        let projected_length = sqrt(normal_on_view * normal_on_view + normal_on_ortho * normal_on_ortho);
-        if projected_length <= 1e-6 {
+        let slice = half_slice_of(screen_dir, view, s.normal);
+        if !slice.valid {
             continue;
         }
-        let cos_gamma = clamp(normal_on_view / projected_length, -1.0, 1.0);
-        let gamma = acos(cos_gamma) * select(1.0, -1.0, normal_on_ortho < 0.0);
+        let normal_on_view = slice.normal_on_view;
+        let normal_on_ortho = slice.normal_on_ortho;
+        let gamma = slice.gamma;
         let theta = acos(cos_theta);
         let sin_theta = sqrt(max(1.0 - cos_theta * cos_theta, 0.0));
         let clamped = theta - gamma >= FRAC_PI_2;
@@ -434,7 +415,7 @@ fn horizon_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
             clamped,
         );
         visibility += 0.25 * (normal_on_view - weighted_cos + 2.0 * h_end * normal_on_ortho);
-        open += 0.25 * (2.0 * normal_on_view + (2.0 * gamma + PI) * normal_on_ortho);
+        open += slice.open;
     }
     if open > 0.0 {
         return clamp(visibility / open, 0.0, 1.0);
@@ -525,16 +506,33 @@ fn slice_occluded(slice: HalfSlice, mask_in: u32) -> f32 {
 // RUN_LINK (kernel.rs)
 const RUN_LINK: f32 = 8.0;
 
-// What Frame::sector_mask needs about the shaded point and the direction.
-struct MaskMarch {
+// HorizonMarch (Frame::visibility_march): what both visibility marches need about the shaded
+// point.
+struct March {
     plane: vec2<f32>,
     plane_step: vec2<f32>,
     view: vec3<f32>,
     radius_sq: f32,
 }
 
-// HorizonMarch::sample_position for tap j of the direction; w = 0 for background.
-fn mask_front(s: Shaded, m: MaskMarch, offset: vec2<i32>) -> vec4<f32> {
+// Frame::visibility_march
+fn march_of(s: Shaded, world_radius: f32) -> March {
+    var m: March;
+    m.view = vec3<f32>(0.0, 0.0, 1.0);
+    if u.perspective == 1u {
+        let l = length(s.position);
+        m.view = select(vec3<f32>(0.0, 0.0, 1.0), -s.position / l, l > 0.0);
+    }
+    let w = f32(u.width);
+    let h = f32(u.height);
+    m.plane = vec2<f32>((2.0 * f32(s.pixel.x) + 1.0 - w) / w * u.half_x, (h - 2.0 * f32(s.pixel.y) - 1.0) / h * u.half_y);
+    m.plane_step = vec2<f32>(2.0 * u.half_x / w, -2.0 * u.half_y / h);
+    m.radius_sq = world_radius * world_radius;
+    return m;
+}
+
+// HorizonMarch::sample_position of the sample `offset` pixels away; w = 0 for background.
+fn sample_front(s: Shaded, m: March, offset: vec2<i32>) -> vec4<f32> {
     let depth_q = load_depth(s.pixel + offset);
     if !is_covered(depth_q) {
         return vec4<f32>(0.0);
@@ -547,7 +545,7 @@ fn mask_front(s: Shaded, m: MaskMarch, offset: vec2<i32>) -> vec4<f32> {
 }
 
 // segment_sectors
-fn segment_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, front: vec3<f32>, thickness: f32) -> u32 {
+fn segment_sectors(s: Shaded, m: March, slice: HalfSlice, front: vec3<f32>, thickness: f32) -> u32 {
     let to_sample = front - s.position;
     let front_above = dot(to_sample, s.normal);
     if front_above <= 0.0 || front_above * front_above <= TANGENT_EPSILON * TANGENT_EPSILON * dot(to_sample, to_sample) {
@@ -572,8 +570,14 @@ fn segment_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, front: vec3<f32>, 
     let last = to_sample + line * far;
     let first_sq = dot(first, first);
     let last_sq = dot(last, last);
-    let above = dot(first, s.normal);
-    if above <= 0.0 || above * above <= TANGENT_EPSILON * TANGENT_EPSILON * first_sq || last_sq <= 0.0 {
+    // A front surface inside the ball is the segment's first point, already tested above.
+    if near > 0.0 {
+        let above = dot(first, s.normal);
+        if above <= 0.0 || above * above <= TANGENT_EPSILON * TANGENT_EPSILON * first_sq {
+            return 0u;
+        }
+    }
+    if last_sq <= 0.0 {
         return 0u;
     }
     let first_cos = dot(first, m.view) / sqrt(first_sq);
@@ -586,14 +590,14 @@ fn segment_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, front: vec3<f32>, 
 // The second visit of Frame::sector_mask's `emit`: the samples of taps start..end of one
 // occluder (from its first sample above the tangent plane to its last), each hiding `thickness`
 // of its line of sight.
-fn run_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, screen_dir: vec2<f32>, base: u32, start: u32, end: u32, thickness: f32) -> u32 {
+fn run_sectors(s: Shaded, m: March, slice: HalfSlice, screen_dir: vec2<f32>, base: u32, start: u32, end: u32, thickness: f32) -> u32 {
     var mask = 0u;
     for (var j = start; j < end; j++) {
         let offset = sample_offset(screen_dir, distances[base + 1u + j]);
         if offset.x == 0 && offset.y == 0 {
             continue;
         }
-        let front = mask_front(s, m, offset);
+        let front = sample_front(s, m, offset);
         if front.w > 0.0 {
             mask |= segment_sectors(s, m, slice, front.xyz, thickness);
         }
@@ -603,17 +607,7 @@ fn run_sectors(s: Shaded, m: MaskMarch, slice: HalfSlice, screen_dir: vec2<f32>,
 
 // Frame::bitmask_visibility with Frame::sector_mask.
 fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_radius: f32) -> f32 {
-    var m: MaskMarch;
-    m.view = vec3<f32>(0.0, 0.0, 1.0);
-    if u.perspective == 1u {
-        let l = length(s.position);
-        m.view = select(vec3<f32>(0.0, 0.0, 1.0), -s.position / l, l > 0.0);
-    }
-    let w = f32(u.width);
-    let h = f32(u.height);
-    m.plane = vec2<f32>((2.0 * f32(s.pixel.x) + 1.0 - w) / w * u.half_x, (h - 2.0 * f32(s.pixel.y) - 1.0) / h * u.half_y);
-    m.plane_step = vec2<f32>(2.0 * u.half_x / w, -2.0 * u.half_y / h);
-    m.radius_sq = world_radius * world_radius;
+    let m = march_of(s, world_radius);
     var visibility = 0.0;
     var open = 0.0;
     for (var d = 0u; d < u.directions; d++) {
@@ -646,7 +640,7 @@ fn bitmask_visibility(s: Shaded, set_index: u32, base: u32, count: u32, world_ra
                 }
                 let step = length(vec2<f32>(offset - previous));
                 previous = offset;
-                let front = mask_front(s, m, offset);
+                let front = sample_front(s, m, offset);
                 if front.w == 0.0 {
                     if run_open && has_above {
                         let thickness = u.depth_ratio * max(length(above_last - above_first), run_spacing);
