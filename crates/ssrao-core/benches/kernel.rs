@@ -1,6 +1,6 @@
 //! CPU AO kernel (the note's estimator, preset `seed`) at 1280x720 on the default scene,
-//! 8 directions x 16 steps, and the truth-matched estimator (preset `default`) for its cost; both
-//! again on the fully covered room.
+//! 8 directions x 16 steps, and the truth-matched estimators (presets `horizon` and `default`, the
+//! visibility bitmask) for their cost; all again on the fully covered room.
 //! Throughput is reported in taps (depth fetches along rays), counted by the kernel itself.
 //!
 //! Frames are rendered as a real-time caller renders them: into one reused image
@@ -56,7 +56,11 @@ fn kernel(c: &mut Criterion) {
     let blur = BlurParams::for_estimator(params.estimator);
     group.throughput(Throughput::Elements(gbuffer.len() as u64));
     group.bench_function("blur_horizon_integral", |b| b.iter(|| blur_ao(&image, &gbuffer, &blur)));
-    for (prefix, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Horizon)] {
+    for (prefix, preset) in [
+        ("seed_8x16", Preset::Seed),
+        ("horizon_integral_8x16", Preset::Horizon),
+        ("bitmask_8x16", Preset::Default),
+    ] {
         let params = preset.params();
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
@@ -72,7 +76,11 @@ fn kernel(c: &mut Criterion) {
     let (gbuffer, camera, radius) = frame("room");
     let mut group = c.benchmark_group("kernel_1280x720_room");
     group.sample_size(10);
-    for (name, preset) in [("seed_8x16", Preset::Seed), ("horizon_integral_8x16", Preset::Horizon)] {
+    for (name, preset) in [
+        ("seed_8x16", Preset::Seed),
+        ("horizon_integral_8x16", Preset::Horizon),
+        ("bitmask_8x16", Preset::Default),
+    ] {
         let params = preset.params();
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));

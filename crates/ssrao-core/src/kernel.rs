@@ -416,6 +416,8 @@ struct TapTable {
     /// reconstructs its samples' positions from these and the sampled depth.
     lane_dx: Vec<f32>,
     lane_dy: Vec<f32>,
+    /// [`Tap::step_px`] of each lane (0 likewise): the bitmask's run link.
+    lane_step_px: Vec<f32>,
     /// The samples for the row-vectorised path ([`split`]), direction-major and padded like the
     /// lane layout: `row_taps[d * planned + j]` (offset 0 and inverse distance 0 where the sample
     /// rounds to the centre pixel, which never rises above a horizon).
@@ -459,6 +461,7 @@ impl TapTable {
         let mut lane_inv_distance = vec![0f32; chunks * planned * LANES];
         let mut lane_dx = vec![0f32; chunks * planned * LANES];
         let mut lane_dy = vec![0f32; chunks * planned * LANES];
+        let mut lane_step_px = vec![0f32; chunks * planned * LANES];
         let mut reach = 0;
         for (d, dir) in dirs.iter().enumerate() {
             let start = taps.len();
@@ -482,6 +485,7 @@ impl TapTable {
                 lane_inv_distance[slot] = tap.inv_distance;
                 lane_dx[slot] = tap.dx as f32;
                 lane_dy[slot] = tap.dy as f32;
+                lane_step_px[slot] = tap.step_px;
                 taps.push(tap);
             }
             ranges.push((start, taps.len()));
@@ -513,6 +517,7 @@ impl TapTable {
             lane_inv_distance,
             lane_dx,
             lane_dy,
+            lane_step_px,
         }
     }
 }
@@ -1554,22 +1559,72 @@ impl<'a> Frame<'a> {
     /// ([`Frame::sector_mask`]), integrated by [`HalfSlice::occluded`]; normalised by the
     /// open-hemisphere sum as [`slice_visibility`] is, so an open surface is exactly 1.
     fn bitmask_visibility(&self, march: &HorizonMarch<'_>, x: i32, y: i32, stats: &mut AoStats) -> f32 {
-        let (shaded, view) = (march.shaded, march.view);
+        if self.simd >= SimdLevel::Avx2 && march.table.planned as usize <= bitmask::MAX_PLANNED {
+            // SAFETY: the CPU has AVX2 (`simd` never exceeds the detected level) and the table
+            // plans at most `MAX_PLANNED` samples.
+            unsafe { simd::bitmask_visibility(self, march, x, y, stats) }
+        } else {
+            // SAFETY: without the lane march there is nothing to uphold.
+            unsafe { self.bitmask_lanes::<false>(march, x, y, stats) }
+        }
+    }
+
+    /// [`Frame::bitmask_visibility`], eight directions at a time; the sector masks by the lane
+    /// march ([`bitmask::sector_masks`], `IN_LANES`) or one direction at a time
+    /// ([`Frame::sector_mask`]).
+    ///
+    /// # Safety
+    /// With `IN_LANES`, the CPU must have AVX2 and the table plan at most
+    /// [`bitmask::MAX_PLANNED`] samples.
+    #[inline(always)]
+    unsafe fn bitmask_lanes<const IN_LANES: bool>(
+        &self,
+        march: &HorizonMarch<'_>,
+        x: i32,
+        y: i32,
+        stats: &mut AoStats,
+    ) -> f32 {
+        let (shaded, view, table) = (march.shaded, march.view, march.table);
         let set = set_index(self.table_set.direction_sets.len(), x as u32, y as u32);
         let dirs = &self.table_set.direction_sets[set];
+        let bounded = !self.is_interior(table, x as u32, y as u32);
         let (mut visible_total, mut open_total) = (0.0f32, 0.0f32);
-        for (d, dir) in dirs.iter().enumerate() {
-            let Some(slice) = HalfSlice::new(dir.x, dir.y, view, shaded.normal) else {
-                continue;
-            };
-            let occluded = if slice.sector_scale.is_finite() {
-                let mask = self.sector_mask(march, &slice, d, x, y, stats);
-                slice.occluded(mask)
+        for (chunk, dirs) in dirs.chunks(LANES).enumerate() {
+            let (mut dir_x, mut dir_y) = ([0f32; LANES], [0f32; LANES]);
+            for (l, dir) in dirs.iter().enumerate() {
+                (dir_x[l], dir_y[l]) = (dir.x, dir.y);
+            }
+            let (mut weighted, mut slices) = ([false; LANES], [HalfSlice::default(); LANES]);
+            for l in 0..LANES {
+                (weighted[l], slices[l]) = HalfSlice::lane(dir_x[l], dir_y[l], view, shaded.normal);
+            }
+            // Padding lanes, slices without weight and sides too thin for sectors (infinite
+            // scale: open, with nothing to march) are not marched.
+            let mut scales = [0f32; LANES];
+            for l in 0..dirs.len() {
+                if weighted[l] && slices[l].sector_scale.is_finite() {
+                    scales[l] = slices[l].sector_scale;
+                }
+            }
+            let mut masks = [0u32; LANES];
+            if IN_LANES {
+                // SAFETY: the caller checked AVX2 and the table's length; `bounded` is set unless
+                // every sample of the table around (x, y) lies inside the image.
+                stats.taps += unsafe { bitmask::sector_masks(self, march, chunk, &scales, x, y, bounded, &mut masks) };
             } else {
-                0.0
-            };
-            visible_total += slice.open - occluded;
-            open_total += slice.open;
+                for l in 0..LANES {
+                    if scales[l] > 0.0 {
+                        masks[l] = self.sector_mask(march, &slices[l], chunk * LANES + l, x, y, stats);
+                    }
+                }
+            }
+            let occluded = occluded_lanes(&slices, masks);
+            for l in 0..dirs.len() {
+                if weighted[l] {
+                    visible_total += slices[l].open - occluded[l];
+                    open_total += slices[l].open;
+                }
+            }
         }
         if open_total > 0.0 {
             (visible_total / open_total).clamp(0.0, 1.0)
@@ -1637,7 +1692,8 @@ impl<'a> Frame<'a> {
             };
             let offset = front - shaded.position;
             // The lateral length of one pixel step at the sample's depth.
-            let spacing = tap.step_px * if perspective { -front.z } else { 1.0 } * units_per_pixel;
+            let lateral = if perspective { -front.z } else { 1.0 };
+            let spacing = (tap.step_px * lateral) * units_per_pixel;
             let link = RUN_LINK * spacing;
             match &mut run {
                 Some(open) if (offset - open.last).length_squared() <= link * link => open.last = offset,
@@ -2114,6 +2170,7 @@ fn sectors_below(count: u32) -> u32 {
 /// cosines `1 - i w .. 1 - (i + 1) w` with `w = (1 + sin(gamma)) / 32`. Even in the cosine
 /// because the slice's measure `cos(theta - gamma) sin(theta) dtheta` is then a bounded weight
 /// times `d cos(theta)`; and it needs no `acos` per sample.
+#[derive(Clone, Copy, Default)]
 struct HalfSlice {
     normal_on_view: f32,
     normal_on_ortho: f32,
@@ -2129,22 +2186,30 @@ struct HalfSlice {
 impl HalfSlice {
     /// The half-slice of screen direction `(dir_x, dir_y)` (image rows grow downwards); `None`
     /// for a normal perpendicular to the slice (no weight).
-    #[inline]
+    #[cfg(test)]
     fn new(dir_x: f32, dir_y: f32, view: Vec3, normal: Vec3) -> Option<HalfSlice> {
+        let (weighted, slice) = HalfSlice::lane(dir_x, dir_y, view, normal);
+        weighted.then_some(slice)
+    }
+
+    /// [`HalfSlice::new`] without branches, for lanes: whether the slice has weight, and the
+    /// slice (its values are meaningless without weight).
+    #[inline(always)]
+    fn lane(dir_x: f32, dir_y: f32, view: Vec3, normal: Vec3) -> (bool, HalfSlice) {
         use std::f32::consts::PI;
         let (normal_on_view, normal_on_ortho, proj_length) = slice_normal(dir_x, dir_y, view, normal);
-        if proj_length <= 1e-6 {
-            return None;
-        }
-        let cos_gamma = (normal_on_view / proj_length).clamp(-1.0, 1.0);
+        let weighted = proj_length > 1e-6;
+        let safe_length = if weighted { proj_length } else { 1.0 };
+        let cos_gamma = (normal_on_view / safe_length).clamp(-1.0, 1.0);
+        let gamma_magnitude = acos_poly(cos_gamma);
         let gamma = if normal_on_ortho < 0.0 {
-            -acos_poly(cos_gamma)
+            -gamma_magnitude
         } else {
-            acos_poly(cos_gamma)
+            gamma_magnitude
         };
-        let limit_cos = (-normal_on_ortho / proj_length).clamp(-1.0, 1.0);
+        let limit_cos = (-normal_on_ortho / safe_length).clamp(-1.0, 1.0);
         let span = 1.0 - limit_cos;
-        Some(HalfSlice {
+        let slice = HalfSlice {
             normal_on_view,
             normal_on_ortho,
             gamma,
@@ -2155,7 +2220,8 @@ impl HalfSlice {
                 f32::INFINITY
             },
             open: 0.25 * (2.0 * normal_on_view + (2.0 * gamma + PI) * normal_on_ortho),
-        })
+        };
+        (weighted, slice)
     }
 
     /// The sector boundary nearest to cosine `cos_theta` (0 at the view vector, 32 at the
@@ -2177,32 +2243,67 @@ impl HalfSlice {
     }
 
     /// `a` at sector boundary `i`; the last boundary is the tangent plane itself, so that the
-    /// whole side integrates to [`HalfSlice::open`] exactly.
+    /// whole side integrates to [`HalfSlice::open`] exactly. Without branches, for lanes.
     #[inline(always)]
     fn antiderivative_at(&self, i: u32) -> f32 {
-        if i >= BITMASK_SECTORS {
-            let sin_limit = (1.0 - self.limit_cos * self.limit_cos).max(0.0).sqrt();
-            return self.antiderivative(self.limit_cos, sin_limit, self.gamma + std::f32::consts::FRAC_PI_2);
-        }
-        let cos_theta = (1.0 - i as f32 / self.sector_scale).clamp(-1.0, 1.0);
+        let tangent_plane = i >= BITMASK_SECTORS;
+        let boundary_cos = (1.0 - i as f32 / self.sector_scale).clamp(-1.0, 1.0);
+        let boundary_theta = acos_poly(boundary_cos);
+        let cos_theta = if tangent_plane { self.limit_cos } else { boundary_cos };
         let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
-        self.antiderivative(cos_theta, sin_theta, acos_poly(cos_theta))
+        let theta = if tangent_plane {
+            self.gamma + std::f32::consts::FRAC_PI_2
+        } else {
+            boundary_theta
+        };
+        self.antiderivative(cos_theta, sin_theta, theta)
     }
 
     /// The cosine-weighted measure of the sectors set in `mask`, one closed-form term per run
     /// of set bits.
-    fn occluded(&self, mut mask: u32) -> f32 {
-        let mut total = 0.0;
-        while mask != 0 {
-            let from = mask.trailing_zeros();
-            let to = from + (mask >> from).trailing_ones();
-            total += self.antiderivative_at(to) - self.antiderivative_at(from);
-            mask &= !sectors_below(to);
-        }
-        total.clamp(0.0, self.open.max(0.0))
+    #[cfg(test)]
+    fn occluded(&self, mask: u32) -> f32 {
+        let mut lanes = [HalfSlice::default(); LANES];
+        lanes[0] = *self;
+        occluded_lanes(&lanes, [mask, 0, 0, 0, 0, 0, 0, 0])[0]
     }
 }
 
+/// The lowest run of set bits of `mask`, as sector boundaries `(from, to)`; `(0, 0)` for none.
+#[inline(always)]
+fn lowest_run(mask: u32) -> (u32, u32) {
+    if mask == 0 {
+        return (0, 0);
+    }
+    let from = mask.trailing_zeros();
+    (from, from + (mask >> from).trailing_ones())
+}
+
+/// [`HalfSlice::occluded`] of eight slices and masks at once, run by run: straight-line code
+/// per lane, which the compiler vectorises (each lane adds its runs in the scalar order).
+#[inline(always)]
+fn occluded_lanes(slices: &[HalfSlice; LANES], mut masks: [u32; LANES]) -> [f32; LANES] {
+    let mut total = [0f32; LANES];
+    while masks.iter().any(|&mask| mask != 0) {
+        let (mut from, mut to) = ([0u32; LANES], [0u32; LANES]);
+        for l in 0..LANES {
+            (from[l], to[l]) = lowest_run(masks[l]);
+        }
+        for l in 0..LANES {
+            let term = slices[l].antiderivative_at(to[l]) - slices[l].antiderivative_at(from[l]);
+            if masks[l] != 0 {
+                total[l] += term;
+            }
+            masks[l] &= !sectors_below(to[l]);
+        }
+    }
+    for l in 0..LANES {
+        total[l] = total[l].clamp(0.0, slices[l].open.max(0.0));
+    }
+    total
+}
+
+mod bitmask;
 mod split;
 mod wide;
 
@@ -2549,6 +2650,37 @@ mod simd {
     #[target_feature(enable = "avx2")]
     pub unsafe fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, normal: Vec3) -> f32 {
         super::slice_visibility(dirs, horizons, view, normal)
+    }
+
+    /// [`Frame::bitmask_visibility`] compiled for AVX2, with the lane march; same bits.
+    ///
+    /// # Safety
+    /// `available()` must be true and the table must plan at most [`bitmask::MAX_PLANNED`]
+    /// samples.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn bitmask_visibility(
+        frame: &Frame<'_>,
+        march: &HorizonMarch<'_>,
+        x: i32,
+        y: i32,
+        stats: &mut AoStats,
+    ) -> f32 {
+        // SAFETY: forwarded from the caller.
+        unsafe { frame.bitmask_lanes::<true>(march, x, y, stats) }
+    }
+
+    /// Never called: `available()` is false off x86-64.
+    #[cfg(not(target_arch = "x86_64"))]
+    pub unsafe fn bitmask_visibility(
+        frame: &Frame<'_>,
+        march: &HorizonMarch<'_>,
+        x: i32,
+        y: i32,
+        stats: &mut AoStats,
+    ) -> f32 {
+        let _ = (frame, march, x, y, stats);
+        unreachable!("the SIMD path is only selected on x86-64")
     }
 
     /// Never called: `available()` is false off x86-64.

@@ -196,6 +196,19 @@ fn simd_and_scalar_paths_agree_bit_for_bit() {
             normalization: Normalization::Steps,
             ..Preset::Seed.params()
         });
+        // The bitmask's lane path: padded lanes (12 directions), another occluder depth, growing
+        // steps, and a radius that leaves most pixels near an edge (bounded marches).
+        params_list.push(AoParams {
+            directions: 12,
+            depth_ratio: 0.7,
+            ..Preset::Default.params()
+        });
+        params_list.push(AoParams {
+            step_growth: 0.05,
+            radius: RadiusMode::ViewFraction(0.3),
+            max_radius_px: 200.0,
+            ..Preset::Default.params()
+        });
         // The horizon integral without the thickness assumption, and with 12 directions.
         params_list.push(AoParams {
             thickness: 0.0,

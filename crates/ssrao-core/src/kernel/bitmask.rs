@@ -1,0 +1,458 @@
+//! The AVX2 twin of [`Frame::sector_mask`](super::Frame::sector_mask): eight directions of one
+//! pixel in eight lanes, each lane marching its own occluder runs.
+//!
+//! The scalar march visits a run's samples a second time once the run has ended, because a
+//! sample's occluder depth is known only then. Lanes end their runs at different samples, so
+//! here the two visits become two passes over the samples:
+//! 1. forward: per sample index, one depth gather for the eight lanes, the run link and the
+//!    tangent-plane test; each lane's running occluder depth (`depth_ratio x` the extent of its
+//!    run's samples above the tangent plane so far) is kept per sample, with a bit for the samples
+//!    that start a run (or break one: an uncovered pixel);
+//! 2. backward: carrying each lane's depth from the last sample of its run, the samples above the
+//!    tangent plane hide their segments ([`super::segment_sectors`], lane-wise).
+//!
+//! Every lane computes what the scalar path computes, with the same operations in the same order,
+//! and a mask is a union, which needs no order: the masks are identical bit for bit.
+
+use super::{Frame, HorizonMarch, LANES, RUN_LINK, TANGENT_EPSILON_SQ};
+#[cfg(target_arch = "x86_64")]
+use std::mem::MaybeUninit;
+
+/// Most samples per direction the lane path holds (on the stack); longer marches go scalar.
+pub const MAX_PLANNED: usize = 64;
+
+/// The sector masks of the directions `chunk * LANES ..` of `march` (`scales[l]` the
+/// [`HalfSlice::sector_scale`](super::HalfSlice) of lane `l`, 0 for a lane not marched), written
+/// to `masks`; returns the taps taken (as [`AoStats::taps`](super::AoStats) counts them).
+///
+/// # Safety
+/// The CPU must have AVX2, the table must plan at most [`MAX_PLANNED`] samples, and `bounded`
+/// must be set unless every sample of the table around `(x, y)` lies inside the image.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn sector_masks(
+    frame: &Frame<'_>,
+    march: &HorizonMarch<'_>,
+    chunk: usize,
+    scales: &[f32; LANES],
+    x: i32,
+    y: i32,
+    bounded: bool,
+    masks: &mut [u32; LANES],
+) -> u64 {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        match (frame.camera.is_perspective(), bounded) {
+            (true, false) => lanes::<true, false>(frame, march, chunk, scales, x, y, masks),
+            (true, true) => lanes::<true, true>(frame, march, chunk, scales, x, y, masks),
+            (false, false) => lanes::<false, false>(frame, march, chunk, scales, x, y, masks),
+            (false, true) => lanes::<false, true>(frame, march, chunk, scales, x, y, masks),
+        }
+    }
+}
+
+/// Never called: the lane path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn sector_masks(
+    frame: &Frame<'_>,
+    march: &HorizonMarch<'_>,
+    chunk: usize,
+    scales: &[f32; LANES],
+    x: i32,
+    y: i32,
+    bounded: bool,
+    masks: &mut [u32; LANES],
+) -> u64 {
+    let _ = (frame, march, chunk, scales, x, y, bounded, masks);
+    unreachable!("the SIMD path is only selected on x86-64")
+}
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
+/// Lane-wise `(a.x b.x + a.y b.y) + a.z b.z`: glam's scalar `Vec3::dot`, in its order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn dot3(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
+    _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+        _mm256_mul_ps(a[2], b[2]),
+    )
+}
+
+/// Lane-wise `a - b`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn sub3(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+    [
+        _mm256_sub_ps(a[0], b[0]),
+        _mm256_sub_ps(a[1], b[1]),
+        _mm256_sub_ps(a[2], b[2]),
+    ]
+}
+
+/// Lane-wise `a + b * s` (glam's `a + b * s`, unfused).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn add_scaled3(a: [__m256; 3], b: [__m256; 3], s: __m256) -> [__m256; 3] {
+    [
+        _mm256_add_ps(a[0], _mm256_mul_ps(b[0], s)),
+        _mm256_add_ps(a[1], _mm256_mul_ps(b[1], s)),
+        _mm256_add_ps(a[2], _mm256_mul_ps(b[2], s)),
+    ]
+}
+
+/// `a` where `mask` is set, `b` elsewhere, per component.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn select3(mask: __m256, a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+    [
+        _mm256_blendv_ps(b[0], a[0], mask),
+        _mm256_blendv_ps(b[1], a[1], mask),
+        _mm256_blendv_ps(b[2], a[2], mask),
+    ]
+}
+
+/// The lanes whose bit is set in `bits` (bit `l` for lane `l`), as a mask.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn lanes_of(bits: u8) -> __m256 {
+    let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let selected = _mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits);
+    _mm256_castsi256_ps(_mm256_cmpeq_epi32(selected, lane_bits))
+}
+
+/// [`HalfSlice::sector`](super::HalfSlice), lane-wise: `((1 - cos) scale + 0.5)` clamped to
+/// `[0, 32.5]` and truncated.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn sector(cos_theta: __m256, scale: __m256) -> __m256i {
+    let boundary = _mm256_add_ps(
+        _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(1.0), cos_theta), scale),
+        _mm256_set1_ps(0.5),
+    );
+    let clamped = _mm256_min_ps(
+        _mm256_max_ps(boundary, _mm256_setzero_ps()),
+        _mm256_set1_ps(super::BITMASK_SECTORS as f32 + 0.5),
+    );
+    _mm256_cvttps_epi32(clamped)
+}
+
+/// [`super::sectors_below`], lane-wise: a variable shift of 32 gives 0, so `(1 << 32) - 1` is
+/// all ones, as it should be.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn sectors_below(count: __m256i) -> __m256i {
+    let one = _mm256_set1_epi32(1);
+    _mm256_sub_epi32(_mm256_sllv_epi32(one, count), one)
+}
+
+/// What reconstructs a sample of the lane layout.
+#[cfg(target_arch = "x86_64")]
+struct Samples<'t> {
+    table: &'t super::TapTable,
+    plane_x: __m256,
+    plane_y: __m256,
+    step_x: __m256,
+    step_y: __m256,
+    position: [__m256; 3],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Samples<'_> {
+    /// The view-space position of the samples at lane-layout `slot` with linear depths `depth`,
+    /// and their offsets from the shaded point: `HorizonMarch::sample_position`, lane-wise.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn at<const PERSPECTIVE: bool>(&self, slot: usize, depth: __m256) -> ([__m256; 3], [__m256; 3]) {
+        // SAFETY: `slot + LANES` is within the lane layout by construction.
+        let (dx, dy) = unsafe {
+            (
+                _mm256_loadu_ps(self.table.lane_dx.as_ptr().add(slot)),
+                _mm256_loadu_ps(self.table.lane_dy.as_ptr().add(slot)),
+            )
+        };
+        let coords_x = _mm256_add_ps(self.plane_x, _mm256_mul_ps(dx, self.step_x));
+        let coords_y = _mm256_add_ps(self.plane_y, _mm256_mul_ps(dy, self.step_y));
+        let depth_z = _mm256_xor_ps(depth, _mm256_set1_ps(-0.0));
+        let front = if PERSPECTIVE {
+            [_mm256_mul_ps(coords_x, depth), _mm256_mul_ps(coords_y, depth), depth_z]
+        } else {
+            [coords_x, coords_y, depth_z]
+        };
+        (front, sub3(front, self.position))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
+    frame: &Frame<'_>,
+    march: &HorizonMarch<'_>,
+    chunk: usize,
+    scales: &[f32; LANES],
+    x: i32,
+    y: i32,
+    masks: &mut [u32; LANES],
+) -> u64 {
+    let (shaded, table) = (march.shaded, march.table);
+    let planned = table.planned as usize;
+    debug_assert!(planned <= MAX_PLANNED);
+    let first_slot = chunk * planned * LANES;
+    let depths = frame.gbuffer.depth.as_ptr();
+    let base = _mm256_set1_epi32(shaded.index as i32);
+    let position = [
+        _mm256_set1_ps(shaded.position.x),
+        _mm256_set1_ps(shaded.position.y),
+        _mm256_set1_ps(shaded.position.z),
+    ];
+    let normal = [
+        _mm256_set1_ps(shaded.normal.x),
+        _mm256_set1_ps(shaded.normal.y),
+        _mm256_set1_ps(shaded.normal.z),
+    ];
+    let view = [
+        _mm256_set1_ps(march.view.x),
+        _mm256_set1_ps(march.view.y),
+        _mm256_set1_ps(march.view.z),
+    ];
+    let (plane_x, plane_y) = (_mm256_set1_ps(march.plane.x), _mm256_set1_ps(march.plane.y));
+    let (step_x, step_y) = (_mm256_set1_ps(frame.plane_step.x), _mm256_set1_ps(frame.plane_step.y));
+    let (pixel_x, pixel_y) = (_mm256_set1_ps(x as f32), _mm256_set1_ps(y as f32));
+    let (width, height) = (
+        _mm256_set1_ps(frame.gbuffer.width as f32),
+        _mm256_set1_ps(frame.gbuffer.height as f32),
+    );
+    let units_per_pixel = _mm256_set1_ps(1.0 / frame.pixel_scale);
+    let run_link = _mm256_set1_ps(RUN_LINK);
+    let depth_ratio = _mm256_set1_ps(frame.params.depth_ratio);
+    let radius_sq = _mm256_set1_ps(march.radius_sq);
+    let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
+    let zero = _mm256_setzero_ps();
+    let infinity = _mm256_set1_ps(f32::INFINITY);
+    let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+    let sign_mask = _mm256_set1_ps(-0.0);
+    // SAFETY: `scales` holds exactly one 256-bit vector.
+    let scale = unsafe { _mm256_loadu_ps(scales.as_ptr()) };
+    let marched = _mm256_cmp_ps::<_CMP_GT_OQ>(scale, zero);
+
+    let samples = Samples {
+        table,
+        plane_x,
+        plane_y,
+        step_x,
+        step_y,
+        position,
+    };
+
+    // Pass 0: every depth, gathered back to back so that the gathers' latencies overlap (a
+    // gather waits for eight cache lines; the march that uses it is a chain per lane).
+    let mut sample_depth = [const { MaybeUninit::<__m256>::uninit() }; MAX_PLANNED];
+    let mut live_bits = [0u8; MAX_PLANNED];
+    let mut alive = marched;
+    let mut taps = 0u64;
+    for j in 0..planned {
+        let slot = first_slot + j * LANES;
+        // SAFETY: `slot + LANES` is within the lane layout by construction.
+        let delta = unsafe { _mm256_loadu_si256(table.lane_delta.as_ptr().add(slot) as *const __m256i) };
+        // Samples that round to the centre pixel and padding lanes are not in the scalar
+        // path's taps at all.
+        let mut live = _mm256_andnot_ps(
+            _mm256_castsi256_ps(_mm256_cmpeq_epi32(delta, _mm256_setzero_si256())),
+            alive,
+        );
+        if BOUNDED {
+            // SAFETY: as above.
+            let (dx, dy) = unsafe {
+                (
+                    _mm256_loadu_ps(table.lane_dx.as_ptr().add(slot)),
+                    _mm256_loadu_ps(table.lane_dy.as_ptr().add(slot)),
+                )
+            };
+            let (qx, qy) = (_mm256_add_ps(pixel_x, dx), _mm256_add_ps(pixel_y, dy));
+            let inside = _mm256_and_ps(
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(qx, zero),
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(qx, width),
+                ),
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(qy, zero),
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(qy, height),
+                ),
+            );
+            // The scalar march stops at its first sample outside the image; later samples are
+            // farther out along the same line.
+            alive = _mm256_andnot_ps(_mm256_andnot_ps(inside, live), alive);
+            live = _mm256_and_ps(live, inside);
+        }
+        let bits = _mm256_movemask_ps(live) as u8;
+        taps += bits.count_ones() as u64;
+        live_bits[j] = bits;
+        // Lanes not live read the shaded pixel instead (always inside the image).
+        let index = _mm256_add_epi32(base, _mm256_and_si256(delta, _mm256_castps_si256(live)));
+        let mut lane_index = [0i32; LANES];
+        // SAFETY: `lane_index` holds exactly one 256-bit vector.
+        unsafe { _mm256_storeu_si256(lane_index.as_mut_ptr() as *mut __m256i, index) };
+        // Eight loads rather than a gather instruction, which is several times slower on
+        // this machine's CPUs (BENCHMARKS.md).
+        // SAFETY: every index is a pixel inside the image (live lanes: interior pixel, or
+        // checked above; the others: the shaded pixel).
+        let loaded = unsafe {
+            _mm256_setr_ps(
+                *depths.add(lane_index[0] as usize),
+                *depths.add(lane_index[1] as usize),
+                *depths.add(lane_index[2] as usize),
+                *depths.add(lane_index[3] as usize),
+                *depths.add(lane_index[4] as usize),
+                *depths.add(lane_index[5] as usize),
+                *depths.add(lane_index[6] as usize),
+                *depths.add(lane_index[7] as usize),
+            )
+        };
+        sample_depth[j].write(_mm256_blendv_ps(infinity, loaded, live));
+    }
+
+    // Pass 1. Per sample: the running occluder depth of its lane's run, the lanes where it
+    // starts a run (or breaks one) and those where it lies above the tangent plane.
+    let mut run_depth = [const { MaybeUninit::<__m256>::uninit() }; MAX_PLANNED];
+    let mut starts = [0u8; MAX_PLANNED];
+    let mut above_bits = [0u8; MAX_PLANNED];
+    let mut in_run = zero;
+    let mut last = [zero; 3];
+    let mut first_spacing = zero;
+    let mut has_above = zero;
+    let mut above_first = [zero; 3];
+    let mut above_last = [zero; 3];
+    let mut thickness = zero;
+    for j in 0..planned {
+        let slot = first_slot + j * LANES;
+        // SAFETY: `slot + LANES` is within the lane layout by construction.
+        let step_px = unsafe { _mm256_loadu_ps(table.lane_step_px.as_ptr().add(slot)) };
+        let live = lanes_of(live_bits[j]);
+        // SAFETY: written for every `j < planned` by pass 0.
+        let depth = unsafe { sample_depth[j].assume_init() };
+        let covered = _mm256_and_ps(
+            live,
+            _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity),
+        );
+        let uncovered = _mm256_andnot_ps(covered, live);
+        let (_, offset) = samples.at::<PERSPECTIVE>(slot, depth);
+        let lateral = if PERSPECTIVE { depth } else { _mm256_set1_ps(1.0) };
+        let spacing = _mm256_mul_ps(_mm256_mul_ps(step_px, lateral), units_per_pixel);
+        let link = _mm256_mul_ps(run_link, spacing);
+        let gap = sub3(offset, last);
+        let linked = _mm256_and_ps(
+            in_run,
+            _mm256_cmp_ps::<_CMP_LE_OQ>(dot3(gap, gap), _mm256_mul_ps(link, link)),
+        );
+        let new_run = _mm256_andnot_ps(linked, covered);
+        last = select3(covered, offset, last);
+        first_spacing = _mm256_blendv_ps(first_spacing, spacing, new_run);
+        has_above = _mm256_andnot_ps(new_run, has_above);
+        in_run = _mm256_or_ps(_mm256_andnot_ps(uncovered, in_run), covered);
+        starts[j] = _mm256_movemask_ps(_mm256_or_ps(new_run, uncovered)) as u8;
+        let rise = dot3(offset, normal);
+        let above = _mm256_and_ps(
+            covered,
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(rise, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(
+                    _mm256_mul_ps(rise, rise),
+                    _mm256_mul_ps(epsilon_sq, dot3(offset, offset)),
+                ),
+            ),
+        );
+        let above_mask = _mm256_movemask_ps(above) as u8;
+        if above_mask != 0 {
+            above_first = select3(_mm256_andnot_ps(has_above, above), offset, above_first);
+            above_last = select3(above, offset, above_last);
+            has_above = _mm256_or_ps(has_above, above);
+            let extent = sub3(above_last, above_first);
+            let length = _mm256_sqrt_ps(dot3(extent, extent));
+            thickness = _mm256_blendv_ps(
+                thickness,
+                _mm256_mul_ps(depth_ratio, _mm256_max_ps(length, first_spacing)),
+                above,
+            );
+        }
+        above_bits[j] = above_mask;
+        run_depth[j].write(thickness);
+    }
+
+    // Pass 2, last sample first: a lane's occluder depth is its running depth at the last sample
+    // of its run, the sample before one that starts a run (or the march's end).
+    let mut mask = _mm256_setzero_si256();
+    let mut carried = zero;
+    for j in (0..planned).rev() {
+        let run_ends = if j + 1 == planned { 0xff } else { starts[j + 1] };
+        // SAFETY: written for every `j < planned` by passes 0 and 1.
+        let (run_depth, depth) = unsafe { (run_depth[j].assume_init(), sample_depth[j].assume_init()) };
+        carried = _mm256_blendv_ps(carried, run_depth, lanes_of(run_ends));
+        if above_bits[j] == 0 {
+            continue;
+        }
+        let slot = first_slot + j * LANES;
+        let (front, offset) = samples.at::<PERSPECTIVE>(slot, depth);
+        // `segment_sectors`, lane-wise; the front surface's tangent-plane test is `above_bits`.
+        let line = if PERSPECTIVE {
+            let inverse_length = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(dot3(front, front)));
+            [
+                _mm256_mul_ps(front[0], inverse_length),
+                _mm256_mul_ps(front[1], inverse_length),
+                _mm256_mul_ps(front[2], inverse_length),
+            ]
+        } else {
+            [zero, zero, _mm256_set1_ps(-1.0)]
+        };
+        let along = dot3(line, offset);
+        let discriminant = _mm256_sub_ps(
+            _mm256_mul_ps(along, along),
+            _mm256_sub_ps(dot3(offset, offset), radius_sq),
+        );
+        let mut hides = _mm256_and_ps(
+            lanes_of(above_bits[j]),
+            _mm256_cmp_ps::<_CMP_NLT_UQ>(discriminant, zero),
+        );
+        let root = _mm256_sqrt_ps(discriminant);
+        let toward = _mm256_xor_ps(along, sign_mask);
+        let near = _mm256_max_ps(_mm256_sub_ps(toward, root), zero);
+        let far = _mm256_min_ps(_mm256_add_ps(toward, root), carried);
+        hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NGE_UQ>(near, far));
+        let first = add_scaled3(offset, line, near);
+        let last = add_scaled3(offset, line, far);
+        let (first_sq, last_sq) = (dot3(first, first), dot3(last, last));
+        let first_rise = dot3(first, normal);
+        let first_above = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(first_rise, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(
+                _mm256_mul_ps(first_rise, first_rise),
+                _mm256_mul_ps(epsilon_sq, first_sq),
+            ),
+        );
+        hides = _mm256_and_ps(
+            hides,
+            _mm256_or_ps(first_above, _mm256_cmp_ps::<_CMP_NGT_UQ>(near, zero)),
+        );
+        hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NLE_UQ>(last_sq, zero));
+        if _mm256_movemask_ps(hides) == 0 {
+            continue;
+        }
+        let first_cos = _mm256_div_ps(dot3(first, view), _mm256_sqrt_ps(first_sq));
+        let last_cos = _mm256_div_ps(dot3(last, view), _mm256_sqrt_ps(last_sq));
+        let from = sector(_mm256_max_ps(first_cos, last_cos), scale);
+        let to = sector(_mm256_min_ps(first_cos, last_cos), scale);
+        let bits = _mm256_andnot_si256(sectors_below(from), sectors_below(to));
+        mask = _mm256_or_si256(mask, _mm256_and_si256(bits, _mm256_castps_si256(hides)));
+    }
+    // SAFETY: `masks` holds exactly one 256-bit vector.
+    unsafe { _mm256_storeu_si256(masks.as_mut_ptr() as *mut __m256i, mask) };
+    taps
+}
