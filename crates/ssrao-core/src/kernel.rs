@@ -437,6 +437,8 @@ struct RowTap {
     /// The pixel offset (for the bounds of pixels near the edges).
     dx: i32,
     dy: i32,
+    /// [`Tap::step_px`] (0 where the sample rounds to the centre pixel).
+    step_px: f32,
 }
 
 /// Rows per task of the row-vectorised path.
@@ -493,6 +495,7 @@ impl TapTable {
         let quarter = width.div_ceil(4) as i32;
         let mut row_taps = vec![RowTap::default(); dirs.len() * planned];
         for (d, dir) in dirs.iter().enumerate() {
+            let mut previous = IVec2::ZERO;
             for (j, &t) in distances.iter().enumerate() {
                 let offset = sample_offset(*dir, t);
                 let row_tap = &mut row_taps[d * planned + j];
@@ -503,6 +506,8 @@ impl TapTable {
                     row_tap.packed += (offset.y * width as i32 + offset.x) << 8;
                     row_tap.inv_distance = 1.0 / offset.as_vec2().length();
                     (row_tap.dx, row_tap.dy) = (offset.x, offset.y);
+                    row_tap.step_px = (offset - previous).as_vec2().length();
+                    previous = offset;
                 }
             }
         }
@@ -1408,16 +1413,31 @@ impl<'a> Frame<'a> {
                     lanes.line_scale[lane] = 1.0 / (-position.z).max(f32::MIN_POSITIVE);
                 }
                 let directions = group.table.ranges.len();
-                // SAFETY: AVX-512 is available (the split depths exist only then); the active
-                // lanes are covered pixels of the table, interior unless `bounded`; the table has
-                // at most `split::MAX_DIRECTIONS` directions (`split_horizon_applies`).
-                let visibility = unsafe {
-                    stats.taps += split::horizon_group(self, &split.values, group, &lanes, &mut horizons[..directions]);
-                    split::slice_visibility_lanes(
-                        &self.table_set.direction_sets[group.set],
-                        &horizons[..directions],
-                        &lanes,
-                    )
+                let visibility = if self.params.estimator == Estimator::VisibilityBitmask {
+                    if group.table.planned as usize > bitmask::MAX_PLANNED {
+                        for lane in (0..split::GROUP).filter(|lane| group.active & (1 << lane) != 0) {
+                            let x = group.column as u32 + 4 * lane as u32;
+                            row[x as usize] = self.pixel(positions, x, y, stats);
+                        }
+                        return;
+                    }
+                    // SAFETY: as below, and the table plans at most `MAX_PLANNED` samples.
+                    let (visibility, taps) = unsafe { bitmask::group_visibility(self, &split.values, group, &lanes) };
+                    stats.taps += taps;
+                    visibility
+                } else {
+                    // SAFETY: AVX-512 is available (the split depths exist only then); the active
+                    // lanes are covered pixels of the table, interior unless `bounded`; the table has
+                    // at most `split::MAX_DIRECTIONS` directions (`split_horizon_applies`).
+                    unsafe {
+                        stats.taps +=
+                            split::horizon_group(self, &split.values, group, &lanes, &mut horizons[..directions]);
+                        split::slice_visibility_lanes(
+                            &self.table_set.direction_sets[group.set],
+                            &horizons[..directions],
+                            &lanes,
+                        )
+                    }
                 };
                 for lane in (0..split::GROUP).filter(|lane| group.active & (1 << lane) != 0) {
                     row[group.column as usize + 4 * lane] = map_occlusion(self.params, 1.0 - visibility[lane]);
@@ -2279,17 +2299,17 @@ fn lowest_run(mask: u32) -> (u32, u32) {
     (from, from + (mask >> from).trailing_ones())
 }
 
-/// [`HalfSlice::occluded`] of eight slices and masks at once, run by run: straight-line code
+/// [`HalfSlice::occluded`] of `N` slices and masks at once, run by run: straight-line code
 /// per lane, which the compiler vectorises (each lane adds its runs in the scalar order).
 #[inline(always)]
-fn occluded_lanes(slices: &[HalfSlice; LANES], mut masks: [u32; LANES]) -> [f32; LANES] {
-    let mut total = [0f32; LANES];
+fn occluded_lanes<const N: usize>(slices: &[HalfSlice; N], mut masks: [u32; N]) -> [f32; N] {
+    let mut total = [0f32; N];
     while masks.iter().any(|&mask| mask != 0) {
-        let (mut from, mut to) = ([0u32; LANES], [0u32; LANES]);
-        for l in 0..LANES {
+        let (mut from, mut to) = ([0u32; N], [0u32; N]);
+        for l in 0..N {
             (from[l], to[l]) = lowest_run(masks[l]);
         }
-        for l in 0..LANES {
+        for l in 0..N {
             let term = slices[l].antiderivative_at(to[l]) - slices[l].antiderivative_at(from[l]);
             if masks[l] != 0 {
                 total[l] += term;
@@ -2297,7 +2317,7 @@ fn occluded_lanes(slices: &[HalfSlice; LANES], mut masks: [u32; LANES]) -> [f32;
             masks[l] &= !sectors_below(to[l]);
         }
     }
-    for l in 0..LANES {
+    for l in 0..N {
         total[l] = total[l].clamp(0.0, slices[l].open.max(0.0));
     }
     total
@@ -2321,7 +2341,7 @@ fn wide_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
 /// Whether the horizon integral's row-vectorised path ([`Frame::split_horizon_rows`]) takes
 /// these parameters.
 fn split_horizon_applies(params: &AoParams) -> bool {
-    params.estimator == Estimator::HorizonIntegral && params.directions as usize <= split::MAX_DIRECTIONS
+    params.estimator.is_visibility() && params.directions as usize <= split::MAX_DIRECTIONS
 }
 
 /// Whether the row-vectorised path ([`Frame::split_seed_rows`]) takes these parameters and image.

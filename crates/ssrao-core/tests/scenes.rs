@@ -361,10 +361,12 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
     // 4 (padding in the split layout) or of 64 (partial groups), groups that split by radius slot
     // (the room's depth range), orthographic keys and depths, one direction set (no rotation),
     // Eq. 2's normalisation, and 16 directions (the most they take) must all give the scalar
-    // path's bits. The horizon integral's row path also runs on reconstructed positions, with
-    // and without the thickness assumption, and with normals from depth.
+    // path's bits. The horizon integral's and the bitmask's row paths also run on reconstructed
+    // positions, with and without the thickness assumption (a depth ratio for the bitmask), and
+    // with normals from depth.
     let base = Preset::Seed.params();
     let horizon = Preset::Horizon.params();
+    let bitmask = Preset::Default.params();
     let params_list = [
         base,
         AoParams {
@@ -399,6 +401,26 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
             thickness: 2.0,
             ..horizon
         },
+        bitmask,
+        AoParams {
+            rotate_per_pixel: false,
+            depth_ratio: 1.0,
+            ..bitmask
+        },
+        AoParams {
+            directions: 16,
+            steps: 24,
+            normals: NormalSource::Depth,
+            ..bitmask
+        },
+        AoParams {
+            radius: RadiusMode::World(0.6),
+            max_radius_px: 12.0,
+            step_growth: 0.05,
+            ..bitmask
+        },
+        // More samples than the lane march holds: those groups go pixel by pixel.
+        AoParams { steps: 80, ..bitmask },
     ];
     for name in ["room", "default", "lattice"] {
         let scene = builtin::builtin(name).unwrap();

@@ -14,7 +14,9 @@
 //! Every lane computes what the scalar path computes, with the same operations in the same order,
 //! and a mask is a union, which needs no order: the masks are identical bit for bit.
 
-use super::{Frame, HorizonMarch, LANES, RUN_LINK, TANGENT_EPSILON_SQ};
+use super::split::{Group, HorizonLanes, GROUP, MAX_DIRECTIONS};
+use super::{occluded_lanes, Frame, HalfSlice, HorizonMarch, LANES, RUN_LINK, TANGENT_EPSILON_SQ};
+use glam::Vec3;
 #[cfg(target_arch = "x86_64")]
 use std::mem::MaybeUninit;
 
@@ -454,5 +456,355 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
     }
     // SAFETY: `masks` holds exactly one 256-bit vector.
     unsafe { _mm256_storeu_si256(masks.as_mut_ptr() as *mut __m256i, mask) };
+    taps
+}
+
+/// The visibility-bitmask estimator for the 16 pixels of a row group (the row path,
+/// [`split`](super::split)): per direction, each lane (pixel) marches its runs with the lane
+/// march's two passes, its samples loaded contiguously from the depths in the split layout;
+/// half-slices and their integrals sixteen pixels at a time. Returns each lane's visibility
+/// ([`Frame::bitmask_visibility`](super::Frame)'s value, same bits) and the taps taken.
+///
+/// # Safety
+/// The CPU must support AVX-512F; every active lane's pixel must be covered and, unless the group
+/// is bounded, at least the table's reach from every image edge; the table must plan at most
+/// [`MAX_PLANNED`] samples and have at most [`split::MAX_DIRECTIONS`](super::split::MAX_DIRECTIONS)
+/// directions.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,popcnt")]
+pub unsafe fn group_visibility(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+) -> ([f32; GROUP], u64) {
+    let dirs = &frame.table_set.direction_sets[group.set];
+    let directions = group.table.ranges.len();
+    debug_assert!(directions <= MAX_DIRECTIONS && dirs.len() == directions);
+    let mut slices = [[HalfSlice::default(); GROUP]; MAX_DIRECTIONS];
+    let mut weighted = [[false; GROUP]; MAX_DIRECTIONS];
+    let mut scales = [[0f32; GROUP]; MAX_DIRECTIONS];
+    for (d, dir) in dirs.iter().enumerate() {
+        for l in 0..GROUP {
+            let view = Vec3::new(lanes.view[0][l], lanes.view[1][l], lanes.view[2][l]);
+            let normal = Vec3::new(lanes.normal[0][l], lanes.normal[1][l], lanes.normal[2][l]);
+            (weighted[d][l], slices[d][l]) = HalfSlice::lane(dir.x, dir.y, view, normal);
+            let marched = group.active & (1 << l) != 0 && weighted[d][l] && slices[d][l].sector_scale.is_finite();
+            scales[d][l] = if marched { slices[d][l].sector_scale } else { 0.0 };
+        }
+    }
+    let mut masks = [[0u32; GROUP]; MAX_DIRECTIONS];
+    // SAFETY: forwarded from the caller.
+    let taps = unsafe {
+        if frame.camera.is_perspective() {
+            group_masks::<true>(frame, split_depth, group, lanes, &scales[..directions], &mut masks)
+        } else {
+            group_masks::<false>(frame, split_depth, group, lanes, &scales[..directions], &mut masks)
+        }
+    };
+    let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
+    for d in 0..directions {
+        let occluded = occluded_lanes(&slices[d], masks[d]);
+        for l in 0..GROUP {
+            if weighted[d][l] {
+                visible_total[l] += slices[d][l].open - occluded[l];
+                open_total[l] += slices[d][l].open;
+            }
+        }
+    }
+    let visibility = std::array::from_fn(|l| {
+        if open_total[l] > 0.0 {
+            (visible_total[l] / open_total[l]).clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
+    });
+    (visibility, taps)
+}
+
+/// Never called: the AVX-512 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn group_visibility(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+) -> ([f32; GROUP], u64) {
+    let _ = (frame, split_depth, group, lanes);
+    unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
+/// Lane-wise `(a.x b.x + a.y b.y) + a.z b.z`, 16 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn dot3_16(a: [__m512; 3], b: [__m512; 3]) -> __m512 {
+    _mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(a[0], b[0]), _mm512_mul_ps(a[1], b[1])),
+        _mm512_mul_ps(a[2], b[2]),
+    )
+}
+
+/// Lane-wise `a - b`, 16 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn sub3_16(a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
+    [
+        _mm512_sub_ps(a[0], b[0]),
+        _mm512_sub_ps(a[1], b[1]),
+        _mm512_sub_ps(a[2], b[2]),
+    ]
+}
+
+/// Lane-wise `a + b * s` (unfused), 16 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn add_scaled3_16(a: [__m512; 3], b: [__m512; 3], s: __m512) -> [__m512; 3] {
+    [
+        _mm512_add_ps(a[0], _mm512_mul_ps(b[0], s)),
+        _mm512_add_ps(a[1], _mm512_mul_ps(b[1], s)),
+        _mm512_add_ps(a[2], _mm512_mul_ps(b[2], s)),
+    ]
+}
+
+/// `a` in the lanes of `mask`, `b` elsewhere, per component, 16 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn select3_16(mask: __mmask16, a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
+    [
+        _mm512_mask_mov_ps(b[0], mask, a[0]),
+        _mm512_mask_mov_ps(b[1], mask, a[1]),
+        _mm512_mask_mov_ps(b[2], mask, a[2]),
+    ]
+}
+
+/// [`sector`], 16 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn sector_16(cos_theta: __m512, scale: __m512) -> __m512i {
+    let boundary = _mm512_add_ps(
+        _mm512_mul_ps(_mm512_sub_ps(_mm512_set1_ps(1.0), cos_theta), scale),
+        _mm512_set1_ps(0.5),
+    );
+    let clamped = _mm512_min_ps(
+        _mm512_max_ps(boundary, _mm512_setzero_ps()),
+        _mm512_set1_ps(super::BITMASK_SECTORS as f32 + 0.5),
+    );
+    _mm512_cvttps_epi32(clamped)
+}
+
+/// [`sectors_below`], 16 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn sectors_below_16(count: __m512i) -> __m512i {
+    let one = _mm512_set1_epi32(1);
+    _mm512_sub_epi32(_mm512_sllv_epi32(one, count), one)
+}
+
+/// The lane march's two passes with the 16 pixels of a group in lanes, one direction at a time:
+/// `masks[d][lane]` for every direction with `scales[d]` (0 for a lane not marched).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,popcnt")]
+unsafe fn group_masks<const PERSPECTIVE: bool>(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    scales: &[[f32; GROUP]],
+    masks: &mut [[u32; GROUP]; MAX_DIRECTIONS],
+) -> u64 {
+    let table = group.table;
+    let planned = table.planned as usize;
+    debug_assert!(planned <= MAX_PLANNED);
+    let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(|c| _mm512_loadu_ps(c.as_ptr()));
+    let (position, normal, view) = (load3(&lanes.position), load3(&lanes.normal), load3(&lanes.view));
+    let plane_x = _mm512_loadu_ps(lanes.plane_x.as_ptr());
+    let radius_sq = _mm512_loadu_ps(lanes.radius_sq.as_ptr());
+    let step = frame.plane_step;
+    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+    let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
+    // SAFETY: the group's base lies inside the split layout.
+    let depths = unsafe { split_depth.as_ptr().add(group.split_base) };
+    let units_per_pixel = _mm512_set1_ps(1.0 / frame.pixel_scale);
+    let run_link = _mm512_set1_ps(RUN_LINK);
+    let depth_ratio = _mm512_set1_ps(frame.params.depth_ratio);
+    let epsilon_sq = _mm512_set1_ps(TANGENT_EPSILON_SQ);
+    let zero = _mm512_setzero_ps();
+    let infinity = _mm512_set1_ps(f32::INFINITY);
+    let sign_mask = _mm512_set1_epi32(i32::MIN);
+    let negate = |v: __m512| _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(v), sign_mask));
+    let mut taps = 0u64;
+    let mut sample_depth = [const { MaybeUninit::<__m512>::uninit() }; MAX_PLANNED];
+    let mut run_depth = [const { MaybeUninit::<__m512>::uninit() }; MAX_PLANNED];
+    let mut live_bits = [0u16; MAX_PLANNED];
+    let mut starts = [0u16; MAX_PLANNED];
+    let mut above_bits = [0u16; MAX_PLANNED];
+    for (d, scales) in scales.iter().enumerate() {
+        let scale = _mm512_loadu_ps(scales.as_ptr());
+        let marched = group.active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(scale, zero);
+        if marched == 0 {
+            masks[d] = [0; GROUP];
+            continue;
+        }
+        // SAFETY: the table holds `planned` row taps per direction.
+        let row_taps = unsafe { table.row_taps.get_unchecked(d * planned..(d + 1) * planned) };
+        // Pass 0: the depths (see `lanes`).
+        let mut alive = marched;
+        for (j, tap) in row_taps.iter().enumerate() {
+            if group.bounded {
+                let row = group.y + tap.dy;
+                let inside = if row >= 0 && row < height {
+                    let sample_columns = _mm512_add_epi32(columns, _mm512_set1_epi32(tap.dx));
+                    _mm512_cmpge_epi32_mask(sample_columns, _mm512_setzero_si512())
+                        & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
+                } else {
+                    0
+                };
+                alive &= inside;
+            }
+            // Samples that round to the centre pixel are padding, not taps.
+            let live = if tap.inv_distance == 0.0 { 0 } else { alive };
+            taps += live.count_ones() as u64;
+            live_bits[j] = live;
+            // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
+            // still alive); the other lanes load nothing.
+            let depth = unsafe {
+                _mm512_mask_loadu_ps(
+                    infinity,
+                    live,
+                    depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
+                )
+            };
+            sample_depth[j].write(depth);
+        }
+        let sample_at = |tap: &super::RowTap, depth: __m512| {
+            let coords_x = _mm512_add_ps(plane_x, _mm512_set1_ps(tap.dx as f32 * step.x));
+            let coords_y = _mm512_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
+            let front = if PERSPECTIVE {
+                [
+                    _mm512_mul_ps(coords_x, depth),
+                    _mm512_mul_ps(coords_y, depth),
+                    negate(depth),
+                ]
+            } else {
+                [coords_x, coords_y, negate(depth)]
+            };
+            (front, sub3_16(front, position))
+        };
+        // Pass 1: runs.
+        let mut in_run: __mmask16 = 0;
+        let mut has_above: __mmask16 = 0;
+        let mut last = [zero; 3];
+        let mut first_spacing = zero;
+        let mut above_first = [zero; 3];
+        let mut above_last = [zero; 3];
+        let mut thickness = zero;
+        for (j, tap) in row_taps.iter().enumerate() {
+            let live = live_bits[j];
+            (starts[j], above_bits[j]) = (0, 0);
+            if live != 0 {
+                // SAFETY: written for every `j < planned` by pass 0.
+                let depth = unsafe { sample_depth[j].assume_init() };
+                let finite = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(depth), infinity);
+                let covered = live & finite;
+                let uncovered = live & !covered;
+                let (_, offset) = sample_at(tap, depth);
+                let lateral = if PERSPECTIVE { depth } else { _mm512_set1_ps(1.0) };
+                let spacing = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(tap.step_px), lateral), units_per_pixel);
+                let link = _mm512_mul_ps(run_link, spacing);
+                let gap = sub3_16(offset, last);
+                let linked = in_run & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(dot3_16(gap, gap), _mm512_mul_ps(link, link));
+                let new_run = covered & !linked;
+                last = select3_16(covered, offset, last);
+                first_spacing = _mm512_mask_mov_ps(first_spacing, new_run, spacing);
+                has_above &= !new_run;
+                in_run = (in_run & !uncovered) | covered;
+                starts[j] = new_run | uncovered;
+                let rise = dot3_16(offset, normal);
+                let above = covered
+                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rise, zero)
+                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(
+                        _mm512_mul_ps(rise, rise),
+                        _mm512_mul_ps(epsilon_sq, dot3_16(offset, offset)),
+                    );
+                if above != 0 {
+                    above_first = select3_16(above & !has_above, offset, above_first);
+                    above_last = select3_16(above, offset, above_last);
+                    has_above |= above;
+                    let extent = sub3_16(above_last, above_first);
+                    let length = _mm512_sqrt_ps(dot3_16(extent, extent));
+                    thickness = _mm512_mask_mov_ps(
+                        thickness,
+                        above,
+                        _mm512_mul_ps(depth_ratio, _mm512_max_ps(length, first_spacing)),
+                    );
+                }
+                above_bits[j] = above;
+            }
+            run_depth[j].write(thickness);
+        }
+        // Pass 2: segments, last sample first.
+        let mut mask = _mm512_setzero_si512();
+        let mut carried = zero;
+        for (j, tap) in row_taps.iter().enumerate().rev() {
+            let run_ends = if j + 1 == planned { 0xffff } else { starts[j + 1] };
+            // SAFETY: written for every `j < planned` by passes 0 and 1.
+            let (run_depth, depth) = unsafe { (run_depth[j].assume_init(), sample_depth[j].assume_init()) };
+            carried = _mm512_mask_mov_ps(carried, run_ends, run_depth);
+            let above = above_bits[j];
+            if above == 0 {
+                continue;
+            }
+            let (front, offset) = sample_at(tap, depth);
+            let line = if PERSPECTIVE {
+                let inverse_length = _mm512_div_ps(_mm512_set1_ps(1.0), _mm512_sqrt_ps(dot3_16(front, front)));
+                [
+                    _mm512_mul_ps(front[0], inverse_length),
+                    _mm512_mul_ps(front[1], inverse_length),
+                    _mm512_mul_ps(front[2], inverse_length),
+                ]
+            } else {
+                [zero, zero, _mm512_set1_ps(-1.0)]
+            };
+            let along = dot3_16(line, offset);
+            let discriminant = _mm512_sub_ps(
+                _mm512_mul_ps(along, along),
+                _mm512_sub_ps(dot3_16(offset, offset), radius_sq),
+            );
+            let mut hides = above & _mm512_cmp_ps_mask::<_CMP_NLT_UQ>(discriminant, zero);
+            let root = _mm512_sqrt_ps(discriminant);
+            let toward = negate(along);
+            let near = _mm512_max_ps(_mm512_sub_ps(toward, root), zero);
+            let far = _mm512_min_ps(_mm512_add_ps(toward, root), carried);
+            hides &= _mm512_cmp_ps_mask::<_CMP_NGE_UQ>(near, far);
+            let first = add_scaled3_16(offset, line, near);
+            let last = add_scaled3_16(offset, line, far);
+            let (first_sq, last_sq) = (dot3_16(first, first), dot3_16(last, last));
+            let first_rise = dot3_16(first, normal);
+            let first_above = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(first_rise, zero)
+                & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(
+                    _mm512_mul_ps(first_rise, first_rise),
+                    _mm512_mul_ps(epsilon_sq, first_sq),
+                );
+            hides &= first_above | _mm512_cmp_ps_mask::<_CMP_NGT_UQ>(near, zero);
+            hides &= _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(last_sq, zero);
+            if hides == 0 {
+                continue;
+            }
+            let first_cos = _mm512_div_ps(dot3_16(first, view), _mm512_sqrt_ps(first_sq));
+            let last_cos = _mm512_div_ps(dot3_16(last, view), _mm512_sqrt_ps(last_sq));
+            let from = sector_16(_mm512_max_ps(first_cos, last_cos), scale);
+            let to = sector_16(_mm512_min_ps(first_cos, last_cos), scale);
+            let bits = _mm512_andnot_si512(sectors_below_16(from), sectors_below_16(to));
+            mask = _mm512_mask_or_epi32(mask, hides, mask, bits);
+        }
+        _mm512_storeu_si512(masks[d].as_mut_ptr() as *mut __m512i, mask);
+    }
     taps
 }
