@@ -1576,7 +1576,7 @@ impl<'a> Frame<'a> {
 
     /// The visibility-bitmask estimator (see [`Estimator::VisibilityBitmask`]): per direction,
     /// the [`BITMASK_SECTORS`] sectors of the half-slice that samples occlude
-    /// ([`Frame::sector_mask`]), integrated by [`HalfSlice::occluded`]; normalised by the
+    /// ([`Frame::sector_mask`]), integrated by [`occluded_lanes`]; normalised by the
     /// open-hemisphere sum as [`slice_visibility`] is, so an open surface is exactly 1.
     fn bitmask_visibility(&self, march: &HorizonMarch<'_>, x: i32, y: i32, stats: &mut AoStats) -> f32 {
         if self.simd >= SimdLevel::Avx2 && march.table.planned as usize <= bitmask::MAX_PLANNED {
@@ -2212,7 +2212,7 @@ impl HalfSlice {
         weighted.then_some(slice)
     }
 
-    /// [`HalfSlice::new`] without branches, for lanes: whether the slice has weight, and the
+    /// `HalfSlice::new` (tests) without branches, for lanes: whether the slice has weight, and the
     /// slice (its values are meaningless without weight).
     #[inline(always)]
     fn lane(dir_x: f32, dir_y: f32, view: Vec3, normal: Vec3) -> (bool, HalfSlice) {
@@ -2299,7 +2299,7 @@ fn lowest_run(mask: u32) -> (u32, u32) {
     (from, from + (mask >> from).trailing_ones())
 }
 
-/// [`HalfSlice::occluded`] of `N` slices and masks at once, run by run: straight-line code
+/// `HalfSlice::occluded` (tests) of `N` slices and masks at once, run by run: straight-line code
 /// per lane, which the compiler vectorises (each lane adds its runs in the scalar order).
 #[inline(always)]
 fn occluded_lanes<const N: usize>(slices: &[HalfSlice; N], mut masks: [u32; N]) -> [f32; N] {
