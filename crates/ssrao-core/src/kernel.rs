@@ -2441,7 +2441,7 @@ mod simd {
                 };
                 let index = _mm256_add_epi32(base, delta);
                 // SAFETY: every index is a valid pixel (interior pixel, see the caller).
-                let key = unsafe { _mm256_i32gather_ps::<4>(keys, index) };
+                let key = unsafe { bitmask::load_lanes(keys, index) };
                 let coefficient = _mm256_mul_ps(_mm256_sub_ps(key, key_p), inv);
                 let rose_mask = _mm256_cmp_ps::<_CMP_GT_OQ>(coefficient, horizon);
                 let rose = _mm256_movemask_ps(rose_mask);
@@ -2573,7 +2573,7 @@ mod simd {
                 );
                 let index = _mm256_add_epi32(base, delta);
                 // SAFETY: every index is a valid pixel (interior pixel, see the caller).
-                let depth = unsafe { _mm256_i32gather_ps::<4>(depths, index) };
+                let depth = unsafe { bitmask::load_lanes(depths, index) };
                 let covered = _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity);
                 let coords_x = _mm256_add_ps(plane_x, _mm256_mul_ps(dx, step_x));
                 let coords_y = _mm256_add_ps(plane_y, _mm256_mul_ps(dy, step_y));

@@ -4,8 +4,8 @@
 //! The scalar march visits a run's samples a second time once the run has ended, because a
 //! sample's occluder depth is known only then. Lanes end their runs at different samples, so
 //! here the two visits become two passes over the samples:
-//! 1. forward: per sample index, one depth gather for the eight lanes, the run link and the
-//!    tangent-plane test; each lane's running occluder depth (`depth_ratio x` the extent of its
+//! 1. forward: per sample index, the eight lanes' depths (all loaded first), the run link and
+//!    the tangent-plane test; each lane's running occluder depth (`depth_ratio x` the extent of its
 //!    run's samples above the tangent plane so far) is kept per sample, with a bit for the samples
 //!    that start a run (or break one: an uncovered pixel);
 //! 2. backward: carrying each lane's depth from the last sample of its run, the samples above the
@@ -72,6 +72,33 @@ pub unsafe fn sector_masks(
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
+
+/// `base[index[l]]` for the eight lanes: what `_mm256_i32gather_ps` does, by eight scalar loads,
+/// which are faster than the gather instruction on the project VM's CPUs (BENCHMARKS.md, "The
+/// bitmask on the CPU"; the gather is microcoded on many x86 CPUs).
+///
+/// # Safety
+/// Every `base + index[l]` must be readable.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub unsafe fn load_lanes(base: *const f32, index: __m256i) -> __m256 {
+    let mut lane_index = [0i32; LANES];
+    // SAFETY: `lane_index` holds exactly one 256-bit vector; the loads are the caller's.
+    unsafe {
+        _mm256_storeu_si256(lane_index.as_mut_ptr() as *mut __m256i, index);
+        _mm256_setr_ps(
+            *base.offset(lane_index[0] as isize),
+            *base.offset(lane_index[1] as isize),
+            *base.offset(lane_index[2] as isize),
+            *base.offset(lane_index[3] as isize),
+            *base.offset(lane_index[4] as isize),
+            *base.offset(lane_index[5] as isize),
+            *base.offset(lane_index[6] as isize),
+            *base.offset(lane_index[7] as isize),
+        )
+    }
+}
 
 /// Lane-wise `(a.x b.x + a.y b.y) + a.z b.z`: glam's scalar `Vec3::dot`, in its order.
 #[cfg(target_arch = "x86_64")]
@@ -300,25 +327,9 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         live_bits[j] = bits;
         // Lanes not live read the shaded pixel instead (always inside the image).
         let index = _mm256_add_epi32(base, _mm256_and_si256(delta, _mm256_castps_si256(live)));
-        let mut lane_index = [0i32; LANES];
-        // SAFETY: `lane_index` holds exactly one 256-bit vector.
-        unsafe { _mm256_storeu_si256(lane_index.as_mut_ptr() as *mut __m256i, index) };
-        // Eight loads rather than a gather instruction, which is several times slower on
-        // this machine's CPUs (BENCHMARKS.md).
         // SAFETY: every index is a pixel inside the image (live lanes: interior pixel, or
         // checked above; the others: the shaded pixel).
-        let loaded = unsafe {
-            _mm256_setr_ps(
-                *depths.add(lane_index[0] as usize),
-                *depths.add(lane_index[1] as usize),
-                *depths.add(lane_index[2] as usize),
-                *depths.add(lane_index[3] as usize),
-                *depths.add(lane_index[4] as usize),
-                *depths.add(lane_index[5] as usize),
-                *depths.add(lane_index[6] as usize),
-                *depths.add(lane_index[7] as usize),
-            )
-        };
+        let loaded = unsafe { load_lanes(depths, index) };
         sample_depth[j].write(_mm256_blendv_ps(infinity, loaded, live));
     }
 
