@@ -74,8 +74,8 @@ pub unsafe fn sector_masks(
 use std::arch::x86_64::*;
 
 /// `base[index[l]]` for the eight lanes: what `_mm256_i32gather_ps` does, by eight scalar loads,
-/// which are faster than the gather instruction on the project VM's CPUs (BENCHMARKS.md, "The
-/// bitmask on the CPU"; the gather is microcoded on many x86 CPUs).
+/// which are faster than the gather instruction on the project VM's CPU (BENCHMARKS.md, "The
+/// bitmask on the CPU"; the gather is slow on many x86 CPUs).
 ///
 /// # Safety
 /// Every `base + index[l]` must be readable.
