@@ -14,6 +14,8 @@
 //! Every lane computes what the scalar path computes, with the same operations in the same order,
 //! and a mask is a union, which needs no order: the masks are identical bit for bit.
 
+#[cfg(target_arch = "x86_64")]
+use super::split::lanes_inside;
 use super::split::{Group, HorizonLanes, GROUP, MAX_DIRECTIONS};
 use super::{occluded_lanes, Frame, HalfSlice, HorizonMarch, LANES, RUN_LINK, TANGENT_EPSILON_SQ};
 use glam::Vec3;
@@ -669,15 +671,7 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
         let mut alive = marched;
         for (j, tap) in row_taps.iter().enumerate() {
             if group.bounded {
-                let row = group.y + tap.dy;
-                let inside = if row >= 0 && row < height {
-                    let sample_columns = _mm512_add_epi32(columns, _mm512_set1_epi32(tap.dx));
-                    _mm512_cmpge_epi32_mask(sample_columns, _mm512_setzero_si512())
-                        & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
-                } else {
-                    0
-                };
-                alive &= inside;
+                alive &= lanes_inside(group, columns, tap, width, height);
             }
             // Samples that round to the centre pixel are padding, not taps.
             let live = if tap.inv_distance == 0.0 { 0 } else { alive };

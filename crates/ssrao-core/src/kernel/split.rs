@@ -53,6 +53,28 @@ pub struct Group<'t> {
     pub set: usize,
 }
 
+/// The lanes of `group` (pixels at `columns`) whose sample at `tap` lies inside the image of
+/// `width` x `height` pixels: a bounded group's rays end at their first sample outside.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub fn lanes_inside(
+    group: &Group<'_>,
+    columns: std::arch::x86_64::__m512i,
+    tap: &super::RowTap,
+    width: i32,
+    height: i32,
+) -> u16 {
+    use std::arch::x86_64::*;
+    let row = group.y + tap.dy;
+    if row < 0 || row >= height {
+        return 0;
+    }
+    let sample_columns = _mm512_add_epi32(columns, _mm512_set1_epi32(tap.dx));
+    _mm512_cmpge_epi32_mask(sample_columns, _mm512_setzero_si512())
+        & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
+}
+
 /// The sum over directions of the per-ray values (Eq. 2's normalisation applied) of every active
 /// lane of `group`; its taps and rises are added to `stats`.
 ///
@@ -125,15 +147,7 @@ unsafe fn seed_group_avx512(
             for (i, horizon) in horizons.iter_mut().enumerate().take(count) {
                 let tap = table.row_taps.get_unchecked((first + i) * planned + j);
                 let lanes = if group.bounded {
-                    let row = group.y + tap.dy;
-                    let inside = if row >= 0 && row < height {
-                        let sample_columns = _mm512_add_epi32(columns, _mm512_set1_epi32(tap.dx));
-                        _mm512_cmpge_epi32_mask(sample_columns, _mm512_setzero_si512())
-                            & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
-                    } else {
-                        0
-                    };
-                    alive[i] &= inside;
+                    alive[i] &= lanes_inside(group, columns, tap, width, height);
                     // Samples that round to the centre pixel are padding, not taps.
                     if tap.inv_distance != 0.0 {
                         taps += alive[i].count_ones() as u64;
@@ -334,15 +348,7 @@ unsafe fn horizon_group_avx512<const PERSPECTIVE: bool>(
         let mut alive = active;
         for tap in table.row_taps.get_unchecked(d * planned..(d + 1) * planned) {
             if group.bounded {
-                let row = group.y + tap.dy;
-                let inside = if row >= 0 && row < height {
-                    let sample_columns = _mm512_add_epi32(columns, _mm512_set1_epi32(tap.dx));
-                    _mm512_cmpge_epi32_mask(sample_columns, _mm512_setzero_si512())
-                        & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
-                } else {
-                    0
-                };
-                alive &= inside;
+                alive &= lanes_inside(group, columns, tap, width, height);
                 if alive == 0 {
                     break;
                 }
