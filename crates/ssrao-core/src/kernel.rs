@@ -664,7 +664,8 @@ pub enum SimdLevel {
     Avx2,
     /// AVX-512: the note's estimator with 16 pixels of a row in 16 lanes (contiguous loads from
     /// the split layout) or two pixels' directions in 16 lanes, rises compacted and evaluated 16 at
-    /// a time; the horizon integral with 8 directions at two sample indices in 16 lanes.
+    /// a time; the horizon integral and the visibility bitmask with 16 pixels of a row in 16
+    /// lanes (the split-layout depths), or per pixel.
     Avx512,
 }
 
@@ -1364,8 +1365,9 @@ impl<'a> Frame<'a> {
         }
     }
 
-    /// The rows of one band (from row `y0`) of the horizon integral by the row-vectorised path
-    /// ([`Frame::split_groups`], [`split::horizon_group`], [`split::slice_visibility_lanes`]); the
+    /// The rows of one band (from row `y0`) of the horizon integral ([`split::horizon_group`],
+    /// [`split::slice_visibility_lanes`]) or the visibility bitmask
+    /// ([`bitmask::group_visibility`]) by the row-vectorised path ([`Frame::split_groups`]); the
     /// other pixels go through [`Frame::pixel`]. Every path gives the same bits.
     fn split_horizon_rows<P: PositionSource>(
         &self,
@@ -2338,8 +2340,8 @@ fn wide_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
         && gbuffer.len() <= wide::MAX_PIXELS
 }
 
-/// Whether the horizon integral's row-vectorised path ([`Frame::split_horizon_rows`]) takes
-/// these parameters.
+/// Whether the row-vectorised path of the truth-matched estimators ([`Frame::split_horizon_rows`])
+/// takes these parameters.
 fn split_horizon_applies(params: &AoParams) -> bool {
     params.estimator.is_visibility() && params.directions as usize <= split::MAX_DIRECTIONS
 }
