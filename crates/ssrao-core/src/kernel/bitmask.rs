@@ -1,23 +1,30 @@
-//! The AVX2 twin of [`Frame::sector_mask`](super::Frame::sector_mask): eight directions of one
-//! pixel in eight lanes, each lane marching its own occluder runs.
+//! The SIMD twins of [`Frame::sector_mask`](super::Frame::sector_mask) and
+//! [`Frame::bitmask_visibility`](super::Frame): with AVX2, eight directions of one pixel in eight
+//! lanes ([`sector_masks`]); with AVX-512, sixteen pixels of a row group in sixteen lanes, one
+//! direction at a time ([`group_visibility`]). Each lane marches its own occluder runs.
 //!
 //! The scalar march visits a run's samples a second time once the run has ended, because a
 //! sample's occluder depth is known only then. Lanes end their runs at different samples, so
-//! here the two visits become two passes over the samples:
-//! 1. forward: per sample index, the eight lanes' depths (all loaded first), the run link and
-//!    the tangent-plane test; each lane's running occluder depth (`depth_ratio x` the extent of its
-//!    run's samples above the tangent plane so far) is kept per sample, with a bit for the samples
-//!    that start a run (or break one: an uncovered pixel);
+//! here the two visits become passes over the samples:
+//! 0. every sample's depth, loaded first (the loads' latencies overlap);
+//! 1. forward: the run link and the tangent-plane test; each lane's running occluder depth
+//!    (`depth_ratio x` the extent of its run's samples above the tangent plane so far) is kept per
+//!    sample, with a bit for the samples that start a run (or break one: an uncovered pixel);
 //! 2. backward: carrying each lane's depth from the last sample of its run, the samples above the
 //!    tangent plane hide their segments ([`super::segment_sectors`], lane-wise).
 //!
 //! Every lane computes what the scalar path computes, with the same operations in the same order,
 //! and a mask is a union, which needs no order: the masks are identical bit for bit.
 
+use super::split::{Group, HorizonLanes, GROUP};
 #[cfg(target_arch = "x86_64")]
-use super::split::lanes_inside;
-use super::split::{Group, HorizonLanes, GROUP, MAX_DIRECTIONS};
-use super::{occluded_lanes, Frame, HalfSlice, HorizonMarch, LANES, RUN_LINK, TANGENT_EPSILON_SQ};
+use super::{
+    occluded_lanes,
+    split::{lanes_inside, MAX_DIRECTIONS},
+    HalfSlice, RUN_LINK, TANGENT_EPSILON_SQ,
+};
+use super::{Frame, HorizonMarch, LANES};
+#[cfg(target_arch = "x86_64")]
 use glam::Vec3;
 #[cfg(target_arch = "x86_64")]
 use std::mem::MaybeUninit;
