@@ -2364,7 +2364,7 @@ mod simd {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn splat3(v: Vec3) -> [std::arch::x86_64::__m256; 3] {
+    pub(super) fn splat3(v: Vec3) -> [std::arch::x86_64::__m256; 3] {
         use std::arch::x86_64::_mm256_set1_ps;
         [_mm256_set1_ps(v.x), _mm256_set1_ps(v.y), _mm256_set1_ps(v.z)]
     }
@@ -2373,7 +2373,10 @@ mod simd {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn dot3(a: [std::arch::x86_64::__m256; 3], b: [std::arch::x86_64::__m256; 3]) -> std::arch::x86_64::__m256 {
+    pub(super) fn dot3(
+        a: [std::arch::x86_64::__m256; 3],
+        b: [std::arch::x86_64::__m256; 3],
+    ) -> std::arch::x86_64::__m256 {
         use std::arch::x86_64::{_mm256_add_ps, _mm256_mul_ps};
         _mm256_add_ps(
             _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),

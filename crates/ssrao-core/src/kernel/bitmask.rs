@@ -16,6 +16,8 @@
 //! Every lane computes what the scalar path computes, with the same operations in the same order,
 //! and a mask is a union, which needs no order: the masks are identical bit for bit.
 
+#[cfg(target_arch = "x86_64")]
+use super::simd::{dot3, splat3};
 use super::split::{Group, HorizonLanes, GROUP};
 #[cfg(target_arch = "x86_64")]
 use super::{
@@ -107,17 +109,6 @@ pub unsafe fn load_lanes(base: *const f32, index: __m256i) -> __m256 {
             *base.offset(lane_index[7] as isize),
         )
     }
-}
-
-/// Lane-wise `(a.x b.x + a.y b.y) + a.z b.z`: glam's scalar `Vec3::dot`, in its order.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn dot3(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
-    _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
-        _mm256_mul_ps(a[2], b[2]),
-    )
 }
 
 /// Lane-wise `a - b`.
@@ -247,21 +238,7 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
     let first_slot = chunk * planned * LANES;
     let depths = frame.gbuffer.depth.as_ptr();
     let base = _mm256_set1_epi32(shaded.index as i32);
-    let position = [
-        _mm256_set1_ps(shaded.position.x),
-        _mm256_set1_ps(shaded.position.y),
-        _mm256_set1_ps(shaded.position.z),
-    ];
-    let normal = [
-        _mm256_set1_ps(shaded.normal.x),
-        _mm256_set1_ps(shaded.normal.y),
-        _mm256_set1_ps(shaded.normal.z),
-    ];
-    let view = [
-        _mm256_set1_ps(march.view.x),
-        _mm256_set1_ps(march.view.y),
-        _mm256_set1_ps(march.view.z),
-    ];
+    let (position, normal, view) = (splat3(shaded.position), splat3(shaded.normal), splat3(march.view));
     let (plane_x, plane_y) = (_mm256_set1_ps(march.plane.x), _mm256_set1_ps(march.plane.y));
     let (step_x, step_y) = (_mm256_set1_ps(frame.plane_step.x), _mm256_set1_ps(frame.plane_step.y));
     let (pixel_x, pixel_y) = (_mm256_set1_ps(x as f32), _mm256_set1_ps(y as f32));
