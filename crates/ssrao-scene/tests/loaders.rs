@@ -25,6 +25,15 @@ fn load_default(path: &Path) -> Scene {
     load(path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
+fn gunzip(path: &Path) -> Vec<u8> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
+        .read_to_end(&mut out)
+        .unwrap();
+    out
+}
+
 fn triangles(scene: &Scene) -> usize {
     scene.meshes.iter().map(|m| m.triangles.len()).sum()
 }
@@ -488,6 +497,8 @@ fn garbage_and_truncations_never_panic() {
         std::fs::read(repo_data("molecules/1ejg_crambin.pdb")).unwrap(),
         std::fs::read(repo_data("meshes/fence/fence.obj")).unwrap(),
         std::fs::read(repo_data("molecules/3o21.cif.gz")).unwrap(),
+        gunzip(&repo_data("volumes/example_nifti2.nii.gz")),
+        gunzip(&repo_data("volumes/functional.nii.gz")),
     ];
     for file in &real {
         for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
@@ -503,7 +514,7 @@ fn garbage_and_truncations_never_panic() {
     }
     let dir = tempfile::tempdir().unwrap();
     let extensions = [
-        "pdb", "cif", "pqr", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "inr", "raw", "pdb.gz",
+        "pdb", "cif", "pqr", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "hdr", "inr", "raw", "pdb.gz",
     ];
     for (i, bytes) in inputs.iter().enumerate() {
         for ext in extensions {
@@ -547,4 +558,89 @@ fn xyz_files_load_their_first_frame() {
         ..Default::default()
     };
     assert_eq!(load(&path, &options).unwrap().spheres.len(), 1);
+}
+
+/// NIfTI-2 (read by ssrao itself) and a NIfTI-1 time series: the first volume, scaled, with
+/// the values NiBabel 5.5 reads from the same files (`get_fdata()[..., 0]`).
+#[test]
+fn four_dimensional_nifti_1_and_nifti_2_show_their_first_volume() {
+    let scene = load_default(&repo_data("volumes/example_nifti2.nii.gz"));
+    assert_eq!(scene.name, "example_nifti2.nii.gz (volume 1 of 2)");
+    let v = &scene.volumes[0];
+    assert_eq!(v.dims, [32, 20, 12]);
+    assert!(
+        (v.spacing - glam::Vec3::new(2.0, 2.0, 2.2)).length() < 1e-5,
+        "{:?}",
+        v.spacing
+    );
+    assert_eq!((v.voxel(0, 0, 0), v.voxel(5, 7, 2)), (424.0, 405.0));
+    assert_eq!(v.data.iter().map(|&x| x as f64).sum::<f64>(), 3461748.0);
+
+    let scene = load_default(&repo_data("volumes/functional.nii.gz"));
+    assert_eq!(scene.name, "functional.nii.gz (volume 1 of 20)");
+    let v = &scene.volumes[0];
+    assert_eq!((v.dims, v.spacing), ([17, 21, 3], glam::Vec3::new(4.0, 4.0, 8.0)));
+    // Slope 0.0754, intercept 3100.76 applied.
+    assert!((v.voxel(0, 0, 0) - 4004.1372).abs() < 1e-3, "{}", v.voxel(0, 0, 0));
+    assert!((v.voxel(5, 7, 2) - 3704.0929).abs() < 1e-3, "{}", v.voxel(5, 7, 2));
+    let sum = v.data.iter().map(|&x| x as f64).sum::<f64>();
+    assert!((sum - 3883746.55).abs() < 1.0, "{sum}");
+}
+
+/// A NIfTI-2 header of a 3x3x3 volume of `datatype`, `endian` byte order, `magic` (`n+2` with
+/// the voxels after it, `ni2` for a detached header), slope 2 and intercept 1.
+fn nifti2_header(datatype: i16, big_endian: bool, magic: &[u8; 4]) -> Vec<u8> {
+    let mut header = vec![0u8; 544];
+    let mut put = |offset: usize, bytes: &[u8]| {
+        let mut b = bytes.to_vec();
+        if big_endian {
+            b.reverse();
+        }
+        header[offset..offset + b.len()].copy_from_slice(&b);
+    };
+    put(0, &540i32.to_le_bytes());
+    put(12, &datatype.to_le_bytes());
+    for (i, d) in [3i64, 3, 3, 3].iter().enumerate() {
+        put(16 + 8 * i, &d.to_le_bytes());
+    }
+    for (i, s) in [1.0f64, 0.5, 0.5, 1.5].iter().enumerate() {
+        put(104 + 8 * i, &s.to_le_bytes());
+    }
+    put(168, &544i64.to_le_bytes());
+    put(176, &2.0f64.to_le_bytes());
+    put(184, &1.0f64.to_le_bytes());
+    header[4..8].copy_from_slice(magic);
+    header[8..12].copy_from_slice(&[0x0d, 0x0a, 0x1a, 0x0a]);
+    header
+}
+
+#[test]
+fn nifti_2_in_both_byte_orders_attached_and_detached() {
+    let dir = tempfile::tempdir().unwrap();
+    // A bright centre voxel in a dark 3x3x3 block.
+    let values: Vec<f32> = (0..27).map(|i| if i == 13 { 10.0 } else { i as f32 * 0.1 }).collect();
+    for big_endian in [false, true] {
+        let mut bytes = nifti2_header(16, big_endian, b"n+2\0");
+        for v in &values {
+            bytes.extend(if big_endian { v.to_be_bytes() } else { v.to_le_bytes() });
+        }
+        let path = dir.path().join(format!("block-{big_endian}.nii"));
+        std::fs::write(&path, &bytes).unwrap();
+        let scene = load_default(&path);
+        let v = &scene.volumes[0];
+        assert_eq!((v.dims, v.spacing), ([3, 3, 3], glam::Vec3::new(0.5, 0.5, 1.5)));
+        assert_eq!((v.voxel(1, 1, 1), v.voxel(2, 0, 0)), (21.0, 1.4));
+        // Cut short: an error naming the file, not a panic.
+        expect_error("short.nii", &bytes[..bytes.len() - 3], "truncated");
+    }
+    // A detached header (`.hdr` + `.img`) of unsigned 16-bit voxels.
+    let header = dir.path().join("pair.hdr");
+    std::fs::write(&header, nifti2_header(512, false, b"ni2\0")).unwrap();
+    let voxels: Vec<u8> = (0..27u16)
+        .flat_map(|i| (if i == 13 { 500 } else { i }).to_le_bytes())
+        .collect();
+    std::fs::write(dir.path().join("pair.img"), voxels).unwrap();
+    assert_eq!(load_default(&header).volumes[0].voxel(1, 1, 1), 1001.0);
+    // An unknown datatype (complex64) names itself.
+    expect_error("complex.nii", &nifti2_header(32, false, b"n+2\0"), "datatype 32");
 }

@@ -213,13 +213,17 @@ fn render_cpu(
     let ao = blur_ao(&ao, &gbuffer, &blur);
     let t_blur = t.elapsed();
     println!("  backend cpu");
+    // Only the note's estimator counts the samples that rise above the horizon (Eq. 3).
+    let visible = match params.estimator {
+        ssrao_core::Estimator::Seed => format!(", {} visible", stats.visible_samples),
+        _ => String::new(),
+    };
     println!(
-        "  timings: bvh {:.1} ms, gbuffer {:.1} ms, ao {:.1} ms ({} taps, {} visible, {:.2} G taps/s), blur {:.1} ms",
+        "  timings: bvh {:.1} ms, gbuffer {:.1} ms, ao {:.1} ms ({} taps{visible}, {:.2} G taps/s), blur {:.1} ms",
         ms(t_bvh),
         ms(t_gbuffer),
         ms(t_ao),
         stats.taps,
-        stats.visible_samples,
         stats.taps as f64 / t_ao.as_secs_f64().max(1e-9) / 1e9,
         ms(t_blur),
     );

@@ -145,7 +145,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "stl" => Some(Format::Stl),
         "off" => Some(Format::Off),
         "gltf" | "glb" => Some(Format::Gltf),
-        "nii" => Some(Format::Nifti),
+        "nii" | "hdr" => Some(Format::Nifti),
         "inr" => Some(Format::Inr),
         "raw" => Some(Format::Raw),
         _ => None,
@@ -155,7 +155,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         let first = head.trim_start();
         if content.starts_with(b"#INRIMAGE-4#") {
             Some(Format::Inr)
-        } else if content.len() >= 348 && &content[344..347] == b"n+1" {
+        } else if (content.len() >= 348 && &content[344..347] == b"n+1") || volume::is_nifti2(content) {
             Some(Format::Nifti)
         } else if content.starts_with(b"glTF") {
             Some(Format::Gltf)
@@ -184,7 +184,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .inr, .raw with a .raw.txt header, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .inr, .raw with a .raw.txt header, optionally .gz)",
         )
     })?;
     let scene = match format {
@@ -198,6 +198,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, &bytes, &options.mesh))?,
         Format::Off => mesh::load_off(path, &bytes, &options.mesh)?,
         Format::Gltf => guarded(path, "gltf", || mesh::load_gltf(path, &bytes, &options.mesh))?,
+        Format::Nifti if volume::is_nifti2(&bytes) => volume::load_nifti2(path, &bytes, &options.volume)?,
         Format::Nifti => guarded(path, "nifti", || volume::load_nifti(path, &options.volume))?,
         Format::Inr => volume::load_inr(path, &bytes, &options.volume)?,
         Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,

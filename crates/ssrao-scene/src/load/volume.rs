@@ -1,6 +1,8 @@
-//! Volumes: NIfTI-1 (.nii, .nii.gz; the nifti crate) and INRIMAGE-4 (.inr). The isovalue is
-//! given, or chosen from the histogram by Otsu's method (the threshold that best separates the
-//! values into two classes, e.g. air and tissue).
+//! Volumes: NIfTI-1 (.nii, .nii.gz, .hdr + .img; the nifti crate), NIfTI-2 (read here: the
+//! nifti crate reads only NIfTI-1), INRIMAGE-4 (.inr) and raw voxels with a sidecar header. A
+//! 4D file (a time series) shows its first volume. The isovalue is given, or chosen from the
+//! histogram by Otsu's method (the threshold that best separates the values into two classes,
+//! e.g. air and tissue).
 
 use super::LoadError;
 use crate::{Scene, ViewHint, Volume};
@@ -12,6 +14,58 @@ use std::path::Path;
 pub struct VolumeOptions {
     /// Isovalue; `None` = Otsu threshold of the histogram.
     pub iso: Option<f32>,
+}
+
+/// How one voxel is stored on disk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum VoxelType {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    I64,
+    U64,
+    F32,
+    F64,
+}
+
+impl VoxelType {
+    fn size(self) -> usize {
+        match self {
+            VoxelType::U8 | VoxelType::I8 => 1,
+            VoxelType::U16 | VoxelType::I16 => 2,
+            VoxelType::U32 | VoxelType::I32 | VoxelType::F32 => 4,
+            VoxelType::I64 | VoxelType::U64 | VoxelType::F64 => 8,
+        }
+    }
+
+    /// The voxels of `body` (whole voxels only) as floats.
+    fn decode(self, body: &[u8], big_endian: bool) -> Vec<f32> {
+        let size = self.size();
+        body.chunks_exact(size)
+            .map(|chunk| {
+                let mut b = [0u8; 8];
+                b[..size].copy_from_slice(chunk);
+                if big_endian {
+                    b[..size].reverse();
+                }
+                match self {
+                    VoxelType::U8 => b[0] as f32,
+                    VoxelType::I8 => b[0] as i8 as f32,
+                    VoxelType::U16 => u16::from_le_bytes([b[0], b[1]]) as f32,
+                    VoxelType::I16 => i16::from_le_bytes([b[0], b[1]]) as f32,
+                    VoxelType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+                    VoxelType::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+                    VoxelType::I64 => i64::from_le_bytes(b) as f32,
+                    VoxelType::U64 => u64::from_le_bytes(b) as f32,
+                    VoxelType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+                    VoxelType::F64 => f64::from_le_bytes(b) as f32,
+                }
+            })
+            .collect()
+    }
 }
 
 /// Otsu's threshold over a 256-bin histogram of the finite values.
@@ -163,46 +217,62 @@ pub(super) fn load_inr(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
         .is_some_and(|(_, v)| matches!(v.as_str(), "sun" | "sgi"));
     let count = dims[0] * dims[1] * dims[2];
     let body = &bytes[header_len.min(bytes.len())..];
-    let size = match bits.as_str() {
-        "8" => 1,
-        "16" => 2,
-        "32" => 4,
-        "64" => 8,
-        other => return Err(LoadError::new(path, format!("unsupported PIXSIZE {other}"))),
+    if !matches!(bits.as_str(), "8" | "16" | "32" | "64") {
+        return Err(LoadError::new(path, format!("unsupported PIXSIZE {bits}")));
+    }
+    let voxel = match (kind, bits.as_str()) {
+        ("float", "32") => VoxelType::F32,
+        ("float", "64") => VoxelType::F64,
+        ("unsigned fixed", "8") => VoxelType::U8,
+        ("unsigned fixed", "16") => VoxelType::U16,
+        ("unsigned fixed", "32") => VoxelType::U32,
+        ("signed fixed", "8") => VoxelType::I8,
+        ("signed fixed", "16") => VoxelType::I16,
+        ("signed fixed", "32") => VoxelType::I32,
+        _ => {
+            return Err(LoadError::new(
+                path,
+                format!("unsupported INR voxel type '{kind}' of {bits} bits"),
+            ))
+        }
     };
+    let size = voxel.size();
     if body.len() < count * size {
         return Err(LoadError::new(path, format!("truncated: {count} voxels of {size} bytes need {} bytes after the header at byte {header_len}, found {}", count * size, body.len())));
     }
-    let word = |i: usize| -> &[u8] { &body[i * size..(i + 1) * size] };
-    let read = |i: usize| -> f32 {
-        let mut b = word(i).to_vec();
-        if big_endian {
-            b.reverse();
-        }
-        match (kind, size) {
-            ("float", 4) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-            ("float", 8) => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f32,
-            ("unsigned fixed", 1) => b[0] as f32,
-            ("unsigned fixed", 2) => u16::from_le_bytes([b[0], b[1]]) as f32,
-            ("signed fixed", 1) => b[0] as i8 as f32,
-            ("signed fixed", 2) => i16::from_le_bytes([b[0], b[1]]) as f32,
-            ("unsigned fixed", 4) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
-            ("signed fixed", 4) => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
-            _ => f32::NAN,
-        }
-    };
-    let supported = matches!(
-        (kind, size),
-        ("float", 4) | ("float", 8) | ("unsigned fixed", 1 | 2 | 4) | ("signed fixed", 1 | 2 | 4)
-    );
-    if !supported {
+    let data = voxel.decode(&body[..count * size], big_endian);
+    volume_scene(path, dims, spacing, data, options)
+}
+
+/// The first 3D volume of a NIfTI file of `dim` (a 4D time series or a 5D vector field shows
+/// volume 0, as viewers do), and how many volumes it holds.
+fn first_volume(path: &Path, dim: &[u64]) -> Result<([usize; 3], u64), LoadError> {
+    if dim.len() < 3 {
         return Err(LoadError::new(
             path,
-            format!("unsupported INR voxel type '{kind}' of {bits} bits"),
+            format!("a NIfTI volume needs 3 dimensions, got {dim:?}"),
         ));
     }
-    let data: Vec<f32> = (0..count).map(read).collect();
-    volume_scene(path, dims, spacing, data, options)
+    let volumes = dim[3..].iter().map(|&d| d.max(1)).product::<u64>();
+    Ok(([dim[0] as usize, dim[1] as usize, dim[2] as usize], volumes))
+}
+
+/// Names the scene after the file and says which volume of a series it shows.
+fn name_volume(mut scene: Scene, volumes: u64) -> Scene {
+    if volumes > 1 {
+        scene.name = format!("{} (volume 1 of {volumes})", scene.name);
+    }
+    scene
+}
+
+/// The voxel spacing from `pixdim[1..4]`; unit spacing when the file leaves it unset (0).
+fn nifti_spacing(pixdim: [f64; 3]) -> Vec3 {
+    let spacing = Vec3::new(pixdim[0].abs() as f32, pixdim[1].abs() as f32, pixdim[2].abs() as f32);
+    if spacing.min_element() > 0.0 {
+        spacing
+    } else {
+        Vec3::ONE
+    }
 }
 
 /// NIfTI-1 through the nifti crate (scaling slope/intercept applied by it).
@@ -211,29 +281,17 @@ pub(super) fn load_nifti(path: &Path, options: &VolumeOptions) -> Result<Scene, 
     let object = ReaderOptions::new()
         .read_file(path)
         .map_err(|e| LoadError::new(path, format!("NIfTI: {e}")))?;
-    let header = object.header();
-    let pixdim = header.pixdim;
+    let pixdim = object.header().pixdim;
     let volume = object.volume();
-    let dim = volume.dim();
-    if dim.len() < 3 || dim.iter().skip(3).any(|&d| d > 1) {
-        return Err(LoadError::new(
-            path,
-            format!("only 3D scalar NIfTI volumes are supported, got dimensions {dim:?}"),
-        ));
-    }
-    let dims = [dim[0] as usize, dim[1] as usize, dim[2] as usize];
-    let spacing = Vec3::new(pixdim[1].abs(), pixdim[2].abs(), pixdim[3].abs());
-    let spacing = if spacing.min_element() > 0.0 {
-        spacing
-    } else {
-        Vec3::ONE
-    };
+    let dim: Vec<u64> = volume.dim().iter().map(|&d| d as u64).collect();
+    let (dims, volumes) = first_volume(path, &dim)?;
+    let spacing = nifti_spacing([pixdim[1] as f64, pixdim[2] as f64, pixdim[3] as f64]);
     let mut data = Vec::with_capacity(dims[0] * dims[1] * dims[2]);
+    let mut coords = vec![0u16; dim.len()];
     for k in 0..dims[2] {
         for j in 0..dims[1] {
             for i in 0..dims[0] {
-                let mut coords = vec![i as u16, j as u16, k as u16];
-                coords.resize(dim.len(), 0);
+                coords[..3].copy_from_slice(&[i as u16, j as u16, k as u16]);
                 data.push(
                     volume
                         .get_f32(&coords)
@@ -242,7 +300,106 @@ pub(super) fn load_nifti(path: &Path, options: &VolumeOptions) -> Result<Scene, 
             }
         }
     }
-    volume_scene(path, dims, spacing, data, options)
+    Ok(name_volume(volume_scene(path, dims, spacing, data, options)?, volumes))
+}
+
+/// Whether `bytes` start with a NIfTI-2 header (`sizeof_hdr` = 540 in either byte order).
+pub(super) fn is_nifti2(bytes: &[u8]) -> bool {
+    bytes.len() >= 8
+        && (bytes[..4] == 540i32.to_le_bytes() || bytes[..4] == 540i32.to_be_bytes())
+        && matches!(&bytes[4..8], b"n+2\0" | b"ni2\0")
+}
+
+/// NIfTI-2, the 64-bit successor of NIfTI-1 (540-byte header, 64-bit dimensions and offsets),
+/// which the nifti crate does not read. `n+2` holds the voxels after the header; `ni2` is a
+/// header whose voxels are in the `.img` file beside it. Slope and intercept applied.
+pub(super) fn load_nifti2(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
+    const HEADER: usize = 540;
+    if bytes.len() < HEADER {
+        return Err(LoadError::new(
+            path,
+            format!("NIfTI-2 header truncated: {} of {HEADER} bytes", bytes.len()),
+        ));
+    }
+    let big_endian = bytes[..4] == 540i32.to_be_bytes();
+    let field = |offset: usize| -> [u8; 8] {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&bytes[offset..offset + 8]);
+        if big_endian {
+            b.reverse();
+        }
+        b
+    };
+    let int64 = |offset: usize| i64::from_le_bytes(field(offset));
+    let float64 = |offset: usize| f64::from_le_bytes(field(offset));
+    let mut datatype_bytes = [bytes[12], bytes[13]];
+    if big_endian {
+        datatype_bytes.reverse();
+    }
+    let datatype = i16::from_le_bytes(datatype_bytes);
+    let rank = int64(16);
+    if !(1..=7).contains(&rank) {
+        return Err(LoadError::new(path, format!("NIfTI-2: bad dim[0] = {rank}")));
+    }
+    let dim: Vec<i64> = (1..=rank as usize).map(|i| int64(16 + 8 * i)).collect();
+    if dim.iter().any(|&d| !(1..=65536).contains(&d)) {
+        return Err(LoadError::new(path, format!("NIfTI-2: bad dimensions {dim:?}")));
+    }
+    let dim: Vec<u64> = dim.iter().map(|&d| d as u64).collect();
+    let (dims, volumes) = first_volume(path, &dim)?;
+    let voxel = match datatype {
+        2 => VoxelType::U8,
+        4 => VoxelType::I16,
+        8 => VoxelType::I32,
+        16 => VoxelType::F32,
+        64 => VoxelType::F64,
+        256 => VoxelType::I8,
+        512 => VoxelType::U16,
+        768 => VoxelType::U32,
+        1024 => VoxelType::I64,
+        1280 => VoxelType::U64,
+        other => {
+            return Err(LoadError::new(
+                path,
+                format!("NIfTI-2: unsupported datatype {other} (scalar integer and float types are read)"),
+            ))
+        }
+    };
+    let spacing = nifti_spacing([float64(112), float64(120), float64(128)]);
+    let (slope, intercept) = (float64(176), float64(184));
+    let detached;
+    let (body, offset) = if &bytes[4..8] == b"ni2\0" {
+        let image = path.with_extension("img");
+        detached = super::read_bytes(&image)?;
+        (&detached[..], 0)
+    } else {
+        let offset = int64(168);
+        if offset < HEADER as i64 {
+            return Err(LoadError::new(path, format!("NIfTI-2: bad vox_offset {offset}")));
+        }
+        (bytes, offset as usize)
+    };
+    let count = dims[0] * dims[1] * dims[2];
+    let needed = count * voxel.size();
+    if body.len() < offset + needed {
+        return Err(LoadError::new(
+            path,
+            format!(
+                "truncated: {count} voxels of {} bytes from byte {offset} need {} bytes, found {}",
+                voxel.size(),
+                offset + needed,
+                body.len()
+            ),
+        ));
+    }
+    let mut data = voxel.decode(&body[offset..offset + needed], big_endian);
+    // The standard: a slope of 0 (or not finite) means the values are stored unscaled.
+    if slope != 0.0 && slope.is_finite() && intercept.is_finite() {
+        for value in &mut data {
+            *value = (*value as f64 * slope + intercept) as f32;
+        }
+    }
+    Ok(name_volume(volume_scene(path, dims, spacing, data, options)?, volumes))
 }
 
 /// The sidecar of a raw volume: `FILE.raw` is described by `FILE.raw.txt`, `key = value` lines:
@@ -324,13 +481,18 @@ pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
         .get("type")
         .cloned()
         .ok_or_else(|| LoadError::new(&sidecar, "missing 'type = ...'"))?;
-    let size = match kind.as_str() {
-        "uint8" | "int8" => 1,
-        "uint16" | "int16" => 2,
-        "uint32" | "int32" | "float32" => 4,
-        "float64" => 8,
+    let voxel = match kind.as_str() {
+        "uint8" => VoxelType::U8,
+        "int8" => VoxelType::I8,
+        "uint16" => VoxelType::U16,
+        "int16" => VoxelType::I16,
+        "uint32" => VoxelType::U32,
+        "int32" => VoxelType::I32,
+        "float32" => VoxelType::F32,
+        "float64" => VoxelType::F64,
         other => return Err(LoadError::at_line(&sidecar, line, format!("unknown type '{other}'"))),
     };
+    let size = voxel.size();
     let count = dims[0] * dims[1] * dims[2];
     let start = offset as usize;
     let needed = count * size;
@@ -344,26 +506,6 @@ pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
             ),
         ));
     }
-    let body = &bytes[start..start + needed];
-    let data: Vec<f32> = body
-        .chunks_exact(size)
-        .map(|chunk| {
-            let mut b = [0u8; 8];
-            b[..size].copy_from_slice(chunk);
-            if big {
-                b[..size].reverse();
-            }
-            match kind.as_str() {
-                "uint8" => b[0] as f32,
-                "int8" => b[0] as i8 as f32,
-                "uint16" => u16::from_le_bytes([b[0], b[1]]) as f32,
-                "int16" => i16::from_le_bytes([b[0], b[1]]) as f32,
-                "uint32" => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
-                "int32" => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
-                "float32" => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-                _ => f64::from_le_bytes(b) as f32,
-            }
-        })
-        .collect();
+    let data = voxel.decode(&bytes[start..start + needed], big);
     volume_scene(path, dims, spacing, data, options)
 }
