@@ -581,8 +581,8 @@ fn four_dimensional_nifti_1_and_nifti_2_show_their_first_volume() {
     let v = &scene.volumes[0];
     assert_eq!((v.dims, v.spacing), ([17, 21, 3], glam::Vec3::new(4.0, 4.0, 8.0)));
     // Slope 0.0754, intercept 3100.76 applied.
-    assert!((v.voxel(0, 0, 0) - 4004.1372).abs() < 1e-3, "{}", v.voxel(0, 0, 0));
-    assert!((v.voxel(5, 7, 2) - 3704.0929).abs() < 1e-3, "{}", v.voxel(5, 7, 2));
+    assert!((v.voxel(0, 0, 0) - 4004.137).abs() < 1e-3, "{}", v.voxel(0, 0, 0));
+    assert!((v.voxel(5, 7, 2) - 3704.093).abs() < 1e-3, "{}", v.voxel(5, 7, 2));
     let sum = v.data.iter().map(|&x| x as f64).sum::<f64>();
     assert!((sum - 3883746.55).abs() < 1.0, "{sum}");
 }
