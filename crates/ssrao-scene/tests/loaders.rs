@@ -644,3 +644,81 @@ fn nifti_2_in_both_byte_orders_attached_and_detached() {
     // An unknown datatype (complex64) names itself.
     expect_error("complex.nii", &nifti2_header(32, false, b"n+2\0"), "datatype 32");
 }
+
+/// Records as MD and docking programs write them, which pdbtbx rejects but every viewer draws:
+/// no occupancy or B-factor, `*****` serials past 99,999 atoms, `inf` occupancies, a charge
+/// column holding something else (a PDBQT atom type, a bare `0`), a four-letter residue name.
+#[test]
+fn pdb_records_from_md_and_docking_programs_load() {
+    let records = [
+        "ATOM      1  N   ALA A   1       0.201  20.138  10.790                       N",
+        "ATOM  *****  OH2 TIP3 2391      67.275  48.893  23.568  1.00  0.00      TIP3",
+        "ATOM      3  C   MOL     1       3.451   0.685   0.000   inf   inf           C  ",
+        "ATOM      4  N   LEU     1      32.310  13.778  14.372  1.00  0.00      SYST N 0",
+        "ATOM      5  HN1 PRO A   2      14.830 -12.090  26.629  1.00  0.00     0.278 HD",
+        "HETATM    6 ZN    ZN A 102      10.000   0.000   0.000  1.00 10.00          ZN2+",
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("md.pdb");
+    std::fs::write(&path, records.join("\n")).unwrap();
+    let scene = load_default(&path);
+    // pdbtbx orders atoms by chain and residue; the loader keeps that order.
+    let mut centers: Vec<[f32; 3]> = scene.spheres.iter().map(|s| s.center.to_array()).collect();
+    centers.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert_eq!(
+        centers,
+        [
+            [0.201, 20.138, 10.790],
+            [3.451, 0.685, 0.0],
+            [10.0, 0.0, 0.0],
+            [14.830, -12.090, 26.629],
+            [32.310, 13.778, 14.372],
+            [67.275, 48.893, 23.568],
+        ]
+    );
+    // The elements' van der Waals radii: both nitrogens alike, the PDBQT "HD" (a polar
+    // hydrogen) the smallest, carbon larger than nitrogen and oxygen.
+    let radius_at = |x: f32| scene.spheres.iter().find(|s| s.center.x == x).unwrap().radius;
+    let (n1, o, c, n2, h) = (
+        radius_at(0.201),
+        radius_at(67.275),
+        radius_at(3.451),
+        radius_at(32.310),
+        radius_at(14.830),
+    );
+    assert_eq!(n1, n2);
+    assert!(h < o && o < n1 && n1 < c, "H {h} O {o} N {n1} C {c}");
+    // Coordinates that are not numbers are still an error, naming the line.
+    let mut broken = records.to_vec();
+    broken[2] = "ATOM      3  C   MOL     1       3.451   0.685   x.000  1.00  0.00           C";
+    expect_error(
+        "broken-md.pdb",
+        broken.join("\n").as_bytes(),
+        "broken-md.pdb:3: the coordinates",
+    );
+}
+
+/// Alternative locations: the ordered atoms and the first location's, each once; a residue of
+/// another name with the same number and no alternative location (MD files whose residue
+/// numbers wrap past 9999) is kept, not taken for a second conformer.
+#[test]
+fn alternative_locations_and_shared_residue_numbers() {
+    let records = "ATOM      1  N   SER A   1       0.000   0.000   0.000  1.00 10.00           N\n\
+                   ATOM      2  CA  SER A   1       1.500   0.000   0.000  1.00 10.00           C\n\
+                   ATOM      3  CB ASER A   1       2.000   1.500   0.000  0.50 10.00           C\n\
+                   ATOM      4  CB BSER A   1       2.000  -1.500   0.000  0.50 10.00           C\n\
+                   ATOM      5  OG ASER A   1       2.500   2.500   0.000  0.50 10.00           O\n\
+                   ATOM      6  OG BSER A   1       2.500  -2.500   0.000  0.50 10.00           O\n\
+                   ATOM      7  OW  HOH A   1       5.000   0.000   0.000  1.00 10.00           O\n\
+                   ATOM      8  N   ALA A   2       8.000   0.000   0.000  1.00 10.00           N\n";
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("alt.pdb");
+    std::fs::write(&path, records).unwrap();
+    let scene = load_default(&path);
+    let mut centers: Vec<[f32; 2]> = scene.spheres.iter().map(|s| [s.center.x, s.center.y]).collect();
+    centers.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert_eq!(
+        centers,
+        [[0.0, 0.0], [1.5, 0.0], [2.0, 1.5], [2.5, 2.5], [5.0, 0.0], [8.0, 0.0]]
+    );
+}

@@ -298,52 +298,89 @@ fn element_from_name(line: &str) -> Option<String> {
         .map(|c| c.to_ascii_uppercase().to_string())
 }
 
-/// Brings ATOM/HETATM records to the form pdbtbx parses, without touching the geometry:
-/// hybrid-36 atom serials (columns 7-11) and residue numbers (23-26), which PDB writers use
-/// beyond 99,999 atoms, become decimals modulo the field width (nothing depends on them); lines
-/// shorter than 80 columns are padded (pdbtbx rejects records that end before the element
-/// columns, which older programs and trimmed files leave out), and blank element columns are
-/// filled from the atom name ([`element_from_name`]).
-fn normalize_atom_records(text: &str) -> std::borrow::Cow<'_, str> {
-    let needs_decimal = |line: &str, range: std::ops::Range<usize>| {
-        line.get(range)
-            .is_some_and(|f| f.trim().chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
-    };
+/// Brings ATOM/HETATM records to the form pdbtbx parses, without touching the geometry.
+/// Programs write PDB files that pdbtbx rejects although every viewer draws them; only the
+/// fields that drawing does not use are rewritten:
+/// - atom serials (columns 7-11) and residue numbers (23-26) in hybrid-36, which PDB writers use
+///   beyond 99,999 atoms, become decimals modulo the field width; other non-numbers there
+///   (`*****` from MD programs past 99,999 atoms) become the record's index, or 0;
+/// - lines shorter than 80 columns are padded (older programs and trimmed files end the record
+///   before the element columns);
+/// - a blank or non-numeric occupancy (55-60) becomes 1.00 and a B-factor (61-66) 0.00 (MD
+///   programs leave them blank or write `inf`);
+/// - blank element columns are filled from the atom name ([`element_from_name`]);
+/// - a charge (79-80) not of the form `2+` is dropped (PDBQT files put atom types there).
+///
+/// Coordinates that are not numbers are an error naming the line.
+fn normalize_atom_records<'a>(path: &Path, text: &'a str) -> Result<std::borrow::Cow<'a, str>, LoadError> {
     let is_atom = |line: &str| line.starts_with("ATOM  ") || line.starts_with("HETATM");
-    let element_missing = |line: &str| line.get(76..78).is_none_or(|e| e.trim().is_empty());
+    fn field(line: &str, range: std::ops::Range<usize>) -> &str {
+        line.get(range).unwrap_or("").trim()
+    }
+    let is_integer = |value: &str| !value.is_empty() && value.parse::<i64>().is_ok();
+    let is_number = |value: &str| value.parse::<f64>().is_ok_and(f64::is_finite);
+    let charge_ok = |line: &str| {
+        let charge = line.get(78..80).unwrap_or("  ").as_bytes();
+        charge == b"  " || (charge.len() == 2 && charge[0].is_ascii_digit() && matches!(charge[1], b'+' | b'-'))
+    };
     let needs_change = |line: &str| {
         is_atom(line)
             && line.is_ascii()
-            && (needs_decimal(line, 6..11) || needs_decimal(line, 22..26) || line.len() < 80 || element_missing(line))
+            && (line.len() < 80
+                || !is_integer(field(line, 6..11))
+                || !is_integer(field(line, 22..26))
+                || !is_number(field(line, 54..60))
+                || !is_number(field(line, 60..66))
+                || field(line, 76..78).is_empty()
+                || !charge_ok(line))
     };
     if !text.lines().any(needs_change) {
-        return std::borrow::Cow::Borrowed(text);
+        return Ok(std::borrow::Cow::Borrowed(text));
     }
     let mut out = String::with_capacity(text.len() + text.len() / 4);
-    for line in text.lines() {
+    for (index, line) in text.lines().enumerate() {
         if !needs_change(line) {
             out.push_str(line);
             out.push('\n');
             continue;
         }
+        let coordinates = [30..38, 38..46, 46..54].map(|range| field(line, range));
+        if !coordinates.iter().all(|c| is_number(c)) {
+            return Err(LoadError::at_line(
+                path,
+                index + 1,
+                format!(
+                    "the coordinates (columns 31-54) are not numbers: '{}'",
+                    line.get(30..54).unwrap_or(line.get(30..).unwrap_or(""))
+                ),
+            ));
+        }
         let mut line = format!("{line:<80}");
-        for (range, width) in [(6..11, 5u32), (22..26, 4u32)] {
-            if needs_decimal(&line, range.clone()) {
-                if let Some(value) = line.get(range.clone()).and_then(|f| decode_hybrid36(f, width)) {
-                    let replacement = format!("{:>w$}", value % 10u64.pow(width), w = width as usize);
-                    line.replace_range(range, &replacement);
-                }
+        for (range, width, fallback) in [(6..11, 5u32, index as u64 + 1), (22..26, 4u32, 0)] {
+            let value = field(&line, range.clone());
+            if !is_integer(value) {
+                let decimal = decode_hybrid36(value, width).unwrap_or(fallback);
+                let replacement = format!("{:>w$}", decimal % 10u64.pow(width), w = width as usize);
+                line.replace_range(range, &replacement);
             }
         }
-        if element_missing(&line) {
+        for (range, default) in [(54..60, "  1.00"), (60..66, "  0.00")] {
+            if !is_number(field(&line, range.clone())) {
+                line.replace_range(range, default);
+            }
+        }
+        if field(&line, 76..78).is_empty() {
             if let Some(element) = element_from_name(&line) {
                 line.replace_range(76..78, &format!("{element:>2}"));
             }
         }
+        if !charge_ok(&line) {
+            line.replace_range(78..80, "  ");
+        }
         out.push_str(&line);
         out.push('\n');
     }
-    std::borrow::Cow::Owned(out)
+    Ok(std::borrow::Cow::Owned(out))
 }
 
 /// PDB or mmCIF through pdbtbx: first model only, first alternative location of each atom.
@@ -359,7 +396,7 @@ pub(super) fn load_pdbtbx(
     } else {
         let decoded =
             std::str::from_utf8(bytes).map_err(|e| LoadError::new(path, format!("PDB file is not text: {e}")))?;
-        text = normalize_atom_records(decoded);
+        text = normalize_atom_records(path, decoded)?;
         text.as_bytes()
     };
     let format = if mmcif {
@@ -390,11 +427,24 @@ pub(super) fn load_pdbtbx(
     let mut builder = Builder::new(scene_name(path), *options);
     for chain in pdb.chains() {
         for residue in chain.residues() {
-            let residue_name = residue.name().unwrap_or("");
-            // Alternative locations: keep the first conformer of each residue.
-            if let Some(conformer) = residue.conformers().next() {
+            // pdbtbx files atoms by (residue name, alternative location) into conformers of a
+            // residue number, and copies an atom without an alternative location into every
+            // conformer the residue has by then. Kept: every atom without an alternative location
+            // (the ordered part of a residue, and residues of other names that share its number,
+            // as in MD files whose residue numbers wrap), of the alternative locations the first,
+            // and each atom once.
+            let first_location = residue.conformers().find_map(|c| c.alternative_location());
+            let kept = residue
+                .conformers()
+                .filter(|c| c.alternative_location().is_none() || c.alternative_location() == first_location);
+            let mut seen = std::collections::HashSet::new();
+            for conformer in kept {
+                let residue_name = conformer.name();
                 for atom in conformer.atoms() {
                     let (x, y, z) = atom.pos();
+                    if !seen.insert((atom.serial_number(), x.to_bits(), y.to_bits(), z.to_bits())) {
+                        continue;
+                    }
                     let element = atom
                         .element()
                         .map(|e| e.symbol())
