@@ -257,9 +257,10 @@ fn meshes_load_with_their_triangle_counts() {
     }
     if let Some(p) = shared_data("meshes/2CylinderEngine.glb") {
         // 29 meshes with 75,730 triangles, several placed by more than one node: 121,496
-        // triangles once every node's instance is drawn (counted from the GLB's JSON).
+        // triangles once every node's instance is drawn (counted from the GLB's JSON), of which
+        // 11,160 have zero area (repeated corners) and are dropped.
         let engine = load_default(&p);
-        assert_eq!(triangles(&engine), 121_496);
+        assert_eq!(triangles(&engine), 121_496 - 11_160);
     }
 }
 
@@ -721,4 +722,135 @@ fn alternative_locations_and_shared_residue_numbers() {
         centers,
         [[0.0, 0.0], [1.5, 0.0], [2.0, 1.5], [2.5, 2.5], [5.0, 0.0], [8.0, 0.0]]
     );
+}
+
+/// The area-weighted normal of every triangle of a scene: equal for two meshes that cover the
+/// same surface with the same winding.
+fn area_vector(scene: &Scene) -> glam::Vec3 {
+    scene
+        .meshes
+        .iter()
+        .flat_map(|m| {
+            m.triangles.iter().map(|t| {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                (b - a).cross(c - a) * 0.5
+            })
+        })
+        .sum()
+}
+
+/// glTF primitives drawn as triangle strips and fans (with and without indices in the
+/// generator's set) cover the same square, with the same winding, as the plain triangle list.
+#[test]
+fn gltf_triangle_strips_and_fans_match_the_triangle_list() {
+    let dir = repo_data("meshes/assimp");
+    let list = load_default(&dir.join("Mesh_PrimitiveMode_06.gltf"));
+    let expected = area_vector(&list);
+    assert_eq!((triangles(&list), expected.length()), (2, 1.0));
+    for (file, mode) in [
+        ("Mesh_PrimitiveMode_04.gltf", "strip"),
+        ("Mesh_PrimitiveMode_05.gltf", "fan"),
+    ] {
+        let scene = load_default(&dir.join(file));
+        assert_eq!(triangles(&scene), 2, "{mode}");
+        assert!(
+            (area_vector(&scene) - expected).length() < 1e-6,
+            "{mode}: {:?}",
+            area_vector(&scene)
+        );
+    }
+}
+
+/// Files other viewers read or reject with a reason: a node hierarchy with a cycle (an error, not
+/// a hang), a scene index out of range (the schema's error), accessors without the bounds the
+/// schema requires (read anyway), glTF 1.0 (named), UTF-16 and broken-material OBJ files (read), a
+/// polygon of 478 corners that repeat one quad (drawn once).
+#[test]
+fn unusual_gltf_and_obj_files_load_or_say_why_not() {
+    let dir = repo_data("meshes/assimp");
+    let error = |file: &str| match load(&dir.join(file), &LoadOptions::default()) {
+        Ok(_) => panic!("{file} loaded"),
+        Err(e) => e.to_string(),
+    };
+    let cycle = error("RecursiveNodes.gltf");
+    assert!(
+        cycle.contains("RecursiveNodes.gltf") && cycle.contains("cycle"),
+        "{cycle}"
+    );
+    let no_scene = error("NoScene.gltf");
+    assert!(no_scene.contains("scene: Index out of bounds"), "{no_scene}");
+    let version_1 = error("TwoBoxes_v1.gltf");
+    assert!(version_1.contains("glTF 1.0 is not supported"), "{version_1}");
+    // 46 triangles in the file; without accessor bounds the strict reader rejects it.
+    assert_eq!(triangles(&load_default(&dir.join("Cube.gltf"))), 46);
+    let utf16 = load_default(&dir.join("box_UTF16BE.obj"));
+    assert_eq!(triangles(&utf16), 12);
+    assert!(area_vector(&utf16).length() < 1e-6, "a closed box");
+    assert_eq!(triangles(&load_default(&dir.join("empty_mat.obj"))), 256);
+    // The fan of `f 1 2 3 4 1 2 3 4 ...` covers one quad: two triangles, not 476 stacked ones.
+    let long = load_default(&dir.join("box_longline.obj"));
+    assert_eq!(triangles(&long), 12);
+}
+
+/// OFF as programs write it: ModelNet's counts run into the keyword, counts on the header line,
+/// no edge count, comments, vertex colours (COFF) and normals (NOFF), per-face colours. Each
+/// file holds the same square of two triangles.
+#[test]
+fn off_variants_load_the_same_square() {
+    let variants: [&[u8]; 6] = [
+        b"OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n",
+        b"OFF4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n",
+        b"OFF 4 1\n# a square\n0 0 0\n1 0 0 # corner\n1 1 0\n\n0 1 0\n4 0 1 2 3\n",
+        b"COFF\n4 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 255\n0 1 0 9 9 9 255\n4 0 1 2 3\n",
+        b"NOFF\n4 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n4 0 1 2 3\n",
+        b"OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2 1.0 0.0 0.0 0.75\n3 0 2 3 255 0 0\n",
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (i, bytes) in variants.iter().enumerate() {
+        let path = dir.path().join(format!("square{i}.off"));
+        std::fs::write(&path, bytes).unwrap();
+        let scene = load_default(&path);
+        assert_eq!(triangles(&scene), 2, "variant {i}");
+        assert!(
+            (area_vector(&scene) - glam::Vec3::Z).length() < 1e-6,
+            "variant {i}: {:?}",
+            area_vector(&scene)
+        );
+    }
+    expect_error("binary.off", b"OFF BINARY\n", "binary");
+    expect_error(
+        "short-face.off",
+        b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n",
+        ":6: a face of 3 corners",
+    );
+}
+
+/// ASCII STL with several solids (all read), `solid` then a tab, a bare `solid`; a PLY header
+/// with a stray line (Blender 2.4 wrote the source file's name on one).
+#[test]
+fn stl_solids_and_ply_headers_as_exporters_write_them() {
+    let facet = |z: f32| {
+        format!("facet normal 0 0 1\nouter loop\nvertex 0 0 {z}\nvertex 1 0 {z}\nvertex 0 1 {z}\nendloop\nendfacet\n")
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in [
+        (
+            "two.stl",
+            format!("solid a\n{}endsolid a\nsolid b\n{}endsolid b\n", facet(0.0), facet(1.0)),
+        ),
+        ("tab.stl", format!("solid\tname\n{}endsolid\n", facet(0.0))),
+        ("bare.stl", format!("solid\n{}{}endsolid\n", facet(0.0), facet(2.0))),
+    ] {
+        let path = dir.path().join(name);
+        std::fs::write(&path, &text).unwrap();
+        let expected = text.matches("facet normal").count();
+        assert_eq!(triangles(&load_default(&path)), expected, "{name}");
+    }
+    let ply = "ply\nformat ascii 1.0\nCreated by Blender3D 247 - www.blender.org, source file: x.blend\n\
+               element vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+               element face 1\nproperty list uchar int vertex_indices\nend_header\n\
+               0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    let path = dir.path().join("blender.ply");
+    std::fs::write(&path, ply).unwrap();
+    assert_eq!(triangles(&load_default(&path)), 1);
 }

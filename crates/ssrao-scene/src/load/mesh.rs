@@ -75,6 +75,27 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease_angle_d
     mesh
 }
 
+/// The triangles that can be seen: without those of zero area (which a polygon's fan
+/// triangulation makes of repeated corners) and each place covered once (files that repeat a
+/// face, by index or by position as in STL, would stack coplanar copies: z-fighting on the GPU,
+/// and a degenerate, very deep BVH on the CPU).
+fn visible_triangles(positions: &[Vec3], triangles: Vec<[u32; 3]>) -> Vec<[u32; 3]> {
+    let mut seen = std::collections::HashSet::with_capacity(triangles.len());
+    triangles
+        .into_iter()
+        .filter(|tri| {
+            let [a, b, c] = tri.map(|i| positions[i as usize]);
+            let area = (b - a).cross(c - a);
+            if !(area.is_finite() && area.length_squared() > 0.0) {
+                return false;
+            }
+            let mut corners = [a, b, c].map(|p| p.to_array().map(f32::to_bits));
+            corners.sort_unstable();
+            seen.insert(corners)
+        })
+        .collect()
+}
+
 /// A mesh from positions and triangles, with the file's normals when usable.
 fn build_mesh(
     positions: Vec<Vec3>,
@@ -83,6 +104,7 @@ fn build_mesh(
     color: [f32; 3],
     options: &MeshOptions,
 ) -> Mesh {
+    let triangles = visible_triangles(&positions, triangles);
     match normals {
         Some(normals)
             if !options.recompute_normals
@@ -131,14 +153,38 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
     }
 }
 
-pub(super) fn load_obj(path: &Path, options: &MeshOptions) -> Result<Scene, LoadError> {
+/// Text in UTF-16 (with its byte-order mark, as some Windows exporters write it) or UTF-8, where
+/// bytes that are not UTF-8 (Latin-1 comments and names from old exporters) become U+FFFD: only
+/// the ASCII keywords and numbers matter.
+fn decode_text(bytes: &[u8]) -> String {
+    let utf16 = |units: Vec<u16>| String::from_utf16_lossy(&units);
+    match bytes {
+        [0xFE, 0xFF, rest @ ..] => utf16(rest.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])).collect()),
+        [0xFF, 0xFE, rest @ ..] => utf16(rest.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect()),
+        [0xEF, 0xBB, 0xBF, rest @ ..] => String::from_utf8_lossy(rest).into_owned(),
+        _ => String::from_utf8_lossy(bytes).into_owned(),
+    }
+}
+
+/// OBJ through tobj, from bytes (so `.obj.gz` works too), materials from the `mtllib` files
+/// beside it.
+pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
     let load_options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, materials) =
-        tobj::load_obj(path, &load_options).map_err(|e| LoadError::new(path, format!("OBJ: {e}")))?;
+    // tobj rejects a `usemtl` without a name; it selects no material, so the line is dropped.
+    let text: String = decode_text(bytes)
+        .lines()
+        .filter(|line| line.trim() != "usemtl")
+        .flat_map(|line| [line, "\n"])
+        .collect();
+    let base = path.parent().unwrap_or(Path::new("."));
+    let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &load_options, |mtl| {
+        tobj::load_mtl(base.join(mtl))
+    })
+    .map_err(|e| LoadError::new(path, format!("OBJ: {e}")))?;
     // A missing or broken MTL file is not fatal: the meshes get the default colour.
     let materials = materials.unwrap_or_default();
     let mut meshes = Vec::new();
@@ -163,11 +209,48 @@ pub(super) fn load_obj(path: &Path, options: &MeshOptions) -> Result<Scene, Load
     Ok(mesh_scene(path, meshes))
 }
 
+/// The solids of an STL file, each as stl_io reads it: a binary file whole (recognised by its
+/// size, 84 bytes + 50 per triangle, as one may start with `solid` too); an ASCII file split at
+/// its `solid` lines (stl_io reads only the first of several), each first line rewritten as
+/// `solid ascii` (stl_io takes neither `solid` then a tab nor a bare `solid` for ASCII).
+fn stl_solids(bytes: &[u8]) -> Vec<std::borrow::Cow<'_, [u8]>> {
+    let binary_size = bytes
+        .get(80..84)
+        .map(|n| 84 + 50 * u32::from_le_bytes([n[0], n[1], n[2], n[3]]) as u64);
+    if !bytes.starts_with(b"solid") || binary_size == Some(bytes.len() as u64) {
+        return vec![std::borrow::Cow::Borrowed(bytes)];
+    }
+    let mut starts = Vec::new();
+    let mut line_start = 0;
+    for line in bytes.split_inclusive(|&b| b == b'\n') {
+        if line.trim_ascii_start().starts_with(b"solid") {
+            starts.push(line_start);
+        }
+        line_start += line.len();
+    }
+    starts.push(bytes.len());
+    starts
+        .windows(2)
+        .map(|range| {
+            let solid = &bytes[range[0]..range[1]];
+            let first_line_end = solid.iter().position(|&b| b == b'\n').unwrap_or(solid.len());
+            let mut out = b"solid ascii".to_vec();
+            out.extend_from_slice(&solid[first_line_end..]);
+            std::borrow::Cow::Owned(out)
+        })
+        .collect()
+}
+
 pub(super) fn load_stl(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
-    let mut cursor = std::io::Cursor::new(bytes);
-    let stl = stl_io::read_stl(&mut cursor).map_err(|e| LoadError::new(path, format!("STL: {e}")))?;
-    let positions: Vec<Vec3> = stl.vertices.iter().map(|v| Vec3::from(v.0)).collect();
-    let triangles: Vec<[u32; 3]> = stl.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect();
+    let mut positions: Vec<Vec3> = Vec::new();
+    let mut triangles: Vec<[u32; 3]> = Vec::new();
+    for solid in stl_solids(bytes) {
+        let stl = stl_io::read_stl(&mut std::io::Cursor::new(&solid[..]))
+            .map_err(|e| LoadError::new(path, format!("STL: {e}")))?;
+        let base = positions.len() as u32;
+        positions.extend(stl.vertices.iter().map(|v| Vec3::from(v.0)));
+        triangles.extend(stl.faces.iter().map(|f| f.vertices.map(|i| base + i as u32)));
+    }
     check_indices(path, &triangles, positions.len())?;
     Ok(mesh_scene(
         path,
@@ -175,11 +258,47 @@ pub(super) fn load_stl(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     ))
 }
 
+/// A PLY header with every line that is not a header keyword turned into a comment, as
+/// tolerant readers treat it (Blender 2.4 wrote the source file's name on a line of its own).
+/// The body, ASCII or binary, is untouched.
+fn ply_with_clean_header(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
+    const KEYWORDS: [&str; 7] = [
+        "ply",
+        "format",
+        "comment",
+        "obj_info",
+        "element",
+        "property",
+        "end_header",
+    ];
+    let Some(end) = bytes.windows(10).position(|w| w == b"end_header") else {
+        return std::borrow::Cow::Borrowed(bytes);
+    };
+    let header = String::from_utf8_lossy(&bytes[..end]);
+    let stray = |line: &str| {
+        let keyword = line.split_whitespace().next().unwrap_or("");
+        !keyword.is_empty() && !KEYWORDS.contains(&keyword)
+    };
+    if !header.lines().any(stray) {
+        return std::borrow::Cow::Borrowed(bytes);
+    }
+    let mut out = Vec::with_capacity(bytes.len() + 64);
+    for line in header.lines() {
+        if stray(line) {
+            out.extend_from_slice(b"comment ");
+        }
+        out.extend_from_slice(line.trim_end_matches('\r').as_bytes());
+        out.push(b'\n');
+    }
+    out.extend_from_slice(&bytes[end..]);
+    std::borrow::Cow::Owned(out)
+}
+
 pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
     use ply_rs_bw::ply::Property;
     let parser = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new();
     let ply = parser
-        .read_ply(&mut std::io::Cursor::new(bytes))
+        .read_ply(&mut std::io::Cursor::new(&ply_with_clean_header(bytes)[..]))
         .map_err(|e| LoadError::new(path, format!("PLY: {e}")))?;
     let scalar = |p: Option<&Property>| -> Option<f32> {
         Some(match p? {
@@ -234,57 +353,114 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
 
 pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
     let text = std::str::from_utf8(bytes).map_err(|_| LoadError::new(path, "OFF file is not text"))?;
-    // Tokens with their line numbers, comments removed.
-    let mut tokens = text.lines().enumerate().flat_map(|(n, line)| {
-        line.split('#')
-            .next()
-            .unwrap_or("")
-            .split_whitespace()
-            .map(move |t| (n + 1, t))
-    });
+    // Line by line, comments and blank lines left out: a vertex line holds x y z and maybe a
+    // normal, a colour or texture coordinates (NOFF, COFF, STOFF), a face line its size, the
+    // indices and maybe a colour; what follows the numbers read is ignored.
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(n, line)| {
+            (
+                n + 1,
+                line.split('#')
+                    .next()
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .filter(|(_, tokens)| !tokens.is_empty());
     let last_line = text.lines().count().max(1);
-    let (line, header) = tokens.next().ok_or_else(|| LoadError::new(path, "empty OFF file"))?;
-    if !header.ends_with("OFF") {
+    let (header_line, mut header) = lines.next().ok_or_else(|| LoadError::new(path, "empty OFF file"))?;
+    let keyword = header.remove(0);
+    // ModelNet's files run the counts into the keyword: `OFF490 518 0`.
+    let (keyword, glued) = match keyword.find("OFF") {
+        Some(at) if at + 3 < keyword.len() => (&keyword[..at + 3], Some(&keyword[at + 3..])),
+        _ => (keyword, None),
+    };
+    if !keyword.ends_with("OFF") {
         return Err(LoadError::at_line(
             path,
-            line,
-            format!("expected an OFF header, found '{header}'"),
+            header_line,
+            format!("expected an OFF header, found '{keyword}'"),
         ));
     }
-    let mut next_number = |what: &str| -> Result<(usize, f64), LoadError> {
-        let (line, token) = tokens
-            .next()
-            .ok_or_else(|| LoadError::at_line(path, last_line, format!("file ends before {what}")))?;
+    if keyword.contains('4') || header.first() == Some(&"BINARY") {
+        return Err(LoadError::at_line(
+            path,
+            header_line,
+            "binary and 4D OFF files are not supported (3D text OFF only)",
+        ));
+    }
+    let number = |line: usize, token: &str, what: &str| -> Result<f64, LoadError> {
         token
             .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .map(|v| (line, v))
             .ok_or_else(|| LoadError::at_line(path, line, format!("expected {what}, found '{token}'")))
     };
-    let count = |(line, v): (usize, f64), what: &str| -> Result<usize, LoadError> {
+    let count = |line: usize, v: f64, what: &str| -> Result<usize, LoadError> {
         if v < 0.0 || v.fract() != 0.0 || v > 1e9 {
             return Err(LoadError::at_line(path, line, format!("bad {what} {v}")));
         }
         Ok(v as usize)
     };
-    let vertex_count = count(next_number("the vertex count")?, "vertex count")?;
-    let face_count = count(next_number("the face count")?, "face count")?;
-    next_number("the edge count")?;
+    let mut next_line = |what: &str| {
+        lines
+            .next()
+            .ok_or_else(|| LoadError::at_line(path, last_line, format!("file ends before {what}")))
+    };
+    let (counts_line, counts) = match (glued, header.is_empty()) {
+        (Some(first), _) => (header_line, std::iter::once(first).chain(header).collect::<Vec<_>>()),
+        (None, false) => (header_line, header),
+        (None, true) => next_line("the vertex and face counts")?,
+    };
+    if counts.len() < 2 {
+        return Err(LoadError::at_line(
+            path,
+            counts_line,
+            "expected the vertex and face counts (and the edge count)",
+        ));
+    }
+    let vertex_count = count(
+        counts_line,
+        number(counts_line, counts[0], "the vertex count")?,
+        "vertex count",
+    )?;
+    let face_count = count(
+        counts_line,
+        number(counts_line, counts[1], "the face count")?,
+        "face count",
+    )?;
     let mut positions = Vec::with_capacity(vertex_count);
     for _ in 0..vertex_count {
-        let x = next_number("a vertex coordinate")?.1 as f32;
-        let y = next_number("a vertex coordinate")?.1 as f32;
-        let z = next_number("a vertex coordinate")?.1 as f32;
-        positions.push(Vec3::new(x, y, z));
+        let (line, tokens) = next_line("a vertex")?;
+        if tokens.len() < 3 {
+            return Err(LoadError::at_line(path, line, "expected a vertex coordinate: x y z"));
+        }
+        let xyz: Vec<f32> = tokens[..3]
+            .iter()
+            .map(|t| number(line, t, "a vertex coordinate").map(|v| v as f32))
+            .collect::<Result<_, _>>()?;
+        positions.push(Vec3::new(xyz[0], xyz[1], xyz[2]));
     }
     let mut triangles = Vec::with_capacity(face_count * 2);
     for _ in 0..face_count {
-        let corners = count(next_number("a face size")?, "face size")?;
+        let (line, tokens) = next_line("a face")?;
+        let corners = count(line, number(line, tokens[0], "a face size")?, "face size")?;
+        if tokens.len() < 1 + corners {
+            return Err(LoadError::at_line(
+                path,
+                line,
+                format!(
+                    "a face of {corners} corners needs {corners} vertex indices, found {}",
+                    tokens.len() - 1
+                ),
+            ));
+        }
         let mut polygon = Vec::with_capacity(corners);
-        for _ in 0..corners {
-            let (line, v) = next_number("a vertex index")?;
-            let index = count((line, v), "vertex index")?;
+        for token in &tokens[1..=corners] {
+            let index = count(line, number(line, token, "a vertex index")?, "vertex index")?;
             if index >= vertex_count {
                 return Err(LoadError::at_line(
                     path,
@@ -294,8 +470,6 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             }
             polygon.push(index as u32);
         }
-        // Faces are read as a token stream: per-face colour values after the indices are not
-        // supported (they would be read as the next face's size).
         fan(&polygon, &mut triangles);
     }
     Ok(mesh_scene(
@@ -304,9 +478,98 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     ))
 }
 
+/// What a glTF file needs that the gltf crate cannot give, said before it fails with a schema
+/// error: glTF 1.0 (a different schema) and compressed geometry.
+fn gltf_unsupported(bytes: &[u8]) -> Option<String> {
+    const UPGRADE: &str = "ssrao reads glTF 2.0; convert the file (e.g. with Blender or gltf-pipeline)";
+    let json = if bytes.starts_with(b"glTF") {
+        let version = bytes.get(4..8).map(|v| u32::from_le_bytes([v[0], v[1], v[2], v[3]]));
+        if version != Some(2) {
+            return Some(format!(
+                "binary glTF version {} is not supported: {UPGRADE}",
+                version.unwrap_or(0)
+            ));
+        }
+        // The JSON chunk: length at byte 12, type at 16, data from 20.
+        let length = bytes
+            .get(12..16)
+            .map(|v| u32::from_le_bytes([v[0], v[1], v[2], v[3]]) as usize)?;
+        bytes.get(20..20usize.checked_add(length)?)?
+    } else {
+        bytes
+    };
+    let root: serde_json::Value = serde_json::from_slice(json).ok()?;
+    if let Some(version) = root.pointer("/asset/version").and_then(|v| v.as_str()) {
+        if !version.starts_with('2') {
+            return Some(format!("glTF {version} is not supported: {UPGRADE}"));
+        }
+    }
+    let required = root.get("extensionsRequired")?.as_array()?;
+    required
+        .iter()
+        .filter_map(|e| e.as_str())
+        .find(|e| {
+            matches!(
+                *e,
+                "KHR_draco_mesh_compression" | "EXT_meshopt_compression" | "KHR_mesh_quantization"
+            )
+        })
+        .map(|e| {
+            format!("the file's geometry needs the extension {e}, which ssrao does not decode; export it uncompressed")
+        })
+}
+
+/// The triangles of a primitive's index list in its mode; points and lines have none.
+fn primitive_triangles(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]> {
+    use gltf::mesh::Mode;
+    match mode {
+        Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        // Every other triangle of a strip is flipped back to the strip's winding.
+        Mode::TriangleStrip => (0..indices.len().saturating_sub(2))
+            .map(|i| {
+                let [a, b, c] = [indices[i], indices[i + 1], indices[i + 2]];
+                if i % 2 == 0 {
+                    [a, b, c]
+                } else {
+                    [b, a, c]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (1..indices.len().saturating_sub(1))
+            .map(|i| [indices[0], indices[i], indices[i + 1]])
+            .collect(),
+        Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip => Vec::new(),
+    }
+}
+
 pub(super) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
+    if let Some(message) = gltf_unsupported(bytes) {
+        return Err(LoadError::new(path, message));
+    }
+    // Exporters leave out fields the schema requires but drawing does not use (accessor bounds,
+    // most often); like other viewers, such files are read anyway, and only when that fails too
+    // (a panic of the reader on inconsistent data included) is the schema's complaint reported.
+    match gltf::Gltf::from_slice(bytes) {
+        Ok(gltf) => gltf_scene(path, gltf, options),
+        Err(gltf::Error::Validation(errors)) => {
+            let lenient = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let gltf = gltf::Gltf::from_slice_without_validation(bytes).ok()?;
+                gltf_scene(path, gltf, options)
+                    .ok()
+                    .filter(|scene| !scene.meshes.is_empty())
+            }));
+            lenient
+                .ok()
+                .flatten()
+                .ok_or_else(|| LoadError::new(path, format!("glTF: {}", gltf::Error::Validation(errors))))
+        }
+        Err(e) => Err(LoadError::new(path, format!("glTF: {e}"))),
+    }
+}
+
+/// The triangles of every node's meshes, placed by the node's world transform.
+fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Scene, LoadError> {
     let base = path.parent().unwrap_or(Path::new("."));
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| LoadError::new(path, format!("glTF: {e}")))?;
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
     let mut meshes = Vec::new();
@@ -315,18 +578,26 @@ pub(super) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Res
         Some(s) => s.nodes().collect(),
         None => gltf.document.nodes().collect(),
     };
-    let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY)).collect();
-    while let Some((node, parent)) = stack.pop() {
+    // A node hierarchy is a forest: a path longer than the number of nodes has a cycle.
+    let node_count = gltf.document.nodes().len();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY, 1)).collect();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > node_count {
+            return Err(LoadError::new(
+                path,
+                format!(
+                    "glTF: node {} is its own ancestor (the node hierarchy has a cycle)",
+                    node.index()
+                ),
+            ));
+        }
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         for child in node.children() {
-            stack.push((child, world));
+            stack.push((child, world, depth + 1));
         }
         let Some(mesh) = node.mesh() else { continue };
         let normal_matrix = world.inverse().transpose();
         for primitive in mesh.primitives() {
-            if primitive.mode() != gltf::mesh::Mode::Triangles {
-                continue;
-            }
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             let Some(positions) = reader.read_positions() else {
                 continue;
@@ -339,7 +610,10 @@ pub(super) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Res
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
             };
-            let triangles: Vec<[u32; 3]> = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+            let triangles = primitive_triangles(primitive.mode(), &indices);
+            if triangles.is_empty() {
+                continue;
+            }
             check_indices(path, &triangles, positions.len())?;
             let c = primitive.material().pbr_metallic_roughness().base_color_factor();
             meshes.push(build_mesh(positions, normals, triangles, [c[0], c[1], c[2]], options));

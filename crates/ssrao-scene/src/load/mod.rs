@@ -193,7 +193,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         })?,
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
         Format::Xyz => molecule::load_xyz(path, &bytes, &options.molecule)?,
-        Format::Obj => guarded(path, "tobj", || mesh::load_obj(path, &options.mesh))?,
+        Format::Obj => guarded(path, "tobj", || mesh::load_obj(path, &bytes, &options.mesh))?,
         Format::Ply => guarded(path, "ply-rs-bw", || mesh::load_ply(path, &bytes, &options.mesh))?,
         Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, &bytes, &options.mesh))?,
         Format::Off => mesh::load_off(path, &bytes, &options.mesh)?,
