@@ -515,7 +515,7 @@ fn garbage_and_truncations_never_panic() {
     }
     let dir = tempfile::tempdir().unwrap();
     let extensions = [
-        "pdb", "cif", "pqr", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "hdr", "inr", "raw", "pdb.gz",
+        "pdb", "cif", "pqr", "gro", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "hdr", "inr", "raw", "pdb.gz",
     ];
     for (i, bytes) in inputs.iter().enumerate() {
         for ext in extensions {
@@ -853,4 +853,59 @@ fn stl_solids_and_ply_headers_as_exporters_write_them() {
     let path = dir.path().join("blender.ply");
     std::fs::write(&path, ply).unwrap();
     assert_eq!(triangles(&load_default(&path)), 1);
+}
+
+/// GROMACS `.gro`: nanometres become angstroms, velocities are ignored, the field width
+/// follows the precision (here 4 decimals), ions are told from atoms by their residue names,
+/// water (SOL) can be left out; a cut line names itself.
+#[test]
+fn gromacs_gro_files_load() {
+    let text = "protein in water t= 0.0\n    6\n\
+                \x20   1MET      N    1   0.1000   0.2000   0.3000  0.1 0.2 0.3\n\
+                \x20   1MET     CA    2   0.2500   0.2000   0.3000\n\
+                \x20   2SOL     OW    3   1.0000  -1.0000   0.5000\n\
+                \x20   2SOL    HW1    4   1.0900  -1.0000   0.5000\n\
+                \x20   3NA+     NA    5  -2.0000   0.0000   0.0000\n\
+                \x20   4CA      CA    6   2.0000   0.0000   0.0000\n\
+                \x20  5.00000   5.00000   5.00000\n";
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("box.gro");
+    std::fs::write(&path, text).unwrap();
+    let scene = load_default(&path);
+    let expected = [
+        [1.0, 2.0, 3.0],
+        [2.5, 2.0, 3.0],
+        [10.0, -10.0, 5.0],
+        [10.9, -10.0, 5.0],
+        [-20.0, 0.0, 0.0],
+        [20.0, 0.0, 0.0],
+    ];
+    assert_eq!(scene.spheres.len(), expected.len());
+    for (sphere, centre) in scene.spheres.iter().zip(expected) {
+        assert!(
+            sphere.center.distance(glam::Vec3::from_array(centre)) < 1e-5,
+            "{:?} vs {centre:?}",
+            sphere.center
+        );
+    }
+    let radii: Vec<f32> = scene.spheres.iter().map(|s| s.radius).collect();
+    // N, C (the C-alpha), O, H; then sodium and calcium, larger than any of them.
+    assert!(
+        radii[3] < radii[2] && radii[2] < radii[0] && radii[0] < radii[1],
+        "{radii:?}"
+    );
+    assert!(
+        radii[4] > radii[1] && radii[5] > radii[1] && radii[4] != radii[5],
+        "{radii:?}"
+    );
+    let dry = LoadOptions {
+        molecule: MoleculeOptions {
+            drop_water: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    assert_eq!(load(&path, &dry).unwrap().spheres.len(), 4);
+    let cut: String = text.lines().take(4).map(|l| format!("{l}\n")).collect::<String>() + "    2SOL     OW\n";
+    expect_error("cut.gro", cut.as_bytes(), "cut.gro:5");
 }

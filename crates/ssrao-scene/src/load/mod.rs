@@ -98,6 +98,8 @@ pub enum Format {
     Pqr,
     /// XYZ (an atom count, a comment, then `element x y z` per atom).
     Xyz,
+    /// GROMACS coordinates.
+    Gro,
     /// Wavefront OBJ (+ MTL).
     Obj,
     /// Stanford PLY, ASCII or binary.
@@ -140,6 +142,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "cif" | "mmcif" => Some(Format::Mmcif),
         "pqr" => Some(Format::Pqr),
         "xyz" => Some(Format::Xyz),
+        "gro" => Some(Format::Gro),
         "obj" => Some(Format::Obj),
         "ply" => Some(Format::Ply),
         "stl" => Some(Format::Stl),
@@ -184,7 +187,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .inr, .raw with a .raw.txt header, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .inr, .raw with a .raw.txt header, optionally .gz)",
         )
     })?;
     let scene = match format {
@@ -193,6 +196,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         })?,
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
         Format::Xyz => molecule::load_xyz(path, &bytes, &options.molecule)?,
+        Format::Gro => molecule::load_gro(path, &bytes, &options.molecule)?,
         Format::Obj => guarded(path, "tobj", || mesh::load_obj(path, &bytes, &options.mesh))?,
         Format::Ply => guarded(path, "ply-rs-bw", || mesh::load_ply(path, &bytes, &options.mesh))?,
         Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, &bytes, &options.mesh))?,

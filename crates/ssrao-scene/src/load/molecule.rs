@@ -154,7 +154,11 @@ const CHAIN_PALETTE: [[f32; 3]; 8] = [
 ];
 
 fn is_water(residue: &str) -> bool {
-    matches!(residue.trim(), "HOH" | "WAT" | "DOD" | "H2O")
+    // PDB names, and those of the MD water models (GROMACS, CHARMM, AMBER).
+    matches!(
+        residue.trim(),
+        "HOH" | "WAT" | "DOD" | "H2O" | "SOL" | "TIP3" | "TIP4" | "TIP5" | "T3P" | "T4P" | "SPC" | "SPCE"
+    )
 }
 
 /// Collects atoms into a scene.
@@ -582,6 +586,66 @@ fn numbers<const N: usize>(path: &Path, line: usize, fields: &[&str]) -> Result<
 }
 
 /// The element of an XYZ atom: an atomic number, or the letters a symbol or label starts with.
+/// GROMACS `.gro`: a title line, the atom count, one fixed-column line per atom (residue number
+/// and name, atom name and number in four 5-character fields, then x y z in nanometres, whose
+/// field width follows from the distance between their decimal points, as GROMACS reads them;
+/// velocities after them ignored), the box. The first frame only. Elements from the atom names:
+/// a monatomic ion's name repeats its residue's (`NA`, `CL-`, `CA`; or the residue is `ION`),
+/// otherwise the first letter.
+pub(super) fn load_gro(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> Result<Scene, LoadError> {
+    let text = std::str::from_utf8(bytes).map_err(|_| LoadError::new(path, "GRO file is not text"))?;
+    let mut lines = text.lines().enumerate().skip(1);
+    let (number, count_line) = lines
+        .next()
+        .ok_or_else(|| LoadError::new(path, "the file ends before the number of atoms (line 2)"))?;
+    let count: usize = count_line.trim().parse().map_err(|_| {
+        LoadError::at_line(
+            path,
+            number + 1,
+            format!("expected the number of atoms, found '{}'", count_line.trim()),
+        )
+    })?;
+    if count == 0 {
+        return Err(LoadError::at_line(path, number + 1, "the file holds no atoms"));
+    }
+    let mut builder = Builder::new(scene_name(path), *options);
+    for read in 0..count {
+        let (number, line) = lines
+            .next()
+            .ok_or_else(|| LoadError::new(path, format!("the file ends after {read} of its {count} atoms")))?;
+        let bad = |what: &str| LoadError::at_line(path, number + 1, what.to_string());
+        let (Some(residue), Some(atom), Some(coordinates)) = (line.get(5..10), line.get(10..15), line.get(20..)) else {
+            return Err(bad(
+                "an atom line needs 20 columns of residue and atom fields, then x y z",
+            ));
+        };
+        let points: Vec<usize> = coordinates.match_indices('.').map(|(i, _)| i).take(2).collect();
+        let width = match points[..] {
+            [first, second] if second > first => second - first,
+            _ => return Err(bad("expected x y z with decimal points after column 20")),
+        };
+        let field = |k: usize| coordinates.get(k * width..((k + 1) * width).min(coordinates.len()));
+        let mut xyz = [0f32; 3];
+        for (k, value) in xyz.iter_mut().enumerate() {
+            let token = field(k).unwrap_or("").trim();
+            *value = token
+                .parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(&format!("coordinate {} is not a number: '{token}'", ["x", "y", "z"][k])))?;
+        }
+        let (residue, atom) = (residue.trim(), atom.trim());
+        // `NA+`, `CL-`, `ION`: the residue name of an ion, less its charge.
+        let residue_element = residue.trim_end_matches(|c: char| matches!(c, '+' | '-') || c.is_ascii_digit());
+        let ion = (atom.eq_ignore_ascii_case(residue_element) || residue.eq_ignore_ascii_case("ION"))
+            && TWO_LETTER_ELEMENTS.contains(&atom.to_ascii_uppercase().as_str());
+        let element = if ion { xyz_element(atom) } else { None }.unwrap_or_else(|| guess_element(atom));
+        // Nanometres to the angstroms of the radii.
+        builder.atom(Vec3::from_array(xyz) * 10.0, element, residue, "", None);
+    }
+    Ok(builder.finish())
+}
+
 fn xyz_element(token: &str) -> Option<&'static str> {
     if let Ok(number) = token.parse::<usize>() {
         return pdbtbx::Element::new(number).map(|e| e.symbol());
