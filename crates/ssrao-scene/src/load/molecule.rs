@@ -529,6 +529,21 @@ pub(super) fn load_pqr(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
     Ok(builder.finish())
 }
 
+/// The atom count on line `index + 1` of an XYZ or GRO file: a positive integer.
+fn atom_count(path: &Path, index: usize, line: &str) -> Result<usize, LoadError> {
+    let count: usize = line.trim().parse().map_err(|_| {
+        LoadError::at_line(
+            path,
+            index + 1,
+            format!("expected the number of atoms, found '{}'", line.trim()),
+        )
+    })?;
+    if count == 0 {
+        return Err(LoadError::at_line(path, index + 1, "the file holds no atoms"));
+    }
+    Ok(count)
+}
+
 /// XYZ, the chemists' plain format: the number of atoms, a comment line, then one atom per line,
 /// `element x y z` (the element as a symbol, a label such as `C12`, or an atomic number; further
 /// columns, such as forces, are ignored). Of a file of several frames (a trajectory), the first.
@@ -539,16 +554,7 @@ pub(super) fn load_xyz(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
         .by_ref()
         .find(|(_, line)| !line.trim().is_empty())
         .ok_or_else(|| LoadError::new(path, "the file holds no atoms"))?;
-    let count: usize = first.trim().parse().map_err(|_| {
-        LoadError::at_line(
-            path,
-            number + 1,
-            format!("expected the number of atoms, found '{}'", first.trim()),
-        )
-    })?;
-    if count == 0 {
-        return Err(LoadError::at_line(path, number + 1, "the file holds no atoms"));
-    }
+    let count = atom_count(path, number, first)?;
     // The comment line.
     lines.next();
     let mut builder = Builder::new(scene_name(path), *options);
@@ -598,16 +604,7 @@ pub(super) fn load_gro(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
     let (number, count_line) = lines
         .next()
         .ok_or_else(|| LoadError::new(path, "the file ends before the number of atoms (line 2)"))?;
-    let count: usize = count_line.trim().parse().map_err(|_| {
-        LoadError::at_line(
-            path,
-            number + 1,
-            format!("expected the number of atoms, found '{}'", count_line.trim()),
-        )
-    })?;
-    if count == 0 {
-        return Err(LoadError::at_line(path, number + 1, "the file holds no atoms"));
-    }
+    let count = atom_count(path, number, count_line)?;
     let mut builder = Builder::new(scene_name(path), *options);
     for read in 0..count {
         let (number, line) = lines
