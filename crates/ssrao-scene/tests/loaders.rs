@@ -909,3 +909,23 @@ fn gromacs_gro_files_load() {
     let cut: String = text.lines().take(4).map(|l| format!("{l}\n")).collect::<String>() + "    2SOL     OW\n";
     expect_error("cut.gro", cut.as_bytes(), "cut.gro:5");
 }
+
+/// An mmCIF category ssrao does not need, quoted in a way pdbtbx's lexer does not follow
+/// (a helix named `'A'"'` and a multi-line text field, as in Biopython's 1MOM test file): the
+/// atoms are still read, the same as without it.
+#[test]
+fn mmcif_with_a_category_pdbtbx_cannot_lex_still_loads_its_atoms() {
+    let original = String::from_utf8(gunzip(&repo_data("molecules/3o21.cif.gz"))).unwrap();
+    let (data, rest) = original.split_once('\n').unwrap();
+    let odd = "loop_\n_struct_conf.conf_type_id\n_struct_conf.id\n_struct_conf.pdbx_PDB_helix_id\n\
+               _struct_conf.details\n\
+               TURN_P TURN_P1 'A'\"' \n;TYPE I'\n;\nTURN_P TURN_P2 BC 'TYPE I'\n#\n";
+    let patched = format!("{data}\n{odd}{rest}");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("odd.cif");
+    std::fs::write(&path, &patched).unwrap();
+    let expected = load_default(&repo_data("molecules/3o21.cif.gz"));
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), expected.spheres.len());
+    assert_eq!(scene.spheres[100].center, expected.spheres[100].center);
+}

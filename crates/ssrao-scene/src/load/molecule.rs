@@ -387,6 +387,39 @@ fn normalize_atom_records<'a>(path: &Path, text: &'a str) -> Result<std::borrow:
     Ok(std::borrow::Cow::Owned(out))
 }
 
+/// The `data_` line and the `_atom_site` loop of an mmCIF file, without its other categories;
+/// `None` when there is no such loop. The loop's rows end at the next `loop_`, tag, comment or
+/// data block (atom rows hold no multi-line text fields).
+fn mmcif_atom_site_only(bytes: &[u8]) -> Option<Vec<u8>> {
+    let text = std::str::from_utf8(bytes).ok()?;
+    let mut lines = text.lines();
+    let data = lines.by_ref().find(|line| line.starts_with("data_"))?;
+    let mut out = format!("{data}\n");
+    let mut lines = lines.peekable();
+    while let Some(line) = lines.next() {
+        if line.trim() == "loop_"
+            && lines
+                .peek()
+                .is_some_and(|next| next.trim_start().starts_with("_atom_site."))
+        {
+            out.push_str("loop_\n");
+            for row in lines.by_ref() {
+                let row_start = row.trim_start();
+                if row_start.starts_with("loop_") || row_start.starts_with("data_") || row_start.starts_with('#') {
+                    break;
+                }
+                if row_start.starts_with('_') && !row_start.starts_with("_atom_site.") {
+                    break;
+                }
+                out.push_str(row);
+                out.push('\n');
+            }
+            return Some(out.into_bytes());
+        }
+    }
+    None
+}
+
 /// PDB or mmCIF through pdbtbx: first model only, first alternative location of each atom.
 pub(super) fn load_pdbtbx(
     path: &Path,
@@ -408,26 +441,37 @@ pub(super) fn load_pdbtbx(
     } else {
         pdbtbx::Format::Pdb
     };
-    let (pdb, _warnings) = pdbtbx::ReadOptions::new()
-        .set_format(format)
-        .set_level(pdbtbx::StrictnessLevel::Loose)
-        .set_only_first_model(true)
-        // Geometry needs only the coordinate records; skipping the rest also skips validations
-        // (SEQRES against residues) that reject files that are fine to draw.
-        .set_only_atomic_coords(true)
-        .read_raw(std::io::BufReader::new(bytes))
-        .map_err(|errors| {
-            let first = errors
-                .iter()
-                .find(|e| e.level() == pdbtbx::ErrorLevel::BreakingError)
-                .or(errors.first())
-                .map(|e| e.to_string())
-                .unwrap_or_else(|| "unreadable".into());
-            if errors.iter().any(|e| e.short_description() == "No Atoms") {
-                return LoadError::new(path, "the file holds no atoms (no ATOM or HETATM records)");
-            }
-            LoadError::new(path, first.replace('\n', " ").trim().to_string())
-        })?;
+    let read = |bytes: &[u8]| {
+        pdbtbx::ReadOptions::new()
+            .set_format(format)
+            .set_level(pdbtbx::StrictnessLevel::Loose)
+            .set_only_first_model(true)
+            // Geometry needs only the coordinate records; skipping the rest also skips
+            // validations (SEQRES against residues) that reject files that are fine to draw.
+            .set_only_atomic_coords(true)
+            .read_raw(std::io::BufReader::new(bytes))
+    };
+    let describe = |errors: Vec<pdbtbx::PDBError>| {
+        let first = errors
+            .iter()
+            .find(|e| e.level() == pdbtbx::ErrorLevel::BreakingError)
+            .or(errors.first())
+            .map(|e| e.to_string())
+            .unwrap_or_else(|| "unreadable".into());
+        if errors.iter().any(|e| e.short_description() == "No Atoms") {
+            return LoadError::new(path, "the file holds no atoms (no ATOM or HETATM records)");
+        }
+        LoadError::new(path, first.replace('\n', " ").trim().to_string())
+    };
+    // pdbtbx lexes every category of an mmCIF file, and quoting it does not follow in one it
+    // does not need (helix names such as 'A'"') fails the file: then the atoms alone are read.
+    let (pdb, _warnings) = match read(bytes) {
+        Ok(read) => read,
+        Err(errors) => match mmcif.then(|| mmcif_atom_site_only(bytes)).flatten() {
+            Some(atoms) => read(&atoms).map_err(|_| describe(errors))?,
+            None => return Err(describe(errors)),
+        },
+    };
     let mut builder = Builder::new(scene_name(path), *options);
     for chain in pdb.chains() {
         for residue in chain.residues() {
