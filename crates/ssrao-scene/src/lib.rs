@@ -60,8 +60,11 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Triangles as vertex index triples.
     pub triangles: Vec<[u32; 3]>,
-    /// Linear RGB albedo of the whole mesh.
+    /// Linear RGB albedo of the whole mesh, where `colors` is empty.
     pub color: [f32; 3],
+    /// Linear RGB albedo per vertex (same length as `positions`; interpolated across each
+    /// triangle), or empty.
+    pub colors: Vec<[f32; 3]>,
 }
 
 /// A scalar volume shown as the isosurface `value = iso` (inside where `value >= iso`).

@@ -929,3 +929,87 @@ fn mmcif_with_a_category_pdbtbx_cannot_lex_still_loads_its_atoms() {
     assert_eq!(scene.spheres.len(), expected.spheres.len());
     assert_eq!(scene.spheres[100].center, expected.spheres[100].center);
 }
+
+/// Vertex colours: PLY 8-bit and float channels, COFF, OBJ `v x y z r g b` (sRGB, decoded to
+/// linear), glTF COLOR_0 (linear, times the base colour); each kept per vertex.
+#[test]
+fn vertex_colours_load_as_linear_rgb() {
+    let dir = tempfile::tempdir().unwrap();
+    // sRGB 128/255 is linear 0.2158.
+    let half = 0.215_861_6f32;
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    };
+    let colours = |scene: &Scene| -> Vec<[f32; 3]> {
+        let mut all: Vec<[f32; 3]> = scene.meshes.iter().flat_map(|m| m.colors.clone()).collect();
+        all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        all.dedup();
+        all
+    };
+    let close = |a: &[[f32; 3]], b: &[[f32; 3]]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (0..3).all(|c| (x[c] - y[c]).abs() < 1e-5))
+    };
+    let expected = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [half, 0.0, 0.0]];
+    let ply = write(
+        "rgb.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+          property uchar red\nproperty uchar green\nproperty uchar blue\nelement face 1\n\
+          property list uchar int vertex_indices\nend_header\n\
+          0 0 0 128 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n3 0 1 2\n",
+    );
+    assert!(
+        close(&colours(&load_default(&ply)), &expected),
+        "{:?}",
+        colours(&load_default(&ply))
+    );
+    let ply_float = write(
+        "rgbf.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+          property float red\nproperty float green\nproperty float blue\nelement face 1\n\
+          property list uchar int vertex_indices\nend_header\n\
+          0 0 0 0.50196 0 0\n1 0 0 0 1 0\n0 1 0 0 0 1\n3 0 1 2\n",
+    );
+    assert!(close(&colours(&load_default(&ply_float)), &expected));
+    let off = write(
+        "rgb.off",
+        b"COFF\n3 1 0\n0 0 0 128 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n3 0 1 2\n",
+    );
+    assert!(
+        close(&colours(&load_default(&off)), &expected),
+        "{:?}",
+        colours(&load_default(&off))
+    );
+    let obj = write(
+        "rgb.obj",
+        b"v 0 0 0 0.50196 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n",
+    );
+    assert!(
+        close(&colours(&load_default(&obj)), &expected),
+        "{:?}",
+        colours(&load_default(&obj))
+    );
+    // Without colours in the file, none per vertex: the mesh colour applies.
+    let plain = write("plain.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    assert!(load_default(&plain).meshes[0].colors.is_empty());
+    // glTF: positions then COLOR_0 as floats in one buffer; base colour (0.5, 1, 1).
+    let floats: [f32; 18] = [0., 0., 0., 1., 0., 0., 0., 1., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1.];
+    let bin: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    write("tri.bin", &bin);
+    let gltf = write(
+        "tri.gltf",
+        br#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+            "meshes":[{"primitives":[{"attributes":{"POSITION":0,"COLOR_0":1},"material":0}]}],
+            "materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.5,1,1,1]}}],
+            "buffers":[{"uri":"tri.bin","byteLength":72}],
+            "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":36}],
+            "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+                         {"bufferView":1,"componentType":5126,"count":3,"type":"VEC3"}]}"#,
+    );
+    let from_gltf = colours(&load_default(&gltf));
+    assert!(
+        close(&from_gltf, &[[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.5, 0.0, 0.0]]),
+        "{from_gltf:?}"
+    );
+}

@@ -315,11 +315,14 @@ pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) 
     let normal = n
         .try_normalize()
         .unwrap_or_else(|| (b - a).cross(c - a).normalize_or_zero());
-    Some(Hit {
-        t,
-        normal,
-        color: m.color,
-    })
+    // Interpolated as the rasteriser does (`gbuffer_mesh.wgsl`), in linear RGB.
+    let color = match (m.colors.get(ia), m.colors.get(ib), m.colors.get(ic)) {
+        (Some(ca), Some(cb), Some(cc)) => {
+            (Vec3::from(*ca) * (1.0 - u - v) + Vec3::from(*cb) * u + Vec3::from(*cc) * v).to_array()
+        }
+        _ => m.color,
+    };
+    Some(Hit { t, normal, color })
 }
 
 /// First crossing of a ray into the isosurface of `v` (from `value < iso` to `value >= iso`):

@@ -216,11 +216,17 @@ impl SceneGpu {
             } else {
                 area_weighted_normals(&mesh.positions, &mesh.triangles)
             };
-            vertices.extend(mesh.positions.iter().zip(&normals).map(|(p, n)| MeshVertex {
-                position: p.to_array(),
-                normal: n.to_array(),
-                color: mesh.color,
-            }));
+            vertices.extend(
+                mesh.positions
+                    .iter()
+                    .zip(&normals)
+                    .enumerate()
+                    .map(|(i, (p, n))| MeshVertex {
+                        position: p.to_array(),
+                        normal: n.to_array(),
+                        color: mesh.colors.get(i).copied().unwrap_or(mesh.color),
+                    }),
+            );
             indices.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| i + base)));
         }
         for b in &scene.boxes {

@@ -36,6 +36,24 @@ pub fn scene(kind: &str) -> Scene {
             scene.add_ground(1.5, [0.8, 0.8, 0.8]);
             scene
         }
+        // The teddy bear with a colour per vertex from its position (red to the right, green up,
+        // blue to the front): albedo interpolated across every triangle on both paths.
+        "colored-mesh" => {
+            let mut scene = scene("mesh");
+            let (centre, radius) = scene.bounding_sphere().unwrap();
+            for mesh in &mut scene.meshes {
+                mesh.colors = mesh
+                    .positions
+                    .iter()
+                    .map(|p| {
+                        (((*p - centre) / radius) * 0.5 + 0.5)
+                            .clamp(glam::Vec3::ZERO, glam::Vec3::ONE)
+                            .to_array()
+                    })
+                    .collect();
+            }
+            scene
+        }
         "molecule" => load(&repo_file("tests/data/molecules/1ejg_crambin.pdb"), &options).expect("crambin loads"),
         "ball-and-stick" => {
             let mut options = LoadOptions::default();

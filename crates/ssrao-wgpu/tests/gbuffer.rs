@@ -52,7 +52,12 @@ fn check_gbuffer(kind: &str, projection: Projection) {
             let (dc, dg) = (traced.depth[i], raster.depth[i]);
             let depth_ok = dc.is_finite() && dg.is_finite() && (dc - dg).abs() <= 1e-3 * dc;
             let normal_ok = traced.normal[i].dot(raster.normal[i]) >= 0.99;
-            if depth_ok && normal_ok {
+            // The GPU stores albedo in 8 bits; interpolated vertex colours may round either way.
+            let albedo_error = (0..3)
+                .map(|c| (traced.albedo[i][c] - raster.albedo[i][c]).abs())
+                .fold(0.0f32, f32::max);
+            let albedo_ok = albedo_error <= 1.5 / 255.0;
+            if depth_ok && normal_ok && albedo_ok {
                 agree += 1;
             }
         }
@@ -70,6 +75,7 @@ fn check_gbuffer(kind: &str, projection: Projection) {
 #[test]
 fn raster_gbuffer_matches_ray_cast_mesh() {
     check_gbuffer("mesh", perspective());
+    check_gbuffer("colored-mesh", perspective());
     check_gbuffer("fence", perspective());
     check_gbuffer("room", perspective());
 }

@@ -34,6 +34,18 @@ impl Default for MeshOptions {
 /// angle of its own face, weighted by their corner angles. Corners are unshared afterwards, so
 /// creases stay sharp. Degenerate triangles are dropped.
 pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease_angle_deg: f32, color: [f32; 3]) -> Mesh {
+    smooth_normals_with_colors(positions, &[], triangles, crease_angle_deg, color)
+}
+
+/// [`smooth_normals`] of a mesh with per-vertex colours (`vertex_colors` empty or one per
+/// position), carried to the unshared corners.
+fn smooth_normals_with_colors(
+    positions: &[Vec3],
+    vertex_colors: &[[f32; 3]],
+    triangles: &[[u32; 3]],
+    crease_angle_deg: f32,
+    color: [f32; 3],
+) -> Mesh {
     let cos_crease = crease_angle_deg.clamp(0.0, 180.0).to_radians().cos();
     let mut faces = Vec::with_capacity(triangles.len());
     for tri in triangles {
@@ -69,6 +81,9 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease_angle_d
             }
             mesh.positions.push(positions[v as usize]);
             mesh.normals.push(sum.try_normalize().unwrap_or(*face_normal));
+            if let Some(&c) = vertex_colors.get(v as usize) {
+                mesh.colors.push(c);
+            }
         }
         mesh.triangles.push([base, base + 1, base + 2]);
     }
@@ -96,15 +111,22 @@ fn visible_triangles(positions: &[Vec3], triangles: Vec<[u32; 3]>) -> Vec<[u32; 
         .collect()
 }
 
-/// A mesh from positions and triangles, with the file's normals when usable.
+/// A mesh from positions and triangles, with the file's normals when usable and its vertex
+/// colours (`colors`: one per position, or empty).
 fn build_mesh(
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
+    colors: Vec<[f32; 3]>,
     triangles: Vec<[u32; 3]>,
     color: [f32; 3],
     options: &MeshOptions,
 ) -> Mesh {
     let triangles = visible_triangles(&positions, triangles);
+    let colors = if colors.len() == positions.len() && colors.iter().flatten().all(|c| c.is_finite()) {
+        colors
+    } else {
+        Vec::new()
+    };
     match normals {
         Some(normals)
             if !options.recompute_normals
@@ -116,10 +138,23 @@ fn build_mesh(
                 normals: normals.into_iter().map(|n| n.normalize()).collect(),
                 triangles,
                 color,
+                colors,
             }
         }
-        _ => smooth_normals(&positions, &triangles, options.crease_angle_deg, color),
+        _ => smooth_normals_with_colors(&positions, &colors, &triangles, options.crease_angle_deg, color),
     }
+}
+
+/// An 8-bit or unit-range sRGB colour (as PLY, OFF and OBJ files store them) in linear RGB.
+fn srgb_to_linear(rgb: [f32; 3], full_scale: f32) -> [f32; 3] {
+    rgb.map(|c| {
+        let c = (c / full_scale).clamp(0.0, 1.0);
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    })
 }
 
 fn check_indices(path: &Path, triangles: &[[u32; 3]], vertex_count: usize) -> Result<(), LoadError> {
@@ -204,7 +239,13 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .and_then(|i| materials.get(i))
             .and_then(|mat| mat.diffuse)
             .unwrap_or(options.color);
-        meshes.push(build_mesh(positions, normals, triangles, color, options));
+        // `v x y z r g b`, as MeshLab and scanners write it.
+        let colors = m
+            .vertex_color
+            .chunks_exact(3)
+            .map(|c| srgb_to_linear([c[0], c[1], c[2]], 1.0))
+            .collect();
+        meshes.push(build_mesh(positions, normals, colors, triangles, color, options));
     }
     Ok(mesh_scene(path, meshes))
 }
@@ -254,7 +295,14 @@ pub(super) fn load_stl(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     check_indices(path, &triangles, positions.len())?;
     Ok(mesh_scene(
         path,
-        vec![build_mesh(positions, None, triangles, options.color, options)],
+        vec![build_mesh(
+            positions,
+            None,
+            Vec::new(),
+            triangles,
+            options.color,
+            options,
+        )],
     ))
 }
 
@@ -317,9 +365,25 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         .payload
         .get("vertex")
         .ok_or_else(|| LoadError::new(path, "PLY has no 'vertex' element"))?;
+    // A channel's full scale follows its type: 255 for 8 bits, 65535 for 16, 1 for floats.
+    let channel = |p: Option<&Property>| -> Option<(f32, f32)> {
+        let full_scale = match p? {
+            Property::UChar(_) | Property::Char(_) => 255.0,
+            Property::UShort(_) | Property::Short(_) => 65535.0,
+            Property::Float(_) | Property::Double(_) => 1.0,
+            _ => return None,
+        };
+        Some((scalar(p)?, full_scale))
+    };
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(vertices.len());
+    let mut colors = Vec::with_capacity(vertices.len());
     for (i, v) in vertices.iter().enumerate() {
+        let rgb =
+            ["red", "green", "blue"].map(|name| channel(v.get(name).or_else(|| v.get(&format!("diffuse_{name}")))));
+        if let [Some((r, scale)), Some((g, _)), Some((b, _))] = rgb {
+            colors.push(srgb_to_linear([r, g, b], scale));
+        }
         let p = (scalar(v.get("x")), scalar(v.get("y")), scalar(v.get("z")));
         let (Some(x), Some(y), Some(z)) = p else {
             return Err(LoadError::new(path, format!("PLY vertex {i} lacks numeric x, y, z")));
@@ -347,7 +411,14 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let normals = (normals.len() == positions.len()).then_some(normals);
     Ok(mesh_scene(
         path,
-        vec![build_mesh(positions, normals, triangles, options.color, options)],
+        vec![build_mesh(
+            positions,
+            normals,
+            colors,
+            triangles,
+            options.color,
+            options,
+        )],
     ))
 }
 
@@ -432,7 +503,12 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         number(counts_line, counts[1], "the face count")?,
         "face count",
     )?;
+    // A vertex line reads `x y z [nx ny nz] [r g b [a]] [s t]` as the keyword's N and C say;
+    // colours are integers to 255 or fractions of 1.
+    let color_at = if keyword.contains('N') { 6 } else { 3 };
+    let colored = keyword.contains('C');
     let mut positions = Vec::with_capacity(vertex_count);
+    let mut colors = Vec::new();
     for _ in 0..vertex_count {
         let (line, tokens) = next_line("a vertex")?;
         if tokens.len() < 3 {
@@ -443,6 +519,14 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .map(|t| number(line, t, "a vertex coordinate").map(|v| v as f32))
             .collect::<Result<_, _>>()?;
         positions.push(Vec3::new(xyz[0], xyz[1], xyz[2]));
+        if let Some(rgb) = tokens.get(color_at..color_at + 3).filter(|_| colored) {
+            let rgb: Vec<f32> = rgb
+                .iter()
+                .map(|t| number(line, t, "a colour component").map(|v| v as f32))
+                .collect::<Result<_, _>>()?;
+            let full_scale = if rgb.iter().any(|&c| c > 1.0) { 255.0 } else { 1.0 };
+            colors.push(srgb_to_linear([rgb[0], rgb[1], rgb[2]], full_scale));
+        }
     }
     let mut triangles = Vec::with_capacity(face_count * 2);
     for _ in 0..face_count {
@@ -474,7 +558,7 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     }
     Ok(mesh_scene(
         path,
-        vec![build_mesh(positions, None, triangles, options.color, options)],
+        vec![build_mesh(positions, None, colors, triangles, options.color, options)],
     ))
 }
 
@@ -616,7 +700,24 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
             }
             check_indices(path, &triangles, positions.len())?;
             let c = primitive.material().pbr_metallic_roughness().base_color_factor();
-            meshes.push(build_mesh(positions, normals, triangles, [c[0], c[1], c[2]], options));
+            // COLOR_0 is linear and multiplies the base colour (glTF 2.0, 3.9.2).
+            let colors = reader
+                .read_colors(0)
+                .map(|colors| {
+                    colors
+                        .into_rgb_f32()
+                        .map(|v| [v[0] * c[0], v[1] * c[1], v[2] * c[2]])
+                        .collect()
+                })
+                .unwrap_or_default();
+            meshes.push(build_mesh(
+                positions,
+                normals,
+                colors,
+                triangles,
+                [c[0], c[1], c[2]],
+                options,
+            ));
         }
     }
     Ok(mesh_scene(path, meshes))
