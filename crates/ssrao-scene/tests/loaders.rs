@@ -853,6 +853,20 @@ fn stl_solids_and_ply_headers_as_exporters_write_them() {
     let path = dir.path().join("blender.ply");
     std::fs::write(&path, ply).unwrap();
     assert_eq!(triangles(&load_default(&path)), 1);
+    // Triangle strips (older Stanford scans): a square as one strip, then a -1 and a strip too
+    // short to make a triangle; same winding as a triangle list of the square.
+    let strips = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+                  property float z\nelement tristrips 1\nproperty list int int vertex_indices\nend_header\n\
+                  0 0 0\n1 0 0\n0 1 0\n1 1 0\n6 0 1 2 3 -1 2\n";
+    let path = dir.path().join("strips.ply");
+    std::fs::write(&path, strips).unwrap();
+    let scene = load_default(&path);
+    assert_eq!(triangles(&scene), 2);
+    assert!(
+        (area_vector(&scene) - glam::Vec3::Z).length() < 1e-6,
+        "{:?}",
+        area_vector(&scene)
+    );
 }
 
 /// GROMACS `.gro`: nanometres become angstroms, velocities are ignored, the field width

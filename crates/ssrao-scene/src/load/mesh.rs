@@ -407,6 +407,26 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         };
         fan(&polygon, &mut triangles);
     }
+    // Older Stanford scans store triangle strips instead, restarted at each -1.
+    for strip in ply.payload.get("tristrips").map(|f| f.as_slice()).unwrap_or(&[]) {
+        let indices: Vec<i64> = match strip.get("vertex_indices").or_else(|| strip.get("vertex_index")) {
+            Some(Property::ListInt(v)) => v.iter().map(|&i| i as i64).collect(),
+            Some(Property::ListUInt(v)) => v.iter().map(|&i| i as i64).collect(),
+            _ => {
+                return Err(LoadError::new(
+                    path,
+                    "PLY tristrips lack an integer 'vertex_indices' list",
+                ))
+            }
+        };
+        for run in indices.split(|&i| i < 0) {
+            let run: Vec<u32> = run.iter().map(|&i| i as u32).collect();
+            for k in 0..run.len().saturating_sub(2) {
+                let [a, b, c] = [run[k], run[k + 1], run[k + 2]];
+                triangles.push(if k % 2 == 0 { [a, b, c] } else { [b, a, c] });
+            }
+        }
+    }
     check_indices(path, &triangles, positions.len())?;
     let normals = (normals.len() == positions.len()).then_some(normals);
     Ok(mesh_scene(
