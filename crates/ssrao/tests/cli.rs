@@ -244,6 +244,23 @@ fn render_reads_files_and_rejects_broken_ones() {
     assert!(!dir.path().join("b.png").exists());
     let out = ssrao(dir.path(), &["render", "missing.pdb", "-o", "m.png"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("missing.pdb"));
+    // A 4D NIfTI-2 series renders its first volume; a glTF node cycle fails cleanly (it hung).
+    let series = data("volumes/example_nifti2.nii.gz");
+    let out = ssrao(
+        dir.path(),
+        &["render", &series, "--width", "48", "--height", "48", "-o", "v.png"],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("example_nifti2.nii.gz (volume 1 of 2)"));
+    assert!(dir.path().join("v.png").exists());
+    let cycle = data("meshes/assimp/RecursiveNodes.gltf");
+    let out = ssrao(dir.path(), &["render", &cycle, "-o", "r.png"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("RecursiveNodes.gltf") && stderr.contains("cycle"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("r.png").exists());
 }
 
 #[test]
