@@ -1027,3 +1027,74 @@ fn vertex_colours_load_as_linear_rgb() {
         "{from_gltf:?}"
     );
 }
+
+/// The summed area of a scene's triangles, each counted positive, and whether every triangle
+/// faces along `normal`: a triangulation covers its polygon once, with the polygon's winding.
+fn unsigned_area_facing(scene: &Scene, normal: glam::Vec3) -> (f32, bool) {
+    let mut total = 0.0;
+    let mut facing = true;
+    for m in &scene.meshes {
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            let area = (b - a).cross(c - a) * 0.5;
+            total += area.length();
+            facing &= area.dot(normal) > 0.0;
+        }
+    }
+    (total, facing)
+}
+
+/// Concave polygons are cut into ears, not fanned across their notches: an L of three unit
+/// squares (OFF, PLY, OBJ), and assimp's ring cut open (a 66-gon from LightWave).
+#[test]
+fn concave_polygons_are_triangulated_inside_their_outline() {
+    let dir = tempfile::tempdir().unwrap();
+    // Starting at a corner from which a fan would sweep across the missing square.
+    let l_shape = [[2.0, 1.0], [2.0, 0.0], [0.0, 0.0], [0.0, 2.0], [1.0, 2.0], [1.0, 1.0]];
+    // The signed area says which way it winds.
+    let signed: f32 = (0..6)
+        .map(|k| {
+            let (p, q) = (l_shape[k], l_shape[(k + 1) % 6]);
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum::<f32>()
+        * 0.5;
+    let facing = glam::Vec3::Z * signed.signum();
+    let vertices: String = l_shape.iter().map(|p| format!("{} {} 0\n", p[0], p[1])).collect();
+    let files = [
+        ("l.off", format!("OFF\n6 1 0\n{vertices}6 0 1 2 3 4 5\n")),
+        (
+            "l.ply",
+            format!(
+                "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\nproperty float y\nproperty float z\n\
+                 element face 1\nproperty list uchar int vertex_indices\nend_header\n{vertices}6 0 1 2 3 4 5\n"
+            ),
+        ),
+        (
+            "l.obj",
+            format!(
+                "{}f 1 2 3 4 5 6\n",
+                vertices.lines().map(|l| format!("v {l}\n")).collect::<String>()
+            ),
+        ),
+    ];
+    for (name, text) in files {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let scene = load_default(&path);
+        assert_eq!(triangles(&scene), 4, "{name}");
+        let (area, faces) = unsigned_area_facing(&scene, facing);
+        assert!(
+            (area - 3.0).abs() < 1e-5 && faces,
+            "{name}: area {area}, facing {faces}"
+        );
+    }
+    let ring = load_default(&repo_data("meshes/assimp/concave_polygon.obj"));
+    assert_eq!(triangles(&ring), 64);
+    let polygon_area = area_vector(&ring).length();
+    let (area, faces) = unsigned_area_facing(&ring, area_vector(&ring));
+    assert!(
+        (area - polygon_area).abs() < 1e-4 * polygon_area && faces,
+        "{area} vs {polygon_area}"
+    );
+}

@@ -188,6 +188,62 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
     }
 }
 
+/// Triangles of a polygon of `positions`, in its winding: a fan when it is convex (every
+/// triangle of the file's own quads and convex n-gons as before), ear clipping in its plane when
+/// it is not, since a fan then covers its notches and holes (an L-shaped floor, a ring cut
+/// open, as CAD and modelling programs export n-gons). A polygon no ear can be cut from
+/// (self-intersecting, or too flat to have a plane) is fanned.
+fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut Vec<[u32; 3]>) {
+    // Ear clipping is quadratic: very large polygons are fanned.
+    const MAX_CLIPPED: usize = 4096;
+    let n = polygon.len();
+    let at = |k: usize| positions.get(polygon[k] as usize).copied().unwrap_or(Vec3::ZERO);
+    // Newell's normal: the polygon's area vector, robust for non-planar and concave polygons.
+    let normal: Vec3 = (0..n).map(|k| at(k).cross(at((k + 1) % n))).sum();
+    if n <= 3 || n > MAX_CLIPPED || !(normal.is_finite() && normal.length_squared() > 0.0) {
+        return fan(polygon, out);
+    }
+    // 2D coordinates in the plane, counter-clockwise seen along `normal`.
+    let (u, v) = normal.normalize().any_orthonormal_pair();
+    let flat: Vec<[f64; 2]> = (0..n).map(|k| [at(k).dot(u) as f64, at(k).dot(v) as f64]).collect();
+    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    let convex = (0..n).all(|k| cross(flat[k], flat[(k + 1) % n], flat[(k + 2) % n]) >= 0.0);
+    if convex {
+        return fan(polygon, out);
+    }
+    let mut left: Vec<usize> = (0..n).collect();
+    let start = out.len();
+    while left.len() > 3 {
+        let m = left.len();
+        let ear = (0..m).find(|&i| {
+            let (a, b, c) = (left[(i + m - 1) % m], left[i], left[(i + 1) % m]);
+            if cross(flat[a], flat[b], flat[c]) <= 0.0 {
+                return false;
+            }
+            // No other corner inside or on the triangle (a shared position is not "other").
+            left.iter().all(|&k| {
+                k == a
+                    || k == b
+                    || k == c
+                    || flat[k] == flat[a]
+                    || flat[k] == flat[b]
+                    || flat[k] == flat[c]
+                    || cross(flat[a], flat[b], flat[k]) < 0.0
+                    || cross(flat[b], flat[c], flat[k]) < 0.0
+                    || cross(flat[c], flat[a], flat[k]) < 0.0
+            })
+        });
+        let Some(i) = ear else {
+            out.truncate(start);
+            return fan(polygon, out);
+        };
+        let (a, b, c) = (left[(i + m - 1) % m], left[i], left[(i + 1) % m]);
+        out.push([polygon[a], polygon[b], polygon[c]]);
+        left.remove(i);
+    }
+    out.push([polygon[left[0]], polygon[left[1]], polygon[left[2]]]);
+}
+
 /// Text in UTF-16 (with its byte-order mark, as some Windows exporters write it) or UTF-8, where
 /// bytes that are not UTF-8 (Latin-1 comments and names from old exporters) become U+FFFD: only
 /// the ASCII keywords and numbers matter.
@@ -204,8 +260,9 @@ fn decode_text(bytes: &[u8]) -> String {
 /// OBJ through tobj, from bytes (so `.obj.gz` works too), materials from the `mtllib` files
 /// beside it.
 pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
+    // Polygons are triangulated here (`triangulate_polygon`): tobj fans them.
     let load_options = tobj::LoadOptions {
-        triangulate: true,
+        triangulate: false,
         single_index: true,
         ..Default::default()
     };
@@ -232,7 +289,20 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .collect();
         let normals =
             (!m.normals.is_empty()).then(|| m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])).collect());
-        let triangles: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        // `face_arities` is empty when every face is a triangle.
+        let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(m.indices.len() / 3);
+        if m.face_arities.is_empty() {
+            triangles.extend(m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]));
+        } else {
+            let mut next = 0usize;
+            for &arity in &m.face_arities {
+                let Some(polygon) = m.indices.get(next..next + arity as usize) else {
+                    return Err(LoadError::new(path, "OBJ: a face has fewer indices than its corners"));
+                };
+                next += arity as usize;
+                triangulate_polygon(&positions, polygon, &mut triangles);
+            }
+        }
         check_indices(path, &triangles, positions.len())?;
         let color = m
             .material_id
@@ -405,7 +475,7 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             Some(Property::ListUChar(v)) => v.iter().map(|&i| i as u32).collect(),
             _ => return Err(LoadError::new(path, "PLY face lacks an integer 'vertex_indices' list")),
         };
-        fan(&polygon, &mut triangles);
+        triangulate_polygon(&positions, &polygon, &mut triangles);
     }
     // Older Stanford scans store triangle strips instead, restarted at each -1.
     for strip in ply.payload.get("tristrips").map(|f| f.as_slice()).unwrap_or(&[]) {
@@ -574,7 +644,7 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             }
             polygon.push(index as u32);
         }
-        fan(&polygon, &mut triangles);
+        triangulate_polygon(&positions, &polygon, &mut triangles);
     }
     Ok(mesh_scene(
         path,
