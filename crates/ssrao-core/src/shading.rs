@@ -257,6 +257,18 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
+/// sRGB to linear transfer, the inverse of [`linear_to_srgb`] (for colours files store as
+/// displayed).
+#[inline]
+pub fn srgb_to_linear(v: f32) -> f32 {
+    let v = v.clamp(0.0, 1.0);
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

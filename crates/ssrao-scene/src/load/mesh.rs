@@ -145,16 +145,10 @@ fn build_mesh(
     }
 }
 
-/// An 8-bit or unit-range sRGB colour (as PLY, OFF and OBJ files store them) in linear RGB.
+/// An sRGB colour of `full_scale` (255 for 8 bits, 1 for fractions; as PLY, OFF and OBJ files
+/// store them) in linear RGB.
 fn srgb_to_linear(rgb: [f32; 3], full_scale: f32) -> [f32; 3] {
-    rgb.map(|c| {
-        let c = (c / full_scale).clamp(0.0, 1.0);
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    })
+    rgb.map(|c| ssrao_core::shading::srgb_to_linear(c / full_scale))
 }
 
 fn check_indices(path: &Path, triangles: &[[u32; 3]], vertex_count: usize) -> Result<(), LoadError> {
@@ -267,11 +261,14 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         ..Default::default()
     };
     // tobj rejects a `usemtl` without a name; it selects no material, so the line is dropped.
-    let text: String = decode_text(bytes)
-        .lines()
-        .filter(|line| line.trim() != "usemtl")
-        .flat_map(|line| [line, "\n"])
-        .collect();
+    let mut text = decode_text(bytes);
+    if text.lines().any(|line| line.trim() == "usemtl") {
+        text = text
+            .lines()
+            .filter(|line| line.trim() != "usemtl")
+            .flat_map(|line| [line, "\n"])
+            .collect();
+    }
     let base = path.parent().unwrap_or(Path::new("."));
     let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &load_options, |mtl| {
         tobj::load_mtl(base.join(mtl))
@@ -652,8 +649,22 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     ))
 }
 
-/// What a glTF file needs that the gltf crate cannot give, said before it fails with a schema
-/// error: glTF 1.0 (a different schema) and compressed geometry.
+/// The first of `required` (a file's `extensionsRequired`) that encodes geometry ssrao does not
+/// decode, as the error to report.
+fn undecoded_extension<'a>(mut required: impl Iterator<Item = &'a str>) -> Option<String> {
+    const UNDECODED: [&str; 3] = [
+        "KHR_draco_mesh_compression",
+        "EXT_meshopt_compression",
+        "KHR_mesh_quantization",
+    ];
+    required.find(|e| UNDECODED.contains(e)).map(|e| {
+        format!("the file's geometry needs the extension {e}, which ssrao does not decode; export it uncompressed")
+    })
+}
+
+/// Why the gltf crate failed on a file, where the reason is one ssrao can name better than its
+/// schema error: glTF 1.0 (a different schema) and compressed geometry. Read from the JSON, so
+/// only on the failure path.
 fn gltf_unsupported(bytes: &[u8]) -> Option<String> {
     const UPGRADE: &str = "ssrao reads glTF 2.0; convert the file (e.g. with Blender or gltf-pipeline)";
     let json = if bytes.starts_with(b"glTF") {
@@ -678,19 +689,12 @@ fn gltf_unsupported(bytes: &[u8]) -> Option<String> {
             return Some(format!("glTF {version} is not supported: {UPGRADE}"));
         }
     }
-    let required = root.get("extensionsRequired")?.as_array()?;
-    required
-        .iter()
-        .filter_map(|e| e.as_str())
-        .find(|e| {
-            matches!(
-                *e,
-                "KHR_draco_mesh_compression" | "EXT_meshopt_compression" | "KHR_mesh_quantization"
-            )
-        })
-        .map(|e| {
-            format!("the file's geometry needs the extension {e}, which ssrao does not decode; export it uncompressed")
-        })
+    undecoded_extension(
+        root.get("extensionsRequired")?
+            .as_array()?
+            .iter()
+            .filter_map(|e| e.as_str()),
+    )
 }
 
 /// The triangles of a primitive's index list in its mode; points and lines have none.
@@ -717,15 +721,24 @@ fn primitive_triangles(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]>
 }
 
 pub(super) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
-    if let Some(message) = gltf_unsupported(bytes) {
-        return Err(LoadError::new(path, message));
-    }
-    // Exporters leave out fields the schema requires but drawing does not use (accessor bounds,
-    // most often); like other viewers, such files are read anyway, and only when that fails too
-    // (a panic of the reader on inconsistent data included) is the schema's complaint reported.
     match gltf::Gltf::from_slice(bytes) {
-        Ok(gltf) => gltf_scene(path, gltf, options),
-        Err(gltf::Error::Validation(errors)) => {
+        Ok(gltf) => {
+            if let Some(message) = undecoded_extension(gltf.document.extensions_required()) {
+                return Err(LoadError::new(path, message));
+            }
+            gltf_scene(path, gltf, options)
+        }
+        Err(error) => {
+            if let Some(message) = gltf_unsupported(bytes) {
+                return Err(LoadError::new(path, message));
+            }
+            let gltf::Error::Validation(errors) = error else {
+                return Err(LoadError::new(path, format!("glTF: {error}")));
+            };
+            // Exporters leave out fields the schema requires but drawing does not use (accessor
+            // bounds, most often); like other viewers, such files are read anyway, and only when
+            // that fails too (a panic of the reader on inconsistent data included) is the
+            // schema's complaint reported.
             let lenient = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let gltf = gltf::Gltf::from_slice_without_validation(bytes).ok()?;
                 gltf_scene(path, gltf, options)
@@ -737,7 +750,6 @@ pub(super) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Res
                 .flatten()
                 .ok_or_else(|| LoadError::new(path, format!("glTF: {}", gltf::Error::Validation(errors))))
         }
-        Err(e) => Err(LoadError::new(path, format!("glTF: {e}"))),
     }
 }
 

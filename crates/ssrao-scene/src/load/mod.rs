@@ -203,7 +203,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Off => mesh::load_off(path, &bytes, &options.mesh)?,
         Format::Gltf => guarded(path, "gltf", || mesh::load_gltf(path, &bytes, &options.mesh))?,
         Format::Nifti if volume::is_nifti2(&bytes) => volume::load_nifti2(path, &bytes, &options.volume)?,
-        Format::Nifti => guarded(path, "nifti", || volume::load_nifti(path, &options.volume))?,
+        Format::Nifti => guarded(path, "nifti", || volume::load_nifti(path, &bytes, &options.volume))?,
         Format::Inr => volume::load_inr(path, &bytes, &options.volume)?,
         Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,
     };

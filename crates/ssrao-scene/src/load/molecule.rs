@@ -473,6 +473,7 @@ pub(super) fn load_pdbtbx(
         },
     };
     let mut builder = Builder::new(scene_name(path), *options);
+    let mut seen = std::collections::HashSet::new();
     for chain in pdb.chains() {
         for residue in chain.residues() {
             // pdbtbx files atoms by (residue name, alternative location) into conformers of a
@@ -485,7 +486,7 @@ pub(super) fn load_pdbtbx(
             let kept = residue
                 .conformers()
                 .filter(|c| c.alternative_location().is_none() || c.alternative_location() == first_location);
-            let mut seen = std::collections::HashSet::new();
+            seen.clear();
             for conformer in kept {
                 let residue_name = conformer.name();
                 for atom in conformer.atoms() {

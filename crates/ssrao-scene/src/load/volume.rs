@@ -275,12 +275,17 @@ fn nifti_spacing(pixdim: [f64; 3]) -> Vec3 {
     }
 }
 
-/// NIfTI-1 through the nifti crate (scaling slope/intercept applied by it).
-pub(super) fn load_nifti(path: &Path, options: &VolumeOptions) -> Result<Scene, LoadError> {
-    use nifti::{NiftiObject, NiftiVolume, RandomAccessNiftiVolume, ReaderOptions};
-    let object = ReaderOptions::new()
-        .read_file(path)
-        .map_err(|e| LoadError::new(path, format!("NIfTI: {e}")))?;
+/// NIfTI-1 through the nifti crate (scaling slope/intercept applied by it), from `bytes` (the
+/// file as read, gunzipped); a detached header (`ni1`, `.hdr`) by path, for its `.img`.
+pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
+    use nifti::{InMemNiftiObject, NiftiObject, NiftiVolume, RandomAccessNiftiVolume, ReaderOptions};
+    let detached = bytes.get(344..347) == Some(b"ni1");
+    let object = if detached {
+        ReaderOptions::new().read_file(path)
+    } else {
+        InMemNiftiObject::from_reader(bytes)
+    }
+    .map_err(|e| LoadError::new(path, format!("NIfTI: {e}")))?;
     let pixdim = object.header().pixdim;
     let volume = object.volume();
     let dim: Vec<u64> = volume.dim().iter().map(|&d| d as u64).collect();
