@@ -78,6 +78,12 @@ impl GpuContext {
         })
     }
 
+    /// Whether the adapter is a software rasteriser running on the CPU (llvmpipe, SwiftShader,
+    /// WARP).
+    pub fn is_software(&self) -> bool {
+        self.adapter_info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// One line naming the adapter, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan, Cpu)`.
     pub fn describe(&self) -> String {
         format!(

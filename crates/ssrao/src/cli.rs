@@ -411,7 +411,8 @@ pub enum ShowArg {
 /// Where a command's passes run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Backend {
-    /// The GPU when an adapter exists, else the CPU (with a one-line notice).
+    /// A hardware GPU when one exists, else the CPU (with a one-line notice); a software
+    /// adapter (llvmpipe) only for what needs a GPU (--per-vertex).
     Auto,
     /// wgpu; fails if there is no adapter.
     Gpu,

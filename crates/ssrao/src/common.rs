@@ -33,13 +33,23 @@ pub enum CliError {
 }
 
 /// The GPU renderer the backend choice asks for: `None` for the CPU. `auto` falls back to the
-/// CPU with a one-line notice when there is no adapter; `gpu` fails instead.
-pub fn gpu_renderer(backend: crate::cli::Backend) -> Result<Option<ssrao_wgpu::Renderer>, CliError> {
+/// CPU with a one-line notice when there is no adapter, and also when the only adapter is a
+/// software rasteriser (llvmpipe, SwiftShader, WARP) unless `needs_gpu`: ssrao's CPU kernel is
+/// several times faster than its own shaders run on a software adapter, and it is the reference.
+/// `gpu` takes any adapter and fails when there is none.
+pub fn gpu_renderer(backend: crate::cli::Backend, needs_gpu: bool) -> Result<Option<ssrao_wgpu::Renderer>, CliError> {
     use crate::cli::Backend;
     if backend == Backend::Cpu {
         return Ok(None);
     }
     match ssrao_wgpu::GpuContext::new() {
+        Ok(ctx) if backend == Backend::Auto && ctx.is_software() && !needs_gpu => {
+            eprintln!(
+                "ssrao: the only GPU adapter is a software one ({}); using the CPU backend (--backend gpu to use it)",
+                ctx.adapter_info.name
+            );
+            Ok(None)
+        }
         Ok(ctx) => Ok(Some(ssrao_wgpu::Renderer::new(ctx))),
         Err(e) if backend == Backend::Auto => {
             eprintln!("ssrao: {e}; using the CPU backend");

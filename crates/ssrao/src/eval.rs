@@ -155,7 +155,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     // Each estimate takes its estimator's blur (the sweep mixes estimators) unless one is given.
     let blur_for = |params: &AoParams| args.frame.blur(params.estimator).map_err(CliError::Parameter);
     blur_for(&params)?;
-    let renderer = crate::common::gpu_renderer(args.backend)?.map(std::cell::RefCell::new);
+    let renderer = crate::common::gpu_renderer(args.backend, false)?.map(std::cell::RefCell::new);
     if let Some(r) = &renderer {
         println!("  backend gpu: {}", r.borrow().ctx.describe());
     }

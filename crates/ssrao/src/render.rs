@@ -67,7 +67,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
 
     let background = [1.0, 1.0, 1.0];
     let blur = args.frame.blur(params.estimator).map_err(CliError::Parameter)?;
-    let renderer = gpu_renderer(args.backend)?;
+    let renderer = gpu_renderer(args.backend, args.per_vertex)?;
     if args.per_vertex && renderer.is_none() {
         return Err(CliError::Parameter(
             "--per-vertex needs the GPU backend (no adapter, or --backend cpu)".into(),
