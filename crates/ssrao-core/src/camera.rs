@@ -204,13 +204,17 @@ impl Camera {
     /// Primary ray through the centre of pixel `(x, y)`, in **view space**: origin and unit
     /// direction. A hit at parameter `t` has linear depth `-(origin + t * dir).z`.
     pub fn view_ray(&self, x: u32, y: u32) -> (Vec3, Vec3) {
-        let ndc = self.pixel_center_ndc(x, y);
-        let half = self.half_extents();
-        if self.is_perspective() {
-            let dir = Vec3::new(ndc.x * half.x, ndc.y * half.y, -1.0).normalize();
-            (Vec3::ZERO, dir)
-        } else {
-            (Vec3::new(ndc.x * half.x, ndc.y * half.y, 0.0), Vec3::NEG_Z)
+        self.primary_rays().ray(x, y)
+    }
+
+    /// [`Camera::view_ray`] for many pixels: the per-camera terms (a tangent of the field of
+    /// view) computed once.
+    pub fn primary_rays(&self) -> PrimaryRays {
+        PrimaryRays {
+            width: self.width as f32,
+            height: self.height as f32,
+            half: self.half_extents(),
+            perspective: self.is_perspective(),
         }
     }
 
@@ -234,6 +238,31 @@ impl Camera {
     /// Transforms a world-space point to view space.
     pub fn world_to_view(&self, point: Vec3) -> Vec3 {
         self.view_matrix().transform_point3(point)
+    }
+}
+
+/// The primary rays of a camera ([`Camera::primary_rays`]).
+#[derive(Debug, Clone, Copy)]
+pub struct PrimaryRays {
+    width: f32,
+    height: f32,
+    half: Vec2,
+    perspective: bool,
+}
+
+impl PrimaryRays {
+    /// [`Camera::view_ray`] of pixel `(x, y)`, bit for bit.
+    #[inline]
+    pub fn ray(&self, x: u32, y: u32) -> (Vec3, Vec3) {
+        // `Camera::pixel_center_ndc`'s arithmetic.
+        let (w, h) = (self.width, self.height);
+        let ndc = Vec2::new((2.0 * x as f32 + 1.0 - w) / w, (h - 2.0 * y as f32 - 1.0) / h);
+        if self.perspective {
+            let dir = Vec3::new(ndc.x * self.half.x, ndc.y * self.half.y, -1.0).normalize();
+            (Vec3::ZERO, dir)
+        } else {
+            (Vec3::new(ndc.x * self.half.x, ndc.y * self.half.y, 0.0), Vec3::NEG_Z)
+        }
     }
 }
 

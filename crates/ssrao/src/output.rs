@@ -55,6 +55,8 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
+use rayon::prelude::*;
+
 fn to_u8(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
@@ -100,8 +102,9 @@ fn encode(image: &OutputImage, exr: bool, tmp: &Path) -> Result<(), WriteError> 
                 image::RgbImage::from_raw(
                     image.width,
                     image.height,
-                    v.iter()
-                        .flat_map(|c| c.map(|x| to_u8(ssrao_core::shading::linear_to_srgb(x))))
+                    // In parallel: the transfer function's `powf` is most of the encoding time.
+                    v.par_iter()
+                        .flat_map_iter(|c| c.map(|x| to_u8(ssrao_core::shading::linear_to_srgb(x))))
                         .collect(),
                 )
                 .ok_or_else(|| encode_err("pixel count does not match the size".into()))?,
