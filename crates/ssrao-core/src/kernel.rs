@@ -126,11 +126,11 @@ pub struct Radius {
 }
 
 /// `MAX_LENGTH` at a point of linear depth `depth`, by the parameters' radius mode, with the
-/// author's clamp: the pixel radius is clamped to `[1, max_radius_px]` and the world radius is
-/// scaled by the same factor.
+/// author's clamp: the pixel radius is clamped to `[1, max_radius_px]` (of the camera's frame
+/// height, [`AoParams::max_radius_px_for`]) and the world radius is scaled by the same factor.
 pub fn integration_radius(params: &AoParams, camera: &Camera, bounding_radius: f32, depth: f32) -> Radius {
     integration_radius_at(
-        params,
+        &params.with_clamp_for(camera.height),
         camera.pixels_per_unit(depth),
         camera.viewport_diagonal(),
         bounding_radius,
@@ -574,6 +574,7 @@ pub fn vertex_ao(
     points: &[(Vec3, Vec3)],
 ) -> Result<Vec<f32>, AoError> {
     validate_inputs(gbuffer, camera, bounding_radius, params)?;
+    let params = &params.with_clamp_for(camera.height);
     let frame = Frame::new(gbuffer, camera, bounding_radius, params, SimdLevel::Avx512, false);
     let projection = camera.projection_matrix();
     let (width, height) = (gbuffer.width as f32, gbuffer.height as f32);
@@ -733,6 +734,7 @@ fn run_kernel_into(
     out: &mut AoImage,
 ) -> Result<AoStats, AoError> {
     validate_inputs(gbuffer, camera, bounding_radius, params)?;
+    let params = &params.with_clamp_for(camera.height);
     let frame = Frame::new(gbuffer, camera, bounding_radius, params, simd, true);
     let width = gbuffer.width as usize;
     out.width = gbuffer.width;

@@ -185,6 +185,15 @@ pub struct AoParams {
     /// The pixel radius is clamped to `[1, max_radius_px]`; the world radius is scaled by the same
     /// factor so that B (Eq. 4) stays consistent.
     pub max_radius_px: f32,
+    /// `max_radius_px` counts pixels of a frame this many pixels high: a taller frame scales the
+    /// clamp by `height / clamp_reference_height` ([`AoParams::max_radius_px_for`]), so that a
+    /// figure rendered at 4K or 8K shows the AO of the same view at the reference size, only
+    /// sharper (at the same taps per pixel), instead of the contact shadows alone that a fixed
+    /// pixel clamp leaves at high resolution. Shorter frames keep `max_radius_px` (a clamp of a
+    /// few pixels shows no AO). 0 = the clamp is absolute (the author's shader, and saved
+    /// parameter sets that predate this field: they render as they did).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub clamp_reference_height: f32,
     /// Eq. 4: `occ(d_max) / occ(0)`; B is chosen so this holds. The author's value is `1 / 1.9`.
     pub falloff_target: f32,
     /// Eq. 3: which vector the direction is dotted with.
@@ -231,6 +240,11 @@ fn default_depth_ratio() -> f32 {
 
 /// [`AoParams::thickness`] of the presets (and of saved parameter sets that predate it).
 pub const DEFAULT_THICKNESS: f32 = 0.75;
+
+/// The presets' [`AoParams::clamp_reference_height`]: their clamps were measured and tuned on
+/// 720-pixel-high frames (BENCHMARKS.md), where the object-fraction radius of a framed object
+/// (about 27 pixels) stays inside the 32-pixel clamp.
+pub const CLAMP_REFERENCE_HEIGHT: f32 = 720.0;
 
 #[cfg(feature = "serde")]
 fn default_thickness() -> f32 {
@@ -289,6 +303,7 @@ impl Preset {
             step_growth: 0.0,
             radius: RadiusMode::ObjectFraction(0.1),
             max_radius_px: 32.0,
+            clamp_reference_height: CLAMP_REFERENCE_HEIGHT,
             falloff_target: 1.0 / 1.9,
             term: OcclusionTerm::Direction,
             min_cos_angle: 0.2,
@@ -335,6 +350,7 @@ impl Preset {
                 steps: 32,
                 step_px: 1.0,
                 occlusion_factor: 1.0,
+                clamp_reference_height: 0.0,
                 ..seed
             },
         }
@@ -441,6 +457,12 @@ impl AoParams {
             self.max_radius_px,
         )?;
         check(
+            self.clamp_reference_height.is_finite() && self.clamp_reference_height >= 0.0,
+            "clamp-reference-height",
+            "a finite number >= 0",
+            self.clamp_reference_height,
+        )?;
+        check(
             self.falloff_target > 0.0 && self.falloff_target <= 1.0,
             "falloff-target",
             "in (0, 1]",
@@ -473,10 +495,31 @@ impl AoParams {
         Ok(())
     }
 
+    /// The pixel-radius clamp of a frame `height` pixels high: `max_radius_px`, scaled by
+    /// `height / clamp_reference_height` where that exceeds 1.
+    pub fn max_radius_px_for(&self, height: u32) -> f32 {
+        if self.clamp_reference_height > 0.0 {
+            self.max_radius_px * (height as f32 / self.clamp_reference_height).max(1.0)
+        } else {
+            self.max_radius_px
+        }
+    }
+
+    /// These parameters with the clamp of a frame `height` pixels high made absolute: what the
+    /// kernels (CPU and WGSL) run with.
+    pub fn with_clamp_for(&self, height: u32) -> AoParams {
+        AoParams {
+            max_radius_px: self.max_radius_px_for(height),
+            clamp_reference_height: 0.0,
+            ..*self
+        }
+    }
+
     /// The parameters that give a frame rendered with a guard band (`guarded`, from
     /// [`crate::Camera::with_guard_band`] of `camera`) the radii of the frame itself: a
     /// view-fraction radius is a fraction of the viewport diagonal, which the guard band
-    /// enlarges; the other modes do not depend on the image size.
+    /// enlarges, and the clamp's reference height is scaled so the taller guarded frame gets the
+    /// frame's clamp; the other modes do not depend on the image size.
     pub fn for_guard_band(&self, camera: &crate::Camera, guarded: &crate::Camera) -> AoParams {
         let radius = match self.radius {
             RadiusMode::ViewFraction(fraction) => {
@@ -484,11 +527,61 @@ impl AoParams {
             }
             other => other,
         };
-        AoParams { radius, ..*self }
+        AoParams {
+            radius,
+            max_radius_px: self.max_radius_px_for(camera.height),
+            clamp_reference_height: 0.0,
+            ..*self
+        }
     }
 
     /// Eq. 4's coefficient: `B` such that `1 / (B d_max^2 + 1) = falloff_target`.
     pub fn falloff_b(&self, world_radius: f32) -> f32 {
         (1.0 / self.falloff_target - 1.0) / (world_radius * world_radius).max(1e-30)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Camera, Projection};
+    use glam::Vec3;
+
+    #[test]
+    fn the_clamp_scales_above_its_reference_height_only() {
+        let params = Preset::Default.params();
+        assert_eq!(params.clamp_reference_height, CLAMP_REFERENCE_HEIGHT);
+        assert_eq!(params.max_radius_px_for(160), 32.0);
+        assert_eq!(params.max_radius_px_for(720), 32.0);
+        assert_eq!(params.max_radius_px_for(1080), 48.0);
+        assert_eq!(params.max_radius_px_for(4320), 192.0);
+        let resolved = params.with_clamp_for(2160);
+        assert_eq!((resolved.max_radius_px, resolved.clamp_reference_height), (96.0, 0.0));
+        // Resolved once, it stays put.
+        assert_eq!(resolved.with_clamp_for(4320), resolved);
+        // The author's shader clamps in absolute pixels.
+        assert_eq!(Preset::Author.params().max_radius_px_for(4320), 32.0);
+        let invalid = AoParams {
+            clamp_reference_height: -1.0,
+            ..params
+        };
+        assert!(invalid.validate().is_err());
+    }
+
+    #[test]
+    fn a_guard_band_keeps_the_frames_clamp() {
+        let camera = Camera {
+            eye: Vec3::new(0.0, 0.0, 5.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 45.0 },
+            width: 3840,
+            height: 2160,
+            near: 0.1,
+            far: 100.0,
+        };
+        let guarded = camera.with_guard_band(96);
+        let params = Preset::Default.params().for_guard_band(&camera, &guarded);
+        assert_eq!(params.max_radius_px_for(guarded.height), 96.0);
     }
 }

@@ -540,3 +540,72 @@ fn blur_matches_its_definition_on_real_scenes() {
         }
     }
 }
+
+/// A frame four times taller than the clamp's reference height, box-filtered down, shows the AO
+/// of the frame at the reference height (where the clamp binds in both), and with an absolute
+/// clamp it does not: the reason [`AoParams::clamp_reference_height`] exists.
+#[test]
+fn taller_frames_scale_the_clamp_and_keep_the_look() {
+    let scene = builtin::builtin("room").unwrap();
+    let radius = scene.bounding_sphere().unwrap().1;
+    let scaled = AoParams {
+        max_radius_px: 4.0,
+        clamp_reference_height: 48.0,
+        radius: RadiusMode::ObjectFraction(0.3),
+        ..Preset::Default.params()
+    };
+    let absolute = AoParams {
+        clamp_reference_height: 0.0,
+        ..scaled
+    };
+    let (width, height) = (72, 48);
+    let coarse_camera = framed(&scene, width, height);
+    let coarse_gb = render_gbuffer(&scene, &coarse_camera);
+    let fine_camera = framed(&scene, width * 4, height * 4);
+    let fine_gb = render_gbuffer(&scene, &fine_camera);
+    let blur = BlurParams::for_estimator(scaled.estimator);
+    let coarse = blur_ao(
+        &compute_ao(&coarse_gb, &coarse_camera, radius, &scaled).unwrap(),
+        &coarse_gb,
+        &blur,
+    );
+    // Mean occlusion (1 - AO) of the coarse frame and of the fine one box-filtered down, over
+    // the pixels covered in both.
+    let occlusions = |params: &AoParams| {
+        let fine = blur_ao(
+            &compute_ao(&fine_gb, &fine_camera, radius, params).unwrap(),
+            &fine_gb,
+            &blur,
+        );
+        let (mut coarse_sum, mut fine_sum, mut count) = (0.0f64, 0.0f64, 0usize);
+        for y in 0..height {
+            for x in 0..width {
+                let block: Vec<(u32, u32)> = (0..16).map(|k| (4 * x + k % 4, 4 * y + k / 4)).collect();
+                if !coarse_gb.is_covered(coarse_gb.index(x, y))
+                    || block.iter().any(|&(u, v)| !fine_gb.is_covered(fine_gb.index(u, v)))
+                {
+                    continue;
+                }
+                fine_sum += 1.0 - block.iter().map(|&(u, v)| fine.get(u, v) as f64).sum::<f64>() / 16.0;
+                coarse_sum += 1.0 - coarse.get(x, y) as f64;
+                count += 1;
+            }
+        }
+        (coarse_sum / count as f64, fine_sum / count as f64, count)
+    };
+    // Measured: 0.032 coarse; fine 0.039 with the scaled clamp (finer geometry, a little more
+    // contact occlusion), 0.007 with the absolute one (only a quarter of the radius is left).
+    let (coarse_mean, fine_mean, count) = occlusions(&scaled);
+    assert!(
+        count > 3000 && coarse_mean > 0.02,
+        "{count} pixels, mean occlusion {coarse_mean}"
+    );
+    let ratio = fine_mean / coarse_mean;
+    assert!(
+        (0.8..1.4).contains(&ratio),
+        "scaled clamp: occlusion ratio fine / coarse {ratio}"
+    );
+    let (_, fine_mean, _) = occlusions(&absolute);
+    let ratio = fine_mean / coarse_mean;
+    assert!(ratio < 0.4, "absolute clamp: occlusion ratio fine / coarse {ratio}");
+}

@@ -362,6 +362,8 @@ impl AoPass {
             return Err(AoError::BoundingRadius(inputs.bounding_radius).into());
         }
         let (width, height) = (inputs.view.width, inputs.view.height);
+        // The clamp of this frame's height, as the CPU kernel resolves it.
+        let params = &params.with_clamp_for(height);
         let max = device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(GpuError::Limits(format!(

@@ -52,6 +52,16 @@ fn variants() -> Vec<(&'static str, AoParams)> {
             },
         ),
         (
+            // The clamp binds and is scaled by the frame's height (72 / 36): both sides resolve it.
+            "visibility bitmask, clamp scaled above a 36-pixel reference height",
+            AoParams {
+                radius: RadiusMode::ObjectFraction(0.3),
+                max_radius_px: 6.0,
+                clamp_reference_height: 36.0,
+                ..Preset::Default.params()
+            },
+        ),
+        (
             "horizon, world radius",
             AoParams {
                 radius: RadiusMode::World(0.5),

@@ -278,9 +278,13 @@ pub struct AoArgs {
     /// Absolute world radius R (overrides the radius mode).
     #[arg(long, allow_hyphen_values = true)]
     pub radius_world: Option<f32>,
-    /// Pixel radius clamp [default preset: 32].
+    /// Pixel radius clamp, in pixels of a frame --clamp-reference-height high [default preset: 32].
     #[arg(long, allow_hyphen_values = true)]
     pub max_radius_px: Option<f32>,
+    /// Frames taller than this scale --max-radius-px with their height, so 4K/8K images show
+    /// the AO of the preview; 0 = absolute clamp [default preset: 720].
+    #[arg(long, allow_hyphen_values = true)]
+    pub clamp_reference_height: Option<f32>,
     /// Falloff target occ(d_max)/occ(0) [default preset: 0.5263158].
     #[arg(long, allow_hyphen_values = true)]
     pub falloff_target: Option<f32>,
@@ -571,6 +575,9 @@ impl AoArgs {
         if let Some(v) = self.max_radius_px {
             p.max_radius_px = v;
         }
+        if let Some(v) = self.clamp_reference_height {
+            p.clamp_reference_height = v;
+        }
         if let Some(v) = self.falloff_target {
             p.falloff_target = v;
         }
@@ -643,6 +650,7 @@ mod tests {
                 },
             ),
             ("max_radius_px", p.max_radius_px.to_string()),
+            ("clamp_reference_height", p.clamp_reference_height.to_string()),
             ("falloff_target", p.falloff_target.to_string()),
             ("min_cos_angle", p.min_cos_angle.to_string()),
             ("thickness", p.thickness.to_string()),

@@ -113,7 +113,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     let mut params = args.ao.ao_params();
     let guard = resolve_guard_band(
         args.frame.guard_band,
-        params.max_radius_px,
+        params.max_radius_px_for(args.view.height),
         args.view.width,
         args.view.height,
     )?;

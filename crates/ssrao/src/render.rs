@@ -74,7 +74,12 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         ));
     }
     // Rendered with a guard band, then cut back to the frame.
-    let guard = resolve_guard_band(args.frame.guard_band, params.max_radius_px, camera.width, camera.height)?;
+    let guard = resolve_guard_band(
+        args.frame.guard_band,
+        params.max_radius_px_for(camera.height),
+        camera.width,
+        camera.height,
+    )?;
     let guarded_camera = camera.with_guard_band(guard);
     let guarded_params = params.for_guard_band(&camera, &guarded_camera);
     if guard > 0 {

@@ -119,7 +119,12 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         camera: OrbitCamera::framing(&ssrao_scene::builtin::default_scene(), args.width, args.height),
     };
     state.ao.validate().map_err(ssrao_core::AoError::from)?;
-    crate::common::resolve_guard_band(args.frame.guard_band, state.ao.max_radius_px, args.width, args.height)?;
+    crate::common::resolve_guard_band(
+        args.frame.guard_band,
+        state.ao.max_radius_px_for(args.height),
+        args.width,
+        args.height,
+    )?;
     let mut camera_from_state = false;
     if let Some(path) = &args.state {
         let text =
@@ -415,7 +420,7 @@ impl Viewer {
         match self.args.frame.guard_band {
             // Checked against the window at start-up; a window resized smaller keeps it sane.
             Some(band) => band.min(width.max(height)),
-            None => crate::common::default_guard_band(self.state.ao.max_radius_px, width, height),
+            None => crate::common::default_guard_band(self.state.ao.max_radius_px_for(height), width, height),
         }
     }
 
