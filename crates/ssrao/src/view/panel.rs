@@ -285,7 +285,7 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
             slider(
                 ui,
                 "max pixel radius",
-                "Clamp of the ray length in pixels (the world radius scales with it).",
+                "Clamp of the ray length in pixels of a 720-row frame, scaled up for taller windows (the world radius scales with it).",
                 &mut p.max_radius_px,
                 1.0..=256.0,
             );
