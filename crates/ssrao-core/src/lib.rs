@@ -15,6 +15,7 @@ pub mod kernel;
 pub mod metrics;
 pub mod params;
 pub mod shading;
+pub mod supersample;
 
 pub use blur::{blur_ao, BlurParams};
 pub use camera::{Camera, Projection};
@@ -29,3 +30,4 @@ pub use params::{
     ParamError, Preset, RadiusMode,
 };
 pub use shading::{composite, LightProbe, ShadingMode, PROBES};
+pub use supersample::box_downsample;

@@ -515,6 +515,22 @@ impl AoParams {
         }
     }
 
+    /// The parameters that give a frame rendered `factor` times larger on each side (to be
+    /// reduced to an `output_height`-row image) the look of the output frame: every length in
+    /// pixels scales with the frame (the clamp of the output height, the base step) and the
+    /// step growth `k` of `step(d) = k d^2` divides by the factor, so each sample lands where it
+    /// lands in the output frame; the radius modes scale by themselves.
+    pub fn for_supersampling(&self, output_height: u32, factor: u32) -> AoParams {
+        let factor = factor.max(1) as f32;
+        AoParams {
+            max_radius_px: self.max_radius_px_for(output_height) * factor,
+            clamp_reference_height: 0.0,
+            step_px: self.step_px * factor,
+            step_growth: self.step_growth / factor,
+            ..*self
+        }
+    }
+
     /// The parameters that give a frame rendered with a guard band (`guarded`, from
     /// [`crate::Camera::with_guard_band`] of `camera`) the radii of the frame itself: a
     /// view-fraction radius is a fraction of the viewport diagonal, which the guard band
@@ -566,6 +582,26 @@ mod tests {
             ..params
         };
         assert!(invalid.validate().is_err());
+    }
+
+    #[test]
+    fn supersampling_keeps_every_sample_in_place() {
+        let params = AoParams {
+            step_px: 1.5,
+            step_growth: 0.06,
+            ..Preset::Author.params()
+        };
+        let fine = params.for_supersampling(480, 3);
+        let (mut coarse_taps, mut fine_taps) = (Vec::new(), Vec::new());
+        crate::tap_distances(&params, 30.0, &mut coarse_taps);
+        crate::tap_distances(&fine, 90.0, &mut fine_taps);
+        assert_eq!(coarse_taps.len(), fine_taps.len());
+        for (c, f) in coarse_taps.iter().zip(&fine_taps) {
+            assert!((f - 3.0 * c).abs() < 1e-3 * f, "{c} px -> {f} px");
+        }
+        assert_eq!(fine.max_radius_px, 96.0);
+        // A preset's clamp is resolved at the output height first.
+        assert_eq!(Preset::Default.params().for_supersampling(1080, 2).max_radius_px, 96.0);
     }
 
     #[test]

@@ -387,9 +387,14 @@ pub struct RenderArgs {
     #[arg(long)]
     pub exr: bool,
     /// Where the passes run: gpu (wgpu: rasterised / impostor G-buffer, compute-shader AO), cpu
-    /// (ray-cast G-buffer, the reference kernel), auto (the GPU when an adapter exists).
+    /// (ray-cast G-buffer, the reference kernel), auto (a hardware GPU when one exists).
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Antialiasing for figures: render N x N samples per pixel and average them (AO and
+    /// shading; depth and normal passes take the centre sample). Radii, clamp and steps scale
+    /// with the frame, so the AO looks as at N = 1. The frame's sides must stay <= 16384.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8))]
+    pub supersample: u32,
     /// Print per-pass GPU times (median of 5 frames, from timestamp queries).
     #[arg(long)]
     pub timings: bool,

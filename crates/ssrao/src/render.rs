@@ -3,9 +3,12 @@
 use crate::cli::{Pass, RenderArgs};
 use crate::common::{describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError};
 use crate::output::{write_all, ImageData, OutputImage};
-use ssrao_core::{blur_ao, composite, compute_ao_with_stats, AoError, BlurParams, GBuffer};
+use ssrao_core::{blur_ao, box_downsample, composite, compute_ao_with_stats, AoError, BlurParams, Camera, GBuffer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Largest side of a rendered frame (as for --width and --height).
+const MAX_FRAME_SIDE: u64 = 16384;
 
 fn pass_path(output: &Path, pass: &str, exr: bool) -> PathBuf {
     let stem = output
@@ -57,6 +60,17 @@ pub fn normal_image(gb: &GBuffer) -> Vec<[f32; 3]> {
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let params = args.ao.ao_params();
     params.validate().map_err(AoError::from)?;
+    let factor = args.supersample.max(1);
+    let (fine_width, fine_height) = (
+        args.view.width as u64 * factor as u64,
+        args.view.height as u64 * factor as u64,
+    );
+    if fine_width.max(fine_height) > MAX_FRAME_SIDE {
+        return Err(CliError::Parameter(format!(
+            "--supersample {factor} at {}x{} needs a {fine_width}x{fine_height} frame; its sides must be at most {MAX_FRAME_SIDE}",
+            args.view.width, args.view.height
+        )));
+    }
     let t = Instant::now();
     let scene = load_scene(&args.scene)?;
     let t_load = t.elapsed();
@@ -73,15 +87,31 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             "--per-vertex needs the GPU backend (no adapter, or --backend cpu)".into(),
         ));
     }
-    // Rendered with a guard band, then cut back to the frame.
+    // The frame rendered: the output's, `factor` times larger on each side (the same view and
+    // pixel rays subdivided), with every pixel length scaled to match.
+    let (render_camera, render_params) = if factor > 1 {
+        let fine = Camera {
+            width: camera.width * factor,
+            height: camera.height * factor,
+            ..camera
+        };
+        println!(
+            "  supersample {factor}x{factor}: rendered at {}x{}",
+            fine.width, fine.height
+        );
+        (fine, params.for_supersampling(camera.height, factor))
+    } else {
+        (camera, params)
+    };
+    // Rendered with a guard band (chosen in output pixels), then cut back to the frame.
     let guard = resolve_guard_band(
         args.frame.guard_band,
         params.max_radius_px_for(camera.height),
         camera.width,
         camera.height,
-    )?;
-    let guarded_camera = camera.with_guard_band(guard);
-    let guarded_params = params.for_guard_band(&camera, &guarded_camera);
+    )? * factor;
+    let guarded_camera = render_camera.with_guard_band(guard);
+    let guarded_params = render_params.for_guard_band(&render_camera, &guarded_camera);
     if guard > 0 {
         println!("  guard band {guard} px");
     }
@@ -102,7 +132,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         }
     };
     let (gbuffer, ao, gpu_colors) = if guard > 0 {
-        let (w, h) = (camera.width, camera.height);
+        let (w, h) = (render_camera.width, render_camera.height);
         (
             gbuffer.crop(guard, guard, w, h),
             ao.crop(guard, guard, w, h),
@@ -113,9 +143,29 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     };
 
     let t = Instant::now();
+    let wants = |p: Pass| args.pass == p || args.pass == Pass::All;
+    let shaded = wants(Pass::Shaded).then(|| match gpu_colors {
+        Some(colors) => colors,
+        None => composite(&gbuffer, &ao, &render_camera, args.shading, background),
+    });
+    // Back to the output size: AO and colours averaged (linear values), data passes sampled.
+    let (gbuffer, ao, shaded) = if factor > 1 {
+        let reduce_rgb = |rgb: Vec<[f32; 3]>| -> Vec<[f32; 3]> {
+            box_downsample(rgb.as_flattened(), 3, render_camera.width as usize, factor as usize)
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect()
+        };
+        (
+            gbuffer.subsample(factor),
+            ao.box_downsample(factor),
+            shaded.map(reduce_rgb),
+        )
+    } else {
+        (gbuffer, ao, shaded)
+    };
     let (w, h) = (camera.width, camera.height);
     let mut images = Vec::new();
-    let wants = |p: Pass| args.pass == p || args.pass == Pass::All;
     let path_for = |name: &str| {
         if args.pass == Pass::All {
             pass_path(&args.output, name, args.exr)
@@ -131,11 +181,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             data: ImageData::Grey(ao.data.clone()),
         });
     }
-    if wants(Pass::Shaded) {
-        let rgb = match &gpu_colors {
-            Some(colors) => colors.clone(),
-            None => composite(&gbuffer, &ao, &camera, args.shading, background),
-        };
+    if let Some(rgb) = shaded {
         images.push(OutputImage {
             path: path_for("shaded"),
             width: w,

@@ -855,3 +855,99 @@ fn ao_from_images_rejects_bad_input_cleanly() {
         "--fov",
     );
 }
+
+/// `--supersample 3` writes output-size files: depth sampled at the pixel centres (the same rays
+/// as without supersampling), AO averaged with the same look (radii scaled with the frame), and
+/// silhouettes antialiased. A frame past the size limit fails before anything is written.
+#[test]
+fn supersampled_renders_keep_the_look_and_smooth_the_edges() {
+    let dir = tempfile::tempdir().unwrap();
+    let render = |name: &str, factor: &str| {
+        ssrao_ok(
+            dir.path(),
+            &[
+                "render",
+                "--backend",
+                "cpu",
+                "--scene",
+                "default",
+                "--width",
+                "240",
+                "--height",
+                "160",
+                "--pass",
+                "all",
+                "--exr",
+                "--supersample",
+                factor,
+                "-o",
+                name,
+            ],
+        )
+    };
+    render("one.exr", "1");
+    let out = render("three.exr", "3");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("rendered at 720x480"));
+    let read = |name: &str| {
+        let (w, h, values) = read_exr(&dir.path().join(name));
+        assert_eq!((w, h), (240, 160), "{name}");
+        values
+    };
+    let (depth_one, depth_three) = (read("one-depth.exr"), read("three-depth.exr"));
+    for (a, b) in depth_one.iter().zip(&depth_three) {
+        assert!((a - b).abs() <= 1e-4 * a.abs().max(1.0), "depth {a} vs {b}");
+    }
+    let (ao_one, ao_three) = (read("one-ao.exr"), read("three-ao.exr"));
+    let covered: Vec<usize> = (0..depth_one.len()).filter(|&i| depth_one[i] > 0.0).collect();
+    let mean = |ao: &[f32]| covered.iter().map(|&i| ao[i] as f64).sum::<f64>() / covered.len() as f64;
+    let (mean_one, mean_three) = (mean(&ao_one), mean(&ao_three));
+    // Measured 0.9675 and 0.9617; plain renders converge to 0.962 from 480 rows up (a 160-row
+    // frame's short rays round to few distinct pixels).
+    assert!(mean_one < 0.97, "the scene shows occlusion: mean AO {mean_one}");
+    assert!(
+        (mean_one - mean_three).abs() < 0.01,
+        "mean AO {mean_one} vs {mean_three}"
+    );
+    let (_, _, shaded_one) = read_exr(&dir.path().join("one-shaded.exr"));
+    let (_, _, shaded_three) = read_exr(&dir.path().join("three-shaded.exr"));
+    // Background pixels (depth 0) next to a covered one: partly covered in the supersampled frame.
+    let edge: Vec<usize> = (0..depth_one.len())
+        .filter(|&i| {
+            depth_one[i] == 0.0
+                && [i.wrapping_sub(1), i + 1]
+                    .iter()
+                    .any(|&j| depth_one.get(j).is_some_and(|&d| d > 0.0))
+        })
+        .collect();
+    assert!(edge.len() > 20, "{} edge pixels", edge.len());
+    let mixed = |shaded: &[f32]| edge.iter().filter(|&&i| shaded[i] < 0.99).count();
+    assert_eq!(
+        mixed(&shaded_one),
+        0,
+        "without supersampling, background pixels are background"
+    );
+    assert!(
+        mixed(&shaded_three) * 2 > edge.len(),
+        "{} of {} edge pixels blended",
+        mixed(&shaded_three),
+        edge.len()
+    );
+
+    let big = ssrao(
+        dir.path(),
+        &[
+            "render",
+            "--width",
+            "6000",
+            "--height",
+            "100",
+            "--supersample",
+            "3",
+            "-o",
+            "big.png",
+        ],
+    );
+    assert!(!big.status.success());
+    assert!(String::from_utf8_lossy(&big.stderr).contains("at most 16384"));
+    assert!(!dir.path().join("big.png").exists());
+}
