@@ -65,6 +65,10 @@ pub struct ViewerArgs {
     /// With --frames: write the rendered image (window size, no panel) here before exiting.
     #[arg(long, requires = "frames")]
     pub screenshot: Option<PathBuf>,
+    /// --screenshot at this many times the window's size, with the window's look (as the panel's
+    /// screenshot scale).
+    #[arg(long, default_value_t = 1, requires = "screenshot", value_parser = clap::value_parser!(u32).range(1..=8))]
+    pub screenshot_scale: u32,
     /// With --frames: write the whole window (panel included) here before exiting.
     #[arg(long, requires = "frames")]
     pub window_screenshot: Option<PathBuf>,

@@ -233,3 +233,85 @@ fn viewer_buffers_match_the_headless_passes() {
         );
     }
 }
+
+/// A screenshot at twice the window's size keeps the window's look: box-filtered back to the
+/// window's size, its AO matches `render --supersample 2` of the same camera (with a clamp that
+/// binds, so that the scaling of pixel lengths is what is tested).
+#[test]
+fn scaled_screenshot_keeps_the_windows_look() {
+    let Some(display) = display() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let view = ssrao(
+        dir.path(),
+        Some(&display.name),
+        &[
+            "view",
+            "--scene",
+            "default",
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "--show",
+            "ao",
+            "--frames",
+            "3",
+            "--screenshot",
+            "shot.png",
+            "--screenshot-scale",
+            "2",
+            "--max-radius-px",
+            "6",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&view.stderr);
+    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
+        eprintln!("skipping: {stderr}");
+        return;
+    }
+    assert!(view.status.success(), "{stderr}");
+    let shot = image::open(dir.path().join("shot.png")).unwrap().to_luma8();
+    let (width, height) = (shot.width() / 2, shot.height() / 2);
+    assert!(width >= 200 && height >= 150, "{width}x{height}");
+    let (w, h) = (width.to_string(), height.to_string());
+    let render = ssrao(
+        dir.path(),
+        None,
+        &[
+            "render",
+            "--backend",
+            "gpu",
+            "--width",
+            &w,
+            "--height",
+            &h,
+            "--pass",
+            "ao",
+            "--supersample",
+            "2",
+            "-o",
+            "headless.png",
+            "--max-radius-px",
+            "6",
+        ],
+    );
+    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
+    let reference = image::open(dir.path().join("headless.png")).unwrap().to_luma8();
+    let (mut worst, mut sum, mut occluded) = (0.0f64, 0.0f64, 0usize);
+    for y in 0..height {
+        for x in 0..width {
+            let block: f64 = (0..4)
+                .map(|k| shot.get_pixel(2 * x + k % 2, 2 * y + k / 2)[0] as f64)
+                .sum::<f64>()
+                / 4.0;
+            let expected = reference.get_pixel(x, y)[0] as f64;
+            worst = f64::max(worst, (block - expected).abs());
+            sum += (block - expected).abs();
+            occluded += (expected < 200.0) as usize;
+        }
+    }
+    let mean = sum / (width * height) as f64;
+    assert!(occluded > 100, "the AO shows occlusion ({occluded} dark pixels)");
+    // 8-bit rounding before (screenshot) and after (render) the average: within 1 level.
+    assert!(mean < 0.3 && worst <= 2.0, "mean {mean:.3}, worst {worst}");
+}

@@ -425,20 +425,26 @@ impl Viewer {
     }
 
     /// The camera and options a `width` x `height` frame is rendered with: the guard band
-    /// added ([`Viewer::guard_band`]), so the frame is the central window of the targets.
-    fn guarded_frame(&self, width: u32, height: u32) -> (ssrao_core::Camera, RenderOptions, u32) {
+    /// added ([`Viewer::guard_band`]), so the frame is the central window of the targets. A frame
+    /// `scale` times the window's size (a scaled screenshot) gets the window's look: its pixel
+    /// lengths and guard band scaled as `ssrao render --supersample` scales them.
+    fn guarded_frame(&self, width: u32, height: u32, scale: u32) -> (ssrao_core::Camera, RenderOptions, u32) {
+        let scale = scale.max(1);
         let camera = self.frame_camera(width, height);
-        let guard = self.guard_band(width, height);
+        let guard = self.guard_band(width / scale, height / scale) * scale;
         let guarded = camera.with_guard_band(guard);
         let mut options = self.effective_options();
+        if scale > 1 {
+            options.params = options.params.for_supersampling(height / scale, scale);
+        }
         options.params = options.params.for_guard_band(&camera, &guarded);
         (guarded, options, guard)
     }
 
-    /// Renders the four passes at `width` x `height` and returns the images of the shown
-    /// buffer (what a screenshot writes).
-    fn capture(&mut self, width: u32, height: u32) -> Result<ImageData, CliError> {
-        let (camera, options, guard) = self.guarded_frame(width, height);
+    /// Renders the four passes at `width` x `height` (`scale` x the window's size) and returns
+    /// the images of the shown buffer (what a screenshot writes).
+    fn capture(&mut self, width: u32, height: u32, scale: u32) -> Result<ImageData, CliError> {
+        let (camera, options, guard) = self.guarded_frame(width, height, scale);
         let (Some(gfx), Some((_, scene_gpu))) = (&mut self.gfx, &self.scene) else {
             return Err(CliError::Parameter("nothing to capture yet".into()));
         };
@@ -469,7 +475,7 @@ impl Viewer {
             .map(|g| (g.config.width, g.config.height))
             .unwrap_or((1, 1));
         let (width, height) = (size.0 * scale.max(1), size.1 * scale.max(1));
-        let data = self.capture(width, height)?;
+        let data = self.capture(width, height, scale.max(1))?;
         write_all(
             &[OutputImage {
                 path: path.to_path_buf(),
@@ -526,7 +532,7 @@ impl Viewer {
             "radius at the view centre: {:.4} world, {:.1} px",
             radius.world, radius.pixels
         );
-        let (guarded_camera, options, guard) = self.guarded_frame(width, height);
+        let (guarded_camera, options, guard) = self.guarded_frame(width, height, 1);
         let mut depth_range = (0.0f32, 1.0f32);
         if let (Some(gfx), Some((_, scene_gpu))) = (&mut self.gfx, &self.scene) {
             match gfx
@@ -706,7 +712,7 @@ impl Viewer {
         }
         if self.done_frames() {
             if let Some(path) = self.args.screenshot.clone() {
-                if let Err(e) = self.screenshot(&path, 1) {
+                if let Err(e) = self.screenshot(&path, self.args.screenshot_scale) {
                     self.failure = Some(e);
                 } else {
                     println!("ssrao view: wrote {}", path.display());
