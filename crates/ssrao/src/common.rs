@@ -197,3 +197,90 @@ pub fn resolve_guard_band(given: Option<u32>, max_radius_px: f32, width: u32, he
         None => Ok(default_guard_band(max_radius_px, width, height)),
     }
 }
+
+/// Bytes of host memory a rendered frame takes per pixel (guard band included): measured peak
+/// resident memory of `ssrao render` at 4K and 8K, 100-120 bytes per pixel on the CPU backend with
+/// every pass written (G-buffer, AO before and after the blur, colours, output buffers).
+pub const FRAME_BYTES_PER_PIXEL: u64 = 120;
+
+/// Whether a frame of `pixels` fits this machine's memory: an error when its estimate exceeds
+/// the physical memory (the allocation would abort the process, or swap for minutes), a one-line
+/// warning when it exceeds what is available now. Skipped where `/proc/meminfo` is unreadable.
+pub fn check_frame_memory(pixels: u64) -> Result<(), CliError> {
+    let Ok(meminfo) = std::fs::read_to_string("/proc/meminfo") else {
+        return Ok(());
+    };
+    match memory_verdict(pixels * FRAME_BYTES_PER_PIXEL, &meminfo) {
+        MemoryVerdict::Fits => Ok(()),
+        MemoryVerdict::Tight { needed, available } => {
+            eprintln!(
+                "ssrao: the frame needs about {} of memory and {} is available; it may swap",
+                gigabytes(needed),
+                gigabytes(available)
+            );
+            Ok(())
+        }
+        MemoryVerdict::TooLarge { needed, total } => Err(CliError::Parameter(format!(
+            "the frame needs about {} of memory and this machine has {}: render it smaller (or with a smaller --supersample)",
+            gigabytes(needed),
+            gigabytes(total)
+        ))),
+    }
+}
+
+fn gigabytes(bytes: u64) -> String {
+    format!("{:.1} GB", bytes as f64 / 1e9)
+}
+
+/// [`check_frame_memory`]'s decision for `needed` bytes, given the text of `/proc/meminfo`.
+#[derive(Debug, PartialEq, Eq)]
+enum MemoryVerdict {
+    Fits,
+    Tight { needed: u64, available: u64 },
+    TooLarge { needed: u64, total: u64 },
+}
+
+fn memory_verdict(needed: u64, meminfo: &str) -> MemoryVerdict {
+    let field = |name: &str| {
+        meminfo.lines().find_map(|line| {
+            let rest = line.strip_prefix(name)?.strip_prefix(':')?;
+            let kilobytes: u64 = rest.trim().trim_end_matches("kB").trim().parse().ok()?;
+            Some(kilobytes * 1024)
+        })
+    };
+    match (field("MemTotal"), field("MemAvailable")) {
+        (Some(total), _) if needed > total => MemoryVerdict::TooLarge { needed, total },
+        (_, Some(available)) if needed > available => MemoryVerdict::Tight { needed, available },
+        _ => MemoryVerdict::Fits,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MEMINFO: &str = "MemTotal:       24683536 kB\nMemFree:        20000000 kB\nMemAvailable:   16000000 kB\n";
+
+    #[test]
+    fn frames_are_checked_against_total_and_available_memory() {
+        let total = 24683536 * 1024;
+        let available = 16000000 * 1024;
+        assert_eq!(memory_verdict(1 << 30, MEMINFO), MemoryVerdict::Fits);
+        assert_eq!(
+            memory_verdict(20 << 30, MEMINFO),
+            MemoryVerdict::Tight {
+                needed: 20 << 30,
+                available
+            }
+        );
+        assert_eq!(
+            memory_verdict(30 << 30, MEMINFO),
+            MemoryVerdict::TooLarge {
+                needed: 30 << 30,
+                total
+            }
+        );
+        // Unreadable fields: no verdict against them.
+        assert_eq!(memory_verdict(30 << 30, "nothing here"), MemoryVerdict::Fits);
+    }
+}

@@ -1,7 +1,9 @@
 //! `ssrao render`: G-buffer by ray casting, AO, blur, shading, output.
 
 use crate::cli::{Pass, RenderArgs};
-use crate::common::{describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError};
+use crate::common::{
+    check_frame_memory, describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError,
+};
 use crate::output::{write_all, ImageData, OutputImage};
 use ssrao_core::{blur_ao, box_downsample, composite, compute_ao_with_stats, AoError, BlurParams, Camera, GBuffer};
 use std::path::{Path, PathBuf};
@@ -111,6 +113,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         camera.height,
     )? * factor;
     let guarded_camera = render_camera.with_guard_band(guard);
+    check_frame_memory(guarded_camera.width as u64 * guarded_camera.height as u64)?;
     let guarded_params = render_params.for_guard_band(&render_camera, &guarded_camera);
     if guard > 0 {
         println!("  guard band {guard} px");
