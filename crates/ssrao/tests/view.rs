@@ -66,35 +66,34 @@ fn ssrao(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
     command.output().unwrap()
 }
 
+/// `ssrao view --scene default --width 320 --height 240 --frames 3` with `extra` arguments, on
+/// `display`; `false` when it could not run for want of an adapter outside CI (the caller skips).
+fn run_default_view(dir: &Path, display: &Display, extra: &[&str]) -> bool {
+    let mut args = vec![
+        "view", "--scene", "default", "--width", "320", "--height", "240", "--frames", "3",
+    ];
+    args.extend_from_slice(extra);
+    let view = ssrao(dir, Some(&display.name), &args);
+    let stderr = String::from_utf8_lossy(&view.stderr);
+    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
+        eprintln!("skipping: {stderr}");
+        return false;
+    }
+    assert!(view.status.success(), "{stderr}");
+    true
+}
+
 #[test]
 fn viewer_screenshot_matches_the_headless_render() {
     let Some(display) = display() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let view = ssrao(
+    if !run_default_view(
         dir.path(),
-        Some(&display.name),
-        &[
-            "view",
-            "--scene",
-            "default",
-            "--width",
-            "320",
-            "--height",
-            "240",
-            "--frames",
-            "3",
-            "--screenshot",
-            "shot.png",
-            "--window-screenshot",
-            "window.png",
-        ],
-    );
-    let stderr = String::from_utf8_lossy(&view.stderr);
-    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
-        eprintln!("skipping: {stderr}");
+        &display,
+        &["--screenshot", "shot.png", "--window-screenshot", "window.png"],
+    ) {
         return;
     }
-    assert!(view.status.success(), "{stderr}");
     let shot = image::open(dir.path().join("shot.png")).unwrap().to_rgb8();
     let (width, height) = shot.dimensions();
     let (w, h) = (width.to_string(), height.to_string());
@@ -241,21 +240,12 @@ fn viewer_buffers_match_the_headless_passes() {
 fn scaled_screenshot_keeps_the_windows_look() {
     let Some(display) = display() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let view = ssrao(
+    if !run_default_view(
         dir.path(),
-        Some(&display.name),
+        &display,
         &[
-            "view",
-            "--scene",
-            "default",
-            "--width",
-            "320",
-            "--height",
-            "240",
             "--show",
             "ao",
-            "--frames",
-            "3",
             "--screenshot",
             "shot.png",
             "--screenshot-scale",
@@ -263,13 +253,9 @@ fn scaled_screenshot_keeps_the_windows_look() {
             "--max-radius-px",
             "6",
         ],
-    );
-    let stderr = String::from_utf8_lossy(&view.stderr);
-    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
-        eprintln!("skipping: {stderr}");
+    ) {
         return;
     }
-    assert!(view.status.success(), "{stderr}");
     let shot = image::open(dir.path().join("shot.png")).unwrap().to_luma8();
     let (width, height) = (shot.width() / 2, shot.height() / 2);
     assert!(width >= 200 && height >= 150, "{width}x{height}");
