@@ -83,6 +83,27 @@ fn run_default_view(dir: &Path, display: &Display, extra: &[&str]) -> bool {
     true
 }
 
+/// `ssrao render --backend gpu` at `width` x `height` with `extra` arguments: the headless
+/// image a viewer screenshot is compared with.
+fn headless_render(dir: &Path, width: u32, height: u32, extra: &[&str]) -> image::DynamicImage {
+    let (w, h) = (width.to_string(), height.to_string());
+    let mut args = vec![
+        "render",
+        "--backend",
+        "gpu",
+        "--width",
+        &w,
+        "--height",
+        &h,
+        "-o",
+        "headless.png",
+    ];
+    args.extend_from_slice(extra);
+    let render = ssrao(dir, None, &args);
+    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
+    image::open(dir.join("headless.png")).unwrap()
+}
+
 #[test]
 fn viewer_screenshot_matches_the_headless_render() {
     let Some(display) = display() else { return };
@@ -96,24 +117,7 @@ fn viewer_screenshot_matches_the_headless_render() {
     }
     let shot = image::open(dir.path().join("shot.png")).unwrap().to_rgb8();
     let (width, height) = shot.dimensions();
-    let (w, h) = (width.to_string(), height.to_string());
-    let render = ssrao(
-        dir.path(),
-        None,
-        &[
-            "render",
-            "--backend",
-            "gpu",
-            "--width",
-            &w,
-            "--height",
-            &h,
-            "-o",
-            "headless.png",
-        ],
-    );
-    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
-    let reference = image::open(dir.path().join("headless.png")).unwrap().to_rgb8();
+    let reference = headless_render(dir.path(), width, height, &[]).to_rgb8();
     let diffs: Vec<i32> = shot
         .as_raw()
         .iter()
@@ -259,30 +263,8 @@ fn scaled_screenshot_keeps_the_windows_look() {
     let shot = image::open(dir.path().join("shot.png")).unwrap().to_luma8();
     let (width, height) = (shot.width() / 2, shot.height() / 2);
     assert!(width >= 200 && height >= 150, "{width}x{height}");
-    let (w, h) = (width.to_string(), height.to_string());
-    let render = ssrao(
-        dir.path(),
-        None,
-        &[
-            "render",
-            "--backend",
-            "gpu",
-            "--width",
-            &w,
-            "--height",
-            &h,
-            "--pass",
-            "ao",
-            "--supersample",
-            "2",
-            "-o",
-            "headless.png",
-            "--max-radius-px",
-            "6",
-        ],
-    );
-    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
-    let reference = image::open(dir.path().join("headless.png")).unwrap().to_luma8();
+    let extra = ["--pass", "ao", "--supersample", "2", "--max-radius-px", "6"];
+    let reference = headless_render(dir.path(), width, height, &extra).to_luma8();
     let (mut worst, mut sum, mut occluded) = (0.0f64, 0.0f64, 0usize);
     for y in 0..height {
         for x in 0..width {
