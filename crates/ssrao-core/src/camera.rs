@@ -156,8 +156,7 @@ impl Camera {
     /// in the numerator, so pixels mirrored about the image centre get exactly negated NDC and a
     /// mirror-symmetric scene renders bit-for-bit symmetric.
     pub fn pixel_center_ndc(&self, x: u32, y: u32) -> Vec2 {
-        let (w, h) = (self.width as f32, self.height as f32);
-        Vec2::new((2.0 * x as f32 + 1.0 - w) / w, (h - 2.0 * y as f32 - 1.0) / h)
+        pixel_center_ndc(self.width as f32, self.height as f32, x, y)
     }
 
     /// Half extents of the view plane at linear depth 1 (perspective) or of the view volume
@@ -241,6 +240,12 @@ impl Camera {
     }
 }
 
+/// [`Camera::pixel_center_ndc`] of a `w` x `h` image.
+#[inline]
+fn pixel_center_ndc(w: f32, h: f32, x: u32, y: u32) -> Vec2 {
+    Vec2::new((2.0 * x as f32 + 1.0 - w) / w, (h - 2.0 * y as f32 - 1.0) / h)
+}
+
 /// The primary rays of a camera ([`Camera::primary_rays`]).
 #[derive(Debug, Clone, Copy)]
 pub struct PrimaryRays {
@@ -254,9 +259,7 @@ impl PrimaryRays {
     /// [`Camera::view_ray`] of pixel `(x, y)`, bit for bit.
     #[inline]
     pub fn ray(&self, x: u32, y: u32) -> (Vec3, Vec3) {
-        // `Camera::pixel_center_ndc`'s arithmetic.
-        let (w, h) = (self.width, self.height);
-        let ndc = Vec2::new((2.0 * x as f32 + 1.0 - w) / w, (h - 2.0 * y as f32 - 1.0) / h);
+        let ndc = pixel_center_ndc(self.width, self.height, x, y);
         if self.perspective {
             let dir = Vec3::new(ndc.x * self.half.x, ndc.y * self.half.y, -1.0).normalize();
             (Vec3::ZERO, dir)

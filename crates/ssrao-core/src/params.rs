@@ -522,20 +522,20 @@ impl AoParams {
     /// lands in the output frame; the radius modes scale by themselves.
     pub fn for_supersampling(&self, output_height: u32, factor: u32) -> AoParams {
         let factor = factor.max(1) as f32;
+        let output = self.with_clamp_for(output_height);
         AoParams {
-            max_radius_px: self.max_radius_px_for(output_height) * factor,
-            clamp_reference_height: 0.0,
+            max_radius_px: output.max_radius_px * factor,
             step_px: self.step_px * factor,
             step_growth: self.step_growth / factor,
-            ..*self
+            ..output
         }
     }
 
     /// The parameters that give a frame rendered with a guard band (`guarded`, from
     /// [`crate::Camera::with_guard_band`] of `camera`) the radii of the frame itself: a
     /// view-fraction radius is a fraction of the viewport diagonal, which the guard band
-    /// enlarges, and the clamp's reference height is scaled so the taller guarded frame gets the
-    /// frame's clamp; the other modes do not depend on the image size.
+    /// enlarges, and the clamp is fixed at the frame's (the guarded frame is taller); the other
+    /// modes do not depend on the image size.
     pub fn for_guard_band(&self, camera: &crate::Camera, guarded: &crate::Camera) -> AoParams {
         let radius = match self.radius {
             RadiusMode::ViewFraction(fraction) => {
@@ -545,9 +545,7 @@ impl AoParams {
         };
         AoParams {
             radius,
-            max_radius_px: self.max_radius_px_for(camera.height),
-            clamp_reference_height: 0.0,
-            ..*self
+            ..self.with_clamp_for(camera.height)
         }
     }
 

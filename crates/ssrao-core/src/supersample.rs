@@ -52,10 +52,9 @@ impl GBuffer {
     pub fn subsample(&self, factor: u32) -> GBuffer {
         let factor = factor.max(1);
         let (width, height) = (self.width / factor, self.height / factor);
-        let pick = |x: u32, y: u32| self.index(x * factor + factor / 2, y * factor + factor / 2);
+        let centre = factor / 2;
         let indices: Vec<usize> = (0..height)
-            .flat_map(|y| (0..width).map(move |x| (x, y)))
-            .map(|(x, y)| pick(x, y))
+            .flat_map(|y| (0..width).map(move |x| self.index(x * factor + centre, y * factor + centre)))
             .collect();
         GBuffer {
             width,
