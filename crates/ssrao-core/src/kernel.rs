@@ -256,27 +256,36 @@ impl SplitLayout {
         let width = width.max(1);
         keys.resize(depth.len(), 0.0);
         // SAFETY: forwarded from the caller.
-        unsafe { SplitLayout::build(depth, width, Some(keys.par_chunks_mut(width)), Some(perspective)) }
+        unsafe { SplitLayout::build(depth, width, Some(keys.par_chunks_mut(width)), Some(perspective), true) }
     }
 
-    /// The depths themselves in the split layout (padding entries infinite): what the horizon
-    /// integral's row path samples.
+    /// The depths themselves in the split layout (padding entries infinite): what the row paths
+    /// of the truth-matched estimators sample; built with AVX-512 when `simd` is that level.
     ///
     /// # Safety
-    /// The CPU must support AVX-512F.
-    unsafe fn depth(depth: &[f32], width: usize) -> SplitLayout {
+    /// `simd` must not exceed what the CPU supports.
+    unsafe fn depth(depth: &[f32], width: usize, simd: SimdLevel) -> SplitLayout {
         // SAFETY: forwarded from the caller.
-        unsafe { SplitLayout::build(depth, width.max(1), None::<rayon::slice::ChunksMut<'_, f32>>, None) }
+        unsafe {
+            SplitLayout::build(
+                depth,
+                width.max(1),
+                None::<rayon::slice::ChunksMut<'_, f32>>,
+                None,
+                simd == SimdLevel::Avx512,
+            )
+        }
     }
 
     /// # Safety
-    /// The CPU must support AVX-512F; `keys` (when given) yields one row of `width` per row of
-    /// `depth`.
+    /// With `wide`, the CPU must support AVX-512F; `keys` (when given) yields one row of `width`
+    /// per row of `depth`.
     unsafe fn build<'k>(
         depth: &[f32],
         width: usize,
         keys: Option<impl IndexedParallelIterator<Item = &'k mut [f32]>>,
         key_projection: Option<bool>,
+        wide: bool,
     ) -> SplitLayout {
         let quarter = width.div_ceil(4);
         let groups = quarter.div_ceil(split::GROUP);
@@ -288,24 +297,24 @@ impl SplitLayout {
             .par_chunks_mut(4 * quarter)
             .zip(coverage.par_chunks_mut(4 * groups))
             .zip(depth.par_chunks(width));
-        // SAFETY (both): AVX-512 is available (the caller's contract); the rows have the sizes
-        // `split_row` requires.
+        let one_row =
+            |depth_row: &[f32], keys_row: Option<&mut [f32]>, split_row: &mut [f32], coverage_row: &mut [u16]| {
+                if wide {
+                    // SAFETY: AVX-512 is available (the caller's contract); the rows have the sizes
+                    // `split_row` requires.
+                    unsafe { split::split_row(depth_row, keys_row, split_row, coverage_row, quarter, key_projection) }
+                } else {
+                    split::split_row_portable(depth_row, keys_row, split_row, coverage_row, quarter, key_projection)
+                }
+            };
         match keys {
             Some(keys) => rows
                 .zip(keys)
-                .for_each(|(((split_row, coverage_row), depth_row), keys_row)| unsafe {
-                    split::split_row(
-                        depth_row,
-                        Some(keys_row),
-                        split_row,
-                        coverage_row,
-                        quarter,
-                        key_projection,
-                    )
+                .for_each(|(((split_row, coverage_row), depth_row), keys_row)| {
+                    one_row(depth_row, Some(keys_row), split_row, coverage_row)
                 }),
-            None => rows.for_each(|((split_row, coverage_row), depth_row)| unsafe {
-                split::split_row(depth_row, None, split_row, coverage_row, quarter, key_projection)
-            }),
+            None => rows
+                .for_each(|((split_row, coverage_row), depth_row)| one_row(depth_row, None, split_row, coverage_row)),
         }
         SplitLayout {
             values: split,
@@ -661,7 +670,8 @@ pub fn compute_ao_with_simd(
 pub enum SimdLevel {
     /// Portable scalar code.
     Scalar,
-    /// AVX2: the directions of one pixel in 8 lanes.
+    /// AVX2: the directions of one pixel in 8 lanes; the visibility bitmask also by rows, 16
+    /// pixels of a row (the split-layout depths) as two halves of 8 lanes.
     Avx2,
     /// AVX-512: the note's estimator with 16 pixels of a row in 16 lanes (contiguous loads from
     /// the split layout) or two pixels' directions in 16 lanes, rises compacted and evaluated 16 at
@@ -997,15 +1007,18 @@ impl<'a> Frame<'a> {
         let perspective = camera.is_perspective();
         let simd = simd.min(SimdLevel::detected());
         let width = gbuffer.width as usize;
-        let rows = row_paths && simd == SimdLevel::Avx512;
         let (mut split_keys, mut split_depth) = (None, None);
         let keys = if params.estimator.is_visibility() {
-            if rows && split_horizon_applies(params) {
-                // SAFETY: AVX-512 is available (`simd` is capped by what the CPU has).
-                split_depth = Some(unsafe { SplitLayout::depth(&gbuffer.depth, width) });
+            if row_paths && split_horizon_applies(params, simd) {
+                // SAFETY: `simd` is capped by what the CPU has.
+                split_depth = Some(unsafe { SplitLayout::depth(&gbuffer.depth, width, simd) });
             }
             Vec::new()
-        } else if rows && split_seed_applies(params, gbuffer) && gbuffer.position.is_some() {
+        } else if row_paths
+            && simd == SimdLevel::Avx512
+            && split_seed_applies(params, gbuffer)
+            && gbuffer.position.is_some()
+        {
             let mut keys = pooled_key_buffer();
             // SAFETY: AVX-512 is available (`simd` is capped by what the CPU has).
             split_keys = Some(unsafe { SplitLayout::keys(&gbuffer.depth, width, perspective, &mut keys) });
@@ -1425,11 +1438,16 @@ impl<'a> Frame<'a> {
                         }
                         return;
                     }
-                    // SAFETY: as below, and the table plans at most `MAX_PLANNED` samples.
+                    // SAFETY: AVX2 at least is available (the split depths of the bitmask exist only
+                    // then, `split_horizon_applies`), and `group_visibility` takes the path of
+                    // `self.simd`; the active lanes are covered pixels of the table, interior unless
+                    // `bounded`; the table has at most `split::MAX_DIRECTIONS` directions and plans at
+                    // most `MAX_PLANNED` samples.
                     let (visibility, taps) = unsafe { bitmask::group_visibility(self, &split.values, group, &lanes) };
                     stats.taps += taps;
                     visibility
                 } else {
+                    debug_assert!(self.simd == SimdLevel::Avx512);
                     // SAFETY: AVX-512 is available (the split depths exist only then); the active
                     // lanes are covered pixels of the table, interior unless `bounded`; the table has
                     // at most `split::MAX_DIRECTIONS` directions (`split_horizon_applies`).
@@ -2343,9 +2361,14 @@ fn wide_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
 }
 
 /// Whether the row-vectorised path of the truth-matched estimators ([`Frame::split_horizon_rows`])
-/// takes these parameters.
-fn split_horizon_applies(params: &AoParams) -> bool {
-    params.estimator.is_visibility() && params.directions as usize <= split::MAX_DIRECTIONS
+/// takes these parameters at this SIMD level: the bitmask's from AVX2 up, the horizon
+/// integral's with AVX-512 only.
+fn split_horizon_applies(params: &AoParams, simd: SimdLevel) -> bool {
+    let level_has_path = match params.estimator {
+        Estimator::VisibilityBitmask => simd >= SimdLevel::Avx2,
+        _ => simd == SimdLevel::Avx512,
+    };
+    params.estimator.is_visibility() && level_has_path && params.directions as usize <= split::MAX_DIRECTIONS
 }
 
 /// Whether the row-vectorised path ([`Frame::split_seed_rows`]) takes these parameters and image.

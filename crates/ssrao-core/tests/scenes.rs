@@ -357,7 +357,7 @@ fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
 
 #[test]
 fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
-    // The AVX-512 row paths take 16 pixels four columns apart: widths that are not a multiple of
+    // The row paths take 16 pixels four columns apart (AVX-512; the bitmask's also AVX2): widths that are not a multiple of
     // 4 (padding in the split layout) or of 64 (partial groups), groups that split by radius slot
     // (the room's depth range), orthographic keys and depths, one direction set (no rotation),
     // Eq. 2's normalisation, and 16 directions (the most they take) must all give the scalar
@@ -441,20 +441,22 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
                     for g in gbuffers {
                         let (scalar, scalar_stats) =
                             ssrao_core::kernel::compute_ao_scalar(g, &camera, radius, params).unwrap();
-                        let (fast, fast_stats) =
-                            compute_ao_with_simd(g, &camera, radius, params, SimdLevel::Avx512).unwrap();
-                        let context = format!(
-                            "{name} {width}x{height} {projection:?} stored {}: {params:?}",
-                            g.position.is_some()
-                        );
-                        assert_eq!(fast_stats, scalar_stats, "{context}");
-                        let differing = fast
-                            .data
-                            .iter()
-                            .zip(&scalar.data)
-                            .filter(|(a, b)| a.to_bits() != b.to_bits())
-                            .count();
-                        assert_eq!(differing, 0, "{context}");
+                        // The bitmask's row path also runs with AVX2 (two halves of 8 lanes).
+                        for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
+                            let (fast, fast_stats) = compute_ao_with_simd(g, &camera, radius, params, level).unwrap();
+                            let context = format!(
+                                "{name} {width}x{height} {projection:?} {level:?} stored {}: {params:?}",
+                                g.position.is_some()
+                            );
+                            assert_eq!(fast_stats, scalar_stats, "{context}");
+                            let differing = fast
+                                .data
+                                .iter()
+                                .zip(&scalar.data)
+                                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                                .count();
+                            assert_eq!(differing, 0, "{context}");
+                        }
                     }
                 }
             }

@@ -1,7 +1,9 @@
 //! The SIMD twins of [`Frame::sector_mask`](super::Frame::sector_mask) and
-//! [`Frame::bitmask_visibility`](super::Frame): with AVX2, eight directions of one pixel in eight
-//! lanes ([`sector_masks`]); with AVX-512, sixteen pixels of a row group in sixteen lanes, one
-//! direction at a time ([`group_visibility`]). Each lane marches its own occluder runs.
+//! [`Frame::bitmask_visibility`](super::Frame): per pixel, eight directions in eight AVX2 lanes
+//! ([`sector_masks`]); by rows, the sixteen pixels of a row group, one direction at a time
+//! ([`group_visibility`]), in sixteen AVX-512 lanes or as two halves of eight AVX2 lanes (the
+//! contiguous loads of the split layout instead of eight scalar loads per sample: twice as fast on
+//! an AVX2-only CPU, BENCHMARKS.md). Each lane marches its own occluder runs.
 //!
 //! The scalar march visits a run's samples a second time once the run has ended, because a
 //! sample's occluder depth is known only then. Lanes end their runs at different samples, so
@@ -25,7 +27,7 @@ use super::{
     split::{lanes_inside, MAX_DIRECTIONS},
     HalfSlice, RUN_LINK, TANGENT_EPSILON_SQ,
 };
-use super::{Frame, HorizonMarch, LANES};
+use super::{Frame, HorizonMarch, SimdLevel, LANES};
 #[cfg(target_arch = "x86_64")]
 use glam::Vec3;
 #[cfg(target_arch = "x86_64")]
@@ -460,16 +462,59 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
 /// [`split`](super::split)): per direction, each lane (pixel) marches its runs with the lane
 /// march's two passes, its samples loaded contiguously from the depths in the split layout;
 /// half-slices and their integrals sixteen pixels at a time. Returns each lane's visibility
-/// ([`Frame::bitmask_visibility`](super::Frame)'s value, same bits) and the taps taken.
+/// ([`Frame::bitmask_visibility`](super::Frame)'s value, same bits) and the taps taken. The
+/// march runs at `frame.simd`: AVX-512, or AVX2 below it.
 ///
 /// # Safety
-/// The CPU must support AVX-512F; every active lane's pixel must be covered and, unless the group
+/// The CPU must support AVX2, and AVX-512F where `frame.simd` is that level; every active lane's pixel must be covered and, unless the group
 /// is bounded, at least the table's reach from every image edge; the table must plan at most
 /// [`MAX_PLANNED`] samples and have at most [`split::MAX_DIRECTIONS`](super::split::MAX_DIRECTIONS)
 /// directions.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,popcnt")]
 pub unsafe fn group_visibility(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+) -> ([f32; GROUP], u64) {
+    // SAFETY (both): forwarded from the caller; `frame.simd` never exceeds what the CPU has.
+    if frame.simd == SimdLevel::Avx512 {
+        unsafe { group_visibility_avx512(frame, split_depth, group, lanes) }
+    } else {
+        unsafe { group_visibility_avx2(frame, split_depth, group, lanes) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,popcnt")]
+unsafe fn group_visibility_avx512(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+) -> ([f32; GROUP], u64) {
+    // SAFETY: forwarded from the caller.
+    unsafe { group_visibility_in::<true>(frame, split_depth, group, lanes) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn group_visibility_avx2(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+) -> ([f32; GROUP], u64) {
+    // SAFETY: forwarded from the caller.
+    unsafe { group_visibility_in::<false>(frame, split_depth, group, lanes) }
+}
+
+/// [`group_visibility`] with the masks marched 16 lanes at a time (`WIDE`, AVX-512) or as two
+/// halves of 8 (AVX2); inlined into each entry point so that the scalar set-up around the march
+/// is compiled for its instruction set.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn group_visibility_in<const WIDE: bool>(
     frame: &Frame<'_>,
     split_depth: &[f32],
     group: &Group<'_>,
@@ -491,12 +536,19 @@ pub unsafe fn group_visibility(
         }
     }
     let mut masks = [[0u32; GROUP]; MAX_DIRECTIONS];
-    // SAFETY: forwarded from the caller.
+    let scales = &scales[..directions];
+    let perspective = frame.camera.is_perspective();
+    // SAFETY: forwarded from the caller (the entry point checked the instruction set).
     let taps = unsafe {
-        if frame.camera.is_perspective() {
-            group_masks::<true>(frame, split_depth, group, lanes, &scales[..directions], &mut masks)
-        } else {
-            group_masks::<false>(frame, split_depth, group, lanes, &scales[..directions], &mut masks)
+        match (WIDE, perspective) {
+            (true, true) => group_masks::<true>(frame, split_depth, group, lanes, scales, &mut masks),
+            (true, false) => group_masks::<false>(frame, split_depth, group, lanes, scales, &mut masks),
+            (false, true) => (0..2)
+                .map(|half| group_masks_avx2::<true>(frame, split_depth, group, lanes, scales, &mut masks, half))
+                .sum(),
+            (false, false) => (0..2)
+                .map(|half| group_masks_avx2::<false>(frame, split_depth, group, lanes, scales, &mut masks, half))
+                .sum(),
         }
     };
     let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
@@ -794,6 +846,228 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
             mask = _mm512_mask_or_epi32(mask, hides, mask, bits);
         }
         _mm512_storeu_si512(masks[d].as_mut_ptr() as *mut __m512i, mask);
+    }
+    taps
+}
+
+/// [`group_masks`] for the eight lanes `8 half ..` of a group, with AVX2: the same per-lane
+/// operations in the same order (`masks[d][8 half + l]`), lane sets as bytes instead of
+/// AVX-512's mask registers, masked loads of the split-layout depths.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    scales: &[[f32; GROUP]],
+    masks: &mut [[u32; GROUP]; MAX_DIRECTIONS],
+    half: usize,
+) -> u64 {
+    let first_lane = LANES * half;
+    let active = (group.active >> first_lane) as u8;
+    if active == 0 {
+        return 0;
+    }
+    let table = group.table;
+    let planned = table.planned as usize;
+    debug_assert!(planned <= MAX_PLANNED);
+    // SAFETY (the loads of this block): each row of `lanes` holds 16 values, 8 from `first_lane`.
+    let load = |values: &[f32; GROUP]| unsafe { _mm256_loadu_ps(values.as_ptr().add(first_lane)) };
+    let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
+    let (position, normal, view) = (load3(&lanes.position), load3(&lanes.normal), load3(&lanes.view));
+    let plane_x = load(&lanes.plane_x);
+    let radius_sq = load(&lanes.radius_sq);
+    let step = frame.plane_step;
+    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+    let lane_ids = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let columns = _mm256_add_epi32(
+        _mm256_set1_epi32(group.column + 4 * first_lane as i32),
+        _mm256_slli_epi32::<2>(lane_ids),
+    );
+    // SAFETY: the group's base lies inside the split layout.
+    let depths = unsafe { split_depth.as_ptr().add(group.split_base + first_lane) };
+    let units_per_pixel = _mm256_set1_ps(1.0 / frame.pixel_scale);
+    let run_link = _mm256_set1_ps(RUN_LINK);
+    let depth_ratio = _mm256_set1_ps(frame.params.depth_ratio);
+    let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
+    let zero = _mm256_setzero_ps();
+    let infinity = _mm256_set1_ps(f32::INFINITY);
+    let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+    let sign_mask = _mm256_set1_ps(-0.0);
+    let mut taps = 0u64;
+    let mut sample_depth = [const { MaybeUninit::<__m256>::uninit() }; MAX_PLANNED];
+    let mut run_depth = [const { MaybeUninit::<__m256>::uninit() }; MAX_PLANNED];
+    let mut live_bits = [0u8; MAX_PLANNED];
+    let mut starts = [0u8; MAX_PLANNED];
+    let mut above_bits = [0u8; MAX_PLANNED];
+    for (d, scales) in scales.iter().enumerate() {
+        let scale = load(scales);
+        let marched = active & _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(scale, zero)) as u8;
+        if marched == 0 {
+            masks[d][first_lane..first_lane + LANES].fill(0);
+            continue;
+        }
+        // SAFETY: the table holds `planned` row taps per direction.
+        let row_taps = unsafe { table.row_taps.get_unchecked(d * planned..(d + 1) * planned) };
+        // Pass 0: the depths.
+        let mut alive = marched;
+        for (j, tap) in row_taps.iter().enumerate() {
+            if group.bounded {
+                alive &= super::split::lanes_inside_avx2(group, columns, tap, width, height);
+            }
+            // Samples that round to the centre pixel are padding, not taps.
+            let live = if tap.inv_distance == 0.0 { 0 } else { alive };
+            taps += live.count_ones() as u64;
+            live_bits[j] = live;
+            let live_lanes = _mm256_castps_si256(lanes_of(live));
+            // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
+            // still alive); the other lanes load nothing.
+            let loaded = unsafe {
+                _mm256_maskload_ps(
+                    depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
+                    live_lanes,
+                )
+            };
+            sample_depth[j].write(_mm256_blendv_ps(infinity, loaded, _mm256_castsi256_ps(live_lanes)));
+        }
+        let sample_at = |tap: &super::RowTap, depth: __m256| {
+            let coords_x = _mm256_add_ps(plane_x, _mm256_set1_ps(tap.dx as f32 * step.x));
+            let coords_y = _mm256_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
+            let depth_z = _mm256_xor_ps(depth, sign_mask);
+            let front = if PERSPECTIVE {
+                [_mm256_mul_ps(coords_x, depth), _mm256_mul_ps(coords_y, depth), depth_z]
+            } else {
+                [coords_x, coords_y, depth_z]
+            };
+            (front, sub3(front, position))
+        };
+        // Pass 1: runs.
+        let mut in_run = zero;
+        let mut has_above = zero;
+        let mut last = [zero; 3];
+        let mut first_spacing = zero;
+        let mut above_first = [zero; 3];
+        let mut above_last = [zero; 3];
+        let mut thickness = zero;
+        for (j, tap) in row_taps.iter().enumerate() {
+            (starts[j], above_bits[j]) = (0, 0);
+            if live_bits[j] != 0 {
+                let live = lanes_of(live_bits[j]);
+                // SAFETY: written for every `j < planned` by pass 0.
+                let depth = unsafe { sample_depth[j].assume_init() };
+                let covered = _mm256_and_ps(
+                    live,
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity),
+                );
+                let uncovered = _mm256_andnot_ps(covered, live);
+                let (_, offset) = sample_at(tap, depth);
+                let lateral = if PERSPECTIVE { depth } else { _mm256_set1_ps(1.0) };
+                let spacing = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(tap.step_px), lateral), units_per_pixel);
+                let link = _mm256_mul_ps(run_link, spacing);
+                let gap = sub3(offset, last);
+                let linked = _mm256_and_ps(
+                    in_run,
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(dot3(gap, gap), _mm256_mul_ps(link, link)),
+                );
+                let new_run = _mm256_andnot_ps(linked, covered);
+                last = select3(covered, offset, last);
+                first_spacing = _mm256_blendv_ps(first_spacing, spacing, new_run);
+                has_above = _mm256_andnot_ps(new_run, has_above);
+                in_run = _mm256_or_ps(_mm256_andnot_ps(uncovered, in_run), covered);
+                starts[j] = _mm256_movemask_ps(_mm256_or_ps(new_run, uncovered)) as u8;
+                let rise = dot3(offset, normal);
+                let above = _mm256_and_ps(
+                    covered,
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(rise, zero),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(
+                            _mm256_mul_ps(rise, rise),
+                            _mm256_mul_ps(epsilon_sq, dot3(offset, offset)),
+                        ),
+                    ),
+                );
+                let above_mask = _mm256_movemask_ps(above) as u8;
+                if above_mask != 0 {
+                    above_first = select3(_mm256_andnot_ps(has_above, above), offset, above_first);
+                    above_last = select3(above, offset, above_last);
+                    has_above = _mm256_or_ps(has_above, above);
+                    let extent = sub3(above_last, above_first);
+                    let length = _mm256_sqrt_ps(dot3(extent, extent));
+                    thickness = _mm256_blendv_ps(
+                        thickness,
+                        _mm256_mul_ps(depth_ratio, _mm256_max_ps(length, first_spacing)),
+                        above,
+                    );
+                }
+                above_bits[j] = above_mask;
+            }
+            run_depth[j].write(thickness);
+        }
+        // Pass 2: segments, last sample first.
+        let mut mask = _mm256_setzero_si256();
+        let mut carried = zero;
+        for (j, tap) in row_taps.iter().enumerate().rev() {
+            let run_ends = if j + 1 == planned { 0xff } else { starts[j + 1] };
+            // SAFETY: written for every `j < planned` by passes 0 and 1.
+            let (run_depth, depth) = unsafe { (run_depth[j].assume_init(), sample_depth[j].assume_init()) };
+            carried = _mm256_blendv_ps(carried, run_depth, lanes_of(run_ends));
+            if above_bits[j] == 0 {
+                continue;
+            }
+            let (front, offset) = sample_at(tap, depth);
+            let line = if PERSPECTIVE {
+                let inverse_length = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(dot3(front, front)));
+                [
+                    _mm256_mul_ps(front[0], inverse_length),
+                    _mm256_mul_ps(front[1], inverse_length),
+                    _mm256_mul_ps(front[2], inverse_length),
+                ]
+            } else {
+                [zero, zero, _mm256_set1_ps(-1.0)]
+            };
+            let along = dot3(line, offset);
+            let discriminant = _mm256_sub_ps(
+                _mm256_mul_ps(along, along),
+                _mm256_sub_ps(dot3(offset, offset), radius_sq),
+            );
+            let mut hides = _mm256_and_ps(
+                lanes_of(above_bits[j]),
+                _mm256_cmp_ps::<_CMP_NLT_UQ>(discriminant, zero),
+            );
+            let root = _mm256_sqrt_ps(discriminant);
+            let toward = _mm256_xor_ps(along, sign_mask);
+            let near = _mm256_max_ps(_mm256_sub_ps(toward, root), zero);
+            let far = _mm256_min_ps(_mm256_add_ps(toward, root), carried);
+            hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NGE_UQ>(near, far));
+            let first = add_scaled3(offset, line, near);
+            let last = add_scaled3(offset, line, far);
+            let (first_sq, last_sq) = (dot3(first, first), dot3(last, last));
+            let first_rise = dot3(first, normal);
+            let first_above = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(first_rise, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(
+                    _mm256_mul_ps(first_rise, first_rise),
+                    _mm256_mul_ps(epsilon_sq, first_sq),
+                ),
+            );
+            hides = _mm256_and_ps(
+                hides,
+                _mm256_or_ps(first_above, _mm256_cmp_ps::<_CMP_NGT_UQ>(near, zero)),
+            );
+            hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NLE_UQ>(last_sq, zero));
+            if _mm256_movemask_ps(hides) == 0 {
+                continue;
+            }
+            let first_cos = _mm256_div_ps(dot3(first, view), _mm256_sqrt_ps(first_sq));
+            let last_cos = _mm256_div_ps(dot3(last, view), _mm256_sqrt_ps(last_sq));
+            let from = sector(_mm256_max_ps(first_cos, last_cos), scale);
+            let to = sector(_mm256_min_ps(first_cos, last_cos), scale);
+            let bits = _mm256_andnot_si256(sectors_below(from), sectors_below(to));
+            mask = _mm256_or_si256(mask, _mm256_and_si256(bits, _mm256_castps_si256(hides)));
+        }
+        // SAFETY: the eight entries from `first_lane` lie inside the row of 16.
+        unsafe { _mm256_storeu_si256(masks[d].as_mut_ptr().add(first_lane) as *mut __m256i, mask) };
     }
     taps
 }

@@ -75,6 +75,30 @@ pub fn lanes_inside(
         & _mm512_cmplt_epi32_mask(sample_columns, _mm512_set1_epi32(width))
 }
 
+/// [`lanes_inside`] for eight lanes (pixels at `columns`), with AVX2: bit `l` for lane `l`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub fn lanes_inside_avx2(
+    group: &Group<'_>,
+    columns: std::arch::x86_64::__m256i,
+    tap: &super::RowTap,
+    width: i32,
+    height: i32,
+) -> u8 {
+    use std::arch::x86_64::*;
+    let row = group.y + tap.dy;
+    if row < 0 || row >= height {
+        return 0;
+    }
+    let sample_columns = _mm256_add_epi32(columns, _mm256_set1_epi32(tap.dx));
+    let inside = _mm256_and_si256(
+        _mm256_cmpgt_epi32(sample_columns, _mm256_set1_epi32(-1)),
+        _mm256_cmpgt_epi32(_mm256_set1_epi32(width), sample_columns),
+    );
+    _mm256_movemask_ps(_mm256_castsi256_ps(inside)) as u8
+}
+
 /// The sum over directions of the per-ray values (Eq. 2's normalisation applied) of every active
 /// lane of `group`; its taps and rises are added to `stats`.
 ///
@@ -540,6 +564,49 @@ pub unsafe fn split_row(
             };
         }
         column += 64;
+    }
+}
+
+/// [`split_row`] without SIMD (what the AVX2 row path builds its layout with): the same
+/// entries and coverage bits.
+///
+/// # Panics
+/// If the slices do not have the sizes [`split_row`] requires.
+pub fn split_row_portable(
+    depth: &[f32],
+    mut keys: Option<&mut [f32]>,
+    split: &mut [f32],
+    coverage: &mut [u16],
+    quarter: usize,
+    key_projection: Option<bool>,
+) {
+    assert!(split.len() == 4 * quarter && quarter == depth.len().div_ceil(4));
+    let groups = quarter.div_ceil(GROUP);
+    assert!(coverage.len() == 4 * groups);
+    let background = match key_projection {
+        Some(perspective) => super::horizon_key(f32::INFINITY, perspective),
+        None => f32::INFINITY,
+    };
+    split.fill(background);
+    coverage.fill(0);
+    for (column, &d) in depth.iter().enumerate() {
+        let value = match key_projection {
+            Some(perspective) => super::horizon_key(d, perspective),
+            None => d,
+        };
+        if let Some(keys) = keys.as_deref_mut() {
+            keys[column] = value;
+        }
+        let (residue, entry) = (column % 4, column / 4);
+        split[residue * quarter + entry] = value;
+        // `split_row`'s ordered comparisons: a NaN is never covered.
+        let covered = match key_projection {
+            Some(_) => !value.is_nan() && value != background,
+            None => value.abs() < background,
+        };
+        if covered {
+            coverage[residue * groups + entry / GROUP] |= 1 << (entry % GROUP);
+        }
     }
 }
 
