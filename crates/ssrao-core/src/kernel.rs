@@ -250,13 +250,22 @@ impl SplitLayout {
     /// The horizon keys of `depth` (`width` per row) in both layouts, in one pass: row-major into
     /// `keys` (resized) and split (returned; padding entries are background).
     ///
+    /// Built with AVX-512 when `simd` is that level.
+    ///
     /// # Safety
-    /// The CPU must support AVX-512F.
-    unsafe fn keys(depth: &[f32], width: usize, perspective: bool, keys: &mut Vec<f32>) -> SplitLayout {
+    /// `simd` must not exceed what the CPU supports.
+    unsafe fn keys(
+        depth: &[f32],
+        width: usize,
+        perspective: bool,
+        keys: &mut Vec<f32>,
+        simd: SimdLevel,
+    ) -> SplitLayout {
         let width = width.max(1);
         keys.resize(depth.len(), 0.0);
+        let wide = simd == SimdLevel::Avx512;
         // SAFETY: forwarded from the caller.
-        unsafe { SplitLayout::build(depth, width, Some(keys.par_chunks_mut(width)), Some(perspective), true) }
+        unsafe { SplitLayout::build(depth, width, Some(keys.par_chunks_mut(width)), Some(perspective), wide) }
     }
 
     /// The depths themselves in the split layout (padding entries infinite): what the row paths
@@ -750,7 +759,8 @@ fn run_kernel_into(
     out.width = gbuffer.width;
     out.height = gbuffer.height;
     out.data.resize(gbuffer.len(), 1.0);
-    let seed_rows = frame.wide_seed_positions().zip(frame.split_keys.as_ref());
+    // The split keys are built only for stored positions.
+    let seed_rows = gbuffer.position.as_deref().zip(frame.split_keys.as_ref());
     if seed_rows.is_some() || frame.split_depth.is_some() {
         return Ok(out
             .data
@@ -1015,13 +1025,13 @@ impl<'a> Frame<'a> {
             }
             Vec::new()
         } else if row_paths
-            && simd == SimdLevel::Avx512
+            && simd >= SimdLevel::Avx2
             && split_seed_applies(params, gbuffer)
             && gbuffer.position.is_some()
         {
             let mut keys = pooled_key_buffer();
-            // SAFETY: AVX-512 is available (`simd` is capped by what the CPU has).
-            split_keys = Some(unsafe { SplitLayout::keys(&gbuffer.depth, width, perspective, &mut keys) });
+            // SAFETY: `simd` is capped by what the CPU has.
+            split_keys = Some(unsafe { SplitLayout::keys(&gbuffer.depth, width, perspective, &mut keys, simd) });
             keys
         } else {
             horizon_keys(&gbuffer.depth, perspective)
@@ -1346,8 +1356,9 @@ impl<'a> Frame<'a> {
     }
 
     /// The rows of one band (from row `y0`) of the note's estimator by the row-vectorised path
-    /// ([`Frame::split_groups`], [`split::seed_group`]); the other pixels go through
-    /// [`Frame::wide_seed_pixels`]. Every path gives the same bits.
+    /// ([`Frame::split_groups`], [`split::seed_group`] with AVX-512, [`split::seed_group_avx2`]
+    /// with AVX2); the other pixels go through [`Frame::wide_seed_pixels`] (AVX-512) or
+    /// [`Frame::pixel`]. Every path gives the same bits.
     fn split_seed_rows(&self, stored: &[Vec3], split: &SplitLayout, y0: u32, rows: &mut [f32], stats: &mut AoStats) {
         let width = self.gbuffer.width as usize;
         let directions = self.table_set.direction_sets[0].len() as f32;
@@ -1364,11 +1375,17 @@ impl<'a> Frame<'a> {
                         0.0
                     }
                 });
-                // SAFETY: AVX-512 is available (the split keys exist only then), the active lanes
-                // are covered pixels of the table, interior unless `bounded`, and the image and
-                // the direction count are within the path's limits (`split_seed_applies`).
-                let totals =
-                    unsafe { split::seed_group(self, stored, &split.values, group, &falloff_b, &mut scratch, stats) };
+                // SAFETY: AVX2 at least is available (the split keys exist only then) and the
+                // AVX-512 path is taken only at that level; the active lanes are covered pixels of
+                // the table, interior unless `bounded`, and the image and the direction count are
+                // within the path's limits (`split_seed_applies`).
+                let totals = unsafe {
+                    if self.simd == SimdLevel::Avx512 {
+                        split::seed_group(self, stored, &split.values, group, &falloff_b, &mut scratch, stats)
+                    } else {
+                        split::seed_group_avx2(self, stored, &split.values, group, &falloff_b, stats)
+                    }
+                };
                 for lane in (0..split::GROUP).filter(|lane| group.active & (1 << lane) != 0) {
                     row[group.column as usize + 4 * lane] = map_occlusion(self.params, totals[lane] / directions);
                 }
@@ -1376,7 +1393,14 @@ impl<'a> Frame<'a> {
             self.split_groups(split, y, group, others);
         }
         for (band_row, (row, others)) in rows.chunks_mut(width).zip(others).enumerate() {
-            self.wide_seed_pixels(stored, y0 + band_row as u32, others.into_iter(), row, stats);
+            let y = y0 + band_row as u32;
+            if self.simd == SimdLevel::Avx512 {
+                self.wide_seed_pixels(stored, y, others.into_iter(), row, stats);
+            } else {
+                for x in others {
+                    row[x] = self.pixel(&StoredPositions(stored), x as u32, y, stats);
+                }
+            }
         }
     }
 

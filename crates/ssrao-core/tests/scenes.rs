@@ -357,7 +357,7 @@ fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
 
 #[test]
 fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
-    // The row paths take 16 pixels four columns apart (AVX-512; the bitmask's also AVX2): widths that are not a multiple of
+    // The row paths take 16 pixels four columns apart (AVX-512; the bitmask's and the seed's also AVX2): widths that are not a multiple of
     // 4 (padding in the split layout) or of 64 (partial groups), groups that split by radius slot
     // (the room's depth range), orthographic keys and depths, one direction set (no rotation),
     // Eq. 2's normalisation, and 16 directions (the most they take) must all give the scalar
@@ -441,7 +441,8 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
                     for g in gbuffers {
                         let (scalar, scalar_stats) =
                             ssrao_core::kernel::compute_ao_scalar(g, &camera, radius, params).unwrap();
-                        // The bitmask's row path also runs with AVX2 (two halves of 8 lanes).
+                        // The row paths of the bitmask and of the note's estimator also run with
+                        // AVX2 (two halves of 8 lanes).
                         for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
                             let (fast, fast_stats) = compute_ao_with_simd(g, &camera, radius, params, level).unwrap();
                             let context = format!(

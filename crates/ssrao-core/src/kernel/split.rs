@@ -1,13 +1,15 @@
-//! The row-vectorised AVX-512 path of the note's estimator (world space, direction term, stored
-//! positions): sixteen pixels of one row, four columns apart, in sixteen lanes.
+//! The row-vectorised paths of the note's estimator (world space, direction term, stored
+//! positions): sixteen pixels of one row, four columns apart, in sixteen AVX-512 lanes, or as two
+//! halves of eight AVX2 lanes ([`seed_group_avx2`]).
 //!
 //! The per-pixel rotation repeats every four columns, so pixels four apart share a direction set,
 //! and where they also share a radius slot they share a tap table: at each tap, their samples are
 //! the same offset away. In the split layout of the keys ([`SplitLayout`](super::SplitLayout)) those
 //! samples lie side by side, so the march loads each tap's 16 keys with one contiguous load
-//! instead of a gather. Rises are listed and evaluated 16 at a time as in the block path
-//! ([`wide`](super::wide)), in sample order per ray, with the scalar path's arithmetic: the
-//! results are identical bit for bit.
+//! instead of a gather. With AVX-512, rises are listed and evaluated 16 at a time as in the block
+//! path ([`wide`](super::wide)); with AVX2, the lanes that rose are evaluated at once (AVX2 has
+//! no compress to list them). Either way, in sample order per ray, with the scalar path's
+//! arithmetic: the results are identical bit for bit.
 //!
 //! The horizon integral takes the same groups ([`horizon_group`]) over the depths in the split
 //! layout: its horizon is a maximum, so each lane's march only has to run the scalar path's
@@ -259,6 +261,197 @@ unsafe fn seed_group_avx512(
     }
     let mut out = [0f32; GROUP];
     _mm512_storeu_ps(out.as_mut_ptr(), totals);
+    out
+}
+
+/// [`seed_group`] with AVX2: the group as two halves of eight lanes, each lane's keys loaded
+/// contiguously from the split layout as in the AVX-512 path; a sample that rises is evaluated
+/// at once (Eq. 3 and 4 in the lanes that rose, as the per-pixel AVX2 path does), so the sums
+/// run in sample order per ray and the results are the scalar path's bits.
+///
+/// # Safety
+/// The CPU must support AVX2; otherwise as [`seed_group`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub unsafe fn seed_group_avx2(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    split_keys: &[f32],
+    group: &Group<'_>,
+    falloff_b: &[f32; GROUP],
+    stats: &mut AoStats,
+) -> [f32; GROUP] {
+    let mut out = [0f32; GROUP];
+    for half in 0..2 {
+        // SAFETY: forwarded from the caller.
+        let totals = unsafe { seed_half_avx2(frame, stored, split_keys, group, falloff_b, stats, half) };
+        out[8 * half..8 * half + 8].copy_from_slice(&totals);
+    }
+    out
+}
+
+/// Never called: the AVX2 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn seed_group_avx2(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    split_keys: &[f32],
+    group: &Group<'_>,
+    falloff_b: &[f32; GROUP],
+    stats: &mut AoStats,
+) -> [f32; GROUP] {
+    let _ = (frame, stored, split_keys, group, falloff_b, stats);
+    unreachable!("the AVX2 path is only selected on x86-64")
+}
+
+/// The eight lanes `8 half ..` of [`seed_group_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn seed_half_avx2(
+    frame: &Frame<'_>,
+    stored: &[Vec3],
+    split_keys: &[f32],
+    group: &Group<'_>,
+    falloff_b: &[f32; GROUP],
+    stats: &mut AoStats,
+    half: usize,
+) -> [f32; 8] {
+    use super::simd::dot3;
+    use std::arch::x86_64::*;
+    const HALF: usize = 8;
+    let first_lane = HALF * half;
+    let active = (group.active >> first_lane) as u8;
+    if active == 0 {
+        return [0.0; HALF];
+    }
+    let table = group.table;
+    let planned = table.planned as usize;
+    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+    let lane_ids = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let lanes_of = |bits: u8| {
+        let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits), lane_bits)
+    };
+    let columns = _mm256_add_epi32(
+        _mm256_set1_epi32(group.column + 4 * first_lane as i32),
+        _mm256_slli_epi32::<2>(lane_ids),
+    );
+    let pixel = _mm256_add_epi32(columns, _mm256_set1_epi32(group.y * width));
+    // SAFETY (the block's loads): the active lanes are pixels of the image, the split layout
+    // holds the group's 16 entries from `split_base`, and `falloff_b` holds 16 values.
+    let (keys, key_p, shaded_b) = unsafe {
+        let keys = split_keys.as_ptr().add(group.split_base + first_lane);
+        (
+            keys,
+            _mm256_maskload_ps(keys, lanes_of(active)),
+            _mm256_loadu_ps(falloff_b.as_ptr().add(first_lane)),
+        )
+    };
+    // The shaded points, lane by lane (inactive lanes hold zeros and are never counted).
+    let (mut position, mut normal) = ([[0f32; HALF]; 3], [[0f32; HALF]; 3]);
+    for lane in (0..HALF).filter(|lane| active & (1 << lane) != 0) {
+        let index = (group.y * width + group.column) as usize + 4 * (first_lane + lane);
+        for axis in 0..3 {
+            position[axis][lane] = stored[index][axis];
+            normal[axis][lane] = frame.normals[index][axis];
+        }
+    }
+    // SAFETY: each array holds exactly one 256-bit vector.
+    let load3 = |v: &[[f32; HALF]; 3]| v.each_ref().map(|c| unsafe { _mm256_loadu_ps(c.as_ptr()) });
+    let (position, normal) = (load3(&position), load3(&normal));
+    let xyz = stored.as_ptr() as *const f32;
+    let min_cos = _mm256_set1_ps(frame.params.min_cos_angle);
+    let one = _mm256_set1_ps(1.0);
+    let zero = _mm256_setzero_ps();
+    let pixel3 = _mm256_mullo_epi32(pixel, _mm256_set1_epi32(3));
+    // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
+    let mut taps = if group.bounded {
+        0
+    } else {
+        table.tap_count * active.count_ones() as u64
+    };
+    let mut totals = zero;
+    for d in 0..table.ranges.len() {
+        let mut horizon = zero;
+        let mut sum = zero;
+        let mut hits = _mm256_setzero_si256();
+        // The lanes whose ray is still inside the image.
+        let mut alive = active;
+        // SAFETY: the table holds `planned` row taps per direction.
+        for tap in unsafe { table.row_taps.get_unchecked(d * planned..(d + 1) * planned) } {
+            let lanes = if group.bounded {
+                alive &= lanes_inside_avx2(group, columns, tap, width, height);
+                // Samples that round to the centre pixel are padding, not taps.
+                if tap.inv_distance != 0.0 {
+                    taps += alive.count_ones() as u64;
+                }
+                alive
+            } else {
+                active
+            };
+            // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
+            // still alive); the other lanes load nothing.
+            let key = unsafe {
+                _mm256_maskload_ps(
+                    keys.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
+                    lanes_of(lanes),
+                )
+            };
+            let coefficient = _mm256_mul_ps(_mm256_sub_ps(key, key_p), _mm256_set1_ps(tap.inv_distance));
+            let rose_mask = _mm256_and_ps(
+                _mm256_castsi256_ps(lanes_of(lanes)),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(coefficient, horizon),
+            );
+            horizon = _mm256_max_ps(horizon, coefficient);
+            let rose = _mm256_movemask_ps(rose_mask);
+            if rose == 0 {
+                continue;
+            }
+            stats.visible_samples += rose.count_ones() as u64;
+            // `Frame::visible_sample`'s arithmetic lane-wise, as the per-pixel AVX2 path has it.
+            // The sample's row-major offset is `packed >> 8` (`packed = delta * 256 + d * 16`).
+            let sample3 = _mm256_add_epi32(pixel3, _mm256_set1_epi32(3 * (tap.packed >> 8)));
+            // SAFETY: the lanes that rose are live, so their samples are pixels of the image.
+            let occluder = unsafe {
+                [
+                    _mm256_mask_i32gather_ps::<4>(position[0], xyz, sample3, rose_mask),
+                    _mm256_mask_i32gather_ps::<4>(position[1], xyz.add(1), sample3, rose_mask),
+                    _mm256_mask_i32gather_ps::<4>(position[2], xyz.add(2), sample3, rose_mask),
+                ]
+            };
+            let v = [
+                _mm256_sub_ps(occluder[0], position[0]),
+                _mm256_sub_ps(occluder[1], position[1]),
+                _mm256_sub_ps(occluder[2], position[2]),
+            ];
+            let d2 = dot3(v, v);
+            let dot = dot3(normal, v);
+            let length = _mm256_sqrt_ps(d2);
+            let counted = _mm256_and_ps(
+                rose_mask,
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(length, zero),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(min_cos, length)),
+                ),
+            );
+            if _mm256_movemask_ps(counted) != 0 {
+                let denominator = _mm256_mul_ps(length, _mm256_add_ps(_mm256_mul_ps(shaded_b, d2), one));
+                let contribution = _mm256_div_ps(dot, _mm256_blendv_ps(one, denominator, counted));
+                sum = _mm256_add_ps(sum, _mm256_and_ps(contribution, counted));
+                hits = _mm256_sub_epi32(hits, _mm256_castps_si256(counted));
+            }
+        }
+        // Eq. 2 per ray, as `Frame::ray_value` does it, summed over directions in order.
+        let value = match frame.params.normalization {
+            Normalization::Hits => _mm256_div_ps(sum, _mm256_cvtepi32_ps(_mm256_max_epi32(hits, _mm256_set1_epi32(1)))),
+            Normalization::Steps => _mm256_div_ps(sum, _mm256_set1_ps(table.planned)),
+        };
+        totals = _mm256_add_ps(totals, value);
+    }
+    stats.taps += taps;
+    let mut out = [0f32; HALF];
+    // SAFETY: `out` holds exactly one 256-bit vector.
+    unsafe { _mm256_storeu_ps(out.as_mut_ptr(), totals) };
     out
 }
 
