@@ -238,6 +238,7 @@ fn horizon_keys(depth: &[f32], perspective: bool) -> Vec<f32> {
 /// same tap table find the samples of each tap side by side here: one contiguous load where the
 /// row-major layout needs a gather.
 struct SplitLayout {
+    /// The entries, after [`SPLIT_PAD`] padding entries (and followed by as many).
     values: Vec<f32>,
     quarter: usize,
     /// Which lanes of each group of 16 entries of each sub-row are covered pixels:
@@ -300,9 +301,11 @@ impl SplitLayout {
         let groups = quarter.div_ceil(split::GROUP);
         let mut split = pooled_key_buffer();
         let height = depth.len() / width;
-        split.resize(height * 4 * quarter, 0.0);
+        let entries = height * 4 * quarter;
+        // The padding's value is never used: only masked-off lanes of a load can read it.
+        split.resize(entries + 2 * SPLIT_PAD, 0.0);
         let mut coverage = vec![0u16; height * 4 * groups];
-        let rows = split
+        let rows = split[SPLIT_PAD..SPLIT_PAD + entries]
             .par_chunks_mut(4 * quarter)
             .zip(coverage.par_chunks_mut(4 * groups))
             .zip(depth.par_chunks(width));
@@ -458,6 +461,12 @@ struct RowTap {
     /// [`Tap::step_px`] (0 where the sample rounds to the centre pixel).
     step_px: f32,
 }
+
+/// Entries of padding before and after the split layout's values: a load of a group's eight
+/// (AVX2) entries at a tap where one lane's sample is inside the image stays inside the buffer,
+/// so interior groups load whole vectors (AVX2's masked load is slow on some CPUs: 1.45x on the
+/// note's estimator on an AVX2-only EPYC, BENCHMARKS.md) and only mask what they use.
+const SPLIT_PAD: usize = 16;
 
 /// Rows per task of the row-vectorised path.
 const SPLIT_BAND: usize = 8;
@@ -1311,7 +1320,7 @@ impl<'a> Frame<'a> {
                     world: 0.0,
                 }; split::GROUP];
                 let sub_row = 4 * y as usize + residue;
-                let split_base = sub_row * split.quarter + first;
+                let split_base = SPLIT_PAD + sub_row * split.quarter + first;
                 let mut pending = split.covered(sub_row, first);
                 let mut lanes_left = pending;
                 while lanes_left != 0 {
@@ -1383,7 +1392,7 @@ impl<'a> Frame<'a> {
                     if self.simd == SimdLevel::Avx512 {
                         split::seed_group(self, stored, &split.values, group, &falloff_b, &mut scratch, stats)
                     } else {
-                        split::seed_group_avx2(self, stored, &split.values, group, &falloff_b, stats)
+                        split::seed_group_avx2(self, stored, &split.values, group, &falloff_b, &mut scratch, stats)
                     }
                 };
                 for lane in (0..split::GROUP).filter(|lane| group.active & (1 << lane) != 0) {

@@ -921,13 +921,17 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
             taps += live.count_ones() as u64;
             live_bits[j] = live;
             let live_lanes = _mm256_castps_si256(lanes_of(live));
-            // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
-            // still alive); the other lanes load nothing.
+            // SAFETY: a bounded group loads only the lanes whose samples are inside the image
+            // (lanes still alive). In an unbounded one every active lane's sample is inside, and
+            // the eight entries lie within 7 of one of them: inside the layout's padding. Lanes
+            // not live are replaced below.
             let loaded = unsafe {
-                _mm256_maskload_ps(
-                    depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
-                    live_lanes,
-                )
+                let sample_depths = depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize);
+                if group.bounded {
+                    _mm256_maskload_ps(sample_depths, live_lanes)
+                } else {
+                    _mm256_loadu_ps(sample_depths)
+                }
             };
             sample_depth[j].write(_mm256_blendv_ps(infinity, loaded, _mm256_castsi256_ps(live_lanes)));
         }

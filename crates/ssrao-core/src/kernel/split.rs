@@ -33,6 +33,8 @@ pub const MAX_DIRECTIONS: usize = 16;
 #[derive(Default)]
 pub struct Scratch {
     rises: Vec<u32>,
+    /// The AVX2 path's lanes that rose, per direction and tap.
+    rose_bits: Vec<u8>,
 }
 
 /// Sixteen pixels of one row, columns `4 * (first + lane) + residue`, that share `table`.
@@ -49,7 +51,7 @@ pub struct Group<'t> {
     /// The row of the pixels and the column of lane 0's.
     pub y: i32,
     pub column: i32,
-    /// Split-layout index of lane 0's pixel.
+    /// Split-layout index of lane 0's pixel (into the layout's values, padding included).
     pub split_base: usize,
     /// Their direction set.
     pub set: usize,
@@ -279,12 +281,13 @@ pub unsafe fn seed_group_avx2(
     split_keys: &[f32],
     group: &Group<'_>,
     falloff_b: &[f32; GROUP],
+    scratch: &mut Scratch,
     stats: &mut AoStats,
 ) -> [f32; GROUP] {
     let mut out = [0f32; GROUP];
     for half in 0..2 {
         // SAFETY: forwarded from the caller.
-        let totals = unsafe { seed_half_avx2(frame, stored, split_keys, group, falloff_b, stats, half) };
+        let totals = unsafe { seed_half_avx2(frame, stored, split_keys, group, falloff_b, scratch, stats, half) };
         out[8 * half..8 * half + 8].copy_from_slice(&totals);
     }
     out
@@ -298,21 +301,24 @@ pub unsafe fn seed_group_avx2(
     split_keys: &[f32],
     group: &Group<'_>,
     falloff_b: &[f32; GROUP],
+    scratch: &mut Scratch,
     stats: &mut AoStats,
 ) -> [f32; GROUP] {
-    let _ = (frame, stored, split_keys, group, falloff_b, stats);
+    let _ = (frame, stored, split_keys, group, falloff_b, scratch, stats);
     unreachable!("the AVX2 path is only selected on x86-64")
 }
 
 /// The eight lanes `8 half ..` of [`seed_group_avx2`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 unsafe fn seed_half_avx2(
     frame: &Frame<'_>,
     stored: &[Vec3],
     split_keys: &[f32],
     group: &Group<'_>,
     falloff_b: &[f32; GROUP],
+    scratch: &mut Scratch,
     stats: &mut AoStats,
     half: usize,
 ) -> [f32; 8] {
@@ -370,44 +376,77 @@ unsafe fn seed_half_avx2(
     } else {
         table.tap_count * active.count_ones() as u64
     };
+    // Phase 1: the horizon march, four directions at a time (independent chains of maxima),
+    // branch-free: per tap, the lanes whose sample rose, as a byte.
+    let directions = table.ranges.len();
+    let rose_bits = &mut scratch.rose_bits;
+    rose_bits.clear();
+    rose_bits.resize(directions * planned, 0);
+    let mut march = |first: usize, count: usize| {
+        let mut horizons = [zero; 4];
+        let mut alive = [active; 4];
+        for j in 0..planned {
+            for (i, horizon) in horizons.iter_mut().enumerate().take(count) {
+                let slot = (first + i) * planned + j;
+                // SAFETY: the table holds `planned` row taps per direction.
+                let tap = unsafe { table.row_taps.get_unchecked(slot) };
+                let lanes = if group.bounded {
+                    alive[i] &= lanes_inside_avx2(group, columns, tap, width, height);
+                    // Samples that round to the centre pixel are padding, not taps.
+                    if tap.inv_distance != 0.0 {
+                        taps += alive[i].count_ones() as u64;
+                    }
+                    alive[i]
+                } else {
+                    active
+                };
+                // SAFETY: a bounded group loads only the lanes whose samples are inside the image
+                // (lanes still alive). In an unbounded one every active lane's sample is inside,
+                // and the eight entries lie within 7 of one of them: inside the layout's padding.
+                // Lanes not in `lanes` are never used.
+                let key = unsafe {
+                    let sample_keys = keys.offset(*tap.split_delta.get_unchecked(group.residue) as isize);
+                    if group.bounded {
+                        _mm256_maskload_ps(sample_keys, lanes_of(lanes))
+                    } else {
+                        _mm256_loadu_ps(sample_keys)
+                    }
+                };
+                let coefficient = _mm256_mul_ps(_mm256_sub_ps(key, key_p), _mm256_set1_ps(tap.inv_distance));
+                let rose = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(coefficient, *horizon)) as u8;
+                *horizon = _mm256_max_ps(*horizon, coefficient);
+                // SAFETY: `slot < directions * planned`.
+                unsafe { *rose_bits.get_unchecked_mut(slot) = rose & lanes };
+            }
+        }
+    };
+    let mut first = 0;
+    while first + 4 <= directions {
+        march(first, 4);
+        first += 4;
+    }
+    while first < directions {
+        march(first, 1);
+        first += 1;
+    }
+
+    // Phase 2: Eq. 3 and 4 in the lanes that rose, in sample order per ray; Eq. 2 per ray, as
+    // `Frame::ray_value` does it, summed over directions in order.
     let mut totals = zero;
-    for d in 0..table.ranges.len() {
-        let mut horizon = zero;
+    for d in 0..directions {
         let mut sum = zero;
         let mut hits = _mm256_setzero_si256();
-        // The lanes whose ray is still inside the image.
-        let mut alive = active;
-        // SAFETY: the table holds `planned` row taps per direction.
-        for tap in unsafe { table.row_taps.get_unchecked(d * planned..(d + 1) * planned) } {
-            let lanes = if group.bounded {
-                alive &= lanes_inside_avx2(group, columns, tap, width, height);
-                // Samples that round to the centre pixel are padding, not taps.
-                if tap.inv_distance != 0.0 {
-                    taps += alive.count_ones() as u64;
-                }
-                alive
-            } else {
-                active
-            };
-            // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
-            // still alive); the other lanes load nothing.
-            let key = unsafe {
-                _mm256_maskload_ps(
-                    keys.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
-                    lanes_of(lanes),
-                )
-            };
-            let coefficient = _mm256_mul_ps(_mm256_sub_ps(key, key_p), _mm256_set1_ps(tap.inv_distance));
-            let rose_mask = _mm256_and_ps(
-                _mm256_castsi256_ps(lanes_of(lanes)),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(coefficient, horizon),
-            );
-            horizon = _mm256_max_ps(horizon, coefficient);
-            let rose = _mm256_movemask_ps(rose_mask);
+        for j in 0..planned {
+            let slot = d * planned + j;
+            // SAFETY: `slot < directions * planned`.
+            let rose = unsafe { *rose_bits.get_unchecked(slot) };
             if rose == 0 {
                 continue;
             }
             stats.visible_samples += rose.count_ones() as u64;
+            // SAFETY: as in phase 1.
+            let tap = unsafe { table.row_taps.get_unchecked(slot) };
+            let rose_mask = _mm256_castsi256_ps(lanes_of(rose));
             // `Frame::visible_sample`'s arithmetic lane-wise, as the per-pixel AVX2 path has it.
             // The sample's row-major offset is `packed >> 8` (`packed = delta * 256 + d * 16`).
             let sample3 = _mm256_add_epi32(pixel3, _mm256_set1_epi32(3 * (tap.packed >> 8)));
@@ -434,14 +473,11 @@ unsafe fn seed_half_avx2(
                     _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(min_cos, length)),
                 ),
             );
-            if _mm256_movemask_ps(counted) != 0 {
-                let denominator = _mm256_mul_ps(length, _mm256_add_ps(_mm256_mul_ps(shaded_b, d2), one));
-                let contribution = _mm256_div_ps(dot, _mm256_blendv_ps(one, denominator, counted));
-                sum = _mm256_add_ps(sum, _mm256_and_ps(contribution, counted));
-                hits = _mm256_sub_epi32(hits, _mm256_castps_si256(counted));
-            }
+            let denominator = _mm256_mul_ps(length, _mm256_add_ps(_mm256_mul_ps(shaded_b, d2), one));
+            let contribution = _mm256_div_ps(dot, _mm256_blendv_ps(one, denominator, counted));
+            sum = _mm256_add_ps(sum, _mm256_and_ps(contribution, counted));
+            hits = _mm256_sub_epi32(hits, _mm256_castps_si256(counted));
         }
-        // Eq. 2 per ray, as `Frame::ray_value` does it, summed over directions in order.
         let value = match frame.params.normalization {
             Normalization::Hits => _mm256_div_ps(sum, _mm256_cvtepi32_ps(_mm256_max_epi32(hits, _mm256_set1_epi32(1)))),
             Normalization::Steps => _mm256_div_ps(sum, _mm256_set1_ps(table.planned)),
