@@ -450,12 +450,16 @@ unsafe fn seed_half_avx2(
             // `Frame::visible_sample`'s arithmetic lane-wise, as the per-pixel AVX2 path has it.
             // The sample's row-major offset is `packed >> 8` (`packed = delta * 256 + d * 16`).
             let sample3 = _mm256_add_epi32(pixel3, _mm256_set1_epi32(3 * (tap.packed >> 8)));
+            // Eight scalar loads per component beat the gather instruction here (it is
+            // microcoded on AMD's CPUs: 1.1x on the default scene). Lanes that did not rise read
+            // pixel 0 and are never counted.
+            let sample3 = _mm256_and_si256(sample3, _mm256_castps_si256(rose_mask));
             // SAFETY: the lanes that rose are live, so their samples are pixels of the image.
             let occluder = unsafe {
                 [
-                    _mm256_mask_i32gather_ps::<4>(position[0], xyz, sample3, rose_mask),
-                    _mm256_mask_i32gather_ps::<4>(position[1], xyz.add(1), sample3, rose_mask),
-                    _mm256_mask_i32gather_ps::<4>(position[2], xyz.add(2), sample3, rose_mask),
+                    super::bitmask::load_lanes(xyz, sample3),
+                    super::bitmask::load_lanes(xyz.add(1), sample3),
+                    super::bitmask::load_lanes(xyz.add(2), sample3),
                 ]
             };
             let v = [
