@@ -264,9 +264,8 @@ impl SplitLayout {
     ) -> SplitLayout {
         let width = width.max(1);
         keys.resize(depth.len(), 0.0);
-        let wide = simd == SimdLevel::Avx512;
         // SAFETY: forwarded from the caller.
-        unsafe { SplitLayout::build(depth, width, Some(keys.par_chunks_mut(width)), Some(perspective), wide) }
+        unsafe { SplitLayout::build(depth, width, Some(keys.par_chunks_mut(width)), Some(perspective), simd) }
     }
 
     /// The depths themselves in the split layout (padding entries infinite): what the row paths
@@ -282,20 +281,22 @@ impl SplitLayout {
                 width.max(1),
                 None::<rayon::slice::ChunksMut<'_, f32>>,
                 None,
-                simd == SimdLevel::Avx512,
+                simd,
             )
         }
     }
 
+    /// Built with the widest of AVX-512 and AVX2 that `simd` allows.
+    ///
     /// # Safety
-    /// With `wide`, the CPU must support AVX-512F; `keys` (when given) yields one row of `width`
-    /// per row of `depth`.
+    /// `simd` must not exceed what the CPU supports; `keys` (when given) yields one row of
+    /// `width` per row of `depth`.
     unsafe fn build<'k>(
         depth: &[f32],
         width: usize,
         keys: Option<impl IndexedParallelIterator<Item = &'k mut [f32]>>,
         key_projection: Option<bool>,
-        wide: bool,
+        simd: SimdLevel,
     ) -> SplitLayout {
         let quarter = width.div_ceil(4);
         let groups = quarter.div_ceil(split::GROUP);
@@ -311,12 +312,19 @@ impl SplitLayout {
             .zip(depth.par_chunks(width));
         let one_row =
             |depth_row: &[f32], keys_row: Option<&mut [f32]>, split_row: &mut [f32], coverage_row: &mut [u16]| {
-                if wide {
-                    // SAFETY: AVX-512 is available (the caller's contract); the rows have the sizes
-                    // `split_row` requires.
-                    unsafe { split::split_row(depth_row, keys_row, split_row, coverage_row, quarter, key_projection) }
-                } else {
-                    split::split_row_portable(depth_row, keys_row, split_row, coverage_row, quarter, key_projection)
+                let (keys, split, coverage) = (keys_row, split_row, coverage_row);
+                // SAFETY (both): the level is available (the caller's contract); the rows have
+                // the sizes `split_row` requires.
+                match simd {
+                    SimdLevel::Avx512 => unsafe {
+                        split::split_row(depth_row, keys, split, coverage, quarter, key_projection)
+                    },
+                    SimdLevel::Avx2 => unsafe {
+                        split::split_row_avx2(depth_row, keys, split, coverage, quarter, key_projection)
+                    },
+                    SimdLevel::Scalar => {
+                        split::split_row_portable(depth_row, keys, split, coverage, quarter, key_projection)
+                    }
                 }
             };
         match keys {

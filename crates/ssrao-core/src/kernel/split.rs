@@ -800,29 +800,58 @@ pub unsafe fn split_row(
     }
 }
 
-/// [`split_row`] without SIMD (what the AVX2 row path builds its layout with): the same
-/// entries and coverage bits.
+/// [`split_row`] without SIMD: the same entries and coverage bits.
 ///
 /// # Panics
 /// If the slices do not have the sizes [`split_row`] requires.
 pub fn split_row_portable(
     depth: &[f32],
-    mut keys: Option<&mut [f32]>,
+    keys: Option<&mut [f32]>,
+    split: &mut [f32],
+    coverage: &mut [u16],
+    quarter: usize,
+    key_projection: Option<bool>,
+) {
+    split_row_prepare(depth, split, coverage, quarter, key_projection);
+    split_row_columns(depth, keys, split, coverage, quarter, key_projection, 0);
+}
+
+/// Checks the sizes and fills `split` with the background, `coverage` with zeros.
+fn split_row_prepare(
+    depth: &[f32],
     split: &mut [f32],
     coverage: &mut [u16],
     quarter: usize,
     key_projection: Option<bool>,
 ) {
     assert!(split.len() == 4 * quarter && quarter == depth.len().div_ceil(4));
-    let groups = quarter.div_ceil(GROUP);
-    assert!(coverage.len() == 4 * groups);
-    let background = match key_projection {
+    assert!(coverage.len() == 4 * quarter.div_ceil(GROUP));
+    split.fill(split_background(key_projection));
+    coverage.fill(0);
+}
+
+/// The background entry of the split layout: its key, or an infinite depth.
+fn split_background(key_projection: Option<bool>) -> f32 {
+    match key_projection {
         Some(perspective) => super::horizon_key(f32::INFINITY, perspective),
         None => f32::INFINITY,
-    };
-    split.fill(background);
-    coverage.fill(0);
-    for (column, &d) in depth.iter().enumerate() {
+    }
+}
+
+/// [`split_row_portable`]'s work for the columns from `first_column` on (the rest prepared).
+#[allow(clippy::too_many_arguments)]
+fn split_row_columns(
+    depth: &[f32],
+    mut keys: Option<&mut [f32]>,
+    split: &mut [f32],
+    coverage: &mut [u16],
+    quarter: usize,
+    key_projection: Option<bool>,
+    first_column: usize,
+) {
+    let groups = quarter.div_ceil(GROUP);
+    let background = split_background(key_projection);
+    for (column, &d) in depth.iter().enumerate().skip(first_column) {
         let value = match key_projection {
             Some(perspective) => super::horizon_key(d, perspective),
             None => d,
@@ -843,6 +872,108 @@ pub fn split_row_portable(
     }
 }
 
+/// [`split_row`] with AVX2: 32 columns at a time (the four residues' eight entries each by a
+/// permutation and a 4 x 4 transposition of pairs), the last partial chunk column by column.
+/// The same entries and coverage bits.
+///
+/// # Safety
+/// The CPU must support AVX2.
+///
+/// # Panics
+/// If the slices do not have the sizes [`split_row`] requires.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub unsafe fn split_row_avx2(
+    depth: &[f32],
+    mut keys: Option<&mut [f32]>,
+    split: &mut [f32],
+    coverage: &mut [u16],
+    quarter: usize,
+    key_projection: Option<bool>,
+) {
+    use std::arch::x86_64::*;
+    split_row_prepare(depth, split, coverage, quarter, key_projection);
+    if let Some(keys) = keys.as_deref() {
+        assert_eq!(keys.len(), depth.len());
+    }
+    let groups = quarter.div_ceil(GROUP);
+    let background = _mm256_set1_ps(split_background(key_projection));
+    let exponent = _mm256_set1_epi32(0x7f80_0000);
+    let one = _mm256_set1_ps(1.0);
+    let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+    let key_of = |d: __m256| {
+        let Some(perspective) = key_projection else {
+            return d;
+        };
+        // Finite: the exponent bits are not all ones.
+        let bits = _mm256_castps_si256(d);
+        let infinite = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(bits, exponent), exponent));
+        let key = if perspective {
+            _mm256_div_ps(one, d)
+        } else {
+            _mm256_xor_ps(d, _mm256_set1_ps(-0.0))
+        };
+        _mm256_blendv_ps(key, background, infinite)
+    };
+    let covered = |v: __m256| {
+        let mask = match key_projection {
+            Some(_) => _mm256_cmp_ps::<_CMP_NEQ_OQ>(v, background),
+            None => _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(v, abs_mask), background),
+        };
+        _mm256_movemask_ps(mask) as u16
+    };
+    // Columns c, c + 4 of each residue side by side: [r0 r0 r1 r1 r2 r2 r3 r3].
+    let pairs = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+    let chunks = depth.len() / 32;
+    for chunk in 0..chunks {
+        let column = 32 * chunk;
+        let mut vectors = [_mm256_setzero_ps(); 4];
+        for (v, vector) in vectors.iter_mut().enumerate() {
+            // SAFETY: `column + 8 v + 8 <= depth.len()` (whole chunks only), and `keys`, when
+            // given, has as many entries.
+            unsafe {
+                let key = key_of(_mm256_loadu_ps(depth.as_ptr().add(column + 8 * v)));
+                if let Some(keys) = keys.as_deref_mut() {
+                    _mm256_storeu_ps(keys.as_mut_ptr().add(column + 8 * v), key);
+                }
+                *vector = _mm256_permutevar8x32_ps(key, pairs);
+            }
+        }
+        let [a, b, c, d] = vectors.map(|v| _mm256_castps_pd(v));
+        // Pairs of residue 0 and 2 of a and b, then of c and d; residue 1 and 3 likewise.
+        let (even_ab, odd_ab) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        let (even_cd, odd_cd) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+        let sub_rows = [
+            _mm256_permute2f128_pd::<0x20>(even_ab, even_cd),
+            _mm256_permute2f128_pd::<0x20>(odd_ab, odd_cd),
+            _mm256_permute2f128_pd::<0x31>(even_ab, even_cd),
+            _mm256_permute2f128_pd::<0x31>(odd_ab, odd_cd),
+        ];
+        let entry = 8 * chunk;
+        for (residue, sub_row) in sub_rows.into_iter().enumerate() {
+            let sub_row = _mm256_castpd_ps(sub_row);
+            // SAFETY: `entry + 8 <= quarter` (whole chunks only).
+            unsafe { _mm256_storeu_ps(split.as_mut_ptr().add(residue * quarter + entry), sub_row) };
+            coverage[residue * groups + entry / GROUP] |= covered(sub_row) << (entry % GROUP);
+        }
+    }
+    split_row_columns(depth, keys, split, coverage, quarter, key_projection, 32 * chunks);
+}
+
+/// Never called: the AVX2 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn split_row_avx2(
+    depth: &[f32],
+    keys: Option<&mut [f32]>,
+    split: &mut [f32],
+    coverage: &mut [u16],
+    quarter: usize,
+    key_projection: Option<bool>,
+) {
+    let _ = (depth, keys, split, coverage, quarter, key_projection);
+    unreachable!("the AVX2 path is only selected on x86-64")
+}
+
 /// Never called: the AVX-512 path is only selected on x86-64.
 #[cfg(not(target_arch = "x86_64"))]
 pub unsafe fn split_row(
@@ -855,4 +986,92 @@ pub unsafe fn split_row(
 ) {
     let _ = (depth, keys, split, coverage, quarter, key_projection);
     unreachable!("the AVX-512 path is only selected on x86-64")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::SimdLevel;
+
+    /// A row with every kind of depth the layout must sort: finite of both signs, zeros of both
+    /// signs, infinities, NaN, subnormals.
+    fn awkward_row(width: usize) -> Vec<f32> {
+        let specials = [
+            1.5,
+            f32::INFINITY,
+            0.25,
+            -2.0,
+            f32::NAN,
+            0.0,
+            -0.0,
+            f32::NEG_INFINITY,
+            1e-40,
+            3e38,
+            7.0,
+        ];
+        (0..width)
+            .map(|column| {
+                if column % 3 == 0 {
+                    specials[column % specials.len()]
+                } else {
+                    1.0 + column as f32 * 0.01
+                }
+            })
+            .collect()
+    }
+
+    /// `(keys, split, coverage)` of one row by `build`.
+    fn split_by(
+        depth: &[f32],
+        key_projection: Option<bool>,
+        build: impl Fn(&[f32], Option<&mut [f32]>, &mut [f32], &mut [u16], usize, Option<bool>),
+    ) -> (Vec<u32>, Vec<u32>, Vec<u16>) {
+        let quarter = depth.len().div_ceil(4);
+        // Filled with garbage: every entry must be written.
+        let mut keys = vec![-9.0f32; depth.len()];
+        let mut split = vec![-9.0f32; 4 * quarter];
+        let mut coverage = vec![0xAAAAu16; 4 * quarter.div_ceil(GROUP)];
+        let keys_arg = key_projection.map(|_| keys.as_mut_slice());
+        build(depth, keys_arg, &mut split, &mut coverage, quarter, key_projection);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        (bits(&keys), bits(&split), coverage)
+    }
+
+    #[test]
+    fn simd_split_rows_equal_the_portable_one() {
+        let level = SimdLevel::detected();
+        for width in [1, 3, 4, 31, 32, 33, 64, 97, 130, 203] {
+            let depth = awkward_row(width);
+            for key_projection in [None, Some(true), Some(false)] {
+                let portable = split_by(&depth, key_projection, split_row_portable);
+                // The layout by its definition: pixel x at (x % 4) * quarter + x / 4.
+                let quarter = width.div_ceil(4);
+                for (x, &d) in depth.iter().enumerate() {
+                    let expected = match key_projection {
+                        Some(perspective) => super::super::horizon_key(d, perspective),
+                        None => d,
+                    };
+                    assert_eq!(portable.1[(x % 4) * quarter + x / 4], expected.to_bits(), "{width} {x}");
+                }
+                #[cfg(target_arch = "x86_64")]
+                {
+                    if level >= SimdLevel::Avx2 {
+                        // SAFETY: the CPU has AVX2.
+                        let avx2 = split_by(&depth, key_projection, |a, b, c, d, e, f| unsafe {
+                            split_row_avx2(a, b, c, d, e, f)
+                        });
+                        assert_eq!(avx2, portable, "AVX2, width {width}, {key_projection:?}");
+                    }
+                    if level == SimdLevel::Avx512 {
+                        // SAFETY: the CPU has AVX-512F.
+                        let wide = split_by(&depth, key_projection, |a, b, c, d, e, f| unsafe {
+                            split_row(a, b, c, d, e, f)
+                        });
+                        assert_eq!(wide, portable, "AVX-512, width {width}, {key_projection:?}");
+                    }
+                }
+                let _ = level;
+            }
+        }
+    }
 }
