@@ -1488,17 +1488,22 @@ impl<'a> Frame<'a> {
                     stats.taps += taps;
                     visibility
                 } else {
-                    debug_assert!(self.simd == SimdLevel::Avx512);
-                    // SAFETY: AVX-512 is available (the split depths exist only then); the active
-                    // lanes are covered pixels of the table, interior unless `bounded`; the table has
-                    // at most `split::MAX_DIRECTIONS` directions (`split_horizon_applies`).
+                    // SAFETY: AVX2 at least is available (the split depths exist only then) and the
+                    // AVX-512 path is taken only at that level; the active lanes are covered pixels
+                    // of the table, interior unless `bounded`; the table has at most
+                    // `split::MAX_DIRECTIONS` directions (`split_horizon_applies`).
                     unsafe {
-                        stats.taps +=
-                            split::horizon_group(self, &split.values, group, &lanes, &mut horizons[..directions]);
+                        let horizons = &mut horizons[..directions];
+                        stats.taps += if self.simd == SimdLevel::Avx512 {
+                            split::horizon_group(self, &split.values, group, &lanes, horizons)
+                        } else {
+                            split::horizon_group_avx2(self, &split.values, group, &lanes, horizons)
+                        };
                         split::slice_visibility_lanes(
                             &self.table_set.direction_sets[group.set],
-                            &horizons[..directions],
+                            horizons,
                             &lanes,
+                            self.simd,
                         )
                     }
                 };
@@ -2402,14 +2407,9 @@ fn wide_seed_applies(params: &AoParams, gbuffer: &GBuffer) -> bool {
 }
 
 /// Whether the row-vectorised path of the truth-matched estimators ([`Frame::split_horizon_rows`])
-/// takes these parameters at this SIMD level: the bitmask's from AVX2 up, the horizon
-/// integral's with AVX-512 only.
+/// takes these parameters at this SIMD level (AVX2 or AVX-512).
 fn split_horizon_applies(params: &AoParams, simd: SimdLevel) -> bool {
-    let level_has_path = match params.estimator {
-        Estimator::VisibilityBitmask => simd >= SimdLevel::Avx2,
-        _ => simd == SimdLevel::Avx512,
-    };
-    params.estimator.is_visibility() && level_has_path && params.directions as usize <= split::MAX_DIRECTIONS
+    params.estimator.is_visibility() && simd >= SimdLevel::Avx2 && params.directions as usize <= split::MAX_DIRECTIONS
 }
 
 /// Whether the row-vectorised path ([`Frame::split_seed_rows`]) takes these parameters and image.

@@ -647,19 +647,300 @@ pub unsafe fn horizon_group(
     unreachable!("the AVX-512 path is only selected on x86-64")
 }
 
-/// The visibility of the horizon integral ([`slice_visibility`](super::slice_visibility)) for
-/// the 16 lanes of a group at once: the same per-lane operations and sums in direction order, in
-/// straight-line code the compiler vectorises over lanes.
+/// [`horizon_group`] with AVX2: the group as two halves of eight lanes, the same per-lane
+/// operations ([`sample_key_avx2`]); `horizons[d][lane]` for the active lanes.
 ///
 /// # Safety
-/// The CPU must support AVX-512F.
+/// The CPU must support AVX2; otherwise as [`horizon_group`].
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+pub unsafe fn horizon_group_avx2(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    horizons: &mut [[f32; GROUP]],
+) -> u64 {
+    // SAFETY: forwarded from the caller.
+    (0..2)
+        .map(|half| unsafe {
+            if frame.camera.is_perspective() {
+                horizon_half_avx2::<true>(frame, split_depth, group, lanes, horizons, half)
+            } else {
+                horizon_half_avx2::<false>(frame, split_depth, group, lanes, horizons, half)
+            }
+        })
+        .sum()
+}
+
+/// Never called: the AVX2 path is only selected on x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+pub unsafe fn horizon_group_avx2(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    horizons: &mut [[f32; GROUP]],
+) -> u64 {
+    let _ = (frame, split_depth, group, lanes, horizons);
+    unreachable!("the AVX2 path is only selected on x86-64")
+}
+
+/// What [`sample_key_avx2`] needs of eight shaded points, lane by lane.
+#[cfg(target_arch = "x86_64")]
+struct MarchLanes8 {
+    position: [std::arch::x86_64::__m256; 3],
+    normal: [std::arch::x86_64::__m256; 3],
+    view: [std::arch::x86_64::__m256; 3],
+    radius_sq: std::arch::x86_64::__m256,
+    thickness_sq: std::arch::x86_64::__m256,
+    line_scale: std::arch::x86_64::__m256,
+    reach_sq: std::arch::x86_64::__m256,
+    /// Lanes whose thickness is positive, as a vector mask.
+    thick: std::arch::x86_64::__m256,
+}
+
+/// The eight lanes `8 half ..` of [`horizon_group_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn horizon_half_avx2<const PERSPECTIVE: bool>(
+    frame: &Frame<'_>,
+    split_depth: &[f32],
+    group: &Group<'_>,
+    lanes: &HorizonLanes,
+    horizons: &mut [[f32; GROUP]],
+    half: usize,
+) -> u64 {
+    use std::arch::x86_64::*;
+    const HALF: usize = 8;
+    let first_lane = HALF * half;
+    let active = (group.active >> first_lane) as u8;
+    if active == 0 {
+        return 0;
+    }
+    let table = group.table;
+    let planned = table.planned as usize;
+    let lanes_of = |bits: u8| {
+        let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+            _mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits),
+            lane_bits,
+        ))
+    };
+    // SAFETY (the loads of this block): each row of `lanes` holds 16 values, 8 from `first_lane`.
+    let load = |values: &[f32; GROUP]| unsafe { _mm256_loadu_ps(values.as_ptr().add(first_lane)) };
+    let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
+    let thickness_sq = load(&lanes.thickness_sq);
+    let march = MarchLanes8 {
+        position: load3(&lanes.position),
+        normal: load3(&lanes.normal),
+        view: load3(&lanes.view),
+        radius_sq: load(&lanes.radius_sq),
+        thickness_sq,
+        line_scale: load(&lanes.line_scale),
+        reach_sq: load(&lanes.reach_sq),
+        thick: _mm256_and_ps(
+            lanes_of(active),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(thickness_sq, _mm256_setzero_ps()),
+        ),
+    };
+    let plane_x = load(&lanes.plane_x);
+    let step = frame.plane_step;
+    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+    let columns = _mm256_add_epi32(
+        _mm256_set1_epi32(group.column + 4 * first_lane as i32),
+        _mm256_slli_epi32::<2>(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)),
+    );
+    // SAFETY: the group's base lies inside the split layout.
+    let depths = unsafe { split_depth.as_ptr().add(group.split_base + first_lane) };
+    // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
+    let mut taps = if group.bounded {
+        0
+    } else {
+        table.tap_count * active.count_ones() as u64
+    };
+    for (d, out) in horizons.iter_mut().enumerate().take(table.ranges.len()) {
+        let mut horizon = _mm256_set1_ps(-1.0);
+        // The lanes whose ray is still inside the image.
+        let mut alive = active;
+        // SAFETY: the table holds `planned` row taps per direction.
+        for tap in unsafe { table.row_taps.get_unchecked(d * planned..(d + 1) * planned) } {
+            if group.bounded {
+                alive &= lanes_inside_avx2(group, columns, tap, width, height);
+                if alive == 0 {
+                    break;
+                }
+            }
+            // Samples that round to the centre pixel are padding, not taps.
+            if tap.inv_distance == 0.0 {
+                continue;
+            }
+            if group.bounded {
+                taps += alive.count_ones() as u64;
+            }
+            let live = lanes_of(alive);
+            // SAFETY: a bounded group loads only the lanes whose samples are inside the image
+            // (lanes still alive). In an unbounded one every active lane's sample is inside, and
+            // the eight entries lie within 7 of one of them: inside the layout's padding. Lanes
+            // not live are never used.
+            let depth = unsafe {
+                let sample_depths = depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize);
+                if group.bounded {
+                    _mm256_maskload_ps(sample_depths, _mm256_castps_si256(live))
+                } else {
+                    _mm256_loadu_ps(sample_depths)
+                }
+            };
+            // `HorizonMarch::sample_position`'s coordinates, the tap's part computed once.
+            let coords_x = _mm256_add_ps(plane_x, _mm256_set1_ps(tap.dx as f32 * step.x));
+            let coords_y = _mm256_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
+            let (valid, key) = sample_key_avx2::<PERSPECTIVE>(&march, live, depth, coords_x, coords_y);
+            horizon = _mm256_blendv_ps(horizon, _mm256_max_ps(horizon, key), valid);
+        }
+        // `HorizonMarch::cosine`, lane-wise.
+        let magnitude = _mm256_sqrt_ps(_mm256_and_ps(
+            horizon,
+            _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff)),
+        ));
+        let cosine = _mm256_blendv_ps(
+            magnitude,
+            _mm256_xor_ps(magnitude, _mm256_set1_ps(-0.0)),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(horizon, _mm256_setzero_ps()),
+        );
+        // SAFETY: the eight entries from `first_lane` lie inside the row of 16.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr().add(first_lane), cosine) };
+    }
+    taps
+}
+
+/// [`sample_key`](super::wide::sample_key) with AVX2, lane sets as vector masks: for the `live`
+/// lanes' samples of linear `depth` at view-plane coordinates `coords`, the lanes whose sample
+/// counts and its horizon key (meaningful in those lanes only).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn sample_key_avx2<const PERSPECTIVE: bool>(
+    lanes: &MarchLanes8,
+    live: std::arch::x86_64::__m256,
+    depth: std::arch::x86_64::__m256,
+    coords_x: std::arch::x86_64::__m256,
+    coords_y: std::arch::x86_64::__m256,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    use super::simd::dot3;
+    use std::arch::x86_64::*;
+    let zero = _mm256_setzero_ps();
+    let sign_mask = _mm256_set1_ps(-0.0);
+    let [px, py, pz] = lanes.position;
+    let radius_sq = lanes.radius_sq;
+    let (qx, qy) = if PERSPECTIVE {
+        (_mm256_mul_ps(coords_x, depth), _mm256_mul_ps(coords_y, depth))
+    } else {
+        (coords_x, coords_y)
+    };
+    let qz = _mm256_xor_ps(depth, sign_mask);
+    let mut offset = [_mm256_sub_ps(qx, px), _mm256_sub_ps(qy, py), _mm256_sub_ps(qz, pz)];
+    let mut d2 = dot3(offset, offset);
+    // `HorizonMarch::occluder`, lane-wise (see `sample_key`): a background sample has an
+    // infinite or NaN distance and passes neither test.
+    let beyond = _mm256_and_ps(
+        _mm256_and_ps(live, lanes.thick),
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(d2, radius_sq),
+            _mm256_cmp_ps::<_CMP_LE_OQ>(d2, lanes.reach_sq),
+        ),
+    );
+    let mut inside = _mm256_and_ps(live, _mm256_cmp_ps::<_CMP_LE_OQ>(d2, radius_sq));
+    if _mm256_movemask_ps(beyond) != 0 {
+        let line = if PERSPECTIVE {
+            [
+                _mm256_mul_ps(qx, lanes.line_scale),
+                _mm256_mul_ps(qy, lanes.line_scale),
+                _mm256_mul_ps(qz, lanes.line_scale),
+            ]
+        } else {
+            [zero, zero, _mm256_set1_ps(-1.0)]
+        };
+        let line_sq = dot3(line, line);
+        let along = dot3(line, offset);
+        let discriminant = _mm256_sub_ps(
+            _mm256_mul_ps(along, along),
+            _mm256_mul_ps(line_sq, _mm256_sub_ps(d2, radius_sq)),
+        );
+        let entry = _mm256_sub_ps(
+            _mm256_xor_ps(along, sign_mask),
+            _mm256_sqrt_ps(_mm256_max_ps(discriminant, zero)),
+        );
+        let enter = _mm256_and_ps(
+            _mm256_and_ps(beyond, _mm256_cmp_ps::<_CMP_LT_OQ>(along, zero)),
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GE_OQ>(discriminant, zero),
+                _mm256_cmp_ps::<_CMP_LE_OQ>(_mm256_mul_ps(entry, entry), _mm256_mul_ps(lanes.thickness_sq, line_sq)),
+            ),
+        );
+        for (component, line) in offset.iter_mut().zip(line) {
+            let scaled = _mm256_add_ps(_mm256_mul_ps(*component, line_sq), _mm256_mul_ps(line, entry));
+            *component = _mm256_blendv_ps(*component, scaled, enter);
+        }
+        d2 = _mm256_blendv_ps(d2, _mm256_mul_ps(_mm256_mul_ps(line_sq, line_sq), radius_sq), enter);
+        inside = _mm256_or_ps(inside, enter);
+    }
+    let above = dot3(offset, lanes.normal);
+    let toward_view = dot3(offset, lanes.view);
+    let valid = _mm256_and_ps(
+        _mm256_and_ps(inside, _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero)),
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(above, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(
+                _mm256_mul_ps(above, above),
+                _mm256_mul_ps(_mm256_set1_ps(super::TANGENT_EPSILON_SQ), d2),
+            ),
+        ),
+    );
+    // `HorizonMarch::key`.
+    let magnitude = _mm256_and_ps(toward_view, _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff)));
+    let key = _mm256_add_ps(
+        _mm256_div_ps(
+            _mm256_mul_ps(toward_view, magnitude),
+            _mm256_blendv_ps(_mm256_set1_ps(1.0), d2, valid),
+        ),
+        zero,
+    );
+    (valid, key)
+}
+
+/// The visibility of the horizon integral ([`slice_visibility`](super::slice_visibility)) for
+/// the 16 lanes of a group at once: the same per-lane operations and sums in direction order, in
+/// straight-line code the compiler vectorises over lanes (compiled for AVX-512 or AVX2, as
+/// `simd` says).
+///
+/// # Safety
+/// The CPU must support `simd`, at least AVX2.
+#[cfg(target_arch = "x86_64")]
 pub unsafe fn slice_visibility_lanes(
     dirs: &[glam::Vec2],
     horizons: &[[f32; GROUP]],
     lanes: &HorizonLanes,
+    simd: super::SimdLevel,
 ) -> [f32; GROUP] {
+    #[target_feature(enable = "avx512f")]
+    unsafe fn wide(dirs: &[glam::Vec2], horizons: &[[f32; GROUP]], lanes: &HorizonLanes) -> [f32; GROUP] {
+        slice_visibility_in(dirs, horizons, lanes)
+    }
+    #[target_feature(enable = "avx2")]
+    unsafe fn narrow(dirs: &[glam::Vec2], horizons: &[[f32; GROUP]], lanes: &HorizonLanes) -> [f32; GROUP] {
+        slice_visibility_in(dirs, horizons, lanes)
+    }
+    // SAFETY (both): the caller's contract.
+    if simd == super::SimdLevel::Avx512 {
+        unsafe { wide(dirs, horizons, lanes) }
+    } else {
+        unsafe { narrow(dirs, horizons, lanes) }
+    }
+}
+
+/// [`slice_visibility_lanes`]' body, inlined into each instruction set's entry point.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn slice_visibility_in(dirs: &[glam::Vec2], horizons: &[[f32; GROUP]], lanes: &HorizonLanes) -> [f32; GROUP] {
     let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
     for (dir, horizon) in dirs.iter().zip(horizons) {
         for l in 0..GROUP {
@@ -685,8 +966,9 @@ pub unsafe fn slice_visibility_lanes(
     dirs: &[glam::Vec2],
     horizons: &[[f32; GROUP]],
     lanes: &HorizonLanes,
+    simd: super::SimdLevel,
 ) -> [f32; GROUP] {
-    let _ = (dirs, horizons, lanes);
+    let _ = (dirs, horizons, lanes, simd);
     unreachable!("the AVX-512 path is only selected on x86-64")
 }
 
