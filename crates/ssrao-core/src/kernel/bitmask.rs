@@ -186,6 +186,82 @@ fn sectors_below(count: __m256i) -> __m256i {
     _mm256_sub_epi32(_mm256_sllv_epi32(one, count), one)
 }
 
+/// What [`super::segment_sectors`] needs of the shaded points, lane by lane (pass 2 of both AVX2
+/// marches).
+#[cfg(target_arch = "x86_64")]
+struct Segment {
+    normal: [__m256; 3],
+    view: [__m256; 3],
+    radius_sq: __m256,
+    /// [`HalfSlice::sector_scale`](super::HalfSlice) per lane.
+    scale: __m256,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Segment {
+    /// `segment_sectors` lane-wise: the sectors hidden by the segment of each line of sight from
+    /// the samples' front surface `front` (offset `offset` from the shaded point) to the occluder
+    /// depth `carried`, in the `above` lanes (samples above the tangent plane); 0 elsewhere.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn sectors<const PERSPECTIVE: bool>(
+        &self,
+        front: [__m256; 3],
+        offset: [__m256; 3],
+        above: __m256,
+        carried: __m256,
+    ) -> __m256i {
+        let zero = _mm256_setzero_ps();
+        let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
+        let line = if PERSPECTIVE {
+            let inverse_length = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(dot3(front, front)));
+            [
+                _mm256_mul_ps(front[0], inverse_length),
+                _mm256_mul_ps(front[1], inverse_length),
+                _mm256_mul_ps(front[2], inverse_length),
+            ]
+        } else {
+            [zero, zero, _mm256_set1_ps(-1.0)]
+        };
+        let along = dot3(line, offset);
+        let discriminant = _mm256_sub_ps(
+            _mm256_mul_ps(along, along),
+            _mm256_sub_ps(dot3(offset, offset), self.radius_sq),
+        );
+        let mut hides = _mm256_and_ps(above, _mm256_cmp_ps::<_CMP_NLT_UQ>(discriminant, zero));
+        let root = _mm256_sqrt_ps(discriminant);
+        let toward = _mm256_xor_ps(along, _mm256_set1_ps(-0.0));
+        let near = _mm256_max_ps(_mm256_sub_ps(toward, root), zero);
+        let far = _mm256_min_ps(_mm256_add_ps(toward, root), carried);
+        hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NGE_UQ>(near, far));
+        let first = add_scaled3(offset, line, near);
+        let last = add_scaled3(offset, line, far);
+        let (first_sq, last_sq) = (dot3(first, first), dot3(last, last));
+        let first_rise = dot3(first, self.normal);
+        let first_above = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(first_rise, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(
+                _mm256_mul_ps(first_rise, first_rise),
+                _mm256_mul_ps(epsilon_sq, first_sq),
+            ),
+        );
+        hides = _mm256_and_ps(
+            hides,
+            _mm256_or_ps(first_above, _mm256_cmp_ps::<_CMP_NGT_UQ>(near, zero)),
+        );
+        hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NLE_UQ>(last_sq, zero));
+        if _mm256_movemask_ps(hides) == 0 {
+            return _mm256_setzero_si256();
+        }
+        let first_cos = _mm256_div_ps(dot3(first, self.view), _mm256_sqrt_ps(first_sq));
+        let last_cos = _mm256_div_ps(dot3(last, self.view), _mm256_sqrt_ps(last_sq));
+        let from = sector(_mm256_max_ps(first_cos, last_cos), self.scale);
+        let to = sector(_mm256_min_ps(first_cos, last_cos), self.scale);
+        let bits = _mm256_andnot_si256(sectors_below(from), sectors_below(to));
+        _mm256_and_si256(bits, _mm256_castps_si256(hides))
+    }
+}
+
 /// What reconstructs a sample of the lane layout.
 #[cfg(target_arch = "x86_64")]
 struct Samples<'t> {
@@ -256,7 +332,6 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
     let zero = _mm256_setzero_ps();
     let infinity = _mm256_set1_ps(f32::INFINITY);
     let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
-    let sign_mask = _mm256_set1_ps(-0.0);
     // SAFETY: `scales` holds exactly one 256-bit vector.
     let scale = unsafe { _mm256_loadu_ps(scales.as_ptr()) };
     let marched = _mm256_cmp_ps::<_CMP_GT_OQ>(scale, zero);
@@ -402,56 +477,17 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         }
         let slot = first_slot + j * LANES;
         let (front, offset) = samples.at::<PERSPECTIVE>(slot, depth);
-        // `segment_sectors`, lane-wise; the front surface's tangent-plane test is `above_bits`.
-        let line = if PERSPECTIVE {
-            let inverse_length = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(dot3(front, front)));
-            [
-                _mm256_mul_ps(front[0], inverse_length),
-                _mm256_mul_ps(front[1], inverse_length),
-                _mm256_mul_ps(front[2], inverse_length),
-            ]
-        } else {
-            [zero, zero, _mm256_set1_ps(-1.0)]
+        // The front surface's tangent-plane test is `above_bits`.
+        let segment = Segment {
+            normal,
+            view,
+            radius_sq,
+            scale,
         };
-        let along = dot3(line, offset);
-        let discriminant = _mm256_sub_ps(
-            _mm256_mul_ps(along, along),
-            _mm256_sub_ps(dot3(offset, offset), radius_sq),
+        mask = _mm256_or_si256(
+            mask,
+            segment.sectors::<PERSPECTIVE>(front, offset, lanes_of(above_bits[j]), carried),
         );
-        let mut hides = _mm256_and_ps(
-            lanes_of(above_bits[j]),
-            _mm256_cmp_ps::<_CMP_NLT_UQ>(discriminant, zero),
-        );
-        let root = _mm256_sqrt_ps(discriminant);
-        let toward = _mm256_xor_ps(along, sign_mask);
-        let near = _mm256_max_ps(_mm256_sub_ps(toward, root), zero);
-        let far = _mm256_min_ps(_mm256_add_ps(toward, root), carried);
-        hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NGE_UQ>(near, far));
-        let first = add_scaled3(offset, line, near);
-        let last = add_scaled3(offset, line, far);
-        let (first_sq, last_sq) = (dot3(first, first), dot3(last, last));
-        let first_rise = dot3(first, normal);
-        let first_above = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(first_rise, zero),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(
-                _mm256_mul_ps(first_rise, first_rise),
-                _mm256_mul_ps(epsilon_sq, first_sq),
-            ),
-        );
-        hides = _mm256_and_ps(
-            hides,
-            _mm256_or_ps(first_above, _mm256_cmp_ps::<_CMP_NGT_UQ>(near, zero)),
-        );
-        hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NLE_UQ>(last_sq, zero));
-        if _mm256_movemask_ps(hides) == 0 {
-            continue;
-        }
-        let first_cos = _mm256_div_ps(dot3(first, view), _mm256_sqrt_ps(first_sq));
-        let last_cos = _mm256_div_ps(dot3(last, view), _mm256_sqrt_ps(last_sq));
-        let from = sector(_mm256_max_ps(first_cos, last_cos), scale);
-        let to = sector(_mm256_min_ps(first_cos, last_cos), scale);
-        let bits = _mm256_andnot_si256(sectors_below(from), sectors_below(to));
-        mask = _mm256_or_si256(mask, _mm256_and_si256(bits, _mm256_castps_si256(hides)));
     }
     // SAFETY: `masks` holds exactly one 256-bit vector.
     unsafe { _mm256_storeu_si256(masks.as_mut_ptr() as *mut __m256i, mask) };
@@ -1009,6 +1045,12 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
             run_depth[j].write(thickness);
         }
         // Pass 2: segments, last sample first.
+        let segment = Segment {
+            normal,
+            view,
+            radius_sq,
+            scale,
+        };
         let mut mask = _mm256_setzero_si256();
         let mut carried = zero;
         for (j, tap) in row_taps.iter().enumerate().rev() {
@@ -1020,55 +1062,10 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
                 continue;
             }
             let (front, offset) = sample_at(tap, depth);
-            let line = if PERSPECTIVE {
-                let inverse_length = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(dot3(front, front)));
-                [
-                    _mm256_mul_ps(front[0], inverse_length),
-                    _mm256_mul_ps(front[1], inverse_length),
-                    _mm256_mul_ps(front[2], inverse_length),
-                ]
-            } else {
-                [zero, zero, _mm256_set1_ps(-1.0)]
-            };
-            let along = dot3(line, offset);
-            let discriminant = _mm256_sub_ps(
-                _mm256_mul_ps(along, along),
-                _mm256_sub_ps(dot3(offset, offset), radius_sq),
+            mask = _mm256_or_si256(
+                mask,
+                segment.sectors::<PERSPECTIVE>(front, offset, lanes_of(above_bits[j]), carried),
             );
-            let mut hides = _mm256_and_ps(
-                lanes_of(above_bits[j]),
-                _mm256_cmp_ps::<_CMP_NLT_UQ>(discriminant, zero),
-            );
-            let root = _mm256_sqrt_ps(discriminant);
-            let toward = _mm256_xor_ps(along, sign_mask);
-            let near = _mm256_max_ps(_mm256_sub_ps(toward, root), zero);
-            let far = _mm256_min_ps(_mm256_add_ps(toward, root), carried);
-            hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NGE_UQ>(near, far));
-            let first = add_scaled3(offset, line, near);
-            let last = add_scaled3(offset, line, far);
-            let (first_sq, last_sq) = (dot3(first, first), dot3(last, last));
-            let first_rise = dot3(first, normal);
-            let first_above = _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(first_rise, zero),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(
-                    _mm256_mul_ps(first_rise, first_rise),
-                    _mm256_mul_ps(epsilon_sq, first_sq),
-                ),
-            );
-            hides = _mm256_and_ps(
-                hides,
-                _mm256_or_ps(first_above, _mm256_cmp_ps::<_CMP_NGT_UQ>(near, zero)),
-            );
-            hides = _mm256_and_ps(hides, _mm256_cmp_ps::<_CMP_NLE_UQ>(last_sq, zero));
-            if _mm256_movemask_ps(hides) == 0 {
-                continue;
-            }
-            let first_cos = _mm256_div_ps(dot3(first, view), _mm256_sqrt_ps(first_sq));
-            let last_cos = _mm256_div_ps(dot3(last, view), _mm256_sqrt_ps(last_sq));
-            let from = sector(_mm256_max_ps(first_cos, last_cos), scale);
-            let to = sector(_mm256_min_ps(first_cos, last_cos), scale);
-            let bits = _mm256_andnot_si256(sectors_below(from), sectors_below(to));
-            mask = _mm256_or_si256(mask, _mm256_and_si256(bits, _mm256_castps_si256(hides)));
         }
         // SAFETY: the eight entries from `first_lane` lie inside the row of 16.
         unsafe { _mm256_storeu_si256(masks[d].as_mut_ptr().add(first_lane) as *mut __m256i, mask) };
