@@ -186,6 +186,112 @@ fn sectors_below(count: __m256i) -> __m256i {
     _mm256_sub_epi32(_mm256_sllv_epi32(one, count), one)
 }
 
+/// What pass 1 of the AVX2 marches needs of the shaded points and the parameters, lane by lane.
+#[cfg(target_arch = "x86_64")]
+struct RunPass {
+    normal: [__m256; 3],
+    /// World units per pixel at unit depth, inverted (`1 / Frame::pixel_scale`).
+    units_per_pixel: __m256,
+    run_link: __m256,
+    depth_ratio: __m256,
+}
+
+/// Pass 1's running state per lane: the current run (its last covered sample, its first
+/// spacing) and its samples above the tangent plane (the first, and the occluder depth so far).
+#[cfg(target_arch = "x86_64")]
+struct Runs {
+    in_run: __m256,
+    last: [__m256; 3],
+    first_spacing: __m256,
+    has_above: __m256,
+    above_first: [__m256; 3],
+    above_last: [__m256; 3],
+    /// The running occluder depth (`depth_ratio` x the extent above the plane so far).
+    thickness: __m256,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Runs {
+    /// No run yet in any lane.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn new() -> Runs {
+        let zero = _mm256_setzero_ps();
+        Runs {
+            in_run: zero,
+            last: [zero; 3],
+            first_spacing: zero,
+            has_above: zero,
+            above_first: [zero; 3],
+            above_last: [zero; 3],
+            thickness: zero,
+        }
+    }
+
+    /// One sample of pass 1 in the `live` lanes, at linear `depth` and `offset` from the shaded
+    /// point, `step_px` pixels from the previous sample: the run link and the tangent-plane test,
+    /// as `Frame::sector_mask` does them. Returns the lanes where the sample starts (or breaks) a
+    /// run and those where it lies above the tangent plane; updates the occluder depth.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn step<const PERSPECTIVE: bool>(
+        &mut self,
+        pass: &RunPass,
+        live: __m256,
+        depth: __m256,
+        offset: [__m256; 3],
+        step_px: __m256,
+    ) -> (u8, u8) {
+        let zero = _mm256_setzero_ps();
+        let infinity = _mm256_set1_ps(f32::INFINITY);
+        let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+        let covered = _mm256_and_ps(
+            live,
+            _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity),
+        );
+        let uncovered = _mm256_andnot_ps(covered, live);
+        let lateral = if PERSPECTIVE { depth } else { _mm256_set1_ps(1.0) };
+        let spacing = _mm256_mul_ps(_mm256_mul_ps(step_px, lateral), pass.units_per_pixel);
+        let link = _mm256_mul_ps(pass.run_link, spacing);
+        let gap = sub3(offset, self.last);
+        let linked = _mm256_and_ps(
+            self.in_run,
+            _mm256_cmp_ps::<_CMP_LE_OQ>(dot3(gap, gap), _mm256_mul_ps(link, link)),
+        );
+        let new_run = _mm256_andnot_ps(linked, covered);
+        self.last = select3(covered, offset, self.last);
+        self.first_spacing = _mm256_blendv_ps(self.first_spacing, spacing, new_run);
+        self.has_above = _mm256_andnot_ps(new_run, self.has_above);
+        self.in_run = _mm256_or_ps(_mm256_andnot_ps(uncovered, self.in_run), covered);
+        let starts = _mm256_movemask_ps(_mm256_or_ps(new_run, uncovered)) as u8;
+        let rise = dot3(offset, pass.normal);
+        let above = _mm256_and_ps(
+            covered,
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(rise, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(
+                    _mm256_mul_ps(rise, rise),
+                    _mm256_mul_ps(_mm256_set1_ps(TANGENT_EPSILON_SQ), dot3(offset, offset)),
+                ),
+            ),
+        );
+        let above_mask = _mm256_movemask_ps(above) as u8;
+        if above_mask != 0 {
+            self.above_first = select3(_mm256_andnot_ps(self.has_above, above), offset, self.above_first);
+            self.above_last = select3(above, offset, self.above_last);
+            self.has_above = _mm256_or_ps(self.has_above, above);
+            let extent = sub3(self.above_last, self.above_first);
+            let length = _mm256_sqrt_ps(dot3(extent, extent));
+            self.thickness = _mm256_blendv_ps(
+                self.thickness,
+                _mm256_mul_ps(pass.depth_ratio, _mm256_max_ps(length, self.first_spacing)),
+                above,
+            );
+        }
+        (starts, above_mask)
+    }
+}
+
 /// What [`super::segment_sectors`] needs of the shaded points, lane by lane (pass 2 of both AVX2
 /// marches).
 #[cfg(target_arch = "x86_64")]
@@ -328,10 +434,8 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
     let run_link = _mm256_set1_ps(RUN_LINK);
     let depth_ratio = _mm256_set1_ps(frame.params.depth_ratio);
     let radius_sq = _mm256_set1_ps(march.radius_sq);
-    let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
     let zero = _mm256_setzero_ps();
     let infinity = _mm256_set1_ps(f32::INFINITY);
-    let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
     // SAFETY: `scales` holds exactly one 256-bit vector.
     let scale = unsafe { _mm256_loadu_ps(scales.as_ptr()) };
     let marched = _mm256_cmp_ps::<_CMP_GT_OQ>(scale, zero);
@@ -401,13 +505,13 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
     let mut run_depth = [const { MaybeUninit::<__m256>::uninit() }; MAX_PLANNED];
     let mut starts = [0u8; MAX_PLANNED];
     let mut above_bits = [0u8; MAX_PLANNED];
-    let mut in_run = zero;
-    let mut last = [zero; 3];
-    let mut first_spacing = zero;
-    let mut has_above = zero;
-    let mut above_first = [zero; 3];
-    let mut above_last = [zero; 3];
-    let mut thickness = zero;
+    let pass = RunPass {
+        normal,
+        units_per_pixel,
+        run_link,
+        depth_ratio,
+    };
+    let mut runs = Runs::new();
     for j in 0..planned {
         let slot = first_slot + j * LANES;
         // SAFETY: `slot + LANES` is within the lane layout by construction.
@@ -415,52 +519,9 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         let live = lanes_of(live_bits[j]);
         // SAFETY: written for every `j < planned` by pass 0.
         let depth = unsafe { sample_depth[j].assume_init() };
-        let covered = _mm256_and_ps(
-            live,
-            _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity),
-        );
-        let uncovered = _mm256_andnot_ps(covered, live);
         let (_, offset) = samples.at::<PERSPECTIVE>(slot, depth);
-        let lateral = if PERSPECTIVE { depth } else { _mm256_set1_ps(1.0) };
-        let spacing = _mm256_mul_ps(_mm256_mul_ps(step_px, lateral), units_per_pixel);
-        let link = _mm256_mul_ps(run_link, spacing);
-        let gap = sub3(offset, last);
-        let linked = _mm256_and_ps(
-            in_run,
-            _mm256_cmp_ps::<_CMP_LE_OQ>(dot3(gap, gap), _mm256_mul_ps(link, link)),
-        );
-        let new_run = _mm256_andnot_ps(linked, covered);
-        last = select3(covered, offset, last);
-        first_spacing = _mm256_blendv_ps(first_spacing, spacing, new_run);
-        has_above = _mm256_andnot_ps(new_run, has_above);
-        in_run = _mm256_or_ps(_mm256_andnot_ps(uncovered, in_run), covered);
-        starts[j] = _mm256_movemask_ps(_mm256_or_ps(new_run, uncovered)) as u8;
-        let rise = dot3(offset, normal);
-        let above = _mm256_and_ps(
-            covered,
-            _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(rise, zero),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(
-                    _mm256_mul_ps(rise, rise),
-                    _mm256_mul_ps(epsilon_sq, dot3(offset, offset)),
-                ),
-            ),
-        );
-        let above_mask = _mm256_movemask_ps(above) as u8;
-        if above_mask != 0 {
-            above_first = select3(_mm256_andnot_ps(has_above, above), offset, above_first);
-            above_last = select3(above, offset, above_last);
-            has_above = _mm256_or_ps(has_above, above);
-            let extent = sub3(above_last, above_first);
-            let length = _mm256_sqrt_ps(dot3(extent, extent));
-            thickness = _mm256_blendv_ps(
-                thickness,
-                _mm256_mul_ps(depth_ratio, _mm256_max_ps(length, first_spacing)),
-                above,
-            );
-        }
-        above_bits[j] = above_mask;
-        run_depth[j].write(thickness);
+        (starts[j], above_bits[j]) = runs.step::<PERSPECTIVE>(&pass, live, depth, offset, step_px);
+        run_depth[j].write(runs.thickness);
     }
 
     // Pass 2, last sample first: a lane's occluder depth is its running depth at the last sample
@@ -926,10 +987,8 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
     let units_per_pixel = _mm256_set1_ps(1.0 / frame.pixel_scale);
     let run_link = _mm256_set1_ps(RUN_LINK);
     let depth_ratio = _mm256_set1_ps(frame.params.depth_ratio);
-    let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
     let zero = _mm256_setzero_ps();
     let infinity = _mm256_set1_ps(f32::INFINITY);
-    let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
     let sign_mask = _mm256_set1_ps(-0.0);
     let mut taps = 0u64;
     let mut sample_depth = [const { MaybeUninit::<__m256>::uninit() }; MAX_PLANNED];
@@ -983,66 +1042,24 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
             (front, sub3(front, position))
         };
         // Pass 1: runs.
-        let mut in_run = zero;
-        let mut has_above = zero;
-        let mut last = [zero; 3];
-        let mut first_spacing = zero;
-        let mut above_first = [zero; 3];
-        let mut above_last = [zero; 3];
-        let mut thickness = zero;
+        let pass = RunPass {
+            normal,
+            units_per_pixel,
+            run_link,
+            depth_ratio,
+        };
+        let mut runs = Runs::new();
         for (j, tap) in row_taps.iter().enumerate() {
             (starts[j], above_bits[j]) = (0, 0);
             if live_bits[j] != 0 {
                 let live = lanes_of(live_bits[j]);
                 // SAFETY: written for every `j < planned` by pass 0.
                 let depth = unsafe { sample_depth[j].assume_init() };
-                let covered = _mm256_and_ps(
-                    live,
-                    _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity),
-                );
-                let uncovered = _mm256_andnot_ps(covered, live);
                 let (_, offset) = sample_at(tap, depth);
-                let lateral = if PERSPECTIVE { depth } else { _mm256_set1_ps(1.0) };
-                let spacing = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(tap.step_px), lateral), units_per_pixel);
-                let link = _mm256_mul_ps(run_link, spacing);
-                let gap = sub3(offset, last);
-                let linked = _mm256_and_ps(
-                    in_run,
-                    _mm256_cmp_ps::<_CMP_LE_OQ>(dot3(gap, gap), _mm256_mul_ps(link, link)),
-                );
-                let new_run = _mm256_andnot_ps(linked, covered);
-                last = select3(covered, offset, last);
-                first_spacing = _mm256_blendv_ps(first_spacing, spacing, new_run);
-                has_above = _mm256_andnot_ps(new_run, has_above);
-                in_run = _mm256_or_ps(_mm256_andnot_ps(uncovered, in_run), covered);
-                starts[j] = _mm256_movemask_ps(_mm256_or_ps(new_run, uncovered)) as u8;
-                let rise = dot3(offset, normal);
-                let above = _mm256_and_ps(
-                    covered,
-                    _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(rise, zero),
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(
-                            _mm256_mul_ps(rise, rise),
-                            _mm256_mul_ps(epsilon_sq, dot3(offset, offset)),
-                        ),
-                    ),
-                );
-                let above_mask = _mm256_movemask_ps(above) as u8;
-                if above_mask != 0 {
-                    above_first = select3(_mm256_andnot_ps(has_above, above), offset, above_first);
-                    above_last = select3(above, offset, above_last);
-                    has_above = _mm256_or_ps(has_above, above);
-                    let extent = sub3(above_last, above_first);
-                    let length = _mm256_sqrt_ps(dot3(extent, extent));
-                    thickness = _mm256_blendv_ps(
-                        thickness,
-                        _mm256_mul_ps(depth_ratio, _mm256_max_ps(length, first_spacing)),
-                        above,
-                    );
-                }
-                above_bits[j] = above_mask;
+                let step_px = _mm256_set1_ps(tap.step_px);
+                (starts[j], above_bits[j]) = runs.step::<PERSPECTIVE>(&pass, live, depth, offset, step_px);
             }
-            run_depth[j].write(thickness);
+            run_depth[j].write(runs.thickness);
         }
         // Pass 2: segments, last sample first.
         let segment = Segment {
