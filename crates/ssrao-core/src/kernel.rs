@@ -2610,21 +2610,23 @@ mod simd {
         let planned = table.planned as usize;
         let depths = frame.gbuffer.depth.as_ptr();
         let base = _mm256_set1_epi32(shaded.index as i32);
-        let [px, py, pz] = splat3(shaded.position);
-        let normal = splat3(shaded.normal);
-        let view = splat3(march.view);
         let (plane_x, plane_y) = (_mm256_set1_ps(march.plane.x), _mm256_set1_ps(march.plane.y));
         let (step_x, step_y) = (_mm256_set1_ps(frame.plane_step.x), _mm256_set1_ps(frame.plane_step.y));
-        let radius_sq = _mm256_set1_ps(march.radius_sq);
-        let thickness_sq = _mm256_set1_ps(march.thickness_sq);
-        let line_scale = _mm256_set1_ps(march.line_scale);
-        let epsilon_sq = _mm256_set1_ps(TANGENT_EPSILON_SQ);
+        let thick = if march.thickness_sq > 0.0 { -1 } else { 0 };
+        let lanes = split::MarchLanes8 {
+            position: splat3(shaded.position),
+            normal: splat3(shaded.normal),
+            view: splat3(march.view),
+            radius_sq: _mm256_set1_ps(march.radius_sq),
+            thickness_sq: _mm256_set1_ps(march.thickness_sq),
+            line_scale: _mm256_set1_ps(march.line_scale),
+            reach_sq: _mm256_set1_ps(march.reach_sq()),
+            thick: _mm256_castsi256_ps(_mm256_set1_epi32(thick)),
+        };
         let zero = _mm256_setzero_ps();
-        let one = _mm256_set1_ps(1.0);
-        let infinity = _mm256_set1_ps(f32::INFINITY);
         let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
         let sign_mask = _mm256_set1_ps(-0.0);
-        for (chunk, lanes) in out.chunks_mut(LANES).enumerate() {
+        for (chunk, out_lanes) in out.chunks_mut(LANES).enumerate() {
             let mut horizon = _mm256_set1_ps(-1.0);
             let first = chunk * planned * LANES;
             for j in 0..planned {
@@ -2645,78 +2647,10 @@ mod simd {
                 let index = _mm256_add_epi32(base, delta);
                 // SAFETY: every index is a valid pixel (interior pixel, see the caller).
                 let depth = unsafe { bitmask::load_lanes(depths, index) };
-                let covered = _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity);
                 let coords_x = _mm256_add_ps(plane_x, _mm256_mul_ps(dx, step_x));
                 let coords_y = _mm256_add_ps(plane_y, _mm256_mul_ps(dy, step_y));
-                let (qx, qy) = if PERSPECTIVE {
-                    (_mm256_mul_ps(coords_x, depth), _mm256_mul_ps(coords_y, depth))
-                } else {
-                    (coords_x, coords_y)
-                };
-                let qz = _mm256_xor_ps(depth, sign_mask);
-                let mut offset = [_mm256_sub_ps(qx, px), _mm256_sub_ps(qy, py), _mm256_sub_ps(qz, pz)];
-                let mut d2 = dot3(offset, offset);
-                // `HorizonMarch::occluder`, lane-wise: `inside` lanes are kept.
-                let live_covered = _mm256_and_ps(live, covered);
-                let beyond = _mm256_and_ps(live_covered, _mm256_cmp_ps::<_CMP_GT_OQ>(d2, radius_sq));
-                let mut inside = _mm256_and_ps(live_covered, _mm256_cmp_ps::<_CMP_LE_OQ>(d2, radius_sq));
-                if march.thickness_sq > 0.0 && _mm256_movemask_ps(beyond) != 0 {
-                    let line = if PERSPECTIVE {
-                        [
-                            _mm256_mul_ps(qx, line_scale),
-                            _mm256_mul_ps(qy, line_scale),
-                            _mm256_mul_ps(qz, line_scale),
-                        ]
-                    } else {
-                        [zero, zero, _mm256_set1_ps(-1.0)]
-                    };
-                    let line_sq = dot3(line, line);
-                    let along = dot3(line, offset);
-                    let discriminant = _mm256_sub_ps(
-                        _mm256_mul_ps(along, along),
-                        _mm256_mul_ps(line_sq, _mm256_sub_ps(d2, radius_sq)),
-                    );
-                    let entry = _mm256_sub_ps(
-                        _mm256_xor_ps(along, sign_mask),
-                        _mm256_sqrt_ps(_mm256_max_ps(discriminant, zero)),
-                    );
-                    let enter = _mm256_and_ps(
-                        _mm256_and_ps(beyond, _mm256_cmp_ps::<_CMP_LT_OQ>(along, zero)),
-                        _mm256_and_ps(
-                            _mm256_cmp_ps::<_CMP_GE_OQ>(discriminant, zero),
-                            _mm256_cmp_ps::<_CMP_LE_OQ>(
-                                _mm256_mul_ps(entry, entry),
-                                _mm256_mul_ps(thickness_sq, line_sq),
-                            ),
-                        ),
-                    );
-                    for (component, line) in offset.iter_mut().zip(line) {
-                        let scaled = _mm256_add_ps(_mm256_mul_ps(*component, line_sq), _mm256_mul_ps(line, entry));
-                        *component = _mm256_blendv_ps(*component, scaled, enter);
-                    }
-                    d2 = _mm256_blendv_ps(d2, _mm256_mul_ps(_mm256_mul_ps(line_sq, line_sq), radius_sq), enter);
-                    inside = _mm256_or_ps(inside, enter);
-                }
-                let above = dot3(offset, normal);
-                let toward_view = dot3(offset, view);
-                let valid = _mm256_and_ps(
-                    _mm256_and_ps(inside, _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero)),
-                    _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(above, zero),
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_mul_ps(above, above), _mm256_mul_ps(epsilon_sq, d2)),
-                    ),
-                );
-                if _mm256_movemask_ps(valid) == 0 {
-                    continue;
-                }
-                // `HorizonMarch::key`.
-                let key = _mm256_add_ps(
-                    _mm256_div_ps(
-                        _mm256_mul_ps(toward_view, _mm256_and_ps(toward_view, abs_mask)),
-                        _mm256_blendv_ps(one, d2, valid),
-                    ),
-                    zero,
-                );
+                // The row path's per-sample arithmetic (background samples pass none of its tests).
+                let (valid, key) = split::sample_key_avx2::<PERSPECTIVE>(&lanes, live, depth, coords_x, coords_y);
                 horizon = _mm256_blendv_ps(horizon, _mm256_max_ps(horizon, key), valid);
             }
             // `HorizonMarch::cosine`, lane-wise.
@@ -2729,7 +2663,7 @@ mod simd {
             let mut values = [0f32; LANES];
             // SAFETY: `values` holds exactly one 256-bit vector.
             unsafe { _mm256_storeu_ps(values.as_mut_ptr(), horizon) };
-            lanes.copy_from_slice(&values[..lanes.len()]);
+            out_lanes.copy_from_slice(&values[..out_lanes.len()]);
         }
     }
 

@@ -685,18 +685,19 @@ pub unsafe fn horizon_group_avx2(
     unreachable!("the AVX2 path is only selected on x86-64")
 }
 
-/// What [`sample_key_avx2`] needs of eight shaded points, lane by lane.
+/// What [`sample_key_avx2`] needs of eight shaded points, lane by lane (one point broadcast, or
+/// one per lane): what [`HorizonMarch`](super::HorizonMarch) holds per point.
 #[cfg(target_arch = "x86_64")]
-struct MarchLanes8 {
-    position: [std::arch::x86_64::__m256; 3],
-    normal: [std::arch::x86_64::__m256; 3],
-    view: [std::arch::x86_64::__m256; 3],
-    radius_sq: std::arch::x86_64::__m256,
-    thickness_sq: std::arch::x86_64::__m256,
-    line_scale: std::arch::x86_64::__m256,
-    reach_sq: std::arch::x86_64::__m256,
+pub struct MarchLanes8 {
+    pub position: [std::arch::x86_64::__m256; 3],
+    pub normal: [std::arch::x86_64::__m256; 3],
+    pub view: [std::arch::x86_64::__m256; 3],
+    pub radius_sq: std::arch::x86_64::__m256,
+    pub thickness_sq: std::arch::x86_64::__m256,
+    pub line_scale: std::arch::x86_64::__m256,
+    pub reach_sq: std::arch::x86_64::__m256,
     /// Lanes whose thickness is positive, as a vector mask.
-    thick: std::arch::x86_64::__m256,
+    pub thick: std::arch::x86_64::__m256,
 }
 
 /// The eight lanes `8 half ..` of [`horizon_group_avx2`].
@@ -818,7 +819,7 @@ unsafe fn horizon_half_avx2<const PERSPECTIVE: bool>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn sample_key_avx2<const PERSPECTIVE: bool>(
+pub fn sample_key_avx2<const PERSPECTIVE: bool>(
     lanes: &MarchLanes8,
     live: std::arch::x86_64::__m256,
     depth: std::arch::x86_64::__m256,
