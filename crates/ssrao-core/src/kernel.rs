@@ -2450,6 +2450,50 @@ mod simd {
         )
     }
 
+    /// Eq. 3 and 4 in the lanes of `rose` (occluders at `occluder`, shaded points at
+    /// `position`), with [`Frame::visible_sample`]'s arithmetic in its order: `v = O - P;
+    /// d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz`, counted where `|v| > 0` and
+    /// `dot > min_cos |v|`; each counted lane's `dot / (|v| (B d2 + 1))` is added to its `sum`
+    /// and counted in `hits` (lanes that did not rise may hold anything).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn eq3_lanes(
+        occluder: [std::arch::x86_64::__m256; 3],
+        position: [std::arch::x86_64::__m256; 3],
+        normal: [std::arch::x86_64::__m256; 3],
+        falloff_b: std::arch::x86_64::__m256,
+        min_cos: std::arch::x86_64::__m256,
+        rose: std::arch::x86_64::__m256,
+        sum: &mut std::arch::x86_64::__m256,
+        hits: &mut std::arch::x86_64::__m256i,
+    ) {
+        use std::arch::x86_64::*;
+        let v = [
+            _mm256_sub_ps(occluder[0], position[0]),
+            _mm256_sub_ps(occluder[1], position[1]),
+            _mm256_sub_ps(occluder[2], position[2]),
+        ];
+        let d2 = dot3(v, v);
+        let dot = dot3(normal, v);
+        let length = _mm256_sqrt_ps(d2);
+        let counted = _mm256_and_ps(
+            rose,
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(length, _mm256_setzero_ps()),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(min_cos, length)),
+            ),
+        );
+        if _mm256_movemask_ps(counted) != 0 {
+            let one = _mm256_set1_ps(1.0);
+            let denominator = _mm256_mul_ps(length, _mm256_add_ps(_mm256_mul_ps(falloff_b, d2), one));
+            let contribution = _mm256_div_ps(dot, _mm256_blendv_ps(one, denominator, counted));
+            *sum = _mm256_add_ps(*sum, _mm256_and_ps(contribution, counted));
+            *hits = _mm256_sub_epi32(*hits, _mm256_castps_si256(counted));
+        }
+    }
+
     /// # Safety
     /// `available()` must be true and every `shaded.index + delta` of `table` must be a valid
     /// pixel index.
@@ -2492,7 +2536,6 @@ mod simd {
         let normal = splat3(shaded.normal);
         let min_cos = _mm256_set1_ps(params.min_cos_angle);
         let falloff_b = _mm256_set1_ps(shaded.falloff_b);
-        let one = _mm256_set1_ps(1.0);
         let three = _mm256_set1_epi32(3);
         let mut total = 0.0f32;
         for chunk in 0..directions.div_ceil(LANES) {
@@ -2533,24 +2576,17 @@ mod simd {
                             _mm256_mask_i32gather_ps::<4>(pz, stored.add(2), i3, rose_mask),
                         )
                     };
-                    let (vx, vy, vz) = (_mm256_sub_ps(ox, px), _mm256_sub_ps(oy, py), _mm256_sub_ps(oz, pz));
-                    let v = [vx, vy, vz];
-                    let d2 = dot3(v, v);
-                    let dot = dot3(normal, v);
-                    let length = _mm256_sqrt_ps(d2);
-                    let counted = _mm256_and_ps(
+                    let occluder = [ox, oy, oz];
+                    eq3_lanes(
+                        occluder,
+                        [px, py, pz],
+                        normal,
+                        falloff_b,
+                        min_cos,
                         rose_mask,
-                        _mm256_and_ps(
-                            _mm256_cmp_ps::<_CMP_GT_OQ>(length, _mm256_setzero_ps()),
-                            _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(min_cos, length)),
-                        ),
+                        &mut sum,
+                        &mut hits,
                     );
-                    if _mm256_movemask_ps(counted) != 0 {
-                        let denominator = _mm256_mul_ps(length, _mm256_add_ps(_mm256_mul_ps(falloff_b, d2), one));
-                        let contribution = _mm256_div_ps(dot, _mm256_blendv_ps(one, denominator, counted));
-                        sum = _mm256_add_ps(sum, _mm256_and_ps(contribution, counted));
-                        hits = _mm256_sub_epi32(hits, _mm256_castps_si256(counted));
-                    }
                 } else {
                     let mut lanes = [0i32; LANES];
                     // SAFETY: `lanes` holds exactly one __m256i.

@@ -322,7 +322,6 @@ unsafe fn seed_half_avx2(
     stats: &mut AoStats,
     half: usize,
 ) -> [f32; 8] {
-    use super::simd::dot3;
     use std::arch::x86_64::*;
     const HALF: usize = 8;
     let first_lane = HALF * half;
@@ -367,7 +366,6 @@ unsafe fn seed_half_avx2(
     let (position, normal) = (load3(&position), load3(&normal));
     let xyz = stored.as_ptr() as *const f32;
     let min_cos = _mm256_set1_ps(frame.params.min_cos_angle);
-    let one = _mm256_set1_ps(1.0);
     let zero = _mm256_setzero_ps();
     let pixel3 = _mm256_mullo_epi32(pixel, _mm256_set1_epi32(3));
     // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
@@ -462,25 +460,9 @@ unsafe fn seed_half_avx2(
                     super::bitmask::load_lanes(xyz.add(2), sample3),
                 ]
             };
-            let v = [
-                _mm256_sub_ps(occluder[0], position[0]),
-                _mm256_sub_ps(occluder[1], position[1]),
-                _mm256_sub_ps(occluder[2], position[2]),
-            ];
-            let d2 = dot3(v, v);
-            let dot = dot3(normal, v);
-            let length = _mm256_sqrt_ps(d2);
-            let counted = _mm256_and_ps(
-                rose_mask,
-                _mm256_and_ps(
-                    _mm256_cmp_ps::<_CMP_GT_OQ>(length, zero),
-                    _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(min_cos, length)),
-                ),
+            super::simd::eq3_lanes(
+                occluder, position, normal, shaded_b, min_cos, rose_mask, &mut sum, &mut hits,
             );
-            let denominator = _mm256_mul_ps(length, _mm256_add_ps(_mm256_mul_ps(shaded_b, d2), one));
-            let contribution = _mm256_div_ps(dot, _mm256_blendv_ps(one, denominator, counted));
-            sum = _mm256_add_ps(sum, _mm256_and_ps(contribution, counted));
-            hits = _mm256_sub_epi32(hits, _mm256_castps_si256(counted));
         }
         let value = match frame.params.normalization {
             Normalization::Hits => _mm256_div_ps(sum, _mm256_cvtepi32_ps(_mm256_max_epi32(hits, _mm256_set1_epi32(1)))),
