@@ -465,6 +465,38 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
     }
 }
 
+#[test]
+fn tiny_and_thin_frames_agree_bit_for_bit_on_every_path() {
+    // Frames narrower than a group, one or two pixels tall or wide: the split layout is mostly
+    // padding and every group is bounded, so every load must stay inside the layout and every ray
+    // end at the image's edge as the scalar path ends it.
+    let scene = builtin::builtin("room").unwrap();
+    let radius = scene.bounding_sphere().unwrap().1;
+    for (width, height) in [(1, 1), (2, 1), (1, 5), (3, 2), (5, 3), (17, 2), (2, 33), (70, 1)] {
+        let camera = framed(&scene, width, height);
+        let stored = render_gbuffer(&scene, &camera);
+        for preset in [Preset::Seed, Preset::Horizon, Preset::Default, Preset::Fast] {
+            let params = preset.params();
+            for g in [stored.clone(), stored.clone().without_positions()] {
+                let (scalar, scalar_stats) =
+                    ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
+                assert!(scalar.data.iter().all(|v| (0.0..=1.0).contains(v)));
+                for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
+                    let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
+                    let context = format!("{width}x{height} {preset:?} {level:?} stored {}", g.position.is_some());
+                    assert_eq!(fast_stats, scalar_stats, "{context}");
+                    let same = fast
+                        .data
+                        .iter()
+                        .zip(&scalar.data)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{context}");
+                }
+            }
+        }
+    }
+}
+
 /// The blur by its definition: every tap weighted by `blur_weight`, one pixel at a time.
 fn blur_by_definition(image: &AoImage, gb: &GBuffer, params: &BlurParams) -> AoImage {
     let (w, h) = (image.width as i32, image.height as i32);
