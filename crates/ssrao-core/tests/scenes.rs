@@ -6,6 +6,31 @@ use ssrao_core::*;
 use ssrao_scene::builtin;
 use ssrao_trace::render_gbuffer;
 
+/// Asserts that every SIMD level this CPU has (the levels above it fall back to the widest it
+/// has) gives the scalar path's image bit for bit, and its counters; returns the scalar image.
+fn assert_every_level_matches_scalar(
+    g: &GBuffer,
+    camera: &Camera,
+    radius: f32,
+    params: &AoParams,
+    context: &str,
+) -> AoImage {
+    let (scalar, scalar_stats) = ssrao_core::kernel::compute_ao_scalar(g, camera, radius, params).unwrap();
+    for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
+        let (fast, fast_stats) = compute_ao_with_simd(g, camera, radius, params, level).unwrap();
+        assert_eq!(fast_stats, scalar_stats, "{context} {level:?}: {params:?}");
+        let pairs = || fast.data.iter().zip(&scalar.data);
+        if let Some(i) = pairs().position(|(a, b)| a.to_bits() != b.to_bits()) {
+            let differing = pairs().filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+            panic!(
+                "{context} {level:?}: pixel {i} {} vs {} ({differing} pixels differ) for {params:?}",
+                fast.data[i], scalar.data[i]
+            );
+        }
+    }
+    scalar
+}
+
 fn framed(scene: &ssrao_scene::Scene, width: u32, height: u32) -> Camera {
     scene
         .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, width, height)
@@ -221,20 +246,7 @@ fn simd_and_scalar_paths_agree_bit_for_bit() {
         });
         for params in params_list {
             for g in [gb.clone(), gb.clone().without_positions()] {
-                let (scalar, scalar_stats) =
-                    ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
-                // Every path this CPU has (the levels above it fall back to the widest it has).
-                for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
-                    let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
-                    assert_eq!(fast_stats, scalar_stats, "{name} {level:?}: {params:?}");
-                    for (i, (a, b)) in fast.data.iter().zip(&scalar.data).enumerate() {
-                        assert_eq!(
-                            a.to_bits(),
-                            b.to_bits(),
-                            "{name} {level:?}: pixel {i} {a} vs {b} for {params:?}"
-                        );
-                    }
-                }
+                assert_every_level_matches_scalar(&g, &camera, radius, &params, name);
             }
         }
     }
@@ -340,28 +352,18 @@ fn simd_and_scalar_horizon_integrals_agree_bit_for_bit_in_orthographic_views() {
             Preset::Default.params(),
             Preset::High.params(),
         ] {
-            let (scalar, scalar_stats) = ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
-            for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
-                let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
-                assert_eq!(fast_stats, scalar_stats, "{name} {level:?}");
-                let same = fast
-                    .data
-                    .iter()
-                    .zip(&scalar.data)
-                    .all(|(a, b)| a.to_bits() == b.to_bits());
-                assert!(same, "{name} {level:?}: images differ");
-            }
+            assert_every_level_matches_scalar(&g, &camera, radius, &params, name);
         }
     }
 }
 
 #[test]
 fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
-    // The row paths take 16 pixels four columns apart (AVX-512; the bitmask's and the seed's also AVX2): widths that are not a multiple of
-    // 4 (padding in the split layout) or of 64 (partial groups), groups that split by radius slot
-    // (the room's depth range), orthographic keys and depths, one direction set (no rotation),
-    // Eq. 2's normalisation, and 16 directions (the most they take) must all give the scalar
-    // path's bits. The horizon integral's and the bitmask's row paths also run on reconstructed
+    // The row paths take 16 pixels four columns apart (with AVX-512 or AVX2): widths that are
+    // not a multiple of 4 (padding in the split layout) or of 64 (partial groups), groups that
+    // split by radius slot (the room's depth range), orthographic keys and depths, one direction
+    // set (no rotation), Eq. 2's normalisation, and 16 directions (the most they take) must all
+    // give the scalar path's bits. The horizon integral's and the bitmask's row paths also run on reconstructed
     // positions, with and without the thickness assumption (a depth ratio for the bitmask), and
     // with normals from depth.
     let base = Preset::Seed.params();
@@ -439,25 +441,9 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
                         Estimator::Seed => vec![&stored],
                     };
                     for g in gbuffers {
-                        let (scalar, scalar_stats) =
-                            ssrao_core::kernel::compute_ao_scalar(g, &camera, radius, params).unwrap();
-                        // The row paths of the bitmask and of the note's estimator also run with
-                        // AVX2 (two halves of 8 lanes).
-                        for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
-                            let (fast, fast_stats) = compute_ao_with_simd(g, &camera, radius, params, level).unwrap();
-                            let context = format!(
-                                "{name} {width}x{height} {projection:?} {level:?} stored {}: {params:?}",
-                                g.position.is_some()
-                            );
-                            assert_eq!(fast_stats, scalar_stats, "{context}");
-                            let differing = fast
-                                .data
-                                .iter()
-                                .zip(&scalar.data)
-                                .filter(|(a, b)| a.to_bits() != b.to_bits())
-                                .count();
-                            assert_eq!(differing, 0, "{context}");
-                        }
+                        // Every row path also runs with AVX2 (two halves of 8 lanes).
+                        let context = format!("{name} {width}x{height} {projection:?} stored {}", g.position.is_some());
+                        assert_every_level_matches_scalar(g, &camera, radius, params, &context);
                     }
                 }
             }
@@ -478,20 +464,9 @@ fn tiny_and_thin_frames_agree_bit_for_bit_on_every_path() {
         for preset in [Preset::Seed, Preset::Horizon, Preset::Default, Preset::Fast] {
             let params = preset.params();
             for g in [stored.clone(), stored.clone().without_positions()] {
-                let (scalar, scalar_stats) =
-                    ssrao_core::kernel::compute_ao_scalar(&g, &camera, radius, &params).unwrap();
-                assert!(scalar.data.iter().all(|v| (0.0..=1.0).contains(v)));
-                for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
-                    let (fast, fast_stats) = compute_ao_with_simd(&g, &camera, radius, &params, level).unwrap();
-                    let context = format!("{width}x{height} {preset:?} {level:?} stored {}", g.position.is_some());
-                    assert_eq!(fast_stats, scalar_stats, "{context}");
-                    let same = fast
-                        .data
-                        .iter()
-                        .zip(&scalar.data)
-                        .all(|(a, b)| a.to_bits() == b.to_bits());
-                    assert!(same, "{context}");
-                }
+                let context = format!("{width}x{height} {preset:?} stored {}", g.position.is_some());
+                let scalar = assert_every_level_matches_scalar(&g, &camera, radius, &params, &context);
+                assert!(scalar.data.iter().all(|v| (0.0..=1.0).contains(v)), "{context}");
             }
         }
     }
