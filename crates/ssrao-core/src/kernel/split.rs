@@ -7,8 +7,8 @@
 //! the same offset away. In the split layout of the keys ([`SplitLayout`](super::SplitLayout)) those
 //! samples lie side by side, so the march loads each tap's 16 keys with one contiguous load
 //! instead of a gather. With AVX-512, rises are listed and evaluated 16 at a time as in the block
-//! path ([`wide`](super::wide)); with AVX2, the lanes that rose are evaluated at once (AVX2 has
-//! no compress to list them). Either way, in sample order per ray, with the scalar path's
+//! path ([`wide`](super::wide)); with AVX2, Eq. 3-4 run in the lanes that rose, tap by tap
+//! (AVX2 has no compress to list them). Either way, in sample order per ray, with the scalar path's
 //! arithmetic: the results are identical bit for bit.
 //!
 //! The horizon integral takes the same groups ([`horizon_group`]) over the depths in the split
@@ -267,9 +267,10 @@ unsafe fn seed_group_avx512(
 }
 
 /// [`seed_group`] with AVX2: the group as two halves of eight lanes, each lane's keys loaded
-/// contiguously from the split layout as in the AVX-512 path; a sample that rises is evaluated
-/// at once (Eq. 3 and 4 in the lanes that rose, as the per-pixel AVX2 path does), so the sums
-/// run in sample order per ray and the results are the scalar path's bits.
+/// contiguously from the split layout as in the AVX-512 path. The march keeps, per tap, the lanes
+/// whose sample rose (AVX2 has no compress to list them); then Eq. 3 and 4 run in those lanes
+/// for each tap with a rise (as the per-pixel AVX2 path does), tap after tap, so the sums run in
+/// sample order per ray and the results are the scalar path's bits.
 ///
 /// # Safety
 /// The CPU must support AVX2; otherwise as [`seed_group`].
