@@ -310,23 +310,21 @@ impl SplitLayout {
             .par_chunks_mut(4 * quarter)
             .zip(coverage.par_chunks_mut(4 * groups))
             .zip(depth.par_chunks(width));
-        let one_row =
-            |depth_row: &[f32], keys_row: Option<&mut [f32]>, split_row: &mut [f32], coverage_row: &mut [u16]| {
-                let (keys, split, coverage) = (keys_row, split_row, coverage_row);
-                // SAFETY (both): the level is available (the caller's contract); the rows have
-                // the sizes `split_row` requires.
-                match simd {
-                    SimdLevel::Avx512 => unsafe {
-                        split::split_row(depth_row, keys, split, coverage, quarter, key_projection)
-                    },
-                    SimdLevel::Avx2 => unsafe {
-                        split::split_row_avx2(depth_row, keys, split, coverage, quarter, key_projection)
-                    },
-                    SimdLevel::Scalar => {
-                        split::split_row_portable(depth_row, keys, split, coverage, quarter, key_projection)
-                    }
+        let one_row = |depth_row: &[f32], keys: Option<&mut [f32]>, split: &mut [f32], coverage: &mut [u16]| {
+            // SAFETY (both): the level is available (the caller's contract); the rows have
+            // the sizes `split_row` requires.
+            match simd {
+                SimdLevel::Avx512 => unsafe {
+                    split::split_row(depth_row, keys, split, coverage, quarter, key_projection)
+                },
+                SimdLevel::Avx2 => unsafe {
+                    split::split_row_avx2(depth_row, keys, split, coverage, quarter, key_projection)
+                },
+                SimdLevel::Scalar => {
+                    split::split_row_portable(depth_row, keys, split, coverage, quarter, key_projection)
                 }
-            };
+            }
+        };
         match keys {
             Some(keys) => rows
                 .zip(keys)
@@ -696,8 +694,8 @@ pub fn compute_ao_with_simd(
 pub enum SimdLevel {
     /// Portable scalar code.
     Scalar,
-    /// AVX2: the directions of one pixel in 8 lanes; the visibility bitmask also by rows, 16
-    /// pixels of a row (the split-layout depths) as two halves of 8 lanes.
+    /// AVX2: the directions of one pixel in 8 lanes, or, for every estimator, 16 pixels of a
+    /// row (the split layout) as two halves of 8 lanes.
     Avx2,
     /// AVX-512: the note's estimator with 16 pixels of a row in 16 lanes (contiguous loads from
     /// the split layout) or two pixels' directions in 16 lanes, rises compacted and evaluated 16 at

@@ -153,7 +153,7 @@ fn select3(mask: __m256, a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn lanes_of(bits: u8) -> __m256 {
+pub(super) fn lanes_of(bits: u8) -> __m256 {
     let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
     let selected = _mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits);
     _mm256_castsi256_ps(_mm256_cmpeq_epi32(selected, lane_bits))

@@ -334,10 +334,8 @@ unsafe fn seed_half_avx2(
     let planned = table.planned as usize;
     let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
     let lane_ids = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let lanes_of = |bits: u8| {
-        let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits), lane_bits)
-    };
+    // Lane sets as integer masks, for the masked loads.
+    let lanes_of = |bits: u8| _mm256_castps_si256(super::bitmask::lanes_of(bits));
     let columns = _mm256_add_epi32(
         _mm256_set1_epi32(group.column + 4 * first_lane as i32),
         _mm256_slli_epi32::<2>(lane_ids),
@@ -703,13 +701,7 @@ unsafe fn horizon_half_avx2<const PERSPECTIVE: bool>(
     }
     let table = group.table;
     let planned = table.planned as usize;
-    let lanes_of = |bits: u8| {
-        let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-        _mm256_castsi256_ps(_mm256_cmpeq_epi32(
-            _mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits),
-            lane_bits,
-        ))
-    };
+    use super::bitmask::lanes_of;
     // SAFETY (the loads of this block): each row of `lanes` holds 16 values, 8 from `first_lane`.
     let load = |values: &[f32; GROUP]| unsafe { _mm256_loadu_ps(values.as_ptr().add(first_lane)) };
     let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
