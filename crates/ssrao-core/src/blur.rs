@@ -44,6 +44,25 @@ impl BlurParams {
     }
 }
 
+impl BlurParams {
+    /// This blur for a frame whose pixel lengths are `scale` times those of the frame it was
+    /// chosen for ([`crate::AoParams::clamp_scale_for`], times a supersampling factor): the
+    /// radius scaled and rounded, at least 1 unless the blur is off. The per-pixel rotation and
+    /// step offsets repeat every 4 pixels whatever the frame size while the AO's features grow
+    /// with it, so a wider kernel at 4K averages the 4x4 pattern (radius 1 leaves it as a grain)
+    /// and keeps the preview's look.
+    pub fn scaled(self, scale: f32) -> BlurParams {
+        // `is_nan` too: a NaN scale keeps the blur as chosen.
+        if self.radius == 0 || scale.is_nan() || scale <= 1.0 {
+            return self;
+        }
+        BlurParams {
+            radius: ((self.radius as f32 * scale).round() as u32).max(1),
+            ..self
+        }
+    }
+}
+
 impl Default for BlurParams {
     /// The blur of the default preset's estimator.
     fn default() -> Self {
@@ -293,6 +312,24 @@ pub fn blur_ao(image: &AoImage, gbuffer: &GBuffer, params: &BlurParams) -> AoIma
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scaled_blur_keeps_its_radius_in_reference_pixels() {
+        let base = BlurParams::for_estimator(Estimator::VisibilityBitmask);
+        assert_eq!(base.radius, 1);
+        assert_eq!(base.scaled(1.0), base);
+        assert_eq!(base.scaled(0.5), base, "a shorter frame keeps the radius");
+        assert_eq!(base.scaled(1.5).radius, 2);
+        assert_eq!(base.scaled(3.0).radius, 3);
+        assert_eq!(BlurParams::for_estimator(Estimator::Seed).scaled(3.0).radius, 6);
+        let off = BlurParams { radius: 0, ..base };
+        assert_eq!(off.scaled(6.0), off, "a blur switched off stays off");
+        let scaled = base.scaled(3.0);
+        assert_eq!(
+            (scaled.depth_sigma, scaled.normal_power),
+            (base.depth_sigma, base.normal_power)
+        );
+    }
 
     #[test]
     fn polynomial_exp_matches_the_library_exp() {

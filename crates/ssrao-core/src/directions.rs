@@ -75,6 +75,34 @@ pub fn direction_sets(params: &AoParams) -> Vec<Vec<Vec2>> {
     }
 }
 
+/// Per direction set, its rank (in sixteenths) among the step offsets: set `r` moves each sample
+/// by `0.5 - (STEP_JITTER_RANK[r] + 0.5) / 16` of its step ([`step_jitter`]). Seen in the image
+/// the ranks form a second 4x4 pattern, `Q[y & 3][x & 3]` with
+/// `Q = [[0, 7, 9, 14], [13, 10, 4, 3], [6, 1, 15, 8], [11, 12, 2, 5]]`: `4 A + B` for two
+/// orthogonal Latin squares `A`, `B` whose aligned 2x2 blocks also hold every symbol, so each row,
+/// column and aligned 2x2 block holds one rank of each quarter (a [1 2 1] / 4 blur in both axes averages it to
+/// exactly its mean), and uncorrelated with the rotations' `ROTATION_PATTERN`, so that
+/// neighbouring pixels sample both different directions and different distances.
+pub const STEP_JITTER_RANK: [u32; ROTATION_COUNT] = [0, 15, 9, 6, 10, 5, 3, 12, 7, 8, 14, 1, 13, 2, 4, 11];
+
+/// The step offset of direction set `set` (of `sets`), as a fraction `f` in `(0, 1)`: each
+/// sample moves by `(0.5 - f)` of its step ([`crate::tap_distances_jittered`]). 0 for a single
+/// set (no per-pixel rotation: every pixel samples the same distances, as the author's shader
+/// does), else `(STEP_JITTER_RANK[set] + 0.5) / 16`.
+///
+/// Without it every pixel samples the same distances, so the occlusion of an occluder edge
+/// changes by a step wherever the edge crosses a sample distance: bands parallel to the edge,
+/// one step apart (6 pixels at 4K). Offsetting the samples by a 4x4 pattern stratifies each step
+/// over 16 neighbouring pixels (the offsets average to 0), and the blur averages the bands away.
+#[inline]
+pub fn step_jitter(sets: usize, set: usize) -> f32 {
+    if sets == 1 {
+        0.0
+    } else {
+        (STEP_JITTER_RANK[set] as f32 + 0.5) / ROTATION_COUNT as f32
+    }
+}
+
 /// Index into [`direction_sets`] for pixel `(x, y)`.
 #[inline]
 pub fn set_index(sets: usize, x: u32, y: u32) -> usize {
@@ -116,6 +144,64 @@ mod tests {
                 assert!(dirs.contains(&mirrored), "count {count}: {d:?} has no exact mirror");
             }
         }
+    }
+
+    #[test]
+    fn step_offsets_form_a_balanced_pattern_uncorrelated_with_the_rotations() {
+        assert_eq!(step_jitter(1, 0), 0.0);
+        // The rank seen at each pixel of the 4x4 block.
+        let rank = |x: usize, y: usize| STEP_JITTER_RANK[ROTATION_PATTERN[y][x] as usize] as i32;
+        let mut seen = [false; ROTATION_COUNT];
+        for set in 0..ROTATION_COUNT {
+            let jitter = step_jitter(ROTATION_COUNT, set);
+            assert!(jitter > 0.0 && jitter < 1.0);
+            seen[STEP_JITTER_RANK[set] as usize] = true;
+        }
+        assert!(seen.iter().all(|&s| s), "the ranks are a permutation of 0..16");
+        assert_eq!(
+            (0..ROTATION_COUNT)
+                .map(|set| step_jitter(ROTATION_COUNT, set))
+                .sum::<f32>(),
+            8.0,
+            "the offsets 0.5 - jitter average to 0"
+        );
+        // Every row, column and aligned 2x2 block holds one rank of each quarter.
+        let quarters = |cells: &mut dyn Iterator<Item = (usize, usize)>| {
+            let mut found = [0; 4];
+            cells.for_each(|(x, y)| found[rank(x % 4, y % 4) as usize / 4] += 1);
+            found
+        };
+        for i in 0..4 {
+            assert_eq!(quarters(&mut (0..4).map(|x| (x, i))), [1; 4], "row {i}");
+            assert_eq!(quarters(&mut (0..4).map(|y| (i, y))), [1; 4], "column {i}");
+            for j in 0..4 {
+                if i % 2 == 1 || j % 2 == 1 {
+                    continue;
+                }
+                let block = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
+                assert_eq!(quarters(&mut block.into_iter()), [1; 4], "block at ({i}, {j})");
+            }
+        }
+        // A [1 2 1] / 4 blur in both axes averages the tiled pattern to its mean exactly.
+        for y in 0..4 {
+            for x in 0..4 {
+                let mut sum = 0;
+                for (dy, wy) in [(3, 1), (0, 2), (1, 1)] {
+                    for (dx, wx) in [(3, 1), (0, 2), (1, 1)] {
+                        sum += wx * wy * rank((x + dx) % 4, (y + dy) % 4);
+                    }
+                }
+                assert_eq!(sum, 16 * 15 / 2, "at ({x}, {y})");
+            }
+        }
+        // No correlation with the rotation index at the same pixel.
+        let covariance: i32 = (0..16)
+            .map(|cell| {
+                let (x, y) = (cell % 4, cell / 4);
+                (2 * rank(x, y) - 15) * (2 * ROTATION_PATTERN[y][x] as i32 - 15)
+            })
+            .sum();
+        assert_eq!(covariance, 0);
     }
 
     #[test]

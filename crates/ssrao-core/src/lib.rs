@@ -21,8 +21,8 @@ pub use blur::{blur_ao, BlurParams};
 pub use camera::{Camera, Projection};
 pub use gbuffer::{crop_window, GBuffer};
 pub use kernel::{
-    compute_ao, compute_ao_into, compute_ao_with_stats, integration_radius, tap_distances, vertex_ao, AoError, AoImage,
-    AoStats, Radius,
+    compute_ao, compute_ao_into, compute_ao_with_stats, integration_radius, tap_distances, tap_distances_jittered,
+    vertex_ao, AoError, AoImage, AoStats, Radius,
 };
 pub use metrics::{compare, ErrorMetrics};
 pub use params::{

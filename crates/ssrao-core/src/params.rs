@@ -171,8 +171,10 @@ pub struct AoParams {
     pub layout: DirectionLayout,
     /// Eq. 1: number of directions N (`Even`), or the author's `num_samples` (`SquarePerimeter`).
     pub directions: u32,
-    /// Eq. 1: rotate the evenly spaced directions per pixel by a 4x4 interleaved pattern
-    /// (turns banding into high-frequency noise that the blur removes).
+    /// Eq. 1: rotate the evenly spaced directions per pixel by a 4x4 interleaved pattern, and
+    /// offset the samples along each ray by a second one ([`crate::directions::step_jitter`]):
+    /// turns the banding of fixed directions and distances into high-frequency noise that the
+    /// blur removes.
     pub rotate_per_pixel: bool,
     /// Eq. 2: the most steps `S` a ray takes.
     pub steps: u32,
@@ -499,9 +501,21 @@ impl AoParams {
     /// `height / clamp_reference_height` where that exceeds 1.
     pub fn max_radius_px_for(&self, height: u32) -> f32 {
         if self.clamp_reference_height > 0.0 {
-            self.max_radius_px * (height as f32 / self.clamp_reference_height).max(1.0)
+            self.max_radius_px * self.clamp_scale_for(height)
         } else {
             self.max_radius_px
+        }
+    }
+
+    /// How many times longer every pixel length is in a frame `height` pixels high than in the
+    /// reference frame: `max_radius_px_for(height) / max_radius_px` (1 with an absolute clamp or
+    /// a frame no taller than the reference). The blur radius scales by it
+    /// ([`crate::BlurParams::scaled`]), so that a 4K figure is blurred as its 720-row preview is.
+    pub fn clamp_scale_for(&self, height: u32) -> f32 {
+        if self.clamp_reference_height > 0.0 {
+            (height as f32 / self.clamp_reference_height).max(1.0)
+        } else {
+            1.0
         }
     }
 
@@ -600,6 +614,20 @@ mod tests {
         assert_eq!(fine.max_radius_px, 96.0);
         // A preset's clamp is resolved at the output height first.
         assert_eq!(Preset::Default.params().for_supersampling(1080, 2).max_radius_px, 96.0);
+    }
+
+    #[test]
+    fn the_clamp_scale_follows_frames_taller_than_the_reference() {
+        let params = Preset::Default.params();
+        assert_eq!(params.clamp_scale_for(480), 1.0);
+        assert_eq!(params.clamp_scale_for(720), 1.0);
+        assert_eq!(params.clamp_scale_for(1080), 1.5);
+        assert_eq!(params.clamp_scale_for(2160), 3.0);
+        assert_eq!(
+            params.max_radius_px_for(2160),
+            params.max_radius_px * params.clamp_scale_for(2160)
+        );
+        assert_eq!(Preset::Author.params().clamp_scale_for(2160), 1.0, "an absolute clamp");
     }
 
     #[test]

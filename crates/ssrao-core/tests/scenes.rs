@@ -192,6 +192,47 @@ fn author_preset_uses_8hw_minus_2_rays_and_unit_steps() {
 }
 
 #[test]
+fn step_offsets_stratify_each_step_around_its_end() {
+    let growing = AoParams {
+        step_growth: 0.02,
+        ..Preset::Seed.params()
+    };
+    for params in [Preset::Default.params(), growing] {
+        let mut ends = Vec::new();
+        tap_distances(&params, 32.0, &mut ends);
+        let mut unmoved = Vec::new();
+        tap_distances_jittered(&params, 32.0, 0.0, &mut unmoved);
+        assert_eq!(unmoved, ends, "no offset leaves the distances as they are");
+        let sets = directions::direction_sets(&params).len();
+        assert_eq!(sets, directions::ROTATION_COUNT);
+        let mut mean = vec![0f64; ends.len()];
+        let mut firsts = Vec::new();
+        for set in 0..sets {
+            let mut moved = Vec::new();
+            tap_distances_jittered(&params, 32.0, directions::step_jitter(sets, set), &mut moved);
+            assert_eq!(moved.len(), ends.len());
+            for (j, (&t, &end)) in moved.iter().zip(&ends).enumerate() {
+                let step = end - if j == 0 { 0.0 } else { ends[j - 1] };
+                assert!((t - end).abs() < 0.5 * step, "set {set}, sample {j}: {t} for {end}");
+                mean[j] += t as f64 / sets as f64;
+            }
+            firsts.push(moved[0]);
+        }
+        // Sixteen different distances per step, centred on its end.
+        firsts.sort_by(f32::total_cmp);
+        assert!(firsts.windows(2).all(|w| w[1] > w[0]), "{firsts:?}");
+        for (j, (&m, &end)) in mean.iter().zip(&ends).enumerate() {
+            assert!(
+                (m - end as f64).abs() < 1e-5 * end as f64,
+                "sample {j}: mean {m} for {end}"
+            );
+        }
+    }
+    // The author's layout (one direction set) samples the same distances at every pixel.
+    assert_eq!(directions::step_jitter(1, 0), 0.0);
+}
+
+#[test]
 fn simd_and_scalar_paths_agree_bit_for_bit() {
     for name in builtin::NAMES {
         let scene = builtin::builtin(name).unwrap();

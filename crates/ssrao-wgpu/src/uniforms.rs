@@ -3,11 +3,12 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 use ssrao_core::directions::direction_sets;
+use ssrao_core::directions::step_jitter;
 use ssrao_core::kernel::RADIUS_QUANTUM;
 use ssrao_core::params::{
     ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping, RadiusMode,
 };
-use ssrao_core::{tap_distances, AoParams, Camera};
+use ssrao_core::{tap_distances_jittered, AoParams, Camera};
 
 /// What the screen-space passes need to know about the camera: the viewport and the
 /// projection's half extents (the tangents of the half field of view, or the half sizes of an
@@ -176,17 +177,23 @@ pub(crate) fn direction_table(params: &AoParams) -> Vec<[f32; 2]> {
         .collect()
 }
 
-/// Sample distances per quarter-pixel radius slot: `[count, t_1, ..., t_steps]` per slot, from
-/// the CPU's [`tap_distances`] so both sides place every sample at the same pixel.
+/// Sample distances per direction set and quarter-pixel radius slot: `[count, t_1, ...,
+/// t_steps]` per slot, the slots of set 0 first, from the CPU's [`tap_distances_jittered`] with
+/// each set's [`step_jitter`] so both sides place every sample at the same pixel.
 pub(crate) fn distance_table(params: &AoParams) -> Vec<f32> {
     let stride = params.steps as usize + 1;
     let slots = radius_slots(params) as usize;
-    let mut table = vec![0.0f32; slots * stride];
+    let sets = direction_sets(params).len();
+    let mut table = vec![0.0f32; sets * slots * stride];
     let mut distances = Vec::new();
-    for slot in 0..slots {
-        tap_distances(params, slot as f32 * RADIUS_QUANTUM, &mut distances);
-        table[slot * stride] = distances.len() as f32;
-        table[slot * stride + 1..slot * stride + 1 + distances.len()].copy_from_slice(&distances);
+    for set in 0..sets {
+        for slot in 0..slots {
+            let jitter = step_jitter(sets, set);
+            tap_distances_jittered(params, slot as f32 * RADIUS_QUANTUM, jitter, &mut distances);
+            let entry = (set * slots + slot) * stride;
+            table[entry] = distances.len() as f32;
+            table[entry + 1..entry + 1 + distances.len()].copy_from_slice(&distances);
+        }
     }
     table
 }

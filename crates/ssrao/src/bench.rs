@@ -181,7 +181,8 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     bar.set_message(format!("gpu {scene_name} {preset} {width}x{height}"));
                     let options = ssrao_wgpu::RenderOptions {
                         params,
-                        blur: ssrao_core::BlurParams::for_estimator(params.estimator),
+                        blur: ssrao_core::BlurParams::for_estimator(params.estimator)
+                            .scaled(params.clamp_scale_for(height)),
                         ..Default::default()
                     };
                     let source = ssrao_wgpu::FrameSource::Scene(scene_gpu);

@@ -350,7 +350,11 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     // Without a normal image the G-buffer already holds the normals from depth, so the
     // kernel takes them as they are (`NormalSource::Depth` would compute them again).
     let params = args.ao.ao_params();
-    let blur = args.frame.blur(params.estimator).map_err(CliError::Parameter)?;
+    let blur = args
+        .frame
+        .blur(params.estimator)
+        .map_err(CliError::Parameter)?
+        .scaled(params.clamp_scale_for(height));
     println!(
         "ssrao ao: {} ({width}x{height}, {covered} covered pixels, {encoding:?} depth {:.4}..{:.4}, normals {}), {:?}",
         args.depth.display(),

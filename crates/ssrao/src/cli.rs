@@ -261,7 +261,8 @@ pub struct AoArgs {
     /// Number of directions N (square layout: the author's num_samples) [default preset: 8].
     #[arg(long)]
     pub directions: Option<u32>,
-    /// Rotate directions per pixel, 4x4 pattern (true/false) [default preset: true].
+    /// Rotate directions and offset the samples along them per pixel, 4x4 patterns (true/false)
+    /// [default preset: true].
     #[arg(long)]
     pub rotate: Option<bool>,
     /// Most steps per ray S [default preset: 16].
@@ -331,8 +332,9 @@ pub struct AoArgs {
 /// guard band.
 #[derive(Debug, Clone, Parser)]
 pub struct FrameArgs {
-    /// Edge-aware blur radius in pixels, 0 = off [default: 1 for the visibility estimators
-    /// (bitmask, horizon), 2 for the note's estimator].
+    /// Edge-aware blur radius in pixels of a --clamp-reference-height frame (scaled like the
+    /// clamp in taller frames), 0 = off [default: 1 for the visibility estimators (bitmask,
+    /// horizon), 2 for the note's estimator].
     #[arg(long)]
     pub blur_radius: Option<u32>,
     /// Blur depth tolerance as a fraction of the centre depth [default: 0.01 for the visibility

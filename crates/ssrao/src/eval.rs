@@ -153,7 +153,12 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     };
     let crop = |image: AoImage| image.crop(guard, guard, camera.width, camera.height);
     // Each estimate takes its estimator's blur (the sweep mixes estimators) unless one is given.
-    let blur_for = |params: &AoParams| args.frame.blur(params.estimator).map_err(CliError::Parameter);
+    let blur_for = |params: &AoParams| {
+        args.frame
+            .blur(params.estimator)
+            .map(|blur| blur.scaled(params.clamp_scale_for(camera.height)))
+            .map_err(CliError::Parameter)
+    };
     blur_for(&params)?;
     let renderer = crate::common::gpu_renderer(args.backend, false)?.map(std::cell::RefCell::new);
     if let Some(r) = &renderer {

@@ -82,7 +82,12 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     println!("  preset {} -> {:?}", args.ao.preset, params);
 
     let background = [1.0, 1.0, 1.0];
-    let blur = args.frame.blur(params.estimator).map_err(CliError::Parameter)?;
+    // The blur radius counts pixels of the reference frame, as the clamp does.
+    let blur = args
+        .frame
+        .blur(params.estimator)
+        .map_err(CliError::Parameter)?
+        .scaled(params.clamp_scale_for(camera.height) * factor as f32);
     let renderer = gpu_renderer(args.backend, args.per_vertex)?;
     if args.per_vertex && renderer.is_none() {
         return Err(CliError::Parameter(

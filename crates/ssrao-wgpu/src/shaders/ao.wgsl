@@ -39,7 +39,8 @@ struct AoUniforms {
 @group(0) @binding(2) var position_tex: texture_2d<f32>;  // view-space position (MRT path)
 @group(0) @binding(3) var normal_tex: texture_2d<f32>;    // view-space unit normal
 @group(0) @binding(4) var<storage, read> directions: array<vec2<f32>>;
-// Per radius slot s: distances[s * (steps + 1)] = sample count, then the distances in pixels.
+// Per direction set r and radius slot s: distances[(r * radius_slots + s) * (steps + 1)] = sample
+// count, then the distances in pixels.
 @group(0) @binding(5) var<storage, read> distances: array<f32>;
 @group(0) @binding(6) var ao_out: texture_storage_2d<r32float, write>;
 
@@ -724,7 +725,8 @@ fn accessibility(p: vec2<i32>, depth: f32, position: vec3<f32>, normal: vec3<f32
     }
     // quantized_radius: the pixel radius in quarter pixels (x4 is exact, as the CPU's /0.25).
     let slot = min(u32(round_away(radius.pixels * 4.0)), u.radius_slots - 1u);
-    let base = slot * (u.steps + 1u);
+    // Each direction set has its own distances (`ssrao_core::directions::step_jitter`).
+    let base = (set_index * u.radius_slots + slot) * (u.steps + 1u);
     let count = u32(distances[base]);
     if u.estimator == 1u {
         return map_occlusion(1.0 - horizon_visibility(s, set_index, base, count, radius.world));

@@ -434,6 +434,9 @@ impl Viewer {
         let guard = self.guard_band(width / scale, height / scale) * scale;
         let guarded = camera.with_guard_band(guard);
         let mut options = self.effective_options();
+        options.blur = options
+            .blur
+            .scaled(options.params.clamp_scale_for(height / scale) * scale as f32);
         if scale > 1 {
             options.params = options.params.for_supersampling(height / scale, scale);
         }

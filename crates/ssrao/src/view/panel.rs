@@ -237,7 +237,7 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
                 1..=64,
             );
             ui.checkbox(&mut p.rotate_per_pixel, "rotate per pixel")
-                .on_hover_text("Rotate the directions in a 4x4 pattern (trades banding for noise the blur removes).");
+                .on_hover_text("Rotate the directions and offset the samples along them in 4x4 patterns (trades banding for noise the blur removes).");
             slider(ui, "steps", "Samples per direction at most.", &mut p.steps, 1..=128);
             slider(
                 ui,
