@@ -113,6 +113,37 @@ pub unsafe fn load_lanes(base: *const f32, index: __m256i) -> __m256 {
     }
 }
 
+/// The three components of the `Vec3`s at float offsets `index[l]` of `base` (an array of
+/// packed `Vec3`), as three vectors: what three [`load_lanes`] give, from eight 16-byte loads (a
+/// point and the next float) and two 4x4 transpositions instead of 24 scalar loads.
+///
+/// # Safety
+/// The four floats from every `base + index[l]` must be readable (a point that is not the
+/// array's last, or an array with a float after it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub unsafe fn load_points(base: *const f32, index: __m256i) -> [__m256; 3] {
+    let mut lane_index = [0i32; LANES];
+    // SAFETY: `lane_index` holds exactly one 256-bit vector; the loads are the caller's.
+    let rows: [__m128; LANES] = unsafe {
+        _mm256_storeu_si256(lane_index.as_mut_ptr() as *mut __m256i, index);
+        lane_index.map(|offset| _mm_loadu_ps(base.offset(offset as isize)))
+    };
+    // Per half, rows [x y z -] of four lanes to columns x, y, z.
+    let columns = |r: &[__m128]| {
+        let (low01, low23) = (_mm_unpacklo_ps(r[0], r[1]), _mm_unpacklo_ps(r[2], r[3]));
+        let (high01, high23) = (_mm_unpackhi_ps(r[0], r[1]), _mm_unpackhi_ps(r[2], r[3]));
+        [
+            _mm_movelh_ps(low01, low23),
+            _mm_movehl_ps(low23, low01),
+            _mm_movelh_ps(high01, high23),
+        ]
+    };
+    let (low, high) = (columns(&rows[..4]), columns(&rows[4..]));
+    [0, 1, 2].map(|axis| _mm256_set_m128(high[axis], low[axis]))
+}
+
 /// Lane-wise `a - b`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]

@@ -379,6 +379,37 @@ unsafe fn seed_half_avx2(
     let rose_bits = &mut scratch.rose_bits;
     rose_bits.clear();
     rose_bits.resize(directions * planned, 0);
+    let mut first = 0;
+    if !group.bounded {
+        // The common case, unbounded and four directions at a time, with the taps and the rise
+        // bytes addressed from one base each: as the closure, LLVM reloads the table's pointer
+        // and shuffles registers on every tap.
+        let rises = rose_bits.as_mut_ptr();
+        while first + 4 <= directions {
+            // SAFETY: directions `first..first + 4` hold `planned` row taps and rise bytes each,
+            // and every sample of an unbounded group's active lanes is inside the image (the
+            // loads as in `march`).
+            unsafe {
+                let taps = table.row_taps.as_ptr().add(first * planned);
+                let rises = rises.add(first * planned);
+                let mut horizons = [zero; 4];
+                for j in 0..planned {
+                    let mut coefficients = [zero; 4];
+                    for (i, coefficient) in coefficients.iter_mut().enumerate() {
+                        let tap = &*taps.add(i * planned + j);
+                        let key = _mm256_loadu_ps(keys.offset(*tap.split_delta.get_unchecked(group.residue) as isize));
+                        *coefficient = _mm256_mul_ps(_mm256_sub_ps(key, key_p), _mm256_set1_ps(tap.inv_distance));
+                    }
+                    for (i, (horizon, coefficient)) in horizons.iter_mut().zip(coefficients).enumerate() {
+                        let rose = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(coefficient, *horizon)) as u8;
+                        *horizon = _mm256_max_ps(*horizon, coefficient);
+                        *rises.add(i * planned + j) = rose & active;
+                    }
+                }
+            }
+            first += 4;
+        }
+    }
     let mut march = |first: usize, count: usize| {
         let mut horizons = [zero; 4];
         let mut alive = [active; 4];
@@ -417,7 +448,6 @@ unsafe fn seed_half_avx2(
             }
         }
     };
-    let mut first = 0;
     while first + 4 <= directions {
         march(first, 4);
         first += 4;
@@ -429,6 +459,9 @@ unsafe fn seed_half_avx2(
 
     // Phase 2: Eq. 3 and 4 in the lanes that rose, in sample order per ray; Eq. 2 per ray, as
     // `Frame::ray_value` does it, summed over directions in order.
+    // The samples of an unbounded group lie at most the table's reach below its row: unless that
+    // is the last row, no sample is the image's last pixel, whose point has no float after it.
+    let points_fit = !group.bounded && group.y + table.reach < height - 1;
     let mut totals = zero;
     for d in 0..directions {
         let mut sum = zero;
@@ -451,13 +484,18 @@ unsafe fn seed_half_avx2(
             // microcoded on AMD's CPUs: 1.1x on the default scene). Lanes that did not rise read
             // pixel 0 and are never counted.
             let sample3 = _mm256_and_si256(sample3, _mm256_castps_si256(rose_mask));
-            // SAFETY: the lanes that rose are live, so their samples are pixels of the image.
+            // SAFETY: the lanes that rose are live, so their samples are pixels of the image; a
+            // group whose samples cannot reach the image's last pixel may read a float past each.
             let occluder = unsafe {
-                [
-                    super::bitmask::load_lanes(xyz, sample3),
-                    super::bitmask::load_lanes(xyz.add(1), sample3),
-                    super::bitmask::load_lanes(xyz.add(2), sample3),
-                ]
+                if points_fit {
+                    super::bitmask::load_points(xyz, sample3)
+                } else {
+                    [
+                        super::bitmask::load_lanes(xyz, sample3),
+                        super::bitmask::load_lanes(xyz.add(1), sample3),
+                        super::bitmask::load_lanes(xyz.add(2), sample3),
+                    ]
+                }
             };
             super::simd::eq3_lanes(
                 occluder, position, normal, shaded_b, min_cos, rose_mask, &mut sum, &mut hits,
