@@ -382,7 +382,7 @@ fn blur_and_shading(ui: &mut egui::Ui, viewer: &mut Viewer) {
         let mut on = state.blur_radius > 0;
         if ui
             .checkbox(&mut on, "blur")
-            .on_hover_text("Edge-aware blur of the AO (removes the rotation pattern's noise).")
+            .on_hover_text("Edge-aware blur of the AO (removes the noise of the per-pixel rotation and step offsets).")
             .changed()
         {
             state.blur_radius = if on {
@@ -394,7 +394,7 @@ fn blur_and_shading(ui: &mut egui::Ui, viewer: &mut Viewer) {
         slider(
             ui,
             "radius",
-            "Edge-aware blur radius in pixels (0 = off).",
+            "Edge-aware blur radius in pixels of a 720-row frame, scaled like the pixel-radius clamp in taller windows and screenshots (0 = off).",
             &mut state.blur_radius,
             0..=8,
         );
