@@ -382,8 +382,8 @@ unsafe fn seed_half_avx2(
     let mut first = 0;
     if !group.bounded {
         // The common case, unbounded and four directions at a time, with the taps and the rise
-        // bytes addressed from one base each: as the closure, LLVM reloads the table's pointer
-        // and shuffles registers on every tap.
+        // bytes addressed from one base each (through the closure below, which serves bounded
+        // groups too, LLVM reloaded the table's pointer and moved registers on every tap).
         let rises = rose_bits.as_mut_ptr();
         while first + 4 <= directions {
             // SAFETY: directions `first..first + 4` hold `planned` row taps and rise bytes each,
