@@ -162,28 +162,6 @@ fn integration_radius_at(params: &AoParams, pixels_per_unit: f32, diagonal: f32,
 /// (the note's `step(d) = k d^2` on top of the base step `s`), while `t <= radius` and at most
 /// `steps` samples. `s = step_px`, or `radius / steps` when `step_px` is 0.
 pub fn tap_distances(params: &AoParams, radius_px: f32, out: &mut Vec<f32>) {
-    tap_distances_jittered(params, radius_px, 0.0, out);
-}
-
-/// [`tap_distances`] with each sample moved by `(0.5 - jitter)` of its step
-/// (`t'_j = t_j + (0.5 - jitter)(t_j - t_{j-1})`, `t_0 = 0`; `jitter` in `(0, 1)` from
-/// [`crate::directions::step_jitter`] per direction set), so that 16 neighbouring pixels sample
-/// each step at 16 distances around its end (their mean). The outermost sample may lie up to half a
-/// step beyond the radius; the visibility estimators clip what it hides to the radius, and the
-/// reach averages to the radius. `jitter = 0` gives [`tap_distances`] exactly.
-pub fn tap_distances_jittered(params: &AoParams, radius_px: f32, jitter: f32, out: &mut Vec<f32>) {
-    unjittered_tap_distances(params, radius_px, out);
-    if jitter != 0.0 {
-        let mut previous = 0.0;
-        for t in out.iter_mut() {
-            let end = *t;
-            *t = end + (0.5 - jitter) * (end - previous);
-            previous = end;
-        }
-    }
-}
-
-fn unjittered_tap_distances(params: &AoParams, radius_px: f32, out: &mut Vec<f32>) {
     out.clear();
     let base = if params.step_px > 0.0 {
         params.step_px
@@ -196,6 +174,24 @@ fn unjittered_tap_distances(params: &AoParams, radius_px: f32, out: &mut Vec<f32
     while t <= limit && out.len() < params.steps as usize {
         out.push(t);
         t += base + params.step_growth * t * t;
+    }
+}
+
+/// [`tap_distances`] with each sample moved by `(0.5 - jitter)` of its step
+/// (`t'_j = t_j + (0.5 - jitter)(t_j - t_{j-1})`, `t_0 = 0`; `jitter` in `(0, 1)` from
+/// [`crate::directions::step_jitter`] per direction set), so that 16 neighbouring pixels sample
+/// each step at 16 distances around its end (their mean). The outermost sample may lie up to half a
+/// step beyond the radius; the visibility estimators clip what it hides to the radius, and the
+/// reach averages to the radius. `jitter = 0` gives [`tap_distances`] exactly.
+pub fn tap_distances_jittered(params: &AoParams, radius_px: f32, jitter: f32, out: &mut Vec<f32>) {
+    tap_distances(params, radius_px, out);
+    if jitter != 0.0 {
+        let mut previous = 0.0;
+        for t in out.iter_mut() {
+            let end = *t;
+            *t = end + (0.5 - jitter) * (end - previous);
+            previous = end;
+        }
     }
 }
 

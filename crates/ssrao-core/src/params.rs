@@ -500,11 +500,7 @@ impl AoParams {
     /// The pixel-radius clamp of a frame `height` pixels high: `max_radius_px`, scaled by
     /// `height / clamp_reference_height` where that exceeds 1.
     pub fn max_radius_px_for(&self, height: u32) -> f32 {
-        if self.clamp_reference_height > 0.0 {
-            self.max_radius_px * self.clamp_scale_for(height)
-        } else {
-            self.max_radius_px
-        }
+        self.max_radius_px * self.clamp_scale_for(height)
     }
 
     /// How many times longer every pixel length is in a frame `height` pixels high than in the
