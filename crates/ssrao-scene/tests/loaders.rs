@@ -1098,3 +1098,70 @@ fn concave_polygons_are_triangulated_inside_their_outline() {
         "{area} vs {polygon_area}"
     );
 }
+
+/// A PLY as scanners and converters write them: big-endian doubles, 16-bit diffuse colours,
+/// normals, elements the loader does not use (before and after the faces, one with a list), and
+/// faces whose index list is not the first property.
+#[test]
+fn ply_of_every_element_kind_reads_what_it_needs_and_skips_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bytes = b"ply\nformat binary_big_endian 1.0\nelement material 1\nproperty uchar shininess\n\
+        element vertex 4\nproperty double x\nproperty double y\nproperty double z\n\
+        property float nx\nproperty float ny\nproperty float nz\n\
+        property ushort diffuse_red\nproperty ushort diffuse_green\nproperty ushort diffuse_blue\n\
+        element face 1\nproperty uchar flags\nproperty list uchar uint vertex_indices\n\
+        property list uchar float texcoord\n\
+        element edge 1\nproperty list uchar int vertex_pair\nend_header\n"
+        .to_vec();
+    bytes.push(7);
+    let corners = [[0.0f64, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0]];
+    for (k, corner) in corners.iter().enumerate() {
+        for c in corner {
+            bytes.extend(c.to_be_bytes());
+        }
+        for n in [0.0f32, 0.0, 1.0] {
+            bytes.extend(n.to_be_bytes());
+        }
+        let red: u16 = if k == 0 { 65535 } else { 0 };
+        for channel in [red, 0, 65535 - red] {
+            bytes.extend(channel.to_be_bytes());
+        }
+    }
+    bytes.extend([0u8, 4]);
+    for i in [0u32, 1, 2, 3] {
+        bytes.extend(i.to_be_bytes());
+    }
+    bytes.push(2);
+    for t in [0.5f32, 0.5] {
+        bytes.extend(t.to_be_bytes());
+    }
+    bytes.push(2);
+    for i in [0i32, 1] {
+        bytes.extend(i.to_be_bytes());
+    }
+    let path = dir.path().join("scan.ply");
+    std::fs::write(&path, &bytes).unwrap();
+    let scene = load_default(&path);
+    assert_eq!(triangles(&scene), 2, "the quad is two triangles");
+    let mesh = &scene.meshes[0];
+    let (lo, hi) = scene.bounds().unwrap();
+    assert_eq!((lo, hi), (glam::Vec3::ZERO, glam::Vec3::new(2.0, 2.0, 0.0)));
+    assert!(
+        mesh.normals.iter().all(|n| (*n - glam::Vec3::Z).length() < 1e-6),
+        "the file's normals"
+    );
+    let mut colours = mesh.colors.clone();
+    colours.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    colours.dedup();
+    assert_eq!(
+        colours,
+        vec![[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]],
+        "16-bit diffuse colours, linear"
+    );
+
+    // Cut inside the face list: the error names the file.
+    let cut = dir.path().join("cut.ply");
+    std::fs::write(&cut, &bytes[..bytes.len() - 20]).unwrap();
+    let error = load(&cut, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(error.contains("cut.ply") && error.contains("PLY"), "{error}");
+}

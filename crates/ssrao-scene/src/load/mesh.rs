@@ -56,14 +56,29 @@ fn smooth_normals_with_colors(
         }
     }
     let corner_angle = |p: Vec3, q: Vec3, r: Vec3| (q - p).angle_between(r - p);
-    let mut incident: Vec<Vec<(u32, f32)>> = vec![Vec::new(); positions.len()];
+    // Each vertex's incident faces and corner angles, in face order, as one array with an
+    // offset per vertex (a vector per vertex is an allocation per vertex: slow for millions).
+    let mut first_incident = vec![0u32; positions.len() + 1];
+    for (tri, _) in &faces {
+        for &v in tri {
+            first_incident[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..positions.len() {
+        first_incident[v + 1] += first_incident[v];
+    }
+    let mut filled = first_incident.clone();
+    let mut incident = vec![(0u32, 0f32); faces.len() * 3];
     for (f, (tri, _)) in faces.iter().enumerate() {
         for k in 0..3 {
             let (p, q, r) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
             let angle = corner_angle(positions[p as usize], positions[q as usize], positions[r as usize]);
-            incident[p as usize].push((f as u32, if angle.is_finite() { angle } else { 0.0 }));
+            let slot = &mut filled[p as usize];
+            incident[*slot as usize] = (f as u32, if angle.is_finite() { angle } else { 0.0 });
+            *slot += 1;
         }
     }
+    let incident_to = |v: u32| &incident[first_incident[v as usize] as usize..first_incident[v as usize + 1] as usize];
     let mut mesh = Mesh {
         color,
         ..Default::default()
@@ -73,7 +88,7 @@ fn smooth_normals_with_colors(
         let base = mesh.positions.len() as u32;
         for &v in tri {
             let mut sum = Vec3::ZERO;
-            for &(g, weight) in &incident[v as usize] {
+            for &(g, weight) in incident_to(v) {
                 let other = faces[g as usize].1;
                 if other.dot(*face_normal) >= cos_crease - 1e-6 {
                     sum += other * weight;
@@ -95,20 +110,45 @@ fn smooth_normals_with_colors(
 /// face, by index or by position as in STL, would stack coplanar copies: z-fighting on the GPU,
 /// and a degenerate, very deep BVH on the CPU).
 fn visible_triangles(positions: &[Vec3], triangles: Vec<[u32; 3]>) -> Vec<[u32; 3]> {
-    let mut seen = std::collections::HashSet::with_capacity(triangles.len());
+    use std::hash::BuildHasher;
+    let corners = |tri: &[u32; 3]| {
+        let mut corners = tri.map(|i| positions[i as usize].to_array().map(f32::to_bits));
+        corners.sort_unstable();
+        corners
+    };
+    let mut triangles = triangles;
+    triangles.retain(|tri| {
+        let [a, b, c] = tri.map(|i| positions[i as usize]);
+        let area = (b - a).cross(c - a);
+        area.is_finite() && area.length_squared() > 0.0
+    });
+    // Copies found by sorting a 64-bit hash of each triangle's corners, then comparing the
+    // corners within each run of equal hashes: sequential memory traffic, where a hash set of
+    // millions of triangles misses the cache on every insert (40% of loading such a mesh).
+    let hasher = foldhash::quality::FixedState::with_seed(0x55_5a_0a_0e);
+    let mut keyed: Vec<(u64, u32)> = triangles
+        .iter()
+        .enumerate()
+        .map(|(index, tri)| (hasher.hash_one(corners(tri)), index as u32))
+        .collect();
+    keyed.sort_unstable();
+    let mut copy = vec![false; triangles.len()];
+    for run in keyed.chunk_by(|a, b| a.0 == b.0).filter(|run| run.len() > 1) {
+        // In file order (the sort keeps it within a hash), each triangle is a copy when an
+        // earlier one of the run has its corners.
+        for (k, &(_, index)) in run.iter().enumerate() {
+            let own = corners(&triangles[index as usize]);
+            copy[index as usize] = run[..k]
+                .iter()
+                .any(|&(_, earlier)| !copy[earlier as usize] && corners(&triangles[earlier as usize]) == own);
+        }
+    }
+    let mut index = 0;
+    triangles.retain(|_| {
+        index += 1;
+        !copy[index - 1]
+    });
     triangles
-        .into_iter()
-        .filter(|tri| {
-            let [a, b, c] = tri.map(|i| positions[i as usize]);
-            let area = (b - a).cross(c - a);
-            if !(area.is_finite() && area.length_squared() > 0.0) {
-                return false;
-            }
-            let mut corners = [a, b, c].map(|p| p.to_array().map(f32::to_bits));
-            corners.sort_unstable();
-            seen.insert(corners)
-        })
-        .collect()
 }
 
 /// A mesh from positions and triangles, with the file's normals when usable and its vertex
@@ -409,85 +449,226 @@ fn ply_with_clean_header(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
     std::borrow::Cow::Owned(out)
 }
 
-pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
-    use ply_rs_bw::ply::Property;
-    let parser = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new();
-    let ply = parser
-        .read_ply(&mut std::io::Cursor::new(&ply_with_clean_header(bytes)[..]))
-        .map_err(|e| LoadError::new(path, format!("PLY: {e}")))?;
-    let scalar = |p: Option<&Property>| -> Option<f32> {
-        Some(match p? {
-            Property::Float(v) => *v,
-            Property::Double(v) => *v as f32,
-            Property::Int(v) => *v as f32,
-            Property::UInt(v) => *v as f32,
-            Property::Short(v) => *v as f32,
-            Property::UShort(v) => *v as f32,
-            Property::Char(v) => *v as f32,
-            Property::UChar(v) => *v as f32,
-            _ => return None,
-        })
-    };
-    let vertices = ply
-        .payload
-        .get("vertex")
-        .ok_or_else(|| LoadError::new(path, "PLY has no 'vertex' element"))?;
-    // A channel's full scale follows its type: 255 for 8 bits, 65535 for 16, 1 for floats.
-    let channel = |p: Option<&Property>| -> Option<(f32, f32)> {
-        let full_scale = match p? {
-            Property::UChar(_) | Property::Char(_) => 255.0,
-            Property::UShort(_) | Property::Short(_) => 65535.0,
-            Property::Float(_) | Property::Double(_) => 1.0,
-            _ => return None,
+/// A PLY vertex as the loader needs it, filled by the parser without a map per element (a
+/// `DefaultElement` costs a hash map per vertex and face: seconds for a few million triangles).
+#[derive(Default)]
+struct PlyVertex {
+    /// x, y, z, nx, ny, nz.
+    values: [f32; 6],
+    /// Which of `values` the vertex holds, one bit each.
+    present: u8,
+    /// red, green, blue, then diffuse_red, diffuse_green, diffuse_blue, each with the full scale
+    /// of its type (255 for 8 bits, 65535 for 16, 1 for floats; 0: absent).
+    channels: [(f32, f32); 6],
+}
+
+impl PlyVertex {
+    fn set(&mut self, name: &str, value: f32, full_scale: f32) -> ply_rs_bw::ply::PropertyAccessResult {
+        let slot = match name {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            "nx" => 3,
+            "ny" => 4,
+            "nz" => 5,
+            _ => {
+                let channel = match name {
+                    "red" => 0,
+                    "green" => 1,
+                    "blue" => 2,
+                    "diffuse_red" => 3,
+                    "diffuse_green" => 4,
+                    "diffuse_blue" => 5,
+                    _ => return ply_rs_bw::ply::PropertyAccessResult::Ignored,
+                };
+                self.channels[channel] = (value, full_scale);
+                return ply_rs_bw::ply::PropertyAccessResult::Set;
+            }
         };
-        Some((scalar(p)?, full_scale))
-    };
+        self.values[slot] = value;
+        self.present |= 1 << slot;
+        ply_rs_bw::ply::PropertyAccessResult::Set
+    }
+
+    /// The colour as linear RGB, from `red`.. or else `diffuse_red`..; the scale is the red
+    /// channel's. 32-bit integer channels are no colour (as they have no agreed full scale).
+    fn color(&self) -> Option<[f32; 3]> {
+        let channel = |k: usize| {
+            [self.channels[k], self.channels[k + 3]]
+                .into_iter()
+                .find(|c| c.1 != 0.0)
+        };
+        let (red, green, blue) = (channel(0), channel(1), channel(2));
+        let ((r, scale), (g, _), (b, _)) = (red?, green?, blue?);
+        Some(srgb_to_linear([r, g, b], scale))
+    }
+}
+
+impl ply_rs_bw::ply::PropertyAccess for PlyVertex {
+    fn new() -> Self {
+        PlyVertex::default()
+    }
+    fn set_char(&mut self, name: &str, value: i8) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value as f32, 255.0)
+    }
+    fn set_uchar(&mut self, name: &str, value: u8) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value as f32, 255.0)
+    }
+    fn set_short(&mut self, name: &str, value: i16) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value as f32, 65535.0)
+    }
+    fn set_ushort(&mut self, name: &str, value: u16) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value as f32, 65535.0)
+    }
+    fn set_int(&mut self, name: &str, value: i32) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value as f32, 0.0)
+    }
+    fn set_uint(&mut self, name: &str, value: u32) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value as f32, 0.0)
+    }
+    fn set_float(&mut self, name: &str, value: f32) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value, 1.0)
+    }
+    fn set_double(&mut self, name: &str, value: f64) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, value as f32, 1.0)
+    }
+}
+
+/// A PLY face or triangle strip: its `vertex_indices` (or `vertex_index`) list, negative
+/// indices as `u32::MAX` (a strip's restart; in a face, an index no mesh has).
+#[derive(Default)]
+struct PlyFace {
+    indices: Vec<u32>,
+    has_indices: bool,
+}
+
+impl PlyFace {
+    fn is_index_list(name: &str) -> bool {
+        name == "vertex_indices" || name == "vertex_index"
+    }
+
+    fn set_signed(&mut self, name: &str, values: impl Iterator<Item = i64>) -> ply_rs_bw::ply::PropertyAccessResult {
+        if !PlyFace::is_index_list(name) {
+            return ply_rs_bw::ply::PropertyAccessResult::Ignored;
+        }
+        self.indices.clear();
+        self.indices
+            .extend(values.map(|i| if i < 0 { u32::MAX } else { i.min(u32::MAX as i64) as u32 }));
+        self.has_indices = true;
+        ply_rs_bw::ply::PropertyAccessResult::Set
+    }
+}
+
+impl ply_rs_bw::ply::PropertyAccess for PlyFace {
+    fn new() -> Self {
+        PlyFace::default()
+    }
+    fn begin_list_uint(&mut self, name: &str, _len: usize) -> ply_rs_bw::ply::BeginList<'_, u32> {
+        if PlyFace::is_index_list(name) {
+            self.has_indices = true;
+            ply_rs_bw::ply::BeginList::Fill(&mut self.indices)
+        } else {
+            ply_rs_bw::ply::BeginList::UseSetter
+        }
+    }
+    fn set_list_char(&mut self, name: &str, value: Vec<i8>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set_signed(name, value.into_iter().map(i64::from))
+    }
+    fn set_list_uchar(&mut self, name: &str, value: Vec<u8>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set_signed(name, value.into_iter().map(i64::from))
+    }
+    fn set_list_short(&mut self, name: &str, value: Vec<i16>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set_signed(name, value.into_iter().map(i64::from))
+    }
+    fn set_list_ushort(&mut self, name: &str, value: Vec<u16>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set_signed(name, value.into_iter().map(i64::from))
+    }
+    fn set_list_int(&mut self, name: &str, value: Vec<i32>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set_signed(name, value.into_iter().map(i64::from))
+    }
+    fn set_list_uint(&mut self, name: &str, value: Vec<u32>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set_signed(name, value.into_iter().map(i64::from))
+    }
+}
+
+/// An element the loader does not use (materials, edges, ...): read past, nothing kept.
+struct PlySkipped;
+
+impl ply_rs_bw::ply::PropertyAccess for PlySkipped {
+    fn new() -> Self {
+        PlySkipped
+    }
+}
+
+pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
+    let ply_error = |e: &dyn std::fmt::Display| LoadError::new(path, format!("PLY: {e}"));
+    let cleaned = ply_with_clean_header(bytes);
+    let mut reader = ply_rs_bw::parser::Reader::new(std::io::BufReader::new(&cleaned[..]));
+    let header = ply_rs_bw::parser::Parser::<PlySkipped>::new()
+        .read_header(&mut reader)
+        .map_err(|e| ply_error(&e))?;
+    let (mut vertices, mut faces, mut strips) = (None, Vec::new(), Vec::new());
+    // Elements are read in the header's order, each with the record type it needs.
+    for element in header.elements.values() {
+        match element.name.as_str() {
+            "vertex" => {
+                vertices = Some(
+                    ply_rs_bw::parser::Parser::<PlyVertex>::new()
+                        .read_payload_for_element(&mut reader, element, &header)
+                        .map_err(|e| ply_error(&e))?,
+                )
+            }
+            "face" | "tristrips" => {
+                let read = ply_rs_bw::parser::Parser::<PlyFace>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(|e| ply_error(&e))?;
+                if element.name == "face" {
+                    faces = read;
+                } else {
+                    strips = read;
+                }
+            }
+            _ => {
+                ply_rs_bw::parser::Parser::<PlySkipped>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(|e| ply_error(&e))?;
+            }
+        }
+    }
+    let vertices = vertices.ok_or_else(|| LoadError::new(path, "PLY has no 'vertex' element"))?;
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(vertices.len());
     let mut colors = Vec::with_capacity(vertices.len());
     for (i, v) in vertices.iter().enumerate() {
-        let rgb =
-            ["red", "green", "blue"].map(|name| channel(v.get(name).or_else(|| v.get(&format!("diffuse_{name}")))));
-        if let [Some((r, scale)), Some((g, _)), Some((b, _))] = rgb {
-            colors.push(srgb_to_linear([r, g, b], scale));
+        if let Some(color) = v.color() {
+            colors.push(color);
         }
-        let p = (scalar(v.get("x")), scalar(v.get("y")), scalar(v.get("z")));
-        let (Some(x), Some(y), Some(z)) = p else {
+        if v.present & 0b111 != 0b111 {
             return Err(LoadError::new(path, format!("PLY vertex {i} lacks numeric x, y, z")));
-        };
-        positions.push(Vec3::new(x, y, z));
-        if let (Some(nx), Some(ny), Some(nz)) = (scalar(v.get("nx")), scalar(v.get("ny")), scalar(v.get("nz"))) {
-            normals.push(Vec3::new(nx, ny, nz));
+        }
+        positions.push(Vec3::new(v.values[0], v.values[1], v.values[2]));
+        if v.present & 0b111000 == 0b111000 {
+            normals.push(Vec3::new(v.values[3], v.values[4], v.values[5]));
         }
     }
-    let mut triangles = Vec::new();
-    for face in ply.payload.get("face").map(|f| f.as_slice()).unwrap_or(&[]) {
-        let list = face.get("vertex_indices").or_else(|| face.get("vertex_index"));
-        let polygon: Vec<u32> = match list {
-            Some(Property::ListInt(v)) => v.iter().map(|&i| i.max(-1) as u32).collect(),
-            Some(Property::ListUInt(v)) => v.clone(),
-            Some(Property::ListShort(v)) => v.iter().map(|&i| i.max(-1) as u32).collect(),
-            Some(Property::ListUShort(v)) => v.iter().map(|&i| i as u32).collect(),
-            Some(Property::ListChar(v)) => v.iter().map(|&i| i.max(-1) as u32).collect(),
-            Some(Property::ListUChar(v)) => v.iter().map(|&i| i as u32).collect(),
-            _ => return Err(LoadError::new(path, "PLY face lacks an integer 'vertex_indices' list")),
-        };
-        triangulate_polygon(&positions, &polygon, &mut triangles);
+    drop(vertices);
+    let mut triangles = Vec::with_capacity(faces.len());
+    for face in &faces {
+        if !face.has_indices {
+            return Err(LoadError::new(path, "PLY face lacks an integer 'vertex_indices' list"));
+        }
+        triangulate_polygon(&positions, &face.indices, &mut triangles);
     }
+    drop(faces);
     // Older Stanford scans store triangle strips instead, restarted at each -1.
-    for strip in ply.payload.get("tristrips").map(|f| f.as_slice()).unwrap_or(&[]) {
-        let indices: Vec<i64> = match strip.get("vertex_indices").or_else(|| strip.get("vertex_index")) {
-            Some(Property::ListInt(v)) => v.iter().map(|&i| i as i64).collect(),
-            Some(Property::ListUInt(v)) => v.iter().map(|&i| i as i64).collect(),
-            _ => {
-                return Err(LoadError::new(
-                    path,
-                    "PLY tristrips lack an integer 'vertex_indices' list",
-                ))
-            }
-        };
-        for run in indices.split(|&i| i < 0) {
-            let run: Vec<u32> = run.iter().map(|&i| i as u32).collect();
+    for strip in &strips {
+        if !strip.has_indices {
+            return Err(LoadError::new(
+                path,
+                "PLY tristrips lack an integer 'vertex_indices' list",
+            ));
+        }
+        for run in strip.indices.split(|&i| i == u32::MAX) {
             for k in 0..run.len().saturating_sub(2) {
                 let [a, b, c] = [run[k], run[k + 1], run[k + 2]];
                 triangles.push(if k % 2 == 0 { [a, b, c] } else { [b, a, c] });
@@ -823,4 +1004,31 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
         }
     }
     Ok(mesh_scene(path, meshes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each place is covered once whatever the indices or the corners' order, the first copy in
+    /// file order is kept, and triangles of zero area go.
+    #[test]
+    fn copies_of_a_triangle_are_dropped_by_position_keeping_the_first() {
+        let square = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+        // The same four corners again under other indices (as an STL file repeats them).
+        let positions: Vec<Vec3> = square.iter().chain(square.iter()).copied().collect();
+        let triangles = vec![
+            [0, 1, 2],
+            [0, 0, 1], // zero area
+            [6, 4, 5], // [0 1 2] rotated, other indices
+            [0, 2, 3],
+            [5, 4, 6], // [0 1 2] reversed
+            [7, 4, 6], // [0 2 3]
+            [4, 5, 7], // new: [0 1 3]
+        ];
+        assert_eq!(
+            visible_triangles(&positions, triangles),
+            vec![[0, 1, 2], [0, 2, 3], [4, 5, 7]]
+        );
+    }
 }
