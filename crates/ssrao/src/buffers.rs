@@ -14,7 +14,8 @@
 //! - normals (optional; reconstructed from depth without them) are view-space unit vectors,
 //!   stored signed in EXR and as `n * 0.5 + 0.5` in PNG unless `--normal-encoding` says
 //!   otherwise, turned to face the camera; `--flip-normal-y` / `--flip-normal-z` adapt other
-//!   axis conventions;
+//!   axis conventions; world-space normals (`--normal-space world`) are brought to view space
+//!   with the camera's `--camera-to-world` matrix (its 3x3 part `M`, normals by `M^T`);
 //! - the scene's bounding sphere (for the default radius, a fraction of it) is the sphere around
 //!   the box of the reconstructed points.
 
@@ -63,7 +64,18 @@ pub struct BuffersArgs {
     /// How the normal values are stored [default: signed for EXR, unsigned for PNG].
     #[arg(long, value_enum)]
     pub normal_encoding: Option<NormalEncoding>,
-    /// Negate the normals' y (image-down conventions).
+    /// The space the normals are in: the camera's (view) or the scene's (world; as Blender's
+    /// Normal pass and most engines' G-buffers store them), which needs --camera-to-world.
+    #[arg(long, value_enum, default_value = "view")]
+    pub normal_space: NormalSpace,
+    /// The camera-to-world matrix of the camera that rendered the images, row by row: 16
+    /// numbers (or 12, or the 9 of its rotation), separated by commas or spaces; brackets and
+    /// Blender's `Matrix(...)` printout are accepted. Its columns are the camera's right, up
+    /// and backward axes in the world (the camera looks down its -z). Used to bring world-space
+    /// normals into view space.
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_to_world: Option<String>,
+    /// Negate the normals' y (image-down conventions), after any change of space.
     #[arg(long)]
     pub flip_normal_y: bool,
     /// Negate the normals' z (left-handed view spaces, +z into the screen).
@@ -102,6 +114,50 @@ pub enum NormalEncoding {
     Signed,
     /// Components in [0, 1]: `n * 0.5 + 0.5`.
     Unsigned,
+}
+
+/// Normal spaces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NormalSpace {
+    /// The camera's space: x right, y up, z toward the viewer.
+    View,
+    /// The scene's space, brought to the camera's by --camera-to-world.
+    World,
+}
+
+/// The rotation (with any scale) of a camera-to-world matrix written row by row: 16, 12 or 9
+/// numbers; brackets, parentheses, `Matrix` and separators (commas, spaces) are ignored.
+fn parse_camera_to_world(text: &str) -> Result<glam::Mat3, String> {
+    let cleaned: String = text
+        .replace("Matrix", " ")
+        .chars()
+        .map(|c| if "()[]{},;".contains(c) { ' ' } else { c })
+        .collect();
+    let numbers = cleaned
+        .split_whitespace()
+        .map(|token| token.parse::<f32>().ok().filter(|v| v.is_finite()).ok_or(token))
+        .collect::<Result<Vec<f32>, &str>>()
+        .map_err(|token| format!("--camera-to-world: '{token}' is not a finite number"))?;
+    let row_length = match numbers.len() {
+        16 | 12 => 4,
+        9 => 3,
+        n => {
+            return Err(format!(
+                "--camera-to-world needs 16, 12 or 9 numbers (row by row), got {n}"
+            ))
+        }
+    };
+    let at = |row: usize, column: usize| numbers[row * row_length + column];
+    let rotation = glam::Mat3::from_cols(
+        Vec3::new(at(0, 0), at(1, 0), at(2, 0)),
+        Vec3::new(at(0, 1), at(1, 1), at(2, 1)),
+        Vec3::new(at(0, 2), at(1, 2), at(2, 2)),
+    );
+    let determinant = rotation.determinant();
+    if !(determinant.is_finite() && determinant.abs() > 1e-12) {
+        return Err("--camera-to-world: the matrix's 3x3 part is singular".into());
+    }
+    Ok(rotation)
 }
 
 /// A decoded image, row 0 at the top.
@@ -285,6 +341,29 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     camera.near = (nearest * 0.5).max(1e-6);
     camera.far = farthest * 2.0;
     let bounding_radius = (0.5 * (high - low).length()).max(1e-6);
+    // World to view for normals: positions go view -> world by M, so normals go back by M^T
+    // (the inverse transpose of M^-1), scale or not.
+    let world_to_view = match (args.normal_space, &args.camera_to_world) {
+        (NormalSpace::World, Some(matrix)) => {
+            Some(parse_camera_to_world(matrix).map_err(CliError::Parameter)?.transpose())
+        }
+        (NormalSpace::World, None) => {
+            return Err(CliError::Parameter(
+                "--normal-space world needs --camera-to-world (the camera that rendered the images)".into(),
+            ))
+        }
+        (NormalSpace::View, Some(_)) => {
+            return Err(CliError::Parameter(
+                "--camera-to-world is for world-space normals: add --normal-space world".into(),
+            ))
+        }
+        (NormalSpace::View, None) => None,
+    };
+    if world_to_view.is_some() && args.normal.is_none() {
+        return Err(CliError::Parameter(
+            "--normal-space world describes a --normal image, and none is given".into(),
+        ));
+    }
     let from_depth = gbuffer.normals_from_depth(&camera);
     let normal_image = match &args.normal {
         Some(path) => {
@@ -324,6 +403,9 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
                 let mut n = Vec3::new(image.planes[0][i], image.planes[1][i], image.planes[2][i]);
                 if !signed {
                     n = n * 2.0 - Vec3::ONE;
+                }
+                if let Some(world_to_view) = world_to_view {
+                    n = world_to_view * n;
                 }
                 if args.flip_normal_y {
                     n.y = -n.y;

@@ -772,6 +772,78 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     );
     assert_eq!(read_exr(&dir.path().join("z-ao.exr")).2, from_images);
 
+    // The same normals in a world where the camera is turned and moved (as Blender's Normal pass
+    // stores them), with the camera-to-world matrix as Blender prints it: the same AO.
+    let image = exr::prelude::read_first_flat_layer_from_file(dir.path().join("r-normal.exr")).unwrap();
+    let channel = |name: &str| -> Vec<f32> {
+        let list = &image.layer_data.channel_data.list;
+        let found = list
+            .iter()
+            .find(|c| c.name.to_string().ends_with(name))
+            .expect("an R, G and B channel");
+        found.sample_data.values_as_f32().collect()
+    };
+    let view_normals = [channel("R"), channel("G"), channel("B")];
+    let camera_to_world = glam::Mat3::from_axis_angle(glam::Vec3::new(0.3, -0.8, 0.52).normalize(), 2.1);
+    let world: Vec<glam::Vec3> = (0..w * h)
+        .map(|i| camera_to_world * glam::Vec3::new(view_normals[0][i], view_normals[1][i], view_normals[2][i]))
+        .collect();
+    let world_channels = ["R", "G", "B"].iter().enumerate().map(|(axis, name)| {
+        exr::prelude::AnyChannel::new(
+            *name,
+            exr::prelude::FlatSamples::F32(world.iter().map(|n| n[axis]).collect()),
+        )
+    });
+    let layer = exr::prelude::Layer::new(
+        (w, h),
+        exr::prelude::LayerAttributes::default(),
+        exr::prelude::Encoding::FAST_LOSSLESS,
+        exr::prelude::AnyChannels::sort(world_channels.collect()),
+    );
+    exr::prelude::WritableImage::write(&exr::prelude::Image::from_layer(layer))
+        .to_file(dir.path().join("world-normal.exr"))
+        .unwrap();
+    let m = camera_to_world;
+    let printed = format!(
+        "Matrix((({}, {}, {}, 4.0), ({}, {}, {}, -2.5), ({}, {}, {}, 7.0), (0.0, 0.0, 0.0, 1.0)))",
+        m.x_axis.x, m.y_axis.x, m.z_axis.x, m.x_axis.y, m.y_axis.y, m.z_axis.y, m.x_axis.z, m.y_axis.z, m.z_axis.z
+    );
+    let from_world = |extra: &[&str], output: &str| {
+        let mut args = vec![
+            "ao",
+            "--depth",
+            "r-depth.exr",
+            "--normal",
+            "world-normal.exr",
+            "--fov",
+            &fov,
+            "--radius-world",
+            "0.5",
+            "--exr",
+            "-o",
+            output,
+        ];
+        args.extend_from_slice(extra);
+        ssrao_ok(dir.path(), &args);
+        read_exr(&dir.path().join(output)).2
+    };
+    let turned = from_world(&["--normal-space", "world", "--camera-to-world", &printed], "w-ao.exr");
+    let worst = turned
+        .iter()
+        .zip(&from_images)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-3, "world normals: largest difference {worst}");
+    // Read as view-space normals they are wrong, and the AO shows it.
+    let unturned = from_world(&[], "u-ao.exr");
+    let mean_error = unturned
+        .iter()
+        .zip(&from_images)
+        .map(|(a, b)| (a - b).abs())
+        .sum::<f32>()
+        / from_images.len() as f32;
+    assert!(mean_error > 0.01, "the rotation matters: mean difference {mean_error}");
+
     // A 16-bit PNG of the depth normalised from near to far, without normals (reconstructed from
     // depth): close to the same AO, not equal (quantised depth, depth normals).
     let (near, far) = (1.0f32, 40.0f32);
@@ -839,6 +911,29 @@ fn ao_from_images_rejects_bad_input_cleanly() {
         assert!(!dir.path().join("ao.png").exists(), "{args:?} left ao.png behind");
     };
     run(&["ao", "--depth", "missing.exr"], "missing.exr");
+    let with_normals = ["ao", "--depth", "d.png", "--near", "1", "--far", "2"];
+    let world = |extra: &[&'static str]| -> Vec<&'static str> { [&with_normals[..], extra].concat() };
+    run(&world(&["--normal-space", "world"]), "needs --camera-to-world");
+    run(
+        &world(&["--camera-to-world", "1,0,0,0,1,0,0,0,1"]),
+        "--normal-space world",
+    );
+    run(
+        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,1,0,0,0,1"]),
+        "describes a --normal image",
+    );
+    run(
+        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,1,0,0,0"]),
+        "16, 12 or 9 numbers",
+    );
+    run(
+        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,0,0,0,0,1"]),
+        "singular",
+    );
+    run(
+        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,x,0,0,0,1"]),
+        "'x' is not a finite number",
+    );
     run(&["ao", "--depth", "d.png"], "--near and --far");
     run(
         &[
