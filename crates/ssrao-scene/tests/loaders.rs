@@ -1165,3 +1165,60 @@ fn ply_of_every_element_kind_reads_what_it_needs_and_skips_the_rest() {
     let error = load(&cut, &LoadOptions::default()).unwrap_err().to_string();
     assert!(error.contains("cut.ply") && error.contains("PLY"), "{error}");
 }
+
+/// `KHR_mesh_quantization` as gltfpack writes it: normalised shorts for positions (placed by the
+/// node's scale and translation) and normalised bytes for normals, padded to four-byte strides;
+/// compressed geometry (Draco, meshopt) is an error that names the extension.
+#[test]
+fn quantized_gltf_geometry_is_decoded_and_compressed_geometry_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bin = Vec::new();
+    // Positions: three i16 each, padded to a stride of 8 bytes.
+    for corner in [[0i16, 0, 0], [32767, 0, 0], [0, 32767, 0]] {
+        for c in corner {
+            bin.extend(c.to_le_bytes());
+        }
+        bin.extend([0u8, 0]);
+    }
+    // Normals: three i8 each, padded to 4 bytes; -127 is -1 (and -128 clamps to -1).
+    for _ in 0..3 {
+        bin.extend([0u8, 0, (-128i8) as u8, 0]);
+    }
+    for i in [0u16, 1, 2] {
+        bin.extend(i.to_le_bytes());
+    }
+    std::fs::write(dir.path().join("q.bin"), &bin).unwrap();
+    let json = |required: &str| {
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["{required}"],"extensionsRequired":["{required}"],
+            "buffers":[{{"uri":"q.bin","byteLength":{len}}}],
+            "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":24,"byteStride":8}},
+                           {{"buffer":0,"byteOffset":24,"byteLength":12,"byteStride":4}},
+                           {{"buffer":0,"byteOffset":36,"byteLength":6}}],
+            "accessors":[{{"bufferView":0,"componentType":5122,"normalized":true,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+                         {{"bufferView":1,"componentType":5120,"normalized":true,"count":3,"type":"VEC3"}},
+                         {{"bufferView":2,"componentType":5123,"count":3,"type":"SCALAR"}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1}},"indices":2}}]}}],
+            "nodes":[{{"mesh":0,"scale":[4,4,4],"translation":[1,2,3]}}],"scenes":[{{"nodes":[0]}}],"scene":0}}"#,
+            len = bin.len()
+        )
+    };
+    let path = dir.path().join("quantized.gltf");
+    std::fs::write(&path, json("KHR_mesh_quantization")).unwrap();
+    let scene = load_default(&path);
+    let (lo, hi) = scene.bounds().unwrap();
+    assert!((lo - glam::Vec3::new(1.0, 2.0, 3.0)).length() < 1e-6, "{lo}");
+    assert!((hi - glam::Vec3::new(5.0, 6.0, 3.0)).length() < 1e-6, "{hi}");
+    let normals = &scene.meshes[0].normals;
+    assert!(
+        normals.iter().all(|n| (*n + glam::Vec3::Z).length() < 1e-6),
+        "{normals:?}"
+    );
+
+    for required in ["KHR_draco_mesh_compression", "EXT_meshopt_compression"] {
+        let path = dir.path().join("compressed.gltf");
+        std::fs::write(&path, json(required)).unwrap();
+        let error = load(&path, &LoadOptions::default()).unwrap_err().to_string();
+        assert!(error.contains("compressed.gltf") && error.contains(required), "{error}");
+    }
+}

@@ -833,11 +833,7 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
 /// The first of `required` (a file's `extensionsRequired`) that encodes geometry ssrao does not
 /// decode, as the error to report.
 fn undecoded_extension<'a>(mut required: impl Iterator<Item = &'a str>) -> Option<String> {
-    const UNDECODED: [&str; 3] = [
-        "KHR_draco_mesh_compression",
-        "EXT_meshopt_compression",
-        "KHR_mesh_quantization",
-    ];
+    const UNDECODED: [&str; 2] = ["KHR_draco_mesh_compression", "EXT_meshopt_compression"];
     required.find(|e| UNDECODED.contains(e)).map(|e| {
         format!("the file's geometry needs the extension {e}, which ssrao does not decode; export it uncompressed")
     })
@@ -876,6 +872,65 @@ fn gltf_unsupported(bytes: &[u8]) -> Option<String> {
             .iter()
             .filter_map(|e| e.as_str()),
     )
+}
+
+/// The three-component vectors of an accessor stored as integers, as `KHR_mesh_quantization`
+/// allows for positions and normals (gltfpack writes them): signed or unsigned bytes and shorts,
+/// normalised (`max(c / 127, -1)`, `c / 255`, `max(c / 32767, -1)`, `c / 65535`) or not.
+/// `Ok(None)` for float accessors, which the gltf crate reads.
+fn quantized_vec3(accessor: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> Result<Option<Vec<Vec3>>, String> {
+    use gltf::accessor::{DataType, Dimensions};
+    let data_type = accessor.data_type();
+    if data_type == DataType::F32 {
+        return Ok(None);
+    }
+    let what = || format!("accessor {}", accessor.index());
+    if accessor.dimensions() != Dimensions::Vec3 || data_type == DataType::U32 {
+        return Err(format!(
+            "{}: a position or normal must be 3 floats, bytes or shorts",
+            what()
+        ));
+    }
+    let (Some(view), None) = (accessor.view(), accessor.sparse()) else {
+        return Err(format!("{}: sparse quantized vectors are not supported", what()));
+    };
+    let component = data_type.size();
+    let element = 3 * component;
+    let stride = view.stride().unwrap_or(element);
+    let data = &buffers
+        .get(view.buffer().index())
+        .ok_or_else(|| format!("{}: its buffer is missing", what()))?
+        .0;
+    let start = view.offset() + accessor.offset();
+    let count = accessor.count();
+    let end = start + stride * count.saturating_sub(1) + element;
+    if count > 0 && (stride < element || end > view.offset() + view.length() || end > data.len()) {
+        return Err(format!("{}: its elements lie outside its buffer view", what()));
+    }
+    let normalized = accessor.normalized();
+    let decode = |bytes: &[u8]| -> f32 {
+        match data_type {
+            DataType::I8 if normalized => (bytes[0] as i8 as f32 / 127.0).max(-1.0),
+            DataType::I8 => bytes[0] as i8 as f32,
+            DataType::U8 if normalized => bytes[0] as f32 / 255.0,
+            DataType::U8 => bytes[0] as f32,
+            DataType::I16 if normalized => (i16::from_le_bytes([bytes[0], bytes[1]]) as f32 / 32767.0).max(-1.0),
+            DataType::I16 => i16::from_le_bytes([bytes[0], bytes[1]]) as f32,
+            DataType::U16 if normalized => u16::from_le_bytes([bytes[0], bytes[1]]) as f32 / 65535.0,
+            DataType::U16 => u16::from_le_bytes([bytes[0], bytes[1]]) as f32,
+            DataType::U32 | DataType::F32 => unreachable!("handled above"),
+        }
+    };
+    Ok(Some(
+        (0..count)
+            .map(|i| {
+                let at = start + i * stride;
+                Vec3::from_array(std::array::from_fn(|k| {
+                    decode(&data[at + k * component..at + (k + 1) * component])
+                }))
+            })
+            .collect(),
+    ))
 }
 
 /// The triangles of a primitive's index list in its mode; points and lines have none.
@@ -966,13 +1021,28 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
         let normal_matrix = world.inverse().transpose();
         for primitive in mesh.primitives() {
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let Some(positions) = reader.read_positions() else {
-                continue;
+            let quantized = |semantic: gltf::Semantic| -> Result<Option<Vec<Vec3>>, LoadError> {
+                match primitive.get(&semantic) {
+                    Some(accessor) => {
+                        quantized_vec3(&accessor, &buffers).map_err(|e| LoadError::new(path, format!("glTF: {e}")))
+                    }
+                    None => Ok(None),
+                }
             };
-            let positions: Vec<Vec3> = positions.map(|p| world.transform_point3(Vec3::from(p))).collect();
-            let normals: Option<Vec<Vec3>> = reader
-                .read_normals()
-                .map(|n| n.map(|n| normal_matrix.transform_vector3(Vec3::from(n))).collect());
+            let positions: Vec<Vec3> = match quantized(gltf::Semantic::Positions)? {
+                Some(positions) => positions,
+                None => match reader.read_positions() {
+                    Some(positions) => positions.map(Vec3::from).collect(),
+                    None => continue,
+                },
+            };
+            let positions: Vec<Vec3> = positions.into_iter().map(|p| world.transform_point3(p)).collect();
+            let normals = match quantized(gltf::Semantic::Normals)? {
+                Some(normals) => Some(normals),
+                None => reader.read_normals().map(|n| n.map(Vec3::from).collect::<Vec<_>>()),
+            };
+            let normals: Option<Vec<Vec3>> =
+                normals.map(|n| n.into_iter().map(|n| normal_matrix.transform_vector3(n)).collect());
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
