@@ -666,6 +666,22 @@ fn ssrao_ok(dir: &Path, args: &[&str]) -> Output {
     out
 }
 
+/// Writes an OpenEXR file of 32-bit float channels.
+fn write_exr(path: &Path, size: (usize, usize), channels: Vec<(&str, Vec<f32>)>) {
+    let channels = channels
+        .into_iter()
+        .map(|(name, values)| exr::prelude::AnyChannel::new(name, exr::prelude::FlatSamples::F32(values)));
+    let layer = exr::prelude::Layer::new(
+        size,
+        exr::prelude::LayerAttributes::default(),
+        exr::prelude::Encoding::FAST_LOSSLESS,
+        exr::prelude::AnyChannels::sort(channels.collect()),
+    );
+    exr::prelude::WritableImage::write(&exr::prelude::Image::from_layer(layer))
+        .to_file(path)
+        .unwrap();
+}
+
 /// The first channel of an OpenEXR file, with its size.
 fn read_exr(path: &Path) -> (usize, usize, Vec<f32>) {
     let image = exr::prelude::read_first_flat_layer_from_file(path).unwrap();
@@ -711,26 +727,30 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         .and_then(|rest| rest.split(|c: char| c != '.' && !c.is_ascii_digit()).next())
         .expect("the render prints its projection")
         .to_string();
-    ssrao_ok(
-        dir.path(),
-        &[
+    // `ssrao ao` on a depth and a normal file of the directory, with the render's projection and
+    // radius: the AO it writes to `output`.
+    let ao_of = |depth: &str, normal: &str, extra: &[&str], output: &str| -> Vec<f32> {
+        let mut args = vec![
             "ao",
             "--depth",
-            "r-depth.exr",
+            depth,
             "--normal",
-            "r-normal.exr",
+            normal,
             "--fov",
             &fov,
             "--radius-world",
             "0.5",
             "--exr",
             "-o",
-            "a.exr",
-        ],
-    );
+            output,
+        ];
+        args.extend_from_slice(extra);
+        ssrao_ok(dir.path(), &args);
+        read_exr(&dir.path().join(output)).2
+    };
+    let from_images = ao_of("r-depth.exr", "r-normal.exr", &[], "a.exr");
     let (w, h, rendered) = read_exr(&dir.path().join("r-ao.exr"));
-    let (w2, h2, from_images) = read_exr(&dir.path().join("a.exr"));
-    assert_eq!((w, h), (w2, h2));
+    assert_eq!(rendered.len(), from_images.len());
     let worst = rendered
         .iter()
         .zip(&from_images)
@@ -743,34 +763,8 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
 
     // Blender-style empty pixels (depth 1e10) are background too.
     let marked: Vec<f32> = depth.iter().map(|&d| if d > 0.0 { d } else { 1e10 }).collect();
-    let channel = exr::prelude::AnyChannel::new("Z", exr::prelude::FlatSamples::F32(marked));
-    let layer = exr::prelude::Layer::new(
-        (w, h),
-        exr::prelude::LayerAttributes::default(),
-        exr::prelude::Encoding::FAST_LOSSLESS,
-        exr::prelude::AnyChannels::sort(exr::prelude::SmallVec::from_vec(vec![channel])),
-    );
-    exr::prelude::WritableImage::write(&exr::prelude::Image::from_layer(layer))
-        .to_file(dir.path().join("z.exr"))
-        .unwrap();
-    ssrao_ok(
-        dir.path(),
-        &[
-            "ao",
-            "--depth",
-            "z.exr",
-            "--normal",
-            "r-normal.exr",
-            "--fov",
-            &fov,
-            "--radius-world",
-            "0.5",
-            "--exr",
-            "-o",
-            "z-ao.exr",
-        ],
-    );
-    assert_eq!(read_exr(&dir.path().join("z-ao.exr")).2, from_images);
+    write_exr(&dir.path().join("z.exr"), (w, h), vec![("Z", marked)]);
+    assert_eq!(ao_of("z.exr", "r-normal.exr", &[], "z-ao.exr"), from_images);
 
     // The same normals in a world where the camera is turned and moved (as Blender's Normal pass
     // stores them), with the camera-to-world matrix as Blender prints it: the same AO.
@@ -788,45 +782,15 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     let world: Vec<glam::Vec3> = (0..w * h)
         .map(|i| camera_to_world * glam::Vec3::new(view_normals[0][i], view_normals[1][i], view_normals[2][i]))
         .collect();
-    let world_channels = ["R", "G", "B"].iter().enumerate().map(|(axis, name)| {
-        exr::prelude::AnyChannel::new(
-            *name,
-            exr::prelude::FlatSamples::F32(world.iter().map(|n| n[axis]).collect()),
-        )
-    });
-    let layer = exr::prelude::Layer::new(
-        (w, h),
-        exr::prelude::LayerAttributes::default(),
-        exr::prelude::Encoding::FAST_LOSSLESS,
-        exr::prelude::AnyChannels::sort(world_channels.collect()),
-    );
-    exr::prelude::WritableImage::write(&exr::prelude::Image::from_layer(layer))
-        .to_file(dir.path().join("world-normal.exr"))
-        .unwrap();
+    let world_channels = ["R", "G", "B"].iter().enumerate();
+    let world_channels = world_channels.map(|(axis, name)| (*name, world.iter().map(|n| n[axis]).collect()));
+    write_exr(&dir.path().join("world-normal.exr"), (w, h), world_channels.collect());
     let m = camera_to_world;
     let printed = format!(
         "Matrix((({}, {}, {}, 4.0), ({}, {}, {}, -2.5), ({}, {}, {}, 7.0), (0.0, 0.0, 0.0, 1.0)))",
         m.x_axis.x, m.y_axis.x, m.z_axis.x, m.x_axis.y, m.y_axis.y, m.z_axis.y, m.x_axis.z, m.y_axis.z, m.z_axis.z
     );
-    let from_world = |extra: &[&str], output: &str| {
-        let mut args = vec![
-            "ao",
-            "--depth",
-            "r-depth.exr",
-            "--normal",
-            "world-normal.exr",
-            "--fov",
-            &fov,
-            "--radius-world",
-            "0.5",
-            "--exr",
-            "-o",
-            output,
-        ];
-        args.extend_from_slice(extra);
-        ssrao_ok(dir.path(), &args);
-        read_exr(&dir.path().join(output)).2
-    };
+    let from_world = |extra: &[&str], output: &str| ao_of("r-depth.exr", "world-normal.exr", extra, output);
     let turned = from_world(&["--normal-space", "world", "--camera-to-world", &printed], "w-ao.exr");
     let worst = turned
         .iter()
@@ -911,29 +875,31 @@ fn ao_from_images_rejects_bad_input_cleanly() {
         assert!(!dir.path().join("ao.png").exists(), "{args:?} left ao.png behind");
     };
     run(&["ao", "--depth", "missing.exr"], "missing.exr");
-    let with_normals = ["ao", "--depth", "d.png", "--near", "1", "--far", "2"];
-    let world = |extra: &[&'static str]| -> Vec<&'static str> { [&with_normals[..], extra].concat() };
-    run(&world(&["--normal-space", "world"]), "needs --camera-to-world");
-    run(
-        &world(&["--camera-to-world", "1,0,0,0,1,0,0,0,1"]),
-        "--normal-space world",
-    );
-    run(
-        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,1,0,0,0,1"]),
-        "describes a --normal image",
-    );
-    run(
-        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,1,0,0,0"]),
-        "16, 12 or 9 numbers",
-    );
-    run(
-        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,0,0,0,0,1"]),
-        "singular",
-    );
-    run(
-        &world(&["--normal-space", "world", "--camera-to-world", "1,0,0,0,x,0,0,0,1"]),
-        "'x' is not a finite number",
-    );
+    // World-space normals: what is missing or wrong in the camera matrix is named.
+    let identity = "1,0,0,0,1,0,0,0,1";
+    for (extra, needle) in [
+        (&["--normal-space", "world"][..], "needs --camera-to-world"),
+        (&["--camera-to-world", identity], "--normal-space world"),
+        (
+            &["--normal-space", "world", "--camera-to-world", identity],
+            "describes a --normal image",
+        ),
+        (
+            &["--normal-space", "world", "--camera-to-world", "1,0,0,0,1,0,0,0"],
+            "16, 12 or 9 numbers",
+        ),
+        (
+            &["--normal-space", "world", "--camera-to-world", "1,0,0,0,0,0,0,0,1"],
+            "singular",
+        ),
+        (
+            &["--normal-space", "world", "--camera-to-world", "1,0,0,0,x,0,0,0,1"],
+            "'x' is not a finite number",
+        ),
+    ] {
+        let args = [&["ao", "--depth", "d.png", "--near", "1", "--far", "2"][..], extra].concat();
+        run(&args, needle);
+    }
     run(&["ao", "--depth", "d.png"], "--near and --far");
     run(
         &[
