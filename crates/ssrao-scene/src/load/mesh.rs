@@ -134,13 +134,18 @@ fn visible_triangles(positions: &[Vec3], triangles: Vec<[u32; 3]>) -> Vec<[u32; 
     keyed.sort_unstable();
     let mut copy = vec![false; triangles.len()];
     for run in keyed.chunk_by(|a, b| a.0 == b.0).filter(|run| run.len() > 1) {
-        // In file order (the sort keeps it within a hash), each triangle is a copy when an
-        // earlier one of the run has its corners.
-        for (k, &(_, index)) in run.iter().enumerate() {
-            let own = corners(&triangles[index as usize]);
-            copy[index as usize] = run[..k]
-                .iter()
-                .any(|&(_, earlier)| !copy[earlier as usize] && corners(&triangles[earlier as usize]) == own);
+        // Sorted by corners, then file order: each triangle whose predecessor has its corners is
+        // a copy, and the first in the file of each is kept (n log n even for a file of one
+        // triangle repeated a million times).
+        let mut members: Vec<([[u32; 3]; 3], u32)> = run
+            .iter()
+            .map(|&(_, index)| (corners(&triangles[index as usize]), index))
+            .collect();
+        members.sort_unstable();
+        for pair in members.windows(2) {
+            if pair[0].0 == pair[1].0 {
+                copy[pair[1].1 as usize] = true;
+            }
         }
     }
     let mut index = 0;
@@ -1100,5 +1105,10 @@ mod tests {
             visible_triangles(&positions, triangles),
             vec![[0, 1, 2], [0, 2, 3], [4, 5, 7]]
         );
+        // One triangle repeated many times (in both windings) is drawn once, the first kept.
+        let repeated: Vec<[u32; 3]> = (0..50_000)
+            .map(|k| if k % 2 == 0 { [1, 2, 3] } else { [3, 2, 1] })
+            .collect();
+        assert_eq!(visible_triangles(&positions, repeated), vec![[1, 2, 3]]);
     }
 }
