@@ -126,15 +126,22 @@ pub enum NormalSpace {
 }
 
 /// The rotation (with any scale) of a camera-to-world matrix written row by row: 16, 12 or 9
-/// numbers; brackets, parentheses, `Matrix` and separators (commas, spaces) are ignored.
+/// numbers; brackets, parentheses, separators (commas, spaces) and the words of Blender's
+/// printouts (`Matrix(((..)))`, `<Matrix 4x4 (..) ..>`) are ignored.
 fn parse_camera_to_world(text: &str) -> Result<glam::Mat3, String> {
     let cleaned: String = text
         .replace("Matrix", " ")
         .chars()
-        .map(|c| if "()[]{},;".contains(c) { ' ' } else { c })
+        .map(|c| if "()[]{}<>,;".contains(c) { ' ' } else { c })
         .collect();
+    let is_size = |token: &str| {
+        token
+            .split_once('x')
+            .is_some_and(|(rows, columns)| rows.parse::<u8>().is_ok() && columns.parse::<u8>().is_ok())
+    };
     let numbers = cleaned
         .split_whitespace()
+        .filter(|token| !is_size(token))
         .map(|token| token.parse::<f32>().ok().filter(|v| v.is_finite()).ok_or(token))
         .collect::<Result<Vec<f32>, &str>>()
         .map_err(|token| format!("--camera-to-world: '{token}' is not a finite number"))?;
@@ -473,4 +480,26 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     );
     println!("  wrote {}", args.output.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The forms a camera matrix is copied in: Blender's `repr` and `print`, a JSON array of
+    /// rows, a plain list; translation and the last row are not used.
+    #[test]
+    fn camera_matrices_are_read_as_blender_and_json_write_them() {
+        let expected = glam::Mat3::from_cols(Vec3::new(0.0, 1.0, 0.0), Vec3::new(-1.0, 0.0, 0.0), Vec3::Z);
+        for text in [
+            "Matrix(((0.0, -1.0, 0.0, 4.0), (1.0, 0.0, 0.0, -2.5), (0.0, 0.0, 1.0, 7.0), (0.0, 0.0, 0.0, 1.0)))",
+            "<Matrix 4x4 (0.0000, -1.0000, 0.0000,  4.0000)\n (1.0000,  0.0000, 0.0000, -2.5000)\n \
+             (0.0000,  0.0000, 1.0000,  7.0000)\n (0.0000,  0.0000, 0.0000,  1.0000)>",
+            "[[0,-1,0,4],[1,0,0,-2.5],[0,0,1,7]]",
+            "0 -1 0 1 0 0 0 0 1",
+        ] {
+            assert_eq!(parse_camera_to_world(text), Ok(expected), "{text}");
+        }
+        assert!(parse_camera_to_world("1 0 0 0 1 0 0 0").unwrap_err().contains("got 8"));
+    }
 }
