@@ -666,6 +666,11 @@ fn ssrao_ok(dir: &Path, args: &[&str]) -> Output {
     out
 }
 
+/// The largest absolute difference of two images' values.
+fn largest_difference(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+}
+
 /// Writes an OpenEXR file of 32-bit float channels.
 fn write_exr(path: &Path, size: (usize, usize), channels: Vec<(&str, Vec<f32>)>) {
     let channels = channels
@@ -751,11 +756,7 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     let from_images = ao_of("r-depth.exr", "r-normal.exr", &[], "a.exr");
     let (w, h, rendered) = read_exr(&dir.path().join("r-ao.exr"));
     assert_eq!(rendered.len(), from_images.len());
-    let worst = rendered
-        .iter()
-        .zip(&from_images)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    let worst = largest_difference(&rendered, &from_images);
     assert!(worst < 1e-4, "largest difference {worst}");
     assert!(rendered.iter().any(|&v| v < 0.9), "the scene has occluded pixels");
     let (_, _, depth) = read_exr(&dir.path().join("r-depth.exr"));
@@ -792,11 +793,7 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     );
     let from_world = |extra: &[&str], output: &str| ao_of("r-depth.exr", "world-normal.exr", extra, output);
     let turned = from_world(&["--normal-space", "world", "--camera-to-world", &printed], "w-ao.exr");
-    let worst = turned
-        .iter()
-        .zip(&from_images)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    let worst = largest_difference(&turned, &from_images);
     assert!(worst < 1e-3, "world normals: largest difference {worst}");
     // Read as view-space normals they are wrong, and the AO shows it.
     let unturned = from_world(&[], "u-ao.exr");

@@ -1034,20 +1034,21 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                     None => Ok(None),
                 }
             };
-            let positions: Vec<Vec3> = match quantized(gltf::Semantic::Positions)? {
+            let mut positions: Vec<Vec3> = match quantized(gltf::Semantic::Positions)? {
                 Some(positions) => positions,
                 None => match reader.read_positions() {
                     Some(positions) => positions.map(Vec3::from).collect(),
                     None => continue,
                 },
             };
-            let positions: Vec<Vec3> = positions.into_iter().map(|p| world.transform_point3(p)).collect();
-            let normals = match quantized(gltf::Semantic::Normals)? {
+            positions.iter_mut().for_each(|p| *p = world.transform_point3(*p));
+            let mut normals = match quantized(gltf::Semantic::Normals)? {
                 Some(normals) => Some(normals),
                 None => reader.read_normals().map(|n| n.map(Vec3::from).collect::<Vec<_>>()),
             };
-            let normals: Option<Vec<Vec3>> =
-                normals.map(|n| n.into_iter().map(|n| normal_matrix.transform_vector3(n)).collect());
+            for normal in normals.iter_mut().flatten() {
+                *normal = normal_matrix.transform_vector3(*normal);
+            }
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
