@@ -492,6 +492,23 @@ struct RowTap {
 /// note's estimator on an AVX2-only EPYC, BENCHMARKS.md) and only mask what they use.
 const SPLIT_PAD: usize = 16;
 
+/// The integration radius of each pixel of one row ([`Frame::row_radii`]): pixel radius, world
+/// radius and radius slot.
+#[derive(Default)]
+struct RowRadii {
+    pixels: Vec<f32>,
+    world: Vec<f32>,
+    slots: Vec<u32>,
+}
+
+impl RowRadii {
+    fn resize(&mut self, width: usize) {
+        self.pixels.resize(width, 0.0);
+        self.world.resize(width, 0.0);
+        self.slots.resize(width, 0);
+    }
+}
+
 /// Rows per task of the row-vectorised path.
 const SPLIT_BAND: usize = 8;
 
@@ -1316,6 +1333,95 @@ impl<'a> Frame<'a> {
         flush(&mut block, &mut columns, row, stats);
     }
 
+    /// The integration radius ([`Frame::radius_at`]) and radius slot of every covered pixel of
+    /// one row of linear depths (the other entries are left as they were): eight at a time with
+    /// AVX2, with the scalar path's operations in its order, so the same bits.
+    fn row_radii(&self, depth: &[f32], out: &mut RowRadii) {
+        out.resize(depth.len());
+        let mut done = 0;
+        #[cfg(target_arch = "x86_64")]
+        if self.simd >= SimdLevel::Avx2 {
+            // SAFETY: the level is capped by what the CPU has (`Frame::new`).
+            done = unsafe { self.row_radii_avx2(depth, out) };
+        }
+        for (x, &d) in depth.iter().enumerate().skip(done) {
+            if d.is_finite() {
+                let radius = self.radius_at(d).1;
+                (out.pixels[x], out.world[x], out.slots[x]) =
+                    (radius.pixels, radius.world, radius_slot(radius.pixels) as u32);
+            }
+        }
+    }
+
+    /// [`Frame::row_radii`] of the pixels `0..8 n` of `depth` (`n` whole vectors), except where
+    /// a radius is not a number (left to the caller, which takes the pixels from the returned
+    /// count on); returns how many pixels it did.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn row_radii_avx2(&self, depth: &[f32], out: &mut RowRadii) -> usize {
+        use std::arch::x86_64::*;
+        let perspective = self.camera.is_perspective();
+        let pixel_scale = _mm256_set1_ps(self.pixel_scale);
+        let (one, max_radius) = (_mm256_set1_ps(1.0), _mm256_set1_ps(self.params.max_radius_px));
+        let (tiny, quanta) = (_mm256_set1_ps(1e-30), _mm256_set1_ps(RADIUS_QUANTUM));
+        let infinity = _mm256_set1_ps(f32::INFINITY);
+        let magnitude = _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX));
+        let mut x = 0;
+        while x + 8 <= depth.len() {
+            // SAFETY: `x + 8 <= len` for the depths and for the outputs (resized to it).
+            let d = unsafe { _mm256_loadu_ps(depth.as_ptr().add(x)) };
+            // `is_finite`: below infinity in magnitude (false for NaN).
+            let covered = _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(d, magnitude), infinity);
+            if _mm256_movemask_ps(covered) == 0 {
+                x += 8;
+                continue;
+            }
+            let pixels_per_unit = if perspective {
+                _mm256_div_ps(pixel_scale, d)
+            } else {
+                pixel_scale
+            };
+            // `integration_radius_at`, operation for operation.
+            let (world, pixels) = match self.params.radius {
+                RadiusMode::ObjectFraction(f) => {
+                    let world = _mm256_set1_ps(f * self.bounding_radius);
+                    (world, _mm256_mul_ps(world, pixels_per_unit))
+                }
+                RadiusMode::ViewFraction(f) => {
+                    let pixels = _mm256_set1_ps(f * self.diagonal);
+                    (_mm256_div_ps(pixels, pixels_per_unit), pixels)
+                }
+                RadiusMode::World(r) => {
+                    let world = _mm256_set1_ps(r);
+                    (world, _mm256_mul_ps(world, pixels_per_unit))
+                }
+            };
+            // `f32::clamp` keeps a NaN, as `max`/`min` with it second do; `f32::max` drops one,
+            // as `max` with it first does.
+            let clamped = _mm256_min_ps(max_radius, _mm256_max_ps(one, pixels));
+            let world = _mm256_div_ps(_mm256_mul_ps(world, clamped), _mm256_max_ps(pixels, tiny));
+            // `radius_slot`: the clamped radius is in [1, max_radius_px], far inside i32.
+            let scaled = _mm256_div_ps(clamped, quanta);
+            let whole = _mm256_cvttps_epi32(scaled);
+            let half_up =
+                _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_sub_ps(scaled, _mm256_cvtepi32_ps(whole)), _mm256_set1_ps(0.5));
+            let slot = _mm256_sub_epi32(whole, _mm256_castps_si256(half_up));
+            if _mm256_movemask_ps(_mm256_and_ps(covered, _mm256_cmp_ps::<_CMP_UNORD_Q>(clamped, clamped))) != 0 {
+                // A radius that is not a number (a zero depth with a zero radius): the scalar path
+                // says what its slot is.
+                return x;
+            }
+            // SAFETY: as for the load.
+            unsafe {
+                _mm256_storeu_ps(out.pixels.as_mut_ptr().add(x), clamped);
+                _mm256_storeu_ps(out.world.as_mut_ptr().add(x), world);
+                _mm256_storeu_si256(out.slots.as_mut_ptr().add(x) as *mut __m256i, slot);
+            }
+            x += 8;
+        }
+        x
+    }
+
     /// The groups of one image row `y` for the row-vectorised paths ([`split`]): the covered
     /// pixels (`split`'s coverage) of each residue class of the columns (mod 4), sixteen at a
     /// time; those with the same radius slot (hence tap table) form a group when there are at
@@ -1327,11 +1433,13 @@ impl<'a> Frame<'a> {
         y: u32,
         mut group: impl FnMut(&split::Group<'_>, &[Radius; split::GROUP]),
         others: &mut Vec<usize>,
+        row_radii: &mut RowRadii,
     ) {
         let gb = self.gbuffer;
         let width = gb.width as usize;
         let sets = self.table_set.direction_sets.len();
         let row_start = y as usize * width;
+        self.row_radii(&gb.depth[row_start..row_start + width], row_radii);
         // Along each sub-row of the split layout in order, which the hardware prefetcher follows.
         for residue in 0..width.min(4) {
             let set = set_index(sets, residue as u32, y);
@@ -1351,8 +1459,12 @@ impl<'a> Frame<'a> {
                 while lanes_left != 0 {
                     let lane = lanes_left.trailing_zeros() as usize;
                     lanes_left &= lanes_left - 1;
-                    radii[lane] = self.radius_at(gb.depth[row_start + column(lane)]).1;
-                    slots[lane] = radius_slot(radii[lane].pixels);
+                    let x = column(lane);
+                    radii[lane] = Radius {
+                        pixels: row_radii.pixels[x],
+                        world: row_radii.world[x],
+                    };
+                    slots[lane] = row_radii.slots[x] as usize;
                 }
                 while pending != 0 {
                     let slot = slots[pending.trailing_zeros() as usize];
@@ -1397,6 +1509,7 @@ impl<'a> Frame<'a> {
         let width = self.gbuffer.width as usize;
         let directions = self.table_set.direction_sets[0].len() as f32;
         let mut scratch = split::Scratch::default();
+        let mut row_radii = RowRadii::default();
         let band = rows.len() / width;
         let mut others: Vec<Vec<usize>> = vec![Vec::new(); band];
         for (band_row, (row, others)) in rows.chunks_mut(width).zip(&mut others).enumerate() {
@@ -1424,7 +1537,7 @@ impl<'a> Frame<'a> {
                     row[group.column as usize + 4 * lane] = map_occlusion(self.params, totals[lane] / directions);
                 }
             };
-            self.split_groups(split, y, group, others);
+            self.split_groups(split, y, group, others, &mut row_radii);
         }
         for (band_row, (row, others)) in rows.chunks_mut(width).zip(others).enumerate() {
             let y = y0 + band_row as u32;
@@ -1455,6 +1568,7 @@ impl<'a> Frame<'a> {
         let perspective = self.camera.is_perspective();
         let thickness = self.params.thickness;
         let mut others = Vec::new();
+        let mut row_radii = RowRadii::default();
         let mut horizons = [[0f32; split::GROUP]; split::MAX_DIRECTIONS];
         for (band_row, row) in rows.chunks_mut(width).enumerate() {
             let y = y0 + band_row as u32;
@@ -1529,7 +1643,7 @@ impl<'a> Frame<'a> {
                 }
             };
             others.clear();
-            self.split_groups(split, y, group, &mut others);
+            self.split_groups(split, y, group, &mut others, &mut row_radii);
             for &x in &others {
                 row[x] = self.pixel(positions, x as u32, y, stats);
             }
@@ -2467,11 +2581,41 @@ mod simd {
         )
     }
 
+    /// Eq. 3's test, `|v| > 0 and N . v > min_cos |v|` (`v = O - P`), for eight lanes, with a
+    /// quick test that rules lanes out first where `min_cos >= 0`: `N . v > 0` and
+    /// `(N . v)^2 >= min_cos^2 (1 - 1e-5) |v|^2`. Whatever fails it fails the exact test too: the
+    /// margin, 1e-5, is some 40 times the rounding of either side (a few parts in 10^7), and
+    /// where a square could be subnormal (`N . v` below [`Eq3Test::TINY_DOT`]) the lane goes on
+    /// to the exact test. So the results do not change by a bit.
+    #[cfg(target_arch = "x86_64")]
+    pub(super) struct Eq3Test {
+        min_cos: std::arch::x86_64::__m256,
+        min_cos_sq_low: std::arch::x86_64::__m256,
+        prefilter: bool,
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    impl Eq3Test {
+        /// Below this, `(N . v)^2` may be subnormal (`1e-18^2 = 1e-36 > f32::MIN_POSITIVE`).
+        const TINY_DOT: f32 = 1e-18;
+
+        #[target_feature(enable = "avx2")]
+        pub(super) fn new(min_cos_angle: f32) -> Eq3Test {
+            use std::arch::x86_64::_mm256_set1_ps;
+            Eq3Test {
+                min_cos: _mm256_set1_ps(min_cos_angle),
+                min_cos_sq_low: _mm256_set1_ps(min_cos_angle * min_cos_angle * (1.0 - 1e-5)),
+                prefilter: min_cos_angle >= 0.0,
+            }
+        }
+    }
+
     /// Eq. 3 and 4 in the lanes of `rose` (occluders at `occluder`, shaded points at
     /// `position`), with [`Frame::visible_sample`]'s arithmetic in its order: `v = O - P;
     /// d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz`, counted where `|v| > 0` and
     /// `dot > min_cos |v|`; each counted lane's `dot / (|v| (B d2 + 1))` is added to its `sum`
     /// and counted in `hits` (lanes that did not rise may hold anything).
+    /// Lanes that [`Eq3Test`]'s quick test rules out are skipped, with the same results.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -2481,7 +2625,7 @@ mod simd {
         position: [std::arch::x86_64::__m256; 3],
         normal: [std::arch::x86_64::__m256; 3],
         falloff_b: std::arch::x86_64::__m256,
-        min_cos: std::arch::x86_64::__m256,
+        test: &Eq3Test,
         rose: std::arch::x86_64::__m256,
         sum: &mut std::arch::x86_64::__m256,
         hits: &mut std::arch::x86_64::__m256i,
@@ -2494,12 +2638,26 @@ mod simd {
         ];
         let d2 = dot3(v, v);
         let dot = dot3(normal, v);
+        // Most samples that rise fail Eq. 3's test (87% on the default scene), and in 70% of the
+        // vectors every lane does: those need no square root (a slow one on some CPUs).
+        if test.prefilter {
+            let maybe = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_setzero_ps()),
+                _mm256_or_ps(
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_mul_ps(dot, dot), _mm256_mul_ps(test.min_cos_sq_low, d2)),
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(dot, _mm256_set1_ps(Eq3Test::TINY_DOT)),
+                ),
+            );
+            if _mm256_movemask_ps(_mm256_and_ps(rose, maybe)) == 0 {
+                return;
+            }
+        }
         let length = _mm256_sqrt_ps(d2);
         let counted = _mm256_and_ps(
             rose,
             _mm256_and_ps(
                 _mm256_cmp_ps::<_CMP_GT_OQ>(length, _mm256_setzero_ps()),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(min_cos, length)),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(dot, _mm256_mul_ps(test.min_cos, length)),
             ),
         );
         if _mm256_movemask_ps(counted) != 0 {
@@ -2551,7 +2709,11 @@ mod simd {
         };
         let [px, py, pz] = splat3(shaded.position);
         let normal = splat3(shaded.normal);
-        let min_cos = _mm256_set1_ps(params.min_cos_angle);
+        let eq3_test = Eq3Test::new(params.min_cos_angle);
+        // The samples lie at most the table's reach below the pixel's row: unless that is the
+        // last row, none is the image's last pixel, whose point has no float after it.
+        let points_fit =
+            (shaded.index / frame.gbuffer.width as usize) as i32 + table.reach < frame.gbuffer.height as i32 - 1;
         let falloff_b = _mm256_set1_ps(shaded.falloff_b);
         let three = _mm256_set1_epi32(3);
         let mut total = 0.0f32;
@@ -2585,21 +2747,27 @@ mod simd {
                     // The scalar path's arithmetic, lane-wise and in the same order:
                     // v = O - P; d2 = (vx vx + vy vy) + vz vz; dot = (nx vx + ny vy) + nz vz.
                     let i3 = _mm256_mullo_epi32(index, three);
-                    // SAFETY: `3 * index + 2` is inside the stored positions of a valid pixel.
-                    let (ox, oy, oz) = unsafe {
-                        (
-                            _mm256_mask_i32gather_ps::<4>(px, stored, i3, rose_mask),
-                            _mm256_mask_i32gather_ps::<4>(py, stored.add(1), i3, rose_mask),
-                            _mm256_mask_i32gather_ps::<4>(pz, stored.add(2), i3, rose_mask),
-                        )
+                    // Scalar loads, not the gather instruction (microcoded on AMD's CPUs, as in
+                    // the row path); the lanes that did not rise load their samples too.
+                    // SAFETY: every sample of an interior pixel is a pixel of the image, and
+                    // unless it can be the last one a float follows its point.
+                    let occluder = unsafe {
+                        if points_fit {
+                            bitmask::load_points(stored, i3)
+                        } else {
+                            [
+                                bitmask::load_lanes(stored, i3),
+                                bitmask::load_lanes(stored.add(1), i3),
+                                bitmask::load_lanes(stored.add(2), i3),
+                            ]
+                        }
                     };
-                    let occluder = [ox, oy, oz];
                     eq3_lanes(
                         occluder,
                         [px, py, pz],
                         normal,
                         falloff_b,
-                        min_cos,
+                        &eq3_test,
                         rose_mask,
                         &mut sum,
                         &mut hits,
@@ -2793,6 +2961,82 @@ mod simd {
 mod tests {
     use super::*;
     use std::f32::consts::{FRAC_PI_2, PI};
+
+    /// Eq. 3's quick test must never rule out a sample that the exact test counts: samples at the
+    /// threshold (`N . v = min_cos |v|` within a few ulps), from 1e-25 to 1e18 in size, for
+    /// `min_cos` from 0 to 0.99 and negative (no quick test), through the AVX2 lanes against the
+    /// scalar path's arithmetic; sums and counts bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eq3_quick_test_never_rules_out_a_counted_sample() {
+        use std::arch::x86_64::*;
+        assert!(is_x86_feature_detected!("avx2"), "the SIMD paths under test need AVX2");
+        #[target_feature(enable = "avx2")]
+        fn lanes(occluders: &[[f32; 8]; 3], falloff_b: f32, min_cos: f32) -> ([f32; 8], [i32; 8]) {
+            let load = |v: &[f32; 8]| unsafe { _mm256_loadu_ps(v.as_ptr()) };
+            let (mut sum, mut hits) = (_mm256_setzero_ps(), _mm256_setzero_si256());
+            simd::eq3_lanes(
+                occluders.each_ref().map(load),
+                [_mm256_setzero_ps(); 3],
+                [_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_set1_ps(1.0)],
+                _mm256_set1_ps(falloff_b),
+                &simd::Eq3Test::new(min_cos),
+                _mm256_castsi256_ps(_mm256_set1_epi32(-1)),
+                &mut sum,
+                &mut hits,
+            );
+            let (mut sums, mut counts) = ([0f32; 8], [0i32; 8]);
+            unsafe {
+                _mm256_storeu_ps(sums.as_mut_ptr(), sum);
+                _mm256_storeu_si256(counts.as_mut_ptr() as *mut __m256i, hits);
+            }
+            (sums, counts)
+        }
+        fn threshold_grid(
+            exponents: std::ops::RangeInclusive<i32>,
+            mantissas: std::ops::Range<i32>,
+            nudges: [i64; 4],
+        ) -> impl Iterator<Item = (i32, i32, i64)> {
+            exponents.flat_map(move |e| mantissas.clone().flat_map(move |m| nudges.map(|n| (e, m, n))))
+        }
+        let (mut counted, mut cases) = (0, 0);
+        for min_cos in [0.0f32, 1e-4, 0.2, 0.5, 0.75, 0.99, -0.3] {
+            for (exponent, mantissa, nudge) in threshold_grid(-25..=18, 0..24, [-16i64, -8, 0, 8]) {
+                let across = (1.0 + mantissa as f32 / 24.0) * 10f32.powi(exponent);
+                // `N = +z` and `v = (across, 0, up)`: `N . v = up` exactly, near the threshold
+                // `up = min_cos across / sqrt(1 - min_cos^2)`, nudged by -16..=11 ulps.
+                let threshold = min_cos * across / (1.0 - min_cos * min_cos).sqrt();
+                let ups: [f32; 8] = std::array::from_fn(|i| {
+                    let bits = threshold.to_bits() as i64 + nudge + i as i64;
+                    f32::from_bits(bits.max(0) as u32)
+                });
+                let occluders = [[across; 8], [0.0; 8], ups];
+                let falloff_b = 0.9 / (across * across).max(1e-30);
+                let (sums, counts) = unsafe { lanes(&occluders, falloff_b, min_cos) };
+                for (lane, &up) in ups.iter().enumerate() {
+                    let v = Vec3::new(across, 0.0, up);
+                    let (dot, distance_sq) = (Vec3::Z.dot(v), v.length_squared());
+                    let length = distance_sq.sqrt();
+                    let exact = length > 0.0 && dot > min_cos * length;
+                    let contribution = if exact {
+                        dot / (length * (falloff_b * distance_sq + 1.0))
+                    } else {
+                        0.0
+                    };
+                    let context = format!("min_cos {min_cos}, |v| ~ {across:e}, N.v = {up:e}");
+                    assert_eq!(counts[lane], exact as i32, "{context}");
+                    assert_eq!(sums[lane].to_bits(), contribution.to_bits(), "{context}");
+                    counted += exact as usize;
+                    cases += 1;
+                }
+            }
+        }
+        // The threshold splits the cases: both outcomes are exercised.
+        assert!(
+            counted > cases / 4 && counted < cases * 3 / 4,
+            "{counted} of {cases} counted"
+        );
+    }
 
     #[test]
     fn acos_poly_matches_the_library_acos() {

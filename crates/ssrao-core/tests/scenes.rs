@@ -403,8 +403,9 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
     // The row paths take 16 pixels four columns apart (with AVX-512 or AVX2): widths that are
     // not a multiple of 4 (padding in the split layout) or of 64 (partial groups), groups that
     // split by radius slot (the room's depth range), orthographic keys and depths, one direction
-    // set (no rotation), Eq. 2's normalisation, and 16 directions (the most they take) must all
-    // give the scalar path's bits. The horizon integral's and the bitmask's row paths also run on reconstructed
+    // set (no rotation), Eq. 2's normalisation, 16 directions (the most they take), each radius
+    // mode (the row radii), and Eq. 3's test with and without its quick form must all give the
+    // scalar path's bits. The horizon integral's and the bitmask's row paths also run on reconstructed
     // positions, with and without the thickness assumption (a depth ratio for the bitmask), and
     // with normals from depth.
     let base = Preset::Seed.params();
@@ -424,6 +425,17 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
         AoParams {
             radius: RadiusMode::World(0.6),
             max_radius_px: 12.0,
+            ..base
+        },
+        // The view-size radius, and Eq. 3's test without its quick form (a negative cosine) and
+        // at zero.
+        AoParams {
+            radius: RadiusMode::ViewFraction(0.04),
+            min_cos_angle: -0.3,
+            ..base
+        },
+        AoParams {
+            min_cos_angle: 0.0,
             ..base
         },
         horizon,
@@ -460,6 +472,10 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
             radius: RadiusMode::World(0.6),
             max_radius_px: 12.0,
             step_growth: 0.05,
+            ..bitmask
+        },
+        AoParams {
+            radius: RadiusMode::ViewFraction(0.04),
             ..bitmask
         },
         // More samples than the lane march holds: those groups go pixel by pixel.

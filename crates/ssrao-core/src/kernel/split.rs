@@ -364,7 +364,7 @@ unsafe fn seed_half_avx2(
     let load3 = |v: &[[f32; HALF]; 3]| v.each_ref().map(|c| unsafe { _mm256_loadu_ps(c.as_ptr()) });
     let (position, normal) = (load3(&position), load3(&normal));
     let xyz = stored.as_ptr() as *const f32;
-    let min_cos = _mm256_set1_ps(frame.params.min_cos_angle);
+    let eq3_test = super::simd::Eq3Test::new(frame.params.min_cos_angle);
     let zero = _mm256_setzero_ps();
     let pixel3 = _mm256_mullo_epi32(pixel, _mm256_set1_epi32(3));
     // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
@@ -498,7 +498,7 @@ unsafe fn seed_half_avx2(
                 }
             };
             super::simd::eq3_lanes(
-                occluder, position, normal, shaded_b, min_cos, rose_mask, &mut sum, &mut hits,
+                occluder, position, normal, shaded_b, &eq3_test, rose_mask, &mut sum, &mut hits,
             );
         }
         let value = match frame.params.normalization {
