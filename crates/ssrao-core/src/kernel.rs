@@ -988,7 +988,9 @@ struct TableKey {
 struct TableSet {
     key: TableKey,
     direction_sets: Vec<Vec<Vec2>>,
-    tables: Vec<OnceLock<TapTable>>,
+    /// One slot per quarter pixel of radius and direction set, most of them never used: boxed,
+    /// so that an empty slot costs 16 bytes (a lifted clamp has a million of them).
+    tables: Vec<OnceLock<Box<TapTable>>>,
 }
 
 /// Table sets with at most this many slots are cached (the rest, e.g. `eval`'s lifted pixel clamp,
@@ -1170,13 +1172,13 @@ impl<'a> Frame<'a> {
     #[inline]
     fn table(&self, set: usize, radius_slot: usize) -> &TapTable {
         self.table_set.tables[radius_slot * self.table_set.direction_sets.len() + set].get_or_init(|| {
-            TapTable::new(
+            Box::new(TapTable::new(
                 self.params,
                 &self.table_set.direction_sets[set],
                 radius_slot as f32 * RADIUS_QUANTUM,
                 step_jitter(self.table_set.direction_sets.len(), set),
                 self.gbuffer.width as usize,
-            )
+            ))
         })
     }
 

@@ -185,7 +185,8 @@ pub struct AoParams {
     /// The integration radius (`MAX_LENGTH`) and its mode.
     pub radius: RadiusMode,
     /// The pixel radius is clamped to `[1, max_radius_px]`; the world radius is scaled by the same
-    /// factor so that B (Eq. 4) stays consistent.
+    /// factor so that B (Eq. 4) stays consistent. A clamp above [`MAX_PIXEL_RADIUS`] (after the
+    /// frame-height scaling) acts as that: no ray that long stays in any image.
     pub max_radius_px: f32,
     /// `max_radius_px` counts pixels of a frame this many pixels high: a taller frame scales the
     /// clamp by `height / clamp_reference_height` ([`AoParams::max_radius_px_for`]), so that a
@@ -242,6 +243,12 @@ fn default_depth_ratio() -> f32 {
 
 /// [`AoParams::thickness`] of the presets (and of saved parameter sets that predate it).
 pub const DEFAULT_THICKNESS: f32 = 0.75;
+
+/// The largest pixel radius the kernels take, whatever the clamp: 65536 pixels, nearly three
+/// times the diagonal of the largest frame (16384 x 16384). The CPU kernel keeps one tap table
+/// slot per quarter pixel of radius, so a clamp of 10^7 (meant as "no clamp") would otherwise
+/// ask for tens of gigabytes.
+pub const MAX_PIXEL_RADIUS: f32 = 65536.0;
 
 /// The presets' [`AoParams::clamp_reference_height`]: their clamps were measured and tuned on
 /// 720-pixel-high frames (BENCHMARKS.md), where the object-fraction radius of a framed object
@@ -498,9 +505,9 @@ impl AoParams {
     }
 
     /// The pixel-radius clamp of a frame `height` pixels high: `max_radius_px`, scaled by
-    /// `height / clamp_reference_height` where that exceeds 1.
+    /// `height / clamp_reference_height` where that exceeds 1, at most [`MAX_PIXEL_RADIUS`].
     pub fn max_radius_px_for(&self, height: u32) -> f32 {
-        self.max_radius_px * self.clamp_scale_for(height)
+        (self.max_radius_px * self.clamp_scale_for(height)).min(MAX_PIXEL_RADIUS)
     }
 
     /// How many times longer every pixel length is in a frame `height` pixels high than in the
@@ -534,7 +541,7 @@ impl AoParams {
         let factor = factor.max(1) as f32;
         let output = self.with_clamp_for(output_height);
         AoParams {
-            max_radius_px: output.max_radius_px * factor,
+            max_radius_px: (output.max_radius_px * factor).min(MAX_PIXEL_RADIUS),
             step_px: self.step_px * factor,
             step_growth: self.step_growth / factor,
             ..output
@@ -583,6 +590,14 @@ mod tests {
         assert_eq!((resolved.max_radius_px, resolved.clamp_reference_height), (96.0, 0.0));
         // Resolved once, it stays put.
         assert_eq!(resolved.with_clamp_for(4320), resolved);
+        // A clamp meant as none is the largest radius the kernels take, at any height.
+        let unclamped = AoParams {
+            max_radius_px: 1e30,
+            ..params
+        };
+        assert_eq!(unclamped.max_radius_px_for(160), MAX_PIXEL_RADIUS);
+        assert_eq!(unclamped.with_clamp_for(16384).max_radius_px, MAX_PIXEL_RADIUS);
+        assert_eq!(unclamped.for_supersampling(720, 4).max_radius_px, MAX_PIXEL_RADIUS);
         // The author's shader clamps in absolute pixels.
         assert_eq!(Preset::Author.params().max_radius_px_for(4320), 32.0);
         let invalid = AoParams {

@@ -371,6 +371,20 @@ impl AoPass {
             )));
         }
         if self.tables.as_ref().is_none_or(|(cached, _, _)| cached != params) {
+            // One row of sample distances per direction set and quarter pixel of the clamp: a
+            // lifted clamp with many steps can outgrow what one storage binding may hold.
+            let distance_bytes = crate::uniforms::distance_table_bytes(params);
+            let binding_limit = device.limits().max_storage_buffer_binding_size;
+            if distance_bytes > binding_limit {
+                return Err(GpuError::Limits(format!(
+                    "the sample distances for a pixel-radius clamp of {} px with {} steps take {} MB, more than \
+                     this device's storage-buffer limit of {} MB: lower --max-radius-px or --steps, or use the CPU",
+                    params.max_radius_px,
+                    params.steps,
+                    distance_bytes.div_ceil(1 << 20),
+                    binding_limit >> 20
+                )));
+            }
             let directions = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("ssrao directions"),
                 contents: bytemuck::cast_slice(&direction_table(params)),

@@ -177,6 +177,12 @@ pub(crate) fn direction_table(params: &AoParams) -> Vec<[f32; 2]> {
         .collect()
 }
 
+/// Size in bytes of [`distance_table`] for `params`, without building it.
+pub(crate) fn distance_table_bytes(params: &AoParams) -> u64 {
+    let stride = u64::from(params.steps) + 1;
+    (direction_sets(params).len() as u64) * u64::from(radius_slots(params)) * stride * 4
+}
+
 /// Sample distances per direction set and quarter-pixel radius slot: `[count, t_1, ...,
 /// t_steps]` per slot, the slots of set 0 first, from the CPU's [`tap_distances_jittered`] with
 /// each set's [`step_jitter`] so both sides place every sample at the same pixel.
@@ -278,4 +284,33 @@ pub(crate) struct VolumeUniforms {
     pub _pad1: u32,
     pub color: [f32; 3],
     pub _pad2: f32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ssrao_core::Preset;
+
+    #[test]
+    fn the_distance_tables_size_is_known_before_it_is_built() {
+        for preset in [Preset::Fast, Preset::Default, Preset::High, Preset::Author] {
+            for height in [160, 720, 4320] {
+                let params = preset.params().with_clamp_for(height);
+                let bytes = distance_table_bytes(&params);
+                assert_eq!(
+                    bytes,
+                    distance_table(&params).len() as u64 * 4,
+                    "{preset:?} at {height}"
+                );
+            }
+        }
+        // A lifted clamp with the most steps: known without building gigabytes.
+        let lifted = AoParams {
+            max_radius_px: 1e30,
+            steps: ssrao_core::params::MAX_STEPS,
+            ..Preset::Default.params()
+        }
+        .with_clamp_for(720);
+        assert!(distance_table_bytes(&lifted) > u64::from(u32::MAX));
+    }
 }

@@ -118,6 +118,36 @@ fn bad_input_gives_one_clear_error_and_no_output() {
 }
 
 #[test]
+fn a_clamp_meant_as_none_renders_on_the_cpu_and_is_refused_clearly_by_the_gpu() {
+    // `--max-radius-px 1e30` once asked the CPU kernel for a tap-table slot per quarter pixel
+    // (4 * 10^30 of them: an allocation failure) and the GPU for a distance table to match.
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "render",
+        "--width",
+        "48",
+        "--height",
+        "32",
+        "--max-radius-px",
+        "1e30",
+        "-o",
+        "x.png",
+    ];
+    let out = ssrao(dir.path(), &[&args[..], &["--backend", "cpu"]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(dir.path().join("x.png").exists());
+    // With 1024 steps the GPU's table would take gigabytes: one clear error instead.
+    let gpu_args = [&args[..], &["--backend", "gpu", "--steps", "1024"]].concat();
+    let out = ssrao(dir.path(), &gpu_args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if stderr.contains("no GPU adapter") && std::env::var("CI").as_deref() != Ok("true") {
+        eprintln!("no GPU adapter outside CI: the GPU half is not checked here");
+        return;
+    }
+    assert_clean_failure(&gpu_args, "storage-buffer limit");
+}
+
+#[test]
 fn pass_all_and_exr_write_every_buffer() {
     let dir = tempfile::tempdir().unwrap();
     let out = ssrao(
