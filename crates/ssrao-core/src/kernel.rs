@@ -523,7 +523,9 @@ impl TapTable {
     fn new(params: &AoParams, dirs: &[Vec2], radius_px: f32, jitter: f32, width: usize) -> TapTable {
         let mut distances = Vec::new();
         tap_distances_jittered(params, radius_px, jitter, &mut distances);
-        let planned = distances.len();
+        // A step longer than the radius plans no sample: the SIMD paths still march one padding
+        // sample per ray (offset 0, inverse distance 0: it never rises), as `planned` says.
+        let planned = distances.len().max(1);
         let chunks = dirs.len().div_ceil(LANES);
         let mut taps = Vec::with_capacity(dirs.len() * planned);
         let mut ranges = Vec::with_capacity(dirs.len());
@@ -584,7 +586,7 @@ impl TapTable {
             tap_count: taps.len() as u64,
             taps,
             ranges,
-            planned: planned.max(1) as f32,
+            planned: planned as f32,
             reach,
             lane_delta,
             lane_inv_distance,

@@ -509,6 +509,27 @@ fn row_vectorised_paths_agree_bit_for_bit_on_odd_sizes_and_both_projections() {
 }
 
 #[test]
+fn a_step_longer_than_the_radius_samples_nothing_on_every_path() {
+    // No sample fits: every ray is empty, every pixel open. The SIMD paths march one padding
+    // sample per ray (their tables once held none, and the row paths read past them).
+    let scene = builtin::builtin("room").unwrap();
+    let radius = scene.bounding_sphere().unwrap().1;
+    let camera = framed(&scene, 96, 64);
+    let stored = render_gbuffer(&scene, &camera);
+    for preset in [Preset::Seed, Preset::Horizon, Preset::Default, Preset::Fast] {
+        let params = AoParams {
+            step_px: 1e6,
+            ..preset.params()
+        };
+        for g in [stored.clone(), stored.clone().without_positions()] {
+            let context = format!("{preset:?} stored {}", g.position.is_some());
+            let scalar = assert_every_level_matches_scalar(&g, &camera, radius, &params, &context);
+            assert!(scalar.data.iter().all(|&v| v == 1.0), "{context}");
+        }
+    }
+}
+
+#[test]
 fn tiny_and_thin_frames_agree_bit_for_bit_on_every_path() {
     // Frames narrower than a group, one or two pixels tall or wide: the split layout is mostly
     // padding and every group is bounded, so every load must stay inside the layout and every ray
