@@ -348,6 +348,13 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     camera.near = (nearest * 0.5).max(1e-6);
     camera.far = farthest * 2.0;
     let bounding_radius = (0.5 * (high - low).length()).max(1e-6);
+    if !bounding_radius.is_finite() {
+        return Err(CliError::Parameter(format!(
+            "{}: the points of this depth image span more than a 32-bit float holds: check the \
+             camera (--fov or --ortho-half-height) and the depth's scale",
+            args.depth.display()
+        )));
+    }
     // World to view for normals: positions go view -> world by M, so normals go back by M^T
     // (the inverse transpose of M^-1), scale or not.
     let world_to_view = match (args.normal_space, &args.camera_to_world) {

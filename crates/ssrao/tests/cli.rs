@@ -942,6 +942,21 @@ fn ao_from_images_rejects_bad_input_cleanly() {
         &["ao", "--depth", "d.png", "--near", "1", "--far", "2", "--fov", "200"],
         "--fov",
     );
+    // An orthographic view wider than floats reach: the points are infinite, not the scene.
+    run(
+        &[
+            "ao",
+            "--depth",
+            "d.png",
+            "--near",
+            "1",
+            "--far",
+            "2",
+            "--ortho-half-height",
+            "1e30",
+        ],
+        "span more than a 32-bit float",
+    );
 }
 
 /// `--supersample 3` writes output-size files: depth sampled at the pixel centres (the same rays
