@@ -179,8 +179,12 @@ pub(crate) fn direction_table(params: &AoParams) -> Vec<[f32; 2]> {
 
 /// Size in bytes of [`distance_table`] for `params`, without building it.
 pub(crate) fn distance_table_bytes(params: &AoParams) -> u64 {
-    let stride = u64::from(params.steps) + 1;
-    (direction_sets(params).len() as u64) * u64::from(radius_slots(params)) * stride * 4
+    distance_table_len(params, direction_sets(params).len()) * 4
+}
+
+/// Entries of [`distance_table`]: one row of `steps + 1` per direction set and radius slot.
+fn distance_table_len(params: &AoParams, sets: usize) -> u64 {
+    sets as u64 * u64::from(radius_slots(params)) * (u64::from(params.steps) + 1)
 }
 
 /// Sample distances per direction set and quarter-pixel radius slot: `[count, t_1, ...,
@@ -190,7 +194,7 @@ pub(crate) fn distance_table(params: &AoParams) -> Vec<f32> {
     let stride = params.steps as usize + 1;
     let slots = radius_slots(params) as usize;
     let sets = direction_sets(params).len();
-    let mut table = vec![0.0f32; sets * slots * stride];
+    let mut table = vec![0.0f32; distance_table_len(params, sets) as usize];
     let mut distances = Vec::new();
     for set in 0..sets {
         for slot in 0..slots {
