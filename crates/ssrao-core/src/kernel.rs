@@ -2170,22 +2170,29 @@ fn reach_sq(radius_sq: f32, thickness_sq: f32) -> f32 {
     reach * reach * 1.02
 }
 
+/// The coefficients of [`acos_poly`]'s polynomial in `|x|`, highest power first (Abramowitz &
+/// Stegun 4.4.46 as published, rounded to f32 by the compiler); shared with its SIMD twin.
+// The coefficients as published.
+#[allow(clippy::excessive_precision)]
+pub(crate) const ACOS_POLY: [f32; 8] = [
+    -0.001_262_491_1,
+    0.006_670_090_1,
+    -0.017_088_125_6,
+    0.030_891_881,
+    -0.050_174_304_6,
+    0.088_978_987_4,
+    -0.214_598_801_6,
+    1.570_796_305,
+];
+
 /// `acos` on `[-1, 1]` by Abramowitz & Stegun 4.4.46 (absolute error below 2e-8 in exact
 /// arithmetic, about 2e-7 in f32): a polynomial the compiler can vectorise, where the library
-/// call cannot be.
+/// call cannot be. Horner's rule over [`ACOS_POLY`] (adding a negative coefficient is the
+/// published subtraction, exactly).
 #[inline(always)]
-// The coefficients as published, rounded to f32 by the compiler.
-#[allow(clippy::excessive_precision)]
 pub fn acos_poly(x: f32) -> f32 {
     let a = x.abs();
-    let p = ((((((-0.001_262_491_1 * a + 0.006_670_090_1) * a - 0.017_088_125_6) * a + 0.030_891_881) * a
-        - 0.050_174_304_6)
-        * a
-        + 0.088_978_987_4)
-        * a
-        - 0.214_598_801_6)
-        * a
-        + 1.570_796_305;
+    let p = ACOS_POLY[1..].iter().fold(ACOS_POLY[0], |p, &c| p * a + c);
     let r = (1.0 - a).max(0.0).sqrt() * p;
     if x < 0.0 {
         std::f32::consts::PI - r

@@ -280,7 +280,8 @@ pub enum Preset {
     Horizon,
     /// The truth-matched visibility bitmask, 8 directions x 16 steps, rotated per pixel: the
     /// closest to ray-traced AO on solid and thin structures alike (BENCHMARKS.md); on the GPU
-    /// about as fast as `horizon`, on the CPU several times slower (no SIMD path yet).
+    /// about as fast as `horizon`, and on the CPU too (its SIMD paths skip the directions where
+    /// nothing rises above the tangent plane).
     Default,
     /// The visibility bitmask with 16 directions x 32 steps and a larger pixel-radius cap.
     High,

@@ -217,6 +217,126 @@ fn sectors_below(count: __m256i) -> __m256i {
     _mm256_sub_epi32(_mm256_sllv_epi32(one, count), one)
 }
 
+/// The `covered` lanes whose sample at `offset` from the shaded point lies above its tangent
+/// plane (normal `normal`), as `Frame::sector_mask` tests it. One function for every caller, so
+/// that a pass that only asks whether any sample rises gets the same answer as the march.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn above_tangent_plane(covered: __m256, offset: [__m256; 3], normal: [__m256; 3]) -> __m256 {
+    let rise = dot3(offset, normal);
+    _mm256_and_ps(
+        covered,
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(rise, _mm256_setzero_ps()),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(
+                _mm256_mul_ps(rise, rise),
+                _mm256_mul_ps(_mm256_set1_ps(TANGENT_EPSILON_SQ), dot3(offset, offset)),
+            ),
+        ),
+    )
+}
+
+/// The lanes of `live` whose sample depth is finite (a covered pixel).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn covered_lanes(live: __m256, depth: __m256) -> __m256 {
+    let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+    _mm256_and_ps(
+        live,
+        _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), _mm256_set1_ps(f32::INFINITY)),
+    )
+}
+
+/// What the row march and the slice integral need of [`HalfSlice::lane`](super::HalfSlice) for
+/// eight lanes of one direction `(dir_x, dir_y)`: the lanes with weight (a mask), the open
+/// measure and the sector scale, from the same operations in the same order (so the same bits;
+/// `acos_poly` included). The scalar loop would not vectorise (its branches).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn half_slice_lanes(dir_x: f32, dir_y: f32, view: [__m256; 3], normal: [__m256; 3]) -> (__m256, __m256, __m256) {
+    use std::f32::consts::PI;
+    let zero = _mm256_setzero_ps();
+    let one = _mm256_set1_ps(1.0);
+    let sign = _mm256_set1_ps(-0.0);
+    // `f32::clamp(x, -1, 1)`: the constant first, so that a NaN passes through as it does there.
+    let clamp_unit = |x: __m256| _mm256_min_ps(one, _mm256_max_ps(_mm256_set1_ps(-1.0), x));
+    // `slice_normal`.
+    let dir_y = -dir_y;
+    let normal_on_view = dot3(normal, view);
+    let (dir_x_v, dir_y_v) = (_mm256_set1_ps(dir_x), _mm256_set1_ps(dir_y));
+    let dir_on_view = _mm256_add_ps(_mm256_mul_ps(dir_x_v, view[0]), _mm256_mul_ps(dir_y_v, view[1]));
+    let ortho_sq = _mm256_sub_ps(
+        _mm256_set1_ps(dir_x * dir_x + dir_y * dir_y),
+        _mm256_mul_ps(dir_on_view, dir_on_view),
+    );
+    let normal_on_dir = _mm256_add_ps(_mm256_mul_ps(normal[0], dir_x_v), _mm256_mul_ps(normal[1], dir_y_v));
+    let has_ortho = _mm256_cmp_ps::<_CMP_GT_OQ>(ortho_sq, zero);
+    let normal_on_ortho = _mm256_and_ps(
+        has_ortho,
+        _mm256_div_ps(
+            _mm256_sub_ps(normal_on_dir, _mm256_mul_ps(normal_on_view, dir_on_view)),
+            _mm256_sqrt_ps(_mm256_blendv_ps(one, ortho_sq, has_ortho)),
+        ),
+    );
+    let proj_length = _mm256_sqrt_ps(_mm256_add_ps(
+        _mm256_mul_ps(normal_on_view, normal_on_view),
+        _mm256_mul_ps(normal_on_ortho, normal_on_ortho),
+    ));
+    // `HalfSlice::lane`.
+    let weighted = _mm256_cmp_ps::<_CMP_GT_OQ>(proj_length, _mm256_set1_ps(1e-6));
+    let safe_length = _mm256_blendv_ps(one, proj_length, weighted);
+    let cos_gamma = clamp_unit(_mm256_div_ps(normal_on_view, safe_length));
+    // `acos_poly`.
+    let magnitude = _mm256_andnot_ps(sign, cos_gamma);
+    let mut poly = _mm256_set1_ps(super::ACOS_POLY[0]);
+    for coefficient in &super::ACOS_POLY[1..] {
+        poly = _mm256_add_ps(_mm256_mul_ps(poly, magnitude), _mm256_set1_ps(*coefficient));
+    }
+    let root = _mm256_mul_ps(_mm256_sqrt_ps(_mm256_max_ps(_mm256_sub_ps(one, magnitude), zero)), poly);
+    let gamma_magnitude = _mm256_blendv_ps(
+        root,
+        _mm256_sub_ps(_mm256_set1_ps(PI), root),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(cos_gamma, zero),
+    );
+    let gamma = _mm256_blendv_ps(
+        gamma_magnitude,
+        _mm256_xor_ps(gamma_magnitude, sign),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(normal_on_ortho, zero),
+    );
+    let limit_cos = clamp_unit(_mm256_div_ps(_mm256_xor_ps(normal_on_ortho, sign), safe_length));
+    let span = _mm256_sub_ps(one, limit_cos);
+    let scale = _mm256_blendv_ps(
+        _mm256_set1_ps(f32::INFINITY),
+        _mm256_div_ps(_mm256_set1_ps(super::BITMASK_SECTORS as f32), span),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(span, _mm256_set1_ps(1e-6)),
+    );
+    let two = _mm256_set1_ps(2.0);
+    let open = _mm256_mul_ps(
+        _mm256_set1_ps(0.25),
+        _mm256_add_ps(
+            _mm256_mul_ps(two, normal_on_view),
+            _mm256_mul_ps(
+                _mm256_add_ps(_mm256_mul_ps(two, gamma), _mm256_set1_ps(PI)),
+                normal_on_ortho,
+            ),
+        ),
+    );
+    (weighted, open, scale)
+}
+
+/// The sum of the eight lanes of `values`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn lane_sum(values: __m256i) -> i32 {
+    let quad = _mm_add_epi32(_mm256_castsi256_si128(values), _mm256_extracti128_si256::<1>(values));
+    let pair = _mm_add_epi32(quad, _mm_unpackhi_epi64(quad, quad));
+    _mm_cvtsi128_si32(_mm_add_epi32(pair, _mm_shuffle_epi32::<0b01>(pair)))
+}
+
 /// What pass 1 of the AVX2 marches needs of the shaded points and the parameters, lane by lane.
 #[cfg(target_arch = "x86_64")]
 struct RunPass {
@@ -273,13 +393,7 @@ impl Runs {
         offset: [__m256; 3],
         step_px: __m256,
     ) -> (u8, u8) {
-        let zero = _mm256_setzero_ps();
-        let infinity = _mm256_set1_ps(f32::INFINITY);
-        let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
-        let covered = _mm256_and_ps(
-            live,
-            _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_and_ps(depth, abs_mask), infinity),
-        );
+        let covered = covered_lanes(live, depth);
         let uncovered = _mm256_andnot_ps(covered, live);
         let lateral = if PERSPECTIVE { depth } else { _mm256_set1_ps(1.0) };
         let spacing = _mm256_mul_ps(_mm256_mul_ps(step_px, lateral), pass.units_per_pixel);
@@ -295,17 +409,7 @@ impl Runs {
         self.has_above = _mm256_andnot_ps(new_run, self.has_above);
         self.in_run = _mm256_or_ps(_mm256_andnot_ps(uncovered, self.in_run), covered);
         let starts = _mm256_movemask_ps(_mm256_or_ps(new_run, uncovered)) as u8;
-        let rise = dot3(offset, pass.normal);
-        let above = _mm256_and_ps(
-            covered,
-            _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(rise, zero),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(
-                    _mm256_mul_ps(rise, rise),
-                    _mm256_mul_ps(_mm256_set1_ps(TANGENT_EPSILON_SQ), dot3(offset, offset)),
-                ),
-            ),
-        );
+        let above = above_tangent_plane(covered, offset, pass.normal);
         let above_mask = _mm256_movemask_ps(above) as u8;
         if above_mask != 0 {
             self.above_first = select3(_mm256_andnot_ps(self.has_above, above), offset, self.above_first);
@@ -480,12 +584,14 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         position,
     };
 
-    // Pass 0: every depth, gathered back to back so that the gathers' latencies overlap (a
-    // gather waits for eight cache lines; the march that uses it is a chain per lane).
+    // Pass 0: every depth, loaded back to back so that the loads' latencies overlap (the march
+    // that uses them is a chain per lane), and whether any sample rises above its lane's
+    // tangent plane.
     let mut sample_depth = [const { MaybeUninit::<__m256>::uninit() }; MAX_PLANNED];
     let mut live_bits = [0u8; MAX_PLANNED];
     let mut alive = marched;
     let mut taps = 0u64;
+    let mut any_above = zero;
     for j in 0..planned {
         let slot = first_slot + j * LANES;
         // SAFETY: `slot + LANES` is within the lane layout by construction.
@@ -528,7 +634,18 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         // SAFETY: every index is a pixel inside the image (live lanes: interior pixel, or
         // checked above; the others: the shaded pixel).
         let loaded = unsafe { load_lanes(depths, index) };
-        sample_depth[j].write(_mm256_blendv_ps(infinity, loaded, live));
+        let depth = _mm256_blendv_ps(infinity, loaded, live);
+        sample_depth[j].write(depth);
+        let (_, offset) = samples.at::<PERSPECTIVE>(slot, depth);
+        any_above = _mm256_or_ps(
+            any_above,
+            above_tangent_plane(covered_lanes(live, depth), offset, normal),
+        );
+    }
+    // No sample rises in any lane (the common case, `group_masks_avx2`): every mask is empty.
+    if _mm256_movemask_ps(any_above) == 0 {
+        *masks = [0; LANES];
+        return taps;
     }
 
     // Pass 1. Per sample: the running occluder depth of its lane's run, the lanes where it
@@ -651,16 +768,30 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     let dirs = &frame.table_set.direction_sets[group.set];
     let directions = group.table.ranges.len();
     debug_assert!(directions <= MAX_DIRECTIONS && dirs.len() == directions);
-    let mut slices = [[HalfSlice::default(); GROUP]; MAX_DIRECTIONS];
-    let mut weighted = [[false; GROUP]; MAX_DIRECTIONS];
+    // Per direction, each lane's slice weight, open measure and sector scale, eight lanes at a
+    // time (the slices' other fields are needed only where a mask is set, below).
+    let mut weighted = [0u16; MAX_DIRECTIONS];
+    let mut open = [[0f32; GROUP]; MAX_DIRECTIONS];
     let mut scales = [[0f32; GROUP]; MAX_DIRECTIONS];
     for (d, dir) in dirs.iter().enumerate() {
-        for l in 0..GROUP {
-            let view = Vec3::new(lanes.view[0][l], lanes.view[1][l], lanes.view[2][l]);
-            let normal = Vec3::new(lanes.normal[0][l], lanes.normal[1][l], lanes.normal[2][l]);
-            (weighted[d][l], slices[d][l]) = HalfSlice::lane(dir.x, dir.y, view, normal);
-            let marched = group.active & (1 << l) != 0 && weighted[d][l] && slices[d][l].sector_scale.is_finite();
-            scales[d][l] = if marched { slices[d][l].sector_scale } else { 0.0 };
+        for first_lane in [0, LANES] {
+            // SAFETY: the CPU has AVX2 (the caller's contract, and AVX-512 implies it); each row
+            // of `lanes` holds 16 values, 8 from `first_lane`.
+            unsafe {
+                let load = |values: &[f32; GROUP]| _mm256_loadu_ps(values.as_ptr().add(first_lane));
+                let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
+                let (lane_weighted, lane_open, lane_scale) =
+                    half_slice_lanes(dir.x, dir.y, load3(&lanes.view), load3(&lanes.normal));
+                let finite = _mm256_cmp_ps::<_CMP_LT_OQ>(lane_scale, _mm256_set1_ps(f32::INFINITY));
+                let active = lanes_of((group.active >> first_lane) as u8);
+                let marched = _mm256_and_ps(active, _mm256_and_ps(lane_weighted, finite));
+                weighted[d] |= (_mm256_movemask_ps(lane_weighted) as u16) << first_lane;
+                _mm256_storeu_ps(open[d].as_mut_ptr().add(first_lane), lane_open);
+                _mm256_storeu_ps(
+                    scales[d].as_mut_ptr().add(first_lane),
+                    _mm256_and_ps(marched, lane_scale),
+                );
+            }
         }
     }
     let mut masks = [[0u32; GROUP]; MAX_DIRECTIONS];
@@ -681,11 +812,21 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     };
     let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
     for d in 0..directions {
-        let occluded = occluded_lanes(&slices[d], masks[d]);
+        // Most directions of most groups hide nothing (`group_masks_avx2`): no slices to build.
+        let occluded = if masks[d].iter().any(|&mask| mask != 0) {
+            let slices: [HalfSlice; GROUP] = std::array::from_fn(|l| {
+                let view = Vec3::new(lanes.view[0][l], lanes.view[1][l], lanes.view[2][l]);
+                let normal = Vec3::new(lanes.normal[0][l], lanes.normal[1][l], lanes.normal[2][l]);
+                HalfSlice::lane(dirs[d].x, dirs[d].y, view, normal).1
+            });
+            occluded_lanes(&slices, masks[d])
+        } else {
+            [0.0; GROUP]
+        };
         for l in 0..GROUP {
-            if weighted[d][l] {
-                visible_total[l] += slices[d][l].open - occluded[l];
-                open_total[l] += slices[d][l].open;
+            if weighted[d] & (1 << l) != 0 {
+                visible_total[l] += open[d][l] - occluded[l];
+                open_total[l] += open[d][l];
             }
         }
     }
@@ -831,8 +972,34 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
         }
         // SAFETY: the table holds `planned` row taps per direction.
         let row_taps = unsafe { table.row_taps.get_unchecked(d * planned..(d + 1) * planned) };
-        // Pass 0: the depths (see `lanes`).
+        let sample_at = |tap: &super::RowTap, depth: __m512| {
+            let coords_x = _mm512_add_ps(plane_x, _mm512_set1_ps(tap.dx as f32 * step.x));
+            let coords_y = _mm512_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
+            let front = if PERSPECTIVE {
+                [
+                    _mm512_mul_ps(coords_x, depth),
+                    _mm512_mul_ps(coords_y, depth),
+                    negate(depth),
+                ]
+            } else {
+                [coords_x, coords_y, negate(depth)]
+            };
+            (front, sub3_16(front, position))
+        };
+        // The `covered` lanes whose sample at `offset` lies above its tangent plane: one closure
+        // for passes 0 and 1, so that pass 0's skip (see `group_masks_avx2`) is pass 1's answer.
+        let above_plane = |covered: __mmask16, offset: [__m512; 3]| {
+            let rise = dot3_16(offset, normal);
+            covered
+                & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rise, zero)
+                & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(
+                    _mm512_mul_ps(rise, rise),
+                    _mm512_mul_ps(epsilon_sq, dot3_16(offset, offset)),
+                )
+        };
+        // Pass 0: the depths (see `lanes`), and whether any sample rises.
         let mut alive = marched;
+        let mut any_above: __mmask16 = 0;
         for (j, tap) in row_taps.iter().enumerate() {
             if group.bounded {
                 alive &= lanes_inside(group, columns, tap, width, height);
@@ -851,21 +1018,13 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
                 )
             };
             sample_depth[j].write(depth);
+            let covered = live & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(depth), infinity);
+            any_above |= above_plane(covered, sample_at(tap, depth).1);
         }
-        let sample_at = |tap: &super::RowTap, depth: __m512| {
-            let coords_x = _mm512_add_ps(plane_x, _mm512_set1_ps(tap.dx as f32 * step.x));
-            let coords_y = _mm512_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
-            let front = if PERSPECTIVE {
-                [
-                    _mm512_mul_ps(coords_x, depth),
-                    _mm512_mul_ps(coords_y, depth),
-                    negate(depth),
-                ]
-            } else {
-                [coords_x, coords_y, negate(depth)]
-            };
-            (front, sub3_16(front, position))
-        };
+        if any_above == 0 {
+            masks[d] = [0; GROUP];
+            continue;
+        }
         // Pass 1: runs.
         let mut in_run: __mmask16 = 0;
         let mut has_above: __mmask16 = 0;
@@ -895,13 +1054,7 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
                 has_above &= !new_run;
                 in_run = (in_run & !uncovered) | covered;
                 starts[j] = new_run | uncovered;
-                let rise = dot3_16(offset, normal);
-                let above = covered
-                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rise, zero)
-                    & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(
-                        _mm512_mul_ps(rise, rise),
-                        _mm512_mul_ps(epsilon_sq, dot3_16(offset, offset)),
-                    );
+                let above = above_plane(covered, offset);
                 if above != 0 {
                     above_first = select3_16(above & !has_above, offset, above_first);
                     above_last = select3_16(above, offset, above_last);
@@ -1036,15 +1189,31 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
         }
         // SAFETY: the table holds `planned` row taps per direction.
         let row_taps = unsafe { table.row_taps.get_unchecked(d * planned..(d + 1) * planned) };
-        // Pass 0: the depths.
+        let sample_at = |tap: &super::RowTap, depth: __m256| {
+            let coords_x = _mm256_add_ps(plane_x, _mm256_set1_ps(tap.dx as f32 * step.x));
+            let coords_y = _mm256_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
+            let depth_z = _mm256_xor_ps(depth, sign_mask);
+            let front = if PERSPECTIVE {
+                [_mm256_mul_ps(coords_x, depth), _mm256_mul_ps(coords_y, depth), depth_z]
+            } else {
+                [coords_x, coords_y, depth_z]
+            };
+            (front, sub3(front, position))
+        };
+        // Pass 0: the depths, and whether any sample rises above its lane's tangent plane: most
+        // directions of most pixels have none (on a smooth surface nothing rises, BENCHMARKS.md),
+        // and then the mask is empty and passes 1 and 2 can be skipped.
         let mut alive = marched;
+        // Per lane, minus the taps taken (a live lane's mask is -1), and the lanes where any
+        // sample rises: kept in vectors, reduced once per direction.
+        let mut lane_taps = _mm256_setzero_si256();
+        let mut any_above = zero;
         for (j, tap) in row_taps.iter().enumerate() {
             if group.bounded {
                 alive &= super::split::lanes_inside_avx2(group, columns, tap, width, height);
             }
             // Samples that round to the centre pixel are padding, not taps.
             let live = if tap.inv_distance == 0.0 { 0 } else { alive };
-            taps += live.count_ones() as u64;
             live_bits[j] = live;
             let live_lanes = _mm256_castps_si256(lanes_of(live));
             // SAFETY: a bounded group loads only the lanes whose samples are inside the image
@@ -1059,19 +1228,21 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
                     _mm256_loadu_ps(sample_depths)
                 }
             };
-            sample_depth[j].write(_mm256_blendv_ps(infinity, loaded, _mm256_castsi256_ps(live_lanes)));
+            lane_taps = _mm256_add_epi32(lane_taps, live_lanes);
+            let live_lanes = _mm256_castsi256_ps(live_lanes);
+            let depth = _mm256_blendv_ps(infinity, loaded, live_lanes);
+            sample_depth[j].write(depth);
+            let (_, offset) = sample_at(tap, depth);
+            any_above = _mm256_or_ps(
+                any_above,
+                above_tangent_plane(covered_lanes(live_lanes, depth), offset, normal),
+            );
         }
-        let sample_at = |tap: &super::RowTap, depth: __m256| {
-            let coords_x = _mm256_add_ps(plane_x, _mm256_set1_ps(tap.dx as f32 * step.x));
-            let coords_y = _mm256_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
-            let depth_z = _mm256_xor_ps(depth, sign_mask);
-            let front = if PERSPECTIVE {
-                [_mm256_mul_ps(coords_x, depth), _mm256_mul_ps(coords_y, depth), depth_z]
-            } else {
-                [coords_x, coords_y, depth_z]
-            };
-            (front, sub3(front, position))
-        };
+        taps += lane_sum(lane_taps).unsigned_abs() as u64;
+        if _mm256_movemask_ps(any_above) == 0 {
+            masks[d][first_lane..first_lane + LANES].fill(0);
+            continue;
+        }
         // Pass 1: runs.
         let pass = RunPass {
             normal,
