@@ -274,9 +274,8 @@ pub enum Preset {
     /// The note's estimator, 8 directions x 16 steps, rotated per pixel, occlusion factor 3.
     Seed,
     /// The truth-matched horizon integral, 8 directions x 16 steps, rotated per pixel: about a
-    /// third of the seed estimator's error, and the fastest truth-matched preset on the CPU
-    /// (its AVX-512 and AVX2 paths); occluders are solid below their horizon, so thin
-    /// structures (bonds, railings) come out too dark.
+    /// third of the seed estimator's error, at about the bitmask's cost; occluders are solid
+    /// below their horizon, so thin structures (bonds, railings) come out too dark.
     Horizon,
     /// The truth-matched visibility bitmask, 8 directions x 16 steps, rotated per pixel: the
     /// closest to ray-traced AO on solid and thin structures alike (BENCHMARKS.md); on the GPU
