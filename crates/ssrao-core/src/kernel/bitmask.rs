@@ -29,8 +29,6 @@ use super::{
 };
 use super::{Frame, HorizonMarch, SimdLevel, LANES};
 #[cfg(target_arch = "x86_64")]
-use glam::Vec3;
-#[cfg(target_arch = "x86_64")]
 use std::mem::MaybeUninit;
 
 /// Most samples per direction the lane path holds (on the stack); longer marches go scalar.
@@ -249,14 +247,27 @@ fn covered_lanes(live: __m256, depth: __m256) -> __m256 {
     )
 }
 
-/// What the row march and the slice integral need of [`HalfSlice::lane`](super::HalfSlice) for
-/// eight lanes of one direction `(dir_x, dir_y)`: the lanes with weight (a mask), the open
-/// measure and the sector scale, from the same operations in the same order (so the same bits;
-/// `acos_poly` included). The scalar loop would not vectorise (its branches).
+/// [`HalfSlice::lane`](super::HalfSlice) for eight lanes, field by field.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct SliceLanes {
+    /// The lanes whose slice has weight (a mask).
+    weighted: __m256,
+    normal_on_view: __m256,
+    normal_on_ortho: __m256,
+    gamma: __m256,
+    limit_cos: __m256,
+    sector_scale: __m256,
+    open: __m256,
+}
+
+/// [`HalfSlice::lane`](super::HalfSlice) for eight lanes of one direction `(dir_x, dir_y)`, from
+/// the same operations in the same order (so the same bits; `acos_poly` included): the scalar
+/// loop would not vectorise (its branches).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn half_slice_lanes(dir_x: f32, dir_y: f32, view: [__m256; 3], normal: [__m256; 3]) -> (__m256, __m256, __m256) {
+fn half_slice_lanes(dir_x: f32, dir_y: f32, view: [__m256; 3], normal: [__m256; 3]) -> SliceLanes {
     use std::f32::consts::PI;
     let zero = _mm256_setzero_ps();
     let one = _mm256_set1_ps(1.0);
@@ -324,7 +335,50 @@ fn half_slice_lanes(dir_x: f32, dir_y: f32, view: [__m256; 3], normal: [__m256; 
             ),
         ),
     );
-    (weighted, open, scale)
+    SliceLanes {
+        weighted,
+        normal_on_view,
+        normal_on_ortho,
+        gamma,
+        limit_cos,
+        sector_scale: scale,
+        open,
+    }
+}
+
+/// The half-slices of direction `dir` for the 16 lanes of a group, by [`half_slice_lanes`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn group_half_slices(dir: glam::Vec2, lanes: &HorizonLanes) -> [HalfSlice; GROUP] {
+    let mut fields = [[0f32; GROUP]; 6];
+    for first_lane in [0, LANES] {
+        // SAFETY: each row of `lanes` and of `fields` holds 16 values, 8 from `first_lane`.
+        unsafe {
+            let load = |values: &[f32; GROUP]| _mm256_loadu_ps(values.as_ptr().add(first_lane));
+            let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
+            let slice = half_slice_lanes(dir.x, dir.y, load3(&lanes.view), load3(&lanes.normal));
+            let values = [
+                slice.normal_on_view,
+                slice.normal_on_ortho,
+                slice.gamma,
+                slice.limit_cos,
+                slice.sector_scale,
+                slice.open,
+            ];
+            for (field, value) in fields.iter_mut().zip(values) {
+                _mm256_storeu_ps(field.as_mut_ptr().add(first_lane), value);
+            }
+        }
+    }
+    std::array::from_fn(|l| HalfSlice {
+        normal_on_view: fields[0][l],
+        normal_on_ortho: fields[1][l],
+        gamma: fields[2][l],
+        limit_cos: fields[3][l],
+        sector_scale: fields[4][l],
+        open: fields[5][l],
+    })
 }
 
 /// The sum of the eight lanes of `values`.
@@ -770,7 +824,8 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     debug_assert!(directions <= MAX_DIRECTIONS && dirs.len() == directions);
     // Per direction, each lane's slice weight, open measure and sector scale, eight lanes at a
     // time (the slices' other fields are needed only where a mask is set, below).
-    let mut weighted = [0u16; MAX_DIRECTIONS];
+    // The open measure where the slice has weight, +0 elsewhere (adding +0 to the sums below,
+    // which never hold -0, changes nothing: the scalar path's skip of those lanes, branch-free).
     let mut open = [[0f32; GROUP]; MAX_DIRECTIONS];
     let mut scales = [[0f32; GROUP]; MAX_DIRECTIONS];
     for (d, dir) in dirs.iter().enumerate() {
@@ -780,13 +835,19 @@ unsafe fn group_visibility_in<const WIDE: bool>(
             unsafe {
                 let load = |values: &[f32; GROUP]| _mm256_loadu_ps(values.as_ptr().add(first_lane));
                 let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
-                let (lane_weighted, lane_open, lane_scale) =
-                    half_slice_lanes(dir.x, dir.y, load3(&lanes.view), load3(&lanes.normal));
+                let SliceLanes {
+                    weighted: lane_weighted,
+                    open: lane_open,
+                    sector_scale: lane_scale,
+                    ..
+                } = half_slice_lanes(dir.x, dir.y, load3(&lanes.view), load3(&lanes.normal));
                 let finite = _mm256_cmp_ps::<_CMP_LT_OQ>(lane_scale, _mm256_set1_ps(f32::INFINITY));
                 let active = lanes_of((group.active >> first_lane) as u8);
                 let marched = _mm256_and_ps(active, _mm256_and_ps(lane_weighted, finite));
-                weighted[d] |= (_mm256_movemask_ps(lane_weighted) as u16) << first_lane;
-                _mm256_storeu_ps(open[d].as_mut_ptr().add(first_lane), lane_open);
+                _mm256_storeu_ps(
+                    open[d].as_mut_ptr().add(first_lane),
+                    _mm256_and_ps(lane_weighted, lane_open),
+                );
                 _mm256_storeu_ps(
                     scales[d].as_mut_ptr().add(first_lane),
                     _mm256_and_ps(marched, lane_scale),
@@ -814,20 +875,16 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     for d in 0..directions {
         // Most directions of most groups hide nothing (`group_masks_avx2`): no slices to build.
         let occluded = if masks[d].iter().any(|&mask| mask != 0) {
-            let slices: [HalfSlice; GROUP] = std::array::from_fn(|l| {
-                let view = Vec3::new(lanes.view[0][l], lanes.view[1][l], lanes.view[2][l]);
-                let normal = Vec3::new(lanes.normal[0][l], lanes.normal[1][l], lanes.normal[2][l]);
-                HalfSlice::lane(dirs[d].x, dirs[d].y, view, normal).1
-            });
+            // SAFETY: the CPU has AVX2 (the caller's contract; AVX-512 implies it).
+            let slices = unsafe { group_half_slices(dirs[d], lanes) };
             occluded_lanes(&slices, masks[d])
         } else {
             [0.0; GROUP]
         };
+        // A lane without weight is not marched: its mask is empty and `occluded` is +0.
         for l in 0..GROUP {
-            if weighted[d] & (1 << l) != 0 {
-                visible_total[l] += open[d][l] - occluded[l];
-                open_total[l] += open[d][l];
-            }
+            visible_total[l] += open[d][l] - occluded[l];
+            open_total[l] += open[d][l];
         }
     }
     let visibility = std::array::from_fn(|l| {
