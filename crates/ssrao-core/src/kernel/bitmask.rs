@@ -1209,7 +1209,8 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
     }
     let table = group.table;
     let planned = table.planned as usize;
-    debug_assert!(planned <= MAX_PLANNED);
+    // Checked once here rather than at every sample (the per-sample arrays hold MAX_PLANNED).
+    assert!(planned <= MAX_PLANNED);
     // SAFETY (the loads of this block): each row of `lanes` holds 16 values, 8 from `first_lane`.
     let load = |values: &[f32; GROUP]| unsafe { _mm256_loadu_ps(values.as_ptr().add(first_lane)) };
     let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
