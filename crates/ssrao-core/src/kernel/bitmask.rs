@@ -183,10 +183,27 @@ fn select3(mask: __m256, a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
 #[target_feature(enable = "avx2")]
 #[inline]
 pub(super) fn lanes_of(bits: u8) -> __m256 {
-    let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    let selected = _mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits);
-    _mm256_castsi256_ps(_mm256_cmpeq_epi32(selected, lane_bits))
+    // SAFETY: each entry of the table is one 256-bit vector.
+    unsafe { _mm256_loadu_ps(LANE_MASKS[bits as usize].as_ptr() as *const f32) }
 }
+
+/// [`lanes_of`] for every byte: one load instead of a broadcast, an and and a compare (8 KB).
+#[cfg(target_arch = "x86_64")]
+static LANE_MASKS: [[i32; LANES]; 256] = {
+    let mut table = [[0; LANES]; 256];
+    let mut bits = 0;
+    while bits < 256 {
+        let mut lane = 0;
+        while lane < LANES {
+            if bits & (1 << lane) != 0 {
+                table[bits][lane] = -1;
+            }
+            lane += 1;
+        }
+        bits += 1;
+    }
+    table
+};
 
 /// [`HalfSlice::sector`](super::HalfSlice), lane-wise: `((1 - cos) scale + 0.5)` clamped to
 /// `[0, 32.5]` and truncated.
