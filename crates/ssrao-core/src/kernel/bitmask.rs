@@ -8,7 +8,9 @@
 //! The scalar march visits a run's samples a second time once the run has ended, because a
 //! sample's occluder depth is known only then. Lanes end their runs at different samples, so
 //! here the two visits become passes over the samples:
-//! 0. every sample's depth, loaded first (the loads' latencies overlap);
+//! 0. every sample's depth, loaded first (the loads' latencies overlap), and pass 1's
+//!    tangent-plane test: where no lane's sample rises, the mask is empty and passes 1 and 2 are
+//!    skipped (most directions of most pixels, BENCHMARKS.md);
 //! 1. forward: the run link and the tangent-plane test; each lane's running occluder depth
 //!    (`depth_ratio x` the extent of its run's samples above the tangent plane so far) is kept per
 //!    sample, with a bit for the samples that start a run (or break one: an uncovered pixel);
@@ -266,7 +268,6 @@ fn covered_lanes(live: __m256, depth: __m256) -> __m256 {
 
 /// [`HalfSlice::lane`](super::HalfSlice) for eight lanes, field by field.
 #[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
 struct SliceLanes {
     /// The lanes whose slice has weight (a mask).
     weighted: __m256,
@@ -278,14 +279,19 @@ struct SliceLanes {
     open: __m256,
 }
 
-/// [`HalfSlice::lane`](super::HalfSlice) for eight lanes of one direction `(dir_x, dir_y)`, from
-/// the same operations in the same order (so the same bits; `acos_poly` included): the scalar
-/// loop would not vectorise (its branches).
+/// [`HalfSlice::lane`](super::HalfSlice) for the eight lanes `first_lane ..` (0 or 8) of a
+/// group in direction `dir`, from the same operations in the same order (so the same bits;
+/// `acos_poly` included): the scalar loop would not vectorise (its branches).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn half_slice_lanes(dir_x: f32, dir_y: f32, view: [__m256; 3], normal: [__m256; 3]) -> SliceLanes {
+fn half_slice_lanes(dir: glam::Vec2, lanes: &HorizonLanes, first_lane: usize) -> SliceLanes {
     use std::f32::consts::PI;
+    assert!(first_lane + LANES <= GROUP);
+    // SAFETY: each row of `lanes` holds 16 values, 8 from `first_lane` (checked above).
+    let load = |values: &[f32; GROUP]| unsafe { _mm256_loadu_ps(values.as_ptr().add(first_lane)) };
+    let (view, normal) = (lanes.view.each_ref().map(load), lanes.normal.each_ref().map(load));
+    let (dir_x, dir_y) = (dir.x, dir.y);
     let zero = _mm256_setzero_ps();
     let one = _mm256_set1_ps(1.0);
     let sign = _mm256_set1_ps(-0.0);
@@ -370,11 +376,9 @@ fn half_slice_lanes(dir_x: f32, dir_y: f32, view: [__m256; 3], normal: [__m256; 
 fn group_half_slices(dir: glam::Vec2, lanes: &HorizonLanes) -> [HalfSlice; GROUP] {
     let mut fields = [[0f32; GROUP]; 6];
     for first_lane in [0, LANES] {
-        // SAFETY: each row of `lanes` and of `fields` holds 16 values, 8 from `first_lane`.
+        let slice = half_slice_lanes(dir, lanes, first_lane);
+        // SAFETY: each row of `fields` holds 16 values, 8 from `first_lane`.
         unsafe {
-            let load = |values: &[f32; GROUP]| _mm256_loadu_ps(values.as_ptr().add(first_lane));
-            let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
-            let slice = half_slice_lanes(dir.x, dir.y, load3(&lanes.view), load3(&lanes.normal));
             let values = [
                 slice.normal_on_view,
                 slice.normal_on_ortho,
@@ -848,16 +852,14 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     for (d, dir) in dirs.iter().enumerate() {
         for first_lane in [0, LANES] {
             // SAFETY: the CPU has AVX2 (the caller's contract, and AVX-512 implies it); each row
-            // of `lanes` holds 16 values, 8 from `first_lane`.
+            // of `open` and `scales` holds 16 values, 8 from `first_lane`.
             unsafe {
-                let load = |values: &[f32; GROUP]| _mm256_loadu_ps(values.as_ptr().add(first_lane));
-                let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
                 let SliceLanes {
                     weighted: lane_weighted,
                     open: lane_open,
                     sector_scale: lane_scale,
                     ..
-                } = half_slice_lanes(dir.x, dir.y, load3(&lanes.view), load3(&lanes.normal));
+                } = half_slice_lanes(*dir, lanes, first_lane);
                 let finite = _mm256_cmp_ps::<_CMP_LT_OQ>(lane_scale, _mm256_set1_ps(f32::INFINITY));
                 let active = lanes_of((group.active >> first_lane) as u8);
                 let marched = _mm256_and_ps(active, _mm256_and_ps(lane_weighted, finite));
