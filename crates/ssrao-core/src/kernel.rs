@@ -404,6 +404,11 @@ struct Frame<'a> {
     plane_step: Vec2,
     /// [`Camera::view_plane_coords`] is the pixel's NDC times this (cached: it costs a tangent).
     plane_half: Vec2,
+    /// How far the view plane's corner lies from the axis, `|(plane_half, 1)|` (perspective,
+    /// at unit depth) or `|plane_half|` (orthographic): [`RiseFloor`]'s extent.
+    plane_extent: f32,
+    /// The shorter side of a pixel on the view plane, `min(|plane_step.x|, |plane_step.y|)`.
+    min_plane_step: f32,
 }
 
 /// Pixel radii are quantised to this fraction of a pixel for placing samples, so that the
@@ -484,6 +489,13 @@ struct RowTap {
     dy: i32,
     /// [`Tap::step_px`] (0 where the sample rounds to the centre pixel).
     step_px: f32,
+    /// The pixel offset as floats (the bitmask's [`TangentPlane::rise`]).
+    dx_f: f32,
+    dy_f: f32,
+    /// The pixel distance from the shaded pixel (0 likewise): [`RiseFloor`]'s `delta`, in pixels.
+    distance_px: f32,
+    /// All lanes (`0xff`), or none where the sample rounds to the centre pixel (padding).
+    live: u8,
 }
 
 /// Entries of padding before and after the split layout's values: a load of a group's eight
@@ -576,6 +588,9 @@ impl TapTable {
                     row_tap.packed += (offset.y * width as i32 + offset.x) << 8;
                     row_tap.inv_distance = 1.0 / offset.as_vec2().length();
                     (row_tap.dx, row_tap.dy) = (offset.x, offset.y);
+                    (row_tap.dx_f, row_tap.dy_f) = (offset.x as f32, offset.y as f32);
+                    row_tap.distance_px = offset.as_vec2().length();
+                    row_tap.live = 0xff;
                     row_tap.step_px = (offset - previous).as_vec2().length();
                     previous = offset;
                 }
@@ -950,6 +965,117 @@ impl PositionSource for DepthPositions<'_> {
 pub const TANGENT_EPSILON: f32 = 0.01;
 const TANGENT_EPSILON_SQ: f32 = TANGENT_EPSILON * TANGENT_EPSILON;
 
+/// [`TANGENT_EPSILON`] less 2^-12 of it: the margin by which pass 0's bound of the SIMD row
+/// marches ([`RiseFloor`]) stays below the exact test through every rounding of either.
+const TANGENT_EPSILON_FLOOR: f32 = TANGENT_EPSILON * (1.0 - 1.0 / 4096.0);
+
+/// Slack per unit of the view plane's extent in [`RiseFloor`] (64 units in the last place):
+/// it covers the roundings of the sample positions, offsets and the bound itself.
+const RISE_FLOOR_ROUNDING: f32 = 1.0 / 262_144.0;
+
+/// The tangent plane of a shaded point as the bitmask's marches test it: a sample `(dx, dy)`
+/// pixels from the shaded pixel at linear depth `depth` lies [`TangentPlane::rise`] above it.
+/// That is `N . (S - P)` for the sample's view-space position `S`, regrouped so that the part
+/// that changes per sample is two products and three sums: the row march tests every sample of
+/// every direction (BENCHMARKS.md), and every path computes it in this order, so alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct TangentPlane {
+    /// `N . (plane, -1)` (perspective) or `N.xy . plane - N . P` (orthographic).
+    base: f32,
+    /// `N.x step.x` and `N.y step.y`: the change of `base` per pixel of offset.
+    per_dx: f32,
+    per_dy: f32,
+    /// `N . P` (perspective) or `N.z` (orthographic).
+    other: f32,
+}
+
+impl TangentPlane {
+    /// The plane of the point `position` with unit normal `normal` at the pixel with
+    /// view-plane coordinates `plane`, samples stepped by `step` per pixel.
+    fn new(position: Vec3, normal: Vec3, plane: Vec2, step: Vec2, perspective: bool) -> TangentPlane {
+        let lateral = normal.x * plane.x + normal.y * plane.y;
+        let (base, other) = if perspective {
+            (lateral - normal.z, normal.dot(position))
+        } else {
+            (lateral - normal.dot(position), normal.z)
+        };
+        TangentPlane {
+            base,
+            per_dx: normal.x * step.x,
+            per_dy: normal.y * step.y,
+            other,
+        }
+    }
+
+    /// `N . (S - P)` for the sample `(dx, dy)` pixels away at linear depth `depth`.
+    #[inline(always)]
+    fn rise(&self, dx: f32, dy: f32, depth: f32, perspective: bool) -> f32 {
+        let along = (self.base + dx * self.per_dx) + dy * self.per_dy;
+        if perspective {
+            depth * along - self.other
+        } else {
+            along - self.other * depth
+        }
+    }
+}
+
+/// Pass 0's bound of the SIMD row marches of the bitmask: a sample at depth `depth` whose pixel
+/// lies `delta` (view-plane units) from the shaded pixel, and that the exact test finds above the
+/// tangent plane ([`TangentPlane::rise`] `> ε |S - P|`), rises more than
+/// `depth scale max(delta - slack, 0)` (perspective) or `scale max(delta - slack - ρ |depth|, 0)`
+/// (orthographic, `ρ` = [`RISE_FLOOR_ROUNDING`]). One multiply per sample instead of the
+/// offset's length: pass 0 only has to know that no sample can rise, and the exact test, run
+/// where one may, decides the rest (the masks are those of the scalar path, bit for bit).
+///
+/// Why: in exact arithmetic `|S - P| >= |depth| |c_S - c_P| / |c_P|`, where `c_S = S / depth` and
+/// `c_P = P / depth_P` are the points' rays scaled to unit depth (their difference is lateral, and
+/// `c_P` is at least its own lateral part long), and `|c_S - c_P| >= delta - |e|`, `e` the offset
+/// of the shaded point from its pixel's ray (0 for depth-reconstructed positions; a projected
+/// vertex or a stored position may be off it). `slack` is `|e|` plus the roundings: those of the
+/// sample's position and offset are at most a few units in the last place of the view plane's
+/// extent, and [`RISE_FLOOR_ROUNDING`] is 64; [`TANGENT_EPSILON_FLOOR`] covers the relative ones.
+/// Orthographic: `|S - P| >= |c_S - P.xy| >= delta - |e|`, the depth's rounding apart.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct RiseFloor {
+    /// `ε' / |c_P|` (perspective) or `ε'` (orthographic), `ε'` = [`TANGENT_EPSILON_FLOOR`]; 0
+    /// where the bound does not hold (a shaded point not in front of the eye): the bound is
+    /// then 0, which the exact test implies anyway (it needs a positive rise).
+    scale: f32,
+    /// View-plane units taken off `delta`.
+    slack: f32,
+}
+
+impl RiseFloor {
+    /// The bound for the shaded point `position` at view-plane coordinates `plane`, in a view
+    /// whose plane reaches `extent` (its corner's distance from the axis: [`Frame`]'s
+    /// `plane_extent`).
+    fn new(position: Vec3, plane: Vec2, extent: f32, perspective: bool) -> RiseFloor {
+        let floor = if perspective {
+            let depth = -position.z;
+            let ray = Vec2::new(position.x / depth, position.y / depth);
+            let ray_length = (ray.length_squared() + 1.0).sqrt();
+            let reach = extent + ray_length;
+            RiseFloor {
+                scale: TANGENT_EPSILON_FLOOR / ray_length,
+                slack: (plane - ray).length() * (1.0 + 1.0 / 1024.0) + RISE_FLOOR_ROUNDING * reach * reach,
+            }
+        } else {
+            let shaded = Vec2::new(position.x, position.y);
+            RiseFloor {
+                scale: TANGENT_EPSILON_FLOOR,
+                slack: (plane - shaded).length() * (1.0 + 1.0 / 1024.0)
+                    + RISE_FLOOR_ROUNDING * (extent + shaded.length()),
+            }
+        };
+        let holds = floor.scale.is_finite() && floor.slack.is_finite() && (!perspective || position.z < 0.0);
+        if holds {
+            floor
+        } else {
+            RiseFloor::default()
+        }
+    }
+}
+
 /// Everything about the shaded pixel that its samples need.
 #[derive(Clone, Copy)]
 struct Shaded {
@@ -1068,6 +1194,7 @@ impl<'a> Frame<'a> {
         simd: SimdLevel,
         row_paths: bool,
     ) -> Frame<'a> {
+        let (plane_step, plane_half) = (camera.view_plane_pixel_step(), camera.view_plane_coords_scale());
         let perspective = camera.is_perspective();
         let simd = simd.min(SimdLevel::detected());
         let width = gbuffer.width as usize;
@@ -1106,8 +1233,14 @@ impl<'a> Frame<'a> {
             simd,
             pixel_scale: camera.pixels_per_unit(1.0),
             diagonal: camera.viewport_diagonal(),
-            plane_step: camera.view_plane_pixel_step(),
-            plane_half: camera.view_plane_coords_scale(),
+            plane_step,
+            plane_half,
+            plane_extent: if camera.is_perspective() {
+                plane_half.extend(1.0).length()
+            } else {
+                plane_half.length()
+            },
+            min_plane_step: plane_step.x.abs().min(plane_step.y.abs()),
         }
     }
 
@@ -1599,6 +1732,17 @@ impl<'a> Frame<'a> {
                         lanes.view[axis][lane] = view[axis];
                     }
                     lanes.plane_x[lane] = self.camera.pixel_center_ndc(x, y).x * self.plane_half.x;
+                    if self.params.estimator == Estimator::VisibilityBitmask {
+                        let plane = Vec2::new(lanes.plane_x[lane], lanes.plane_y);
+                        let tangent = TangentPlane::new(position, normal, plane, self.plane_step, perspective);
+                        let fields = [tangent.base, tangent.per_dx, tangent.per_dy, tangent.other];
+                        for (field, value) in fields.into_iter().enumerate() {
+                            lanes.tangent[field][lane] = value;
+                        }
+                        let floor = RiseFloor::new(position, plane, self.plane_extent, perspective);
+                        lanes.floor_scale[lane] = floor.scale;
+                        lanes.floor_slack = lanes.floor_slack.max(floor.slack);
+                    }
                     let world_radius = radii[lane].world;
                     lanes.radius_sq[lane] = world_radius * world_radius;
                     lanes.thickness_sq[lane] = (thickness * world_radius) * (thickness * world_radius);
@@ -1711,10 +1855,18 @@ impl<'a> Frame<'a> {
         world_radius: f32,
     ) -> HorizonMarch<'t> {
         let thickness = self.params.thickness * world_radius;
+        let plane = self.camera.pixel_center_ndc(x, y) * self.plane_half;
         HorizonMarch {
             shaded,
             table,
-            plane: self.camera.pixel_center_ndc(x, y) * self.plane_half,
+            plane,
+            tangent: TangentPlane::new(
+                shaded.position,
+                shaded.normal,
+                plane,
+                self.plane_step,
+                self.camera.is_perspective(),
+            ),
             view: if self.camera.is_perspective() {
                 (-shaded.position).normalize_or(Vec3::Z)
             } else {
@@ -1895,7 +2047,9 @@ impl<'a> Frame<'a> {
             let thickness = self.params.depth_ratio * (above.last - above.first).length().max(run.first_spacing);
             for tap in &taps[above.first_tap..=above.last_tap] {
                 if let Some(front) = front_of(tap) {
-                    mask |= segment_sectors(march, slice, front, front - shaded.position, thickness, perspective);
+                    let rise = march.tangent.rise(tap.dx as f32, tap.dy as f32, -front.z, perspective);
+                    let offset = front - shaded.position;
+                    mask |= segment_sectors(march, slice, front, offset, rise, thickness, perspective);
                 }
             }
         };
@@ -1931,7 +2085,7 @@ impl<'a> Frame<'a> {
                     });
                 }
             }
-            let rise = offset.dot(shaded.normal);
+            let rise = march.tangent.rise(tap.dx as f32, tap.dy as f32, -front.z, perspective);
             if let Some(open) = &mut run {
                 if rise > 0.0 && rise * rise > TANGENT_EPSILON_SQ * offset.length_squared() {
                     open.above = Some(match open.above {
@@ -2071,6 +2225,8 @@ struct HorizonMarch<'t> {
     thickness_sq: f32,
     /// `1 / depth` of the shaded point: scales lines of sight to about unit length.
     line_scale: f32,
+    /// The shaded point's tangent plane (the bitmask's test of its samples).
+    tangent: TangentPlane,
 }
 
 impl HorizonMarch<'_> {
@@ -2187,7 +2343,7 @@ pub(crate) const ACOS_POLY: [f32; 8] = [
 
 /// `acos` on `[-1, 1]` by Abramowitz & Stegun 4.4.46 (absolute error below 2e-8 in exact
 /// arithmetic, about 2e-7 in f32): a polynomial the compiler can vectorise, where the library
-/// call cannot be. Horner's rule over [`ACOS_POLY`] (adding a negative coefficient is the
+/// call cannot be. Horner's rule over `ACOS_POLY` (adding a negative coefficient is the
 /// published subtraction, exactly).
 #[inline(always)]
 pub fn acos_poly(x: f32) -> f32 {
@@ -2296,22 +2452,23 @@ fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, normal: Vec3) -
 }
 
 /// The sectors of `slice` that one sample hides (see [`Frame::sector_mask`]): the segment of
-/// the line of sight from its front surface `front` (`offset` from the shaded point) to
-/// `thickness` behind it, clipped to the ball of the world radius.
+/// the line of sight from its front surface `front` (`offset` from the shaded point, `rise`
+/// above its tangent plane: [`TangentPlane::rise`]) to `thickness` behind it, clipped to the
+/// ball of the world radius.
 #[inline(always)]
 fn segment_sectors(
     march: &HorizonMarch<'_>,
     slice: &HalfSlice,
     front: Vec3,
     offset: Vec3,
+    rise: f32,
     thickness: f32,
     perspective: bool,
 ) -> u32 {
     // A front surface not above the tangent plane hides nothing: the line of sight behind it
-    // only sinks further (for a surface facing the camera). Tested first, as it is cheap and
-    // holds for about half of all samples (the shaded point's own surface).
-    let front_above = offset.dot(march.shaded.normal);
-    if front_above <= 0.0 || front_above * front_above <= TANGENT_EPSILON_SQ * offset.length_squared() {
+    // only sinks further (for a surface facing the camera). The march's own test (the SIMD
+    // marches call this only for the samples it passes).
+    if rise <= 0.0 || rise * rise <= TANGENT_EPSILON_SQ * offset.length_squared() {
         return 0;
     }
     // The line of sight through O, away from the eye, unit length.
@@ -3100,6 +3257,144 @@ mod tests {
         }
         // Both are f32: near |cos| = 1, where acos is ill-conditioned, each is off by a few 1e-6.
         assert!(worst < 1e-5, "largest difference {worst}");
+    }
+
+    /// Pass 0 of the bitmask's row marches skips a direction where no sample passes
+    /// [`RiseFloor`]'s bound, so the bound must pass every sample that the exact test passes
+    /// (else a mask would lose a sample; the bit-for-bit tests see that only where a scene puts
+    /// one near the edge). Here samples are put at the edge on purpose: for random cameras
+    /// (both projections, narrow to wide fields, small to 8K images), shaded points (on their
+    /// pixel's ray, or off it as a stored position or a projected vertex may be), normals and
+    /// offsets, the sample depths around the one where the exact test flips, float by float.
+    #[test]
+    fn rise_floor_passes_every_sample_the_exact_test_passes() {
+        use crate::Projection;
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut edges, mut tight) = (0, 0);
+        for case in 0..4000 {
+            let perspective = case % 4 != 3;
+            let height = [48, 360, 1080, 4320][case % 4];
+            let width = height * 16 / 9;
+            let projection = if perspective {
+                Projection::Perspective {
+                    fov_y_deg: 5.0 + 115.0 * uniform(),
+                }
+            } else {
+                Projection::Orthographic {
+                    half_height: 0.01 + 50.0 * uniform(),
+                }
+            };
+            let camera = Camera {
+                eye: Vec3::ZERO,
+                target: Vec3::NEG_Z,
+                up: Vec3::Y,
+                projection,
+                near: 0.01,
+                far: 1e6,
+                width,
+                height,
+            };
+            let (x, y) = ((uniform() * width as f32) as u32, (uniform() * height as f32) as u32);
+            let depth_o = 0.05 + 500.0 * uniform() * uniform();
+            let mut position = camera.unproject(x, y, depth_o);
+            if case % 3 == 0 {
+                // Off the pixel's ray, by up to a pixel.
+                let pixel = 1.0 / camera.pixels_per_unit(depth_o);
+                position += Vec3::new(uniform() - 0.5, uniform() - 0.5, 0.0) * pixel;
+            }
+            let normal = Vec3::new(uniform() - 0.5, uniform() - 0.5, 0.05 + uniform()).normalize();
+            let (step, half) = (camera.view_plane_pixel_step(), camera.view_plane_coords_scale());
+            let plane = camera.pixel_center_ndc(x, y) * half;
+            let extent = if perspective {
+                half.extend(1.0).length()
+            } else {
+                half.length()
+            };
+            let tangent = TangentPlane::new(position, normal, plane, step, perspective);
+            let floor = RiseFloor::new(position, plane, extent, perspective);
+            let min_step = step.x.abs().min(step.y.abs());
+            let angle = uniform() * 2.0 * PI;
+            let distance = 1.0 + 40.0 * uniform();
+            let (dx, dy) = ((angle.cos() * distance).round(), (angle.sin() * distance).round());
+            if (dx, dy) == (0.0, 0.0) {
+                continue;
+            }
+            let coords = Vec2::new(plane.x + dx * step.x, plane.y + dy * step.y);
+            let (sx, sy) = (x as f32 + dx, y as f32 + dy);
+            if sx < 0.0 || sy < 0.0 || sx >= width as f32 || sy >= height as f32 {
+                continue;
+            }
+            let front_at = |depth: f32| {
+                if perspective {
+                    Vec3::new(coords.x * depth, coords.y * depth, -depth)
+                } else {
+                    Vec3::new(coords.x, coords.y, -depth)
+                }
+            };
+            let exact = |depth: f32| {
+                let offset = front_at(depth) - position;
+                let rise = tangent.rise(dx, dy, depth, perspective);
+                rise > 0.0 && rise * rise > TANGENT_EPSILON_SQ * offset.length_squared()
+            };
+            // As the row marches compute it (the group's slack is at least this lane's).
+            let passes = |depth: f32| {
+                let rise = tangent.rise(dx, dy, depth, perspective);
+                let lateral = min_step * (dx * dx + dy * dy).sqrt() - floor.slack;
+                let bound = if perspective {
+                    (depth * floor.scale) * lateral.max(0.0)
+                } else {
+                    floor.scale * (lateral - RISE_FLOOR_ROUNDING * depth.abs()).max(0.0)
+                };
+                rise > bound
+            };
+            // The exact test flips where the elevation angle is ε: bisect for that depth (the
+            // test is monotonic in depth near it for a plane facing the eye), then walk floats.
+            let (mut near, mut far) = (depth_o * 0.2, depth_o * 5.0);
+            if exact(near) == exact(far) {
+                continue;
+            }
+            let near_passes = exact(near);
+            for _ in 0..60 {
+                let middle = 0.5 * (near + far);
+                if exact(middle) == near_passes {
+                    near = middle;
+                } else {
+                    far = middle;
+                }
+            }
+            edges += 1;
+            let mut depth = near;
+            for _ in 0..64 {
+                depth = f32::from_bits(depth.to_bits() - 1);
+            }
+            for _ in 0..128 {
+                if exact(depth) {
+                    assert!(
+                        passes(depth),
+                        "case {case}: {projection:?} {width}x{height} pixel ({x}, {y}) offset ({dx}, {dy}) depth {depth} (shaded at {depth_o}): {floor:?}"
+                    );
+                    // How close the bound comes: within 5% of the exact test's edge.
+                    let rise = tangent.rise(dx, dy, depth, perspective);
+                    let lateral = min_step * (dx * dx + dy * dy).sqrt() - floor.slack;
+                    let bound = if perspective {
+                        depth * floor.scale * lateral.max(0.0)
+                    } else {
+                        floor.scale * lateral.max(0.0)
+                    };
+                    tight += (bound > 0.95 * rise) as u32;
+                }
+                depth = f32::from_bits(depth.to_bits() + 1);
+            }
+        }
+        assert!(edges > 1000, "only {edges} cases reached the edge");
+        // The bound is not vacuous: in many cases it sits at the exact test's edge.
+        assert!(tight > 1000, "only {tight} samples near the bound");
     }
 
     /// The bitmask's closed form against quadrature of the slice measure

@@ -8,9 +8,11 @@
 //! The scalar march visits a run's samples a second time once the run has ended, because a
 //! sample's occluder depth is known only then. Lanes end their runs at different samples, so
 //! here the two visits become passes over the samples:
-//! 0. every sample's depth, loaded first (the loads' latencies overlap), and pass 1's
-//!    tangent-plane test: where no lane's sample rises, the mask is empty and passes 1 and 2 are
-//!    skipped (most directions of most pixels, BENCHMARKS.md);
+//! 0. every sample's depth, loaded first (the loads' latencies overlap), and whether any lane's
+//!    sample may rise above its tangent plane: where none may, the mask is empty and passes 1
+//!    and 2 are skipped (most directions of most pixels, BENCHMARKS.md). The per-pixel march
+//!    asks pass 1's exact test; the row marches a bound every sample that test passes also
+//!    passes ([`RiseFloor`](super::RiseFloor): one product per sample more than the rise);
 //! 1. forward: the run link and the tangent-plane test; each lane's running occluder depth
 //!    (`depth_ratio x` the extent of its run's samples above the tangent plane so far) is kept per
 //!    sample, with a bit for the samples that start a run (or break one: an uncovered pixel);
@@ -234,14 +236,13 @@ fn sectors_below(count: __m256i) -> __m256i {
     _mm256_sub_epi32(_mm256_sllv_epi32(one, count), one)
 }
 
-/// The `covered` lanes whose sample at `offset` from the shaded point lies above its tangent
-/// plane (normal `normal`), as `Frame::sector_mask` tests it. One function for every caller, so
-/// that a pass that only asks whether any sample rises gets the same answer as the march.
+/// The `covered` lanes whose sample at `offset` from the shaded point, `rise` above its tangent
+/// plane ([`TangentLanes::rise`]), lies above that plane as `Frame::sector_mask` tests it: the
+/// exact test, one function for every caller.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn above_tangent_plane(covered: __m256, offset: [__m256; 3], normal: [__m256; 3]) -> __m256 {
-    let rise = dot3(offset, normal);
+fn above_tangent_plane(covered: __m256, rise: __m256, offset: [__m256; 3]) -> __m256 {
     _mm256_and_ps(
         covered,
         _mm256_and_ps(
@@ -252,6 +253,34 @@ fn above_tangent_plane(covered: __m256, offset: [__m256; 3], normal: [__m256; 3]
             ),
         ),
     )
+}
+
+/// [`TangentPlane`](super::TangentPlane) for eight lanes, by field.
+#[cfg(target_arch = "x86_64")]
+struct TangentLanes {
+    base: __m256,
+    per_dx: __m256,
+    per_dy: __m256,
+    other: __m256,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl TangentLanes {
+    /// [`TangentPlane::rise`](super::TangentPlane) lane-wise, for samples `(dx, dy)` pixels away
+    /// at linear depth `depth`: the same operations in the same order.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn rise<const PERSPECTIVE: bool>(&self, dx: __m256, dy: __m256, depth: __m256) -> __m256 {
+        let along = _mm256_add_ps(
+            _mm256_add_ps(self.base, _mm256_mul_ps(dx, self.per_dx)),
+            _mm256_mul_ps(dy, self.per_dy),
+        );
+        if PERSPECTIVE {
+            _mm256_sub_ps(_mm256_mul_ps(depth, along), self.other)
+        } else {
+            _mm256_sub_ps(along, _mm256_mul_ps(self.other, depth))
+        }
+    }
 }
 
 /// The lanes of `live` whose sample depth is finite (a covered pixel).
@@ -415,7 +444,6 @@ fn lane_sum(values: __m256i) -> i32 {
 /// What pass 1 of the AVX2 marches needs of the shaded points and the parameters, lane by lane.
 #[cfg(target_arch = "x86_64")]
 struct RunPass {
-    normal: [__m256; 3],
     /// World units per pixel at unit depth, inverted (`1 / Frame::pixel_scale`).
     units_per_pixel: __m256,
     run_link: __m256,
@@ -455,7 +483,8 @@ impl Runs {
     }
 
     /// One sample of pass 1 in the `live` lanes, at linear `depth` and `offset` from the shaded
-    /// point, `step_px` pixels from the previous sample: the run link and the tangent-plane test,
+    /// point, `rise` above its tangent plane, `step_px` pixels from the previous sample: the run
+    /// link and the tangent-plane test,
     /// as `Frame::sector_mask` does them. Returns the lanes where the sample starts (or breaks) a
     /// run and those where it lies above the tangent plane; updates the occluder depth.
     #[target_feature(enable = "avx2")]
@@ -466,6 +495,7 @@ impl Runs {
         live: __m256,
         depth: __m256,
         offset: [__m256; 3],
+        rise: __m256,
         step_px: __m256,
     ) -> (u8, u8) {
         let covered = covered_lanes(live, depth);
@@ -484,7 +514,7 @@ impl Runs {
         self.has_above = _mm256_andnot_ps(new_run, self.has_above);
         self.in_run = _mm256_or_ps(_mm256_andnot_ps(uncovered, self.in_run), covered);
         let starts = _mm256_movemask_ps(_mm256_or_ps(new_run, uncovered)) as u8;
-        let above = above_tangent_plane(covered, offset, pass.normal);
+        let above = above_tangent_plane(covered, rise, offset);
         let above_mask = _mm256_movemask_ps(above) as u8;
         if above_mask != 0 {
             self.above_first = select3(_mm256_andnot_ps(self.has_above, above), offset, self.above_first);
@@ -658,6 +688,15 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         step_y,
         position,
     };
+    let tangent = TangentLanes {
+        base: _mm256_set1_ps(march.tangent.base),
+        per_dx: _mm256_set1_ps(march.tangent.per_dx),
+        per_dy: _mm256_set1_ps(march.tangent.per_dy),
+        other: _mm256_set1_ps(march.tangent.other),
+    };
+    // SAFETY (both): `slot + LANES` is within the lane layout by construction.
+    let lane_dx = |slot: usize| unsafe { _mm256_loadu_ps(table.lane_dx.as_ptr().add(slot)) };
+    let lane_dy = |slot: usize| unsafe { _mm256_loadu_ps(table.lane_dy.as_ptr().add(slot)) };
 
     // Pass 0: every depth, loaded back to back so that the loads' latencies overlap (the march
     // that uses them is a chain per lane), and whether any sample rises above its lane's
@@ -677,14 +716,8 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
             _mm256_castsi256_ps(_mm256_cmpeq_epi32(delta, _mm256_setzero_si256())),
             alive,
         );
+        let (dx, dy) = (lane_dx(slot), lane_dy(slot));
         if BOUNDED {
-            // SAFETY: as above.
-            let (dx, dy) = unsafe {
-                (
-                    _mm256_loadu_ps(table.lane_dx.as_ptr().add(slot)),
-                    _mm256_loadu_ps(table.lane_dy.as_ptr().add(slot)),
-                )
-            };
             let (qx, qy) = (_mm256_add_ps(pixel_x, dx), _mm256_add_ps(pixel_y, dy));
             let inside = _mm256_and_ps(
                 _mm256_and_ps(
@@ -712,10 +745,8 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         let depth = _mm256_blendv_ps(infinity, loaded, live);
         sample_depth[j].write(depth);
         let (_, offset) = samples.at::<PERSPECTIVE>(slot, depth);
-        any_above = _mm256_or_ps(
-            any_above,
-            above_tangent_plane(covered_lanes(live, depth), offset, normal),
-        );
+        let rise = tangent.rise::<PERSPECTIVE>(dx, dy, depth);
+        any_above = _mm256_or_ps(any_above, above_tangent_plane(covered_lanes(live, depth), rise, offset));
     }
     // No sample rises in any lane (the common case, `group_masks_avx2`): every mask is empty.
     if _mm256_movemask_ps(any_above) == 0 {
@@ -729,7 +760,6 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
     let mut starts = [0u8; MAX_PLANNED];
     let mut above_bits = [0u8; MAX_PLANNED];
     let pass = RunPass {
-        normal,
         units_per_pixel,
         run_link,
         depth_ratio,
@@ -743,7 +773,8 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         // SAFETY: written for every `j < planned` by pass 0.
         let depth = unsafe { sample_depth[j].assume_init() };
         let (_, offset) = samples.at::<PERSPECTIVE>(slot, depth);
-        (starts[j], above_bits[j]) = runs.step::<PERSPECTIVE>(&pass, live, depth, offset, step_px);
+        let rise = tangent.rise::<PERSPECTIVE>(lane_dx(slot), lane_dy(slot), depth);
+        (starts[j], above_bits[j]) = runs.step::<PERSPECTIVE>(&pass, live, depth, offset, rise, step_px);
         run_depth[j].write(runs.thickness);
     }
 
@@ -879,15 +910,31 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     let perspective = frame.camera.is_perspective();
     // SAFETY: forwarded from the caller (the entry point checked the instruction set).
     let taps = unsafe {
-        match (WIDE, perspective) {
-            (true, true) => group_masks::<true>(frame, split_depth, group, lanes, scales, &mut masks),
-            (true, false) => group_masks::<false>(frame, split_depth, group, lanes, scales, &mut masks),
-            (false, true) => (0..2)
-                .map(|half| group_masks_avx2::<true>(frame, split_depth, group, lanes, scales, &mut masks, half))
-                .sum(),
-            (false, false) => (0..2)
-                .map(|half| group_masks_avx2::<false>(frame, split_depth, group, lanes, scales, &mut masks, half))
-                .sum(),
+        // The AVX2 march by halves, specialised for bounded groups and projection.
+        macro_rules! halves {
+            ($perspective:literal, $bounded:literal) => {
+                (0..2)
+                    .map(|half| {
+                        group_masks_avx2::<$perspective, $bounded>(
+                            frame,
+                            split_depth,
+                            group,
+                            lanes,
+                            scales,
+                            &mut masks,
+                            half,
+                        )
+                    })
+                    .sum()
+            };
+        }
+        match (WIDE, perspective, group.bounded) {
+            (true, true, _) => group_masks::<true>(frame, split_depth, group, lanes, scales, &mut masks),
+            (true, false, _) => group_masks::<false>(frame, split_depth, group, lanes, scales, &mut masks),
+            (false, true, true) => halves!(true, true),
+            (false, true, false) => halves!(true, false),
+            (false, false, true) => halves!(false, true),
+            (false, false, false) => halves!(false, false),
         }
     };
     let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
@@ -1019,6 +1066,10 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
     let (position, normal, view) = (load3(&lanes.position), load3(&lanes.normal), load3(&lanes.view));
     let plane_x = _mm512_loadu_ps(lanes.plane_x.as_ptr());
     let radius_sq = _mm512_loadu_ps(lanes.radius_sq.as_ptr());
+    let [base, per_dx, per_dy, other] = lanes.tangent.each_ref().map(|field| _mm512_loadu_ps(field.as_ptr()));
+    let floor_scale = _mm512_loadu_ps(lanes.floor_scale.as_ptr());
+    let floor_rounding = _mm512_set1_ps(super::RISE_FLOOR_ROUNDING);
+    let (min_step, floor_slack) = (frame.min_plane_step, lanes.floor_slack);
     let step = frame.plane_step;
     let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
     let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
@@ -1062,10 +1113,21 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
             };
             (front, sub3_16(front, position))
         };
-        // The `covered` lanes whose sample at `offset` lies above its tangent plane: one closure
-        // for passes 0 and 1, so that pass 0's skip (see `group_masks_avx2`) is pass 1's answer.
-        let above_plane = |covered: __mmask16, offset: [__m512; 3]| {
-            let rise = dot3_16(offset, normal);
+        // `TangentPlane::rise` lane-wise, the same operations in the same order.
+        let rise_at = |tap: &super::RowTap, depth: __m512| {
+            let along = _mm512_add_ps(
+                _mm512_add_ps(base, _mm512_mul_ps(_mm512_set1_ps(tap.dx_f), per_dx)),
+                _mm512_mul_ps(_mm512_set1_ps(tap.dy_f), per_dy),
+            );
+            if PERSPECTIVE {
+                _mm512_sub_ps(_mm512_mul_ps(depth, along), other)
+            } else {
+                _mm512_sub_ps(along, _mm512_mul_ps(other, depth))
+            }
+        };
+        // The `covered` lanes whose sample at `offset`, `rise` above its tangent plane, lies
+        // above that plane: `Frame::sector_mask`'s exact test.
+        let above_plane = |covered: __mmask16, rise: __m512, offset: [__m512; 3]| {
             covered
                 & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rise, zero)
                 & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(
@@ -1073,7 +1135,8 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
                     _mm512_mul_ps(epsilon_sq, dot3_16(offset, offset)),
                 )
         };
-        // Pass 0: the depths (see `lanes`), and whether any sample rises.
+        // Pass 0: the depths (see `lanes`), and whether any sample may rise (`RiseFloor`'s
+        // bound, as in `group_masks_avx2`).
         let mut alive = marched;
         let mut any_above: __mmask16 = 0;
         for (j, tap) in row_taps.iter().enumerate() {
@@ -1081,7 +1144,7 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
                 alive &= lanes_inside(group, columns, tap, width, height);
             }
             // Samples that round to the centre pixel are padding, not taps.
-            let live = if tap.inv_distance == 0.0 { 0 } else { alive };
+            let live = alive & (tap.live as u16 * 0x0101);
             taps += live.count_ones() as u64;
             live_bits[j] = live;
             // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
@@ -1094,8 +1157,18 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
                 )
             };
             sample_depth[j].write(depth);
-            let covered = live & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(depth), infinity);
-            any_above |= above_plane(covered, sample_at(tap, depth).1);
+            let rise = rise_at(tap, depth);
+            let lateral = min_step * tap.distance_px - floor_slack;
+            any_above |= if PERSPECTIVE {
+                // Lanes without a sample (depth +inf) compare with +inf or NaN: never above.
+                let bound = _mm512_mul_ps(_mm512_mul_ps(depth, floor_scale), _mm512_set1_ps(lateral.max(0.0)));
+                _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rise, bound)
+            } else {
+                let depth_rounding = _mm512_mul_ps(floor_rounding, _mm512_abs_ps(depth));
+                let lateral = _mm512_max_ps(_mm512_sub_ps(_mm512_set1_ps(lateral), depth_rounding), zero);
+                let covered = live & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(depth), infinity);
+                covered & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(rise, _mm512_mul_ps(floor_scale, lateral))
+            };
         }
         if any_above == 0 {
             masks[d] = [0; GROUP];
@@ -1130,7 +1203,7 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
                 has_above &= !new_run;
                 in_run = (in_run & !uncovered) | covered;
                 starts[j] = new_run | uncovered;
-                let above = above_plane(covered, offset);
+                let above = above_plane(covered, rise_at(tap, depth), offset);
                 if above != 0 {
                     above_first = select3_16(above & !has_above, offset, above_first);
                     above_last = select3_16(above, offset, above_last);
@@ -1209,10 +1282,11 @@ unsafe fn group_masks<const PERSPECTIVE: bool>(
 
 /// [`group_masks`] for the eight lanes `8 half ..` of a group, with AVX2: the same per-lane
 /// operations in the same order (`masks[d][8 half + l]`), lane sets as bytes instead of
-/// AVX-512's mask registers, masked loads of the split-layout depths.
+/// AVX-512's mask registers, masked loads of the split-layout depths. `BOUNDED` is
+/// `group.bounded`, a parameter so that interior groups' samples carry no bounds test.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
+unsafe fn group_masks_avx2<const PERSPECTIVE: bool, const BOUNDED: bool>(
     frame: &Frame<'_>,
     split_depth: &[f32],
     group: &Group<'_>,
@@ -1236,6 +1310,16 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
     let (position, normal, view) = (load3(&lanes.position), load3(&lanes.normal), load3(&lanes.view));
     let plane_x = load(&lanes.plane_x);
     let radius_sq = load(&lanes.radius_sq);
+    let [base, per_dx, per_dy, other] = lanes.tangent.each_ref().map(load);
+    let tangent = TangentLanes {
+        base,
+        per_dx,
+        per_dy,
+        other,
+    };
+    let floor_scale = load(&lanes.floor_scale);
+    let floor_rounding = _mm256_set1_ps(super::RISE_FLOOR_ROUNDING);
+    let (min_step, floor_slack) = (frame.min_plane_step, lanes.floor_slack);
     let step = frame.plane_step;
     let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
     let lane_ids = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
@@ -1277,20 +1361,25 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
             };
             (front, sub3(front, position))
         };
-        // Pass 0: the depths, and whether any sample rises above its lane's tangent plane: most
-        // directions of most pixels have none (on a smooth surface nothing rises, BENCHMARKS.md),
-        // and then the mask is empty and passes 1 and 2 can be skipped.
+        let rise_at = |tap: &super::RowTap, depth: __m256| {
+            tangent.rise::<PERSPECTIVE>(_mm256_set1_ps(tap.dx_f), _mm256_set1_ps(tap.dy_f), depth)
+        };
+        // Pass 0: the depths, and whether any sample may rise above its lane's tangent plane:
+        // most directions of most pixels have none (on a smooth surface nothing rises,
+        // BENCHMARKS.md), and then the mask is empty and passes 1 and 2 can be skipped. The test
+        // is `RiseFloor`'s bound, which every sample that the exact test passes also passes: the
+        // exact test needs the offset and its length, the bound one product more than the rise.
         let mut alive = marched;
         // Per lane, minus the taps taken (a live lane's mask is -1), and the lanes where any
         // sample rises: kept in vectors, reduced once per direction.
         let mut lane_taps = _mm256_setzero_si256();
         let mut any_above = zero;
         for (j, tap) in row_taps.iter().enumerate() {
-            if group.bounded {
+            if BOUNDED {
                 alive &= super::split::lanes_inside_avx2(group, columns, tap, width, height);
             }
             // Samples that round to the centre pixel are padding, not taps.
-            let live = if tap.inv_distance == 0.0 { 0 } else { alive };
+            let live = alive & tap.live;
             live_bits[j] = live;
             let live_lanes = _mm256_castps_si256(lanes_of(live));
             // SAFETY: a bounded group loads only the lanes whose samples are inside the image
@@ -1299,7 +1388,7 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
             // not live are replaced below.
             let loaded = unsafe {
                 let sample_depths = depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize);
-                if group.bounded {
+                if BOUNDED {
                     _mm256_maskload_ps(sample_depths, live_lanes)
                 } else {
                     _mm256_loadu_ps(sample_depths)
@@ -1309,11 +1398,22 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
             let live_lanes = _mm256_castsi256_ps(live_lanes);
             let depth = _mm256_blendv_ps(infinity, loaded, live_lanes);
             sample_depth[j].write(depth);
-            let (_, offset) = sample_at(tap, depth);
-            any_above = _mm256_or_ps(
-                any_above,
-                above_tangent_plane(covered_lanes(live_lanes, depth), offset, normal),
-            );
+            let rise = rise_at(tap, depth);
+            let lateral = min_step * tap.distance_px - floor_slack;
+            let may_rise = if PERSPECTIVE {
+                // Lanes without a sample (depth +inf) compare with +inf or NaN: never above.
+                let bound = _mm256_mul_ps(_mm256_mul_ps(depth, floor_scale), _mm256_set1_ps(lateral.max(0.0)));
+                _mm256_cmp_ps::<_CMP_GT_OQ>(rise, bound)
+            } else {
+                let depth_rounding = _mm256_mul_ps(floor_rounding, _mm256_andnot_ps(sign_mask, depth));
+                let lateral = _mm256_max_ps(_mm256_sub_ps(_mm256_set1_ps(lateral), depth_rounding), zero);
+                let bound = _mm256_mul_ps(floor_scale, lateral);
+                _mm256_and_ps(
+                    covered_lanes(live_lanes, depth),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(rise, bound),
+                )
+            };
+            any_above = _mm256_or_ps(any_above, may_rise);
         }
         taps += lane_sum(lane_taps).unsigned_abs() as u64;
         if _mm256_movemask_ps(any_above) == 0 {
@@ -1322,7 +1422,6 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
         }
         // Pass 1: runs.
         let pass = RunPass {
-            normal,
             units_per_pixel,
             run_link,
             depth_ratio,
@@ -1336,7 +1435,8 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool>(
                 let depth = unsafe { sample_depth[j].assume_init() };
                 let (_, offset) = sample_at(tap, depth);
                 let step_px = _mm256_set1_ps(tap.step_px);
-                (starts[j], above_bits[j]) = runs.step::<PERSPECTIVE>(&pass, live, depth, offset, step_px);
+                let rise = rise_at(tap, depth);
+                (starts[j], above_bits[j]) = runs.step::<PERSPECTIVE>(&pass, live, depth, offset, rise, step_px);
             }
             run_depth[j].write(runs.thickness);
         }

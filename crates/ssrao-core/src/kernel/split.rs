@@ -551,6 +551,14 @@ pub struct HorizonLanes {
     pub line_scale: [f32; GROUP],
     /// [`HorizonMarch::reach_sq`](super::HorizonMarch), per lane.
     pub reach_sq: [f32; GROUP],
+    /// The bitmask's [`TangentPlane`](super::TangentPlane) of each lane, by field (`base`,
+    /// `per_dx`, `per_dy`, `other`); unset for the horizon integral.
+    pub tangent: [[f32; GROUP]; 4],
+    /// [`RiseFloor::scale`](super::RiseFloor) per lane (bitmask only).
+    pub floor_scale: [f32; GROUP],
+    /// The largest [`RiseFloor::slack`](super::RiseFloor) of the active lanes (bitmask only):
+    /// one value per group, so that pass 0's bound has a per-sample factor shared by all lanes.
+    pub floor_slack: f32,
 }
 
 /// The horizon integral's horizons (cosines, -1 where none) of every active lane of `group`,
