@@ -937,6 +937,15 @@ unsafe fn group_visibility_in<const WIDE: bool>(
             (false, false, false) => halves!(false, false),
         }
     };
+    // Without a mask every lane sees its whole open measure: `visible_total == open_total`
+    // (the same sums in the same order; finite, for unit normals), so the visibility is exactly
+    // 1, as below.
+    if masks[..directions]
+        .iter()
+        .all(|lanes| lanes.iter().all(|&mask| mask == 0))
+    {
+        return ([1.0; GROUP], taps);
+    }
     let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
     for d in 0..directions {
         // Most directions of most groups hide nothing (`group_masks_avx2`): no slices to build.
