@@ -472,6 +472,8 @@ struct TapTable {
     /// lane layout: `row_taps[d * planned + j]` (offset 0 and inverse distance 0 where the sample
     /// rounds to the centre pixel, which never rises above a horizon).
     row_taps: Vec<RowTap>,
+    /// Per direction, how many of its row taps are not padding.
+    row_live_taps: Vec<u32>,
 }
 
 /// One sample of the row-vectorised path.
@@ -492,7 +494,8 @@ struct RowTap {
     /// The pixel offset as floats (the bitmask's [`TangentPlane::rise`]).
     dx_f: f32,
     dy_f: f32,
-    /// The pixel distance from the shaded pixel (0 likewise): [`RiseFloor`]'s `delta`, in pixels.
+    /// The pixel distance from the shaded pixel: [`RiseFloor`]'s `delta`, in pixels; +inf where
+    /// the sample rounds to the centre pixel, so that its bound is +inf (or NaN): never passed.
     distance_px: f32,
     /// All lanes (`0xff`), or none where the sample rounds to the centre pixel (padding).
     live: u8,
@@ -576,6 +579,7 @@ impl TapTable {
         }
         let quarter = width.div_ceil(4) as i32;
         let mut row_taps = vec![RowTap::default(); dirs.len() * planned];
+        let mut row_live_taps = vec![0; dirs.len()];
         for (d, dir) in dirs.iter().enumerate() {
             let mut previous = IVec2::ZERO;
             for (j, &t) in distances.iter().enumerate() {
@@ -593,11 +597,15 @@ impl TapTable {
                     row_tap.live = 0xff;
                     row_tap.step_px = (offset - previous).as_vec2().length();
                     previous = offset;
+                    row_live_taps[d] += 1;
+                } else {
+                    row_tap.distance_px = f32::INFINITY;
                 }
             }
         }
         TapTable {
             row_taps,
+            row_live_taps,
             tap_count: taps.len() as u64,
             taps,
             ranges,

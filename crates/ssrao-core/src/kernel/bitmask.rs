@@ -1370,6 +1370,11 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool, const BOUNDED: bool>(
             };
             (front, sub3(front, position))
         };
+        // The depths of the samples at `tap`, eight entries from the lanes' own (in the layout).
+        let depth_of = |tap: &super::RowTap| {
+            // SAFETY: `residue < 4`; where the entries lie, see the loads below.
+            unsafe { depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize) }
+        };
         let rise_at = |tap: &super::RowTap, depth: __m256| {
             tangent.rise::<PERSPECTIVE>(_mm256_set1_ps(tap.dx_f), _mm256_set1_ps(tap.dy_f), depth)
         };
@@ -1383,30 +1388,33 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool, const BOUNDED: bool>(
         // sample rises: kept in vectors, reduced once per direction.
         let mut lane_taps = _mm256_setzero_si256();
         let mut any_above = zero;
+        // An interior group keeps no per-sample lane sets or depths: every marched lane takes
+        // every sample but the padding, passes 1 and 2 load the depths again, and the lanes not
+        // marched get an infinite bound (+inf or NaN), which no rise passes; as does padding
+        // (`RowTap::distance_px`).
+        let floor_scale = if BOUNDED {
+            floor_scale
+        } else {
+            _mm256_blendv_ps(infinity, floor_scale, lanes_of(marched))
+        };
         for (j, tap) in row_taps.iter().enumerate() {
-            if BOUNDED {
+            // SAFETY: in a bounded group, the lanes whose samples are inside the image (lanes
+            // still alive) are loaded. In an interior one every active lane's sample is inside,
+            // and the eight entries lie within 7 of one of them: inside the layout's padding.
+            let depth = if BOUNDED {
                 alive &= super::split::lanes_inside_avx2(group, columns, tap, width, height);
-            }
-            // Samples that round to the centre pixel are padding, not taps.
-            let live = alive & tap.live;
-            live_bits[j] = live;
-            let live_lanes = _mm256_castps_si256(lanes_of(live));
-            // SAFETY: a bounded group loads only the lanes whose samples are inside the image
-            // (lanes still alive). In an unbounded one every active lane's sample is inside, and
-            // the eight entries lie within 7 of one of them: inside the layout's padding. Lanes
-            // not live are replaced below.
-            let loaded = unsafe {
-                let sample_depths = depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize);
-                if BOUNDED {
-                    _mm256_maskload_ps(sample_depths, live_lanes)
-                } else {
-                    _mm256_loadu_ps(sample_depths)
-                }
+                // Samples that round to the centre pixel are padding, not taps.
+                let live = alive & tap.live;
+                live_bits[j] = live;
+                let live_lanes = _mm256_castps_si256(lanes_of(live));
+                let loaded = unsafe { _mm256_maskload_ps(depth_of(tap), live_lanes) };
+                lane_taps = _mm256_add_epi32(lane_taps, live_lanes);
+                let depth = _mm256_blendv_ps(infinity, loaded, _mm256_castsi256_ps(live_lanes));
+                sample_depth[j].write(depth);
+                depth
+            } else {
+                unsafe { _mm256_loadu_ps(depth_of(tap)) }
             };
-            lane_taps = _mm256_add_epi32(lane_taps, live_lanes);
-            let live_lanes = _mm256_castsi256_ps(live_lanes);
-            let depth = _mm256_blendv_ps(infinity, loaded, live_lanes);
-            sample_depth[j].write(depth);
             let rise = rise_at(tap, depth);
             let lateral = min_step * tap.distance_px - floor_slack;
             let may_rise = if PERSPECTIVE {
@@ -1417,18 +1425,36 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool, const BOUNDED: bool>(
                 let depth_rounding = _mm256_mul_ps(floor_rounding, _mm256_andnot_ps(sign_mask, depth));
                 let lateral = _mm256_max_ps(_mm256_sub_ps(_mm256_set1_ps(lateral), depth_rounding), zero);
                 let bound = _mm256_mul_ps(floor_scale, lateral);
-                _mm256_and_ps(
-                    covered_lanes(live_lanes, depth),
-                    _mm256_cmp_ps::<_CMP_GT_OQ>(rise, bound),
-                )
+                // Uncovered samples (depth +inf) have bound 0 and a rise of -inf where the normal
+                // faces the eye, else +inf: a pass that the exact test does not follow, but the
+                // bound only has to pass what that test passes.
+                _mm256_cmp_ps::<_CMP_GT_OQ>(rise, bound)
             };
             any_above = _mm256_or_ps(any_above, may_rise);
         }
-        taps += lane_sum(lane_taps).unsigned_abs() as u64;
+        taps += if BOUNDED {
+            lane_sum(lane_taps).unsigned_abs() as u64
+        } else {
+            // SAFETY: one count per direction.
+            u64::from(marched.count_ones() * unsafe { *table.row_live_taps.get_unchecked(d) })
+        };
         if _mm256_movemask_ps(any_above) == 0 {
             masks[d][first_lane..first_lane + LANES].fill(0);
             continue;
         }
+        // The lanes of `marched` that take the sample at `tap` and its depth, +inf elsewhere:
+        // kept by pass 0 where the group is bounded, else rebuilt.
+        let sample = |j: usize, tap: &super::RowTap| {
+            if BOUNDED {
+                // SAFETY: written for every `j < planned` by pass 0.
+                (live_bits[j], unsafe { sample_depth[j].assume_init() })
+            } else {
+                let live = marched & tap.live;
+                // SAFETY: as in pass 0.
+                let loaded = unsafe { _mm256_loadu_ps(depth_of(tap)) };
+                (live, _mm256_blendv_ps(infinity, loaded, lanes_of(live)))
+            }
+        };
         // Pass 1: runs.
         let pass = RunPass {
             units_per_pixel,
@@ -1438,10 +1464,9 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool, const BOUNDED: bool>(
         let mut runs = Runs::new();
         for (j, tap) in row_taps.iter().enumerate() {
             (starts[j], above_bits[j]) = (0, 0);
-            if live_bits[j] != 0 {
-                let live = lanes_of(live_bits[j]);
-                // SAFETY: written for every `j < planned` by pass 0.
-                let depth = unsafe { sample_depth[j].assume_init() };
+            let (live, depth) = sample(j, tap);
+            if live != 0 {
+                let live = lanes_of(live);
                 let (_, offset) = sample_at(tap, depth);
                 let step_px = _mm256_set1_ps(tap.step_px);
                 let rise = rise_at(tap, depth);
@@ -1460,12 +1485,13 @@ unsafe fn group_masks_avx2<const PERSPECTIVE: bool, const BOUNDED: bool>(
         let mut carried = zero;
         for (j, tap) in row_taps.iter().enumerate().rev() {
             let run_ends = if j + 1 == planned { 0xff } else { starts[j + 1] };
-            // SAFETY: written for every `j < planned` by passes 0 and 1.
-            let (run_depth, depth) = unsafe { (run_depth[j].assume_init(), sample_depth[j].assume_init()) };
+            // SAFETY: written for every `j < planned` by pass 1.
+            let run_depth = unsafe { run_depth[j].assume_init() };
             carried = _mm256_blendv_ps(carried, run_depth, lanes_of(run_ends));
             if above_bits[j] == 0 {
                 continue;
             }
+            let (_, depth) = sample(j, tap);
             let (front, offset) = sample_at(tap, depth);
             mask = _mm256_or_si256(
                 mask,
