@@ -1753,9 +1753,12 @@ impl<'a> Frame<'a> {
                     }
                     let world_radius = radii[lane].world;
                     lanes.radius_sq[lane] = world_radius * world_radius;
-                    lanes.thickness_sq[lane] = (thickness * world_radius) * (thickness * world_radius);
-                    lanes.reach_sq[lane] = reach_sq(lanes.radius_sq[lane], lanes.thickness_sq[lane]);
-                    lanes.line_scale[lane] = 1.0 / (-position.z).max(f32::MIN_POSITIVE);
+                    if self.params.estimator != Estimator::VisibilityBitmask {
+                        // What only the horizon integral's occluders use.
+                        lanes.thickness_sq[lane] = (thickness * world_radius) * (thickness * world_radius);
+                        lanes.reach_sq[lane] = reach_sq(lanes.radius_sq[lane], lanes.thickness_sq[lane]);
+                        lanes.line_scale[lane] = 1.0 / (-position.z).max(f32::MIN_POSITIVE);
+                    }
                 }
                 let directions = group.table.ranges.len();
                 let visibility = if self.params.estimator == Estimator::VisibilityBitmask {
