@@ -398,12 +398,13 @@ fn half_slice_lanes(dir: glam::Vec2, lanes: &HorizonLanes, first_lane: usize) ->
     }
 }
 
-/// The half-slices of direction `dir` for the 16 lanes of a group, by [`half_slice_lanes`].
+/// The half-slices of direction `dir` for the 16 lanes of a group, by [`half_slice_lanes`],
+/// and each lane's open measure where its slice has weight (+0 elsewhere).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn group_half_slices(dir: glam::Vec2, lanes: &HorizonLanes) -> [HalfSlice; GROUP] {
-    let mut fields = [[0f32; GROUP]; 6];
+fn group_half_slices(dir: glam::Vec2, lanes: &HorizonLanes) -> ([HalfSlice; GROUP], [f32; GROUP]) {
+    let mut fields = [[0f32; GROUP]; 7];
     for first_lane in [0, LANES] {
         let slice = half_slice_lanes(dir, lanes, first_lane);
         // SAFETY: each row of `fields` holds 16 values, 8 from `first_lane`.
@@ -415,20 +416,22 @@ fn group_half_slices(dir: glam::Vec2, lanes: &HorizonLanes) -> [HalfSlice; GROUP
                 slice.limit_cos,
                 slice.sector_scale,
                 slice.open,
+                _mm256_and_ps(slice.weighted, slice.open),
             ];
             for (field, value) in fields.iter_mut().zip(values) {
                 _mm256_storeu_ps(field.as_mut_ptr().add(first_lane), value);
             }
         }
     }
-    std::array::from_fn(|l| HalfSlice {
+    let slices = std::array::from_fn(|l| HalfSlice {
         normal_on_view: fields[0][l],
         normal_on_ortho: fields[1][l],
         gamma: fields[2][l],
         limit_cos: fields[3][l],
         sector_scale: fields[4][l],
         open: fields[5][l],
-    })
+    });
+    (slices, fields[6])
 }
 
 /// The sum of the eight lanes of `values`.
@@ -874,30 +877,23 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     let dirs = &frame.table_set.direction_sets[group.set];
     let directions = group.table.ranges.len();
     debug_assert!(directions <= MAX_DIRECTIONS && dirs.len() == directions);
-    // Per direction, each lane's slice weight, open measure and sector scale, eight lanes at a
-    // time (the slices' other fields are needed only where a mask is set, below).
-    // The open measure where the slice has weight, +0 elsewhere (adding +0 to the sums below,
-    // which never hold -0, changes nothing: the scalar path's skip of those lanes, branch-free).
-    let mut open = [[0f32; GROUP]; MAX_DIRECTIONS];
+    // Per direction, each lane's slice weight and sector scale, eight lanes at a time; the
+    // slices' other fields (the open measure's arccosine among them) are needed only where a
+    // mask is set, below, and the compiler leaves out what is not used here.
     let mut scales = [[0f32; GROUP]; MAX_DIRECTIONS];
     for (d, dir) in dirs.iter().enumerate() {
         for first_lane in [0, LANES] {
             // SAFETY: the CPU has AVX2 (the caller's contract, and AVX-512 implies it); each row
-            // of `open` and `scales` holds 16 values, 8 from `first_lane`.
+            // of `scales` holds 16 values, 8 from `first_lane`.
             unsafe {
                 let SliceLanes {
                     weighted: lane_weighted,
-                    open: lane_open,
                     sector_scale: lane_scale,
                     ..
                 } = half_slice_lanes(*dir, lanes, first_lane);
                 let finite = _mm256_cmp_ps::<_CMP_LT_OQ>(lane_scale, _mm256_set1_ps(f32::INFINITY));
                 let active = lanes_of((group.active >> first_lane) as u8);
                 let marched = _mm256_and_ps(active, _mm256_and_ps(lane_weighted, finite));
-                _mm256_storeu_ps(
-                    open[d].as_mut_ptr().add(first_lane),
-                    _mm256_and_ps(lane_weighted, lane_open),
-                );
                 _mm256_storeu_ps(
                     scales[d].as_mut_ptr().add(first_lane),
                     _mm256_and_ps(marched, lane_scale),
@@ -948,18 +944,20 @@ unsafe fn group_visibility_in<const WIDE: bool>(
     }
     let (mut visible_total, mut open_total) = ([0f32; GROUP], [0f32; GROUP]);
     for d in 0..directions {
-        // Most directions of most groups hide nothing (`group_masks_avx2`): no slices to build.
+        // SAFETY: the CPU has AVX2 (the caller's contract; AVX-512 implies it).
+        let (slices, open) = unsafe { group_half_slices(dirs[d], lanes) };
+        // Most directions of most groups hide nothing (`group_masks_avx2`): nothing to integrate.
         let occluded = if masks[d].iter().any(|&mask| mask != 0) {
-            // SAFETY: the CPU has AVX2 (the caller's contract; AVX-512 implies it).
-            let slices = unsafe { group_half_slices(dirs[d], lanes) };
             occluded_lanes(&slices, masks[d])
         } else {
             [0.0; GROUP]
         };
-        // A lane without weight is not marched: its mask is empty and `occluded` is +0.
+        // The open measure is +0 where the slice has no weight (adding +0 to these sums, which
+        // never hold -0, changes nothing: the scalar path's skip of those lanes, branch-free). A
+        // lane without weight is not marched: its mask is empty and `occluded` is +0.
         for l in 0..GROUP {
-            visible_total[l] += open[d][l] - occluded[l];
-            open_total[l] += open[d][l];
+            visible_total[l] += open[l] - occluded[l];
+            open_total[l] += open[l];
         }
     }
     let visibility = std::array::from_fn(|l| {
