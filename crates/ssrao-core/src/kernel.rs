@@ -1035,11 +1035,13 @@ impl TangentPlane {
 /// offset's length: pass 0 only has to know that no sample can rise, and the exact test, run
 /// where one may, decides the rest (the masks are those of the scalar path, bit for bit).
 ///
-/// Why: in exact arithmetic `|S - P| >= |depth| |c_S - c_P| / |c_P|`, where `c_S = S / depth` and
-/// `c_P = P / depth_P` are the points' rays scaled to unit depth (their difference is lateral, and
-/// `c_P` is at least its own lateral part long), and `|c_S - c_P| >= delta - |e|`, `e` the offset
+/// Why: with `c_S = S / depth` and `c_P = P / depth_P` the points' rays scaled to unit depth,
+/// `S - P = depth (c_S - c_P) + (depth - depth_P) c_P`; the lateral vector `c_S - c_P` makes an
+/// angle with `c_P` (whose z is -1) of sine at least `1 / |c_P|`, so in exact arithmetic
+/// `|S - P| >= |depth| |c_S - c_P| / |c_P|`. And `|c_S - c_P| >= delta - |e|`, `e` the offset
 /// of the shaded point from its pixel's ray (0 for depth-reconstructed positions; a projected
-/// vertex or a stored position may be off it). `slack` is `|e|` plus the roundings: those of the
+/// vertex or a stored position may be off it). The row marches take `delta` as the tap's pixel
+/// distance times the shorter side of a pixel, which is at most the true one. `slack` is `|e|` plus the roundings: those of the
 /// sample's position and offset are at most a few units in the last place of the view plane's
 /// extent, and [`RISE_FLOOR_ROUNDING`] is 64; [`TANGENT_EPSILON_FLOOR`] covers the relative ones.
 /// Orthographic: `|S - P| >= |c_S - P.xy| >= delta - |e|`, the depth's rounding apart.
