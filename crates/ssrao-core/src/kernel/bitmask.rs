@@ -629,13 +629,7 @@ impl Samples<'_> {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn at<const PERSPECTIVE: bool>(&self, slot: usize, depth: __m256) -> ([__m256; 3], [__m256; 3]) {
-        // SAFETY: `slot + LANES` is within the lane layout by construction.
-        let (dx, dy) = unsafe {
-            (
-                _mm256_loadu_ps(self.table.lane_dx.as_ptr().add(slot)),
-                _mm256_loadu_ps(self.table.lane_dy.as_ptr().add(slot)),
-            )
-        };
+        let (dx, dy) = self.offsets(slot);
         let coords_x = _mm256_add_ps(self.plane_x, _mm256_mul_ps(dx, self.step_x));
         let coords_y = _mm256_add_ps(self.plane_y, _mm256_mul_ps(dy, self.step_y));
         let depth_z = _mm256_xor_ps(depth, _mm256_set1_ps(-0.0));
@@ -645,6 +639,19 @@ impl Samples<'_> {
             [coords_x, coords_y, depth_z]
         };
         (front, sub3(front, self.position))
+    }
+
+    /// The pixel offsets (`dx`, `dy`) of the samples at lane-layout `slot`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn offsets(&self, slot: usize) -> (__m256, __m256) {
+        // SAFETY: `slot + LANES` is within the lane layout by construction.
+        unsafe {
+            (
+                _mm256_loadu_ps(self.table.lane_dx.as_ptr().add(slot)),
+                _mm256_loadu_ps(self.table.lane_dy.as_ptr().add(slot)),
+            )
+        }
     }
 }
 
@@ -697,9 +704,6 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         per_dy: _mm256_set1_ps(march.tangent.per_dy),
         other: _mm256_set1_ps(march.tangent.other),
     };
-    // SAFETY (both): `slot + LANES` is within the lane layout by construction.
-    let lane_dx = |slot: usize| unsafe { _mm256_loadu_ps(table.lane_dx.as_ptr().add(slot)) };
-    let lane_dy = |slot: usize| unsafe { _mm256_loadu_ps(table.lane_dy.as_ptr().add(slot)) };
 
     // Pass 0: every depth, loaded back to back so that the loads' latencies overlap (the march
     // that uses them is a chain per lane), and whether any sample rises above its lane's
@@ -719,7 +723,7 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
             _mm256_castsi256_ps(_mm256_cmpeq_epi32(delta, _mm256_setzero_si256())),
             alive,
         );
-        let (dx, dy) = (lane_dx(slot), lane_dy(slot));
+        let (dx, dy) = samples.offsets(slot);
         if BOUNDED {
             let (qx, qy) = (_mm256_add_ps(pixel_x, dx), _mm256_add_ps(pixel_y, dy));
             let inside = _mm256_and_ps(
@@ -776,7 +780,8 @@ unsafe fn lanes<const PERSPECTIVE: bool, const BOUNDED: bool>(
         // SAFETY: written for every `j < planned` by pass 0.
         let depth = unsafe { sample_depth[j].assume_init() };
         let (_, offset) = samples.at::<PERSPECTIVE>(slot, depth);
-        let rise = tangent.rise::<PERSPECTIVE>(lane_dx(slot), lane_dy(slot), depth);
+        let (dx, dy) = samples.offsets(slot);
+        let rise = tangent.rise::<PERSPECTIVE>(dx, dy, depth);
         (starts[j], above_bits[j]) = runs.step::<PERSPECTIVE>(&pass, live, depth, offset, rise, step_px);
         run_depth[j].write(runs.thickness);
     }
