@@ -5,6 +5,7 @@
 
 use crate::cli::{Backend, BenchArgs};
 use crate::common::{load_scene, CliError};
+use crate::output::report;
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{compute_ao_with_stats, Preset, Projection};
 use std::time::Instant;
@@ -83,6 +84,7 @@ fn parse_size(text: &str) -> Result<(u32, u32), CliError> {
 
 /// Runs `ssrao bench`.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
+    crate::output::reserve_stdout_for(args.json.as_deref());
     let (scenes, presets, sizes, repeats) = if args.tiny {
         (
             vec!["default".to_string(), "room".to_string()],
@@ -222,14 +224,23 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         }
     }
     bar.finish_and_clear();
-    println!(
+    report!(
         "{:<24} {:<8} {:>10} {:<4} {:<10} {:>10} {:>16} {:>11} {:>10} {:>10}",
-        "scene", "preset", "size", "on", "pass", "median ms", "min-max ms", "taps/pixel", "G taps/s", "peak MiB"
+        "scene",
+        "preset",
+        "size",
+        "on",
+        "pass",
+        "median ms",
+        "min-max ms",
+        "taps/pixel",
+        "G taps/s",
+        "peak MiB"
     );
     let optional =
         |v: Option<f64>, scale: f64, digits: usize| v.map_or("-".to_string(), |v| format!("{:.digits$}", v * scale));
     for r in &records {
-        println!(
+        report!(
             "{:<24} {:<8} {:>10} {:<4} {:<10} {:>10.3} {:>16} {:>11} {:>10} {:>10.1}",
             r.scene,
             r.preset,

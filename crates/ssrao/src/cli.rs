@@ -487,7 +487,8 @@ pub struct EvalArgs {
     /// Prefix of the images written: PREFIX-heatmap.png and PREFIX-side.png.
     #[arg(long, short, default_value = "ssrao-eval")]
     pub output: PathBuf,
-    /// Also write the metrics as JSON to this file ("-" for standard output).
+    /// Also write the metrics as JSON to this file ("-" for standard output, the report then going
+    /// to standard error).
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Quality sweep instead of one estimate: estimator {seed, horizon, bitmask} x directions {4, 8, 16} x
@@ -528,7 +529,8 @@ pub struct BenchArgs {
     /// A matrix that runs in seconds (CI): default and room, fast and default, 160x90, one run.
     #[arg(long)]
     pub tiny: bool,
-    /// Write the records as JSON to this file ("-" for standard output).
+    /// Write the records as JSON to this file ("-" for standard output, the report then going to
+    /// standard error).
     #[arg(long)]
     pub json: Option<PathBuf>,
 }

@@ -3,7 +3,7 @@
 
 use crate::cli::{EvalArgs, ReferenceArgs};
 use crate::common::{describe, load_scene, make_camera, ms, resolve_guard_band, CliError};
-use crate::output::{write_all, ImageData, OutputImage};
+use crate::output::{report, write_all, ImageData, OutputImage};
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, ErrorMetrics, RadiusMode};
 use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
@@ -43,10 +43,11 @@ pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
     let radius = reference_radius(args.radius_world, bounding_radius)?;
-    println!("ssrao reference: {}", describe(&scene, &camera));
-    println!(
+    report!("ssrao reference: {}", describe(&scene, &camera));
+    report!(
         "  world radius {radius}, {} rays per pixel, seed {}",
-        args.samples, args.seed
+        args.samples,
+        args.seed
     );
     let tracer = Tracer::new(&scene);
     let gbuffer = render_gbuffer_with(&tracer, &camera);
@@ -59,7 +60,7 @@ pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
     };
     let ao = reference_ao(&tracer, &camera, &gbuffer, &params, Some(&bar)).map_err(map_reference_error)?;
     bar.finish_and_clear();
-    println!("  reference {:.1} ms", ms(t.elapsed()));
+    report!("  reference {:.1} ms", ms(t.elapsed()));
     let image = OutputImage {
         path: args.output.clone(),
         width: camera.width,
@@ -67,7 +68,7 @@ pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
         data: ImageData::Grey(ao.data),
     };
     write_all(&[image], args.exr)?;
-    println!("  wrote {}", args.output.display());
+    report!("  wrote {}", args.output.display());
     Ok(())
 }
 
@@ -110,6 +111,7 @@ pub fn metrics_json(metrics: &ErrorMetrics, radius: f32, extra: &[(&str, serde_j
 
 /// Runs `ssrao eval`.
 pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
+    crate::output::reserve_stdout_for(args.json.as_deref());
     let mut params = args.ao.ao_params();
     let guard = resolve_guard_band(
         args.frame.guard_band,
@@ -126,9 +128,9 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
         params.max_radius_px = EVAL_MAX_RADIUS_PX;
     }
     params.validate().map_err(AoError::from)?;
-    println!("ssrao eval: {}", describe(&scene, &camera));
-    println!("  world radius {radius}; preset {} -> {:?}", args.ao.preset, params);
-    println!("  guard band {guard} px");
+    report!("ssrao eval: {}", describe(&scene, &camera));
+    report!("  world radius {radius}; preset {} -> {:?}", args.ao.preset, params);
+    report!("  guard band {guard} px");
 
     let tracer = Tracer::new(&scene);
     let gbuffer = render_gbuffer_with(&tracer, &camera);
@@ -162,7 +164,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     blur_for(&params)?;
     let renderer = crate::common::gpu_renderer(args.backend, false)?.map(std::cell::RefCell::new);
     if let Some(r) = &renderer {
-        println!("  backend gpu: {}", r.borrow().ctx.describe());
+        report!("  backend gpu: {}", r.borrow().ctx.describe());
     }
     // One estimate, shared by eval and the sweep so both report identical figures.
     let estimate = |params: &AoParams| -> Result<Estimate, CliError> {
@@ -206,7 +208,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
         metrics,
         ms: ssao_ms,
     } = estimate(&params)?;
-    println!(
+    report!(
         "  MAE {:.4}  RMSE {:.4}  bias {:+.4}  SSIM {:.4}  over {} pixels (ssao {:.1} ms, reference {:.1} ms)",
         metrics.mae,
         metrics.rmse,
@@ -243,7 +245,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     ];
     write_all(&images, false)?;
     for image in &images {
-        println!("  wrote {}", image.path.display());
+        report!("  wrote {}", image.path.display());
     }
     if let Some(json_path) = &args.json {
         let json = metrics_json(

@@ -3,6 +3,36 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set when a command writes its JSON to standard output: the human-readable report then goes
+/// to standard error, so that `ssrao eval --json - | jq` reads JSON only.
+static REPORT_ON_STDERR: AtomicBool = AtomicBool::new(false);
+
+/// Sends the [`report!`] lines to standard error from now on (where `json` is `-`).
+pub fn reserve_stdout_for(json: Option<&Path>) {
+    if json.is_some_and(|path| path.as_os_str() == "-") {
+        REPORT_ON_STDERR.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Whether [`report!`] writes to standard error.
+pub fn report_on_stderr() -> bool {
+    REPORT_ON_STDERR.load(Ordering::Relaxed)
+}
+
+/// `println!` for the commands' progress report: to standard output, or to standard error while
+/// standard output carries JSON ([`reserve_stdout_for`]).
+macro_rules! report {
+    ($($arg:tt)*) => {
+        if $crate::output::report_on_stderr() {
+            eprintln!($($arg)*)
+        } else {
+            println!($($arg)*)
+        }
+    };
+}
+pub(crate) use report;
 
 /// Why an image could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -183,6 +213,6 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), WriteErr
         let _ = fs::remove_file(&tmp);
         return Err(io(e));
     }
-    println!("  wrote {}", path.display());
+    report!("  wrote {}", path.display());
     Ok(())
 }

@@ -4,6 +4,7 @@
 use crate::cli::EvalArgs;
 use crate::common::CliError;
 use crate::eval::Estimate;
+use crate::output::report;
 use ssrao_core::{AoParams, ErrorMetrics, Estimator, Preset};
 
 /// One configuration of the sweep.
@@ -129,12 +130,19 @@ pub fn run(
         }
     }
     mark_pareto(&mut records);
-    println!(
+    report!(
         "{:<8} {:>4} {:>5} {:>8} {:>8} {:>8} {:>7} {:>9}  pareto",
-        "estim.", "dirs", "steps", "MAE", "RMSE", "bias", "SSIM", "ms"
+        "estim.",
+        "dirs",
+        "steps",
+        "MAE",
+        "RMSE",
+        "bias",
+        "SSIM",
+        "ms"
     );
     for r in &records {
-        println!(
+        report!(
             "{:<8} {:>4} {:>5} {:>8.4} {:>8.4} {:>+8.4} {:>7.4} {:>9.2}  {}",
             r.estimator,
             r.directions,
@@ -150,7 +158,7 @@ pub fn run(
     if let Some(path) = &args.plot {
         plot(path, &records, &format!("{scene}: error against cost (R = {radius})"))
             .map_err(|message| CliError::Parameter(format!("cannot write plot {}: {message}", path.display())))?;
-        println!("  wrote {}", path.display());
+        report!("  wrote {}", path.display());
     }
     if let Some(path) = &args.json {
         let json = serde_json::json!({

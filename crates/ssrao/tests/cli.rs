@@ -1054,3 +1054,34 @@ fn supersampled_renders_keep_the_look_and_smooth_the_edges() {
     assert!(String::from_utf8_lossy(&big.stderr).contains("at most 16384"));
     assert!(!dir.path().join("big.png").exists());
 }
+
+#[test]
+fn json_on_standard_output_is_json_alone() {
+    // With `--json -` the report moves to stderr, so a pipe into a JSON reader sees JSON only.
+    let dir = tempfile::tempdir().unwrap();
+    let eval = [
+        "eval",
+        "--scene",
+        "room",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--samples",
+        "8",
+        "-o",
+        "ev",
+        "--json",
+        "-",
+    ];
+    let bench = ["bench", "--tiny", "--backends", "cpu", "--json", "-"];
+    for (args, key) in [(&eval[..], "mae"), (&bench[..], "records")] {
+        let out = ssrao(dir.path(), args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let json: serde_json::Value =
+            serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{args:?}: {e} in {stdout}"));
+        assert!(!json[key].is_null(), "{key} missing in {json}");
+        assert!(!out.stderr.is_empty(), "{args:?}: the report should be on stderr");
+    }
+}
