@@ -1004,6 +1004,23 @@ fn vertex_colours_load_as_linear_rgb() {
         "{:?}",
         colours(&load_default(&obj))
     );
+    // Only some vertices coloured (files joined together): the others take the mesh colour, a
+    // `v x y z w` vertex its position divided by w.
+    let mixed = write(
+        "mixed.obj",
+        b"v 0 0 0 0.50196 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\nv 0 0 1\nv 2 0 2 2\nv 0 1 1\nf 4 5 6\n",
+    );
+    let scene = load_default(&mixed);
+    let mut mixed_colours = expected.to_vec();
+    mixed_colours.push(ssrao_scene::load::MeshOptions::default().color);
+    mixed_colours.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert!(close(&colours(&scene), &mixed_colours), "{:?}", colours(&scene));
+    let corners: Vec<[f32; 3]> = scene
+        .meshes
+        .iter()
+        .flat_map(|m| m.positions.iter().map(|p| p.to_array()))
+        .collect();
+    assert!(corners.contains(&[1.0, 0.0, 1.0]), "{corners:?}");
     // Without colours in the file, none per vertex: the mesh colour applies.
     let plain = write("plain.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     assert!(load_default(&plain).meshes[0].colors.is_empty());

@@ -315,9 +315,17 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .collect();
     }
     let base = path.parent().unwrap_or(Path::new("."));
-    let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &load_options, |mtl| {
-        tobj::load_mtl(base.join(mtl))
-    })
+    let parse = |text: &str| {
+        tobj::load_obj_buf(&mut text.as_bytes(), &load_options, |mtl| {
+            tobj::load_mtl(base.join(mtl))
+        })
+    };
+    let (models, materials) = match parse(&text) {
+        // tobj indexes the colours by vertex, so a file where only some `v` lines have one (files
+        // joined together) fails; those without one take the mesh colour instead.
+        Err(tobj::LoadError::FaceColorOutOfBounds) => parse(&with_every_vertex_colored(&text, options.color)),
+        parsed => parsed,
+    }
     .map_err(|e| LoadError::new(path, format!("OBJ: {e}")))?;
     // A missing or broken MTL file is not fatal: the meshes get the default colour.
     let materials = materials.unwrap_or_default();
@@ -360,6 +368,46 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         meshes.push(build_mesh(positions, normals, colors, triangles, color, options));
     }
     Ok(mesh_scene(path, meshes))
+}
+
+/// `text` with `color` (linear RGB) appended to the `v` lines that have no colour, in the file's
+/// sRGB; a `v x y z w` line becomes `v x/w y/w z/w r g b`, as tobj reads it.
+fn with_every_vertex_colored(text: &str, color: [f32; 3]) -> String {
+    let srgb = color.map(ssrao_core::shading::linear_to_srgb);
+    let mut out = String::with_capacity(text.len() + text.len() / 4);
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        let values: Vec<&str> = if words.next() == Some("v") {
+            words.collect()
+        } else {
+            Vec::new()
+        };
+        let position = match values.len() {
+            3 => values
+                .iter()
+                .map(|v| v.parse::<f32>())
+                .collect::<Result<Vec<_>, _>>()
+                .ok(),
+            // w = 0 stays as it is, for tobj to reject.
+            4 => values
+                .iter()
+                .map(|v| v.parse::<f32>())
+                .collect::<Result<Vec<_>, _>>()
+                .ok()
+                .filter(|v| v[3] != 0.0)
+                .map(|v| vec![v[0] / v[3], v[1] / v[3], v[2] / v[3]]),
+            _ => None,
+        };
+        match position {
+            Some(p) => out.push_str(&format!(
+                "v {} {} {} {} {} {}",
+                p[0], p[1], p[2], srgb[0], srgb[1], srgb[2]
+            )),
+            None => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    out
 }
 
 /// The solids of an STL file, each as stl_io reads it: a binary file whole (recognised by its
