@@ -411,6 +411,14 @@ fn otsu_separates_two_populations() {
     let t = ssrao_scene::load::otsu_threshold(&values).unwrap();
     assert!(t > 0.9 && t < 10.0, "{t}");
     assert!(ssrao_scene::load::otsu_threshold(&[1.0; 10]).is_none());
+    // A binary mask (and a 0/255 one): half-way between its two values, where the trilinear
+    // surface of a one-voxel step lies half-way between the voxels, not on the outer ones.
+    for (low, high) in [(0.0, 1.0), (0.0, 255.0), (-500.0, 500.0)] {
+        let mask: Vec<f32> = (0..1000).map(|i| if i % 7 == 0 { high } else { low }).collect();
+        let t = ssrao_scene::load::otsu_threshold(&mask).unwrap();
+        let middle = (low + high) / 2.0;
+        assert!((t - middle).abs() <= (high - low) / 255.0, "{t} for {low}/{high}");
+    }
 }
 
 #[test]

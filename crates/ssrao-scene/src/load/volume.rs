@@ -86,7 +86,12 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
     }
     let total: u64 = histogram.iter().sum();
     let sum_all: f64 = histogram.iter().enumerate().map(|(i, &c)| i as f64 * c as f64).sum();
-    let (mut weight_below, mut sum_below, mut best, mut best_variance) = (0u64, 0f64, 0usize, -1f64);
+    // `best..=best_last`: the bins of the best split. Between two separated classes (a binary
+    // mask, a label map) every empty bin splits alike; the middle of them puts the surface
+    // half-way between the classes, where the interpolated values cross, rather than on the
+    // outer voxels.
+    let (mut weight_below, mut sum_below, mut best, mut best_last, mut best_variance) =
+        (0u64, 0f64, 0usize, 0usize, -1f64);
     for (i, &count) in histogram.iter().enumerate() {
         weight_below += count;
         sum_below += i as f64 * count as f64;
@@ -99,11 +104,14 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
         let variance = weight_below as f64 * weight_above as f64 * (mean_below - mean_above).powi(2);
         if variance > best_variance {
             best_variance = variance;
-            best = i;
+            (best, best_last) = (i, i);
+        } else if variance == best_variance && best_last + 1 == i {
+            best_last = i;
         }
     }
-    // The threshold sits at the upper edge of the best "below" bin.
-    Some(lo + (best as f32 + 1.0) / scale)
+    // The threshold sits at the upper edge of the best "below" bin, or in the middle of a run
+    // of equally good ones.
+    Some(lo + ((best + best_last) as f32 * 0.5 + 1.0) / scale)
 }
 
 fn volume_scene(
