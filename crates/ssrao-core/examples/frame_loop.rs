@@ -3,7 +3,8 @@
 //! real-time caller does), and prints the mean time per frame.
 //!
 //! `cargo run --release -p ssrao-core --example frame_loop -- [SCENE] [PRESET] [FRAMES]`
-//! (defaults: `default default 20`); `scripts/instructions` counts its instructions per frame.
+//! (defaults: `default default 20`; SCENE a built-in scene or a file); `scripts/instructions`
+//! counts its instructions per frame.
 
 use ssrao_core::{compute_ao_into, AoImage, Preset, Projection};
 
@@ -19,8 +20,14 @@ fn main() {
     let Some(preset) = Preset::ALL.into_iter().find(|preset| preset.name() == preset_name) else {
         exit("unknown preset (fast, seed, horizon, default, high, author)")
     };
-    let Some(scene) = ssrao_scene::builtin::builtin(scene_name) else {
-        exit("unknown built-in scene (default, sphere-on-plane, room, slabs, lattice)")
+    // A built-in scene by name, else a file (a molecule, a mesh, a volume) with default options.
+    let scene = match ssrao_scene::builtin::builtin(scene_name) {
+        Some(scene) => scene,
+        None if std::path::Path::new(scene_name).is_file() => {
+            ssrao_scene::load::load(std::path::Path::new(scene_name), &Default::default())
+                .unwrap_or_else(|error| exit(&error.to_string()))
+        }
+        None => exit("unknown built-in scene (default, sphere-on-plane, room, slabs, lattice) and no such file"),
     };
     let Some((_, radius)) = scene.bounding_sphere() else {
         exit("the scene is empty")
