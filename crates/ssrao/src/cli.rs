@@ -59,13 +59,18 @@ pub struct ViewerArgs {
     /// Buffer shown at start: final (shading x AO), ao, depth, normal.
     #[arg(long, value_enum, default_value = "final")]
     pub show: ShowArg,
+    /// The panel at start: auto (shown in a window at least 900 pixels wide), shown, hidden.
+    /// H or its button shows and hides it; shown, it docks at the left and the 3D view is the
+    /// rest of the window.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub panel: PanelArg,
     /// Test hook: render this many frames of the loaded scene, then exit.
     #[arg(long)]
     pub frames: Option<u32>,
-    /// With --frames: write the rendered image (window size, no panel) here before exiting.
+    /// With --frames: write the rendered image (the 3D view's size, no panel) here before exiting.
     #[arg(long, requires = "frames")]
     pub screenshot: Option<PathBuf>,
-    /// --screenshot at this many times the window's size, with the window's look (as the panel's
+    /// --screenshot at this many times the 3D view's size, with its look (as the panel's
     /// screenshot scale).
     #[arg(long, default_value_t = 1, requires = "screenshot", value_parser = clap::value_parser!(u32).range(1..=8))]
     pub screenshot_scale: u32,
@@ -421,6 +426,17 @@ pub enum ShowArg {
     Depth,
     /// Normals.
     Normal,
+}
+
+/// Whether the viewer's panel is shown at start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PanelArg {
+    /// Shown in a window at least 900 pixels wide (three panel widths), else hidden.
+    Auto,
+    /// Shown.
+    Shown,
+    /// Hidden.
+    Hidden,
 }
 
 /// Where a command's passes run.

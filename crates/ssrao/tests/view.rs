@@ -138,6 +138,61 @@ fn viewer_screenshot_matches_the_headless_render() {
     assert_eq!((window.width(), window.height()), (width, height));
 }
 
+/// The shown panel docks at the left: the 3D view is the rest of the window, and the window
+/// shows the rendered frame there, column for column.
+#[test]
+fn docked_panel_leaves_the_view_to_its_right() {
+    let Some(display) = display() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "view",
+        "--scene",
+        "default",
+        "--width",
+        "720",
+        "--height",
+        "240",
+        "--panel",
+        "shown",
+        "--frames",
+        "3",
+        "--screenshot",
+        "shot.png",
+        "--window-screenshot",
+        "window.png",
+    ];
+    let view = ssrao(dir.path(), Some(&display.name), &args);
+    let stderr = String::from_utf8_lossy(&view.stderr);
+    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
+        eprintln!("skipping: {stderr}");
+        return;
+    }
+    assert!(view.status.success(), "{stderr}");
+    let shot = image::open(dir.path().join("shot.png")).unwrap().to_rgb8();
+    let window = image::open(dir.path().join("window.png")).unwrap().to_rgb8();
+    assert_eq!(window.dimensions(), (720, 240));
+    let (width, height) = shot.dimensions();
+    assert_eq!(height, 240);
+    assert!(
+        width > 200 && width < 600,
+        "the panel takes {} of 720 columns",
+        720 - width
+    );
+    let view_left = 720 - width;
+    // A few columns from the panel's edge on (its resize handle may draw over the first).
+    let (mut within, mut total) = (0usize, 0usize);
+    for y in 0..height {
+        for x in 4..width {
+            let (a, b) = (shot.get_pixel(x, y), window.get_pixel(view_left + x, y));
+            total += 1;
+            within += usize::from((0..3).all(|c| (a[c] as i32 - b[c] as i32).abs() <= 2));
+        }
+    }
+    assert!(within as f64 >= 0.99 * total as f64, "{within} of {total} pixels match");
+    let darker = shot.as_raw().iter().filter(|&&v| v < 200).count();
+    assert!(darker > 1000, "the screenshot shows the scene");
+}
+
 #[test]
 fn viewer_without_a_display_fails_cleanly() {
     let dir = tempfile::tempdir().unwrap();

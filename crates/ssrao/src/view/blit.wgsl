@@ -1,12 +1,16 @@
-// The viewer's display pass: the buffer chosen in the panel, drawn full-window. Encodes exactly
-// as the PNG writer does (shaded colour sRGB-encoded; AO, depth and normals as stored values),
-// so a window screenshot and `ssrao render` agree.
+// The viewer's display pass: the buffer chosen in the panel, drawn into the 3D view (the window
+// right of the panel). Encodes exactly as the PNG writer does (shaded colour sRGB-encoded; AO,
+// depth and normals as stored values), so a window screenshot and `ssrao render` agree.
 
 struct BlitUniforms {
     mode: u32,        // 0 = final colour, 1 = AO, 2 = depth, 3 = normal
     depth_min: f32,
     depth_max: f32,
     guard: u32,       // guard band: the frame is the window of the targets offset by this
+    view_left: u32,   // the 3D view's first column in the window (right of the panel)
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: BlitUniforms;
@@ -31,7 +35,7 @@ fn linear_to_srgb(c: f32) -> f32 {
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let p = vec2<i32>(frag.xy) + vec2<i32>(i32(u.guard));
+    let p = vec2<i32>(frag.xy) - vec2<i32>(i32(u.view_left), 0) + vec2<i32>(i32(u.guard));
     let depth = textureLoad(depth_tex, p, 0).x;
     switch u.mode {
         case 1u: {

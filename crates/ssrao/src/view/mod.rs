@@ -91,6 +91,11 @@ pub struct Viewer {
     failure: Option<CliError>,
     pending_screenshot: Option<(PathBuf, u32)>,
     reframe_on_load: bool,
+    /// Whether the panel is shown (docked at the window's left).
+    pub(crate) panel_open: bool,
+    /// The window's columns the shown panel takes, in physical pixels (0 while hidden): the 3D
+    /// view is the rest ([`Viewer::view_size`]).
+    panel_width_px: u32,
 }
 
 /// Runs `ssrao view`.
@@ -167,6 +172,13 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         failure: None,
         pending_screenshot: None,
         reframe_on_load: true,
+        // A small window (a thumbnail) starts with the whole window for the view.
+        panel_open: match args.panel {
+            crate::cli::PanelArg::Auto => args.width as f32 >= 3.0 * panel::PANEL_WIDTH,
+            crate::cli::PanelArg::Shown => true,
+            crate::cli::PanelArg::Hidden => false,
+        },
+        panel_width_px: 0,
     };
     viewer.start_loading(args.scene.file.clone(), !camera_from_state);
     event_loop
@@ -210,9 +222,9 @@ impl Viewer {
                     return;
                 };
                 self.bounds = bounds;
-                let size = gfx.window.inner_size();
                 if self.reframe_on_load {
-                    self.state.camera = OrbitCamera::framing(&scene, size.width.max(1), size.height.max(1));
+                    let (width, height) = view_size(&gfx.config, self.panel_width_px);
+                    self.state.camera = OrbitCamera::framing(&scene, width, height);
                 }
                 self.reframe_on_load = true;
                 self.counts = match &scene.molecule {
@@ -390,7 +402,7 @@ impl Viewer {
         });
         let blit_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("ssrao blit uniforms"),
-            size: 16,
+            size: 32,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -408,6 +420,21 @@ impl Viewer {
             blit_uniforms,
             window_capture,
         })
+    }
+
+    /// The 3D view's size in physical pixels: the window right of the panel.
+    pub(crate) fn view_size(&self) -> (u32, u32) {
+        self.gfx
+            .as_ref()
+            .map_or((1, 1), |gfx| view_size(&gfx.config, self.panel_width_px))
+    }
+
+    /// Shows or hides the panel; hidden, the 3D view takes the whole window at once.
+    fn toggle_panel(&mut self) {
+        self.panel_open = !self.panel_open;
+        if !self.panel_open {
+            self.panel_width_px = 0;
+        }
     }
 
     /// The camera of the current frame.
@@ -470,13 +497,9 @@ impl Viewer {
         })
     }
 
-    /// Writes a screenshot at `scale` x the window size.
+    /// Writes a screenshot at `scale` x the 3D view's size.
     fn screenshot(&mut self, path: &Path, scale: u32) -> Result<(), CliError> {
-        let size = self
-            .gfx
-            .as_ref()
-            .map(|g| (g.config.width, g.config.height))
-            .unwrap_or((1, 1));
+        let size = self.view_size();
         let (width, height) = (size.0 * scale.max(1), size.1 * scale.max(1));
         let data = self.capture(width, height, scale.max(1))?;
         write_all(
@@ -525,8 +548,18 @@ impl Viewer {
             };
         }
         self.apply_fly_keys(dt);
-        let Some(gfx) = &self.gfx else { return };
-        let (width, height) = (gfx.config.width, gfx.config.height);
+        // The panel first: the width it takes this frame decides the 3D view's.
+        let Some(gfx) = &mut self.gfx else { return };
+        let raw_input = gfx.egui_state.take_egui_input(&gfx.window);
+        let egui_ctx = gfx.egui_ctx.clone();
+        let mut actions = panel::Actions::default();
+        let full_output = egui_ctx.run_ui(raw_input, |ui| {
+            actions = panel::show(ui, self);
+        });
+        if self.panel_open {
+            self.panel_width_px = actions.panel_width_px.unwrap_or(self.panel_width_px);
+        }
+        let (width, height) = self.view_size();
         let camera = self.frame_camera(width, height);
         // The note's adaptive radius, at the view centre: recomputed every frame.
         let centre_depth = (Vec3::from(self.state.camera.target) - camera.eye).length();
@@ -553,13 +586,7 @@ impl Viewer {
             self.frames_with_scene += 1;
         }
         let done = self.done_frames();
-        let Some(gfx) = &mut self.gfx else { return };
-        let raw_input = gfx.egui_state.take_egui_input(&gfx.window);
-        let egui_ctx = gfx.egui_ctx.clone();
-        let mut actions = panel::Actions::default();
-        let full_output = egui_ctx.run_ui(raw_input, |ui| {
-            actions = panel::show(ui, self);
-        });
+        let view_left = self.panel_width_px;
         let Some(gfx) = &mut self.gfx else { return };
         let egui::FullOutput {
             platform_output,
@@ -589,8 +616,9 @@ impl Viewer {
             }
         };
         let view = frame.texture.create_view(&Default::default());
+        let (window_width, window_height) = (gfx.config.width, gfx.config.height);
         let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [width, height],
+            size_in_pixels: [window_width, window_height],
             pixels_per_point,
         };
         let mut encoder = device.create_command_encoder(&Default::default());
@@ -611,7 +639,16 @@ impl Viewer {
                     Shown::Depth => 2,
                     Shown::Normal => 3,
                 };
-                let uniforms: [u32; 4] = [mode, depth_range.0.to_bits(), depth_range.1.to_bits(), guard];
+                let uniforms: [u32; 8] = [
+                    mode,
+                    depth_range.0.to_bits(),
+                    depth_range.1.to_bits(),
+                    guard,
+                    view_left,
+                    0,
+                    0,
+                    0,
+                ];
                 queue.write_buffer(&gfx.blit_uniforms, 0, bytemuck::cast_slice(&uniforms));
                 let entries = [
                     wgpu::BindGroupEntry {
@@ -663,18 +700,21 @@ impl Viewer {
                 })
                 .forget_lifetime();
             if let Some(group) = &blit_group {
+                // The 3D view right of the panel; egui draws over the whole window after it.
+                pass.set_viewport(view_left as f32, 0.0, width as f32, height as f32, 0.0, 1.0);
                 pass.set_pipeline(&gfx.blit_pipeline);
                 pass.set_bind_group(0, group, &[]);
                 pass.draw(0..3, 0..1);
+                pass.set_viewport(0.0, 0.0, window_width as f32, window_height as f32, 0.0, 1.0);
             }
             gfx.egui_renderer.render(&mut pass, &paint_jobs, &screen);
         }
         let window_shot = self.args.window_screenshot.clone().filter(|_| done);
         let capture_buffer = window_shot.as_ref().filter(|_| gfx.window_capture).map(|_| {
-            let padded = (width * 4).div_ceil(256) * 256;
+            let padded = (window_width * 4).div_ceil(256) * 256;
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("ssrao window capture"),
-                size: padded as u64 * height as u64,
+                size: padded as u64 * window_height as u64,
                 usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                 mapped_at_creation: false,
             });
@@ -685,7 +725,7 @@ impl Viewer {
                     layout: wgpu::TexelCopyBufferLayout {
                         offset: 0,
                         bytes_per_row: Some(padded),
-                        rows_per_image: Some(height),
+                        rows_per_image: Some(window_height),
                     },
                 },
                 frame.texture.size(),
@@ -694,7 +734,15 @@ impl Viewer {
         });
         queue.submit(extra.into_iter().chain([encoder.finish()]));
         if let (Some(path), Some((buffer, padded))) = (&window_shot, capture_buffer) {
-            if let Err(e) = save_window_capture(&device, &buffer, padded, width, height, gfx.config.format, path) {
+            if let Err(e) = save_window_capture(
+                &device,
+                &buffer,
+                padded,
+                window_width,
+                window_height,
+                gfx.config.format,
+                path,
+            ) {
                 eprintln!("ssrao view: window screenshot: {e}");
             }
         }
@@ -737,15 +785,18 @@ impl Viewer {
 
     fn handle_actions(&mut self, actions: panel::Actions) {
         if actions.reset_view {
-            if let (Some((scene, _)), Some(gfx)) = (&self.scene, &self.gfx) {
-                let size = gfx.window.inner_size();
+            if let Some((scene, _)) = &self.scene {
+                let (width, height) = self.view_size();
                 let orthographic = self.state.camera.orthographic;
-                self.state.camera = OrbitCamera::framing(scene, size.width.max(1), size.height.max(1));
+                self.state.camera = OrbitCamera::framing(scene, width, height);
                 self.state.camera.orthographic = orthographic;
             }
         }
         if let Some(path) = actions.open {
             self.start_loading(Some(path), true);
+        }
+        if actions.toggle_panel {
+            self.toggle_panel();
         }
         if let Some(scale) = actions.screenshot {
             self.pending_screenshot = Some((PathBuf::from(&self.screenshot_path), scale));
@@ -816,6 +867,10 @@ impl Viewer {
                 }),
                 "o" => self.state.camera.orthographic = !self.state.camera.orthographic,
                 "f" => self.fly = !self.fly,
+                "h" => {
+                    self.toggle_panel();
+                    changed = false;
+                }
                 "p" => {
                     self.pending_screenshot = Some((PathBuf::from(&self.screenshot_path), self.screenshot_scale));
                     changed = false;
@@ -843,10 +898,16 @@ impl Viewer {
     /// Double-click: re-centre the orbit on the surface point under the cursor.
     fn pick(&mut self) {
         let Some(gfx) = &self.gfx else { return };
-        let (x, y) = (self.cursor.0.max(0.0) as u32, self.cursor.1.max(0.0) as u32);
+        // The cursor in the 3D view's pixels (it starts right of the panel).
+        let x = self.cursor.0 - self.panel_width_px as f32;
+        if x < 0.0 {
+            return;
+        }
+        let (x, y) = (x as u32, self.cursor.1.max(0.0) as u32);
         match gfx.renderer.read_position(x, y) {
             Ok(Some(view_point)) => {
-                let camera = self.frame_camera(gfx.config.width, gfx.config.height);
+                let (width, height) = self.view_size();
+                let camera = self.frame_camera(width, height);
                 let world = camera.view_matrix().inverse().transform_point3(view_point);
                 self.state.camera.center_on(world);
             }
@@ -854,6 +915,11 @@ impl Viewer {
             Err(e) => self.message = format!("error: {e}"),
         }
     }
+}
+
+/// The window right of a panel `panel_width_px` wide, at least one pixel.
+fn view_size(config: &wgpu::SurfaceConfiguration, panel_width_px: u32) -> (u32, u32) {
+    (config.width.saturating_sub(panel_width_px).max(1), config.height.max(1))
 }
 
 fn adjust_radius(p: &mut AoParams, delta: f32) {

@@ -7,6 +7,9 @@ use ssrao_core::params::{
 use ssrao_core::{Preset, ShadingMode, PROBES};
 use std::path::PathBuf;
 
+/// The panel's default width, in points.
+pub const PANEL_WIDTH: f32 = 300.0;
+
 /// What the panel asked for this frame (applied after drawing).
 #[derive(Default)]
 pub struct Actions {
@@ -20,6 +23,11 @@ pub struct Actions {
     pub save_state: bool,
     /// Load the state from the state path.
     pub load_state: bool,
+    /// Show the panel if hidden, hide it if shown.
+    pub toggle_panel: bool,
+    /// The width the shown panel takes at the window's left, in physical pixels (the 3D view is
+    /// the rest of the window); `None` where the panel is hidden.
+    pub panel_width_px: Option<u32>,
 }
 
 fn combo<T: PartialEq + Copy>(ui: &mut egui::Ui, label: &str, tip: &str, value: &mut T, options: &[(T, &str)]) {
@@ -48,21 +56,26 @@ fn slider<N: egui::emath::Numeric>(
     ui.add(egui::Slider::new(value, range).text(label)).on_hover_text(tip);
 }
 
-/// Draws the panel and the HUD.
+/// Draws the panel, docked at the window's left, and the HUD; or, hidden, a button that shows it.
 pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer) -> Actions {
     let mut actions = Actions::default();
-    let ctx = ui.ctx().clone();
-    let screen_height = ctx.content_rect().height();
-    egui::Window::new("ssrao")
-        .default_pos([8.0, 8.0])
-        .default_width(300.0)
-        .default_height(screen_height - 16.0)
-        .resizable(true)
-        .collapsible(true)
-        .show(&ctx, |ui| {
-            egui::ScrollArea::vertical()
-                .max_height(ui.ctx().content_rect().height() - 60.0)
-                .show(ui, |ui| {
+    let pixels_per_point = ui.ctx().pixels_per_point();
+    if viewer.panel_open {
+        let response = egui::Panel::left("ssrao")
+            .resizable(true)
+            .default_size(PANEL_WIDTH)
+            .show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.strong("ssrao");
+                    let hide = ui.small_button("hide");
+                    if hide
+                        .on_hover_text("Hide the panel (H): the 3D view takes the whole window")
+                        .clicked()
+                    {
+                        actions.toggle_panel = true;
+                    }
+                });
+                egui::ScrollArea::vertical().auto_shrink(false).show(ui, |ui| {
                     hud(ui, viewer);
                     ui.separator();
                     file_section(ui, viewer, &mut actions);
@@ -70,16 +83,23 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer) -> Actions {
                     ao_section(ui, viewer);
                     blur_and_shading(ui, viewer);
                 });
-        });
+            });
+        actions.panel_width_px = Some((response.response.rect.right() * pixels_per_point).round().max(0.0) as u32);
+    } else {
+        egui::Area::new(egui::Id::unique("ssrao show panel"))
+            .fixed_pos([8.0, 8.0])
+            .show(ui.ctx(), |ui| {
+                if ui.button("ssrao panel").on_hover_text("Show the panel (H)").clicked() {
+                    actions.toggle_panel = true;
+                }
+            });
+    }
     actions
 }
 
 fn hud(ui: &mut egui::Ui, viewer: &Viewer) {
-    let size = viewer
-        .gfx
-        .as_ref()
-        .map(|g| format!("{} x {}", g.config.width, g.config.height))
-        .unwrap_or_default();
+    let (width, height) = viewer.view_size();
+    let size = format!("{width} x {height}");
     ui.label(format!("{:.1} fps   {size}", viewer.fps));
     match &viewer.timings {
         Some(t) => {
