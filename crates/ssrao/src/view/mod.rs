@@ -903,10 +903,12 @@ impl Viewer {
         if x < 0.0 {
             return;
         }
-        let (x, y) = (x as u32, self.cursor.1.max(0.0) as u32);
+        let (width, height) = self.view_size();
+        // The targets hold the frame inside its guard band.
+        let (_, _, guard) = self.guarded_frame(width, height, 1);
+        let (x, y) = (x as u32 + guard, self.cursor.1.max(0.0) as u32 + guard);
         match gfx.renderer.read_position(x, y) {
             Ok(Some(view_point)) => {
-                let (width, height) = self.view_size();
                 let camera = self.frame_camera(width, height);
                 let world = camera.view_matrix().inverse().transform_point3(view_point);
                 self.state.camera.center_on(world);
