@@ -898,15 +898,11 @@ impl Viewer {
     /// Double-click: re-centre the orbit on the surface point under the cursor.
     fn pick(&mut self) {
         let Some(gfx) = &self.gfx else { return };
-        // The cursor in the 3D view's pixels (it starts right of the panel).
-        let x = self.cursor.0 - self.panel_width_px as f32;
-        if x < 0.0 {
-            return;
-        }
         let (width, height) = self.view_size();
-        // The targets hold the frame inside its guard band.
         let (_, _, guard) = self.guarded_frame(width, height, 1);
-        let (x, y) = (x as u32 + guard, self.cursor.1.max(0.0) as u32 + guard);
+        let Some((x, y)) = target_pixel(self.cursor, self.panel_width_px, (width, height), guard) else {
+            return;
+        };
         match gfx.renderer.read_position(x, y) {
             Ok(Some(view_point)) => {
                 let camera = self.frame_camera(width, height);
@@ -917,6 +913,16 @@ impl Viewer {
             Err(e) => self.message = format!("error: {e}"),
         }
     }
+}
+
+/// The pixel of the render targets under window position `cursor`: the 3D view starts right of
+/// the panel, and the targets hold its frame inside a guard band. `None` outside the view.
+fn target_pixel(cursor: (f32, f32), panel_width_px: u32, view: (u32, u32), guard: u32) -> Option<(u32, u32)> {
+    let (x, y) = (cursor.0 - panel_width_px as f32, cursor.1);
+    if x < 0.0 || y < 0.0 || x >= view.0 as f32 || y >= view.1 as f32 {
+        return None;
+    }
+    Some((x as u32 + guard, y as u32 + guard))
 }
 
 /// The window right of a panel `panel_width_px` wide, at least one pixel.
@@ -1064,5 +1070,24 @@ impl ApplicationHandler for Viewer {
             }
             _ => {}
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::target_pixel;
+
+    #[test]
+    fn the_cursor_maps_to_the_targets_inside_the_guard_band_right_of_the_panel() {
+        // The blit shows target pixel `frag - view_left + guard` at window pixel `frag`.
+        assert_eq!(target_pixel((400.5, 10.2), 300, (500, 200), 32), Some((132, 42)));
+        assert_eq!(target_pixel((10.0, 10.0), 0, (500, 200), 0), Some((10, 10)));
+        assert_eq!(target_pixel((299.0, 10.0), 300, (500, 200), 32), None, "over the panel");
+        assert_eq!(target_pixel((800.0, 10.0), 300, (500, 200), 32), None, "past the view");
+        assert_eq!(
+            target_pixel((400.0, 200.0), 300, (500, 200), 32),
+            None,
+            "below the view"
+        );
     }
 }
