@@ -73,7 +73,13 @@ fn run_default_view(dir: &Path, display: &Display, extra: &[&str]) -> bool {
         "view", "--scene", "default", "--width", "320", "--height", "240", "--frames", "3",
     ];
     args.extend_from_slice(extra);
-    let view = ssrao(dir, Some(&display.name), &args);
+    run_view(dir, display, &args)
+}
+
+/// `ssrao` with `args` on `display`; `false` when it could not run for want of an adapter
+/// outside CI (the caller skips).
+fn run_view(dir: &Path, display: &Display, args: &[&str]) -> bool {
+    let view = ssrao(dir, Some(&display.name), args);
     let stderr = String::from_utf8_lossy(&view.stderr);
     if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
         eprintln!("skipping: {stderr}");
@@ -161,13 +167,9 @@ fn docked_panel_leaves_the_view_to_its_right() {
         "--window-screenshot",
         "window.png",
     ];
-    let view = ssrao(dir.path(), Some(&display.name), &args);
-    let stderr = String::from_utf8_lossy(&view.stderr);
-    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
-        eprintln!("skipping: {stderr}");
+    if !run_view(dir.path(), &display, &args) {
         return;
     }
-    assert!(view.status.success(), "{stderr}");
     let shot = image::open(dir.path().join("shot.png")).unwrap().to_rgb8();
     let window = image::open(dir.path().join("window.png")).unwrap().to_rgb8();
     assert_eq!(window.dimensions(), (720, 240));
