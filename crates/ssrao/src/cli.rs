@@ -64,6 +64,11 @@ pub struct ViewerArgs {
     /// rest of the window.
     #[arg(long, value_enum, default_value = "auto")]
     pub panel: PanelArg,
+    /// The 3D view rendered at this fraction of its size and scaled up to it (0.25-1), for speed;
+    /// screenshots are always rendered at full size. Default: 1, or 0.5 on a software adapter
+    /// (llvmpipe), where a full-size frame takes about a second.
+    #[arg(long, value_parser = parse_render_scale)]
+    pub render_scale: Option<f32>,
     /// Test hook: render this many frames of the loaded scene, then exit.
     #[arg(long)]
     pub frames: Option<u32>,
@@ -426,6 +431,16 @@ pub enum ShowArg {
     Depth,
     /// Normals.
     Normal,
+}
+
+/// `--render-scale`: a fraction in 0.25..=1.
+fn parse_render_scale(text: &str) -> Result<f32, String> {
+    let scale: f32 = text.parse().map_err(|_| format!("'{text}' is not a number"))?;
+    if (0.25..=1.0).contains(&scale) {
+        Ok(scale)
+    } else {
+        Err(format!("{scale} is outside 0.25..=1"))
+    }
 }
 
 /// Whether the viewer's panel is shown at start.

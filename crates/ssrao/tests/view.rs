@@ -158,6 +158,8 @@ fn docked_panel_leaves_the_view_to_its_right() {
         "720",
         "--height",
         "240",
+        "--render-scale",
+        "1",
         "--panel",
         "shown",
         "--frames",
@@ -193,6 +195,53 @@ fn docked_panel_leaves_the_view_to_its_right() {
     assert!(within as f64 >= 0.99 * total as f64, "{within} of {total} pixels match");
     let darker = shot.as_raw().iter().filter(|&&v| v < 200).count();
     assert!(darker > 1000, "the screenshot shows the scene");
+}
+
+/// `--render-scale 0.5`: the frame is rendered at half the view's size (as `ssrao render` renders
+/// that size) and scaled up bilinearly to fill the window.
+#[test]
+fn a_half_scale_frame_fills_the_view() {
+    let Some(display) = display() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    if !run_default_view(
+        dir.path(),
+        &display,
+        &["--render-scale", "0.5", "--window-screenshot", "window.png"],
+    ) {
+        return;
+    }
+    let window = image::open(dir.path().join("window.png")).unwrap().to_rgb8();
+    assert_eq!(window.dimensions(), (320, 240));
+    let reference = headless_render(dir.path(), 160, 120, &[]).to_rgb8();
+    // Window pixel x lies at frame position x / 2 - 1/4: 1/4 of the texel before, 3/4 of its
+    // own (even x), or 3/4 of its own and 1/4 of the next (odd x).
+    let taps = |x: u32| {
+        if x.is_multiple_of(2) {
+            [(x / 2 - 1, 0.25), (x / 2, 0.75)]
+        } else {
+            [(x / 2, 0.75), (x / 2 + 1, 0.25)]
+        }
+    };
+    let (mut within, mut total) = (0usize, 0usize);
+    // Inside a one-pixel border (beyond it the window blends in the guard band's pixels).
+    for y in 2..238 {
+        // The panel's button covers the top-left corner.
+        for x in (if y < 40 { 120 } else { 2 })..318 {
+            let expected = |c: usize| -> f64 {
+                let mut value = 0.0;
+                for (ty, wy) in taps(y) {
+                    for (tx, wx) in taps(x) {
+                        value += wx * wy * reference.get_pixel(tx, ty)[c] as f64;
+                    }
+                }
+                value
+            };
+            let got = window.get_pixel(x, y);
+            total += 1;
+            within += usize::from((0..3).all(|c| (got[c] as f64 - expected(c)).abs() <= 2.5));
+        }
+    }
+    assert!(within as f64 >= 0.99 * total as f64, "{within} of {total} pixels match");
 }
 
 #[test]

@@ -8,9 +8,9 @@ struct BlitUniforms {
     depth_max: f32,
     guard: u32,       // guard band: the frame is the window of the targets offset by this
     view_left: u32,   // the 3D view's first column in the window (right of the panel)
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    frame_per_view_x: f32, // frame pixels per window pixel (the render scale; 1 at full size)
+    frame_per_view_y: f32,
+    _pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: BlitUniforms;
@@ -33,9 +33,8 @@ fn linear_to_srgb(c: f32) -> f32 {
     return 1.055 * pow(x, 1.0 / 2.4) - 0.055;
 }
 
-@fragment
-fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let p = vec2<i32>(frag.xy) - vec2<i32>(i32(u.view_left), 0) + vec2<i32>(i32(u.guard));
+// The shown buffer at target texel `p`, display-encoded.
+fn shown(p: vec2<i32>) -> vec4<f32> {
     let depth = textureLoad(depth_tex, p, 0).x;
     switch u.mode {
         case 1u: {
@@ -61,4 +60,24 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             return vec4<f32>(linear_to_srgb(c.x), linear_to_srgb(c.y), linear_to_srgb(c.z), 1.0);
         }
     }
+}
+
+@fragment
+fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    // The window pixel's centre in frame pixels, texel centres at integers: at full size an
+    // integer, so the frame's own pixel, exactly (weights 0); smaller frames are scaled up
+    // bilinearly between the displayed values.
+    let scale = vec2<f32>(u.frame_per_view_x, u.frame_per_view_y);
+    let at = (frag.xy - vec2<f32>(f32(u.view_left), 0.0)) * scale - 0.5 + f32(u.guard);
+    let base = floor(at);
+    let w = at - base;
+    let last = vec2<i32>(textureDimensions(depth_tex)) - 1;
+    let p0 = clamp(vec2<i32>(base), vec2<i32>(0), last);
+    let p1 = clamp(vec2<i32>(base) + 1, vec2<i32>(0), last);
+    if w.x == 0.0 && w.y == 0.0 {
+        return shown(p0);
+    }
+    let top = mix(shown(p0), shown(vec2<i32>(p1.x, p0.y)), w.x);
+    let bottom = mix(shown(vec2<i32>(p0.x, p1.y)), shown(p1), w.x);
+    return mix(top, bottom, w.y);
 }

@@ -96,6 +96,8 @@ pub struct Viewer {
     /// The window's columns the shown panel takes, in physical pixels (0 while hidden): the 3D
     /// view is the rest ([`Viewer::view_size`]).
     panel_width_px: u32,
+    /// The 3D view's frame as a fraction of its size (`--render-scale`; scaled up by the blit).
+    pub(crate) render_scale: f32,
 }
 
 /// Runs `ssrao view`.
@@ -179,6 +181,8 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
             crate::cli::PanelArg::Hidden => false,
         },
         panel_width_px: 0,
+        // Without `--render-scale`, set when the adapter is known (`resumed`).
+        render_scale: args.render_scale.unwrap_or(1.0),
     };
     viewer.start_loading(args.scene.file.clone(), !camera_from_state);
     event_loop
@@ -429,6 +433,13 @@ impl Viewer {
             .map_or((1, 1), |gfx| view_size(&gfx.config, self.panel_width_px))
     }
 
+    /// The size the 3D view's frame is rendered at: [`Viewer::view_size`] times the render scale.
+    pub(crate) fn frame_size(&self) -> (u32, u32) {
+        let (width, height) = self.view_size();
+        let scaled = |side: u32| ((side as f32 * self.render_scale).round() as u32).max(1);
+        (scaled(width), scaled(height))
+    }
+
     /// Shows or hides the panel; hidden, the 3D view takes the whole window at once.
     fn toggle_panel(&mut self) {
         self.panel_open = !self.panel_open;
@@ -559,7 +570,8 @@ impl Viewer {
         if self.panel_open {
             self.panel_width_px = actions.panel_width_px.unwrap_or(self.panel_width_px);
         }
-        let (width, height) = self.view_size();
+        let (view_width, view_height) = self.view_size();
+        let (width, height) = self.frame_size();
         let camera = self.frame_camera(width, height);
         // The note's adaptive radius, at the view centre: recomputed every frame.
         let centre_depth = (Vec3::from(self.state.camera.target) - camera.eye).length();
@@ -639,14 +651,16 @@ impl Viewer {
                     Shown::Depth => 2,
                     Shown::Normal => 3,
                 };
+                // Frame pixels per window pixel: the frame fills the view whatever its scale.
+                let frame_per_view = [width as f32 / view_width as f32, height as f32 / view_height as f32];
                 let uniforms: [u32; 8] = [
                     mode,
                     depth_range.0.to_bits(),
                     depth_range.1.to_bits(),
                     guard,
                     view_left,
-                    0,
-                    0,
+                    frame_per_view[0].to_bits(),
+                    frame_per_view[1].to_bits(),
                     0,
                 ];
                 queue.write_buffer(&gfx.blit_uniforms, 0, bytemuck::cast_slice(&uniforms));
@@ -701,7 +715,7 @@ impl Viewer {
                 .forget_lifetime();
             if let Some(group) = &blit_group {
                 // The 3D view right of the panel; egui draws over the whole window after it.
-                pass.set_viewport(view_left as f32, 0.0, width as f32, height as f32, 0.0, 1.0);
+                pass.set_viewport(view_left as f32, 0.0, view_width as f32, view_height as f32, 0.0, 1.0);
                 pass.set_pipeline(&gfx.blit_pipeline);
                 pass.set_bind_group(0, group, &[]);
                 pass.draw(0..3, 0..1);
@@ -898,9 +912,9 @@ impl Viewer {
     /// Double-click: re-centre the orbit on the surface point under the cursor.
     fn pick(&mut self) {
         let Some(gfx) = &self.gfx else { return };
-        let (width, height) = self.view_size();
+        let ((width, height), view) = (self.frame_size(), self.view_size());
         let (_, _, guard) = self.guarded_frame(width, height, 1);
-        let Some((x, y)) = target_pixel(self.cursor, self.panel_width_px, (width, height), guard) else {
+        let Some((x, y)) = target_pixel(self.cursor, self.panel_width_px, view, (width, height), guard) else {
             return;
         };
         match gfx.renderer.read_position(x, y) {
@@ -915,14 +929,28 @@ impl Viewer {
     }
 }
 
-/// The pixel of the render targets under window position `cursor`: the 3D view starts right of
-/// the panel, and the targets hold its frame inside a guard band. `None` outside the view.
-fn target_pixel(cursor: (f32, f32), panel_width_px: u32, view: (u32, u32), guard: u32) -> Option<(u32, u32)> {
+/// The pixel of the render targets under window position `cursor`: the 3D view (`view` pixels)
+/// starts right of the panel and shows a `frame` pixels large, which the targets hold inside a
+/// guard band; as the blit maps them. `None` outside the view.
+fn target_pixel(
+    cursor: (f32, f32),
+    panel_width_px: u32,
+    view: (u32, u32),
+    frame: (u32, u32),
+    guard: u32,
+) -> Option<(u32, u32)> {
     let (x, y) = (cursor.0 - panel_width_px as f32, cursor.1);
     if x < 0.0 || y < 0.0 || x >= view.0 as f32 || y >= view.1 as f32 {
         return None;
     }
-    Some((x as u32 + guard, y as u32 + guard))
+    // Window pixel centres, scaled to the frame (the blit's `frag.xy` are centres too).
+    let to_frame = |at: f32, view_side: u32, frame_side: u32| {
+        (((at.floor() + 0.5) * (frame_side as f32 / view_side as f32)) as u32).min(frame_side - 1)
+    };
+    Some((
+        to_frame(x, view.0, frame.0) + guard,
+        to_frame(y, view.1, frame.1) + guard,
+    ))
 }
 
 /// The window right of a panel `panel_width_px` wide, at least one pixel.
@@ -986,6 +1014,11 @@ impl ApplicationHandler for Viewer {
         }
         match self.create_gfx(event_loop) {
             Ok(gfx) => {
+                if self.args.render_scale.is_none()
+                    && gfx.renderer.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu
+                {
+                    self.render_scale = 0.5;
+                }
                 gfx.window.request_redraw();
                 self.gfx = Some(gfx);
             }
@@ -1080,14 +1113,25 @@ mod tests {
     #[test]
     fn the_cursor_maps_to_the_targets_inside_the_guard_band_right_of_the_panel() {
         // The blit shows target pixel `frag - view_left + guard` at window pixel `frag`.
-        assert_eq!(target_pixel((400.5, 10.2), 300, (500, 200), 32), Some((132, 42)));
-        assert_eq!(target_pixel((10.0, 10.0), 0, (500, 200), 0), Some((10, 10)));
-        assert_eq!(target_pixel((299.0, 10.0), 300, (500, 200), 32), None, "over the panel");
-        assert_eq!(target_pixel((800.0, 10.0), 300, (500, 200), 32), None, "past the view");
+        let full = (500, 200);
+        assert_eq!(target_pixel((400.5, 10.2), 300, full, full, 32), Some((132, 42)));
+        assert_eq!(target_pixel((10.0, 10.0), 0, full, full, 0), Some((10, 10)));
+        assert_eq!(target_pixel((299.0, 10.0), 300, full, full, 32), None, "over the panel");
+        assert_eq!(target_pixel((800.0, 10.0), 300, full, full, 32), None, "past the view");
         assert_eq!(
-            target_pixel((400.0, 200.0), 300, (500, 200), 32),
+            target_pixel((400.0, 200.0), 300, full, full, 32),
             None,
             "below the view"
+        );
+        // A frame rendered at half the view's size: window pixels 2k and 2k + 1 show frame pixel k.
+        let half = (250, 100);
+        assert_eq!(
+            target_pixel((300.0 + 101.0, 51.0), 300, full, half, 16),
+            Some((50 + 16, 25 + 16))
+        );
+        assert_eq!(
+            target_pixel((300.0 + 499.9, 199.9), 300, full, half, 0),
+            Some((249, 99))
         );
     }
 }

@@ -99,7 +99,12 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer) -> Actions {
 
 fn hud(ui: &mut egui::Ui, viewer: &Viewer) {
     let (width, height) = viewer.view_size();
-    let size = format!("{width} x {height}");
+    let (frame_width, frame_height) = viewer.frame_size();
+    let size = if (frame_width, frame_height) == (width, height) {
+        format!("{width} x {height}")
+    } else {
+        format!("{width} x {height} (rendered at {frame_width} x {frame_height})")
+    };
     ui.label(format!("{:.1} fps   {size}", viewer.fps));
     match &viewer.timings {
         Some(t) => {
@@ -198,6 +203,14 @@ fn view_section(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
             "Vertical field of view in degrees.",
             &mut viewer.state.camera.fov_y_deg,
             10.0..=100.0,
+        );
+        slider(
+            ui,
+            "render scale",
+            "The 3D view rendered at this fraction of its size and scaled up, for speed (0.5 by \
+             default on a software adapter); screenshots are always rendered at full size.",
+            &mut viewer.render_scale,
+            0.25..=1.0,
         );
         ui.label("drag: rotate | right/middle drag: pan | wheel: zoom | double-click: centre on point")
             .on_hover_text("Keys of the original viewer: a AO, t colours, Up/Down radius, Left/Right step, PgUp/PgDn factor, Home/End max radius, ,/. directions, -/+ min cos.");
