@@ -58,6 +58,13 @@ pub fn normal_image(gb: &GBuffer) -> Vec<[f32; 3]> {
         .collect()
 }
 
+/// Whether `--backend auto` gives a frame `side` pixels on its longer side to the CPU because the
+/// GPU's textures reach only `max_texture_side` (a big supersampled figure on an adapter that
+/// allows 8192); `--backend gpu` reports it instead, and the per-vertex variant has no CPU twin.
+fn cpu_for_oversized_frame(backend: crate::cli::Backend, per_vertex: bool, side: u32, max_texture_side: u32) -> bool {
+    backend == crate::cli::Backend::Auto && !per_vertex && side > max_texture_side
+}
+
 /// Runs `ssrao render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let params = args.ao.ao_params();
@@ -119,6 +126,22 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     )? * factor;
     let guarded_camera = render_camera.with_guard_band(guard);
     check_frame_memory(guarded_camera.width as u64 * guarded_camera.height as u64)?;
+    let renderer = match renderer {
+        Some(renderer) => {
+            let max = renderer.ctx.device.limits().max_texture_dimension_2d;
+            let side = guarded_camera.width.max(guarded_camera.height);
+            if cpu_for_oversized_frame(args.backend, args.per_vertex, side, max) {
+                println!(
+                    "  the GPU's textures reach {max} pixels a side and this frame needs {}x{}: rendering on the CPU",
+                    guarded_camera.width, guarded_camera.height
+                );
+                None
+            } else {
+                Some(renderer)
+            }
+        }
+        None => None,
+    };
     let guarded_params = render_params.for_guard_band(&render_camera, &guarded_camera);
     if guard > 0 {
         println!("  guard band {guard} px");
@@ -370,4 +393,27 @@ fn render_gpu(
         gbuffer = gbuffer.without_positions();
     }
     Ok((gbuffer, frame.ao, Some(frame.color)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cpu_for_oversized_frame;
+    use crate::cli::Backend;
+
+    #[test]
+    fn auto_renders_frames_beyond_the_gpus_textures_on_the_cpu() {
+        assert!(cpu_for_oversized_frame(Backend::Auto, false, 11584, 8192));
+        assert!(
+            !cpu_for_oversized_frame(Backend::Auto, false, 8192, 8192),
+            "at the limit the GPU fits"
+        );
+        assert!(
+            !cpu_for_oversized_frame(Backend::Gpu, false, 11584, 8192),
+            "--backend gpu reports it"
+        );
+        assert!(
+            !cpu_for_oversized_frame(Backend::Auto, true, 11584, 8192),
+            "per-vertex is GPU-only"
+        );
+    }
 }
