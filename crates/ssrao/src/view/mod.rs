@@ -547,7 +547,6 @@ impl Viewer {
     }
 
     fn draw(&mut self, event_loop: &ActiveEventLoop) {
-        self.poll_loading();
         let now = Instant::now();
         let dt = (now - self.last_frame).as_secs_f32();
         self.last_frame = now;
@@ -570,6 +569,8 @@ impl Viewer {
         if self.panel_open {
             self.panel_width_px = actions.panel_width_px.unwrap_or(self.panel_width_px);
         }
+        // After the panel, so that a scene framed on load fits the view beside it.
+        self.poll_loading();
         let (view_width, view_height) = self.view_size();
         let (width, height) = self.frame_size();
         let camera = self.frame_camera(width, height);
