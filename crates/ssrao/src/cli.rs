@@ -411,6 +411,10 @@ pub struct RenderArgs {
     /// with the frame, so the AO looks as at N = 1. The frame's sides must stay <= 16384.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8))]
     pub supersample: u32,
+    /// Background of the shaded image: white, black, an sRGB colour as #rrggbb, or transparent
+    /// (a PNG or EXR with alpha: 0 off the scene, partial at supersampled edges).
+    #[arg(long, default_value = "white", value_parser = parse_background)]
+    pub background: Background,
     /// Print per-pass GPU times (median of 5 frames, from timestamp queries).
     #[arg(long)]
     pub timings: bool,
@@ -431,6 +435,44 @@ pub enum ShowArg {
     Depth,
     /// Normals.
     Normal,
+}
+
+/// The background of `render`'s shaded image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Background {
+    /// This colour, linear RGB.
+    Color([f32; 3]),
+    /// None: the image gets an alpha channel.
+    Transparent,
+}
+
+impl Background {
+    /// The colour the composite is given: black for a transparent background, whose colour then
+    /// counts for nothing (the alpha divides it out).
+    pub fn color(self) -> [f32; 3] {
+        match self {
+            Background::Color(color) => color,
+            Background::Transparent => [0.0; 3],
+        }
+    }
+}
+
+/// `--background`: white, black, transparent or #rrggbb (sRGB).
+fn parse_background(text: &str) -> Result<Background, String> {
+    match text.to_ascii_lowercase().as_str() {
+        "white" => return Ok(Background::Color([1.0; 3])),
+        "black" => return Ok(Background::Color([0.0; 3])),
+        "transparent" | "none" => return Ok(Background::Transparent),
+        _ => {}
+    }
+    let hex = text.strip_prefix('#').filter(|hex| hex.len() == 6 && hex.is_ascii());
+    let channel = |i: usize| hex.and_then(|hex| u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).ok());
+    match (channel(0), channel(1), channel(2)) {
+        (Some(r), Some(g), Some(b)) => Ok(Background::Color(
+            [r, g, b].map(|c| ssrao_core::shading::srgb_to_linear(c as f32 / 255.0)),
+        )),
+        _ => Err(format!("'{text}' is not white, black, transparent or #rrggbb")),
+    }
 }
 
 /// `--render-scale`: a fraction in 0.25..=1.

@@ -63,6 +63,9 @@ pub enum ImageData {
     Rgb(Vec<[f32; 3]>),
     /// Already display-ready RGB in [0, 1] (no transfer function applied), e.g. normals.
     DisplayRgb(Vec<[f32; 3]>),
+    /// Linear RGB and straight (not premultiplied) alpha: 8-bit output is sRGB-encoded with the
+    /// alpha as it is; EXR stores the colour premultiplied, as OpenEXR expects.
+    Rgba(Vec<[f32; 4]>),
 }
 
 /// One image to write.
@@ -114,6 +117,10 @@ fn encode(image: &OutputImage, exr: bool, tmp: &Path) -> Result<(), WriteError> 
                 let c = v[y * w + x];
                 (c[0], c[1], c[2])
             }),
+            ImageData::Rgba(v) => write_rgba_file(tmp, w, h, |x, y| {
+                let c = v[y * w + x];
+                (c[0] * c[3], c[1] * c[3], c[2] * c[3], c[3])
+            }),
         };
         result.map_err(|e| match e {
             exr::error::Error::Io(source) => WriteError::Io {
@@ -142,6 +149,21 @@ fn encode(image: &OutputImage, exr: bool, tmp: &Path) -> Result<(), WriteError> 
             ImageData::DisplayRgb(v) => image::DynamicImage::ImageRgb8(
                 image::RgbImage::from_raw(image.width, image.height, v.iter().flat_map(|c| c.map(to_u8)).collect())
                     .ok_or_else(|| encode_err("pixel count does not match the size".into()))?,
+            ),
+            ImageData::Rgba(v) => image::DynamicImage::ImageRgba8(
+                image::RgbaImage::from_raw(
+                    image.width,
+                    image.height,
+                    v.par_iter()
+                        .flat_map_iter(|&[r, g, b, a]| {
+                            [r, g, b]
+                                .map(|x| to_u8(ssrao_core::shading::linear_to_srgb(x)))
+                                .into_iter()
+                                .chain([to_u8(a)])
+                        })
+                        .collect(),
+                )
+                .ok_or_else(|| encode_err("pixel count does not match the size".into()))?,
             ),
         };
         let file = fs::File::create(tmp).map_err(|source| WriteError::Io {

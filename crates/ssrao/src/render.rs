@@ -88,7 +88,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     println!("ssrao render: {}", describe(&scene, &camera));
     println!("  preset {} -> {:?}", args.ao.preset, params);
 
-    let background = [1.0, 1.0, 1.0];
+    let background = args.background.color();
     // The blur radius counts pixels of the reference frame, as the clamp does.
     let blur = args
         .frame
@@ -179,6 +179,13 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         Some(colors) => colors,
         None => composite(&gbuffer, &ao, &render_camera, args.shading, background),
     });
+    // A transparent background's alpha: the scene's coverage, averaged like the colours.
+    let transparent = args.background == crate::cli::Background::Transparent;
+    let coverage: Option<Vec<f32>> = (transparent && shaded.is_some()).then(|| {
+        (0..gbuffer.len())
+            .map(|i| if gbuffer.is_covered(i) { 1.0 } else { 0.0 })
+            .collect()
+    });
     // Back to the output size: AO and colours averaged (linear values), data passes sampled.
     let (gbuffer, ao, shaded) = if factor > 1 {
         let reduce_rgb = |rgb: Vec<[f32; 3]>| -> Vec<[f32; 3]> {
@@ -195,6 +202,13 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     } else {
         (gbuffer, ao, shaded)
     };
+    let coverage = coverage.map(|alpha| {
+        if factor > 1 {
+            box_downsample(&alpha, 1, render_camera.width as usize, factor as usize)
+        } else {
+            alpha
+        }
+    });
     let (w, h) = (camera.width, camera.height);
     let mut images = Vec::new();
     let path_for = |name: &str| {
@@ -213,11 +227,25 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         });
     }
     if let Some(rgb) = shaded {
+        let data = match coverage {
+            // Composited over black, so the colour is premultiplied by the coverage: divided
+            // back out for straight alpha.
+            Some(alpha) => ImageData::Rgba(
+                rgb.iter()
+                    .zip(&alpha)
+                    .map(|(c, &a)| {
+                        let straight = if a > 0.0 { c.map(|x| x / a) } else { [0.0; 3] };
+                        [straight[0], straight[1], straight[2], a]
+                    })
+                    .collect(),
+            ),
+            None => ImageData::Rgb(rgb),
+        };
         images.push(OutputImage {
             path: path_for("shaded"),
             width: w,
             height: h,
-            data: ImageData::Rgb(rgb),
+            data,
         });
     }
     // Float files hold the buffers themselves (linear view depth, 0 for background; signed

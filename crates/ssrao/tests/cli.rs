@@ -1085,3 +1085,44 @@ fn json_on_standard_output_is_json_alone() {
         assert!(!out.stderr.is_empty(), "{args:?}: the report should be on stderr");
     }
 }
+
+#[test]
+fn background_colour_and_transparency() {
+    let dir = tempfile::tempdir().unwrap();
+    let render = |extra: &[&str], output: &str| {
+        let mut args = vec![
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "-o",
+            output,
+        ];
+        args.extend_from_slice(extra);
+        let out = ssrao(dir.path(), &args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        image::open(dir.path().join(output)).unwrap()
+    };
+    // The corner is background in the default scene's framing; the centre is the scene.
+    let coloured = render(&["--background", "#ff8000"], "c.png").to_rgb8();
+    assert_eq!(coloured.get_pixel(0, 0).0, [255, 128, 0]);
+    let transparent = render(&["--background", "transparent"], "t.png");
+    assert!(transparent.color().has_alpha());
+    let transparent = transparent.to_rgba8();
+    assert_eq!(transparent.get_pixel(0, 0).0[3], 0);
+    assert_eq!(transparent.get_pixel(32, 24).0[3], 255);
+    // Where the scene covers the pixel, the colour is the one over any background.
+    let white = render(&[], "w.png").to_rgb8();
+    let (a, b) = (transparent.get_pixel(32, 24).0, white.get_pixel(32, 24).0);
+    assert!(
+        (0..3).all(|c| (a[c] as i32 - b[c] as i32).abs() <= 1),
+        "{a:?} against {b:?}"
+    );
+    // Supersampled edges are partly covered.
+    let edges = render(&["--background", "transparent", "--supersample", "2"], "s.png").to_rgba8();
+    assert!(edges.pixels().any(|p| p.0[3] > 0 && p.0[3] < 255));
+    assert_clean_failure(&["render", "--background", "#12345"], "--background");
+}
