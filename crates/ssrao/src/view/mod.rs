@@ -122,6 +122,7 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         blur_depth_sigma: blur.depth_sigma,
         blur_normal_power: blur.normal_power,
         per_vertex: false,
+        background: [1.0; 3],
         ao: args.ao.ao_params(),
         camera: OrbitCamera::framing(&ssrao_scene::builtin::default_scene(), args.width, args.height),
     };
@@ -539,7 +540,7 @@ impl Viewer {
             },
             blur: self.state.blur(),
             shading: self.state.shading_mode(),
-            background: [1.0; 3],
+            background: self.state.background,
             stored_positions: true,
             per_vertex: self.state.per_vertex,
             colors: self.state.colors_enabled,

@@ -486,5 +486,10 @@ fn blur_and_shading(ui: &mut egui::Ui, viewer: &mut Viewer) {
             state.shading = mode.to_string();
             ui.checkbox(&mut state.colors_enabled, "colours")
                 .on_hover_text("Surface colours (off: white), the original viewer's texture toggle (t).");
+            ui.horizontal(|ui| {
+                ui.color_edit_button_rgb(&mut state.background)
+                    .on_hover_text("Background colour of the view and of screenshots (as render --background).");
+                ui.label("background");
+            });
         });
 }

@@ -25,6 +25,13 @@ pub struct ViewState {
     pub ao: AoParams,
     /// The camera.
     pub camera: OrbitCamera,
+    /// Background colour, linear RGB (white in states saved before it was kept).
+    #[serde(default = "white")]
+    pub background: [f32; 3],
+}
+
+fn white() -> [f32; 3] {
+    [1.0; 3]
 }
 
 impl ViewState {
@@ -77,10 +84,16 @@ mod tests {
                 ..ssrao_core::Preset::Author.params()
             },
             camera: OrbitCamera::framing(&scene, 640, 480),
+            background: [0.0, 0.1, 0.2],
         };
         let text = state.to_toml().unwrap();
         assert!(text.contains("directions = 12"), "{text}");
         assert_eq!(ViewState::from_toml(&text).unwrap(), state);
+        // A state saved before the background was kept loads with white.
+        let mut table: toml::Table = toml::from_str(&text).unwrap();
+        assert!(table.remove("background").is_some(), "{text}");
+        let without = toml::to_string(&table).unwrap();
+        assert_eq!(ViewState::from_toml(&without).unwrap().background, [1.0; 3]);
         let broken = text.replace("directions = 12", "directions = 0");
         assert!(ViewState::from_toml(&broken).unwrap_err().contains("directions"));
         assert!(ViewState::from_toml("not toml [").is_err());
