@@ -61,9 +61,12 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer) -> Actions {
     let mut actions = Actions::default();
     let pixels_per_point = ui.ctx().pixels_per_point();
     if viewer.panel_open {
+        // At most 60% of the window, so that the 3D view keeps some of a small one.
+        let max_width = (ui.ctx().content_rect().width() * 0.6).max(1.0);
         let response = egui::Panel::left("ssrao")
             .resizable(true)
-            .default_size(PANEL_WIDTH)
+            .default_size(PANEL_WIDTH.min(max_width))
+            .max_size(max_width)
             .show(ui, |ui| {
                 ui.horizontal(|ui| {
                     ui.strong("ssrao");
