@@ -126,22 +126,18 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     )? * factor;
     let guarded_camera = render_camera.with_guard_band(guard);
     check_frame_memory(guarded_camera.width as u64 * guarded_camera.height as u64)?;
-    let renderer = match renderer {
-        Some(renderer) => {
-            let max = renderer.ctx.device.limits().max_texture_dimension_2d;
-            let side = guarded_camera.width.max(guarded_camera.height);
-            if cpu_for_oversized_frame(args.backend, args.per_vertex, side, max) {
-                println!(
-                    "  the GPU's textures reach {max} pixels a side and this frame needs {}x{}: rendering on the CPU",
-                    guarded_camera.width, guarded_camera.height
-                );
-                None
-            } else {
-                Some(renderer)
-            }
+    let renderer = renderer.filter(|renderer| {
+        let max = renderer.ctx.device.limits().max_texture_dimension_2d;
+        let side = guarded_camera.width.max(guarded_camera.height);
+        let to_cpu = cpu_for_oversized_frame(args.backend, args.per_vertex, side, max);
+        if to_cpu {
+            println!(
+                "  the GPU's textures reach {max} pixels a side and this frame needs {}x{}: rendering on the CPU",
+                guarded_camera.width, guarded_camera.height
+            );
         }
-        None => None,
-    };
+        !to_cpu
+    });
     let guarded_params = render_params.for_guard_band(&render_camera, &guarded_camera);
     if guard > 0 {
         println!("  guard band {guard} px");
@@ -186,8 +182,9 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             .map(|i| if gbuffer.is_covered(i) { 1.0 } else { 0.0 })
             .collect()
     });
-    // Back to the output size: AO and colours averaged (linear values), data passes sampled.
-    let (gbuffer, ao, shaded) = if factor > 1 {
+    // Back to the output size: AO, colours and coverage averaged (linear values), data passes
+    // sampled.
+    let (gbuffer, ao, shaded, coverage) = if factor > 1 {
         let reduce_rgb = |rgb: Vec<[f32; 3]>| -> Vec<[f32; 3]> {
             box_downsample(rgb.as_flattened(), 3, render_camera.width as usize, factor as usize)
                 .chunks_exact(3)
@@ -198,17 +195,11 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             gbuffer.subsample(factor),
             ao.box_downsample(factor),
             shaded.map(reduce_rgb),
+            coverage.map(|alpha| box_downsample(&alpha, 1, render_camera.width as usize, factor as usize)),
         )
     } else {
-        (gbuffer, ao, shaded)
+        (gbuffer, ao, shaded, coverage)
     };
-    let coverage = coverage.map(|alpha| {
-        if factor > 1 {
-            box_downsample(&alpha, 1, render_camera.width as usize, factor as usize)
-        } else {
-            alpha
-        }
-    });
     let (w, h) = (camera.width, camera.height);
     let mut images = Vec::new();
     let path_for = |name: &str| {

@@ -377,25 +377,13 @@ fn with_every_vertex_colored(text: &str, color: [f32; 3]) -> String {
     let mut out = String::with_capacity(text.len() + text.len() / 4);
     for line in text.lines() {
         let mut words = line.split_whitespace();
-        let values: Vec<&str> = if words.next() == Some("v") {
-            words.collect()
-        } else {
-            Vec::new()
-        };
-        let position = match values.len() {
-            3 => values
-                .iter()
-                .map(|v| v.parse::<f32>())
-                .collect::<Result<Vec<_>, _>>()
-                .ok(),
-            // w = 0 stays as it is, for tobj to reject.
-            4 => values
-                .iter()
-                .map(|v| v.parse::<f32>())
-                .collect::<Result<Vec<_>, _>>()
-                .ok()
-                .filter(|v| v[3] != 0.0)
-                .map(|v| vec![v[0] / v[3], v[1] / v[3], v[2] / v[3]]),
+        let values = (words.next() == Some("v"))
+            .then(|| words.map(str::parse::<f32>).collect::<Result<Vec<_>, _>>().ok())
+            .flatten();
+        // w = 0 stays as it is, for tobj to reject.
+        let position = match values.as_deref() {
+            Some(&[x, y, z]) => Some([x, y, z]),
+            Some(&[x, y, z, w]) if w != 0.0 => Some([x / w, y / w, z / w]),
             _ => None,
         };
         match position {
