@@ -508,6 +508,8 @@ fn garbage_and_truncations_never_panic() {
         std::fs::read(repo_data("molecules/3o21.cif.gz")).unwrap(),
         gunzip(&repo_data("volumes/example_nifti2.nii.gz")),
         gunzip(&repo_data("volumes/functional.nii.gz")),
+        std::fs::read(repo_data("volumes/skull32.mha")).unwrap(),
+        std::fs::read(repo_data("volumes/skull16_vec.nrrd")).unwrap(),
     ];
     for file in &real {
         for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
@@ -523,7 +525,8 @@ fn garbage_and_truncations_never_panic() {
     }
     let dir = tempfile::tempdir().unwrap();
     let extensions = [
-        "pdb", "cif", "pqr", "gro", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "hdr", "inr", "raw", "pdb.gz",
+        "pdb", "cif", "pqr", "gro", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "hdr", "inr", "raw", "nrrd",
+        "nhdr", "mha", "mhd", "pdb.gz",
     ];
     for (i, bytes) in inputs.iter().enumerate() {
         for ext in extensions {
@@ -1246,4 +1249,180 @@ fn quantized_gltf_geometry_is_decoded_and_compressed_geometry_is_named() {
         let error = load(&path, &LoadOptions::default()).unwrap_err().to_string();
         assert!(error.contains("compressed.gltf") && error.contains(required), "{error}");
     }
+}
+
+/// The committed skull (INRIMAGE-4) at every `step`-th voxel along each axis, and its spacing
+/// times `step`: what the NRRD and MetaImage copies of it hold (written by pynrrd 1.1 and
+/// SimpleITK 2.5 from the same voxels).
+fn skull_every(step: usize) -> (Vec<f32>, glam::Vec3) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("skull.inr");
+    std::fs::write(&path, gunzip(&repo_data("volumes/skull_2.9.inr.gz"))).unwrap();
+    let v = load_default(&path).volumes.remove(0);
+    let mut voxels = Vec::new();
+    for k in (0..v.dims[2]).step_by(step) {
+        for j in (0..v.dims[1]).step_by(step) {
+            for i in (0..v.dims[0]).step_by(step) {
+                voxels.push(v.data[i + v.dims[0] * (j + v.dims[1] * k)]);
+            }
+        }
+    }
+    (voxels, v.spacing * step as f32)
+}
+
+#[test]
+fn nrrd_and_metaimage_volumes_hold_the_voxels_their_writers_wrote() {
+    let (skull32, spacing32) = skull_every(2);
+    let (skull16, spacing16) = skull_every(4);
+    let hundredths = |values: &[f32]| values.iter().map(|v| (v * 100.0).round()).collect::<Vec<f32>>();
+    let cases: [(&str, usize, Vec<f32>, glam::Vec3); 5] = [
+        // Big-endian float, gzip, spacing from `space directions`.
+        ("skull32.nrrd", 32, skull32.clone(), spacing32),
+        // Detached header, int16 raw in `skull32_i16.raw`, spacing from `spacings`.
+        ("skull32_i16.nhdr", 32, hundredths(&skull32), spacing32),
+        // Two components per voxel (kinds `vector domain domain domain`): the first is shown.
+        ("skull16_vec.nrrd", 16, skull16.clone(), spacing16),
+        // zlib-compressed int16 in the file.
+        ("skull32.mha", 32, hundredths(&skull32), spacing32),
+        // float32 in `skull16.raw`.
+        ("skull16.mhd", 16, skull16.clone(), spacing16),
+    ];
+    for (name, side, expected, spacing) in cases {
+        let v = load_default(&repo_data(&format!("volumes/{name}"))).volumes.remove(0);
+        assert_eq!(v.dims, [side; 3], "{name}");
+        assert!(
+            (v.spacing - spacing).abs().max_element() < 1e-4,
+            "{name}: {:?}",
+            v.spacing
+        );
+        assert!(v.data == expected, "{name}: voxels differ");
+        assert!(v.iso > 0.0, "{name}: iso {}", v.iso);
+    }
+    // The raw voxels of a MetaImage pair point to their header.
+    expect_error_at(&repo_data("volumes/skull16.raw"), "open that header");
+}
+
+/// `path` fails to load with an error that names it and mentions `needle`.
+fn expect_error_at(path: &Path, needle: &str) {
+    let error = load(path, &LoadOptions::default()).map(|_| ()).unwrap_err().to_string();
+    let name = path.file_name().unwrap().to_string_lossy();
+    assert!(error.contains(&*name) && error.contains(needle), "{error}");
+}
+
+#[test]
+fn nrrd_text_encodings_skips_series_and_bad_headers() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    };
+    let values: Vec<String> = (0..24).map(|i| (i % 5).to_string()).collect();
+    // A 2x2x2 series of three volumes, ascii, two lines to skip: the first volume is shown, its
+    // spacing from `spacings` (the time axis has none).
+    let text = format!(
+        "NRRD0004\n# comment\ntype: unsigned char\ndimension: 4\nsizes: 2 2 2 3\nspacings: 0.5 2 3 nan\n\
+         encoding: ascii\nline skip: 2\nunit:=mm\n\nskipped line\nskipped too\n{}\n",
+        values.join(" ")
+    );
+    let v = load_default(&write("series.nrrd", text.as_bytes())).volumes.remove(0);
+    assert_eq!(v.dims, [2, 2, 2]);
+    assert_eq!(v.spacing, glam::Vec3::new(0.5, 2.0, 3.0));
+    assert_eq!(v.data, vec![0.0, 1.0, 2.0, 3.0, 4.0, 0.0, 1.0, 2.0]);
+    // Byte skip -1: the voxels are the file's last bytes, whatever precedes them.
+    let mut bytes =
+        b"NRRD0004\ntype: int16\ndimension: 3\nsizes: 2 2 2\nendian: big\nencoding: raw\nbyte skip: -1\n\nJUNK"
+            .to_vec();
+    bytes.extend((0..8i16).flat_map(|i| (i * 100 - 300).to_be_bytes()));
+    let v = load_default(&write("tail.nrrd", &bytes)).volumes.remove(0);
+    assert_eq!(v.data, (0..8).map(|i| (i * 100 - 300) as f32).collect::<Vec<_>>());
+
+    let header = "NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n";
+    expect_error(
+        "nosizes.nrrd",
+        b"NRRD0004\ntype: float\ndimension: 3\nencoding: raw\n\n",
+        "'sizes:'",
+    );
+    expect_error(
+        "block.nrrd",
+        b"NRRD0004\ntype: block\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n",
+        ":2: unsupported NRRD type",
+    );
+    expect_error(
+        "flat.nrrd",
+        b"NRRD0004\ntype: float\ndimension: 2\nsizes: 4 4\nencoding: raw\n\n",
+        "three spatial axes",
+    );
+    expect_error(
+        "bzip.nrrd",
+        b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2\n\n",
+        "encoding 'bzip2'",
+    );
+    expect_error("short.nrrd", format!("{header}\n0123").as_bytes(), "truncated");
+    expect_error(
+        "gz.nrrd",
+        format!("{header}\n").replace("raw", "gzip").as_bytes(),
+        "gzip",
+    );
+    expect_error(
+        "sizes.nrrd",
+        b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 0 2\nencoding: raw\n\n",
+        ":4: sizes",
+    );
+    // A detached header whose data file is missing names that file.
+    let error = load(
+        &write("lost.nhdr", format!("{header}data file: lost.raw\n").as_bytes()),
+        &LoadOptions::default(),
+    )
+    .map(|_| ())
+    .unwrap_err()
+    .to_string();
+    assert!(error.contains("lost.raw") && error.contains("lost.nhdr"), "{error}");
+}
+
+#[test]
+fn metaimage_series_channels_and_bad_headers() {
+    let dir = tempfile::tempdir().unwrap();
+    let header = |extra: &str| {
+        format!("ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementSpacing = 1 1.5 2\n{extra}ElementType = MET_UCHAR\nElementDataFile = LOCAL\n")
+    };
+    // Two interleaved channels: the first is shown.
+    let mut bytes = header("ElementNumberOfChannels = 2\n").into_bytes();
+    bytes.extend((0..16u8).map(|i| if i % 2 == 0 { i / 2 } else { 200 }));
+    let path = dir.path().join("channels.mha");
+    std::fs::write(&path, &bytes).unwrap();
+    let v = load_default(&path).volumes.remove(0);
+    assert_eq!((v.dims, v.spacing), ([2, 2, 2], glam::Vec3::new(1.0, 1.5, 2.0)));
+    assert_eq!(v.data, (0..8).map(|i| i as f32).collect::<Vec<_>>());
+    // A series (NDims 4, big-endian uint16): the first volume.
+    let mut bytes = b"NDims = 4\nDimSize = 2 2 2 2\nElementType = MET_USHORT\nBinaryDataByteOrderMSB = True\nElementDataFile = LOCAL\n".to_vec();
+    bytes.extend((0..16u16).flat_map(|i| (i * 1000).to_be_bytes()));
+    let path = dir.path().join("series.mha");
+    std::fs::write(&path, &bytes).unwrap();
+    let v = load_default(&path).volumes.remove(0);
+    assert_eq!(v.data, (0..8).map(|i| (i * 1000) as f32).collect::<Vec<_>>());
+
+    expect_error(
+        "flat.mha",
+        b"NDims = 2\nDimSize = 4 4\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n",
+        ":1: NDims = 2",
+    );
+    expect_error(
+        "type.mha",
+        header("").replace("MET_UCHAR", "MET_FLOAT_MATRIX").as_bytes(),
+        "ElementType MET_FLOAT_MATRIX",
+    );
+    expect_error("list.mhd", header("").replace("LOCAL", "LIST").as_bytes(), "not a list");
+    expect_error("short.mha", format!("{}abc", header("")).as_bytes(), "truncated");
+    expect_error(
+        "zlib.mha",
+        format!("{}abcdefgh", header("CompressedData = True\n")).as_bytes(),
+        "zlib",
+    );
+    expect_error("endless.mha", b"ObjectType = Image\nNDims = 3\n", "ElementDataFile");
+    expect_error(
+        "mesh.mha",
+        header("").replace("Image", "Mesh").as_bytes(),
+        "only images",
+    );
 }

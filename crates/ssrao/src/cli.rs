@@ -198,7 +198,7 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
 #[derive(Debug, Clone, clap::Args)]
 pub struct SceneArgs {
     /// Input file: .pdb .cif .pqr .xyz .gro (molecules), .obj .ply .stl .off .gltf .glb (meshes),
-    /// .nii .hdr .inr .raw (volumes), optionally gzipped. Without a file, --scene is rendered.
+    /// .nii .hdr .nrrd .nhdr .mha .mhd .inr .raw (volumes), optionally gzipped. Without a file, --scene is rendered.
     pub file: Option<PathBuf>,
     /// Built-in scene (when no file is given): default, sphere-on-plane, room, slabs, lattice.
     #[arg(long, default_value = "default")]

@@ -2,7 +2,9 @@
 //! transparently) and, where the extension says nothing, by the first bytes of the content.
 
 mod mesh;
+mod metaimage;
 mod molecule;
+mod nrrd;
 mod volume;
 
 pub use mesh::{smooth_normals, MeshOptions};
@@ -116,6 +118,10 @@ pub enum Format {
     Inr,
     /// Raw voxels with a sidecar header (`FILE.raw.txt`).
     Raw,
+    /// NRRD volume (`.nrrd`, or a `.nhdr` header naming its data file).
+    Nrrd,
+    /// MetaImage volume (`.mha`, or a `.mhd` header naming its data file).
+    MetaImage,
 }
 
 /// Reads a whole file, decompressing gzip (by magic number, whatever the name).
@@ -151,6 +157,8 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "nii" | "hdr" => Some(Format::Nifti),
         "inr" => Some(Format::Inr),
         "raw" => Some(Format::Raw),
+        "nrrd" | "nhdr" => Some(Format::Nrrd),
+        "mha" | "mhd" => Some(Format::MetaImage),
         _ => None,
     };
     by_ext.or_else(|| {
@@ -158,6 +166,10 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         let first = head.trim_start();
         if content.starts_with(b"#INRIMAGE-4#") {
             Some(Format::Inr)
+        } else if content.starts_with(b"NRRD000") {
+            Some(Format::Nrrd)
+        } else if first.starts_with("ObjectType = Image") || first.starts_with("NDims = ") {
+            Some(Format::MetaImage)
         } else if (content.len() >= 348 && &content[344..347] == b"n+1") || volume::is_nifti2(content) {
             Some(Format::Nifti)
         } else if content.starts_with(b"glTF") {
@@ -187,7 +199,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .inr, .raw with a .raw.txt header, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, optionally .gz)",
         )
     })?;
     let scene = match format {
@@ -206,6 +218,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Nifti => guarded(path, "nifti", || volume::load_nifti(path, &bytes, &options.volume))?,
         Format::Inr => volume::load_inr(path, &bytes, &options.volume)?,
         Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,
+        Format::Nrrd => nrrd::load_nrrd(path, &bytes, &options.volume)?,
+        Format::MetaImage => metaimage::load_metaimage(path, &bytes, &options.volume)?,
     };
     if scene.bounding_sphere().is_none() {
         return Err(LoadError::new(path, "the file holds no geometry"));

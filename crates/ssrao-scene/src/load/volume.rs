@@ -1,5 +1,6 @@
 //! Volumes: NIfTI-1 (.nii, .nii.gz, .hdr + .img; the nifti crate), NIfTI-2 (read here: the
-//! nifti crate reads only NIfTI-1), INRIMAGE-4 (.inr) and raw voxels with a sidecar header. A
+//! nifti crate reads only NIfTI-1), INRIMAGE-4 (.inr) and raw voxels with a sidecar header (NRRD
+//! and MetaImage in their own modules). A
 //! 4D file (a time series) shows its first volume. The isovalue is given, or chosen from the
 //! histogram by Otsu's method (the threshold that best separates the values into two classes,
 //! e.g. air and tissue).
@@ -18,7 +19,7 @@ pub struct VolumeOptions {
 
 /// How one voxel is stored on disk.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum VoxelType {
+pub(super) enum VoxelType {
     U8,
     I8,
     U16,
@@ -32,7 +33,7 @@ enum VoxelType {
 }
 
 impl VoxelType {
-    fn size(self) -> usize {
+    pub(super) fn size(self) -> usize {
         match self {
             VoxelType::U8 | VoxelType::I8 => 1,
             VoxelType::U16 | VoxelType::I16 => 2,
@@ -42,7 +43,7 @@ impl VoxelType {
     }
 
     /// The voxels of `body` (whole voxels only) as floats.
-    fn decode(self, body: &[u8], big_endian: bool) -> Vec<f32> {
+    pub(super) fn decode(self, body: &[u8], big_endian: bool) -> Vec<f32> {
         let size = self.size();
         body.chunks_exact(size)
             .map(|chunk| {
@@ -114,7 +115,27 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
     Some(lo + ((best + best_last) as f32 * 0.5 + 1.0) / scale)
 }
 
-fn volume_scene(
+/// The voxels of the three `spatial` axes (fastest first) of `data`, an array of `sizes`
+/// (fastest axis first), at index 0 of every other axis: the first volume of a time series, the
+/// first component of a vector or colour volume.
+pub(super) fn spatial_voxels(data: &[f32], sizes: &[usize], spatial: [usize; 3]) -> Vec<f32> {
+    let mut strides = Vec::with_capacity(sizes.len());
+    let mut stride = 1;
+    for &size in sizes {
+        strides.push(stride);
+        stride *= size;
+    }
+    let [a, b, c] = spatial.map(|axis| (sizes[axis], strides[axis]));
+    let mut voxels = Vec::with_capacity(a.0 * b.0 * c.0);
+    for k in 0..c.0 {
+        for j in 0..b.0 {
+            voxels.extend((0..a.0).map(|i| data[i * a.1 + j * b.1 + k * c.1]));
+        }
+    }
+    voxels
+}
+
+pub(super) fn volume_scene(
     path: &Path,
     dims: [usize; 3],
     spacing: Vec3,
@@ -429,13 +450,19 @@ pub fn raw_sidecar_path(path: &Path) -> std::path::PathBuf {
 pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
     let sidecar = raw_sidecar_path(path);
     let text = std::fs::read_to_string(&sidecar).map_err(|e| {
-        LoadError::new(
-            path,
-            format!(
+        // The voxels of a MetaImage or NRRD pair: its header is the file to open.
+        let header = ["mhd", "nhdr"]
+            .map(|extension| path.with_extension(extension))
+            .into_iter()
+            .find(|header| header.exists());
+        let message = match header {
+            Some(header) => format!("these are the voxels of {}: open that header instead", header.display()),
+            None => format!(
                 "a raw volume needs a sidecar header {} (dims, type, spacing): {e}",
                 sidecar.display()
             ),
-        )
+        };
+        LoadError::new(path, message)
     })?;
     let mut fields = std::collections::HashMap::new();
     for (n, line) in text.lines().enumerate() {

@@ -1,0 +1,235 @@
+//! MetaImage volumes (ITK's format, written by ITK, SimpleITK, 3D Slicer, MeVisLab): `Key = Value`
+//! header lines ending with `ElementDataFile`, whose value is `LOCAL` (the voxels follow in the
+//! same file, `.mha`) or the name of the voxel file (`.mhd` beside a `.raw` or `.zraw`).
+//! Uncompressed or zlib-compressed (`CompressedData = True`); a multi-channel image shows its
+//! first channel, a 4D image its first volume.
+//!
+//! ITK's MetaIO is C++ and no Rust crate reads the format, which is a short text header, so it is
+//! read here.
+
+use super::volume::{spatial_voxels, volume_scene, VolumeOptions, VoxelType};
+use super::LoadError;
+use crate::Scene;
+use glam::Vec3;
+use std::collections::HashMap;
+use std::io::Read;
+use std::path::Path;
+
+/// A header value and the 1-based line it is on.
+struct Entry {
+    line: usize,
+    value: String,
+}
+
+/// Reads `.mha` (voxels in the file) and `.mhd` (voxels in the file it names) volumes.
+pub(super) fn load_metaimage(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
+    let mut entries: HashMap<String, Entry> = HashMap::new();
+    let mut offset = 0;
+    let mut line_number = 0;
+    // Header lines up to and including `ElementDataFile`; the voxels may follow it directly.
+    let data_start = loop {
+        let Some(length) = bytes[offset..].iter().position(|&b| b == b'\n') else {
+            return Err(LoadError::new(
+                path,
+                "the MetaImage header has no 'ElementDataFile = ...' line",
+            ));
+        };
+        line_number += 1;
+        let line = std::str::from_utf8(&bytes[offset..offset + length])
+            .map_err(|_| LoadError::at_line(path, line_number, "the MetaImage header is not text"))?
+            .trim();
+        offset += length + 1;
+        if line.is_empty() || line.starts_with('%') || line.starts_with('#') {
+            continue;
+        }
+        let (key, value) = line
+            .split_once('=')
+            .ok_or_else(|| LoadError::at_line(path, line_number, format!("expected 'Key = Value', found '{line}'")))?;
+        let key = key.trim().to_ascii_lowercase();
+        let last = key == "elementdatafile";
+        entries.insert(
+            key,
+            Entry {
+                line: line_number,
+                value: value.trim().to_string(),
+            },
+        );
+        if last {
+            break offset;
+        }
+        if line_number > 1000 {
+            return Err(LoadError::new(
+                path,
+                "not a MetaImage header (no ElementDataFile in 1000 lines)",
+            ));
+        }
+    };
+    let get = |key: &str| entries.get(key);
+    let flag = |keys: &[&str]| -> Result<bool, LoadError> {
+        match keys.iter().find_map(|k| get(k)) {
+            None => Ok(false),
+            Some(e) => match e.value.to_ascii_lowercase().as_str() {
+                "true" | "1" | "yes" => Ok(true),
+                "false" | "0" | "no" => Ok(false),
+                _ => Err(LoadError::at_line(
+                    path,
+                    e.line,
+                    format!("'{}': expected True or False", e.value),
+                )),
+            },
+        }
+    };
+    let numbers = |key: &str, count: usize| -> Result<Option<Vec<f64>>, LoadError> {
+        let Some(entry) = get(key) else {
+            return Ok(None);
+        };
+        let values: Option<Vec<f64>> = entry
+            .value
+            .split_whitespace()
+            .map(|t| t.parse::<f64>().ok().filter(|v| v.is_finite()))
+            .collect();
+        match values {
+            Some(v) if v.len() >= count => Ok(Some(v)),
+            _ => Err(LoadError::at_line(
+                path,
+                entry.line,
+                format!("'{}': expected {count} numbers", entry.value),
+            )),
+        }
+    };
+
+    if let Some(object) = get("objecttype").filter(|e| !e.value.eq_ignore_ascii_case("image")) {
+        return Err(LoadError::at_line(
+            path,
+            object.line,
+            format!("ObjectType '{}': only images are read", object.value),
+        ));
+    }
+    let dimensions_entry = get("ndims").ok_or_else(|| LoadError::new(path, "the MetaImage header has no NDims"))?;
+    let dimensions = dimensions_entry
+        .value
+        .parse::<usize>()
+        .ok()
+        .filter(|d| (3..=4).contains(d))
+        .ok_or_else(|| {
+            LoadError::at_line(
+                path,
+                dimensions_entry.line,
+                format!("NDims = {}: a volume needs 3 (or 4, a series)", dimensions_entry.value),
+            )
+        })?;
+    let sizes =
+        numbers("dimsize", dimensions)?.ok_or_else(|| LoadError::new(path, "the MetaImage header has no DimSize"))?;
+    if sizes
+        .iter()
+        .take(dimensions)
+        .any(|&s| s < 1.0 || s.fract() != 0.0 || s > 65536.0)
+    {
+        return Err(LoadError::new(path, format!("bad DimSize {sizes:?}")));
+    }
+    let channels = match numbers("elementnumberofchannels", 1)? {
+        Some(c) if c[0] >= 1.0 && c[0].fract() == 0.0 && c[0] <= 64.0 => c[0] as usize,
+        Some(c) => return Err(LoadError::new(path, format!("bad ElementNumberOfChannels {}", c[0]))),
+        None => 1,
+    };
+    // Channels are interleaved: the fastest axis of the stored array.
+    let mut array_sizes = vec![channels];
+    array_sizes.extend(sizes.iter().take(dimensions).map(|&s| s as usize));
+    let spacing = numbers("elementspacing", 3)?
+        .or(numbers("elementsize", 3)?)
+        .map(|s| Vec3::new(s[0].abs() as f32, s[1].abs() as f32, s[2].abs() as f32))
+        .unwrap_or(Vec3::ONE);
+
+    let type_entry =
+        get("elementtype").ok_or_else(|| LoadError::new(path, "the MetaImage header has no ElementType"))?;
+    let voxel = match type_entry.value.to_ascii_uppercase().as_str() {
+        "MET_CHAR" => VoxelType::I8,
+        "MET_UCHAR" => VoxelType::U8,
+        "MET_SHORT" => VoxelType::I16,
+        "MET_USHORT" => VoxelType::U16,
+        // MetaIO's LONG is 4 bytes, whatever the platform's long.
+        "MET_INT" | "MET_LONG" => VoxelType::I32,
+        "MET_UINT" | "MET_ULONG" => VoxelType::U32,
+        "MET_LONG_LONG" => VoxelType::I64,
+        "MET_ULONG_LONG" => VoxelType::U64,
+        "MET_FLOAT" => VoxelType::F32,
+        "MET_DOUBLE" => VoxelType::F64,
+        other => {
+            return Err(LoadError::at_line(
+                path,
+                type_entry.line,
+                format!("unsupported ElementType {other} (scalar integer and float types are read)"),
+            ))
+        }
+    };
+    if get("binarydata").is_some() && !flag(&["binarydata"])? {
+        return Err(LoadError::new(
+            path,
+            "ASCII MetaImage voxels (BinaryData = False) are not read",
+        ));
+    }
+    let big_endian = flag(&["binarydatabyteordermsb", "elementbyteordermsb"])?;
+    let compressed = flag(&["compresseddata"])?;
+
+    let data_entry = &entries["elementdatafile"];
+    let external;
+    let (data_path, stored) = if data_entry.value.eq_ignore_ascii_case("local") {
+        (path.to_path_buf(), &bytes[data_start..])
+    } else {
+        let name = data_entry.value.as_str();
+        if name.to_ascii_uppercase().starts_with("LIST") || name.contains('%') || name.split_whitespace().count() > 1 {
+            return Err(LoadError::at_line(
+                path,
+                data_entry.line,
+                format!("ElementDataFile '{name}': only a single data file is read, not a list or a pattern"),
+            ));
+        }
+        let data_path = path.parent().unwrap_or(Path::new("")).join(name);
+        external = std::fs::read(&data_path).map_err(|e| {
+            LoadError::new(
+                &data_path,
+                format!("cannot read the data file of {}: {e}", path.display()),
+            )
+        })?;
+        (data_path, &external[..])
+    };
+    let count: usize = array_sizes.iter().product();
+    let needed = count * voxel.size();
+    let inflated;
+    let body: &[u8] = if compressed {
+        let mut out = Vec::with_capacity(needed);
+        flate2::read::ZlibDecoder::new(stored)
+            .read_to_end(&mut out)
+            .map_err(|e| LoadError::new(&data_path, format!("corrupt zlib voxel data: {e}")))?;
+        inflated = out;
+        &inflated
+    } else {
+        stored
+    };
+    // HeaderSize skips bytes of an external file; -1: the voxels are its last bytes.
+    let start = match numbers("headersize", 1)?.map(|h| h[0]) {
+        Some(-1.0) => body.len().saturating_sub(needed),
+        Some(h) if h >= 0.0 && h.fract() == 0.0 && !compressed => h as usize,
+        Some(0.0) => 0,
+        Some(h) => return Err(LoadError::new(path, format!("bad HeaderSize {h}"))),
+        None => 0,
+    };
+    if body.len() < start + needed {
+        return Err(LoadError::new(
+            &data_path,
+            format!(
+                "truncated: {count} voxels of {} bytes need {needed} bytes, found {}",
+                voxel.size(),
+                body.len().saturating_sub(start)
+            ),
+        ));
+    }
+    let data = voxel.decode(&body[start..start + needed], big_endian);
+    let dims = [array_sizes[1], array_sizes[2], array_sizes[3]];
+    let voxels = if array_sizes.len() == 4 && channels == 1 {
+        data
+    } else {
+        spatial_voxels(&data, &array_sizes, [1, 2, 3])
+    };
+    volume_scene(path, dims, spacing, voxels, options)
+}
