@@ -510,6 +510,8 @@ fn garbage_and_truncations_never_panic() {
         gunzip(&repo_data("volumes/functional.nii.gz")),
         std::fs::read(repo_data("volumes/skull32.mha")).unwrap(),
         std::fs::read(repo_data("volumes/skull16_vec.nrrd")).unwrap(),
+        std::fs::read(repo_data("molecules/caffeine_v3000.sdf")).unwrap(),
+        std::fs::read(repo_data("molecules/caffeine.mol2")).unwrap(),
     ];
     for file in &real {
         for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
@@ -1425,4 +1427,118 @@ fn metaimage_series_channels_and_bad_headers() {
         header("").replace("Image", "Mesh").as_bytes(),
         "only images",
     );
+}
+
+/// The atoms of `scene` as (centre, radius), for comparing loaders.
+fn atoms(scene: &Scene) -> Vec<(glam::Vec3, f32)> {
+    scene.spheres.iter().map(|s| (s.center, s.radius)).collect()
+}
+
+/// Caffeine written by Open Babel 3.1.1 as V2000 and V3000 SD files, MOL2 and XYZ: the same atoms
+/// from every reader, and the files' bond tables for the ball-and-stick style.
+#[test]
+fn sd_and_mol2_files_load_their_atoms_and_bond_tables() {
+    let reference = load_default(&repo_data("molecules/caffeine.xyz"));
+    assert_eq!(reference.spheres.len(), 24);
+    let ball_and_stick = LoadOptions {
+        molecule: MoleculeOptions {
+            style: ssrao_scene::load::MoleculeStyle::BallAndStick,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    for name in ["caffeine.sdf", "caffeine_v3000.sdf", "caffeine.mol2"] {
+        let path = repo_data(&format!("molecules/{name}"));
+        let scene = load_default(&path);
+        assert_eq!(atoms(&scene), atoms(&reference), "{name}");
+        assert_eq!(scene.molecule.unwrap().atoms, 24);
+        // 25 bonds, two half-sticks each.
+        assert_eq!(load(&path, &ball_and_stick).unwrap().cylinders.len(), 50, "{name}");
+        let no_hydrogens = LoadOptions {
+            molecule: MoleculeOptions {
+                drop_hydrogens: true,
+                ..ball_and_stick.molecule
+            },
+            ..Default::default()
+        };
+        let heavy = load(&path, &no_hydrogens).unwrap();
+        // 14 heavy atoms; the 10 bonds to hydrogens go with them.
+        assert_eq!((heavy.spheres.len(), heavy.cylinders.len()), (14, 30), "{name}");
+    }
+    // The bond table is drawn as it is, not bonds found by distance: a bond between the two
+    // methyl carbons 1 and 14 (6.7 angstrom apart) appears.
+    let text = std::fs::read_to_string(repo_data("molecules/caffeine.sdf")).unwrap();
+    let edited = text
+        .replacen(" 24 25  0", " 24 26  0", 1)
+        .replacen("M  END", "  1 14  1  0  0  0  0\nM  END", 1);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bonded.sdf");
+    std::fs::write(&path, edited).unwrap();
+    let scene = load(&path, &ball_and_stick).unwrap();
+    let (carbon1, carbon14) = (scene.spheres[0].center, scene.spheres[13].center);
+    assert!(carbon1.distance(carbon14) > 6.0);
+    let middle = (carbon1 + carbon14) * 0.5;
+    assert_eq!(scene.cylinders.len(), 52);
+    assert!(scene.cylinders.iter().any(|c| c.a == carbon1 && c.b == middle));
+
+    // Several records: the first is shown, and the name says so.
+    let two = load_default(&repo_data("molecules/two.sdf"));
+    assert_eq!(atoms(&two), atoms(&reference));
+    assert!(two.name.ends_with("(molecule 1 of 2)"), "{}", two.name);
+}
+
+/// Crambin (with its alternate locations) converted from the PDB file by Open Babel: every atom
+/// the PDB reader keeps is in the MOL2 file, at the same place with the same radius.
+#[test]
+fn a_protein_in_mol2_matches_its_pdb() {
+    let mol2 = load_default(&repo_data("molecules/crambin.mol2.gz"));
+    assert_eq!(mol2.spheres.len(), 831);
+    let pdb = load_default(&repo_data("molecules/1ejg_crambin.pdb"));
+    for (center, radius) in atoms(&pdb) {
+        assert!(
+            atoms(&mol2)
+                .iter()
+                .any(|&(c, r)| c.distance(center) < 1e-3 && r == radius),
+            "PDB atom at {center} (radius {radius}) is not in the MOL2 file"
+        );
+    }
+}
+
+#[test]
+fn broken_sd_and_mol2_files_name_the_line() {
+    let caffeine = std::fs::read_to_string(repo_data("molecules/caffeine.sdf")).unwrap();
+    let lines: Vec<&str> = caffeine.lines().collect();
+    expect_error(
+        "short.sdf",
+        lines[..10].join("\n").as_bytes(),
+        "after 6 of its 24 atoms",
+    );
+    expect_error(
+        "element.sdf",
+        caffeine.replacen("0.0333 C ", "0.0333 Xq", 1).as_bytes(),
+        ":5: 'Xq' is not an element",
+    );
+    expect_error(
+        "counts.sdf",
+        b"name\nprogram\n\nnot counts V2000\n",
+        ":4: expected the atom and bond counts",
+    );
+    expect_error(
+        "bond.sdf",
+        caffeine.replacen("  1  2  1  0", "  1 99  1  0", 1).as_bytes(),
+        ":29: bond 1-99",
+    );
+    expect_error(
+        "v3000.sdf",
+        b"x\n\n\n  0  0  0     0  0            999 V3000\nM  V30 BEGIN CTAB\nM  V30 BEGIN ATOM\nM  V30 1 C 0 zero 0 0\n",
+        ":7: 'zero' is not a number",
+    );
+    let mol2 = std::fs::read_to_string(repo_data("molecules/caffeine.mol2")).unwrap();
+    expect_error(
+        "coordinate.mol2",
+        mol2.replacen("-1.1367", "-1.1.367", 1).as_bytes(),
+        ":8: '-1.1.367' is not a number",
+    );
+    expect_error("nothing.mol2", b"# comment only\n", "no @<TRIPOS>MOLECULE");
+    expect_error("noatoms.mol2", b"@<TRIPOS>MOLECULE\nx\n 0 0\n", "no atoms");
 }

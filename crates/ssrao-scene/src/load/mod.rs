@@ -5,6 +5,7 @@ mod mesh;
 mod metaimage;
 mod molecule;
 mod nrrd;
+mod small_molecule;
 mod volume;
 
 pub use mesh::{smooth_normals, MeshOptions};
@@ -102,6 +103,10 @@ pub enum Format {
     Xyz,
     /// GROMACS coordinates.
     Gro,
+    /// MDL molfile or SD file (V2000 or V3000).
+    Sdf,
+    /// Tripos MOL2.
+    Mol2,
     /// Wavefront OBJ (+ MTL).
     Obj,
     /// Stanford PLY, ASCII or binary.
@@ -149,6 +154,8 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "pqr" => Some(Format::Pqr),
         "xyz" => Some(Format::Xyz),
         "gro" => Some(Format::Gro),
+        "sdf" | "sd" | "mol" => Some(Format::Sdf),
+        "mol2" => Some(Format::Mol2),
         "obj" => Some(Format::Obj),
         "ply" => Some(Format::Ply),
         "stl" => Some(Format::Stl),
@@ -180,6 +187,14 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
             Some(Format::Stl)
         } else if first.starts_with("OFF") || first.starts_with("COFF") || first.starts_with("NOFF") {
             Some(Format::Off)
+        } else if first.starts_with("@<TRIPOS>") {
+            Some(Format::Mol2)
+        } else if head
+            .lines()
+            .nth(3)
+            .is_some_and(|l| l.contains("V2000") || l.contains("V3000"))
+        {
+            Some(Format::Sdf)
         } else if first.starts_with("data_") {
             Some(Format::Mmcif)
         } else if ["HEADER", "ATOM  ", "HETATM", "REMARK", "CRYST1", "MODEL "]
@@ -199,7 +214,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, optionally .gz)",
         )
     })?;
     let scene = match format {
@@ -209,6 +224,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
         Format::Xyz => molecule::load_xyz(path, &bytes, &options.molecule)?,
         Format::Gro => molecule::load_gro(path, &bytes, &options.molecule)?,
+        Format::Sdf => small_molecule::load_sdf(path, &bytes, &options.molecule)?,
+        Format::Mol2 => small_molecule::load_mol2(path, &bytes, &options.molecule)?,
         Format::Obj => guarded(path, "tobj", || mesh::load_obj(path, &bytes, &options.mesh))?,
         Format::Ply => guarded(path, "ply-rs-bw", || mesh::load_ply(path, &bytes, &options.mesh))?,
         Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, &bytes, &options.mesh))?,

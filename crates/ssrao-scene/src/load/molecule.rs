@@ -162,18 +162,31 @@ fn is_water(residue: &str) -> bool {
 }
 
 /// Collects atoms into a scene.
-struct Builder {
-    scene: Scene,
+pub(super) struct Builder {
+    pub(super) scene: Scene,
     options: MoleculeOptions,
     chains: Vec<String>,
     elements: Vec<&'static str>,
+    /// The file's own bonds (indices of kept atoms), where it lists them: they replace the bonds
+    /// found by distance.
+    bonds: Option<Vec<(usize, usize)>>,
 }
 
 impl Builder {
-    fn finish(mut self) -> Scene {
+    /// Uses the file's bond table (pairs of indices that [`Builder::atom`] returned) instead of
+    /// finding bonds by distance.
+    pub(super) fn bonds(&mut self, bonds: Vec<(usize, usize)>) {
+        self.bonds = Some(bonds);
+    }
+
+    pub(super) fn finish(mut self) -> Scene {
         if self.options.style == MoleculeStyle::BallAndStick {
             let positions: Vec<Vec3> = self.scene.spheres.iter().map(|s| s.center).collect();
-            for (i, j) in bonds_by_distance(&positions, &self.elements) {
+            let bonds = self
+                .bonds
+                .take()
+                .unwrap_or_else(|| bonds_by_distance(&positions, &self.elements));
+            for (i, j) in bonds {
                 let (a, b) = (self.scene.spheres[i], self.scene.spheres[j]);
                 let middle = (a.center + b.center) * 0.5;
                 for (end, color) in [(a.center, a.color), (b.center, b.color)] {
@@ -198,7 +211,7 @@ impl Builder {
 }
 
 impl Builder {
-    fn new(name: String, options: MoleculeOptions) -> Builder {
+    pub(super) fn new(name: String, options: MoleculeOptions) -> Builder {
         let mut scene = Scene::new(name);
         scene.view = ViewHint::Framing {
             direction: Vec3::Z,
@@ -209,13 +222,22 @@ impl Builder {
             options,
             chains: Vec::new(),
             elements: Vec::new(),
+            bonds: None,
         }
     }
 
-    fn atom(&mut self, position: Vec3, element: &'static str, residue: &str, chain: &str, radius: Option<f32>) {
+    /// Adds an atom unless the options leave it out; returns its index among the kept atoms.
+    pub(super) fn atom(
+        &mut self,
+        position: Vec3,
+        element: &'static str,
+        residue: &str,
+        chain: &str,
+        radius: Option<f32>,
+    ) -> Option<usize> {
         let hydrogen = matches!(element.to_ascii_uppercase().as_str(), "H" | "D");
         if (self.options.drop_water && is_water(residue)) || (self.options.drop_hydrogens && hydrogen) {
-            return;
+            return None;
         }
         // Chains appear in runs, so checking the last one first keeps this linear in practice.
         let index = match self.chains.iter().rposition(|c| c == chain) {
@@ -237,10 +259,11 @@ impl Builder {
         });
         // Kept in step with `spheres`: the ball-and-stick bonds index both by atom.
         self.elements.push(element);
+        Some(self.elements.len() - 1)
     }
 }
 
-fn scene_name(path: &Path) -> String {
+pub(super) fn scene_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default()
@@ -624,7 +647,7 @@ pub(super) fn load_xyz(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
 }
 
 /// The first `N` of `fields` (of line `line` of `path`) as finite numbers.
-fn numbers<const N: usize>(path: &Path, line: usize, fields: &[&str]) -> Result<[f32; N], LoadError> {
+pub(super) fn numbers<const N: usize>(path: &Path, line: usize, fields: &[&str]) -> Result<[f32; N], LoadError> {
     let mut values = [0.0f32; N];
     for (value, field) in values.iter_mut().zip(fields) {
         *value = field
@@ -688,7 +711,7 @@ pub(super) fn load_gro(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
     Ok(builder.finish())
 }
 
-fn xyz_element(token: &str) -> Option<&'static str> {
+pub(super) fn xyz_element(token: &str) -> Option<&'static str> {
     if let Ok(number) = token.parse::<usize>() {
         return pdbtbx::Element::new(number).map(|e| e.symbol());
     }
