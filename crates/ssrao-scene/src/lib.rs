@@ -9,7 +9,7 @@ pub mod load;
 
 pub use load::{load, LoadError, LoadOptions};
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use ssrao_core::{Camera, Projection};
 
 /// A sphere (atoms are spheres too).
@@ -193,6 +193,11 @@ pub struct Scene {
     pub molecule: Option<MoleculeInfo>,
     /// Default view.
     pub view: ViewHint,
+    /// Where the scene's origin lies in the file's coordinates: a file whose coordinates sit far
+    /// from the origin for their extent (survey and CAD data) is recentred on load, because f32
+    /// coordinates there lose the precision AO needs; zero otherwise. Cameras given in the file's
+    /// coordinates subtract it.
+    pub offset: DVec3,
 }
 
 impl Scene {
@@ -210,7 +215,33 @@ impl Scene {
                 direction: Vec3::Z,
                 up: Vec3::Y,
             },
+            offset: DVec3::ZERO,
         }
+    }
+
+    /// Moves everything by `-shift` (computed in f64, so coordinates far from the origin keep
+    /// what precision they have) and adds `shift` to [`Scene::offset`].
+    pub fn recentre(&mut self, shift: DVec3) {
+        let moved = |p: Vec3| (p.as_dvec3() - shift).as_vec3();
+        for sphere in &mut self.spheres {
+            sphere.center = moved(sphere.center);
+        }
+        for cylinder in &mut self.cylinders {
+            (cylinder.a, cylinder.b) = (moved(cylinder.a), moved(cylinder.b));
+        }
+        for b in &mut self.boxes {
+            (b.min, b.max) = (moved(b.min), moved(b.max));
+        }
+        for mesh in &mut self.meshes {
+            mesh.positions.iter_mut().for_each(|p| *p = moved(*p));
+        }
+        for volume in &mut self.volumes {
+            volume.origin = moved(volume.origin);
+        }
+        if let ViewHint::LookAt { eye, target, .. } = &mut self.view {
+            (*eye, *target) = (moved(*eye), moved(*target));
+        }
+        self.offset += shift;
     }
 
     /// Axis-aligned bounds of everything in the scene, or `None` when it is empty.

@@ -1542,3 +1542,108 @@ fn broken_sd_and_mol2_files_name_the_line() {
     expect_error("nothing.mol2", b"# comment only\n", "no @<TRIPOS>MOLECULE");
     expect_error("noatoms.mol2", b"@<TRIPOS>MOLECULE\nx\n 0 0\n", "no atoms");
 }
+
+/// A bumpy 40 x 40 grid, 2 units across with bumps of 0.2, moved by `shift`: vertices (in f64)
+/// and quads as vertex indices.
+fn terrain(shift: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
+    let n = 40;
+    let vertices = (0..n * n)
+        .map(|k| {
+            let (i, j) = ((k % n) as f64 / (n - 1) as f64, (k / n) as f64 / (n - 1) as f64);
+            let height = 0.2 * (i * 9.0).sin() * (j * 7.0).cos();
+            [shift[0] + 2.0 * i - 1.0, shift[1] + height, shift[2] + 2.0 * j - 1.0]
+        })
+        .collect();
+    let quads = (0..(n - 1) * (n - 1))
+        .map(|k| {
+            let (i, j) = (k % (n - 1), k / (n - 1));
+            let v = j * n + i;
+            [v, v + n, v + n + 1, v + 1]
+        })
+        .collect();
+    (vertices, quads)
+}
+
+/// The terrain in OFF, ASCII PLY (doubles) and OBJ text, coordinates with 9 decimals.
+fn terrain_files(shift: [f64; 3]) -> [(&'static str, String); 3] {
+    let (vertices, quads) = terrain(shift);
+    let xyz: Vec<String> = vertices
+        .iter()
+        .map(|v| format!("{:.9} {:.9} {:.9}", v[0], v[1], v[2]))
+        .collect();
+    let faces = |base: usize| -> Vec<String> {
+        quads
+            .iter()
+            .map(|q| q.map(|i| (i + base).to_string()).join(" "))
+            .collect()
+    };
+    let off = format!(
+        "OFF\n{} {} 0\n{}\n{}\n",
+        vertices.len(),
+        quads.len(),
+        xyz.join("\n"),
+        faces(0).iter().map(|f| format!("4 {f}")).collect::<Vec<_>>().join("\n")
+    );
+    let ply = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n{}\n{}\n",
+        vertices.len(),
+        quads.len(),
+        xyz.join("\n"),
+        faces(0).iter().map(|f| format!("4 {f}")).collect::<Vec<_>>().join("\n")
+    );
+    let obj = format!(
+        "{}\n{}\n",
+        xyz.iter().map(|v| format!("v {v}")).collect::<Vec<_>>().join("\n"),
+        faces(1).iter().map(|f| format!("f {f}")).collect::<Vec<_>>().join("\n")
+    );
+    [("off", off), ("ply", ply), ("obj", obj)]
+}
+
+/// Survey-style coordinates (UTM metres: 4.1e6 north, where f32 steps by 0.5) are recentred on
+/// load in f64, so the shape keeps its detail; ordinary coordinates are left as they are.
+#[test]
+fn files_far_from_the_origin_are_recentred_in_double_precision() {
+    let dir = tempfile::tempdir().unwrap();
+    let shift = [512_000.25, 130.0, 4_100_000.5];
+    let near = terrain_files([0.0; 3]);
+    let far = terrain_files(shift);
+    for ((extension, near_text), (_, far_text)) in near.iter().zip(&far) {
+        let write = |name: &str, text: &str| {
+            let path = dir.path().join(format!("{name}.{extension}"));
+            std::fs::write(&path, text).unwrap();
+            load_default(&path)
+        };
+        let (near, far) = (write("near", near_text), write("far", far_text));
+        assert_eq!(near.offset, glam::DVec3::ZERO, "{extension}");
+        // The grid's box is centred on the shift, up to its bumps' asymmetry.
+        assert!(
+            (far.offset - glam::DVec3::from_array(shift)).abs().max_element() < 0.2,
+            "{extension}: {}",
+            far.offset
+        );
+        let (a, b) = (&near.meshes[0].positions, &far.meshes[0].positions);
+        assert_eq!(a.len(), b.len());
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(p, q)| (q.as_dvec3() + far.offset - glam::DVec3::from_array(shift) - p.as_dvec3()).length())
+            .fold(0.0f64, f64::max);
+        assert!(worst < 1e-6, "{extension}: a vertex moved by {worst}");
+    }
+    // An f32 format (ASCII STL) keeps what precision its file has, but is recentred for the
+    // arithmetic after it.
+    let stl = "solid t\nfacet normal 0 1 0\nouter loop\nvertex 512000 0 4100000\nvertex 512001 0 4100000\nvertex 512000 0 4100001\nendloop\nendfacet\nendsolid t\n";
+    let path = dir.path().join("far.stl");
+    std::fs::write(&path, stl).unwrap();
+    let scene = load_default(&path);
+    assert!(
+        (scene.offset - glam::DVec3::new(512_000.5, 0.0, 4_100_000.5)).length() < 1e-9,
+        "{}",
+        scene.offset
+    );
+    let (centre, radius) = scene.bounding_sphere().unwrap();
+    assert!(
+        centre.length() < 1e-6 && (radius - 0.5f32.sqrt()).abs() < 1e-6,
+        "{centre} {radius}"
+    );
+}

@@ -2,7 +2,7 @@
 //! `default` preset's value, and a test checks those statements against `Preset::Default`.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use ssrao_core::{
     AoParams, ComputeSpace, DirectionLayout, NormalSource, Normalization, OcclusionTerm, OutputMapping, Preset,
     RadiusMode, ShadingMode,
@@ -175,6 +175,29 @@ pub enum NormalsArg {
     Depth,
 }
 
+/// A point x,y,z, kept in f64: files far from the origin are recentred on load, and a point in
+/// their coordinates is brought to the scene's by subtracting [`Scene::offset`] in f64.
+///
+/// [`Scene::offset`]: ssrao_scene::Scene::offset
+fn parse_point(s: &str) -> Result<DVec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "expected three comma-separated numbers like 1,2.5,-3, got '{s}'"
+        ));
+    }
+    let mut v = [0.0f64; 3];
+    for (slot, part) in v.iter_mut().zip(&parts) {
+        *slot = part
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("'{part}' is not a finite number"))?;
+    }
+    Ok(DVec3::from_array(v))
+}
+
 fn parse_vec3(s: &str) -> Result<Vec3, String> {
     let parts: Vec<&str> = s.split(',').collect();
     if parts.len() != 3 {
@@ -238,12 +261,13 @@ pub struct ViewArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: u32,
-    /// Camera position x,y,z (default: frame the scene's bounding sphere from its preferred side).
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub eye: Option<Vec3>,
-    /// Point looked at x,y,z (default: bounding-sphere centre).
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub target: Option<Vec3>,
+    /// Camera position x,y,z in the file's coordinates (default: frame the scene's bounding
+    /// sphere from its preferred side).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub eye: Option<DVec3>,
+    /// Point looked at x,y,z in the file's coordinates (default: bounding-sphere centre).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub target: Option<DVec3>,
     /// Up vector x,y,z.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
     pub up: Vec3,

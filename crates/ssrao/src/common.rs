@@ -2,6 +2,7 @@
 
 use crate::cli::{SceneArgs, ViewArgs};
 use crate::output::WriteError;
+use glam::DVec3;
 use ssrao_core::{AoError, Camera, Projection};
 use ssrao_scene::load::{MeshOptions, MoleculeOptions};
 use ssrao_scene::{builtin, look_at, LoadError, LoadOptions, Scene, ViewHint};
@@ -122,7 +123,9 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
         Projection::Perspective { fov_y_deg: args.fov }
     };
     let (w, h) = (args.width, args.height);
-    let camera = match (args.eye, args.target, scene.view) {
+    // The flags are in the file's coordinates; the scene may have been recentred.
+    let in_scene = |p: Option<DVec3>| p.map(|p| (p - scene.offset).as_vec3());
+    let camera = match (in_scene(args.eye), in_scene(args.target), scene.view) {
         (Some(eye), target, _) => look_at(eye, target.unwrap_or(center), args.up, center, radius, projection, w, h),
         (None, Some(target), ViewHint::LookAt { eye, up, .. }) => {
             look_at(eye, target, up, center, radius, projection, w, h)
@@ -146,9 +149,19 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     Ok(camera)
 }
 
-/// One line describing the scene and camera.
+/// One line describing the scene and camera (the eye and target in the file's coordinates, as
+/// `--eye` and `--target` take them), and a second for a recentred file.
 pub fn describe(scene: &Scene, camera: &Camera) -> String {
     let (_, radius) = scene.bounding_sphere().unwrap_or_default();
+    let in_file = |p: glam::Vec3| p.as_dvec3() + scene.offset;
+    let recentred = if scene.offset == DVec3::ZERO {
+        String::new()
+    } else {
+        format!(
+            "\n  the file's coordinates lie far from the origin: shown recentred at {:?} (kept in f64)",
+            scene.offset
+        )
+    };
     format!(
         "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; bounding radius {:.4}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {:.4} far {:.4}",
         scene.name,
@@ -162,12 +175,12 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
         camera.width,
         camera.height,
         camera.projection,
-        camera.eye,
-        camera.target,
+        in_file(camera.eye),
+        in_file(camera.target),
         camera.up,
         camera.near,
         camera.far
-    )
+    ) + &recentred
 }
 
 /// Milliseconds of a duration.

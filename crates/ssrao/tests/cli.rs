@@ -1126,3 +1126,72 @@ fn background_colour_and_transparency() {
     assert!(edges.pixels().any(|p| p.0[3] > 0 && p.0[3] < 255));
     assert_clean_failure(&["render", "--background", "#12345"], "--background");
 }
+
+/// The three numbers after `label` in `text` (`label DVec3(x, y, z)`, as `describe` prints).
+fn point_after(text: &str, label: &str) -> [f64; 3] {
+    let start = text.find(label).unwrap_or_else(|| panic!("no '{label}' in {text}")) + label.len();
+    let inside = &text[start..];
+    let inside = &inside[inside.find('(').unwrap() + 1..inside.find(')').unwrap()];
+    let values: Vec<f64> = inside.split(',').map(|v| v.trim().parse().unwrap()).collect();
+    [values[0], values[1], values[2]]
+}
+
+/// The fence moved to survey coordinates (UTM metres, where f32 steps by 0.5) renders the AO it
+/// renders at home, from the camera given in the file's coordinates: the file is recentred on
+/// load and `--eye`/`--target` are brought along in f64.
+#[test]
+fn a_mesh_far_from_the_origin_renders_as_it_does_at_home() {
+    let dir = tempfile::tempdir().unwrap();
+    let shift = [512_000.0, 250.0, 4_100_000.0];
+    let fence = std::fs::read_to_string(data("meshes/fence/fence.obj")).unwrap();
+    let moved: String = fence
+        .lines()
+        .map(|line| match line.strip_prefix("v ") {
+            Some(xyz) => {
+                let v: Vec<f64> = xyz.split_whitespace().map(|t| t.parse().unwrap()).collect();
+                format!(
+                    "v {:.6} {:.6} {:.6}\n",
+                    v[0] + shift[0],
+                    v[1] + shift[1],
+                    v[2] + shift[2]
+                )
+            }
+            None => format!("{line}\n"),
+        })
+        .collect();
+    std::fs::write(dir.path().join("far.obj"), moved).unwrap();
+    let common = ["--backend", "cpu", "--width", "160", "--height", "120", "--pass", "ao"];
+    let home = ssrao_ok(
+        dir.path(),
+        &[
+            &["render", &data("meshes/fence/fence.obj"), "-o", "home.png"],
+            &common[..],
+        ]
+        .concat(),
+    );
+    let report = String::from_utf8_lossy(&home.stdout);
+    let at = |label: &str| {
+        let p = point_after(&report, label);
+        format!("{},{},{}", p[0] + shift[0], p[1] + shift[1], p[2] + shift[2])
+    };
+    let (eye, target) = (at("camera eye"), at("target"));
+    let far = ssrao_ok(
+        dir.path(),
+        &[
+            &["render", "far.obj", "-o", "far.png", "--eye", &eye, "--target", &target],
+            &common[..],
+        ]
+        .concat(),
+    );
+    let far_report = String::from_utf8_lossy(&far.stdout);
+    assert!(far_report.contains("shown recentred at"), "{far_report}");
+    let read = |name: &str| image::open(dir.path().join(name)).unwrap().to_luma32f().into_raw();
+    let (home, far) = (read("home.png"), read("far.png"));
+    let mean = home.iter().zip(&far).map(|(a, b)| (a - b).abs()).sum::<f32>() / home.len() as f32;
+    // Recentred: one pixel in 19,200 off by 1/255 (mean 4e-7); in f32 at these coordinates the
+    // mean was 0.0038.
+    assert!(
+        mean < 1e-4 && largest_difference(&home, &far) <= 2.0 / 255.0,
+        "mean {mean}"
+    );
+}

@@ -4,7 +4,7 @@
 
 use super::LoadError;
 use crate::{Mesh, Scene, ViewHint};
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3};
 use std::path::Path;
 
 /// Options of the mesh loaders.
@@ -329,16 +329,19 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     .map_err(|e| LoadError::new(path, format!("OBJ: {e}")))?;
     // A missing or broken MTL file is not fatal: the meshes get the default colour.
     let materials = materials.unwrap_or_default();
+    // tobj reads f64 (its `use_f64` feature), so files far from the origin are recentred before
+    // their coordinates become f32.
+    let point = |p: &[f64]| DVec3::new(p[0], p[1], p[2]);
+    let offset = super::far_offset(models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3).map(point)));
     let mut meshes = Vec::new();
     for model in models {
         let m = &model.mesh;
         let positions: Vec<Vec3> = m
             .positions
             .chunks_exact(3)
-            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .map(|p| (point(p) - offset).as_vec3())
             .collect();
-        let normals =
-            (!m.normals.is_empty()).then(|| m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])).collect());
+        let normals = (!m.normals.is_empty()).then(|| m.normals.chunks_exact(3).map(|n| point(n).as_vec3()).collect());
         // `face_arities` is empty when every face is a triangle.
         let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(m.indices.len() / 3);
         if m.face_arities.is_empty() {
@@ -358,16 +361,19 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .material_id
             .and_then(|i| materials.get(i))
             .and_then(|mat| mat.diffuse)
+            .map(|diffuse| diffuse.map(|c| c as f32))
             .unwrap_or(options.color);
         // `v x y z r g b`, as MeshLab and scanners write it.
         let colors = m
             .vertex_color
             .chunks_exact(3)
-            .map(|c| srgb_to_linear([c[0], c[1], c[2]], 1.0))
+            .map(|c| srgb_to_linear([c[0] as f32, c[1] as f32, c[2] as f32], 1.0))
             .collect();
         meshes.push(build_mesh(positions, normals, colors, triangles, color, options));
     }
-    Ok(mesh_scene(path, meshes))
+    let mut scene = mesh_scene(path, meshes);
+    scene.offset = offset;
+    Ok(scene)
 }
 
 /// `text` with `color` (linear RGB) appended to the `v` lines that have no colour, in the file's
@@ -494,8 +500,8 @@ fn ply_with_clean_header(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
 /// `DefaultElement` costs a hash map per vertex and face: seconds for a few million triangles).
 #[derive(Default)]
 struct PlyVertex {
-    /// x, y, z, nx, ny, nz.
-    values: [f32; 6],
+    /// x, y, z (in f64: survey scans store doubles far from the origin), nx, ny, nz.
+    values: [f64; 6],
     /// Which of `values` the vertex holds, one bit each.
     present: u8,
     /// red, green, blue, then diffuse_red, diffuse_green, diffuse_blue, each with the full scale
@@ -504,7 +510,7 @@ struct PlyVertex {
 }
 
 impl PlyVertex {
-    fn set(&mut self, name: &str, value: f32, full_scale: f32) -> ply_rs_bw::ply::PropertyAccessResult {
+    fn set(&mut self, name: &str, value: f64, full_scale: f32) -> ply_rs_bw::ply::PropertyAccessResult {
         let slot = match name {
             "x" => 0,
             "y" => 1,
@@ -522,7 +528,7 @@ impl PlyVertex {
                     "diffuse_blue" => 5,
                     _ => return ply_rs_bw::ply::PropertyAccessResult::Ignored,
                 };
-                self.channels[channel] = (value, full_scale);
+                self.channels[channel] = (value as f32, full_scale);
                 return ply_rs_bw::ply::PropertyAccessResult::Set;
             }
         };
@@ -550,28 +556,28 @@ impl ply_rs_bw::ply::PropertyAccess for PlyVertex {
         PlyVertex::default()
     }
     fn set_char(&mut self, name: &str, value: i8) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value as f32, 255.0)
+        self.set(name, value as f64, 255.0)
     }
     fn set_uchar(&mut self, name: &str, value: u8) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value as f32, 255.0)
+        self.set(name, value as f64, 255.0)
     }
     fn set_short(&mut self, name: &str, value: i16) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value as f32, 65535.0)
+        self.set(name, value as f64, 65535.0)
     }
     fn set_ushort(&mut self, name: &str, value: u16) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value as f32, 65535.0)
+        self.set(name, value as f64, 65535.0)
     }
     fn set_int(&mut self, name: &str, value: i32) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value as f32, 0.0)
+        self.set(name, value as f64, 0.0)
     }
     fn set_uint(&mut self, name: &str, value: u32) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value as f32, 0.0)
+        self.set(name, value as f64, 0.0)
     }
     fn set_float(&mut self, name: &str, value: f32) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value, 1.0)
+        self.set(name, value as f64, 1.0)
     }
     fn set_double(&mut self, name: &str, value: f64) -> ply_rs_bw::ply::PropertyAccessResult {
-        self.set(name, value as f32, 1.0)
+        self.set(name, value, 1.0)
     }
 }
 
@@ -687,12 +693,14 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         if v.present & 0b111 != 0b111 {
             return Err(LoadError::new(path, format!("PLY vertex {i} lacks numeric x, y, z")));
         }
-        positions.push(Vec3::new(v.values[0], v.values[1], v.values[2]));
+        positions.push(DVec3::new(v.values[0], v.values[1], v.values[2]));
         if v.present & 0b111000 == 0b111000 {
-            normals.push(Vec3::new(v.values[3], v.values[4], v.values[5]));
+            normals.push(DVec3::new(v.values[3], v.values[4], v.values[5]).as_vec3());
         }
     }
     drop(vertices);
+    let offset = super::far_offset(positions.iter().copied());
+    let positions = super::shifted(&positions, offset);
     let mut triangles = Vec::with_capacity(faces.len());
     for face in &faces {
         if !face.has_indices {
@@ -718,7 +726,7 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     }
     check_indices(path, &triangles, positions.len())?;
     let normals = (normals.len() == positions.len()).then_some(normals);
-    Ok(mesh_scene(
+    let mut scene = mesh_scene(
         path,
         vec![build_mesh(
             positions,
@@ -728,7 +736,9 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             options.color,
             options,
         )],
-    ))
+    );
+    scene.offset = offset;
+    Ok(scene)
 }
 
 pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
@@ -823,11 +833,11 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         if tokens.len() < 3 {
             return Err(LoadError::at_line(path, line, "expected a vertex coordinate: x y z"));
         }
-        let xyz: Vec<f32> = tokens[..3]
+        let xyz: Vec<f64> = tokens[..3]
             .iter()
-            .map(|t| number(line, t, "a vertex coordinate").map(|v| v as f32))
+            .map(|t| number(line, t, "a vertex coordinate"))
             .collect::<Result<_, _>>()?;
-        positions.push(Vec3::new(xyz[0], xyz[1], xyz[2]));
+        positions.push(DVec3::new(xyz[0], xyz[1], xyz[2]));
         if let Some(rgb) = tokens.get(color_at..color_at + 3).filter(|_| colored) {
             let rgb: Vec<f32> = rgb
                 .iter()
@@ -837,6 +847,8 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             colors.push(srgb_to_linear([rgb[0], rgb[1], rgb[2]], full_scale));
         }
     }
+    let offset = super::far_offset(positions.iter().copied());
+    let positions = super::shifted(&positions, offset);
     let mut triangles = Vec::with_capacity(face_count * 2);
     for _ in 0..face_count {
         let (line, tokens) = next_line("a face")?;
@@ -865,10 +877,12 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         }
         triangulate_polygon(&positions, &polygon, &mut triangles);
     }
-    Ok(mesh_scene(
+    let mut scene = mesh_scene(
         path,
         vec![build_mesh(positions, None, colors, triangles, options.color, options)],
-    ))
+    );
+    scene.offset = offset;
+    Ok(scene)
 }
 
 /// The first of `required` (a file's `extensionsRequired`) that encodes geometry ssrao does not

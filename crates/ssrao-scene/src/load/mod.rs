@@ -13,6 +13,7 @@ pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, Mol
 pub use volume::{otsu_threshold, raw_sidecar_path, VolumeOptions};
 
 use crate::Scene;
+use glam::{DVec3, Vec3};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -208,6 +209,32 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
     })
 }
 
+/// How far from the origin, in multiples of its half-diagonal, a box of points may lie before
+/// it is recentred: there f32 coordinates resolve 1.2e-4 of the box, about the depth precision of
+/// a 16-bit buffer, and ordinary files (a molecule off its origin, a building beside its site's)
+/// stay as they are.
+const FAR: f64 = 1000.0;
+
+/// The centre of the bounding box of `points` if it lies more than [`FAR`] half-diagonals from
+/// the origin, else zero: the shift that keeps f32 coordinates precise.
+pub(crate) fn far_offset(points: impl IntoIterator<Item = DVec3>) -> DVec3 {
+    let (min, max) = points.into_iter().filter(|p| p.is_finite()).fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(min, max), p| (min.min(p), max.max(p)),
+    );
+    let centre = (min + max) * 0.5;
+    if centre.is_finite() && centre.length() > FAR * ((max - min) * 0.5).length() {
+        centre
+    } else {
+        DVec3::ZERO
+    }
+}
+
+/// `points` (read in f64) less `offset`, as f32.
+pub(crate) fn shifted(points: &[DVec3], offset: DVec3) -> Vec<Vec3> {
+    points.iter().map(|&p| (p - offset).as_vec3()).collect()
+}
+
 /// Loads a file into a scene.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let bytes = read_bytes(path)?;
@@ -217,7 +244,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
             "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, optionally .gz)",
         )
     })?;
-    let scene = match format {
+    let mut scene = match format {
         Format::Pdb | Format::Mmcif => guarded(path, "pdbtbx", || {
             molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)
         })?,
@@ -238,8 +265,14 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Nrrd => nrrd::load_nrrd(path, &bytes, &options.volume)?,
         Format::MetaImage => metaimage::load_metaimage(path, &bytes, &options.volume)?,
     };
-    if scene.bounding_sphere().is_none() {
+    let Some((min, max)) = scene.bounds() else {
         return Err(LoadError::new(path, "the file holds no geometry"));
+    };
+    // Loaders that read f64 have recentred already; for the others (f32 formats: STL, glTF)
+    // this keeps the precision the file has through the camera and G-buffer arithmetic.
+    let shift = far_offset([min.as_dvec3(), max.as_dvec3()]);
+    if shift != DVec3::ZERO {
+        scene.recentre(shift);
     }
     let values_finite = scene
         .spheres
