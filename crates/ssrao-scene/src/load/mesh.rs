@@ -214,10 +214,37 @@ fn mesh_scene(path: &Path, meshes: Vec<Mesh>) -> Scene {
     );
     scene.meshes = meshes.into_iter().filter(|m| !m.triangles.is_empty()).collect();
     scene.view = ViewHint::Framing {
-        direction: Vec3::new(0.3, 0.35, 1.0),
+        direction: framing_direction(scene.bounds()),
         up: Vec3::Y,
     };
     scene
+}
+
+/// Where a mesh is first seen from: in front (+z), a little above and to the right; but a flat
+/// mesh (one side under a quarter of the next shortest: a terrain, a floor plan, a plate, a
+/// facade) from the side of its thin axis, since along its plane it would be seen edge-on.
+fn framing_direction(bounds: Option<(Vec3, Vec3)>) -> Vec3 {
+    const FRONT: Vec3 = Vec3::new(0.3, 0.35, 1.0);
+    let Some((min, max)) = bounds else {
+        return FRONT;
+    };
+    let extent = (max - min).to_array();
+    let thin = (0..3).min_by(|&a, &b| extent[a].total_cmp(&extent[b])).unwrap_or(2);
+    let next = (0..3)
+        .filter(|&a| a != thin)
+        .map(|a| extent[a])
+        .fold(f32::INFINITY, f32::min);
+    if extent[thin] >= 0.25 * next || !next.is_finite() {
+        return FRONT;
+    }
+    match thin {
+        // A y-up terrain or floor: an aerial view, 40 degrees above it.
+        1 => Vec3::new(0.3, 1.0, 1.0),
+        // A facade in the yz plane: from +x.
+        0 => Vec3::new(1.0, 0.35, 0.3),
+        // Flat in z (a plate, or a z-up terrain): the front view already faces it.
+        _ => FRONT,
+    }
 }
 
 /// Fan triangulation of a polygon.
@@ -1135,6 +1162,20 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Flat meshes are first seen from the side of their thin axis, everything else from the
+    /// front: a terrain from above, a facade from +x; a cube, a figure and a z-flat plate in front.
+    #[test]
+    fn flat_meshes_are_framed_from_their_thin_side() {
+        let framed = |extent: [f32; 3]| framing_direction(Some((Vec3::ZERO, Vec3::from_array(extent))));
+        let front = Vec3::new(0.3, 0.35, 1.0);
+        assert_eq!(framed([10.0, 0.5, 8.0]), Vec3::new(0.3, 1.0, 1.0));
+        assert_eq!(framed([0.2, 3.0, 4.0]), Vec3::new(1.0, 0.35, 0.3));
+        for extent in [[1.0, 1.0, 1.0], [0.5, 1.8, 0.3], [4.0, 3.0, 0.1], [1.0, 0.3, 1.0]] {
+            assert_eq!(framed(extent), front, "{extent:?}");
+        }
+        assert_eq!(framing_direction(None), front);
+    }
 
     /// Each place is covered once whatever the indices or the corners' order, the first copy in
     /// file order is kept, and triangles of zero area go.
