@@ -21,7 +21,7 @@
 
 use crate::cli::{AoArgs, FrameArgs};
 use crate::common::{ms, CliError};
-use crate::output::{write_all, ImageData, OutputImage};
+use crate::output::{write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use glam::Vec3;
 use ssrao_core::{blur_ao, compute_ao_with_stats, Camera, GBuffer, Projection};
@@ -34,15 +34,17 @@ const BACKGROUND_DEPTH: f32 = 1e9;
 /// Arguments of `ssrao ao`.
 #[derive(Debug, Clone, Parser)]
 pub struct BuffersArgs {
-    /// Depth image: OpenEXR (the channel Z, depth, R, Y or V, else the first) or PNG (8- or
-    /// 16-bit grey; the first channel of colour images).
+    /// Depth image: OpenEXR (the channel Z, depth, R, Y or V, else the first), NumPy .npy
+    /// ((height, width) of any integer or float type), PFM, or PNG (8- or 16-bit grey; the first
+    /// channel of colour images).
     #[arg(long)]
     pub depth: PathBuf,
-    /// Normal image, same size: OpenEXR (channels X, Y, Z or R, G, B) or PNG (RGB). Without it,
-    /// normals are reconstructed from depth.
+    /// Normal image, same size: OpenEXR (channels X, Y, Z or R, G, B), NumPy .npy ((height,
+    /// width, 3) or (3, height, width)), PFM, or PNG (RGB). Without it, normals are
+    /// reconstructed from depth.
     #[arg(long)]
     pub normal: Option<PathBuf>,
-    /// What the depth values are [default: linear for EXR, normalized for PNG].
+    /// What the depth values are [default: linear for EXR, NumPy and PFM, normalized for PNG].
     #[arg(long, value_enum)]
     pub depth_encoding: Option<DepthEncoding>,
     /// The depth is the distance from the eye along each pixel's ray, not along the view axis.
@@ -61,7 +63,7 @@ pub struct BuffersArgs {
     /// Orthographic camera instead: half the view height in world units.
     #[arg(long)]
     pub ortho_half_height: Option<f32>,
-    /// How the normal values are stored [default: signed for EXR, unsigned for PNG].
+    /// How the normal values are stored [default: signed for EXR, NumPy and PFM, unsigned for PNG].
     #[arg(long, value_enum)]
     pub normal_encoding: Option<NormalEncoding>,
     /// The space the normals are in: the camera's (view) or the scene's (world; as Blender's
@@ -85,7 +87,8 @@ pub struct BuffersArgs {
     pub ao: AoArgs,
     #[command(flatten)]
     pub frame: FrameArgs,
-    /// Output AO image (PNG, or EXR with --exr): ambient accessibility, 1 = open.
+    /// Output AO image: ambient accessibility, 1 = open. PNG; 32-bit float OpenEXR with --exr or
+    /// an .exr name; a float32 NumPy array with an .npy name.
     #[arg(long, short, default_value = "ao.png")]
     pub output: PathBuf,
     /// Write 32-bit float OpenEXR instead of 8-bit PNG.
@@ -177,8 +180,152 @@ struct Channels {
     float: bool,
 }
 
-fn is_exr(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+fn has_extension(path: &Path, extension: &str) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case(extension))
+}
+
+/// A float image read from a `.npy` or `.pfm` file: its size and its channels, each a plane of
+/// `width * height` values, row 0 at the top.
+struct FloatPlanes {
+    width: usize,
+    height: usize,
+    planes: Vec<Vec<f32>>,
+}
+
+/// A NumPy array of an image: `(height, width)`, `(height, width, channels)` or, where the last
+/// axis is too long to be channels, `(channels, height, width)` (PyTorch's order); any integer
+/// or float dtype (f16 too), C or Fortran order. Values are taken as they are (a uint16 depth in
+/// millimetres is linear depth in millimetres).
+fn read_npy(path: &Path) -> Result<FloatPlanes, String> {
+    use npyz::{DType, TypeChar};
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    let file = npyz::NpyFile::new(&bytes[..]).map_err(|e| format!("not a NumPy .npy file: {e}"))?;
+    let shape: Vec<usize> = file.shape().iter().map(|&d| d as usize).collect();
+    let fortran = file.order() == npyz::Order::Fortran;
+    let DType::Plain(type_str) = file.dtype() else {
+        return Err("the array has a structured dtype; expected numbers".into());
+    };
+    let (kind, size) = (type_str.type_char(), type_str.size_field());
+    let values: Vec<f32> = match (kind, size) {
+        (TypeChar::Float, 2) => file
+            .into_vec::<npyz::half::f16>()
+            .map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Float, 4) => file.into_vec::<f32>(),
+        (TypeChar::Float, 8) => file
+            .into_vec::<f64>()
+            .map(|v| v.into_iter().map(|x| x as f32).collect()),
+        (TypeChar::Uint, 1) => file.into_vec::<u8>().map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Uint, 2) => file.into_vec::<u16>().map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Uint, 4) => file
+            .into_vec::<u32>()
+            .map(|v| v.into_iter().map(|x| x as f32).collect()),
+        (TypeChar::Int, 2) => file.into_vec::<i16>().map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Int, 4) => file
+            .into_vec::<i32>()
+            .map(|v| v.into_iter().map(|x| x as f32).collect()),
+        _ => return Err(format!("unsupported dtype {type_str} (integers and floats are read)")),
+    }
+    .map_err(|e| format!("truncated or corrupt array data: {e}"))?;
+    // (height, width, channels) as axis lengths, and which axis each is.
+    let (height, width, channels, axes) = match shape[..] {
+        [h, w] => (h, w, 1, [0, 1, 2]),
+        [h, w, c] if c <= 4 => (h, w, c, [0, 1, 2]),
+        [c, h, w] if c <= 4 => (h, w, c, [1, 2, 0]),
+        _ => {
+            return Err(format!(
+                "array of shape {shape:?}: expected (height, width), (height, width, channels) or (channels, height, width)"
+            ))
+        }
+    };
+    let mut lengths = vec![0; shape.len().max(3)];
+    lengths[..shape.len()].copy_from_slice(&shape);
+    if shape.len() == 2 {
+        lengths[2] = 1;
+    }
+    // Element strides of the stored axes.
+    let mut strides = [0usize; 3];
+    let mut stride = 1;
+    let order: Vec<usize> = if fortran { vec![0, 1, 2] } else { vec![2, 1, 0] };
+    for axis in order {
+        strides[axis] = stride;
+        stride *= lengths[axis];
+    }
+    let at = |y: usize, x: usize, c: usize| {
+        let mut index = [0usize; 3];
+        (index[axes[0]], index[axes[1]], index[axes[2]]) = (y, x, c);
+        values[index[0] * strides[0] + index[1] * strides[1] + index[2] * strides[2]]
+    };
+    let planes = (0..channels)
+        .map(|c| {
+            (0..height)
+                .flat_map(|y| (0..width).map(move |x| (y, x)))
+                .map(|(y, x)| at(y, x, c))
+                .collect()
+        })
+        .collect();
+    Ok(FloatPlanes { width, height, planes })
+}
+
+/// A Portable Float Map (`PF` colour, `Pf` grey; as PBRT and Mitsuba write): rows stored bottom
+/// to top, byte order from the sign of the scale (negative: little-endian).
+fn read_pfm(path: &Path) -> Result<FloatPlanes, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    // Three whitespace-separated tokens after the magic, then one whitespace byte, then data.
+    let mut tokens = Vec::new();
+    let mut at = 0;
+    while tokens.len() < 4 {
+        while at < bytes.len() && bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        let start = at;
+        while at < bytes.len() && !bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        if start == at {
+            return Err("the PFM header ends early".into());
+        }
+        tokens.push(String::from_utf8_lossy(&bytes[start..at]).into_owned());
+    }
+    let data = &bytes[(at + 1).min(bytes.len())..];
+    let channels = match tokens[0].as_str() {
+        "PF" => 3,
+        "Pf" => 1,
+        other => return Err(format!("not a PFM file (magic '{other}', expected PF or Pf)")),
+    };
+    let number = |t: &str| t.parse::<usize>().ok().filter(|&n| n > 0 && n <= 1 << 16);
+    let (Some(width), Some(height)) = (number(&tokens[1]), number(&tokens[2])) else {
+        return Err(format!("bad PFM size '{} {}'", tokens[1], tokens[2]));
+    };
+    let scale: f32 = tokens[3]
+        .parse()
+        .ok()
+        .filter(|s: &f32| s.is_finite() && *s != 0.0)
+        .ok_or_else(|| format!("bad PFM scale '{}'", tokens[3]))?;
+    let count = width * height * channels;
+    if data.len() < count * 4 {
+        return Err(format!(
+            "truncated: {count} floats need {} bytes, found {}",
+            count * 4,
+            data.len()
+        ));
+    }
+    let value = |i: usize| {
+        let b = [data[4 * i], data[4 * i + 1], data[4 * i + 2], data[4 * i + 3]];
+        if scale < 0.0 {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
+    };
+    let planes = (0..channels)
+        .map(|c| {
+            (0..height)
+                .flat_map(|y| (0..width).map(move |x| ((height - 1 - y) * width + x) * channels + c))
+                .map(value)
+                .collect()
+        })
+        .collect();
+    Ok(FloatPlanes { width, height, planes })
 }
 
 /// Reads one channel per entry of `preferred` from `path`: in EXR files the channel with one of
@@ -186,7 +333,32 @@ fn is_exr(path: &Path) -> bool {
 /// one or three colour channels.
 fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliError> {
     let fail = |message: String| CliError::Parameter(format!("{}: {message}", path.display()));
-    if is_exr(path) {
+    if has_extension(path, "npy") || has_extension(path, "pfm") {
+        let image = if has_extension(path, "npy") {
+            read_npy(path)
+        } else {
+            read_pfm(path)
+        }
+        .map_err(fail)?;
+        let planes = (0..preferred.len())
+            .map(|k| {
+                image.planes.get(k).cloned().ok_or_else(|| {
+                    fail(format!(
+                        "holds {} channels; {} are needed",
+                        image.planes.len(),
+                        preferred.len()
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        return Ok(Channels {
+            width: image.width as u32,
+            height: image.height as u32,
+            planes,
+            float: true,
+        });
+    }
+    if has_extension(path, "exr") {
         let image = exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| fail(e.to_string()))?;
         let layer = &image.layer_data;
         let (width, height) = (layer.size.width(), layer.size.height());
@@ -476,7 +648,7 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             height,
             data: ImageData::Grey(ao.data),
         }],
-        args.exr,
+        FileFormat::of(&args.output, args.exr),
     )?;
     println!(
         "  timings: load {:.1} ms, ao {:.1} ms ({} taps), blur {:.1} ms",

@@ -417,7 +417,9 @@ pub struct RenderArgs {
     /// vine-street-kitchen, campus-sunset, funston-beach-sunset).
     #[arg(long, default_value = "lambert")]
     pub shading: ShadingMode,
-    /// Output image (PNG, or EXR with --exr).
+    /// Output image: PNG; 32-bit float OpenEXR with --exr or an .exr name; float32 NumPy arrays
+    /// with an .npy name (float files hold the buffers: linear colour, linear view depth, signed
+    /// view-space normals).
     #[arg(long, short, default_value = "ssrao.png")]
     pub output: PathBuf,
     /// Which pass to write.
@@ -556,7 +558,9 @@ pub struct ReferenceArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output image (PNG, or EXR with --exr).
+    /// Output image: PNG; 32-bit float OpenEXR with --exr or an .exr name; float32 NumPy arrays
+    /// with an .npy name (float files hold the buffers: linear colour, linear view depth, signed
+    /// view-space normals).
     #[arg(long, short, default_value = "reference.png")]
     pub output: PathBuf,
     /// Write 32-bit float OpenEXR instead of 8-bit PNG.

@@ -3,7 +3,7 @@
 
 use crate::cli::{EvalArgs, ReferenceArgs};
 use crate::common::{describe, load_scene, make_camera, ms, resolve_guard_band, CliError};
-use crate::output::{report, write_all, ImageData, OutputImage};
+use crate::output::{report, write_all, FileFormat, ImageData, OutputImage};
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, ErrorMetrics, RadiusMode};
 use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
@@ -67,7 +67,7 @@ pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
         height: camera.height,
         data: ImageData::Grey(ao.data),
     };
-    write_all(&[image], args.exr)?;
+    write_all(&[image], FileFormat::of(&args.output, args.exr))?;
     report!("  wrote {}", args.output.display());
     Ok(())
 }
@@ -243,7 +243,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
             data: ImageData::DisplayRgb(side),
         },
     ];
-    write_all(&images, false)?;
+    write_all(&images, FileFormat::Png)?;
     for image in &images {
         report!("  wrote {}", image.path.display());
     }

@@ -80,6 +80,71 @@ pub struct OutputImage {
     pub data: ImageData,
 }
 
+/// The file format of the images a command writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileFormat {
+    /// 8-bit PNG: pictures (sRGB colour, depth and normals as grey and colour).
+    Png,
+    /// 32-bit float OpenEXR: the buffers themselves.
+    Exr,
+    /// NumPy `.npy` float32 arrays, `(height, width)` or `(height, width, channels)`, row 0 at the
+    /// top: the buffers themselves, for Python.
+    Npy,
+}
+
+impl FileFormat {
+    /// The format of `path`: `--exr` or an `.exr` name, a `.npy` name, else PNG.
+    pub fn of(path: &Path, exr: bool) -> FileFormat {
+        let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match extension.as_deref() {
+            _ if exr => FileFormat::Exr,
+            Some("exr") => FileFormat::Exr,
+            Some("npy") => FileFormat::Npy,
+            _ => FileFormat::Png,
+        }
+    }
+
+    /// Whether files of this format hold float data (linear depth, signed normals) rather than
+    /// pictures of it.
+    pub fn is_float(self) -> bool {
+        self != FileFormat::Png
+    }
+
+    /// The file name extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            FileFormat::Png => "png",
+            FileFormat::Exr => "exr",
+            FileFormat::Npy => "npy",
+        }
+    }
+}
+
+/// Writes `image` as a float32 `.npy` array to `tmp`: one channel as `(height, width)`, colour
+/// as `(height, width, 3)`, colour and straight alpha as `(height, width, 4)`.
+fn encode_npy(image: &OutputImage, tmp: &Path) -> Result<(), WriteError> {
+    use npyz::WriterBuilder;
+    let (h, w) = (image.height as u64, image.width as u64);
+    let (shape, values): (Vec<u64>, Vec<f32>) = match &image.data {
+        ImageData::Grey(v) => (vec![h, w], v.clone()),
+        ImageData::Rgb(v) | ImageData::DisplayRgb(v) => (vec![h, w, 3], v.iter().flatten().copied().collect()),
+        ImageData::Rgba(v) => (vec![h, w, 4], v.iter().flatten().copied().collect()),
+    };
+    let io = |source: std::io::Error| WriteError::Io {
+        path: image.path.clone(),
+        source,
+    };
+    let file = std::io::BufWriter::new(fs::File::create(tmp).map_err(io)?);
+    let mut writer = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&shape)
+        .writer(file)
+        .begin_nd()
+        .map_err(io)?;
+    writer.extend(values).map_err(io)?;
+    writer.finish().map_err(io)
+}
+
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
@@ -94,13 +159,15 @@ fn to_u8(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 
-fn encode(image: &OutputImage, exr: bool, tmp: &Path) -> Result<(), WriteError> {
+fn encode(image: &OutputImage, format: FileFormat, tmp: &Path) -> Result<(), WriteError> {
     let encode_err = |message: String| WriteError::Encode {
         path: image.path.clone(),
         message,
     };
     let (w, h) = (image.width as usize, image.height as usize);
-    if exr {
+    if format == FileFormat::Npy {
+        encode_npy(image, tmp)
+    } else if format == FileFormat::Exr {
         use exr::prelude::*;
         let result = match &image.data {
             ImageData::Grey(v) => {
@@ -190,7 +257,7 @@ fn encode(image: &OutputImage, exr: bool, tmp: &Path) -> Result<(), WriteError> 
 
 /// Writes all images or none: each goes to a temporary sibling first; only when every one
 /// succeeded are they renamed into place.
-pub fn write_all(images: &[OutputImage], exr: bool) -> Result<(), WriteError> {
+pub fn write_all(images: &[OutputImage], format: FileFormat) -> Result<(), WriteError> {
     let mut written: Vec<PathBuf> = Vec::new();
     let cleanup = |written: &[PathBuf]| {
         for p in written {
@@ -199,7 +266,7 @@ pub fn write_all(images: &[OutputImage], exr: bool) -> Result<(), WriteError> {
     };
     for image in images {
         let tmp = temp_path(&image.path);
-        if let Err(e) = encode(image, exr, &tmp) {
+        if let Err(e) = encode(image, format, &tmp) {
             let _ = fs::remove_file(&tmp);
             cleanup(&written);
             return Err(e);

@@ -4,7 +4,7 @@ use crate::cli::{Pass, RenderArgs};
 use crate::common::{
     check_frame_memory, describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError,
 };
-use crate::output::{write_all, ImageData, OutputImage};
+use crate::output::{write_all, FileFormat, ImageData, OutputImage};
 use ssrao_core::{blur_ao, box_downsample, composite, compute_ao_with_stats, AoError, BlurParams, Camera, GBuffer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -12,13 +12,12 @@ use std::time::Instant;
 /// Largest side of a rendered frame (as for --width and --height).
 const MAX_FRAME_SIDE: u64 = 16384;
 
-fn pass_path(output: &Path, pass: &str, exr: bool) -> PathBuf {
+fn pass_path(output: &Path, pass: &str, format: FileFormat) -> PathBuf {
     let stem = output
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "ssrao".into());
-    let ext = if exr { "exr" } else { "png" };
-    output.with_file_name(format!("{stem}-{pass}.{ext}"))
+    output.with_file_name(format!("{stem}-{pass}.{}", format.extension()))
 }
 
 /// Depth as grey, near = white, over the covered depth range; background black.
@@ -202,9 +201,10 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     };
     let (w, h) = (camera.width, camera.height);
     let mut images = Vec::new();
+    let format = FileFormat::of(&args.output, args.exr);
     let path_for = |name: &str| {
         if args.pass == Pass::All {
-            pass_path(&args.output, name, args.exr)
+            pass_path(&args.output, name, format)
         } else {
             args.output.clone()
         }
@@ -242,7 +242,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     // Float files hold the buffers themselves (linear view depth, 0 for background; signed
     // view-space normals), which `ssrao ao` reads back; 8-bit files a picture of them.
     if wants(Pass::Depth) {
-        let depth = if args.exr {
+        let depth = if format.is_float() {
             gbuffer
                 .depth
                 .iter()
@@ -259,7 +259,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         });
     }
     if wants(Pass::Normal) {
-        let rgb = if args.exr {
+        let rgb = if format.is_float() {
             gbuffer.normal.iter().map(|n| n.to_array()).collect()
         } else {
             normal_image(&gbuffer)
@@ -274,7 +274,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let t_shade = t.elapsed();
 
     let t = Instant::now();
-    write_all(&images, args.exr)?;
+    write_all(&images, format)?;
     let t_write = t.elapsed();
 
     println!(

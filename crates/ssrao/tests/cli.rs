@@ -1195,3 +1195,145 @@ fn a_mesh_far_from_the_origin_renders_as_it_does_at_home() {
         "mean {mean}"
     );
 }
+
+/// A float32 `.npy` file's shape and values (C order).
+fn read_npy(path: &Path) -> (Vec<u64>, Vec<f32>) {
+    let bytes = std::fs::read(path).unwrap();
+    let file = npyz::NpyFile::new(&bytes[..]).unwrap();
+    let shape = file.shape().to_vec();
+    (shape, file.into_vec::<f32>().unwrap())
+}
+
+/// Writes `values` (listed in `order`) as an `.npy` array of `dtype` and `shape`.
+fn write_npy<T: npyz::Serialize + npyz::AutoSerialize>(
+    path: &Path,
+    dtype: &str,
+    shape: &[u64],
+    order: npyz::Order,
+    values: Vec<T>,
+) {
+    use npyz::WriterBuilder;
+    let mut writer = npyz::WriteOptions::new()
+        .dtype(npyz::DType::Plain(dtype.parse().unwrap()))
+        .shape(shape)
+        .order(order)
+        .writer(std::io::BufWriter::new(std::fs::File::create(path).unwrap()))
+        .begin_nd()
+        .unwrap();
+    writer.extend(values).unwrap();
+    writer.finish().unwrap();
+}
+
+/// Writes a Portable Float Map: rows bottom to top, little-endian when `little`.
+fn write_pfm(path: &Path, (w, h): (usize, usize), channels: usize, values: &[f32], little: bool) {
+    let magic = if channels == 3 { "PF" } else { "Pf" };
+    let mut bytes = format!("{magic}\n{w} {h}\n{}\n", if little { "-1.0" } else { "1.0" }).into_bytes();
+    for y in (0..h).rev() {
+        for v in &values[y * w * channels..(y + 1) * w * channels] {
+            bytes.extend(if little { v.to_le_bytes() } else { v.to_be_bytes() });
+        }
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// The buffers as NumPy arrays and PFM files, the forms Python pipelines and PBRT or Mitsuba
+/// write: `render -o x.npy` writes them, `ssrao ao` reads them back (float64 Fortran order,
+/// float16 channels first, both PFM byte orders) and gives the render's AO.
+#[test]
+fn numpy_and_pfm_buffers_give_the_render_its_ao() {
+    let dir = tempfile::tempdir().unwrap();
+    let common = ["--width", "96", "--height", "64", "--radius-world", "0.5"];
+    ssrao_ok(
+        dir.path(),
+        &[
+            &[
+                "render",
+                "--backend",
+                "cpu",
+                "--pass",
+                "all",
+                "--guard-band",
+                "0",
+                "--depth-only",
+                "-o",
+                "r.npy",
+            ],
+            &common[..],
+        ]
+        .concat(),
+    );
+    let (ao_shape, rendered) = read_npy(&dir.path().join("r-ao.npy"));
+    let (depth_shape, depth) = read_npy(&dir.path().join("r-depth.npy"));
+    let (normal_shape, normal) = read_npy(&dir.path().join("r-normal.npy"));
+    assert_eq!(
+        (ao_shape, depth_shape.clone(), normal_shape),
+        (vec![64, 96], vec![64, 96], vec![64, 96, 3])
+    );
+    assert!(rendered.iter().any(|&v| v < 0.9) && depth.contains(&0.0));
+    let (h, w) = (64usize, 96usize);
+    let ao_of = |depth: &str, normal: &str| -> Vec<f32> {
+        ssrao_ok(
+            dir.path(),
+            &[
+                &["ao", "--depth", depth, "--normal", normal, "--fov", "45", "-o", "a.npy"],
+                &common[4..],
+            ]
+            .concat(),
+        );
+        read_npy(&dir.path().join("a.npy")).1
+    };
+    let from_npy = ao_of("r-depth.npy", "r-normal.npy");
+    assert!(largest_difference(&rendered, &from_npy) < 1e-4);
+
+    // Depth as float64 in Fortran (column-major) order; normals as float16, channels first.
+    let column_major: Vec<f64> = (0..w)
+        .flat_map(|x| (0..h).map(move |y| (x, y)))
+        .map(|(x, y)| depth[y * w + x] as f64)
+        .collect();
+    write_npy(
+        &dir.path().join("d64.npy"),
+        "<f8",
+        &[64, 96],
+        npyz::Order::Fortran,
+        column_major,
+    );
+    let planar: Vec<npyz::half::f16> = (0..3)
+        .flat_map(|c| normal.iter().skip(c).step_by(3).map(|&v| npyz::half::f16::from_f32(v)))
+        .collect();
+    write_npy(&dir.path().join("n16.npy"), "<f2", &[3, 64, 96], npyz::Order::C, planar);
+    assert_eq!(ao_of("d64.npy", "r-normal.npy"), from_npy);
+    // Half-precision normals move the AO a little.
+    assert!(largest_difference(&ao_of("r-depth.npy", "n16.npy"), &from_npy) < 0.02);
+
+    write_pfm(&dir.path().join("d.pfm"), (w, h), 1, &depth, true);
+    write_pfm(&dir.path().join("n.pfm"), (w, h), 3, &normal, false);
+    assert_eq!(ao_of("d.pfm", "n.pfm"), from_npy);
+
+    // A grey file cannot be the normals; a 4D array is no image.
+    assert_clean_failure(
+        &[
+            "ao",
+            "--depth",
+            &dir.path().join("d.pfm").to_string_lossy(),
+            "--normal",
+            &dir.path().join("d.pfm").to_string_lossy(),
+        ],
+        "holds 1 channels; 3 are needed",
+    );
+    write_npy(
+        &dir.path().join("cube.npy"),
+        "<f4",
+        &[2, 2, 2, 2],
+        npyz::Order::C,
+        vec![1.0f32; 16],
+    );
+    assert_clean_failure(
+        &["ao", "--depth", &dir.path().join("cube.npy").to_string_lossy()],
+        "array of shape [2, 2, 2, 2]",
+    );
+    std::fs::write(dir.path().join("short.pfm"), b"Pf\n4 4\n-1.0\n\0\0\0\0").unwrap();
+    assert_clean_failure(
+        &["ao", "--depth", &dir.path().join("short.pfm").to_string_lossy()],
+        "truncated",
+    );
+}

@@ -10,7 +10,7 @@ mod state;
 
 use crate::cli::ViewerArgs;
 use crate::common::{load_scene, CliError};
-use crate::output::{write_all, ImageData, OutputImage};
+use crate::output::{write_all, FileFormat, ImageData, OutputImage};
 use glam::Vec3;
 use orbit::OrbitCamera;
 use ssrao_core::AoParams;
@@ -521,7 +521,7 @@ impl Viewer {
                 height,
                 data,
             }],
-            false,
+            FileFormat::Png,
         )?;
         Ok(())
     }
