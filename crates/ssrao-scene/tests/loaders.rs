@@ -395,8 +395,9 @@ fn volumes_load_with_dimensions_spacing_and_a_histogram_isovalue() {
     }
     if let Some(p) = shared_data("volumes/itk_T1UCharRaw.nii.gz") {
         let v = load_default(&p).volumes.remove(0);
-        assert_eq!(v.dims, [128, 128, 62]);
-        assert_eq!(v.spacing, glam::Vec3::new(2.0, 2.0, 3.0));
+        // Stored coronal (its sform: j superior, k anterior): turned onto RAS, 128 x 62 x 128.
+        assert_eq!(v.dims, [128, 62, 128]);
+        assert_eq!(v.spacing, glam::Vec3::new(2.0, 3.0, 2.0));
         let max = v.data.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
         assert!(max <= 255.0 && v.iso > 0.0 && v.iso < max);
     }
@@ -575,7 +576,9 @@ fn xyz_files_load_their_first_frame() {
 }
 
 /// NIfTI-2 (read by ssrao itself) and a NIfTI-1 time series: the first volume, scaled, with
-/// the values NiBabel 5.5 reads from the same files (`get_fdata()[..., 0]`).
+/// the values NiBabel 5.5 reads from the same files (`get_fdata()[..., 0]`). Both files' first
+/// axis runs to the patient's left (sform x -2; qform of the series), so NiBabel's voxel
+/// `(i, j, k)` is at `(nx - 1 - i, j, k)` once the volume is turned onto RAS.
 #[test]
 fn four_dimensional_nifti_1_and_nifti_2_show_their_first_volume() {
     let scene = load_default(&repo_data("volumes/example_nifti2.nii.gz"));
@@ -587,7 +590,7 @@ fn four_dimensional_nifti_1_and_nifti_2_show_their_first_volume() {
         "{:?}",
         v.spacing
     );
-    assert_eq!((v.voxel(0, 0, 0), v.voxel(5, 7, 2)), (424.0, 405.0));
+    assert_eq!((v.voxel(31, 0, 0), v.voxel(31 - 5, 7, 2)), (424.0, 405.0));
     assert_eq!(v.data.iter().map(|&x| x as f64).sum::<f64>(), 3461748.0);
 
     let scene = load_default(&repo_data("volumes/functional.nii.gz"));
@@ -595,8 +598,12 @@ fn four_dimensional_nifti_1_and_nifti_2_show_their_first_volume() {
     let v = &scene.volumes[0];
     assert_eq!((v.dims, v.spacing), ([17, 21, 3], glam::Vec3::new(4.0, 4.0, 8.0)));
     // Slope 0.0754, intercept 3100.76 applied.
-    assert!((v.voxel(0, 0, 0) - 4004.137).abs() < 1e-3, "{}", v.voxel(0, 0, 0));
-    assert!((v.voxel(5, 7, 2) - 3704.093).abs() < 1e-3, "{}", v.voxel(5, 7, 2));
+    assert!((v.voxel(16, 0, 0) - 4004.137).abs() < 1e-3, "{}", v.voxel(16, 0, 0));
+    assert!(
+        (v.voxel(16 - 5, 7, 2) - 3704.093).abs() < 1e-3,
+        "{}",
+        v.voxel(16 - 5, 7, 2)
+    );
     let sum = v.data.iter().map(|&x| x as f64).sum::<f64>();
     assert!((sum - 3883746.55).abs() < 1.0, "{sum}");
 }
@@ -1277,17 +1284,28 @@ fn nrrd_and_metaimage_volumes_hold_the_voxels_their_writers_wrote() {
     let (skull32, spacing32) = skull_every(2);
     let (skull16, spacing16) = skull_every(4);
     let hundredths = |values: &[f32]| values.iter().map(|v| (v * 100.0).round()).collect::<Vec<f32>>();
+    // Files in the patient's LPS space with identity directions (the usual axial order) are
+    // turned onto RAS: x and y reversed.
+    let turned = |values: &[f32], side: usize| -> Vec<f32> {
+        (0..values.len())
+            .map(|index| {
+                let (i, j, k) = (index % side, index / side % side, index / (side * side));
+                values[(side - 1 - i) + side * ((side - 1 - j) + side * k)]
+            })
+            .collect()
+    };
     let cases: [(&str, usize, Vec<f32>, glam::Vec3); 5] = [
-        // Big-endian float, gzip, spacing from `space directions`.
-        ("skull32.nrrd", 32, skull32.clone(), spacing32),
-        // Detached header, int16 raw in `skull32_i16.raw`, spacing from `spacings`.
+        // Big-endian float, gzip, spacing from `space directions` in LPS.
+        ("skull32.nrrd", 32, turned(&skull32, 32), spacing32),
+        // Detached header, int16 raw in `skull32_i16.raw`, spacing from `spacings`, no space.
         ("skull32_i16.nhdr", 32, hundredths(&skull32), spacing32),
         // Two components per voxel (kinds `vector domain domain domain`): the first is shown.
+        // Directions without an anatomical space: no turn.
         ("skull16_vec.nrrd", 16, skull16.clone(), spacing16),
-        // zlib-compressed int16 in the file.
-        ("skull32.mha", 32, hundredths(&skull32), spacing32),
+        // zlib-compressed int16 in the file; `TransformMatrix` the identity, in ITK's LPS.
+        ("skull32.mha", 32, turned(&hundredths(&skull32), 32), spacing32),
         // float32 in `skull16.raw`.
-        ("skull16.mhd", 16, skull16.clone(), spacing16),
+        ("skull16.mhd", 16, turned(&skull16, 16), spacing16),
     ];
     for (name, side, expected, spacing) in cases {
         let v = load_default(&repo_data(&format!("volumes/{name}"))).volumes.remove(0);
@@ -1646,4 +1664,46 @@ fn files_far_from_the_origin_are_recentred_in_double_precision() {
         centre.length() < 1e-6 && (radius - 0.5f32.sqrt()).abs() < 1e-6,
         "{centre} {radius}"
     );
+}
+
+/// A 20 x 16 x 12 volume whose voxel axes run posterior, inferior and to the patient's right
+/// (ITK directions, spacing 1, 1.5, 2), with a block of 100s at voxels (0..3)^3: its
+/// anterior-superior-left corner. Written by SimpleITK 2.5 as NIfTI (sform and qform, and a copy
+/// with the sform code cleared), NRRD and MetaImage: each is turned onto the patient's RAS axes
+/// alike, the block at low x (left), high y (anterior), high z (superior).
+#[test]
+fn oriented_volumes_are_turned_onto_the_patients_axes() {
+    let names = ["marker.nii.gz", "marker_qform.nii.gz", "marker.nrrd", "marker.mha"];
+    let volumes: Vec<_> = names
+        .iter()
+        .map(|name| load_default(&repo_data(&format!("volumes/oriented/{name}"))))
+        .collect();
+    for (name, scene) in names.iter().zip(&volumes) {
+        let v = &scene.volumes[0];
+        assert_eq!(v.dims, [12, 20, 16], "{name}");
+        assert!(
+            (v.spacing - glam::Vec3::new(2.0, 1.0, 1.5)).length() < 1e-6,
+            "{name}: {}",
+            v.spacing
+        );
+        assert_eq!(v.data, volumes[0].volumes[0].data, "{name}");
+        // Voxel (i, j, k) of the file is at (k, 19 - i, 15 - j); values as SimpleITK reads them.
+        for ((i, j, k), value) in [
+            ((5, 7, 2), 3.750_910_3),
+            ((19, 0, 11), 0.658_937_7),
+            ((3, 15, 0), 5.694_944_4),
+        ] {
+            assert_eq!(v.voxel(k, 19 - i, 15 - j), value, "{name}");
+        }
+        let block: Vec<f32> = (0..3)
+            .flat_map(|x| (17..20).flat_map(move |y| (13..16).map(move |z| (x, y, z))))
+            .map(|(x, y, z)| v.voxel(x, y, z))
+            .collect();
+        assert!(block.iter().all(|&value| value == 100.0), "{name}");
+        // Seen from the front, face (anterior, +y) toward the viewer.
+        assert!(
+            matches!(scene.view, ssrao_scene::ViewHint::Framing { direction, .. } if direction.y > 0.9),
+            "{name}"
+        );
+    }
 }

@@ -2,7 +2,7 @@
 //! header lines ending with `ElementDataFile`, whose value is `LOCAL` (the voxels follow in the
 //! same file, `.mha`) or the name of the voxel file (`.mhd` beside a `.raw` or `.zraw`).
 //! Uncompressed or zlib-compressed (`CompressedData = True`); a multi-channel image shows its
-//! first channel, a 4D image its first volume.
+//! first channel, a 4D image its first volume. `TransformMatrix` orients it (patient RAS).
 //!
 //! ITK's MetaIO is C++ and no Rust crate reads the format, which is a short text header, so it is
 //! read here.
@@ -231,5 +231,17 @@ pub(super) fn load_metaimage(path: &Path, bytes: &[u8], options: &VolumeOptions)
     } else {
         spatial_voxels(&data, &array_sizes, [1, 2, 3])
     };
-    volume_scene(path, dims, spacing, voxels, options)
+    // ITK's physical space is the patient's LPS; `TransformMatrix` (or `Orientation`, its older
+    // name) lists each voxel axis's direction in turn. Brought to RAS.
+    let matrix = match numbers("transformmatrix", dimensions * dimensions)? {
+        Some(m) => Some(m),
+        None => numbers("orientation", dimensions * dimensions)?,
+    };
+    let anatomy = matrix.map(|m| {
+        [0, 1, 2].map(|axis| {
+            let column = &m[axis * dimensions..];
+            Vec3::new(-column[0] as f32, -column[1] as f32, column[2] as f32)
+        })
+    });
+    volume_scene(path, dims, spacing, voxels, anatomy, options)
 }

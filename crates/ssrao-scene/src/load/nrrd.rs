@@ -1,7 +1,8 @@
 //! NRRD volumes (Teem's format, written by 3D Slicer, ITK, pynrrd): a text header of
 //! `field: value` lines, then the voxels after a blank line (`.nrrd`), or in a file the header
 //! names (`.nhdr` with `data file:`). Encodings raw, gzip and ascii; any dimension with three
-//! spatial axes (the others, a vector's components or a series' time, are read at index 0).
+//! spatial axes (the others, a vector's components or a series' time, are read at index 0). In
+//! an anatomical `space:` the `space directions` orient the volume (patient RAS).
 //!
 //! No NRRD crate on crates.io is both maintained and complete (encodings, detached data), and the
 //! format is a short text header, so it is read here.
@@ -268,7 +269,23 @@ pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
     } else {
         spatial_voxels(&data, &sizes, spatial)
     };
-    volume_scene(path, dims, spacing, voxels, options)
+    // In an anatomical space the directions say where the patient's axes are; they are brought
+    // to RAS. Other spaces (scanner-xyz, 3D-right-handed) name no anatomy.
+    let to_ras = get(&["space"]).and_then(|f| match f.value.to_ascii_lowercase().as_str() {
+        "left-posterior-superior" | "lps" => Some(Vec3::new(-1.0, -1.0, 1.0)),
+        "left-anterior-superior" | "las" => Some(Vec3::new(-1.0, 1.0, 1.0)),
+        "right-anterior-superior" | "ras" => Some(Vec3::ONE),
+        _ => None,
+    });
+    let anatomy = match (to_ras, &directions) {
+        (Some(flip), Some(directions)) => spatial
+            .iter()
+            .map(|&axis| directions[axis].map(|d| d * flip))
+            .collect::<Option<Vec<Vec3>>>()
+            .map(|d| [d[0], d[1], d[2]]),
+        _ => None,
+    };
+    volume_scene(path, dims, spacing, voxels, anatomy, options)
 }
 
 /// The voxel type of an NRRD `type:` value (every spelling the format allows).

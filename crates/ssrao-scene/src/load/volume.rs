@@ -135,11 +135,69 @@ pub(super) fn spatial_voxels(data: &[f32], sizes: &[usize], spatial: [usize; 3])
     voxels
 }
 
+/// The voxels of `data` (`dims`, `spacing`) resampled without interpolation onto the world's
+/// axes: `directions[a]` is the direction of voxel axis `a` in the world (any length). Each voxel
+/// axis goes to the world axis it is closest to (the largest components first, each world axis
+/// once), reversed where it points the negative way; an oblique scan snaps to the nearest axes.
+pub(super) fn orient(
+    dims: [usize; 3],
+    spacing: Vec3,
+    data: Vec<f32>,
+    directions: [Vec3; 3],
+) -> ([usize; 3], Vec3, Vec<f32>) {
+    let mut pairs: Vec<(f32, usize, usize)> = (0..3)
+        .flat_map(|axis| (0..3).map(move |world| (axis, world)))
+        .map(|(axis, world)| (directions[axis][world].abs(), axis, world))
+        .collect();
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let (mut world_of, mut taken) = ([usize::MAX; 3], [false; 3]);
+    for (_, axis, world) in pairs {
+        if world_of[axis] == usize::MAX && !taken[world] {
+            (world_of[axis], taken[world]) = (world, true);
+        }
+    }
+    let reversed = [0, 1, 2].map(|axis| directions[axis][world_of[axis]] < 0.0);
+    if world_of == [0, 1, 2] && reversed == [false; 3] {
+        return (dims, spacing, data);
+    }
+    let mut new_dims = [0; 3];
+    let mut new_spacing = Vec3::ZERO;
+    for axis in 0..3 {
+        new_dims[world_of[axis]] = dims[axis];
+        new_spacing[world_of[axis]] = spacing[axis];
+    }
+    let mut oriented = vec![0.0; data.len()];
+    let mut index = 0;
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let mut target = [0; 3];
+                for (axis, coordinate) in [i, j, k].into_iter().enumerate() {
+                    target[world_of[axis]] = if reversed[axis] {
+                        dims[axis] - 1 - coordinate
+                    } else {
+                        coordinate
+                    };
+                }
+                oriented[target[0] + new_dims[0] * (target[1] + new_dims[1] * target[2])] = data[index];
+                index += 1;
+            }
+        }
+    }
+    (new_dims, new_spacing, oriented)
+}
+
+/// A scene of one volume. `anatomy`: the directions of its voxel axes in the patient's RAS
+/// space (x right, y anterior, z superior), where the file says; the volume is then turned onto
+/// those axes ([`orient`]) and seen from the front, the face toward the viewer. Without it the
+/// voxel axes are the world's, seen from -y: the face of a scan stored in the usual axial order
+/// (rows running posterior), as INRIMAGE and raw files are.
 pub(super) fn volume_scene(
     path: &Path,
     dims: [usize; 3],
     spacing: Vec3,
     data: Vec<f32>,
+    anatomy: Option<[Vec3; 3]>,
     options: &VolumeOptions,
 ) -> Result<Scene, LoadError> {
     if dims.iter().any(|&d| d < 2) {
@@ -177,10 +235,19 @@ pub(super) fn volume_scene(
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default(),
     );
-    // Volumes are usually stored slice by slice along the body axis: z up, seen from -y (the
-    // face of both head volumes of the test data).
+    // Volumes are usually stored slice by slice along the body axis: z up. An oriented one is
+    // seen from anterior; the same view as an unoriented one's from -y turned by 180 degrees about
+    // z, which is what the usual axial order (LPS) becomes in RAS.
+    let (dims, spacing, data) = match anatomy {
+        Some(directions) => orient(dims, spacing, data, directions),
+        None => (dims, spacing, data),
+    };
     scene.view = ViewHint::Framing {
-        direction: Vec3::new(0.3, -1.0, 0.2),
+        direction: if anatomy.is_some() {
+            Vec3::new(-0.3, 1.0, 0.2)
+        } else {
+            Vec3::new(0.3, -1.0, 0.2)
+        },
         up: Vec3::Z,
     };
     scene.volumes.push(Volume {
@@ -270,7 +337,7 @@ pub(super) fn load_inr(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
         return Err(LoadError::new(path, format!("truncated: {count} voxels of {size} bytes need {} bytes after the header at byte {header_len}, found {}", count * size, body.len())));
     }
     let data = voxel.decode(&body[..count * size], big_endian);
-    volume_scene(path, dims, spacing, data, options)
+    volume_scene(path, dims, spacing, data, None, options)
 }
 
 /// The first 3D volume of a NIfTI file of `dim` (a 4D time series or a 5D vector field shows
@@ -304,6 +371,57 @@ fn nifti_spacing(pixdim: [f64; 3]) -> Vec3 {
     }
 }
 
+/// The directions of a NIfTI file's voxel axes in its RAS space: the sform's where its code is
+/// set (`srow` the rows of its 3 x 4 affine), else the qform's (the rotation of the quaternion
+/// `(b, c, d)`, its third axis reversed where `qfac` is -1), else none (pixdim only: no
+/// orientation, as the standard's method 1 says).
+fn nifti_directions(
+    sform_code: i64,
+    srow: [[f64; 4]; 3],
+    qform_code: i64,
+    quatern: [f64; 3],
+    qfac: f64,
+) -> Option<[Vec3; 3]> {
+    let directions = if sform_code > 0 {
+        [0, 1, 2].map(|axis| Vec3::new(srow[0][axis] as f32, srow[1][axis] as f32, srow[2][axis] as f32))
+    } else if qform_code > 0 {
+        let [b, c, d] = quatern;
+        let a = (1.0 - (b * b + c * c + d * d)).max(0.0).sqrt();
+        let rotation = [
+            [
+                a * a + b * b - c * c - d * d,
+                2.0 * (b * c - a * d),
+                2.0 * (b * d + a * c),
+            ],
+            [
+                2.0 * (b * c + a * d),
+                a * a + c * c - b * b - d * d,
+                2.0 * (c * d - a * b),
+            ],
+            [
+                2.0 * (b * d - a * c),
+                2.0 * (c * d + a * b),
+                a * a + d * d - c * c - b * b,
+            ],
+        ];
+        let qfac = if qfac < 0.0 { -1.0 } else { 1.0 };
+        [0, 1, 2].map(|axis| {
+            let sign = if axis == 2 { qfac } else { 1.0 };
+            Vec3::new(
+                rotation[0][axis] as f32,
+                rotation[1][axis] as f32,
+                rotation[2][axis] as f32,
+            ) * sign as f32
+        })
+    } else {
+        return None;
+    };
+    directions
+        .iter()
+        .all(|d| d.is_finite() && d.length_squared() > 0.0)
+        .then_some(directions)
+}
+
 /// NIfTI-1 through the nifti crate (scaling slope/intercept applied by it), from `bytes` (the
 /// file as read, gunzipped); a detached header (`ni1`, `.hdr`) by path, for its `.img`.
 pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
@@ -315,7 +433,16 @@ pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> 
         InMemNiftiObject::from_reader(bytes)
     }
     .map_err(|e| LoadError::new(path, format!("NIfTI: {e}")))?;
-    let pixdim = object.header().pixdim;
+    let header = object.header();
+    let pixdim = header.pixdim;
+    let srow = [header.srow_x, header.srow_y, header.srow_z].map(|row| row.map(f64::from));
+    let anatomy = nifti_directions(
+        header.sform_code.into(),
+        srow,
+        header.qform_code.into(),
+        [header.quatern_b, header.quatern_c, header.quatern_d].map(f64::from),
+        pixdim[0].into(),
+    );
     let volume = object.volume();
     let dim: Vec<u64> = volume.dim().iter().map(|&d| d as u64).collect();
     let (dims, volumes) = first_volume(path, &dim)?;
@@ -334,7 +461,10 @@ pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> 
             }
         }
     }
-    Ok(name_volume(volume_scene(path, dims, spacing, data, options)?, volumes))
+    Ok(name_volume(
+        volume_scene(path, dims, spacing, data, anatomy, options)?,
+        volumes,
+    ))
 }
 
 /// Whether `bytes` start with a NIfTI-2 header (`sizeof_hdr` = 540 in either byte order).
@@ -401,6 +531,20 @@ pub(super) fn load_nifti2(path: &Path, bytes: &[u8], options: &VolumeOptions) ->
     };
     let spacing = nifti_spacing([float64(112), float64(120), float64(128)]);
     let (slope, intercept) = (float64(176), float64(184));
+    let int32 = |offset: usize| {
+        let mut b = [bytes[offset], bytes[offset + 1], bytes[offset + 2], bytes[offset + 3]];
+        if big_endian {
+            b.reverse();
+        }
+        i32::from_le_bytes(b)
+    };
+    let anatomy = nifti_directions(
+        int32(348).into(),
+        [400, 432, 464].map(|row| [0, 1, 2, 3].map(|k| float64(row + 8 * k))),
+        int32(344).into(),
+        [float64(352), float64(360), float64(368)],
+        float64(104),
+    );
     let detached;
     let (body, offset) = if &bytes[4..8] == b"ni2\0" {
         let image = path.with_extension("img");
@@ -433,7 +577,10 @@ pub(super) fn load_nifti2(path: &Path, bytes: &[u8], options: &VolumeOptions) ->
             *value = (*value as f64 * slope + intercept) as f32;
         }
     }
-    Ok(name_volume(volume_scene(path, dims, spacing, data, options)?, volumes))
+    Ok(name_volume(
+        volume_scene(path, dims, spacing, data, anatomy, options)?,
+        volumes,
+    ))
 }
 
 /// The sidecar of a raw volume: `FILE.raw` is described by `FILE.raw.txt`, `key = value` lines:
@@ -547,5 +694,30 @@ pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
         ));
     }
     let data = voxel.decode(&bytes[start..start + needed], big);
-    volume_scene(path, dims, spacing, data, options)
+    volume_scene(path, dims, spacing, data, None, options)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::orient;
+    use glam::Vec3;
+
+    /// A scan tilted by 20 degrees snaps to the nearest axes: voxel x (pointing mostly -y) becomes
+    /// y reversed, voxel y (mostly +x) becomes x; an axis nearer to none keeps its turn order.
+    #[test]
+    fn an_oblique_scan_snaps_to_the_nearest_axes() {
+        let (sin, cos) = 20f32.to_radians().sin_cos();
+        let directions = [Vec3::new(sin, -cos, 0.0), Vec3::new(cos, sin, 0.0), Vec3::Z];
+        let data: Vec<f32> = (0..2 * 3 * 4).map(|v| v as f32).collect();
+        let (dims, spacing, turned) = orient([2, 3, 4], Vec3::new(1.0, 2.0, 3.0), data.clone(), directions);
+        assert_eq!((dims, spacing), ([3, 2, 4], Vec3::new(2.0, 1.0, 3.0)));
+        // Voxel (i, j, k) lands at (j, 1 - i, k).
+        for (index, &value) in data.iter().enumerate() {
+            let (i, j, k) = (index % 2, index / 2 % 3, index / 6);
+            assert_eq!(turned[j + 3 * ((1 - i) + 2 * k)], value);
+        }
+        // Already on the axes: returned as it is.
+        let same = orient([2, 3, 4], Vec3::ONE, data.clone(), [Vec3::X, Vec3::Y * 2.0, Vec3::Z]);
+        assert_eq!(same.2, data);
+    }
 }
