@@ -513,6 +513,9 @@ fn garbage_and_truncations_never_panic() {
         std::fs::read(repo_data("volumes/skull16_vec.nrrd")).unwrap(),
         std::fs::read(repo_data("molecules/caffeine_v3000.sdf")).unwrap(),
         std::fs::read(repo_data("molecules/caffeine.mol2")).unwrap(),
+        std::fs::read(repo_data("vtk/skull16_iso.vtp")).unwrap(),
+        std::fs::read(repo_data("vtk/block_hex.vtk")).unwrap(),
+        std::fs::read(repo_data("vtk/ball_tets.vtu")).unwrap(),
     ];
     for file in &real {
         for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
@@ -1706,4 +1709,59 @@ fn oriented_volumes_are_turned_onto_the_patients_axes() {
             "{name}"
         );
     }
+}
+
+/// Files written by VTK 9.7 (Python): the skull at every 4th voxel as XML image data
+/// (zlib, base64) and legacy binary structured points; its isosurface at 2.9 by VTK's marching
+/// cubes (2,024 triangles on 1,028 points) as XML and legacy binary poly data; the tetrahedra of
+/// a Delaunay ball (`.vtu`) and a 4 x 3 x 2 block of hexahedra (legacy), drawn as the boundary
+/// VTK's own surface filter finds (144 triangles; 52 quads).
+#[test]
+fn vtk_files_load_as_volumes_and_surfaces() {
+    let (skull16, spacing16) = skull_every(4);
+    for name in ["skull16.vti", "skull16.vtk"] {
+        let v = load_default(&repo_data(&format!("vtk/{name}"))).volumes.remove(0);
+        assert_eq!(v.dims, [16; 3], "{name}");
+        assert!(
+            (v.spacing - spacing16).abs().max_element() < 1e-4,
+            "{name}: {}",
+            v.spacing
+        );
+        assert!(v.data == skull16, "{name}: voxels differ");
+    }
+    let iso: Vec<Scene> = ["skull16_iso.vtp", "skull16_iso.vtk"]
+        .iter()
+        .map(|name| load_default(&repo_data(&format!("vtk/{name}"))))
+        .collect();
+    for scene in &iso {
+        assert_eq!(triangles(scene), 2024);
+        let positions = &scene.meshes[0].positions;
+        // VTK's first and last points (smooth normals keep every point once per crease side).
+        for point in [
+            glam::Vec3::new(110.4054, 47.3166, 14.28278),
+            glam::Vec3::new(141.9498, 189.2664, 210.0868),
+        ] {
+            assert!(positions.iter().any(|p| p.distance(point) < 1e-3), "{point}");
+        }
+    }
+    let ball = load_default(&repo_data("vtk/ball_tets.vtu"));
+    assert_eq!(triangles(&ball), 144);
+    let block = load_default(&repo_data("vtk/block_hex.vtk"));
+    assert_eq!(triangles(&block), 104);
+    // Every boundary face is wound outward: seen from outside, each normal points away from the
+    // solid's centre.
+    for (scene, centre) in [(&ball, glam::Vec3::ZERO), (&block, glam::Vec3::new(2.0, 1.5, 1.0))] {
+        let mesh = &scene.meshes[0];
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+            let normal = (b - a).cross(c - a);
+            assert!(normal.dot((a + b + c) / 3.0 - centre) > 0.0, "a face winds inward");
+        }
+    }
+    expect_error("grid.vtk", b"# vtk DataFile Version 3.0\nx\nASCII\nDATASET RECTILINEAR_GRID\nDIMENSIONS 2 2 2\nX_COORDINATES 2 float\n0 1\nY_COORDINATES 2 float\n0 1\nZ_COORDINATES 2 float\n0 1\n", "rectilinear");
+    expect_error(
+        "cut.vtp",
+        &std::fs::read(repo_data("vtk/skull16_iso.vtp")).unwrap()[..3000],
+        "VTK",
+    );
 }

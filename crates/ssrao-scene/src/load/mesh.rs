@@ -158,7 +158,7 @@ fn visible_triangles(positions: &[Vec3], triangles: Vec<[u32; 3]>) -> Vec<[u32; 
 
 /// A mesh from positions and triangles, with the file's normals when usable and its vertex
 /// colours (`colors`: one per position, or empty).
-fn build_mesh(
+pub(super) fn build_mesh(
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     colors: Vec<[f32; 3]>,
@@ -196,7 +196,7 @@ fn srgb_to_linear(rgb: [f32; 3], full_scale: f32) -> [f32; 3] {
     rgb.map(|c| ssrao_core::shading::srgb_to_linear(c / full_scale))
 }
 
-fn check_indices(path: &Path, triangles: &[[u32; 3]], vertex_count: usize) -> Result<(), LoadError> {
+pub(super) fn check_indices(path: &Path, triangles: &[[u32; 3]], vertex_count: usize) -> Result<(), LoadError> {
     if let Some(bad) = triangles.iter().flatten().find(|&&i| i as usize >= vertex_count) {
         return Err(LoadError::new(
             path,
@@ -206,7 +206,7 @@ fn check_indices(path: &Path, triangles: &[[u32; 3]], vertex_count: usize) -> Re
     Ok(())
 }
 
-fn mesh_scene(path: &Path, meshes: Vec<Mesh>) -> Scene {
+pub(super) fn mesh_scene(path: &Path, meshes: Vec<Mesh>) -> Scene {
     let mut scene = Scene::new(
         path.file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -259,7 +259,7 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
 /// it is not, since a fan then covers its notches and holes (an L-shaped floor, a ring cut
 /// open, as CAD and modelling programs export n-gons). A polygon no ear can be cut from
 /// (self-intersecting, or too flat to have a plane) is fanned.
-fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut Vec<[u32; 3]>) {
+pub(super) fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut Vec<[u32; 3]>) {
     // Ear clipping is quadratic: very large polygons are fanned.
     const MAX_CLIPPED: usize = 4096;
     let n = polygon.len();

@@ -7,6 +7,7 @@ mod molecule;
 mod nrrd;
 mod small_molecule;
 mod volume;
+mod vtk;
 
 pub use mesh::{smooth_normals, MeshOptions};
 pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, MoleculeStyle};
@@ -128,6 +129,10 @@ pub enum Format {
     Nrrd,
     /// MetaImage volume (`.mha`, or a `.mhd` header naming its data file).
     MetaImage,
+    /// Legacy VTK file (`.vtk`): image data, poly data or an unstructured grid.
+    VtkLegacy,
+    /// VTK XML file: `.vti` image data, `.vtp` poly data, `.vtu` unstructured grid.
+    VtkXml,
 }
 
 /// Reads a whole file, decompressing gzip (by magic number, whatever the name).
@@ -167,6 +172,8 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "raw" => Some(Format::Raw),
         "nrrd" | "nhdr" => Some(Format::Nrrd),
         "mha" | "mhd" => Some(Format::MetaImage),
+        "vtk" => Some(Format::VtkLegacy),
+        "vti" | "vtp" | "vtu" => Some(Format::VtkXml),
         _ => None,
     };
     by_ext.or_else(|| {
@@ -174,6 +181,10 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         let first = head.trim_start();
         if content.starts_with(b"#INRIMAGE-4#") {
             Some(Format::Inr)
+        } else if content.starts_with(b"# vtk DataFile") {
+            Some(Format::VtkLegacy)
+        } else if first.starts_with("<?xml") && head.contains("<VTKFile") {
+            Some(Format::VtkXml)
         } else if content.starts_with(b"NRRD000") {
             Some(Format::Nrrd)
         } else if first.starts_with("ObjectType = Image") || first.starts_with("NDims = ") {
@@ -241,7 +252,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu, optionally .gz)",
         )
     })?;
     let mut scene = match format {
@@ -264,6 +275,15 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,
         Format::Nrrd => nrrd::load_nrrd(path, &bytes, &options.volume)?,
         Format::MetaImage => metaimage::load_metaimage(path, &bytes, &options.volume)?,
+        Format::VtkLegacy | Format::VtkXml => guarded(path, "vtkio", || {
+            vtk::load_vtk(
+                path,
+                &bytes,
+                format == Format::VtkLegacy,
+                &options.mesh,
+                &options.volume,
+            )
+        })?,
     };
     let Some((min, max)) = scene.bounds() else {
         return Err(LoadError::new(path, "the file holds no geometry"));

@@ -1,0 +1,382 @@
+//! VTK files through the vtkio crate: legacy `.vtk` (ASCII or binary) and the XML formats
+//! `.vti` (image data: a volume, its first point scalar), `.vtp` (poly data: polygons and triangle
+//! strips) and `.vtu` (unstructured grids: the surface cells, and the boundary of the volume
+//! cells: tetrahedra, hexahedra, voxels, wedges, pyramids and their quadratic kinds by their
+//! corners), as ParaView, VTK and meshio write them. Lines and vertices are not drawn.
+
+use super::mesh::{build_mesh, mesh_scene, triangulate_polygon, MeshOptions};
+use super::volume::{volume_scene, VolumeOptions};
+use super::LoadError;
+use crate::Scene;
+use glam::{DVec3, Vec3};
+use std::collections::HashMap;
+use std::path::Path;
+use vtkio::model::{
+    Attribute, Attributes, CellType, DataSet, ElementType, Extent, IOBuffer, Piece, PieceData, VertexNumbers,
+};
+
+/// Reads a VTK file of any of the four kinds (`legacy` for `.vtk`, else XML).
+pub(super) fn load_vtk(
+    path: &Path,
+    bytes: &[u8],
+    legacy: bool,
+    mesh: &MeshOptions,
+    volume: &VolumeOptions,
+) -> Result<Scene, LoadError> {
+    let vtk = if legacy {
+        // Binary legacy files are big-endian, as the format says and VTK writes them.
+        vtkio::Vtk::parse_legacy_be(bytes)
+    } else {
+        vtkio::Vtk::parse_xml(&without_empty_topology(bytes)[..])
+    }
+    .map_err(|e| LoadError::new(path, format!("VTK: {e}")))?;
+    let fail = |message: String| LoadError::new(path, message);
+    match vtk.data {
+        DataSet::ImageData {
+            extent,
+            spacing,
+            pieces,
+            ..
+        } => {
+            let dims = extent.clone().into_dims().map(|d| d as usize);
+            let start = extent_start(&extent);
+            let mut data = vec![f32::NAN; dims.iter().product()];
+            for piece in pieces {
+                let piece = loaded(path, piece)?;
+                let piece_dims = piece.extent.clone().into_dims().map(|d| d as usize);
+                let offset = [0, 1, 2].map(|a| (extent_start(&piece.extent)[a] - start[a]).max(0) as usize);
+                let values = first_scalar(&piece.data, piece_dims.iter().product())
+                    .ok_or_else(|| fail("VTK image data has no point scalars".into()))?;
+                for k in 0..piece_dims[2] {
+                    for j in 0..piece_dims[1] {
+                        for i in 0..piece_dims[0] {
+                            let (x, y, z) = (i + offset[0], j + offset[1], k + offset[2]);
+                            if x < dims[0] && y < dims[1] && z < dims[2] {
+                                data[x + dims[0] * (y + dims[1] * z)] =
+                                    values[i + piece_dims[0] * (j + piece_dims[1] * k)];
+                            }
+                        }
+                    }
+                }
+            }
+            let spacing = Vec3::from_array(spacing).abs();
+            let spacing = if spacing.min_element() > 0.0 {
+                spacing
+            } else {
+                Vec3::ONE
+            };
+            volume_scene(path, dims, spacing, data, None, volume)
+        }
+        DataSet::PolyData { pieces, .. } => {
+            let mut surface = Surface::default();
+            for piece in pieces {
+                let piece = loaded(path, piece)?;
+                let base = surface.add_points(path, &piece.points)?;
+                if let Some(polys) = piece.polys {
+                    for polygon in cells(polys) {
+                        surface.polygon(&polygon, base);
+                    }
+                }
+                if let Some(strips) = piece.strips {
+                    for strip in cells(strips) {
+                        surface.strip(&strip, base);
+                    }
+                }
+            }
+            surface.into_scene(path, mesh)
+        }
+        DataSet::UnstructuredGrid { pieces, .. } => {
+            let mut surface = Surface::default();
+            for piece in pieces {
+                let piece = loaded(path, piece)?;
+                let base = surface.add_points(path, &piece.points)?;
+                let corners = cells(piece.cells.cell_verts);
+                if corners.len() != piece.cells.types.len() {
+                    return Err(fail(format!(
+                        "VTK: {} cells but {} cell types",
+                        corners.len(),
+                        piece.cells.types.len()
+                    )));
+                }
+                // Faces of volume cells, keyed by their sorted corners: a face two cells share is
+                // inside; the boundary is the faces seen once.
+                let mut faces: HashMap<Vec<u64>, (Vec<u64>, DVec3)> = HashMap::new();
+                for (cell, kind) in corners.iter().zip(&piece.cells.types) {
+                    match cell_shape(*kind) {
+                        Shape::Surface(corner_count) => surface.polygon(&cell[..corner_count.min(cell.len())], base),
+                        Shape::Strip => surface.strip(cell, base),
+                        Shape::Pixel if cell.len() >= 4 => surface.polygon(&[cell[0], cell[1], cell[3], cell[2]], base),
+                        Shape::Volume(corner_count, local_faces) if cell.len() >= corner_count => {
+                            let centre = cell[..corner_count]
+                                .iter()
+                                .map(|&v| surface.point(v + base))
+                                .sum::<DVec3>()
+                                / corner_count as f64;
+                            for face in local_faces {
+                                let global: Vec<u64> = face.iter().map(|&k| cell[k]).collect();
+                                let mut key = global.clone();
+                                key.sort_unstable();
+                                if faces.remove(&key).is_none() {
+                                    faces.insert(key, (global, centre));
+                                }
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                // Each boundary face wound to face away from its cell.
+                let mut boundary: Vec<_> = faces.into_values().collect();
+                boundary.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+                for (mut face, centre) in boundary {
+                    let at = |k: usize| surface.point(face[k] + base);
+                    let normal: DVec3 = (0..face.len()).map(|k| at(k).cross(at((k + 1) % face.len()))).sum();
+                    let middle = (0..face.len()).map(at).sum::<DVec3>() / face.len() as f64;
+                    if normal.dot(middle - centre) < 0.0 {
+                        face.reverse();
+                    }
+                    surface.polygon(&face, base);
+                }
+            }
+            surface.into_scene(path, mesh)
+        }
+        DataSet::StructuredGrid { .. } | DataSet::RectilinearGrid { .. } => Err(fail(
+            "VTK structured and rectilinear grids are not read (image data, poly data and unstructured grids are)"
+                .into(),
+        )),
+        DataSet::Field { .. } => Err(fail("the VTK file holds only field data: no geometry".into())),
+    }
+}
+
+/// `xml` without the empty `Verts`, `Lines`, `Strips` and `Polys` sections of its poly data
+/// pieces, which VTK writes into every `.vtp` (`NumberOfVerts="0"`) and vtkio 0.7.0-rc2 cannot
+/// read when compressed (it sizes the output of a zero-block array with `blocks - 1`). Nothing
+/// else changes: appended data is addressed by offsets into its own section, which stays.
+fn without_empty_topology(xml: &[u8]) -> std::borrow::Cow<'_, [u8]> {
+    let find = |haystack: &[u8], needle: &[u8], from: usize| {
+        haystack
+            .get(from..)?
+            .windows(needle.len())
+            .position(|w| w == needle)
+            .map(|p| p + from)
+    };
+    // The markup ends where appended binary data begins.
+    let markup_end = find(xml, b"<AppendedData", 0).unwrap_or(xml.len());
+    let mut removed: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut at = 0;
+    while let Some(piece) = find(&xml[..markup_end], b"<Piece", at) {
+        let tag_end = find(&xml[..markup_end], b">", piece).unwrap_or(markup_end);
+        let piece_end = find(&xml[..markup_end], b"</Piece>", tag_end).unwrap_or(markup_end);
+        let tag = String::from_utf8_lossy(&xml[piece..tag_end]);
+        for section in ["Verts", "Lines", "Strips", "Polys"] {
+            let empty = tag.split_once(&format!("NumberOf{section}=")).is_some_and(|(_, rest)| {
+                let digits: String = rest
+                    .trim_start_matches(['"', '\''])
+                    .chars()
+                    .take_while(char::is_ascii_digit)
+                    .collect();
+                digits.parse::<u64>() == Ok(0)
+            });
+            let open = format!("<{section}>");
+            let close = format!("</{section}>");
+            if let (true, Some(start)) = (empty, find(&xml[..piece_end], open.as_bytes(), tag_end)) {
+                if let Some(end) = find(&xml[..piece_end], close.as_bytes(), start) {
+                    removed.push(start..end + close.len());
+                }
+            }
+        }
+        at = piece_end.max(piece + 1);
+    }
+    if removed.is_empty() {
+        return std::borrow::Cow::Borrowed(xml);
+    }
+    removed.sort_by_key(|r| r.start);
+    let mut out = Vec::with_capacity(xml.len());
+    let mut from = 0;
+    for range in removed {
+        out.extend_from_slice(&xml[from..range.start]);
+        from = range.end;
+    }
+    out.extend_from_slice(&xml[from..]);
+    std::borrow::Cow::Owned(out)
+}
+
+/// The data of `piece`: inline, or (parallel formats) in the file it names beside `path`.
+fn loaded<P: PieceData>(path: &Path, piece: Piece<P>) -> Result<P, LoadError> {
+    piece
+        .into_loaded_piece_data(Some(path))
+        .map_err(|e| LoadError::new(path, format!("VTK: cannot load a piece: {e}")))
+}
+
+/// The first index of each axis of `extent` (0 for legacy dimensions).
+fn extent_start(extent: &Extent) -> [i64; 3] {
+    match extent {
+        Extent::Dims(_) => [0; 3],
+        Extent::Ranges(ranges) => ranges.clone().map(|r| *r.start() as i64),
+    }
+}
+
+/// The first component of the first scalar array of `data` over `count` points (point data, else
+/// cell data), as f32.
+fn first_scalar(data: &Attributes, count: usize) -> Option<Vec<f32>> {
+    data.point.iter().chain(&data.cell).find_map(|attribute| {
+        let Attribute::DataArray(array) = attribute else {
+            return None;
+        };
+        let components = match &array.elem {
+            ElementType::Scalars { num_comp, .. } => *num_comp as usize,
+            ElementType::Generic(n) => *n as usize,
+            _ => return None,
+        };
+        let values: Vec<f32> = array.data.cast_into::<f32>()?;
+        (components >= 1 && values.len() >= count * components)
+            .then(|| values.iter().step_by(components).take(count).copied().collect())
+    })
+}
+
+/// The corner lists of `cells` (either layout).
+fn cells(cells: VertexNumbers) -> Vec<Vec<u64>> {
+    let (connectivity, offsets) = cells.into_xml();
+    // Offsets are cell ends; legacy files of version 5 list cell starts and the end (a leading
+    // 0, one more than the cells), which vtkio passes on as they are.
+    let ends = offsets.strip_prefix(&[0]).unwrap_or(&offsets);
+    let mut start = 0usize;
+    ends.iter()
+        .map(|&end| {
+            let end = (end as usize).clamp(start, connectivity.len());
+            let cell = connectivity[start..end].to_vec();
+            start = end;
+            cell
+        })
+        .collect()
+}
+
+/// How a cell type is drawn.
+enum Shape {
+    /// A polygon of its first `n` corners (all corners: `usize::MAX`).
+    Surface(usize),
+    /// A triangle strip.
+    Strip,
+    /// A pixel: a quad whose corners run in x, then y (0 1 3 2 around it).
+    Pixel,
+    /// A volume cell of `n` corners with these faces (corner numbers).
+    Volume(usize, &'static [&'static [usize]]),
+    /// Not drawn (vertices, lines, polyhedra).
+    Skipped,
+}
+
+const TETRA: &[&[usize]] = &[&[0, 1, 3], &[1, 2, 3], &[2, 0, 3], &[0, 2, 1]];
+const HEXAHEDRON: &[&[usize]] = &[
+    &[0, 4, 7, 3],
+    &[1, 2, 6, 5],
+    &[0, 1, 5, 4],
+    &[3, 7, 6, 2],
+    &[0, 3, 2, 1],
+    &[4, 5, 6, 7],
+];
+const VOXEL: &[&[usize]] = &[
+    &[0, 2, 6, 4],
+    &[1, 5, 7, 3],
+    &[0, 4, 5, 1],
+    &[2, 3, 7, 6],
+    &[0, 1, 3, 2],
+    &[4, 6, 7, 5],
+];
+const WEDGE: &[&[usize]] = &[&[0, 1, 2], &[3, 5, 4], &[0, 3, 4, 1], &[1, 4, 5, 2], &[2, 5, 3, 0]];
+const PYRAMID: &[&[usize]] = &[&[0, 3, 2, 1], &[0, 1, 4], &[1, 2, 4], &[2, 3, 4], &[3, 0, 4]];
+
+fn cell_shape(kind: CellType) -> Shape {
+    match kind {
+        CellType::Triangle | CellType::QuadraticTriangle | CellType::BiquadraticTriangle => Shape::Surface(3),
+        CellType::Quad | CellType::QuadraticQuad | CellType::BiquadraticQuad | CellType::QuadraticLinearQuad => {
+            Shape::Surface(4)
+        }
+        CellType::Polygon => Shape::Surface(usize::MAX),
+        CellType::Pixel => Shape::Pixel,
+        CellType::TriangleStrip => Shape::Strip,
+        CellType::Tetra | CellType::QuadraticTetra => Shape::Volume(4, TETRA),
+        CellType::Hexahedron | CellType::QuadraticHexahedron | CellType::TriquadraticHexahedron => {
+            Shape::Volume(8, HEXAHEDRON)
+        }
+        CellType::Voxel => Shape::Volume(8, VOXEL),
+        CellType::Wedge | CellType::QuadraticWedge | CellType::QuadraticLinearWedge => Shape::Volume(6, WEDGE),
+        CellType::Pyramid | CellType::QuadraticPyramid => Shape::Volume(5, PYRAMID),
+        _ => Shape::Skipped,
+    }
+}
+
+/// Triangles gathered from the pieces of a file, its points kept in f64 until the file is
+/// recentred.
+#[derive(Default)]
+struct Surface {
+    points: Vec<DVec3>,
+    /// Polygons as indices into `points`, triangulated once the points are final.
+    polygons: Vec<Vec<u32>>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl Surface {
+    /// Appends a piece's points; returns the index of its first.
+    fn add_points(&mut self, path: &Path, points: &IOBuffer) -> Result<u64, LoadError> {
+        let base = self.points.len() as u64;
+        let values: Vec<f64> = points
+            .cast_into::<f64>()
+            .ok_or_else(|| LoadError::new(path, "VTK points are not numbers"))?;
+        self.points
+            .extend(values.chunks_exact(3).map(|p| DVec3::new(p[0], p[1], p[2])));
+        Ok(base)
+    }
+
+    fn point(&self, index: u64) -> DVec3 {
+        self.points.get(index as usize).copied().unwrap_or(DVec3::ZERO)
+    }
+
+    fn polygon(&mut self, corners: &[u64], base: u64) {
+        if corners.len() >= 3 {
+            self.polygons.push(
+                corners
+                    .iter()
+                    .map(|&v| (v + base).min(u32::MAX as u64) as u32)
+                    .collect(),
+            );
+        }
+    }
+
+    fn strip(&mut self, corners: &[u64], base: u64) {
+        let corners: Vec<u32> = corners
+            .iter()
+            .map(|&v| (v + base).min(u32::MAX as u64) as u32)
+            .collect();
+        for k in 0..corners.len().saturating_sub(2) {
+            let [a, b, c] = [corners[k], corners[k + 1], corners[k + 2]];
+            self.triangles.push(if k % 2 == 0 { [a, b, c] } else { [b, a, c] });
+        }
+    }
+
+    fn into_scene(mut self, path: &Path, options: &MeshOptions) -> Result<Scene, LoadError> {
+        let offset = super::far_offset(self.points.iter().copied());
+        let positions = super::shifted(&self.points, offset);
+        for polygon in &self.polygons {
+            triangulate_polygon(&positions, polygon, &mut self.triangles);
+        }
+        super::mesh::check_indices(path, &self.triangles, positions.len())?;
+        if self.triangles.is_empty() {
+            return Err(LoadError::new(
+                path,
+                "the VTK file has no polygons or surface cells to draw",
+            ));
+        }
+        let mut scene = mesh_scene(
+            path,
+            vec![build_mesh(
+                positions,
+                None,
+                Vec::new(),
+                self.triangles,
+                options.color,
+                options,
+            )],
+        );
+        scene.offset = offset;
+        Ok(scene)
+    }
+}
