@@ -1765,3 +1765,30 @@ fn vtk_files_load_as_volumes_and_surfaces() {
         "VTK",
     );
 }
+
+/// Parallel VTK files (VTK 9.7's P-writers, two pieces each, from streaming sources): every piece
+/// is read, as VTK's own readers read them: a sphere's 672 triangles; the wavelet image's
+/// 16 x 12 x 10 samples across its two extents; its tetrahedra's boundary per piece (1,992
+/// triangles, VTK's surface filter on the appended pieces).
+#[test]
+fn parallel_vtk_files_load_every_piece() {
+    let sphere = load_default(&repo_data("vtk/parallel/sphere.pvtp"));
+    assert_eq!(triangles(&sphere), 672);
+    let wavelet = load_default(&repo_data("vtk/parallel/wavelet.pvti")).volumes.remove(0);
+    assert_eq!(wavelet.dims, [16, 12, 10]);
+    assert_eq!(
+        (wavelet.voxel(3, 4, 5), wavelet.voxel(15, 11, 9)),
+        (115.898636, 18.130066)
+    );
+    assert!(wavelet.data.iter().all(|v| v.is_finite()), "a sample no piece covers");
+    let tets = load_default(&repo_data("vtk/parallel/wavelet_tets.pvtu"));
+    assert_eq!(triangles(&tets), 1992);
+    // A piece that is missing is named.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(repo_data("vtk/parallel/sphere.pvtp"), dir.path().join("sphere.pvtp")).unwrap();
+    let error = load(&dir.path().join("sphere.pvtp"), &LoadOptions::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("sphere_0.vtp"), "{error}");
+}

@@ -131,7 +131,8 @@ pub enum Format {
     MetaImage,
     /// Legacy VTK file (`.vtk`): image data, poly data or an unstructured grid.
     VtkLegacy,
-    /// VTK XML file: `.vti` image data, `.vtp` poly data, `.vtu` unstructured grid.
+    /// VTK XML file: `.vti` image data, `.vtp` poly data, `.vtu` unstructured grid, and their
+    /// parallel forms (`.pvti`, `.pvtp`, `.pvtu`).
     VtkXml,
 }
 
@@ -173,7 +174,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "nrrd" | "nhdr" => Some(Format::Nrrd),
         "mha" | "mhd" => Some(Format::MetaImage),
         "vtk" => Some(Format::VtkLegacy),
-        "vti" | "vtp" | "vtu" => Some(Format::VtkXml),
+        "vti" | "vtp" | "vtu" | "pvti" | "pvtp" | "pvtu" => Some(Format::VtkXml),
         _ => None,
     };
     by_ext.or_else(|| {
@@ -252,7 +253,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = detect_format(path, &bytes).ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, optionally .gz)",
         )
     })?;
     let mut scene = match format {

@@ -2,7 +2,8 @@
 //! `.vti` (image data: a volume, its first point scalar), `.vtp` (poly data: polygons and triangle
 //! strips) and `.vtu` (unstructured grids: the surface cells, and the boundary of the volume
 //! cells: tetrahedra, hexahedra, voxels, wedges, pyramids and their quadratic kinds by their
-//! corners), as ParaView, VTK and meshio write them. Lines and vertices are not drawn.
+//! corners), as ParaView, VTK and meshio write them, and their parallel forms (`.pvti`, `.pvtp`,
+//! `.pvtu`: pieces in serial files beside them). Lines and vertices are not drawn.
 
 use super::mesh::{build_mesh, mesh_scene, triangulate_polygon, MeshOptions};
 use super::volume::{volume_scene, VolumeOptions};
@@ -200,11 +201,22 @@ fn without_empty_topology(xml: &[u8]) -> std::borrow::Cow<'_, [u8]> {
     std::borrow::Cow::Owned(out)
 }
 
-/// The data of `piece`: inline, or (parallel formats) in the file it names beside `path`.
+/// The data of `piece`: inline, or (parallel formats: `.pvtu`, `.pvtp`, `.pvti`) in the serial
+/// file it names beside `path`, read as the serial files are.
 fn loaded<P: PieceData>(path: &Path, piece: Piece<P>) -> Result<P, LoadError> {
-    piece
-        .into_loaded_piece_data(Some(path))
-        .map_err(|e| LoadError::new(path, format!("VTK: cannot load a piece: {e}")))
+    match piece {
+        Piece::Source(name, _) => {
+            let piece_path = path.parent().unwrap_or(Path::new("")).join(&name);
+            let bytes = super::read_bytes(&piece_path)?;
+            let vtk = vtkio::Vtk::parse_xml(&without_empty_topology(&bytes)[..])
+                .map_err(|e| LoadError::new(&piece_path, format!("VTK piece of {}: {e}", path.display())))?;
+            P::from_data_set(vtk.data, Some(&piece_path))
+                .map_err(|e| LoadError::new(&piece_path, format!("VTK piece of {}: {e}", path.display())))
+        }
+        other => other
+            .into_loaded_piece_data(Some(path))
+            .map_err(|e| LoadError::new(path, format!("VTK: cannot load a piece: {e}"))),
+    }
 }
 
 /// The first index of each axis of `extent` (0 for legacy dimensions).
