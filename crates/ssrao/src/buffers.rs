@@ -58,10 +58,15 @@ pub struct BuffersArgs {
     #[arg(long)]
     pub far: Option<f32>,
     /// Vertical field of view in degrees of the perspective camera that rendered the images.
-    #[arg(long, default_value_t = 45.0)]
+    #[arg(long, default_value_t = 45.0, conflicts_with = "focal_px")]
     pub fov: f32,
-    /// Orthographic camera instead: half the view height in world units.
+    /// The camera's vertical focal length in pixels instead of --fov (a pinhole camera's fy, as
+    /// OpenCV, COLMAP and NeRF data give it): fov = 2 atan(height / (2 fy)). The principal point is
+    /// taken at the image centre.
     #[arg(long)]
+    pub focal_px: Option<f32>,
+    /// Orthographic camera instead: half the view height in world units.
+    #[arg(long, conflicts_with_all = ["fov", "focal_px"])]
     pub ortho_half_height: Option<f32>,
     /// How the normal values are stored [default: signed for EXR, NumPy and PFM, unsigned for PNG].
     #[arg(long, value_enum)]
@@ -430,13 +435,17 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             args.depth.display()
         )));
     }
-    let projection = match args.ortho_half_height {
-        Some(h) if h.is_finite() && h > 0.0 => Projection::Orthographic { half_height: h },
-        Some(h) => return Err(CliError::Parameter(format!("--ortho-half-height must be > 0, got {h}"))),
-        None if args.fov.is_finite() && args.fov > 0.0 && args.fov < 180.0 => {
+    let projection = match (args.ortho_half_height, args.focal_px) {
+        (Some(h), _) if h.is_finite() && h > 0.0 => Projection::Orthographic { half_height: h },
+        (Some(h), _) => return Err(CliError::Parameter(format!("--ortho-half-height must be > 0, got {h}"))),
+        (None, Some(f)) if f.is_finite() && f > 0.0 => Projection::Perspective {
+            fov_y_deg: (2.0 * (height as f32 / (2.0 * f)).atan()).to_degrees(),
+        },
+        (None, Some(f)) => return Err(CliError::Parameter(format!("--focal-px must be > 0, got {f}"))),
+        (None, None) if args.fov.is_finite() && args.fov > 0.0 && args.fov < 180.0 => {
             Projection::Perspective { fov_y_deg: args.fov }
         }
-        None => {
+        (None, None) => {
             return Err(CliError::Parameter(format!(
                 "--fov must be in (0, 180) degrees, got {}",
                 args.fov

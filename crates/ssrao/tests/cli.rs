@@ -1305,6 +1305,33 @@ fn numpy_and_pfm_buffers_give_the_render_its_ao() {
     // Half-precision normals move the AO a little.
     assert!(largest_difference(&ao_of("r-depth.npy", "n16.npy"), &from_npy) < 0.02);
 
+    // A pinhole camera's focal length in pixels: fy = (h / 2) / tan(fov / 2).
+    let focal = format!("{}", 32.0 / 22.5f64.to_radians().tan());
+    ssrao_ok(
+        dir.path(),
+        &[
+            &[
+                "ao",
+                "--depth",
+                "r-depth.npy",
+                "--normal",
+                "r-normal.npy",
+                "--focal-px",
+                &focal,
+                "-o",
+                "f.npy",
+            ],
+            &common[4..],
+        ]
+        .concat(),
+    );
+    assert!(largest_difference(&read_npy(&dir.path().join("f.npy")).1, &from_npy) < 1e-4);
+    let depth_file = dir.path().join("r-depth.npy").to_string_lossy().into_owned();
+    assert_clean_failure(
+        &["ao", "--depth", &depth_file, "--focal-px", "0"],
+        "--focal-px must be > 0",
+    );
+
     write_pfm(&dir.path().join("d.pfm"), (w, h), 1, &depth, true);
     write_pfm(&dir.path().join("n.pfm"), (w, h), 3, &normal, false);
     assert_eq!(ao_of("d.pfm", "n.pfm"), from_npy);
