@@ -199,22 +199,7 @@ fn parse_point(s: &str) -> Result<DVec3, String> {
 }
 
 fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let parts: Vec<&str> = s.split(',').collect();
-    if parts.len() != 3 {
-        return Err(format!(
-            "expected three comma-separated numbers like 1,2.5,-3, got '{s}'"
-        ));
-    }
-    let mut v = [0.0f32; 3];
-    for (slot, part) in v.iter_mut().zip(&parts) {
-        *slot = part
-            .trim()
-            .parse::<f32>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("'{part}' is not a finite number"))?;
-    }
-    Ok(Vec3::from(v))
+    parse_point(s).map(|p| p.as_vec3())
 }
 
 /// What to render: a file or a built-in scene, and how to read it.

@@ -7,7 +7,7 @@
 //! ITK's MetaIO is C++ and no Rust crate reads the format, which is a short text header, so it is
 //! read here.
 
-use super::volume::{spatial_voxels, volume_scene, VolumeOptions, VoxelType};
+use super::volume::{read_data_file, spatial_voxels, volume_scene, VolumeOptions, VoxelType};
 use super::LoadError;
 use crate::Scene;
 use glam::Vec3;
@@ -176,21 +176,8 @@ pub(super) fn load_metaimage(path: &Path, bytes: &[u8], options: &VolumeOptions)
     let (data_path, stored) = if data_entry.value.eq_ignore_ascii_case("local") {
         (path.to_path_buf(), &bytes[data_start..])
     } else {
-        let name = data_entry.value.as_str();
-        if name.to_ascii_uppercase().starts_with("LIST") || name.contains('%') || name.split_whitespace().count() > 1 {
-            return Err(LoadError::at_line(
-                path,
-                data_entry.line,
-                format!("ElementDataFile '{name}': only a single data file is read, not a list or a pattern"),
-            ));
-        }
-        let data_path = path.parent().unwrap_or(Path::new("")).join(name);
-        external = std::fs::read(&data_path).map_err(|e| {
-            LoadError::new(
-                &data_path,
-                format!("cannot read the data file of {}: {e}", path.display()),
-            )
-        })?;
+        let (data_path, read) = read_data_file(path, "ElementDataFile", &data_entry.value, data_entry.line)?;
+        external = read;
         (data_path, &external[..])
     };
     let count: usize = array_sizes.iter().product();
@@ -214,17 +201,7 @@ pub(super) fn load_metaimage(path: &Path, bytes: &[u8], options: &VolumeOptions)
         Some(h) => return Err(LoadError::new(path, format!("bad HeaderSize {h}"))),
         None => 0,
     };
-    if body.len() < start + needed {
-        return Err(LoadError::new(
-            &data_path,
-            format!(
-                "truncated: {count} voxels of {} bytes need {needed} bytes, found {}",
-                voxel.size(),
-                body.len().saturating_sub(start)
-            ),
-        ));
-    }
-    let data = voxel.decode(&body[start..start + needed], big_endian);
+    let data = voxel.decode_at(&data_path, body, start, count, big_endian)?;
     let dims = [array_sizes[1], array_sizes[2], array_sizes[3]];
     let voxels = if array_sizes.len() == 4 && channels == 1 {
         data

@@ -7,7 +7,7 @@
 //! No NRRD crate on crates.io is both maintained and complete (encodings, detached data), and the
 //! format is a short text header, so it is read here.
 
-use super::volume::{spatial_voxels, volume_scene, VolumeOptions, VoxelType};
+use super::volume::{read_data_file, spatial_voxels, volume_scene, VolumeOptions, VoxelType};
 use super::LoadError;
 use crate::Scene;
 use glam::Vec3;
@@ -177,21 +177,8 @@ pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
     let detached;
     let (data_path, mut stored) = match get(&["data file", "datafile"]) {
         Some(field) => {
-            let name = field.value.as_str();
-            if name.starts_with("LIST") || name.contains('%') || name.split_whitespace().count() > 1 {
-                return Err(LoadError::at_line(
-                    path,
-                    field.line,
-                    format!("data file '{name}': only a single data file is read, not a list or a pattern"),
-                ));
-            }
-            let data_path = path.parent().unwrap_or(Path::new("")).join(name);
-            detached = std::fs::read(&data_path).map_err(|e| {
-                LoadError::new(
-                    &data_path,
-                    format!("cannot read the data file of {}: {e}", path.display()),
-                )
-            })?;
+            let (data_path, read) = read_data_file(path, "data file", &field.value, field.line)?;
+            detached = read;
             (data_path, &detached[..])
         }
         None => (path.to_path_buf(), &bytes[data_start..]),
@@ -250,17 +237,7 @@ pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
             } else {
                 byte_skip as usize
             };
-            if body.len() < start + needed {
-                return Err(LoadError::new(
-                    &data_path,
-                    format!(
-                        "truncated: {count} voxels of {} bytes need {needed} bytes, found {}",
-                        voxel.size(),
-                        body.len().saturating_sub(start)
-                    ),
-                ));
-            }
-            voxel.decode(&body[start..start + needed], big_endian)
+            voxel.decode_at(&data_path, body, start, count, big_endian)?
         }
     };
     let dims = spatial.map(|axis| sizes[axis]);

@@ -42,6 +42,30 @@ impl VoxelType {
         }
     }
 
+    /// `count` voxels of `body` from byte `start` (of the file `data_path`) as floats, or an error
+    /// that says how short the file is.
+    pub(super) fn decode_at(
+        self,
+        data_path: &Path,
+        body: &[u8],
+        start: usize,
+        count: usize,
+        big_endian: bool,
+    ) -> Result<Vec<f32>, LoadError> {
+        let needed = count * self.size();
+        match body.get(start..start + needed) {
+            Some(voxels) => Ok(self.decode(voxels, big_endian)),
+            None => Err(LoadError::new(
+                data_path,
+                format!(
+                    "truncated: {count} voxels of {} bytes need {needed} bytes, found {}",
+                    self.size(),
+                    body.len().saturating_sub(start)
+                ),
+            )),
+        }
+    }
+
     /// The voxels of `body` (whole voxels only) as floats.
     pub(super) fn decode(self, body: &[u8], big_endian: bool) -> Vec<f32> {
         let size = self.size();
@@ -113,6 +137,31 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
     // The threshold sits at the upper edge of the best "below" bin, or in the middle of a run
     // of equally good ones.
     Some(lo + ((best + best_last) as f32 * 0.5 + 1.0) / scale)
+}
+
+/// The voxels a volume header names (`field`, on `line` of `header`): a single file beside the
+/// header, read whole; a list or a numbered pattern of slices is refused.
+pub(super) fn read_data_file(
+    header: &Path,
+    field: &str,
+    name: &str,
+    line: usize,
+) -> Result<(std::path::PathBuf, Vec<u8>), LoadError> {
+    if name.to_ascii_uppercase().starts_with("LIST") || name.contains('%') || name.split_whitespace().count() > 1 {
+        return Err(LoadError::at_line(
+            header,
+            line,
+            format!("{field} '{name}': only a single data file is read, not a list or a pattern"),
+        ));
+    }
+    let data_path = header.parent().unwrap_or(Path::new("")).join(name);
+    let bytes = std::fs::read(&data_path).map_err(|e| {
+        LoadError::new(
+            &data_path,
+            format!("cannot read the data file of {}: {e}", header.display()),
+        )
+    })?;
+    Ok((data_path, bytes))
 }
 
 /// The voxels of the three `spatial` axes (fastest first) of `data`, an array of `sizes`
