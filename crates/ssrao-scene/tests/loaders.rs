@@ -516,6 +516,7 @@ fn garbage_and_truncations_never_panic() {
         std::fs::read(repo_data("vtk/skull16_iso.vtp")).unwrap(),
         std::fs::read(repo_data("vtk/block_hex.vtk")).unwrap(),
         std::fs::read(repo_data("vtk/ball_tets.vtu")).unwrap(),
+        std::fs::read(repo_data("dicom/skull_series/IM0000")).unwrap(),
     ];
     for file in &real {
         for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
@@ -1791,4 +1792,50 @@ fn parallel_vtk_files_load_every_piece() {
         .unwrap_err()
         .to_string();
     assert!(error.contains("sphere_0.vtp"), "{error}");
+}
+
+/// A CT series written by pydicom 3.0 from the skull (every 2nd voxel across, every 4th slice;
+/// int16 with rescale slope 0.01 and intercept -1, axial, LPS identity), its 16 files in
+/// shuffled order beside a scout image of another series. Loaded from the directory or from any
+/// one of its files: the slices in position order at the spacing of their positions, the
+/// modality LUT applied, turned onto RAS (x and y reversed).
+#[test]
+fn a_dicom_series_loads_as_a_volume_in_slice_order() {
+    let raw = gunzip(&repo_data("volumes/skull_2.9.inr.gz"));
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("skull.inr"), raw).unwrap();
+    let skull = load_default(&dir.path().join("skull.inr")).volumes.remove(0);
+    let series = repo_data("dicom/skull_series");
+    for path in [series.clone(), series.join("IM0003")] {
+        let v = load_default(&path).volumes.remove(0);
+        assert_eq!(v.dims, [32, 32, 16], "{path:?}");
+        let expected = glam::Vec3::new(3.94305 * 2.0, 3.94305 * 2.0, 3.65079 * 4.0);
+        assert!((v.spacing - expected).abs().max_element() < 1e-3, "{}", v.spacing);
+        let mut worst = 0f32;
+        for k in 0..16 {
+            for j in 0..32 {
+                for i in 0..32 {
+                    let truth = skull.voxel(2 * (31 - i), 2 * (31 - j), 4 * k);
+                    worst = worst.max((v.voxel(i, j, k) - truth).abs());
+                }
+            }
+        }
+        // Stored in hundredths.
+        assert!(worst <= 0.0051, "{path:?}: worst {worst}");
+    }
+    // One image alone is no volume; a folder without DICOM files says so.
+    let lone = tempfile::tempdir().unwrap();
+    std::fs::copy(series.join("SCOUT"), lone.path().join("scout.dcm")).unwrap();
+    let error = load(&lone.path().join("scout.dcm"), &LoadOptions::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("scout.dcm") && error.contains("one image"), "{error}");
+    let empty = tempfile::tempdir().unwrap();
+    std::fs::write(empty.path().join("notes.txt"), "no images").unwrap();
+    let error = load(empty.path(), &LoadOptions::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("no DICOM files"), "{error}");
 }

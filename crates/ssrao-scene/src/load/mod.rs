@@ -1,6 +1,7 @@
 //! File loaders: the format is chosen by extension (a trailing `.gz` is decompressed
 //! transparently) and, where the extension says nothing, by the first bytes of the content.
 
+mod dicom;
 mod mesh;
 mod metaimage;
 mod molecule;
@@ -131,6 +132,8 @@ pub enum Format {
     MetaImage,
     /// Legacy VTK file (`.vtk`): image data, poly data or an unstructured grid.
     VtkLegacy,
+    /// DICOM: a series of slices (a directory, or one file of it) or a multi-frame file.
+    Dicom,
     /// VTK XML file: `.vti` image data, `.vtp` poly data, `.vtu` unstructured grid, and their
     /// parallel forms (`.pvti`, `.pvtp`, `.pvtu`).
     VtkXml,
@@ -174,13 +177,16 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "nrrd" | "nhdr" => Some(Format::Nrrd),
         "mha" | "mhd" => Some(Format::MetaImage),
         "vtk" => Some(Format::VtkLegacy),
+        "dcm" | "dicom" => Some(Format::Dicom),
         "vti" | "vtp" | "vtu" | "pvti" | "pvtp" | "pvtu" => Some(Format::VtkXml),
         _ => None,
     };
     by_ext.or_else(|| {
         let head = String::from_utf8_lossy(&content[..content.len().min(512)]);
         let first = head.trim_start();
-        if content.starts_with(b"#INRIMAGE-4#") {
+        if dicom::is_dicom(content) {
+            Some(Format::Dicom)
+        } else if content.starts_with(b"#INRIMAGE-4#") {
             Some(Format::Inr)
         } else if content.starts_with(b"# vtk DataFile") {
             Some(Format::VtkLegacy)
@@ -249,11 +255,17 @@ pub(crate) fn shifted(points: &[DVec3], offset: DVec3) -> Vec<Vec3> {
 
 /// Loads a file into a scene.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
-    let bytes = read_bytes(path)?;
-    let format = detect_format(path, &bytes).ok_or_else(|| {
+    // A directory is a DICOM series.
+    let bytes = if path.is_dir() { Vec::new() } else { read_bytes(path)? };
+    let format = if path.is_dir() {
+        Some(Format::Dicom)
+    } else {
+        detect_format(path, &bytes)
+    };
+    let format = format.ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, .dcm or a DICOM directory, optionally .gz)",
         )
     })?;
     let mut scene = match format {
@@ -276,6 +288,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,
         Format::Nrrd => nrrd::load_nrrd(path, &bytes, &options.volume)?,
         Format::MetaImage => metaimage::load_metaimage(path, &bytes, &options.volume)?,
+        Format::Dicom => guarded(path, "dicom-rs", || dicom::load_dicom(path, &options.volume))?,
         Format::VtkLegacy | Format::VtkXml => guarded(path, "vtkio", || {
             vtk::load_vtk(
                 path,

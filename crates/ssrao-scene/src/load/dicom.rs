@@ -1,0 +1,256 @@
+//! DICOM volumes through dicom-rs: a series of slices (a directory, or one of its files: the
+//! files beside it of the same series) or one multi-frame file. Slices are ordered by their
+//! position along the slice normal, the spacing between them measured from those positions, the
+//! pixels decoded with the modality LUT (CT in Hounsfield units; JPEG, JPEG-LS-free RLE and
+//! deflate transfer syntaxes included), and the volume turned onto the patient's axes from
+//! `ImageOrientationPatient` (DICOM's LPS, brought to RAS).
+
+use super::volume::{volume_scene, VolumeOptions};
+use super::LoadError;
+use crate::Scene;
+use dicom_dictionary_std::tags;
+use dicom_object::{DefaultDicomObject, OpenFileOptions};
+use dicom_pixeldata::PixelDecoder;
+use glam::{DVec3, Vec3};
+use std::path::{Path, PathBuf};
+
+/// Whether `bytes` start like a DICOM file (the `DICM` mark after the 128-byte preamble).
+pub(super) fn is_dicom(bytes: &[u8]) -> bool {
+    bytes.get(128..132) == Some(b"DICM")
+}
+
+/// One image of a series, as the volume needs it.
+struct Slice {
+    path: PathBuf,
+    object: DefaultDicomObject,
+    series: String,
+    /// Position along the slice normal.
+    depth: f64,
+}
+
+fn text(object: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<String> {
+    object
+        .element_opt(tag)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_str().ok().map(|s| s.trim().to_string()))
+}
+
+fn integer(object: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<usize> {
+    object
+        .element_opt(tag)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_int::<u32>().ok())
+        .map(|n| n as usize)
+}
+
+fn numbers(object: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<Vec<f64>> {
+    object
+        .element_opt(tag)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_multi_float64().ok())
+        .filter(|v| v.iter().all(|x| x.is_finite()))
+}
+
+/// The row and column directions of an image (`ImageOrientationPatient`), in LPS.
+fn orientation(object: &DefaultDicomObject) -> Option<(DVec3, DVec3)> {
+    let v = numbers(object, tags::IMAGE_ORIENTATION_PATIENT)?;
+    let (row, column) = (
+        DVec3::new(v.first()?.to_owned(), v[1], v[2]),
+        DVec3::new(*v.get(3)?, v[4], *v.get(5)?),
+    );
+    (row.length() > 0.5 && column.length() > 0.5).then(|| (row.normalize(), column.normalize()))
+}
+
+/// A DICOM directory, or the series of one DICOM file.
+pub(super) fn load_dicom(path: &Path, options: &VolumeOptions) -> Result<Scene, LoadError> {
+    let open = |file: &Path| {
+        OpenFileOptions::new()
+            .open_file(file)
+            .map_err(|e| LoadError::new(file, format!("DICOM: {e}")))
+    };
+    let (directory, chosen) = if path.is_dir() {
+        (path.to_path_buf(), None)
+    } else {
+        let object = open(path)?;
+        let frames = integer(&object, tags::NUMBER_OF_FRAMES).unwrap_or(1) as u32;
+        if frames > 1 {
+            return multi_frame(path, &object, frames, options);
+        }
+        let series = text(&object, tags::SERIES_INSTANCE_UID).unwrap_or_default();
+        (path.parent().unwrap_or(Path::new(".")).to_path_buf(), Some(series))
+    };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&directory)
+        .map_err(|e| LoadError::new(&directory, format!("cannot list the directory: {e}")))?
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|file| file.is_file() && has_dicom_mark(file))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(LoadError::new(
+            path,
+            "no DICOM files (with the DICM mark) in the directory",
+        ));
+    }
+    let mut slices = Vec::with_capacity(files.len());
+    for file in files {
+        let object = open(&file)?;
+        if object.element_opt(tags::PIXEL_DATA).ok().flatten().is_none() {
+            continue;
+        }
+        let series = text(&object, tags::SERIES_INSTANCE_UID).unwrap_or_default();
+        let depth = match (orientation(&object), numbers(&object, tags::IMAGE_POSITION_PATIENT)) {
+            (Some((row, column)), Some(p)) if p.len() >= 3 => row.cross(column).dot(DVec3::new(p[0], p[1], p[2])),
+            _ => integer(&object, tags::INSTANCE_NUMBER).unwrap_or(0) as f64,
+        };
+        slices.push(Slice {
+            path: file,
+            object,
+            series,
+            depth,
+        });
+    }
+    // The file's series, or the directory's largest.
+    let series = match chosen {
+        Some(series) => series,
+        None => {
+            let mut counts: Vec<(usize, String)> = Vec::new();
+            for slice in &slices {
+                match counts.iter_mut().find(|(_, s)| *s == slice.series) {
+                    Some(entry) => entry.0 += 1,
+                    None => counts.push((1, slice.series.clone())),
+                }
+            }
+            counts
+                .into_iter()
+                .max_by_key(|(n, _)| *n)
+                .map(|(_, s)| s)
+                .unwrap_or_default()
+        }
+    };
+    slices.retain(|s| s.series == series);
+    if slices.len() < 2 {
+        return Err(LoadError::new(
+            path,
+            "the DICOM series has one image: a volume needs at least two slices",
+        ));
+    }
+    slices.sort_by(|a, b| a.depth.total_cmp(&b.depth));
+    let first = &slices[0].object;
+    let (rows, columns) = (
+        integer(first, tags::ROWS).unwrap_or(0),
+        integer(first, tags::COLUMNS).unwrap_or(0),
+    );
+    let mut data = Vec::with_capacity(rows * columns * slices.len());
+    for slice in &slices {
+        let values = decode(&slice.path, &slice.object)?;
+        if values.len() != rows * columns {
+            return Err(LoadError::new(
+                &slice.path,
+                format!(
+                    "{} pixels where the series' first image has {columns} x {rows}",
+                    values.len()
+                ),
+            ));
+        }
+        data.extend(values);
+    }
+    // Between slices: the median step of their positions (robust to a missing slice).
+    let mut steps: Vec<f64> = slices.windows(2).map(|w| w[1].depth - w[0].depth).collect();
+    steps.sort_by(f64::total_cmp);
+    let step = steps[steps.len() / 2];
+    let slice_spacing = if step > 1e-6 {
+        step
+    } else {
+        numbers(first, tags::SPACING_BETWEEN_SLICES)
+            .or_else(|| numbers(first, tags::SLICE_THICKNESS))
+            .and_then(|v| v.first().copied())
+            .filter(|&s| s > 0.0)
+            .unwrap_or(1.0)
+    };
+    let dims = [columns, rows, slices.len()];
+    volume_scene(
+        path,
+        dims,
+        pixel_spacing(first, slice_spacing),
+        data,
+        orientation(first).map(|(row, column)| anatomy(row, column)),
+        options,
+    )
+}
+
+/// One file holding every slice as a frame, spaced by `SpacingBetweenSlices` (else the slice
+/// thickness) along the normal of its orientation.
+fn multi_frame(
+    path: &Path,
+    object: &DefaultDicomObject,
+    frames: u32,
+    options: &VolumeOptions,
+) -> Result<Scene, LoadError> {
+    let data = decode(path, object)?;
+    let (rows, columns) = (
+        integer(object, tags::ROWS).unwrap_or(0),
+        integer(object, tags::COLUMNS).unwrap_or(0),
+    );
+    if data.len() != rows * columns * frames as usize {
+        return Err(LoadError::new(
+            path,
+            "the DICOM pixel data does not match rows x columns x frames",
+        ));
+    }
+    let slice_spacing = numbers(object, tags::SPACING_BETWEEN_SLICES)
+        .or_else(|| numbers(object, tags::SLICE_THICKNESS))
+        .and_then(|v| v.first().copied())
+        .filter(|&s| s > 0.0)
+        .unwrap_or(1.0);
+    volume_scene(
+        path,
+        [columns, rows, frames as usize],
+        pixel_spacing(object, slice_spacing),
+        data,
+        orientation(object).map(|(row, column)| anatomy(row, column)),
+        options,
+    )
+}
+
+/// Column spacing, row spacing (`PixelSpacing` lists the row spacing first) and `slice`.
+fn pixel_spacing(object: &DefaultDicomObject, slice: f64) -> Vec3 {
+    let spacing = numbers(object, tags::PIXEL_SPACING)
+        .filter(|v| v.len() >= 2 && v[0] > 0.0 && v[1] > 0.0)
+        .unwrap_or_else(|| vec![1.0, 1.0]);
+    Vec3::new(spacing[1] as f32, spacing[0] as f32, slice as f32)
+}
+
+/// The voxel axes (columns along the row direction, rows along the column direction, slices
+/// along the normal) in the patient's RAS.
+fn anatomy(row: DVec3, column: DVec3) -> [Vec3; 3] {
+    let to_ras = |d: DVec3| Vec3::new(-d.x as f32, -d.y as f32, d.z as f32);
+    [to_ras(row), to_ras(column), to_ras(row.cross(column))]
+}
+
+/// The pixels of one image (all its frames) with the modality LUT applied.
+fn decode(path: &Path, object: &DefaultDicomObject) -> Result<Vec<f32>, LoadError> {
+    let pixels = object
+        .decode_pixel_data()
+        .map_err(|e| LoadError::new(path, format!("DICOM pixel data: {e}")))?;
+    if pixels.samples_per_pixel() != 1 {
+        return Err(LoadError::new(
+            path,
+            "DICOM colour images are not volumes (one sample per pixel is read)",
+        ));
+    }
+    pixels
+        .to_vec::<f32>()
+        .map_err(|e| LoadError::new(path, format!("DICOM pixel data: {e}")))
+}
+
+/// Whether `file` carries the DICOM mark (read from its first 132 bytes).
+fn has_dicom_mark(file: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 132];
+    std::fs::File::open(file)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|_| is_dicom(&head))
+}
