@@ -57,10 +57,10 @@ fn numbers(object: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<Vec<f6
 /// The row and column directions of an image (`ImageOrientationPatient`), in LPS.
 fn orientation(object: &DefaultDicomObject) -> Option<(DVec3, DVec3)> {
     let v = numbers(object, tags::IMAGE_ORIENTATION_PATIENT)?;
-    let (row, column) = (
-        DVec3::new(v.first()?.to_owned(), v[1], v[2]),
-        DVec3::new(*v.get(3)?, v[4], *v.get(5)?),
-    );
+    let [x0, y0, z0, x1, y1, z1] = v.get(..6)? else {
+        return None;
+    };
+    let (row, column) = (DVec3::new(*x0, *y0, *z0), DVec3::new(*x1, *y1, *z1));
     (row.length() > 0.5 && column.length() > 0.5).then(|| (row.normalize(), column.normalize()))
 }
 

@@ -51,8 +51,9 @@ pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
         if line.starts_with('#') || line.trim().is_empty() || line.contains(":=") {
             continue;
         }
+        // The format writes `field: value`; a field left empty (`content:`) is accepted too.
         let (key, value) = line
-            .split_once(": ")
+            .split_once(':')
             .ok_or_else(|| LoadError::at_line(path, index + 1, format!("expected 'field: value', found '{line}'")))?;
         fields.insert(
             key.trim().to_ascii_lowercase(),
