@@ -517,6 +517,7 @@ fn garbage_and_truncations_never_panic() {
         std::fs::read(repo_data("vtk/block_hex.vtk")).unwrap(),
         std::fs::read(repo_data("vtk/ball_tets.vtu")).unwrap(),
         std::fs::read(repo_data("dicom/skull_series/IM0000")).unwrap(),
+        std::fs::read(repo_data("tiff/skull.ome.tif")).unwrap(),
     ];
     for file in &real {
         for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
@@ -1838,4 +1839,44 @@ fn a_dicom_series_loads_as_a_volume_in_slice_order() {
         .unwrap_err()
         .to_string();
     assert!(error.contains("no DICOM files"), "{error}");
+}
+
+/// Microscopy-style TIFF stacks written by tifffile 2026.3 from the skull (every 2nd voxel
+/// across, every 4th slice): an ImageJ hyperstack (uint16 x 1000, zlib; x/y spacing in the
+/// resolution tags, z in `spacing=`), a two-channel ImageJ stack (the second channel inverted:
+/// the first is shown) and an OME-TIFF (float32, `PhysicalSize*`).
+#[test]
+fn tiff_stacks_load_their_first_channel_at_their_spacing() {
+    let raw = gunzip(&repo_data("volumes/skull_2.9.inr.gz"));
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("skull.inr"), raw).unwrap();
+    let skull = load_default(&dir.path().join("skull.inr")).volumes.remove(0);
+    let expected_spacing = glam::Vec3::new(3.94305 * 2.0, 3.94305 * 2.0, 3.65079 * 4.0);
+    for (name, scale) in [
+        ("skull_imagej.tif", 1000.0),
+        ("skull_2ch_imagej.tif", 1000.0),
+        ("skull.ome.tif", 1.0),
+    ] {
+        let v = load_default(&repo_data(&format!("tiff/{name}"))).volumes.remove(0);
+        assert_eq!(v.dims, [32, 32, 16], "{name}");
+        assert!(
+            (v.spacing - expected_spacing).abs().max_element() < 1e-3,
+            "{name}: {}",
+            v.spacing
+        );
+        let mut worst = 0f32;
+        for k in 0..16 {
+            for j in 0..32 {
+                for i in 0..32 {
+                    let truth = skull.voxel(2 * i, 2 * j, 4 * k) * scale;
+                    let truth = if scale > 1.0 { truth.round().max(0.0) } else { truth };
+                    worst = worst.max((v.voxel(i, j, k) - truth).abs());
+                }
+            }
+        }
+        assert_eq!(worst, 0.0, "{name}");
+    }
+    // One page is an image, not a volume.
+    let tiff = std::fs::read(repo_data("tiff/skull_imagej.tif")).unwrap();
+    expect_error("cut.tif", &tiff[..tiff.len() / 3], "TIFF");
 }

@@ -7,6 +7,7 @@ mod metaimage;
 mod molecule;
 mod nrrd;
 mod small_molecule;
+mod tiff;
 mod volume;
 mod vtk;
 
@@ -132,6 +133,8 @@ pub enum Format {
     MetaImage,
     /// Legacy VTK file (`.vtk`): image data, poly data or an unstructured grid.
     VtkLegacy,
+    /// TIFF stack (ImageJ hyperstack, OME-TIFF, plain multi-page).
+    Tiff,
     /// DICOM: a series of slices (a directory, or one file of it) or a multi-frame file.
     Dicom,
     /// VTK XML file: `.vti` image data, `.vtp` poly data, `.vtu` unstructured grid, and their
@@ -178,6 +181,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "mha" | "mhd" => Some(Format::MetaImage),
         "vtk" => Some(Format::VtkLegacy),
         "dcm" | "dicom" => Some(Format::Dicom),
+        "tif" | "tiff" => Some(Format::Tiff),
         "vti" | "vtp" | "vtu" | "pvti" | "pvtp" | "pvtu" => Some(Format::VtkXml),
         _ => None,
     };
@@ -186,6 +190,8 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         let first = head.trim_start();
         if dicom::is_dicom(content) {
             Some(Format::Dicom)
+        } else if tiff::is_tiff(content) {
+            Some(Format::Tiff)
         } else if content.starts_with(b"#INRIMAGE-4#") {
             Some(Format::Inr)
         } else if content.starts_with(b"# vtk DataFile") {
@@ -265,7 +271,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = format.ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, .dcm or a DICOM directory, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, .dcm or a DICOM directory, .tif stacks, optionally .gz)",
         )
     })?;
     let mut scene = match format {
@@ -289,6 +295,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         Format::Nrrd => nrrd::load_nrrd(path, &bytes, &options.volume)?,
         Format::MetaImage => metaimage::load_metaimage(path, &bytes, &options.volume)?,
         Format::Dicom => guarded(path, "dicom-rs", || dicom::load_dicom(path, &options.volume))?,
+        Format::Tiff => guarded(path, "tiff", || tiff::load_tiff(path, &bytes, &options.volume))?,
         Format::VtkLegacy | Format::VtkXml => guarded(path, "vtkio", || {
             vtk::load_vtk(
                 path,

@@ -1,0 +1,164 @@
+//! TIFF stacks (microscopy z-stacks: ImageJ hyperstacks and OME-TIFF, as Fiji, tifffile and
+//! microscope software write them) through the tiff crate: each page a slice. Of a hyperstack
+//! with channels or time points, the first channel at the first time point is shown. Voxel
+//! spacing from OME's `PhysicalSizeX/Y/Z`, else ImageJ's resolution tags and `spacing=`.
+
+use super::volume::{volume_scene, VolumeOptions};
+use super::LoadError;
+use crate::Scene;
+use glam::Vec3;
+use std::path::Path;
+use tiff::decoder::{Decoder, DecodingResult};
+use tiff::tags::Tag;
+
+/// Whether `bytes` start like a TIFF file (either byte order, classic or BigTIFF).
+pub(super) fn is_tiff(bytes: &[u8]) -> bool {
+    matches!(bytes.get(..4), Some(b"II*\0" | b"MM\0*" | b"II+\0" | b"MM\0+"))
+}
+
+/// The value of `key=` on a line of an ImageJ description.
+fn imagej_value(description: &str, key: &str) -> Option<f64> {
+    description
+        .lines()
+        .find_map(|line| line.strip_prefix(key)?.strip_prefix('=')?.trim().parse().ok())
+}
+
+/// The value of the XML attribute `name="..."` in an OME description.
+fn ome_attribute<'a>(description: &'a str, name: &str) -> Option<&'a str> {
+    let start = description.find(&format!(" {name}=\""))? + name.len() + 3;
+    let end = description[start..].find('"')? + start;
+    Some(&description[start..end])
+}
+
+/// The pages of channel 0 at time 0, in slice order, for a stack of `pages` pages described
+/// by `description`.
+fn slice_pages(description: &str, pages: usize) -> Vec<usize> {
+    let count = |value: Option<f64>| value.filter(|v| *v >= 1.0).map(|v| v as usize);
+    if description.contains("<OME") {
+        let size = |axis: &str| {
+            count(ome_attribute(description, &format!("Size{axis}")).and_then(|v| v.parse().ok())).unwrap_or(1)
+        };
+        let order = ome_attribute(description, "DimensionOrder").unwrap_or("XYZCT");
+        // Strides of Z, C and T in page order, the letters after XY from fastest to slowest.
+        let mut stride = 1;
+        let (mut z_stride, mut z_size) = (1, pages);
+        for axis in order.chars().skip(2) {
+            let size = size(&axis.to_string());
+            if axis == 'Z' {
+                (z_stride, z_size) = (stride, size);
+            }
+            stride *= size;
+        }
+        return (0..z_size).map(|z| z * z_stride).filter(|&p| p < pages).collect();
+    }
+    if description.starts_with("ImageJ=") {
+        // ImageJ stores hyperstacks channel fastest, then slices, then frames.
+        let channels = count(imagej_value(description, "channels")).unwrap_or(1);
+        let slices = count(imagej_value(description, "slices")).unwrap_or(pages / channels.max(1));
+        return (0..slices).map(|z| z * channels).filter(|&p| p < pages).collect();
+    }
+    (0..pages).collect()
+}
+
+/// Reads a TIFF stack as a volume.
+pub(super) fn load_tiff(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
+    let fail = |e: tiff::TiffError| LoadError::new(path, format!("TIFF: {e}"));
+    let mut decoder = Decoder::new(std::io::Cursor::new(bytes)).map_err(fail)?;
+    let description = decoder.get_tag_ascii_string(Tag::ImageDescription).unwrap_or_default();
+    let (width, height) = decoder.dimensions().map_err(fail)?;
+    // Pixels per unit, stored as a rational.
+    let resolution = |decoder: &mut Decoder<_>, tag| {
+        use tiff::decoder::ifd::Value;
+        let value = match decoder.find_tag(tag).ok().flatten()? {
+            Value::Rational(n, d) if d > 0 => n as f64 / d as f64,
+            Value::Float(v) => v as f64,
+            Value::Double(v) => v,
+            _ => return None,
+        };
+        (value.is_finite() && value > 0.0).then_some(value)
+    };
+    let (x_resolution, y_resolution) = (
+        resolution(&mut decoder, Tag::XResolution),
+        resolution(&mut decoder, Tag::YResolution),
+    );
+    let mut pages: Vec<Vec<f32>> = Vec::new();
+    loop {
+        let (w, h) = decoder.dimensions().map_err(fail)?;
+        if (w, h) != (width, height) {
+            return Err(LoadError::new(
+                path,
+                format!(
+                    "TIFF page {} is {w} x {h}, the first {width} x {height}: not a stack",
+                    pages.len() + 1
+                ),
+            ));
+        }
+        let samples = match decoder.colortype().map_err(fail)? {
+            tiff::ColorType::Gray(_) => 1,
+            tiff::ColorType::GrayA(_) => 2,
+            tiff::ColorType::RGB(_) => 3,
+            tiff::ColorType::RGBA(_) => 4,
+            other => return Err(LoadError::new(path, format!("TIFF colour type {other:?} is not read"))),
+        };
+        let values = to_f32(decoder.read_image().map_err(fail)?);
+        let pixels = (width * height) as usize;
+        if values.len() < pixels * samples {
+            return Err(LoadError::new(
+                path,
+                format!("TIFF page {} is truncated", pages.len() + 1),
+            ));
+        }
+        // Colour (or grey and alpha) to its first sample's intensity: microscopy colour stacks
+        // hold one channel per colour, and the first is the one a single-channel view shows.
+        pages.push(values.iter().step_by(samples).take(pixels).copied().collect());
+        if !decoder.more_images() {
+            break;
+        }
+        decoder.next_image().map_err(fail)?;
+    }
+    let slices = slice_pages(&description, pages.len());
+    if slices.len() < 2 {
+        return Err(LoadError::new(
+            path,
+            "the TIFF file holds one image: a volume needs a stack of slices",
+        ));
+    }
+    let data: Vec<f32> = slices.iter().flat_map(|&p| pages[p].iter().copied()).collect();
+    let ome = |axis: &str| {
+        ome_attribute(&description, &format!("PhysicalSize{axis}"))
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| v.is_finite() && *v > 0.0)
+    };
+    let spacing = Vec3::new(
+        ome("X").or(x_resolution.map(|r| 1.0 / r)).unwrap_or(1.0) as f32,
+        ome("Y").or(y_resolution.map(|r| 1.0 / r)).unwrap_or(1.0) as f32,
+        ome("Z")
+            .or(imagej_value(&description, "spacing"))
+            .filter(|s| *s > 0.0)
+            .unwrap_or(1.0) as f32,
+    );
+    volume_scene(
+        path,
+        [width as usize, height as usize, slices.len()],
+        spacing,
+        data,
+        None,
+        options,
+    )
+}
+
+fn to_f32(result: DecodingResult) -> Vec<f32> {
+    match result {
+        DecodingResult::U8(v) => v.into_iter().map(f32::from).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(f32::from).collect(),
+        DecodingResult::U32(v) => v.into_iter().map(|x| x as f32).collect(),
+        DecodingResult::U64(v) => v.into_iter().map(|x| x as f32).collect(),
+        DecodingResult::F16(v) => v.into_iter().map(f32::from).collect(),
+        DecodingResult::F32(v) => v,
+        DecodingResult::F64(v) => v.into_iter().map(|x| x as f32).collect(),
+        DecodingResult::I8(v) => v.into_iter().map(f32::from).collect(),
+        DecodingResult::I16(v) => v.into_iter().map(f32::from).collect(),
+        DecodingResult::I32(v) => v.into_iter().map(|x| x as f32).collect(),
+        DecodingResult::I64(v) => v.into_iter().map(|x| x as f32).collect(),
+    }
+}
