@@ -1880,3 +1880,11 @@ fn tiff_stacks_load_their_first_channel_at_their_spacing() {
     let tiff = std::fs::read(repo_data("tiff/skull_imagej.tif")).unwrap();
     expect_error("cut.tif", &tiff[..tiff.len() / 3], "TIFF");
 }
+
+/// A plain multi-page TIFF (tifffile without ImageJ or OME metadata, 300 dpi in its resolution
+/// tags, as scanners and image editors write): unit spacing, not 1/300 across.
+#[test]
+fn a_plain_tiff_stack_keeps_unit_spacing() {
+    let v = load_default(&repo_data("tiff/plain_300dpi.tif")).volumes.remove(0);
+    assert_eq!((v.dims, v.spacing), ([8, 6, 4], glam::Vec3::ONE));
+}

@@ -1,7 +1,8 @@
 //! TIFF stacks (microscopy z-stacks: ImageJ hyperstacks and OME-TIFF, as Fiji, tifffile and
 //! microscope software write them) through the tiff crate: each page a slice. Of a hyperstack
 //! with channels or time points, the first channel at the first time point is shown. Voxel
-//! spacing from OME's `PhysicalSizeX/Y/Z`, else ImageJ's resolution tags and `spacing=`.
+//! spacing from OME's `PhysicalSizeX/Y/Z`, else ImageJ's resolution tags and `spacing=`, else 1
+//! (a plain multi-page file's resolution tags are dots per inch).
 
 use super::volume::{volume_scene, VolumeOptions};
 use super::LoadError;
@@ -129,9 +130,13 @@ pub(super) fn load_tiff(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
             .and_then(|v| v.parse::<f64>().ok())
             .filter(|v| v.is_finite() && *v > 0.0)
     };
+    // ImageJ keeps pixels per its unit in the resolution tags; other writers keep dots per inch
+    // there (72 or 300 for a plain multi-page file), which is no voxel size.
+    let imagej = description.starts_with("ImageJ=");
+    let per_unit = |resolution: Option<f64>| resolution.filter(|_| imagej).map(|r| 1.0 / r);
     let spacing = Vec3::new(
-        ome("X").or(x_resolution.map(|r| 1.0 / r)).unwrap_or(1.0) as f32,
-        ome("Y").or(y_resolution.map(|r| 1.0 / r)).unwrap_or(1.0) as f32,
+        ome("X").or(per_unit(x_resolution)).unwrap_or(1.0) as f32,
+        ome("Y").or(per_unit(y_resolution)).unwrap_or(1.0) as f32,
         ome("Z")
             .or(imagej_value(&description, "spacing"))
             .filter(|s| *s > 0.0)
