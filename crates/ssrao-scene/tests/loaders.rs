@@ -1265,14 +1265,24 @@ fn quantized_gltf_geometry_is_decoded_and_compressed_geometry_is_named() {
     }
 }
 
+/// The committed skull volume (INRIMAGE-4, gzipped in the repository), as the INR reader loads it.
+fn committed_skull() -> ssrao_scene::Volume {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("skull.inr");
+    std::fs::write(&path, gunzip(&repo_data("volumes/skull_2.9.inr.gz"))).unwrap();
+    load_default(&path).volumes.remove(0)
+}
+
+/// The error loading `path` gives (which must fail).
+fn load_error(path: &Path) -> String {
+    load(path, &LoadOptions::default()).map(|_| ()).unwrap_err().to_string()
+}
+
 /// The committed skull (INRIMAGE-4) at every `step`-th voxel along each axis, and its spacing
 /// times `step`: what the NRRD and MetaImage copies of it hold (written by pynrrd 1.1 and
 /// SimpleITK 2.5 from the same voxels).
 fn skull_every(step: usize) -> (Vec<f32>, glam::Vec3) {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("skull.inr");
-    std::fs::write(&path, gunzip(&repo_data("volumes/skull_2.9.inr.gz"))).unwrap();
-    let v = load_default(&path).volumes.remove(0);
+    let v = committed_skull();
     let mut voxels = Vec::new();
     for k in (0..v.dims[2]).step_by(step) {
         for j in (0..v.dims[1]).step_by(step) {
@@ -1329,7 +1339,7 @@ fn nrrd_and_metaimage_volumes_hold_the_voxels_their_writers_wrote() {
 
 /// `path` fails to load with an error that names it and mentions `needle`.
 fn expect_error_at(path: &Path, needle: &str) {
-    let error = load(path, &LoadOptions::default()).map(|_| ()).unwrap_err().to_string();
+    let error = load_error(path);
     let name = path.file_name().unwrap().to_string_lossy();
     assert!(error.contains(&*name) && error.contains(needle), "{error}");
 }
@@ -1788,10 +1798,7 @@ fn parallel_vtk_files_load_every_piece() {
     // A piece that is missing is named.
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(repo_data("vtk/parallel/sphere.pvtp"), dir.path().join("sphere.pvtp")).unwrap();
-    let error = load(&dir.path().join("sphere.pvtp"), &LoadOptions::default())
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
+    let error = load_error(&dir.path().join("sphere.pvtp"));
     assert!(error.contains("sphere_0.vtp"), "{error}");
 }
 
@@ -1802,10 +1809,7 @@ fn parallel_vtk_files_load_every_piece() {
 /// modality LUT applied, turned onto RAS (x and y reversed).
 #[test]
 fn a_dicom_series_loads_as_a_volume_in_slice_order() {
-    let raw = gunzip(&repo_data("volumes/skull_2.9.inr.gz"));
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("skull.inr"), raw).unwrap();
-    let skull = load_default(&dir.path().join("skull.inr")).volumes.remove(0);
+    let skull = committed_skull();
     let series = repo_data("dicom/skull_series");
     for path in [series.clone(), series.join("IM0003")] {
         let v = load_default(&path).volumes.remove(0);
@@ -1827,17 +1831,11 @@ fn a_dicom_series_loads_as_a_volume_in_slice_order() {
     // One image alone is no volume; a folder without DICOM files says so.
     let lone = tempfile::tempdir().unwrap();
     std::fs::copy(series.join("SCOUT"), lone.path().join("scout.dcm")).unwrap();
-    let error = load(&lone.path().join("scout.dcm"), &LoadOptions::default())
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
+    let error = load_error(&lone.path().join("scout.dcm"));
     assert!(error.contains("scout.dcm") && error.contains("one image"), "{error}");
     let empty = tempfile::tempdir().unwrap();
     std::fs::write(empty.path().join("notes.txt"), "no images").unwrap();
-    let error = load(empty.path(), &LoadOptions::default())
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
+    let error = load_error(empty.path());
     assert!(error.contains("no DICOM files"), "{error}");
 }
 
@@ -1847,10 +1845,7 @@ fn a_dicom_series_loads_as_a_volume_in_slice_order() {
 /// the first is shown) and an OME-TIFF (float32, `PhysicalSize*`).
 #[test]
 fn tiff_stacks_load_their_first_channel_at_their_spacing() {
-    let raw = gunzip(&repo_data("volumes/skull_2.9.inr.gz"));
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("skull.inr"), raw).unwrap();
-    let skull = load_default(&dir.path().join("skull.inr")).volumes.remove(0);
+    let skull = committed_skull();
     let expected_spacing = glam::Vec3::new(3.94305 * 2.0, 3.94305 * 2.0, 3.65079 * 4.0);
     for (name, scale) in [
         ("skull_imagej.tif", 1000.0),
