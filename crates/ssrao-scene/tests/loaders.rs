@@ -1828,6 +1828,10 @@ fn a_dicom_series_loads_as_a_volume_in_slice_order() {
         // Stored in hundredths.
         assert!(worst <= 0.0051, "{path:?}: worst {worst}");
     }
+    // The same series compressed by pydicom (RLE Lossless): decoded to the same voxels.
+    let plain = load_default(&series).volumes.remove(0);
+    let rle = load_default(&repo_data("dicom/skull_series_rle")).volumes.remove(0);
+    assert!(rle.data == plain.data && rle.dims == plain.dims);
     // One image alone is no volume; a folder without DICOM files says so.
     let lone = tempfile::tempdir().unwrap();
     std::fs::copy(series.join("SCOUT"), lone.path().join("scout.dcm")).unwrap();
