@@ -242,24 +242,16 @@ fn read_npy(path: &Path) -> Result<FloatPlanes, String> {
             ))
         }
     };
-    let mut lengths = vec![0; shape.len().max(3)];
-    lengths[..shape.len()].copy_from_slice(&shape);
-    if shape.len() == 2 {
-        lengths[2] = 1;
-    }
-    // Element strides of the stored axes.
+    // Element strides of the stored axes (C order: the last fastest), then of y, x and channel.
+    let lengths = [shape[0], shape[1], shape.get(2).copied().unwrap_or(1)];
     let mut strides = [0usize; 3];
     let mut stride = 1;
-    let order: Vec<usize> = if fortran { vec![0, 1, 2] } else { vec![2, 1, 0] };
-    for axis in order {
+    for axis in if fortran { [0, 1, 2] } else { [2, 1, 0] } {
         strides[axis] = stride;
         stride *= lengths[axis];
     }
-    let at = |y: usize, x: usize, c: usize| {
-        let mut index = [0usize; 3];
-        (index[axes[0]], index[axes[1]], index[axes[2]]) = (y, x, c);
-        values[index[0] * strides[0] + index[1] * strides[1] + index[2] * strides[2]]
-    };
+    let [y_stride, x_stride, c_stride] = axes.map(|axis| strides[axis]);
+    let at = |y: usize, x: usize, c: usize| values[y * y_stride + x * x_stride + c * c_stride];
     let planes = (0..channels)
         .map(|c| {
             (0..height)

@@ -139,10 +139,7 @@ pub(super) fn load_dicom(path: &Path, options: &VolumeOptions) -> Result<Scene, 
     }
     slices.sort_by(|a, b| a.depth.total_cmp(&b.depth));
     let first = &slices[0].object;
-    let (rows, columns) = (
-        integer(first, tags::ROWS).unwrap_or(0),
-        integer(first, tags::COLUMNS).unwrap_or(0),
-    );
+    let (rows, columns) = image_size(first);
     let mut data = Vec::with_capacity(rows * columns * slices.len());
     for slice in &slices {
         let values = decode(&slice.path, &slice.object)?;
@@ -164,21 +161,9 @@ pub(super) fn load_dicom(path: &Path, options: &VolumeOptions) -> Result<Scene, 
     let slice_spacing = if step > 1e-6 {
         step
     } else {
-        numbers(first, tags::SPACING_BETWEEN_SLICES)
-            .or_else(|| numbers(first, tags::SLICE_THICKNESS))
-            .and_then(|v| v.first().copied())
-            .filter(|&s| s > 0.0)
-            .unwrap_or(1.0)
+        nominal_slice_spacing(first)
     };
-    let dims = [columns, rows, slices.len()];
-    volume_scene(
-        path,
-        dims,
-        pixel_spacing(first, slice_spacing),
-        data,
-        orientation(first).map(|(row, column)| anatomy(row, column)),
-        options,
-    )
+    dicom_scene(path, first, [columns, rows, slices.len()], slice_spacing, data, options)
 }
 
 /// One file holding every slice as a frame, spaced by `SpacingBetweenSlices` (else the slice
@@ -190,29 +175,52 @@ fn multi_frame(
     options: &VolumeOptions,
 ) -> Result<Scene, LoadError> {
     let data = decode(path, object)?;
-    let (rows, columns) = (
-        integer(object, tags::ROWS).unwrap_or(0),
-        integer(object, tags::COLUMNS).unwrap_or(0),
-    );
+    let (rows, columns) = image_size(object);
     if data.len() != rows * columns * frames as usize {
         return Err(LoadError::new(
             path,
             "the DICOM pixel data does not match rows x columns x frames",
         ));
     }
-    let slice_spacing = numbers(object, tags::SPACING_BETWEEN_SLICES)
+    let dims = [columns, rows, frames as usize];
+    dicom_scene(path, object, dims, nominal_slice_spacing(object), data, options)
+}
+
+/// The volume of `data` (`dims`), spaced and oriented as `object` (its first image) says.
+fn dicom_scene(
+    path: &Path,
+    object: &DefaultDicomObject,
+    dims: [usize; 3],
+    slice_spacing: f64,
+    data: Vec<f32>,
+    options: &VolumeOptions,
+) -> Result<Scene, LoadError> {
+    let directions = orientation(object).map(|(row, column)| anatomy(row, column));
+    volume_scene(
+        path,
+        dims,
+        pixel_spacing(object, slice_spacing),
+        data,
+        directions,
+        options,
+    )
+}
+
+/// An image's rows and columns.
+fn image_size(object: &DefaultDicomObject) -> (usize, usize) {
+    (
+        integer(object, tags::ROWS).unwrap_or(0),
+        integer(object, tags::COLUMNS).unwrap_or(0),
+    )
+}
+
+/// The slice spacing the header states: `SpacingBetweenSlices`, else `SliceThickness`, else 1.
+fn nominal_slice_spacing(object: &DefaultDicomObject) -> f64 {
+    numbers(object, tags::SPACING_BETWEEN_SLICES)
         .or_else(|| numbers(object, tags::SLICE_THICKNESS))
         .and_then(|v| v.first().copied())
         .filter(|&s| s > 0.0)
-        .unwrap_or(1.0);
-    volume_scene(
-        path,
-        [columns, rows, frames as usize],
-        pixel_spacing(object, slice_spacing),
-        data,
-        orientation(object).map(|(row, column)| anatomy(row, column)),
-        options,
-    )
+        .unwrap_or(1.0)
 }
 
 /// Column spacing, row spacing (`PixelSpacing` lists the row spacing first) and `slice`.

@@ -206,7 +206,9 @@ pub(super) fn check_indices(path: &Path, triangles: &[[u32; 3]], vertex_count: u
     Ok(())
 }
 
-pub(super) fn mesh_scene(path: &Path, meshes: Vec<Mesh>) -> Scene {
+/// A scene of `meshes` named after `path`; `offset` is where its origin lies in the file's
+/// coordinates ([`Scene::offset`]).
+pub(super) fn mesh_scene(path: &Path, meshes: Vec<Mesh>, offset: DVec3) -> Scene {
     let mut scene = Scene::new(
         path.file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -217,6 +219,7 @@ pub(super) fn mesh_scene(path: &Path, meshes: Vec<Mesh>) -> Scene {
         direction: framing_direction(scene.bounds()),
         up: Vec3::Y,
     };
+    scene.offset = offset;
     scene
 }
 
@@ -398,9 +401,7 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .collect();
         meshes.push(build_mesh(positions, normals, colors, triangles, color, options));
     }
-    let mut scene = mesh_scene(path, meshes);
-    scene.offset = offset;
-    Ok(scene)
+    Ok(mesh_scene(path, meshes, offset))
 }
 
 /// `text` with `color` (linear RGB) appended to the `v` lines that have no colour, in the file's
@@ -484,6 +485,7 @@ pub(super) fn load_stl(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             options.color,
             options,
         )],
+        DVec3::ZERO,
     ))
 }
 
@@ -753,7 +755,7 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     }
     check_indices(path, &triangles, positions.len())?;
     let normals = (normals.len() == positions.len()).then_some(normals);
-    let mut scene = mesh_scene(
+    Ok(mesh_scene(
         path,
         vec![build_mesh(
             positions,
@@ -763,9 +765,8 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             options.color,
             options,
         )],
-    );
-    scene.offset = offset;
-    Ok(scene)
+        offset,
+    ))
 }
 
 pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
@@ -904,12 +905,11 @@ pub(super) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         }
         triangulate_polygon(&positions, &polygon, &mut triangles);
     }
-    let mut scene = mesh_scene(
+    Ok(mesh_scene(
         path,
         vec![build_mesh(positions, None, colors, triangles, options.color, options)],
-    );
-    scene.offset = offset;
-    Ok(scene)
+        offset,
+    ))
 }
 
 /// The first of `required` (a file's `extensionsRequired`) that encodes geometry ssrao does not
@@ -1156,7 +1156,7 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
             ));
         }
     }
-    Ok(mesh_scene(path, meshes))
+    Ok(mesh_scene(path, meshes, DVec3::ZERO))
 }
 
 #[cfg(test)]

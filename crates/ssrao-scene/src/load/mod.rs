@@ -233,6 +233,15 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
     })
 }
 
+/// `scene` named to say it shows the first of the file's `count` items (`what`: "volume" of a
+/// series, "molecule" of an SD file), where there are several.
+pub(crate) fn first_of(mut scene: Scene, count: u64, what: &str) -> Scene {
+    if count > 1 {
+        scene.name = format!("{} ({what} 1 of {count})", scene.name);
+    }
+    scene
+}
+
 /// How far from the origin, in multiples of its half-diagonal, a box of points may lie before
 /// it is recentred: there f32 coordinates resolve 1.2e-4 of the box, about the depth precision of
 /// a 16-bit buffer, and ordinary files (a molecule off its origin, a building beside its site's)
@@ -262,11 +271,12 @@ pub(crate) fn shifted(points: &[DVec3], offset: DVec3) -> Vec<Vec3> {
 /// Loads a file into a scene.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     // A directory is a DICOM series.
-    let bytes = if path.is_dir() { Vec::new() } else { read_bytes(path)? };
-    let format = if path.is_dir() {
-        Some(Format::Dicom)
+    let (bytes, format) = if path.is_dir() {
+        (Vec::new(), Some(Format::Dicom))
     } else {
-        detect_format(path, &bytes)
+        let bytes = read_bytes(path)?;
+        let format = detect_format(path, &bytes);
+        (bytes, format)
     };
     let format = format.ok_or_else(|| {
         LoadError::new(

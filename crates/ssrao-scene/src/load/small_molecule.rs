@@ -21,14 +21,6 @@ fn mdl_element(symbol: &str) -> Option<&'static str> {
     }
 }
 
-/// Names the scene after the file and says which of its molecules it shows.
-fn first_of(mut scene: Scene, molecules: usize) -> Scene {
-    if molecules > 1 {
-        scene.name = format!("{} (molecule 1 of {molecules})", scene.name);
-    }
-    scene
-}
-
 /// The bond pairs of `bonds` (1-based atom numbers of the file, on the lines given) as indices
 /// of the kept atoms, leaving out bonds to atoms the options dropped.
 fn kept_bonds(
@@ -77,7 +69,7 @@ pub(super) fn load_sdf(path: &Path, bytes: &[u8], options: &MoleculeOptions) -> 
         v2000(path, &lines, counts, &mut builder, &mut kept)?
     };
     builder.bonds(kept_bonds(path, &bonds, &kept)?);
-    Ok(first_of(builder.finish(), molecules))
+    Ok(super::first_of(builder.finish(), molecules as u64, "molecule"))
 }
 
 /// The first two V2000 counts of `line` (atoms and bonds, or a bond's two atoms): fixed
@@ -318,5 +310,5 @@ pub(super) fn load_mol2(path: &Path, bytes: &[u8], options: &MoleculeOptions) ->
         return Err(LoadError::new(path, "the file holds no atoms"));
     }
     builder.bonds(kept_bonds(path, &bonds, &kept)?);
-    Ok(first_of(builder.finish(), molecules))
+    Ok(super::first_of(builder.finish(), molecules as u64, "molecule"))
 }

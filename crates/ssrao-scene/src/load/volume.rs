@@ -402,14 +402,6 @@ fn first_volume(path: &Path, dim: &[u64]) -> Result<([usize; 3], u64), LoadError
     Ok(([dim[0] as usize, dim[1] as usize, dim[2] as usize], volumes))
 }
 
-/// Names the scene after the file and says which volume of a series it shows.
-fn name_volume(mut scene: Scene, volumes: u64) -> Scene {
-    if volumes > 1 {
-        scene.name = format!("{} (volume 1 of {volumes})", scene.name);
-    }
-    scene
-}
-
 /// The voxel spacing from `pixdim[1..4]`; unit spacing when the file leaves it unset (0).
 fn nifti_spacing(pixdim: [f64; 3]) -> Vec3 {
     let spacing = Vec3::new(pixdim[0].abs() as f32, pixdim[1].abs() as f32, pixdim[2].abs() as f32);
@@ -510,9 +502,10 @@ pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> 
             }
         }
     }
-    Ok(name_volume(
+    Ok(super::first_of(
         volume_scene(path, dims, spacing, data, anatomy, options)?,
         volumes,
+        "volume",
     ))
 }
 
@@ -626,9 +619,10 @@ pub(super) fn load_nifti2(path: &Path, bytes: &[u8], options: &VolumeOptions) ->
             *value = (*value as f64 * slope + intercept) as f32;
         }
     }
-    Ok(name_volume(
+    Ok(super::first_of(
         volume_scene(path, dims, spacing, data, anatomy, options)?,
         volumes,
+        "volume",
     ))
 }
 

@@ -377,7 +377,7 @@ impl Surface {
                 "the VTK file has no polygons or surface cells to draw",
             ));
         }
-        let mut scene = mesh_scene(
+        Ok(mesh_scene(
             path,
             vec![build_mesh(
                 positions,
@@ -387,8 +387,7 @@ impl Surface {
                 options.color,
                 options,
             )],
-        );
-        scene.offset = offset;
-        Ok(scene)
+            offset,
+        ))
     }
 }
