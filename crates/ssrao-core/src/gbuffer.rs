@@ -154,6 +154,46 @@ impl GBuffer {
     }
 }
 
+/// The least cosine between a G-buffer normal that is interpolated or estimated (mesh vertex
+/// normals, volume gradients, another renderer's normals) and the direction to the eye: about
+/// 87 degrees. Such a normal can face away from the eye at a silhouette although its surface
+/// faces it (a smooth normal over coarse facets); every estimator assumes a normal that faces
+/// the eye, and the old remedy, negating it, turned it into the surface (black pixels along
+/// the silhouettes of smooth meshes). Small, so that the tangent plane of a convex silhouette
+/// stays above the surface's own samples.
+pub const MIN_EYE_COS: f32 = 0.05;
+
+/// `normal` turned to face the eye as a G-buffer holds it, for a surface seen along the unit
+/// `ray` (from the eye) whose geometric normal is `geometric` (either sign, any length): first
+/// onto the eye's side of that surface (a back face, or a mesh wound inside out, has its normal
+/// negated), then [`bend_to_eye`]. A zero `geometric` takes the eye's side of `normal` itself.
+/// The CPU ray caster, the mesh G-buffer shader (`gbuffer_mesh.wgsl`) and `ssrao ao` call it.
+pub fn face_eye(normal: Vec3, geometric: Vec3, ray: Vec3) -> Vec3 {
+    let reference = if geometric == Vec3::ZERO { -ray } else { geometric };
+    let eye_side = if reference.dot(ray) > 0.0 {
+        -reference
+    } else {
+        reference
+    };
+    let oriented = if normal.dot(eye_side) < 0.0 { -normal } else { normal };
+    bend_to_eye(oriented, ray)
+}
+
+/// `normal` (unit, on the eye's side of its surface) seen along the unit `ray`, turned towards
+/// the eye where its cosine with the direction to the eye is less than [`MIN_EYE_COS`], to that
+/// cosine: the smallest turn, in the plane of the normal and the ray, so a silhouette keeps its
+/// outward direction. The ray's opposite where the normal has no other direction.
+pub fn bend_to_eye(normal: Vec3, ray: Vec3) -> Vec3 {
+    let away = normal.dot(ray);
+    if away <= -MIN_EYE_COS {
+        return normal;
+    }
+    match (normal - ray * away).try_normalize() {
+        Some(across) => across * (1.0 - MIN_EYE_COS * MIN_EYE_COS).sqrt() - ray * MIN_EYE_COS,
+        None => -ray,
+    }
+}
+
 /// `(left, top, width, height)` of a window clamped to an `image_width` x `image_height` image.
 pub(crate) fn clamp_window(
     image_width: u32,
@@ -177,4 +217,56 @@ pub fn crop_window<T: Copy>(data: &[T], stride: u32, left: u32, top: u32, width:
         out.extend_from_slice(&data[start..start + width as usize]);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn eye_cos(normal: Vec3, ray: Vec3) -> f32 {
+        -normal.dot(ray)
+    }
+
+    #[test]
+    fn a_normal_facing_the_eye_is_kept() {
+        let ray = Vec3::new(0.3, -0.2, -1.0).normalize();
+        let normal = Vec3::new(0.2, 0.5, 0.8).normalize();
+        assert!(eye_cos(normal, ray) > MIN_EYE_COS);
+        assert_eq!(face_eye(normal, normal, ray), normal);
+        assert_eq!(face_eye(normal, -normal * 3.0, ray), normal);
+        assert_eq!(face_eye(normal, Vec3::ZERO, ray), normal);
+    }
+
+    #[test]
+    fn a_back_face_normal_is_negated() {
+        let ray = Vec3::NEG_Z;
+        let outward = Vec3::new(0.0, 0.6, 0.8);
+        // A face wound inside out: its normal and its geometric normal both point away.
+        assert_eq!(face_eye(-outward, -outward, ray), outward);
+        // No geometry known: the normal's own side of the eye decides.
+        assert_eq!(face_eye(-outward, Vec3::ZERO, ray), outward);
+    }
+
+    /// At a silhouette of a smooth mesh the interpolated normal faces a little away from the eye
+    /// while the facet faces it: the normal is bent, keeping its outward direction, not negated
+    /// into the surface (the black silhouette pixels of coarse smooth meshes).
+    #[test]
+    fn a_silhouette_normal_is_bent_not_negated() {
+        let ray = Vec3::NEG_Z;
+        let facet = Vec3::new(0.0, 0.97, 0.25);
+        for away in [0.0f32, 0.02, 0.1, 0.3, 0.9] {
+            let interpolated = Vec3::new(0.0, (1.0 - away * away).sqrt(), -away);
+            let n = face_eye(interpolated, facet, ray);
+            assert!((n.length() - 1.0).abs() < 1e-6, "away {away}: not unit: {n}");
+            let cos = eye_cos(n, ray);
+            assert!(
+                (cos - MIN_EYE_COS).abs() < 1e-6,
+                "away {away}: eye cosine {cos}, expected {MIN_EYE_COS}"
+            );
+            assert!(n.y > 0.99, "away {away}: lost its outward direction: {n}");
+            assert_eq!(n.x, 0.0, "away {away}: left the plane of the normal and the ray: {n}");
+        }
+        // A normal facing exactly away has no direction left but the eye's.
+        assert_eq!(bend_to_eye(Vec3::Z * -1.0, ray), Vec3::Z);
+    }
 }

@@ -3,6 +3,7 @@
 
 use glam::{Vec3, Vec3A};
 use obvhs::{aabb::Aabb, cwbvh::CwBvh, ray::RayHit, Boundable, BvhBuildParams};
+use ssrao_core::{bend_to_eye, face_eye};
 use ssrao_scene::{AaBox, Cylinder, Mesh, Scene, Sphere, Volume};
 use std::time::Duration;
 
@@ -312,9 +313,14 @@ pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) 
     let (a, b, c) = (m.positions[ia], m.positions[ib], m.positions[ic]);
     let (t, u, v) = triangle(a, b, c, ray, t_min, t_max)?;
     let n = m.normals[ia] * (1.0 - u - v) + m.normals[ib] * u + m.normals[ic] * v;
-    let normal = n
-        .try_normalize()
-        .unwrap_or_else(|| (b - a).cross(c - a).normalize_or_zero());
+    let geometric = (b - a).cross(c - a);
+    // On the eye's side of the triangle whatever its winding, and facing the eye at a
+    // silhouette (as `gbuffer_mesh.wgsl` does).
+    let normal = face_eye(
+        n.try_normalize().unwrap_or(geometric.normalize_or_zero()),
+        geometric,
+        ray.dir,
+    );
     // Interpolated as the rasteriser does (`gbuffer_mesh.wgsl`), in linear RGB.
     let color = match (m.colors.get(ia), m.colors.get(ib), m.colors.get(ic)) {
         (Some(ca), Some(cb), Some(cc)) => {
@@ -346,7 +352,7 @@ pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> 
     let mut previous_inside = inside(enter);
     if previous_inside && started_outside_box {
         let p = ray.origin + ray.dir * enter;
-        let normal = (-v.gradient(p)).try_normalize().unwrap_or(-ray.dir);
+        let normal = bend_to_eye((-v.gradient(p)).try_normalize().unwrap_or(-ray.dir), ray.dir);
         return Some(Hit {
             t: enter,
             normal,
@@ -371,7 +377,8 @@ pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> 
                 return None;
             }
             let p = ray.origin + ray.dir * b;
-            let normal = (-v.gradient(p)).try_normalize().unwrap_or(-ray.dir);
+            // The gradient of trilinear samples can face away from the eye at a grazing hit.
+            let normal = bend_to_eye((-v.gradient(p)).try_normalize().unwrap_or(-ray.dir), ray.dir);
             return Some(Hit {
                 t: b,
                 normal,

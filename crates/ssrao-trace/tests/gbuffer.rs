@@ -1,8 +1,8 @@
 //! The ray-cast G-buffer against closed-form intersections (f64).
 
 use glam::{DVec3, Vec3};
-use ssrao_core::{Camera, Projection};
-use ssrao_scene::{AaBox, Scene, Sphere, Volume};
+use ssrao_core::{Camera, Projection, MIN_EYE_COS};
+use ssrao_scene::{AaBox, Mesh, Scene, Sphere, Volume};
 use ssrao_trace::render_gbuffer;
 
 fn camera(projection: Projection) -> Camera {
@@ -242,4 +242,91 @@ fn gbuffer_does_not_depend_on_the_scene_scale() {
             "scale {scale}: {same} of {covered} pixels agree, {differ} differ"
         );
     }
+}
+
+/// A unit sphere at the origin of `segments` x `rings` flat facets with its exact (radial)
+/// vertex normals: a smooth mesh whose interpolated normals face away from the eye along the
+/// silhouette. `inside_out` winds every triangle the other way and negates the normals, as
+/// a file exported inside out holds them.
+fn coarse_sphere(segments: u32, rings: u32, inside_out: bool) -> Mesh {
+    let mut mesh = Mesh::default();
+    for ring in 0..=rings {
+        let polar = std::f32::consts::PI * ring as f32 / rings as f32;
+        for segment in 0..segments {
+            let azimuth = std::f32::consts::TAU * segment as f32 / segments as f32;
+            let p = Vec3::new(polar.sin() * azimuth.cos(), polar.cos(), polar.sin() * azimuth.sin());
+            mesh.positions.push(p);
+            mesh.normals.push(if inside_out { -p } else { p });
+        }
+    }
+    for ring in 0..rings {
+        for segment in 0..segments {
+            let at = |r: u32, s: u32| r * segments + s % segments;
+            let (a, b) = (at(ring, segment), at(ring, segment + 1));
+            let (c, d) = (at(ring + 1, segment), at(ring + 1, segment + 1));
+            for [i, j, k] in [[a, b, d], [a, d, c]] {
+                mesh.triangles.push(if inside_out { [i, k, j] } else { [i, j, k] });
+            }
+        }
+    }
+    mesh.color = [1.0; 3];
+    mesh
+}
+
+/// Every mesh normal of the G-buffer faces the eye (cosine at least `MIN_EYE_COS`) and points
+/// out of the surface, for a smooth coarse mesh wound either way: the interpolated normals that
+/// face away along the silhouette are bent towards the eye, not negated into the sphere, and an
+/// inside-out file shows the same normals.
+#[test]
+fn mesh_normals_face_the_eye_and_out_of_the_surface() {
+    let camera = Camera {
+        eye: Vec3::new(0.5, 0.8, 3.5),
+        target: Vec3::ZERO,
+        width: 160,
+        height: 120,
+        projection: Projection::Perspective { fov_y_deg: 45.0 },
+        ..camera(Projection::Perspective { fov_y_deg: 45.0 })
+    };
+    let centre = camera.view_matrix().transform_point3(Vec3::ZERO);
+    let mut outward = Vec::new();
+    for inside_out in [false, true] {
+        let mut scene = Scene::new("coarse sphere");
+        scene.meshes.push(coarse_sphere(12, 8, inside_out));
+        let gb = render_gbuffer(&scene, &camera);
+        let (mut covered, mut bent) = (0, 0);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let i = gb.index(x, y);
+                if !gb.is_covered(i) {
+                    continue;
+                }
+                covered += 1;
+                let (_, ray) = camera.view_ray(x, y);
+                let normal = gb.normal[i];
+                let eye_cos = -normal.dot(ray);
+                assert!(
+                    eye_cos >= MIN_EYE_COS - 1e-4,
+                    "inside out {inside_out}, pixel ({x}, {y}): normal {normal} faces away (cos {eye_cos})"
+                );
+                let radial = (gb.position_at(&camera, x, y) - centre).normalize();
+                assert!(
+                    normal.dot(radial) > 0.7,
+                    "inside out {inside_out}, pixel ({x}, {y}): normal {normal} points into the sphere (radial {radial})"
+                );
+                if eye_cos < MIN_EYE_COS + 1e-4 {
+                    bent += 1;
+                }
+            }
+        }
+        assert!(covered > 5000, "{covered} covered pixels");
+        // The silhouette is where the test bites: some normals there had to be bent.
+        assert!(bent > 20, "inside out {inside_out}: only {bent} bent normals");
+        outward.push(gb.normal);
+    }
+    let differing = outward[0]
+        .iter()
+        .zip(&outward[1])
+        .filter(|(a, b)| (**a != Vec3::ZERO || **b != Vec3::ZERO) && a.dot(**b) < 0.9999)
+        .count();
+    assert!(differing <= 8, "the inside-out sphere differs on {differing} pixels");
 }

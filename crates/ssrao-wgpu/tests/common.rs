@@ -54,6 +54,20 @@ pub fn scene(kind: &str) -> Scene {
             }
             scene
         }
+        // The teddy bear as a file exported inside out holds it: every triangle wound the other
+        // way, every normal negated. Both G-buffers must show it as the bear.
+        "inside-out-mesh" => {
+            let mut scene = scene("mesh");
+            for mesh in &mut scene.meshes {
+                for triangle in &mut mesh.triangles {
+                    triangle.swap(1, 2);
+                }
+                for normal in &mut mesh.normals {
+                    *normal = -*normal;
+                }
+            }
+            scene
+        }
         "molecule" => load(&repo_file("tests/data/molecules/1ejg_crambin.pdb"), &options).expect("crambin loads"),
         "ball-and-stick" => {
             let mut options = LoadOptions::default();

@@ -76,8 +76,47 @@ fn check_gbuffer(kind: &str, projection: Projection) {
 fn raster_gbuffer_matches_ray_cast_mesh() {
     check_gbuffer("mesh", perspective());
     check_gbuffer("colored-mesh", perspective());
+    check_gbuffer("inside-out-mesh", perspective());
     check_gbuffer("fence", perspective());
     check_gbuffer("room", perspective());
+}
+
+/// Every raster normal faces the eye, as the CPU's do (`ssrao_core::face_eye`): the teddy
+/// bear's smooth normals along its silhouettes, and every normal of the bear wound inside out,
+/// which the mesh shader once wrote facing away (an AO image black all over).
+#[test]
+fn raster_normals_face_the_eye() {
+    let Some(mut renderer) = renderer() else { return };
+    for kind in ["mesh", "inside-out-mesh"] {
+        let scene = scene(kind);
+        let camera = camera(&scene, 256, 192, perspective());
+        let (_, bounding_radius) = scene.bounding_sphere().unwrap();
+        let uploaded = renderer.upload(&scene).unwrap();
+        renderer
+            .render(
+                FrameSource::Scene(&uploaded),
+                &camera,
+                bounding_radius,
+                &RenderOptions::default(),
+            )
+            .unwrap();
+        let raster = renderer.read_frame().unwrap().gbuffer;
+        let (mut covered, mut least) = (0, f32::INFINITY);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let i = raster.index(x, y);
+                if raster.is_covered(i) {
+                    covered += 1;
+                    least = least.min(-raster.normal[i].dot(camera.view_ray(x, y).1));
+                }
+            }
+        }
+        assert!(covered > 5000, "{kind}: {covered} covered pixels");
+        assert!(
+            least >= ssrao_core::MIN_EYE_COS - 2e-3,
+            "{kind}: a normal faces away from the eye (cosine {least})"
+        );
+    }
 }
 
 #[test]

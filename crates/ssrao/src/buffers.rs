@@ -13,7 +13,8 @@
 //!   write), and the far-plane value 1 of normalised and hardware depth;
 //! - normals (optional; reconstructed from depth without them) are view-space unit vectors,
 //!   stored signed in EXR and as `n * 0.5 + 0.5` in PNG unless `--normal-encoding` says
-//!   otherwise, turned to face the camera; `--flip-normal-y` / `--flip-normal-z` adapt other
+//!   otherwise, turned to face the camera (negated where the depth shows a back face, bent
+//!   where a smooth normal faces away along a silhouette); `--flip-normal-y` / `--flip-normal-z` adapt other
 //!   axis conventions; world-space normals (`--normal-space world`) are brought to view space
 //!   with the camera's `--camera-to-world` matrix (its 3x3 part `M`, normals by `M^T`);
 //! - the scene's bounding sphere (for the default radius, a fraction of it) is the sphere around
@@ -24,7 +25,7 @@ use crate::common::{ms, CliError};
 use crate::output::{write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use glam::Vec3;
-use ssrao_core::{blur_ao, compute_ao_with_stats, Camera, GBuffer, Projection};
+use ssrao_core::{bend_to_eye, blur_ao, compute_ao_with_stats, face_eye, Camera, GBuffer, Projection};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -605,13 +606,21 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
                     normal = n;
                 }
             }
-            // Facing the camera, as every G-buffer of ssrao holds them.
-            let toward_eye = if camera.is_perspective() {
-                -gbuffer.position_at(&camera, x, y)
+            // Facing the camera, as every G-buffer of ssrao holds them. A normal facing away is
+            // put on the eye's side of the surface the depth shows: negated where it is a back
+            // face's, bent where a smooth normal faces away along a silhouette (negating that
+            // one would turn it into the surface). The depth's normals are too rough to overrule
+            // a normal that faces the eye.
+            let ray = if camera.is_perspective() {
+                gbuffer.position_at(&camera, x, y).normalize_or(Vec3::NEG_Z)
             } else {
-                Vec3::Z
+                Vec3::NEG_Z
             };
-            gbuffer.normal[i] = if normal.dot(toward_eye) < 0.0 { -normal } else { normal };
+            gbuffer.normal[i] = if normal.dot(ray) < 0.0 {
+                bend_to_eye(normal, ray)
+            } else {
+                face_eye(normal, from_depth[i], ray)
+            };
         }
     }
     let t_load = t.elapsed();

@@ -835,6 +835,58 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         / from_images.len() as f32;
     assert!(mean_error > 0.01, "the rotation matters: mean difference {mean_error}");
 
+    // Normals as a renderer may write them: negated everywhere (a two-sided surface seen from
+    // behind) gives the same AO; turned to face a little away from the eye wherever they are
+    // within 9 degrees of grazing (smooth normals along silhouettes) gives an AO closer to the
+    // render's than the same normals negated into the surface (the rule before: black rims).
+    let tan_half = (fov.parse::<f32>().unwrap().to_radians() * 0.5).tan();
+    let ray = |i: usize| {
+        let (x, y) = ((i % w) as f32, (i / w) as f32);
+        let ndc = glam::Vec2::new(
+            (2.0 * x + 1.0 - w as f32) / w as f32,
+            (h as f32 - 2.0 * y - 1.0) / h as f32,
+        );
+        glam::Vec3::new(ndc.x * tan_half * w as f32 / h as f32, ndc.y * tan_half, -1.0).normalize()
+    };
+    let view: Vec<glam::Vec3> = (0..w * h)
+        .map(|i| glam::Vec3::new(view_normals[0][i], view_normals[1][i], view_normals[2][i]))
+        .collect();
+    let write_normals = |name: &str, normals: &[glam::Vec3]| {
+        let channels = ["R", "G", "B"].iter().enumerate();
+        let channels = channels.map(|(axis, label)| (*label, normals.iter().map(|n| n[axis]).collect()));
+        write_exr(&dir.path().join(name), (w, h), channels.collect());
+    };
+    let negated: Vec<glam::Vec3> = view.iter().map(|n| -*n).collect();
+    write_normals("negated.exr", &negated);
+    let worst = largest_difference(&ao_of("r-depth.exr", "negated.exr", &[], "n-ao.exr"), &from_images);
+    assert!(worst < 1e-4, "negated normals: largest difference {worst}");
+    let mut turned_away = 0;
+    let away: Vec<glam::Vec3> = (0..w * h)
+        .map(|i| {
+            let (n, ray) = (view[i], ray(i));
+            if n == glam::Vec3::ZERO || -n.dot(ray) > 0.15 {
+                return n;
+            }
+            turned_away += 1;
+            let across = (n - ray * n.dot(ray)).normalize();
+            across * (1.0f32 - 0.1 * 0.1).sqrt() + ray * 0.1
+        })
+        .collect();
+    assert!(turned_away >= 5, "only {turned_away} grazing normals");
+    write_normals("away.exr", &away);
+    let negated_away: Vec<glam::Vec3> = (0..w * h)
+        .map(|i| if away[i] == view[i] { view[i] } else { -away[i] })
+        .collect();
+    write_normals("negated-away.exr", &negated_away);
+    let mean_error =
+        |ao: &[f32]| ao.iter().zip(&from_images).map(|(a, b)| (a - b).abs()).sum::<f32>() / ao.len() as f32;
+    let bent_error = mean_error(&ao_of("r-depth.exr", "away.exr", &[], "away-ao.exr"));
+    let negated_error = mean_error(&ao_of("r-depth.exr", "negated-away.exr", &[], "negated-away-ao.exr"));
+    assert!(
+        bent_error < 0.5 * negated_error,
+        "normals facing away along the silhouettes: mean error {bent_error}, {negated_error} negated"
+    );
+
     // A 16-bit PNG of the depth normalised from near to far, without normals (reconstructed from
     // depth): close to the same AO, not equal (quantised depth, depth normals).
     let (near, far) = (1.0f32, 40.0f32);

@@ -45,6 +45,25 @@ fn view_ray(frag_xy: vec2<f32>) -> ViewRay {
     return ViewRay(vec3<f32>(ndc.x * frame.half_x, ndc.y * frame.half_y, 0.0), vec3<f32>(0.0, 0.0, -1.0));
 }
 
+// ssrao_core::gbuffer::MIN_EYE_COS and bend_to_eye: a unit normal on the eye's side of its
+// surface, seen along the unit `ray`, turned towards the eye where its cosine with the direction
+// to the eye is less than MIN_EYE_COS, to that cosine (interpolated and estimated normals face
+// away at silhouettes).
+const MIN_EYE_COS: f32 = 0.05;
+
+fn bend_to_eye(normal: vec3<f32>, ray: vec3<f32>) -> vec3<f32> {
+    let away = dot(normal, ray);
+    if away <= -MIN_EYE_COS {
+        return normal;
+    }
+    let across = normal - ray * away;
+    let length_sq = dot(across, across);
+    if length_sq > 0.0 {
+        return across * (inverseSqrt(length_sq) * sqrt(1.0 - MIN_EYE_COS * MIN_EYE_COS)) - ray * MIN_EYE_COS;
+    }
+    return -ray;
+}
+
 // Writes a surface point found by a fragment shader (impostors, volumes); false when it lies
 // outside the near/far range, as the CPU G-buffer drops such hits.
 fn surface_out(position: vec3<f32>, normal: vec3<f32>, color: vec3<f32>, out: ptr<function, GBufferOut>) -> bool {

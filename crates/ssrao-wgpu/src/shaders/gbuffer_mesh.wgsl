@@ -38,7 +38,24 @@ fn fs_main(in: MeshVarying) -> MeshOut {
     var out: MeshOut;
     out.linear_depth = -in.view_position.z;
     out.position = vec4<f32>(in.view_position, 1.0);
-    out.normal = vec4<f32>(normalize(in.view_normal), 0.0);
+    // ssrao_core::gbuffer::face_eye: the interpolated normal on the eye's side of the triangle
+    // whatever its winding (the plane from the position's derivatives), then bent to face the eye.
+    var ray = vec3<f32>(0.0, 0.0, -1.0);
+    if frame.perspective == 1u {
+        ray = normalize(in.view_position);
+    }
+    var eye_side = cross(dpdx(in.view_position), dpdy(in.view_position));
+    if dot(eye_side, eye_side) == 0.0 {
+        eye_side = -ray;
+    }
+    if dot(eye_side, ray) > 0.0 {
+        eye_side = -eye_side;
+    }
+    var normal = normalize(in.view_normal);
+    if dot(normal, eye_side) < 0.0 {
+        normal = -normal;
+    }
+    out.normal = vec4<f32>(bend_to_eye(normal, ray), 0.0);
     out.albedo = vec4<f32>(in.color, 1.0);
     return out;
 }

@@ -140,7 +140,7 @@ fn fs_main(in: BoxVarying) -> GBufferOut {
     let gl = length(g);
     var world_normal = -dir;
     if gl > 0.0 {
-        world_normal = g / gl;
+        world_normal = bend_to_eye(g / gl, dir);
     }
     let view_position = eye_ray.origin + eye_ray.dir * hit_t;
     let view_normal = normalize((frame.view * vec4<f32>(world_normal, 0.0)).xyz);
