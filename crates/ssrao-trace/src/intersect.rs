@@ -334,7 +334,8 @@ pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) 
 /// First crossing of a ray into the isosurface of `v` (from `value < iso` to `value >= iso`):
 /// marched at half the smallest voxel spacing with trilinear samples, then refined by bisection;
 /// the normal is the negated gradient (pointing to lower values, i.e. out of the surface). A
-/// ray entering the volume's box already inside the surface hits at the box.
+/// ray entering the volume's box already inside the surface hits at the box, with the normal of
+/// the face it enters.
 pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
     let (lo, hi) = v.bounds();
     let inv = ray.dir.recip();
@@ -351,8 +352,18 @@ pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> 
     let mut previous_t = enter;
     let mut previous_inside = inside(enter);
     if previous_inside && started_outside_box {
-        let p = ray.origin + ray.dir * enter;
-        let normal = bend_to_eye((-v.gradient(p)).try_normalize().unwrap_or(-ray.dir), ray.dir);
+        // The surface there is the box's face, where the volume is cut open: its normal, not
+        // the gradient of the values beside the cut (`gbuffer_volume.wgsl` picks the same face).
+        let near = t0.min(t1);
+        let axis = if near.x >= near.y && near.x >= near.z {
+            0
+        } else if near.y >= near.z {
+            1
+        } else {
+            2
+        };
+        let mut normal = Vec3::ZERO;
+        normal[axis] = -ray.dir[axis].signum();
         return Some(Hit {
             t: enter,
             normal,

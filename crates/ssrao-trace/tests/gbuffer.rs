@@ -330,3 +330,63 @@ fn mesh_normals_face_the_eye_and_out_of_the_surface() {
         .count();
     assert!(differing <= 8, "the inside-out sphere differs on {differing} pixels");
 }
+
+/// A volume cut open by its box (a sphere's distance field whose box ends 0.525 past the centre
+/// along x): where a ray enters the box already inside the surface, the G-buffer holds the cut
+/// face and its normal (+x), not the gradient of the values beside the cut.
+#[test]
+fn a_volume_cut_open_by_its_box_shows_the_face_normal() {
+    let (n, cut, spacing, radius) = (41usize, 28usize, 0.075f32, 1.0f32);
+    let center = Vec3::splat((n - 1) as f32 * spacing * 0.5);
+    let mut data = Vec::with_capacity(cut * n * n);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..cut {
+                data.push(radius - (Vec3::new(i as f32, j as f32, k as f32) * spacing).distance(center));
+            }
+        }
+    }
+    let mut scene = Scene::new("cut volume");
+    scene.volumes.push(Volume {
+        dims: [cut, n, n],
+        spacing: Vec3::splat(spacing),
+        origin: Vec3::ZERO,
+        data,
+        iso: 0.0,
+        color: [1.0; 3],
+    });
+    let face_x = (cut - 1) as f32 * spacing;
+    let camera = Camera {
+        eye: center + Vec3::new(4.0, 0.8, 0.5),
+        target: center,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y_deg: 40.0 },
+        near: 0.1,
+        far: 50.0,
+        width: 64,
+        height: 64,
+    };
+    let gb = render_gbuffer(&scene, &camera);
+    let to_world = camera.view_matrix().inverse();
+    let face_normal = camera.view_matrix().transform_vector3(Vec3::X);
+    let mut on_face = 0;
+    for y in 0..camera.height {
+        for x in 0..camera.width {
+            let i = gb.index(x, y);
+            if !gb.is_covered(i) {
+                continue;
+            }
+            let world = to_world.transform_point3(gb.position_at(&camera, x, y));
+            if (world.x - face_x).abs() < 1e-3 {
+                on_face += 1;
+                assert!(
+                    (gb.normal[i] - face_normal).length() < 1e-5,
+                    "pixel ({x}, {y}) on the cut: normal {} instead of the face's {face_normal}",
+                    gb.normal[i]
+                );
+            }
+        }
+    }
+    // The cut is a disk of radius 0.85: about a third of the sphere's pixels.
+    assert!(on_face > 300, "{on_face} pixels on the cut face");
+}

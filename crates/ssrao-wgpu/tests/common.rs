@@ -68,6 +68,34 @@ pub fn scene(kind: &str) -> Scene {
             }
             scene
         }
+        // A sphere's distance field in a box that ends 0.525 past its centre along x: a volume cut
+        // open, seen from the side of the cut, whose face both G-buffers show with its normal.
+        "cut-volume" => {
+            let (n, cut, spacing) = (41usize, 28usize, 0.075f32);
+            let center = glam::Vec3::splat((n - 1) as f32 * spacing * 0.5);
+            let mut data = Vec::with_capacity(cut * n * n);
+            for k in 0..n {
+                for j in 0..n {
+                    for i in 0..cut {
+                        data.push(1.0 - (glam::Vec3::new(i as f32, j as f32, k as f32) * spacing).distance(center));
+                    }
+                }
+            }
+            let mut scene = Scene::new("cut volume");
+            scene.view = ssrao_scene::ViewHint::Framing {
+                direction: glam::Vec3::new(1.0, 0.3, 0.4).normalize(),
+                up: glam::Vec3::Y,
+            };
+            scene.volumes.push(ssrao_scene::Volume {
+                dims: [cut, n, n],
+                spacing: glam::Vec3::splat(spacing),
+                origin: glam::Vec3::ZERO,
+                data,
+                iso: 0.0,
+                color: [1.0; 3],
+            });
+            scene
+        }
         "molecule" => load(&repo_file("tests/data/molecules/1ejg_crambin.pdb"), &options).expect("crambin loads"),
         "ball-and-stick" => {
             let mut options = LoadOptions::default();

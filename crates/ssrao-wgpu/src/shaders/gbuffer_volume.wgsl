@@ -1,6 +1,7 @@
 // Pass 1 for volumes: ray marching to the isosurface in a 3D texture, on the back faces of the
 // volume's box. Twin of `ssrao_trace::intersect::isosurface` (march at half the smallest voxel
-// spacing, 12 bisection steps, normal = -gradient by central differences), with trilinear
+// spacing, 12 bisection steps, normal = -gradient by central differences, or the box face's
+// where the volume is cut open there), with trilinear
 // interpolation done by hand (`Volume::sample`) so both sides read the same values.
 
 struct VolumeUniforms {
@@ -104,8 +105,10 @@ fn fs_main(in: BoxVarying) -> GBufferOut {
     var hit_t = -1.0;
     var previous_t = enter;
     var previous_inside = inside(origin, dir, enter);
+    var cut = false;
     if previous_inside && box_enter > 0.0 {
         hit_t = enter;
+        cut = true;
     } else {
         var t = enter;
         loop {
@@ -139,7 +142,17 @@ fn fs_main(in: BoxVarying) -> GBufferOut {
     let g = -gradient(p);
     let gl = length(g);
     var world_normal = -dir;
-    if gl > 0.0 {
+    if cut {
+        // Cut open at the box's face: that face's normal (ssrao_trace::intersect::isosurface).
+        world_normal = vec3<f32>(0.0);
+        if t_small.x >= t_small.y && t_small.x >= t_small.z {
+            world_normal.x = -sign(dir.x);
+        } else if t_small.y >= t_small.z {
+            world_normal.y = -sign(dir.y);
+        } else {
+            world_normal.z = -sign(dir.z);
+        }
+    } else if gl > 0.0 {
         world_normal = bend_to_eye(g / gl, dir);
     }
     let view_position = eye_ray.origin + eye_ray.dir * hit_t;
