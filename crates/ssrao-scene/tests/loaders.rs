@@ -518,6 +518,7 @@ fn garbage_and_truncations_never_panic() {
         std::fs::read(repo_data("vtk/ball_tets.vtu")).unwrap(),
         std::fs::read(repo_data("dicom/skull_series/IM0000")).unwrap(),
         std::fs::read(repo_data("tiff/skull.ome.tif")).unwrap(),
+        b"0.0 1.5 2.0 255 0 0\n1.0 1.5 2.0 0 255 0\n2.0 1.5 2.0 0 0 255\n".to_vec(),
     ];
     for file in &real {
         for cut in [1, 7, 100, 1000, file.len() / 3, file.len() - 1] {
@@ -534,7 +535,7 @@ fn garbage_and_truncations_never_panic() {
     let dir = tempfile::tempdir().unwrap();
     let extensions = [
         "pdb", "cif", "pqr", "gro", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "hdr", "inr", "raw", "nrrd",
-        "nhdr", "mha", "mhd", "pdb.gz",
+        "nhdr", "mha", "mhd", "pdb.gz", "xyz",
     ];
     for (i, bytes) in inputs.iter().enumerate() {
         for ext in extensions {
@@ -1886,4 +1887,73 @@ fn tiff_stacks_load_their_first_channel_at_their_spacing() {
 fn a_plain_tiff_stack_keeps_unit_spacing() {
     let v = load_default(&repo_data("tiff/plain_300dpi.tif")).volumes.remove(0);
     assert_eq!((v.dims, v.spacing), ([8, 6, 4], glam::Vec3::ONE));
+}
+
+/// Point clouds: a PLY file of vertices without faces and an `.xyz` list of bare coordinates
+/// load as a sphere per point, of the file's radius, the option's, or the automatic one (half
+/// the spacing of an ordered cloud); colours as the meshes' are.
+#[test]
+fn point_clouds_load_as_spheres() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 10 x 10 x 3 lattice of spacing 0.2, red, in a binary-free ASCII PLY.
+    let mut ply = String::from(
+        "ply\nformat ascii 1.0\nelement vertex 300\nproperty float x\nproperty float y\nproperty float z\n\
+         property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n",
+    );
+    for k in 0..3 {
+        for j in 0..10 {
+            for i in 0..10 {
+                ply.push_str(&format!(
+                    "{} {} {} 255 0 0\n",
+                    i as f32 * 0.2,
+                    j as f32 * 0.2,
+                    k as f32 * 0.2
+                ));
+            }
+        }
+    }
+    let path = dir.path().join("lattice.ply");
+    std::fs::write(&path, &ply).unwrap();
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), 300);
+    assert!(scene.meshes.is_empty());
+    for sphere in &scene.spheres {
+        assert!((sphere.radius - 0.1).abs() < 1e-5, "radius {}", sphere.radius);
+        assert_eq!(sphere.color, [1.0, 0.0, 0.0]);
+    }
+    assert!(scene.name.contains("300 points"), "{}", scene.name);
+    let mut options = LoadOptions::default();
+    options.mesh.point_radius = Some(0.05);
+    assert!(load(&path, &options).unwrap().spheres.iter().all(|s| s.radius == 0.05));
+
+    // The file's own radii win over the option.
+    let radii = "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n\
+                 property double z\nproperty float radius\nend_header\n0 0 0 0.5\n3 0 0 1.25\n";
+    let path = dir.path().join("radii.ply");
+    std::fs::write(&path, radii).unwrap();
+    let spheres = load(&path, &options).unwrap().spheres;
+    assert_eq!(spheres.iter().map(|s| s.radius).collect::<Vec<_>>(), [0.5, 1.25]);
+    expect_error("bad_radius.ply", radii.replace("1.25", "-1").as_bytes(), "radius -1");
+
+    // An .xyz list of bare coordinates, commas and a colour per point, and a comment.
+    let list =
+        "# x, y, z, r, g, b\n0,0,0,255,255,255\n1,0,0,0,0,0\n0,1,0,255,255,255\n1,1,0,255,255,255\n0,0,1,255,255,255\n";
+    let path = dir.path().join("points.xyz");
+    std::fs::write(&path, list).unwrap();
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), 5);
+    assert_eq!(scene.spheres[1].color, [0.0; 3]);
+    assert_eq!(scene.spheres[0].color, [1.0; 3]);
+    // Unit spacing, every point's two nearest neighbours 1 away: ordered, touching spheres.
+    let radius = scene.spheres[0].radius;
+    assert!((radius - 0.5).abs() < 1e-6, "radius {radius}");
+    // An XYZ molecule is still a molecule.
+    let water = dir.path().join("water.xyz");
+    std::fs::write(&water, "3\nwater\nO 0 0 0\nH 0.96 0 0\nH -0.24 0.93 0\n").unwrap();
+    assert_eq!(load_default(&water).spheres.len(), 3);
+    assert!(load_default(&water).molecule.is_some());
+
+    expect_error("columns.xyz", b"0 0 0\n1 0 0 7\n", "columns.xyz:2: 4 columns");
+    expect_error("word.xyz", b"0 0 0\n1 zero 0\n", "'zero' is not a number");
+    expect_error("same.xyz", b"1 2 3\n1 2 3\n", "--point-radius");
 }

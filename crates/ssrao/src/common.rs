@@ -70,6 +70,11 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
 }
 
 fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
+    if let Some(radius) = args.point_radius.filter(|r| !(r.is_finite() && *r > 0.0)) {
+        return Err(CliError::Parameter(format!(
+            "--point-radius must be a finite number > 0, got {radius}"
+        )));
+    }
     match &args.file {
         Some(path) => {
             if !(args.crease_angle.is_finite() && (0.0..=180.0).contains(&args.crease_angle)) {
@@ -78,6 +83,7 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
                     args.crease_angle
                 )));
             }
+
             let options = LoadOptions {
                 molecule: MoleculeOptions {
                     drop_water: args.no_water,
@@ -96,6 +102,7 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
                 mesh: MeshOptions {
                     crease_angle_deg: args.crease_angle,
                     recompute_normals: args.recompute_normals,
+                    point_radius: args.point_radius,
                     ..Default::default()
                 },
                 volume: ssrao_scene::load::VolumeOptions { iso: args.iso },

@@ -71,6 +71,10 @@ fn bad_input_gives_one_clear_error_and_no_output() {
     assert_clean_failure(&["render", "--preset", "ultra"], "preset");
     assert_clean_failure(&["render", "--thickness", "-1", "-o", "x.png"], "thickness");
     assert_clean_failure(
+        &["render", "--point-radius", "0", "-o", "x.png"],
+        "--point-radius must be a finite number > 0",
+    );
+    assert_clean_failure(
         &["render", "--blur-depth-sigma", "0", "-o", "x.png"],
         "blur-depth-sigma",
     );

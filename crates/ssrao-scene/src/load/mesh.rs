@@ -17,6 +17,9 @@ pub struct MeshOptions {
     pub recompute_normals: bool,
     /// Colour of meshes whose file gives none.
     pub color: [f32; 3],
+    /// Radius of the spheres a point cloud is shown as, where the file gives none (a PLY file
+    /// without faces, an `.xyz` list of bare coordinates); `None`: half the median spacing.
+    pub point_radius: Option<f32>,
 }
 
 impl Default for MeshOptions {
@@ -25,6 +28,7 @@ impl Default for MeshOptions {
             crease_angle_deg: 60.0,
             recompute_normals: false,
             color: [0.8, 0.8, 0.8],
+            point_radius: None,
         }
     }
 }
@@ -192,7 +196,7 @@ pub(super) fn build_mesh(
 
 /// An sRGB colour of `full_scale` (255 for 8 bits, 1 for fractions; as PLY, OFF and OBJ files
 /// store them) in linear RGB.
-fn srgb_to_linear(rgb: [f32; 3], full_scale: f32) -> [f32; 3] {
+pub(super) fn srgb_to_linear(rgb: [f32; 3], full_scale: f32) -> [f32; 3] {
     rgb.map(|c| ssrao_core::shading::srgb_to_linear(c / full_scale))
 }
 
@@ -226,7 +230,7 @@ pub(super) fn mesh_scene(path: &Path, meshes: Vec<Mesh>, offset: DVec3) -> Scene
 /// Where a mesh is first seen from: in front (+z), a little above and to the right; but a flat
 /// mesh (one side under a quarter of the next shortest: a terrain, a floor plan, a plate, a
 /// facade) from the side of its thin axis, since along its plane it would be seen edge-on.
-fn framing_direction(bounds: Option<(Vec3, Vec3)>) -> Vec3 {
+pub(super) fn framing_direction(bounds: Option<(Vec3, Vec3)>) -> Vec3 {
     const FRONT: Vec3 = Vec3::new(0.3, 0.35, 1.0);
     let Some((min, max)) = bounds else {
         return FRONT;
@@ -536,6 +540,8 @@ struct PlyVertex {
     /// red, green, blue, then diffuse_red, diffuse_green, diffuse_blue, each with the full scale
     /// of its type (255 for 8 bits, 65535 for 16, 1 for floats; 0: absent).
     channels: [(f32, f32); 6],
+    /// The `radius` property of a point cloud's vertex.
+    radius: Option<f64>,
 }
 
 impl PlyVertex {
@@ -547,6 +553,10 @@ impl PlyVertex {
             "nx" => 3,
             "ny" => 4,
             "nz" => 5,
+            "radius" => {
+                self.radius = Some(value);
+                return ply_rs_bw::ply::PropertyAccessResult::Set;
+            }
             _ => {
                 let channel = match name {
                     "red" => 0,
@@ -715,9 +725,13 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(vertices.len());
     let mut colors = Vec::with_capacity(vertices.len());
+    let mut radii = Vec::new();
     for (i, v) in vertices.iter().enumerate() {
         if let Some(color) = v.color() {
             colors.push(color);
+        }
+        if let Some(radius) = v.radius {
+            radii.push(radius);
         }
         if v.present & 0b111 != 0b111 {
             return Err(LoadError::new(path, format!("PLY vertex {i} lacks numeric x, y, z")));
@@ -730,6 +744,7 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     drop(vertices);
     let offset = super::far_offset(positions.iter().copied());
     let positions = super::shifted(&positions, offset);
+    let point_cloud = faces.is_empty() && strips.is_empty();
     let mut triangles = Vec::with_capacity(faces.len());
     for face in &faces {
         if !face.has_indices {
@@ -754,6 +769,19 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         }
     }
     check_indices(path, &triangles, positions.len())?;
+    if point_cloud {
+        // Vertices alone: a point cloud (a scan, particles), shown as spheres.
+        let radii = (radii.len() == positions.len()).then(|| radii.iter().map(|&r| r as f32).collect());
+        return super::points::point_scene(
+            path,
+            positions,
+            radii,
+            colors,
+            options.point_radius,
+            options.color,
+            offset,
+        );
+    }
     let normals = (normals.len() == positions.len()).then_some(normals);
     Ok(mesh_scene(
         path,

@@ -6,6 +6,7 @@ mod mesh;
 mod metaimage;
 mod molecule;
 mod nrrd;
+mod points;
 mod small_molecule;
 mod tiff;
 mod volume;
@@ -289,7 +290,12 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
             molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)
         })?,
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
-        Format::Xyz => molecule::load_xyz(path, &bytes, &options.molecule)?,
+        Format::Xyz => match std::str::from_utf8(&bytes) {
+            Ok(text) if points::is_point_list(text) => {
+                points::load_point_list(path, text, options.mesh.point_radius, options.mesh.color)?
+            }
+            _ => molecule::load_xyz(path, &bytes, &options.molecule)?,
+        },
         Format::Gro => molecule::load_gro(path, &bytes, &options.molecule)?,
         Format::Sdf => small_molecule::load_sdf(path, &bytes, &options.molecule)?,
         Format::Mol2 => small_molecule::load_mol2(path, &bytes, &options.molecule)?,
