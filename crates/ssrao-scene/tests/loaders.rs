@@ -1889,7 +1889,7 @@ fn a_plain_tiff_stack_keeps_unit_spacing() {
     assert_eq!((v.dims, v.spacing), ([8, 6, 4], glam::Vec3::ONE));
 }
 
-/// Point clouds: a PLY file of vertices without faces and an `.xyz` list of bare coordinates
+/// Point clouds: a PLY or OBJ file of vertices without faces and an `.xyz` list of bare coordinates
 /// load as a sphere per point, of the file's radius, the option's, or the automatic one (half
 /// the spacing of an ordered cloud); colours as the meshes' are.
 #[test]
@@ -1947,6 +1947,20 @@ fn point_clouds_load_as_spheres() {
     // Unit spacing, every point's two nearest neighbours 1 away: ordered, touching spheres.
     let radius = scene.spheres[0].radius;
     assert!((radius - 0.5).abs() < 1e-6, "radius {radius}");
+    // An OBJ of `v` lines alone (with MeshLab's colours) is a point cloud too.
+    let obj = dir.path().join("points.obj");
+    std::fs::write(
+        &obj,
+        "# scan\nv 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nv 1 1 0 1 0 0\n",
+    )
+    .unwrap();
+    let scene = load_default(&obj);
+    assert_eq!(scene.spheres.len(), 4);
+    assert!(scene
+        .spheres
+        .iter()
+        .all(|s| s.radius == 0.5 && s.color == [1.0, 0.0, 0.0]));
+    expect_error("vertex.obj", b"v 0 0 0\nv 1 x 0\n", "OBJ: position parse error");
     // An XYZ molecule is still a molecule.
     let water = dir.path().join("water.xyz");
     std::fs::write(&water, "3\nwater\nO 0 0 0\nH 0.96 0 0\nH -0.24 0.93 0\n").unwrap();

@@ -405,7 +405,46 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .collect();
         meshes.push(build_mesh(positions, normals, colors, triangles, color, options));
     }
+    if meshes.iter().all(|m| m.triangles.is_empty()) {
+        // No faces (tobj keeps no model then): `v` lines alone are a point cloud.
+        return obj_points(path, &text, options);
+    }
     Ok(mesh_scene(path, meshes, offset))
+}
+
+/// The `v x y z [r g b]` lines of an OBJ file without faces, as a point cloud; a line that does
+/// not parse is an error naming it.
+fn obj_points(path: &Path, text: &str, options: &MeshOptions) -> Result<Scene, LoadError> {
+    let (mut positions, mut colors) = (Vec::new(), Vec::new());
+    for (number, line) in text.lines().enumerate() {
+        let mut fields = line.split_whitespace();
+        if fields.next() != Some("v") {
+            continue;
+        }
+        let values: Vec<f64> = fields
+            .map(|f| f.parse::<f64>().ok().filter(|v| v.is_finite()))
+            .collect::<Option<_>>()
+            .filter(|v: &Vec<f64>| v.len() >= 3)
+            .ok_or_else(|| LoadError::at_line(path, number + 1, format!("OBJ: '{}' is not a vertex", line.trim())))?;
+        positions.push(DVec3::new(values[0], values[1], values[2]));
+        if values.len() >= 6 {
+            colors.push(srgb_to_linear(
+                [values[3] as f32, values[4] as f32, values[5] as f32],
+                1.0,
+            ));
+        }
+    }
+    if positions.is_empty() {
+        return Err(LoadError::new(path, "the file holds no geometry"));
+    }
+    let offset = super::far_offset(positions.iter().copied());
+    let points = super::shifted(&positions, offset);
+    let colors = if colors.len() == points.len() {
+        colors
+    } else {
+        Vec::new()
+    };
+    super::points::point_scene(path, points, None, colors, options.point_radius, options.color, offset)
 }
 
 /// `text` with `color` (linear RGB) appended to the `v` lines that have no colour, in the file's
