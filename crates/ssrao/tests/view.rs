@@ -252,6 +252,11 @@ fn viewer_without_a_display_fails_cleanly() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(stderr.contains("needs a display"), "{stderr}");
+    // Set but empty is no display either.
+    let out = ssrao(dir.path(), Some(""), &["view", "--frames", "1"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("needs a display"), "{stderr}");
 }
 
 #[test]

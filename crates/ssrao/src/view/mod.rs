@@ -102,9 +102,12 @@ pub struct Viewer {
 
 /// Runs `ssrao view`.
 pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
-    // winit panics without a display; say what is missing instead.
+    // winit panics without a display; say what is missing instead. An empty variable (as
+    // `DISPLAY= ssrao view` leaves it) names no display either.
     #[cfg(all(unix, not(target_os = "macos")))]
-    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+    let unset = |name: &str| std::env::var_os(name).is_none_or(|value| value.is_empty());
+    #[cfg(all(unix, not(target_os = "macos")))]
+    if unset("DISPLAY") && unset("WAYLAND_DISPLAY") {
         return Err(CliError::Parameter(
             "ssrao view needs a display (DISPLAY or WAYLAND_DISPLAY is not set); `ssrao render` makes images headless"
                 .into(),
