@@ -6,7 +6,8 @@
 //! - the view is the camera's own space (x right, y up, looking down -z), so only the projection
 //!   is needed: `--fov` (vertical, degrees) or `--ortho-half-height`;
 //! - depth is linear view depth (`-z`) in EXR files unless `--depth-encoding` says otherwise,
-//!   and a normalised 0..1 ramp from `--near` to `--far` in PNG files; `--ray-distance` converts a
+//!   and a normalised 0..1 ramp from `--near` to `--far` in PNG files, or stored units times
+//!   `--depth-scale` (a depth camera's millimetre PNG); `--ray-distance` converts a
 //!   distance along each pixel's ray (what some renderers store) to view depth;
 //! - background: values that are not finite or not positive once decoded, beyond `--far` (linear
 //!   depth without `--far`: 1e9 and beyond, the empty-pixel value renderers such as Blender
@@ -48,6 +49,11 @@ pub struct BuffersArgs {
     /// What the depth values are [default: linear for EXR, NumPy and PFM, normalized for PNG].
     #[arg(long, value_enum)]
     pub depth_encoding: Option<DepthEncoding>,
+    /// Linear depth in world units per stored unit: the integers of an 8- or 16-bit PNG (depth
+    /// cameras and RGB-D datasets store millimetres: 0.001; TUM RGB-D 1/5000 m: 0.0002) or the
+    /// values of a float image; 0 is no data (background). Means --depth-encoding linear.
+    #[arg(long)]
+    pub depth_scale: Option<f32>,
     /// The depth is the distance from the eye along each pixel's ray, not along the view axis.
     #[arg(long)]
     pub ray_distance: bool,
@@ -184,6 +190,8 @@ struct Channels {
     planes: Vec<Vec<f32>>,
     /// Whether it came from an EXR file (floats as stored) rather than PNG (0..1).
     float: bool,
+    /// For an integer image (PNG), the stored value that reads as 1 (255 or 65535).
+    integer_max: f32,
 }
 
 fn has_extension(path: &Path, extension: &str) -> bool {
@@ -354,6 +362,7 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
             height: image.height as u32,
             planes,
             float: true,
+            integer_max: 1.0,
         });
     }
     if has_extension(path, "exr") {
@@ -397,10 +406,17 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
             height: height as u32,
             planes,
             float: true,
+            integer_max: 1.0,
         });
     }
     // Grey images expand to three equal channels; one channel asked for is the first.
-    let image = image::open(path).map_err(|e| fail(e.to_string()))?.to_rgb32f();
+    let image = image::open(path).map_err(|e| fail(e.to_string()))?;
+    let integer_max = match image.color().bytes_per_pixel() / image.color().channel_count() {
+        1 => 255.0,
+        2 => 65535.0,
+        _ => 1.0,
+    };
+    let image = image.to_rgb32f();
     let planes = (0..preferred.len())
         .map(|k| image.pixels().map(|p| p.0[k]).collect())
         .collect();
@@ -409,6 +425,7 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
         height: image.height(),
         planes,
         float: false,
+        integer_max,
     })
 }
 
@@ -445,6 +462,31 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             )))
         }
     };
+    // A depth scale turns stored units (a PNG's integers, a float image's values) into linear
+    // depth; 0 stays 0, no data.
+    let mut depth_image = depth_image;
+    if let Some(scale) = args.depth_scale {
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(CliError::Parameter(format!(
+                "--depth-scale must be a finite number > 0, got {scale}"
+            )));
+        }
+        if args.depth_encoding.is_some_and(|e| e != DepthEncoding::Linear) {
+            return Err(CliError::Parameter(
+                "--depth-scale gives linear depth: it does not go with another --depth-encoding".into(),
+            ));
+        }
+        let per_value = scale
+            * if depth_image.float {
+                1.0
+            } else {
+                depth_image.integer_max
+            };
+        for value in &mut depth_image.planes[0] {
+            *value *= per_value;
+        }
+        depth_image.float = true;
+    }
     let encoding = args.depth_encoding.unwrap_or(if depth_image.float {
         DepthEncoding::Linear
     } else {

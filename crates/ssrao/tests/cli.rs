@@ -933,6 +933,25 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     let covered: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
     let mean_error = covered.iter().map(|&i| (rendered[i] - from_png[i]).abs()).sum::<f32>() / covered.len() as f32;
     assert!(mean_error < 0.02, "mean difference {mean_error}");
+
+    // A depth camera's 16-bit PNG of millimetres (0: no data), with the render's normals: the
+    // same AO but for the millimetre rounding.
+    let millimetres: Vec<u16> = depth.iter().map(|&d| (d * 1000.0).round() as u16).collect();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w as u32, h as u32, millimetres)
+        .unwrap()
+        .save(dir.path().join("mm.png"))
+        .unwrap();
+    let from_mm = ao_of("mm.png", "r-normal.exr", &["--depth-scale", "0.001"], "mm.exr");
+    let worst = largest_difference(&from_mm, &from_images);
+    assert!(worst < 0.02, "millimetre PNG: largest difference {worst}");
+    // A float image in millimetres takes the same scale.
+    let float_mm: Vec<f32> = depth.iter().map(|&d| d * 1000.0).collect();
+    write_exr(&dir.path().join("mm.exr"), (w, h), vec![("Z", float_mm)]);
+    let worst = largest_difference(
+        &ao_of("mm.exr", "r-normal.exr", &["--depth-scale", "0.001"], "mm-ao.exr"),
+        &from_images,
+    );
+    assert!(worst < 1e-3, "millimetre EXR: largest difference {worst}");
 }
 
 #[test]
@@ -978,6 +997,11 @@ fn ao_from_images_rejects_bad_input_cleanly() {
         (
             &["--normal-space", "world", "--camera-to-world", "1,0,0,0,x,0,0,0,1"],
             "'x' is not a finite number",
+        ),
+        (&["--depth-scale", "0"], "--depth-scale must be a finite number > 0"),
+        (
+            &["--depth-scale", "0.001", "--depth-encoding", "ndc"],
+            "does not go with another --depth-encoding",
         ),
     ] {
         let args = [&["ao", "--depth", "d.png", "--near", "1", "--far", "2"][..], extra].concat();
