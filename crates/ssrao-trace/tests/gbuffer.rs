@@ -114,28 +114,40 @@ fn gbuffer_matches_closed_form_spheres_and_boxes() {
     }
 }
 
-#[test]
-fn isosurface_of_a_sphere_distance_field_matches_the_sphere() {
-    let (n, spacing, radius) = (41usize, 0.075f32, 1.0f32);
+/// Voxels per side of [`sphere_field`].
+const SPHERE_FIELD_SIDE: usize = 41;
+
+/// The distance field of a unit sphere (isovalue 0, positive inside) on a grid of 41 x 41
+/// voxels of spacing 0.075 in y and z and `columns` in x (41: the whole sphere, fewer: cut open
+/// by the box), with the sphere's centre.
+fn sphere_field(columns: usize) -> (Volume, Vec3) {
+    let (n, spacing) = (SPHERE_FIELD_SIDE, 0.075f32);
     let center = Vec3::splat((n - 1) as f32 * spacing * 0.5);
-    let mut data = Vec::with_capacity(n * n * n);
+    let mut data = Vec::with_capacity(columns * n * n);
     for k in 0..n {
         for j in 0..n {
-            for i in 0..n {
-                let p = Vec3::new(i as f32, j as f32, k as f32) * spacing;
-                data.push(radius - p.distance(center));
+            for i in 0..columns {
+                data.push(1.0 - (Vec3::new(i as f32, j as f32, k as f32) * spacing).distance(center));
             }
         }
     }
-    let mut volume_scene = Scene::new("volume");
-    volume_scene.volumes.push(Volume {
-        dims: [n; 3],
+    let volume = Volume {
+        dims: [columns, n, n],
         spacing: Vec3::splat(spacing),
         origin: Vec3::ZERO,
         data,
         iso: 0.0,
         color: [1.0; 3],
-    });
+    };
+    (volume, center)
+}
+
+#[test]
+fn isosurface_of_a_sphere_distance_field_matches_the_sphere() {
+    let radius = 1.0;
+    let (volume, center) = sphere_field(SPHERE_FIELD_SIDE);
+    let mut volume_scene = Scene::new("volume");
+    volume_scene.volumes.push(volume);
     let mut sphere_scene = Scene::new("sphere");
     sphere_scene.spheres.push(Sphere {
         center,
@@ -336,26 +348,11 @@ fn mesh_normals_face_the_eye_and_out_of_the_surface() {
 /// face and its normal (+x), not the gradient of the values beside the cut.
 #[test]
 fn a_volume_cut_open_by_its_box_shows_the_face_normal() {
-    let (n, cut, spacing, radius) = (41usize, 28usize, 0.075f32, 1.0f32);
-    let center = Vec3::splat((n - 1) as f32 * spacing * 0.5);
-    let mut data = Vec::with_capacity(cut * n * n);
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..cut {
-                data.push(radius - (Vec3::new(i as f32, j as f32, k as f32) * spacing).distance(center));
-            }
-        }
-    }
+    let cut = 28;
+    let (volume, center) = sphere_field(cut);
+    let face_x = (cut - 1) as f32 * volume.spacing.x;
     let mut scene = Scene::new("cut volume");
-    scene.volumes.push(Volume {
-        dims: [cut, n, n],
-        spacing: Vec3::splat(spacing),
-        origin: Vec3::ZERO,
-        data,
-        iso: 0.0,
-        color: [1.0; 3],
-    });
-    let face_x = (cut - 1) as f32 * spacing;
+    scene.volumes.push(volume);
     let camera = Camera {
         eye: center + Vec3::new(4.0, 0.8, 0.5),
         target: center,

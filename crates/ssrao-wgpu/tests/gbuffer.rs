@@ -22,22 +22,31 @@ fn on_silhouette(gb: &GBuffer, x: u32, y: u32) -> bool {
     })
 }
 
-fn check_gbuffer(kind: &str, projection: Projection) {
-    let Some(mut renderer) = renderer() else { return };
-    let scene = scene(kind);
-    let camera = camera(&scene, 256, 192, projection);
+/// Pass 1 of the GPU pipeline for `scene` seen by `camera`, read back.
+fn raster_gbuffer(
+    renderer: &mut ssrao_wgpu::Renderer,
+    scene: &ssrao_scene::Scene,
+    camera: &ssrao_core::Camera,
+) -> GBuffer {
     let (_, bounding_radius) = scene.bounding_sphere().unwrap();
-    let traced = ssrao_trace::render_gbuffer(&scene, &camera);
-    let uploaded = renderer.upload(&scene).unwrap();
+    let uploaded = renderer.upload(scene).unwrap();
     renderer
         .render(
             FrameSource::Scene(&uploaded),
-            &camera,
+            camera,
             bounding_radius,
             &RenderOptions::default(),
         )
         .unwrap();
-    let raster = renderer.read_frame().unwrap().gbuffer;
+    renderer.read_frame().unwrap().gbuffer
+}
+
+fn check_gbuffer(kind: &str, projection: Projection) {
+    let Some(mut renderer) = renderer() else { return };
+    let scene = scene(kind);
+    let camera = camera(&scene, 256, 192, projection);
+    let traced = ssrao_trace::render_gbuffer(&scene, &camera);
+    let raster = raster_gbuffer(&mut renderer, &scene, &camera);
     let (mut considered, mut agree) = (0usize, 0usize);
     for y in 0..camera.height {
         for x in 0..camera.width {
@@ -90,17 +99,7 @@ fn raster_normals_face_the_eye() {
     for kind in ["mesh", "inside-out-mesh"] {
         let scene = scene(kind);
         let camera = camera(&scene, 256, 192, perspective());
-        let (_, bounding_radius) = scene.bounding_sphere().unwrap();
-        let uploaded = renderer.upload(&scene).unwrap();
-        renderer
-            .render(
-                FrameSource::Scene(&uploaded),
-                &camera,
-                bounding_radius,
-                &RenderOptions::default(),
-            )
-            .unwrap();
-        let raster = renderer.read_frame().unwrap().gbuffer;
+        let raster = raster_gbuffer(&mut renderer, &scene, &camera);
         let (mut covered, mut least) = (0, f32::INFINITY);
         for y in 0..camera.height {
             for x in 0..camera.width {
