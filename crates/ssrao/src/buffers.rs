@@ -432,6 +432,7 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
 /// Runs `ssrao ao`.
 pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     let t = Instant::now();
+    let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
     if args.frame.guard_band.is_some_and(|g| g > 0) {
         return Err(CliError::Parameter(
             "--guard-band needs the scene beyond the frame, which depth images do not hold".into(),
@@ -700,7 +701,7 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             height,
             data: ImageData::Grey(ao.data),
         }],
-        FileFormat::of(&args.output, args.exr),
+        format,
     )?;
     println!(
         "  timings: load {:.1} ms, ao {:.1} ms ({} taps), blur {:.1} ms",

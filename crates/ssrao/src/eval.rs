@@ -39,6 +39,7 @@ fn map_reference_error(e: ssrao_trace::ReferenceError) -> CliError {
 
 /// Runs `ssrao reference`.
 pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
+    let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
@@ -67,7 +68,7 @@ pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
         height: camera.height,
         data: ImageData::Grey(ao.data),
     };
-    write_all(&[image], FileFormat::of(&args.output, args.exr))?;
+    write_all(&[image], format)?;
     report!("  wrote {}", args.output.display());
     Ok(())
 }

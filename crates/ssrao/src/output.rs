@@ -93,14 +93,33 @@ pub enum FileFormat {
 }
 
 impl FileFormat {
-    /// The format of `path`: `--exr` or an `.exr` name, a `.npy` name, else PNG.
-    pub fn of(path: &Path, exr: bool) -> FileFormat {
+    /// The format of `path`: a `.png`, `.exr` or `.npy` name, or `--exr`; a name without an
+    /// extension is PNG (EXR with `--exr`). Any other name, or `--exr` with a `.png` or `.npy`
+    /// name, is refused with the reason, so that no file holds a format its name denies (a PNG
+    /// named `figure.jpg` once was).
+    pub fn of(path: &Path, exr: bool) -> Result<FileFormat, String> {
         let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
-        match extension.as_deref() {
-            _ if exr => FileFormat::Exr,
-            Some("exr") => FileFormat::Exr,
-            Some("npy") => FileFormat::Npy,
-            _ => FileFormat::Png,
+        let named = match extension.as_deref() {
+            None => None,
+            Some("png") => Some(FileFormat::Png),
+            Some("exr") => Some(FileFormat::Exr),
+            Some("npy") => Some(FileFormat::Npy),
+            Some(other) => {
+                return Err(format!(
+                    "{}: ssrao writes .png (pictures), .exr and .npy (float buffers), not .{other}",
+                    path.display()
+                ))
+            }
+        };
+        match (named, exr) {
+            (Some(FileFormat::Exr), _) | (None, true) => Ok(FileFormat::Exr),
+            (Some(format), true) => Err(format!(
+                "{}: --exr writes OpenEXR, which a .{} name would deny (name it .exr)",
+                path.display(),
+                format.extension()
+            )),
+            (Some(format), false) => Ok(format),
+            (None, false) => Ok(FileFormat::Png),
         }
     }
 

@@ -66,6 +66,7 @@ fn cpu_for_oversized_frame(backend: crate::cli::Backend, per_vertex: bool, side:
 
 /// Runs `ssrao render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
+    let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
     let params = args.ao.ao_params();
     params.validate().map_err(AoError::from)?;
     let factor = args.supersample.max(1);
@@ -201,7 +202,6 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     };
     let (w, h) = (camera.width, camera.height);
     let mut images = Vec::new();
-    let format = FileFormat::of(&args.output, args.exr);
     let path_for = |name: &str| {
         if args.pass == Pass::All {
             pass_path(&args.output, name, format)

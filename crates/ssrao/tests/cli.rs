@@ -105,6 +105,16 @@ fn bad_input_gives_one_clear_error_and_no_output() {
         &["render", "--width", "32", "--height", "32", "-o", "no/such/dir/x.png"],
         "cannot write no/such/dir/x.png",
     );
+    // No file holds a format its name denies.
+    assert_clean_failure(
+        &["render", "--width", "32", "--height", "32", "-o", "figure.jpg"],
+        "figure.jpg: ssrao writes .png (pictures), .exr and .npy (float buffers), not .jpg",
+    );
+    assert_clean_failure(
+        &["render", "--width", "32", "--height", "32", "--exr", "-o", "ao.png"],
+        "--exr writes OpenEXR, which a .png name would deny",
+    );
+    assert_clean_failure(&["reference", "--samples", "1", "-o", "truth.tif"], "not .tif");
     assert_clean_failure(
         &[
             "render",
