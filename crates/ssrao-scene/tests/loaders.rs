@@ -534,8 +534,27 @@ fn garbage_and_truncations_never_panic() {
     }
     let dir = tempfile::tempdir().unwrap();
     let extensions = [
-        "pdb", "cif", "pqr", "gro", "obj", "ply", "stl", "off", "gltf", "glb", "nii", "hdr", "inr", "raw", "nrrd",
-        "nhdr", "mha", "mhd", "pdb.gz", "xyz",
+        "pdb",
+        "cif",
+        "pqr",
+        "gro",
+        "obj",
+        "ply",
+        "stl",
+        "off",
+        "gltf",
+        "glb",
+        "nii",
+        "hdr",
+        "inr",
+        "raw",
+        "nrrd",
+        "nhdr",
+        "mha",
+        "mhd",
+        "pdb.gz",
+        "xyz",
+        "lammpstrj",
     ];
     for (i, bytes) in inputs.iter().enumerate() {
         for ext in extensions {
@@ -1970,4 +1989,60 @@ fn point_clouds_load_as_spheres() {
     expect_error("columns.xyz", b"0 0 0\n1 0 0 7\n", "columns.xyz:2: 4 columns");
     expect_error("word.xyz", b"0 0 0\n1 zero 0\n", "'zero' is not a number");
     expect_error("same.xyz", b"1 2 3\n1 2 3\n", "--point-radius");
+}
+
+/// LAMMPS dumps: the first frame's atoms as spheres, scaled coordinates placed in the box, the
+/// diameter or radius column as the size, a colour per type; broken dumps name the line.
+#[test]
+fn lammps_dumps_load_their_first_frame_as_spheres() {
+    let dir = tempfile::tempdir().unwrap();
+    let dump = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: BOX BOUNDS pp pp pp\n\
+                0 10\n-5 5\n0 2\nITEM: ATOMS id type xs ys zs diameter\n\
+                1 1 0.5 0.5 0.5 1.0\n2 2 0.1 0.0 1.0 0.5\n3 1 0.0 1.0 0.0 2.0\n\
+                ITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n1\n";
+    let path = dir.path().join("grains.lammpstrj");
+    std::fs::write(&path, dump).unwrap();
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), 3);
+    let centres: Vec<[f32; 3]> = scene.spheres.iter().map(|s| s.center.to_array()).collect();
+    assert_eq!(centres, [[5.0, 0.0, 1.0], [1.0, -5.0, 2.0], [0.0, 5.0, 0.0]]);
+    assert_eq!(
+        scene.spheres.iter().map(|s| s.radius).collect::<Vec<_>>(),
+        [0.5, 0.25, 1.0]
+    );
+    assert_eq!(scene.spheres[0].color, scene.spheres[2].color);
+    assert_ne!(scene.spheres[0].color, scene.spheres[1].color);
+
+    // `dump atom` style with x y z and no size: the spacing gives one (a line of beads 1 apart).
+    let mut atoms = String::from("ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n20\nITEM: BOX BOUNDS ff ff ff\n0 20\n0 1\n0 1\nITEM: ATOMS id type x y z\n");
+    for i in 0..20 {
+        atoms.push_str(&format!("{} 1 {i}.0 0.5 0.5\n", i + 1));
+    }
+    let path = dir.path().join("chain.dump");
+    std::fs::write(&path, &atoms).unwrap();
+    let scene = load_default(&path);
+    assert_eq!(scene.spheres.len(), 20);
+    assert!(scene.spheres.iter().all(|s| s.radius == 0.5), "{:?}", scene.spheres[0]);
+
+    let header = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n";
+    expect_error(
+        "short.lammpstrj",
+        format!("{header}ITEM: ATOMS id type x y z\n1 1 0 0 0\n").as_bytes(),
+        "ends after 1 of its 2 atoms",
+    );
+    expect_error(
+        "columns.lammpstrj",
+        format!("{header}ITEM: ATOMS id type x y z\n1 1 0 0 0\n2 1 0 0\n").as_bytes(),
+        "columns.lammpstrj:11: LAMMPS dump: 4 columns where the header names 5",
+    );
+    expect_error(
+        "nox.lammpstrj",
+        format!("{header}ITEM: ATOMS id type q\n1 1 0\n2 1 0\n").as_bytes(),
+        "no x, xu or xs column",
+    );
+    expect_error(
+        "tilted.lammpstrj",
+        b"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS xy xz yz pp pp pp\n0 1 0\n0 1 0\n0 1 0\nITEM: ATOMS id xs ys zs\n1 0 0 0\n",
+        "scaled coordinates need an orthogonal box",
+    );
 }

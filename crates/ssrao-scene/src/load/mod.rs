@@ -112,6 +112,8 @@ pub enum Format {
     Sdf,
     /// Tripos MOL2.
     Mol2,
+    /// LAMMPS dump (text): particles as spheres.
+    LammpsDump,
     /// Wavefront OBJ (+ MTL).
     Obj,
     /// Stanford PLY, ASCII or binary.
@@ -170,6 +172,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "gro" => Some(Format::Gro),
         "sdf" | "sd" | "mol" => Some(Format::Sdf),
         "mol2" => Some(Format::Mol2),
+        "lammpstrj" | "dump" => Some(Format::LammpsDump),
         "obj" => Some(Format::Obj),
         "ply" => Some(Format::Ply),
         "stl" => Some(Format::Stl),
@@ -213,6 +216,8 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
             Some(Format::Stl)
         } else if first.starts_with("OFF") || first.starts_with("COFF") || first.starts_with("NOFF") {
             Some(Format::Off)
+        } else if first.starts_with("ITEM: TIMESTEP") {
+            Some(Format::LammpsDump)
         } else if first.starts_with("@<TRIPOS>") {
             Some(Format::Mol2)
         } else if head
@@ -290,6 +295,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
             molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)
         })?,
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
+        Format::LammpsDump => {
+            let text = std::str::from_utf8(&bytes).map_err(|_| LoadError::new(path, "LAMMPS dump is not text"))?;
+            points::load_lammps_dump(path, text, options.mesh.point_radius)?
+        }
         Format::Xyz => match std::str::from_utf8(&bytes) {
             Ok(text) if points::is_point_list(text) => {
                 points::load_point_list(path, text, options.mesh.point_radius, options.mesh.color)?

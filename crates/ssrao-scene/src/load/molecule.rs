@@ -142,7 +142,7 @@ pub fn cpk_color(element: &str) -> [f32; 3] {
     }
 }
 
-const CHAIN_PALETTE: [[f32; 3]; 8] = [
+pub(super) const CHAIN_PALETTE: [[f32; 3]; 8] = [
     [0.35, 0.55, 0.85],
     [0.85, 0.55, 0.35],
     [0.45, 0.75, 0.45],

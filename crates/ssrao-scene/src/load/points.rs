@@ -282,6 +282,159 @@ pub(super) fn load_point_list(
     point_scene(path, points, None, colors, radius, color, offset)
 }
 
+/// The next line of a LAMMPS dump after the `ITEM:` line `number`, which announced `what`.
+fn next_line<'a>(
+    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+    path: &Path,
+    number: usize,
+    what: &str,
+) -> Result<(usize, &'a str), LoadError> {
+    lines
+        .next()
+        .ok_or_else(|| LoadError::at_line(path, number, format!("LAMMPS dump: the file ends before its {what}")))
+}
+
+/// The first frame of a LAMMPS dump (`dump atom` or `dump custom`, text): a sphere per atom at
+/// `x y z` (or unwrapped `xu yu zu`, or `xs ys zs` scaled to the box, orthogonal boxes), of its
+/// `radius` or half its `diameter` column where the dump has one, coloured by `type`.
+pub(super) fn load_lammps_dump(path: &Path, text: &str, radius: Option<f32>) -> Result<Scene, LoadError> {
+    let mut lines = text.lines().enumerate().map(|(n, line)| (n + 1, line.trim()));
+    let (mut count, mut bounds) = (None::<usize>, Vec::<[f64; 2]>::new());
+    let (header_line, columns) = loop {
+        let (number, line) = lines
+            .next()
+            .ok_or_else(|| LoadError::new(path, "LAMMPS dump: no 'ITEM: ATOMS' section"))?;
+        let Some(item) = line.strip_prefix("ITEM:") else {
+            continue;
+        };
+        let item = item.trim();
+        if item.starts_with("NUMBER OF ATOMS") {
+            let (at, value) = next_line(&mut lines, path, number, "atom count")?;
+            count =
+                Some(value.parse().map_err(|_| {
+                    LoadError::at_line(path, at, format!("LAMMPS dump: '{value}' is not an atom count"))
+                })?);
+        } else if item.starts_with("BOX BOUNDS") {
+            bounds.clear();
+            for _ in 0..3 {
+                let (at, value) = next_line(&mut lines, path, number, "box bounds")?;
+                let numbers: Vec<f64> = value.split_whitespace().filter_map(|f| f.parse().ok()).collect();
+                if numbers.len() < 2 {
+                    return Err(LoadError::at_line(
+                        path,
+                        at,
+                        format!("LAMMPS dump: '{value}' is not a box bound"),
+                    ));
+                }
+                bounds.push([numbers[0], numbers[1]]);
+            }
+            if item.contains("xy") {
+                // A triclinic box: its bounds are not the box's edges, and scaled
+                // coordinates would need the tilt factors.
+                bounds.clear();
+            }
+        } else if let Some(names) = item.strip_prefix("ATOMS") {
+            break (number, names.split_whitespace().collect::<Vec<_>>());
+        }
+    };
+    let count = count.ok_or_else(|| {
+        LoadError::at_line(
+            path,
+            header_line,
+            "LAMMPS dump: no 'ITEM: NUMBER OF ATOMS' before the atoms",
+        )
+    })?;
+    let column = |names: &[&str]| names.iter().find_map(|name| columns.iter().position(|c| c == name));
+    let (position, scaled) = match (column(&["x", "xu"]), column(&["xs", "xsu"])) {
+        (Some(x), _) => (x, false),
+        (None, Some(xs)) => (xs, true),
+        (None, None) => {
+            return Err(LoadError::at_line(
+                path,
+                header_line,
+                "LAMMPS dump: the atoms have no x, xu or xs column",
+            ))
+        }
+    };
+    let axes = [position, position + 1, position + 2];
+    if axes.iter().any(|&axis| axis >= columns.len())
+        || !["y", "z"]
+            .iter()
+            .enumerate()
+            .all(|(k, axis)| columns[position + k + 1].starts_with(axis))
+    {
+        return Err(LoadError::at_line(
+            path,
+            header_line,
+            "LAMMPS dump: the coordinates are not three columns x y z",
+        ));
+    }
+    if scaled && bounds.len() != 3 {
+        return Err(LoadError::at_line(
+            path,
+            header_line,
+            "LAMMPS dump: scaled coordinates need an orthogonal box (dump x y z instead)",
+        ));
+    }
+    let (radius_column, diameter_column, type_column) = (column(&["radius"]), column(&["diameter"]), column(&["type"]));
+    let (mut positions, mut radii, mut colors) = (Vec::with_capacity(count), Vec::new(), Vec::new());
+    for read in 0..count {
+        let (number, line) = lines.next().ok_or_else(|| {
+            LoadError::new(
+                path,
+                format!("LAMMPS dump: the file ends after {read} of its {count} atoms"),
+            )
+        })?;
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        if fields.len() < columns.len() {
+            return Err(LoadError::at_line(
+                path,
+                number,
+                format!(
+                    "LAMMPS dump: {} columns where the header names {}",
+                    fields.len(),
+                    columns.len()
+                ),
+            ));
+        }
+        let value = |index: usize| {
+            fields[index]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    LoadError::at_line(
+                        path,
+                        number,
+                        format!("LAMMPS dump: '{}' is not a number", fields[index]),
+                    )
+                })
+        };
+        let mut p = DVec3::new(value(axes[0])?, value(axes[1])?, value(axes[2])?);
+        if scaled {
+            p = DVec3::new(
+                bounds[0][0] + p.x * (bounds[0][1] - bounds[0][0]),
+                bounds[1][0] + p.y * (bounds[1][1] - bounds[1][0]),
+                bounds[2][0] + p.z * (bounds[2][1] - bounds[2][0]),
+            );
+        }
+        positions.push(p);
+        match (radius_column, diameter_column) {
+            (Some(r), _) => radii.push(value(r)? as f32),
+            (None, Some(d)) => radii.push(0.5 * value(d)? as f32),
+            (None, None) => {}
+        }
+        if let Some(t) = type_column {
+            let kind = value(t)? as usize;
+            colors.push(super::molecule::CHAIN_PALETTE[kind.saturating_sub(1) % super::molecule::CHAIN_PALETTE.len()]);
+        }
+    }
+    let offset = super::far_offset(positions.iter().copied());
+    let points = super::shifted(&positions, offset);
+    let radii = (!radii.is_empty()).then_some(radii);
+    point_scene(path, points, radii, colors, radius, [0.8; 3], offset)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
