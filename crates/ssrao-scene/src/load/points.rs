@@ -7,7 +7,6 @@
 use super::LoadError;
 use crate::{Scene, Sphere, ViewHint};
 use glam::{DVec3, IVec3, Vec3};
-use std::collections::HashMap;
 use std::path::Path;
 
 /// Points the nearest-neighbour spacing is measured on (evenly spread over the file): the
@@ -32,7 +31,7 @@ const ORDERED_RATIO: f32 = 1.2;
 /// spheres cover a surface about three times over (unit-tested). `None` when no two points are
 /// apart.
 ///
-/// Neighbours are found in a hash grid (a k-d tree crate such as kiddo would add forty crates
+/// Neighbours are found in a grid of sorted cells (a k-d tree crate such as kiddo would add forty crates
 /// for these medians), over up to 4096 points spread through the file. The first cell size is
 /// the one at which the points would fill their box one per cell; a point whose neighbours are
 /// not all found within three rings of cells is left out, and while more than half are left out
@@ -82,10 +81,27 @@ fn neighbour_spacing(
     wanted: usize,
 ) -> Vec<[f32; NEIGHBOURS]> {
     let key = |p: Vec3| ((p - min) / cell).floor().as_ivec3();
-    let mut grid: HashMap<IVec3, Vec<u32>> = HashMap::new();
-    for (index, &p) in points.iter().enumerate() {
-        grid.entry(key(p)).or_default().push(index as u32);
-    }
+    // The points sorted by cell (one sort, no allocation per cell: clouds of millions), a
+    // cell's members found by binary search. Cells are packed 21 bits an axis; the cell sizes
+    // tried keep every cell index of the box within that.
+    let pack = |cell: IVec3| -> Option<u64> {
+        const SPAN: i32 = 1 << 20;
+        let inside = |c: i32| (-SPAN..SPAN).contains(&c);
+        (inside(cell.x) && inside(cell.y) && inside(cell.z))
+            .then(|| ((cell.x + SPAN) as u64) << 42 | ((cell.y + SPAN) as u64) << 21 | (cell.z + SPAN) as u64)
+    };
+    let mut sorted: Vec<(u64, u32)> = points
+        .iter()
+        .enumerate()
+        .filter_map(|(index, &p)| pack(key(p)).map(|k| (k, index as u32)))
+        .collect();
+    sorted.sort_unstable_by_key(|&(k, _)| k);
+    let members = |cell: IVec3| -> &[(u64, u32)] {
+        let Some(k) = pack(cell) else { return &[] };
+        let start = sorted.partition_point(|&(other, _)| other < k);
+        let end = start + sorted[start..].partition_point(|&(other, _)| other == k);
+        &sorted[start..end]
+    };
     samples
         .iter()
         .filter_map(|&index| {
@@ -100,10 +116,7 @@ fn neighbour_spacing(
                             if dx.abs().max(dy.abs()).max(dz.abs()) != ring {
                                 continue;
                             }
-                            let Some(members) = grid.get(&(home + IVec3::new(dx, dy, dz))) else {
-                                continue;
-                            };
-                            for &other in members {
+                            for &(_, other) in members(home + IVec3::new(dx, dy, dz)) {
                                 let distance_sq = points[other as usize].distance_squared(p);
                                 if distance_sq > 0.0 && distance_sq < nearest_sq[wanted - 1] {
                                     let at = nearest_sq[..wanted].partition_point(|&d| d < distance_sq);
