@@ -2046,3 +2046,44 @@ fn lammps_dumps_load_their_first_frame_as_spheres() {
         "scaled coordinates need an orthogonal box",
     );
 }
+
+/// A glTF file's first camera (by node index) gives the first view: its eye placed by the node
+/// hierarchy, its line of sight (local -z, here turned to -x), looking at the point of that line
+/// nearest the scene's centre. Without a camera the scene is framed as any mesh is.
+#[test]
+fn a_gltf_camera_gives_the_first_view() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = repo_data("meshes/assimp");
+    std::fs::copy(source.join("Mesh_PrimitiveMode_06.bin"), dir.path().join("square.bin")).unwrap();
+    let original = std::fs::read_to_string(source.join("Mesh_PrimitiveMode_06.gltf")).unwrap();
+    let square: serde_json::Value =
+        serde_json::from_str(&original.replace("Mesh_PrimitiveMode_06.bin", "square.bin")).unwrap();
+    let mut document = square.clone();
+    // Node 1 moves its child, camera node 2, 2 along +x; node 2 stands 3 further out, turned a
+    // quarter about +y (local -z to world -x); node 3, a later camera, is not the first.
+    let half = std::f64::consts::FRAC_1_SQRT_2;
+    document["nodes"] = serde_json::json!([
+        { "mesh": 0 },
+        { "translation": [2.0, 0.0, 0.0], "children": [2] },
+        { "camera": 0, "translation": [3.0, 0.0, 0.0], "rotation": [0.0, half, 0.0, half] },
+        { "camera": 0, "translation": [0.0, 0.0, 9.0] }
+    ]);
+    document["scenes"] = serde_json::json!([{ "nodes": [3, 0, 1] }]);
+    document["cameras"] = serde_json::json!([{ "type": "perspective", "perspective": { "yfov": 0.8, "znear": 0.1 } }]);
+    let path = dir.path().join("camera.gltf");
+    std::fs::write(&path, serde_json::to_string(&document).unwrap()).unwrap();
+    match load_default(&path).view {
+        ssrao_scene::ViewHint::LookAt { eye, target, up } => {
+            assert!((eye - glam::Vec3::new(5.0, 0.0, 0.0)).length() < 1e-5, "eye {eye}");
+            assert!(target.length() < 1e-5, "target {target}");
+            assert!((up - glam::Vec3::Y).length() < 1e-5, "up {up}");
+        }
+        other => panic!("not the camera's view: {other:?}"),
+    }
+    let path = dir.path().join("plain.gltf");
+    std::fs::write(&path, serde_json::to_string(&square).unwrap()).unwrap();
+    assert!(matches!(
+        load_default(&path).view,
+        ssrao_scene::ViewHint::Framing { .. }
+    ));
+}
