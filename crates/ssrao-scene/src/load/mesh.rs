@@ -1152,8 +1152,6 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
     // A node hierarchy is a forest: a path longer than the number of nodes has a cycle.
     let node_count = gltf.document.nodes().len();
     let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY, 1)).collect();
-    // The scene's first camera node (by index) and its world transform.
-    let mut camera: Option<(usize, Mat4)> = None;
     while let Some((node, parent, depth)) = stack.pop() {
         if depth > node_count {
             return Err(LoadError::new(
@@ -1167,9 +1165,6 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         for child in node.children() {
             stack.push((child, world, depth + 1));
-        }
-        if node.camera().is_some() && camera.is_none_or(|(index, _)| node.index() < index) {
-            camera = Some((node.index(), world));
         }
         let Some(mesh) = node.mesh() else { continue };
         let normal_matrix = world.inverse().transpose();
@@ -1228,31 +1223,7 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
             ));
         }
     }
-    let mut scene = mesh_scene(path, meshes, DVec3::ZERO);
-    if let Some((_, world)) = camera {
-        if let Some(view) = gltf_camera_view(world, scene.bounding_sphere()) {
-            scene.view = view;
-        }
-    }
-    Ok(scene)
-}
-
-/// The view of a glTF camera node with world transform `world` (it looks down its local -z,
-/// local +y up): its eye and direction, looking at the point of its line of sight nearest the
-/// scene's centre (the viewer orbits about it), or one bounding radius ahead where that point is
-/// behind or at the eye. The field of view stays `--fov`'s.
-fn gltf_camera_view(world: Mat4, sphere: Option<(Vec3, f32)>) -> Option<ViewHint> {
-    let (centre, radius) = sphere?;
-    let eye = world.transform_point3(Vec3::ZERO);
-    let forward = world.transform_vector3(Vec3::NEG_Z).try_normalize()?;
-    let up = world.transform_vector3(Vec3::Y).try_normalize()?;
-    let along = (centre - eye).dot(forward);
-    let distance = if along > 0.05 * radius { along } else { radius };
-    (eye.is_finite() && distance > 0.0).then_some(ViewHint::LookAt {
-        eye,
-        target: eye + forward * distance,
-        up,
-    })
+    Ok(mesh_scene(path, meshes, DVec3::ZERO))
 }
 
 #[cfg(test)]
