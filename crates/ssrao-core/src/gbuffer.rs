@@ -2,6 +2,7 @@
 
 use crate::camera::Camera;
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// Per-pixel geometry of one frame, row-major, row 0 at the top.
 ///
@@ -219,12 +220,104 @@ pub fn crop_window<T: Copy>(data: &[T], stride: u32, left: u32, top: u32, width:
     out
 }
 
+/// Linear depth (`INFINITY` for background) of a `width`-wide row-major image smoothed by a
+/// bilateral filter: a Gaussian of `radius_px / 2` pixels over a `2 radius_px + 1` window,
+/// weighted by a Gaussian of the depth difference with a width of `relative_sigma` times the
+/// pixel's depth, so that noise is averaged out while silhouettes (depth jumps of several
+/// percent) stay sharp. Background stays background and does not blend in. For the noisy depth
+/// of depth cameras, whose noise the march would take for occluders rising above the tangent
+/// plane (`ssrao ao --depth-denoise`).
+pub fn denoise_depth(depth: &[f32], width: u32, radius_px: u32, relative_sigma: f32) -> Vec<f32> {
+    let width = width as usize;
+    if width == 0 || radius_px == 0 {
+        return depth.to_vec();
+    }
+    let height = depth.len() / width;
+    let radius = radius_px as i64;
+    let spatial = -0.5 / (0.5 * radius_px as f32).powi(2);
+    let mut out = depth.to_vec();
+    out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        for (x, smoothed) in row.iter_mut().enumerate() {
+            let centre = depth[y * width + x];
+            if !centre.is_finite() {
+                continue;
+            }
+            let range = -0.5 / (relative_sigma * centre).powi(2);
+            let (mut sum, mut weights) = (0.0f64, 0.0f64);
+            for dy in -radius..=radius {
+                let qy = y as i64 + dy;
+                if qy < 0 || qy >= height as i64 {
+                    continue;
+                }
+                for dx in -radius..=radius {
+                    let qx = x as i64 + dx;
+                    if qx < 0 || qx >= width as i64 {
+                        continue;
+                    }
+                    let q = depth[qy as usize * width + qx as usize];
+                    if !q.is_finite() {
+                        continue;
+                    }
+                    let difference = q - centre;
+                    let weight = (spatial * (dx * dx + dy * dy) as f32 + range * difference * difference).exp() as f64;
+                    sum += weight * q as f64;
+                    weights += weight;
+                }
+            }
+            *smoothed = (sum / weights) as f32;
+        }
+    });
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn eye_cos(normal: Vec3, ray: Vec3) -> f32 {
         -normal.dot(ray)
+    }
+
+    #[test]
+    fn denoising_keeps_a_ramp_and_a_step_and_smooths_noise() {
+        // A ramp in x (a tilted plane) with a step of 10% at x = 10, and background at x = 15.
+        let (width, height) = (20u32, 9u32);
+        let clean: Vec<f32> = (0..width * height)
+            .map(|i| {
+                let x = (i % width) as f32;
+                if x >= 15.0 {
+                    f32::INFINITY
+                } else {
+                    4.0 + 0.01 * x + if x >= 10.0 { 0.4 } else { 0.0 }
+                }
+            })
+            .collect();
+        let smoothed = denoise_depth(&clean, width, 3, 0.01);
+        for (i, (&a, &b)) in clean.iter().zip(&smoothed).enumerate() {
+            let x = i as u32 % width;
+            if !a.is_finite() {
+                assert!(b.is_infinite(), "background at {i} became {b}");
+            } else if (3..7).contains(&x) {
+                // Away from the step and the edges the ramp is kept (the window is symmetric).
+                assert!((a - b).abs() < 1e-5, "ramp at {i}: {a} -> {b}");
+            } else {
+                // The step is 10% of the depth, ten range widths: nothing crosses it.
+                assert!((a - b).abs() < 0.02, "step side at {i}: {a} -> {b}");
+            }
+        }
+        // Alternating noise of 0.1% on a flat depth is mostly averaged out.
+        let noisy: Vec<f32> = (0..width * height)
+            .map(|i| {
+                4.0 + if (i % width + i / width) % 2 == 0 {
+                    0.004
+                } else {
+                    -0.004
+                }
+            })
+            .collect();
+        let smoothed = denoise_depth(&noisy, width, 3, 0.01);
+        let centre = smoothed[(4 * width + 10) as usize];
+        assert!((centre - 4.0).abs() < 0.0005, "noise left: {centre}");
     }
 
     #[test]

@@ -26,9 +26,14 @@ use crate::common::{ms, CliError};
 use crate::output::{write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use glam::Vec3;
-use ssrao_core::{bend_to_eye, blur_ao, compute_ao_with_stats, face_eye, Camera, GBuffer, Projection};
+use ssrao_core::{bend_to_eye, blur_ao, compute_ao_with_stats, denoise_depth, face_eye, Camera, GBuffer, Projection};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Width of `--depth-denoise`'s range kernel, relative to the pixel's depth: a few times the
+/// noise of depth cameras (0.1-0.5% of the depth at their working range), a fraction of the
+/// jump at a silhouette.
+const DENOISE_RELATIVE_SIGMA: f32 = 0.01;
 
 /// Linear depths from here on are background unless `--far` says otherwise.
 const BACKGROUND_DEPTH: f32 = 1e9;
@@ -54,6 +59,12 @@ pub struct BuffersArgs {
     /// values of a float image; 0 is no data (background). Means --depth-encoding linear.
     #[arg(long)]
     pub depth_scale: Option<f32>,
+    /// Smooth the depth before the AO with an edge-preserving (bilateral) filter of this radius
+    /// in pixels, for the noisy depth of depth cameras and stereo, whose noise the march takes
+    /// for occluders (a uniform darkening); depth jumps of a few percent (silhouettes) stay
+    /// sharp. 0 (the default): the depth as given.
+    #[arg(long)]
+    pub depth_denoise: Option<u32>,
     /// The depth is the distance from the eye along each pixel's ray, not along the view axis.
     #[arg(long)]
     pub ray_distance: bool,
@@ -542,6 +553,14 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             depth /= camera.unproject(x, y, 1.0).length();
         }
         gbuffer.depth[i] = if depth.is_finite() { depth } else { f32::INFINITY };
+    }
+    if let Some(radius_px) = args.depth_denoise.filter(|&r| r > 0) {
+        if radius_px > 32 {
+            return Err(CliError::Parameter(format!(
+                "--depth-denoise is a radius in pixels, at most 32: got {radius_px}"
+            )));
+        }
+        gbuffer.depth = denoise_depth(&gbuffer.depth, width, radius_px, DENOISE_RELATIVE_SIGMA);
     }
     let covered = gbuffer.covered_count();
     if covered == 0 {

@@ -964,6 +964,68 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     assert!(worst < 1e-3, "millimetre EXR: largest difference {worst}");
 }
 
+/// A depth camera's noise (here 0.2% of the depth, pixel by pixel) darkens the AO all over, as
+/// the march takes it for occluders; `--depth-denoise 2` takes most of that error away.
+#[test]
+fn depth_denoise_takes_out_most_of_the_error_of_noisy_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let common = ["--width", "160", "--height", "120", "--radius-world", "0.5", "--exr"];
+    let render = [
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "--scene",
+            "default",
+            "--pass",
+            "all",
+            "--guard-band",
+            "0",
+            "--depth-only",
+        ][..],
+        &common,
+        &["-o", "r.exr"],
+    ]
+    .concat();
+    ssrao_ok(dir.path(), &render);
+    let (w, h, depth) = read_exr(&dir.path().join("r-depth.exr"));
+    let (_, _, clean) = read_exr(&dir.path().join("r-ao.exr"));
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let noisy: Vec<f32> = depth
+        .iter()
+        .map(|&d| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Uniform in [-1, 1), scaled to a standard deviation of 0.2%.
+            let unit = (state >> 40) as f32 / (1u64 << 23) as f32 - 1.0;
+            d * (1.0 + 0.002 * 3f32.sqrt() * unit)
+        })
+        .collect();
+    write_exr(&dir.path().join("noisy.exr"), (w, h), vec![("Z", noisy)]);
+    let error_of = |extra: &[&str], output: &str| {
+        let fov = ["--fov", "45"];
+        let args = [
+            &["ao", "--depth", "noisy.exr"][..],
+            &fov,
+            &common[4..6],
+            &["--exr", "-o", output],
+            extra,
+        ]
+        .concat();
+        ssrao_ok(dir.path(), &args);
+        let (_, _, ao) = read_exr(&dir.path().join(output));
+        let covered: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
+        covered.iter().map(|&i| (ao[i] - clean[i]).abs()).sum::<f32>() / covered.len() as f32
+    };
+    let (raw, denoised) = (
+        error_of(&[], "raw.exr"),
+        error_of(&["--depth-denoise", "2"], "denoised.exr"),
+    );
+    assert!(raw > 0.02, "the noise should show: mean error {raw}");
+    assert!(denoised < 0.5 * raw, "denoised mean error {denoised}, raw {raw}");
+}
+
 #[test]
 fn ao_from_images_rejects_bad_input_cleanly() {
     let dir = tempfile::tempdir().unwrap();
@@ -1009,6 +1071,7 @@ fn ao_from_images_rejects_bad_input_cleanly() {
             "'x' is not a finite number",
         ),
         (&["--depth-scale", "0"], "--depth-scale must be a finite number > 0"),
+        (&["--depth-denoise", "100"], "at most 32"),
         (
             &["--depth-scale", "0.001", "--depth-encoding", "ndc"],
             "does not go with another --depth-encoding",
