@@ -1980,6 +1980,27 @@ fn point_clouds_load_as_spheres() {
         .iter()
         .all(|s| s.radius == 0.5 && s.color == [1.0, 0.0, 0.0]));
     expect_error("vertex.obj", b"v 0 0 0\nv 1 x 0\n", "OBJ: position parse error");
+    // Leica's .pts: a count line, then x y z intensity r g b.
+    let pts = dir.path().join("scan.pts");
+    std::fs::write(&pts, "3\n0 0 0 -120 255 0 0\n1 0 0 -80 255 0 0\n0 1 0 -100 255 0 0\n").unwrap();
+    let scene = load_default(&pts);
+    assert_eq!(scene.spheres.len(), 3);
+    assert!(
+        scene.spheres.iter().all(|s| s.color == [1.0, 0.0, 0.0]),
+        "{:?}",
+        scene.spheres[0]
+    );
+    // A CSV with a header names its columns, in any order.
+    let csv = dir.path().join("points.csv");
+    std::fs::write(
+        &csv,
+        "id,Z,X,Y,red,green,blue\n1,5,0,0,0,0,255\n2,5,1,0,0,0,255\n3,5,0,1,0,0,255\n",
+    )
+    .unwrap();
+    let scene = load_default(&csv);
+    assert_eq!(scene.spheres[1].center.to_array(), [1.0, 0.0, 5.0]);
+    assert_eq!(scene.spheres[1].color, [0.0, 0.0, 1.0]);
+    expect_error("noz.csv", b"x,y,w\n0,0,0\n", "names no x, y and z columns");
     // An XYZ molecule is still a molecule.
     let water = dir.path().join("water.xyz");
     std::fs::write(&water, "3\nwater\nO 0 0 0\nH 0.96 0 0\nH -0.24 0.93 0\n").unwrap();

@@ -114,6 +114,8 @@ pub enum Format {
     Mol2,
     /// LAMMPS dump (text): particles as spheres.
     LammpsDump,
+    /// A text list of points (`.pts`, `.csv`): spheres.
+    PointList,
     /// Wavefront OBJ (+ MTL).
     Obj,
     /// Stanford PLY, ASCII or binary.
@@ -173,6 +175,7 @@ pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
         "sdf" | "sd" | "mol" => Some(Format::Sdf),
         "mol2" => Some(Format::Mol2),
         "lammpstrj" | "dump" => Some(Format::LammpsDump),
+        "pts" | "csv" => Some(Format::PointList),
         "obj" => Some(Format::Obj),
         "ply" => Some(Format::Ply),
         "stl" => Some(Format::Stl),
@@ -295,6 +298,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
             molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)
         })?,
         Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
+        Format::PointList => {
+            let text = std::str::from_utf8(&bytes).map_err(|_| LoadError::new(path, "the point list is not text"))?;
+            points::load_point_list(path, text, options.mesh.point_radius, options.mesh.color)?
+        }
         Format::LammpsDump => {
             let text = std::str::from_utf8(&bytes).map_err(|_| LoadError::new(path, "LAMMPS dump is not text"))?;
             points::load_lammps_dump(path, text, options.mesh.point_radius)?

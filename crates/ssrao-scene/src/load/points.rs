@@ -223,9 +223,15 @@ pub(super) fn is_point_list(text: &str) -> bool {
     fields.len() >= 3 && fields.iter().all(|f| f.parse::<f64>().is_ok())
 }
 
-/// A bare point list: `x y z` per line (spaces, tabs or commas), optionally followed by more
-/// columns; `x y z r g b` with 0..255 integers or 0..1 reals after the coordinates is a colour
-/// (CloudCompare's and MeshLab's ASCII export). `#` starts a comment.
+/// A point list: `x y z` per line (spaces, tabs or commas), optionally followed by more
+/// columns, `#` starting a comment. Read as the tools that write them do:
+/// - a first line of names (a CSV header) says which columns are `x`, `y`, `z` and the colour
+///   (`r`/`red`, `g`/`green`, `b`/`blue`);
+/// - a first line of one integer is a point count (Leica `.pts`), and seven columns there are
+///   `x y z intensity r g b`;
+/// - otherwise `x y z r g b` from six columns on (CloudCompare's and MeshLab's ASCII export).
+///
+/// Colours are 0..255 integers or 0..1 reals.
 pub(super) fn load_point_list(
     path: &Path,
     text: &str,
@@ -235,6 +241,10 @@ pub(super) fn load_point_list(
     let mut positions = Vec::new();
     let mut colors = Vec::new();
     let mut columns = None;
+    // Which columns hold x y z and the colour: from a header, else by the column count.
+    let (mut axes, mut color_columns): ([usize; 3], Option<[usize; 3]>) = ([0, 1, 2], None);
+    let mut counted = false;
+    let mut first = true;
     for (number, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -244,6 +254,34 @@ pub(super) fn load_point_list(
             .split(|c: char| c.is_whitespace() || c == ',')
             .filter(|f| !f.is_empty())
             .collect();
+        if std::mem::take(&mut first) {
+            if fields.len() == 1 && fields[0].parse::<u64>().is_ok() {
+                counted = true;
+                continue;
+            }
+            if fields.iter().any(|f| f.parse::<f64>().is_err()) {
+                let names: Vec<String> = fields
+                    .iter()
+                    .map(|f| f.trim_matches('"').to_ascii_lowercase())
+                    .collect();
+                let find = |wanted: &[&str]| names.iter().position(|n| wanted.contains(&n.as_str()));
+                axes = match (find(&["x"]), find(&["y"]), find(&["z"])) {
+                    (Some(x), Some(y), Some(z)) => [x, y, z],
+                    _ => {
+                        return Err(LoadError::at_line(
+                            path,
+                            number + 1,
+                            format!("the header '{line}' names no x, y and z columns"),
+                        ))
+                    }
+                };
+                color_columns = match (find(&["r", "red"]), find(&["g", "green"]), find(&["b", "blue"])) {
+                    (Some(r), Some(g), Some(b)) => Some([r, g, b]),
+                    _ => Some([usize::MAX; 3]),
+                };
+                continue;
+            }
+        }
         let values: Vec<f64> = fields
             .iter()
             .map(|f| {
@@ -261,7 +299,14 @@ pub(super) fn load_point_list(
             ));
         }
         match columns {
-            None => columns = Some(values.len()),
+            None => {
+                columns = Some(values.len());
+                color_columns = color_columns.or(match values.len() {
+                    7 if counted => Some([4, 5, 6]),
+                    n if n >= 6 => Some([3, 4, 5]),
+                    _ => None,
+                });
+            }
             Some(count) if count != values.len() => {
                 return Err(LoadError::at_line(
                     path,
@@ -271,9 +316,15 @@ pub(super) fn load_point_list(
             }
             Some(_) => {}
         }
-        positions.push(DVec3::new(values[0], values[1], values[2]));
-        if values.len() >= 6 {
-            colors.push([values[3], values[4], values[5]]);
+        let column = |index: usize| {
+            values
+                .get(index)
+                .copied()
+                .ok_or_else(|| LoadError::at_line(path, number + 1, format!("no column {} in '{line}'", index + 1)))
+        };
+        positions.push(DVec3::new(column(axes[0])?, column(axes[1])?, column(axes[2])?));
+        if let Some([r, g, b]) = color_columns.filter(|c| c[0] != usize::MAX) {
+            colors.push([column(r)?, column(g)?, column(b)?]);
         }
     }
     // Colour columns: all within 0..255; 0..1 reals unless any exceeds 1.
