@@ -141,6 +141,22 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// The ray parameter of [`Tracer::primitive_hit`] alone: occlusion rays skip the normals
+    /// (interpolated and turned to the eye for triangles, a gradient for volumes) and colours.
+    fn primitive_t(&self, primitive: Primitive, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
+        match primitive {
+            Primitive::Triangle { mesh, triangle: index } => {
+                let m = &self.scene.meshes[mesh as usize];
+                let [a, b, c] = m.triangles[index as usize].map(|i| m.positions[i as usize]);
+                triangle(a, b, c, ray, t_min, t_max).map(|(t, _, _)| t)
+            }
+            Primitive::Volume(i) => {
+                isosurface_crossing(&self.scene.volumes[i as usize], ray, t_min, t_max).map(|(t, _)| t)
+            }
+            other => self.primitive_hit(other, ray, t_min, t_max).map(|hit| hit.t),
+        }
+    }
+
     /// The ray in BVH units ([`Tracer::to_bvh_units`]); the direction stays unit length, so ray
     /// parameters scale by the same factor.
     fn obvhs_ray(&self, ray: &Ray, t_min: f32, t_max: f32) -> obvhs::ray::Ray {
@@ -184,8 +200,8 @@ impl<'a> Tracer<'a> {
         let to_world = 1.0 / self.to_bvh_units;
         !bvh.ray_traverse_miss(self.obvhs_ray(ray, t_min, t_max), |r, id| {
             let primitive = self.primitives[bvh.primitive_indices[id] as usize];
-            self.primitive_hit(primitive, ray, t_min, r.tmax * to_world)
-                .map_or(f32::INFINITY, |h| h.t * self.to_bvh_units)
+            self.primitive_t(primitive, ray, t_min, r.tmax * to_world)
+                .map_or(f32::INFINITY, |t| t * self.to_bvh_units)
         })
     }
 }
@@ -337,6 +353,33 @@ pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) 
 /// ray entering the volume's box already inside the surface hits at the box, with the normal of
 /// the face it enters.
 pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+    let (t, cut_axis) = isosurface_crossing(v, ray, t_min, t_max)?;
+    let normal = match cut_axis {
+        // The surface there is the box's face, where the volume is cut open: its normal, not
+        // the gradient of the values beside the cut (`gbuffer_volume.wgsl` picks the same face).
+        Some(axis) => {
+            let mut normal = Vec3::ZERO;
+            normal[axis] = -ray.dir[axis].signum();
+            normal
+        }
+        // The gradient of trilinear samples can face away from the eye at a grazing hit.
+        None => bend_to_eye(
+            (-v.gradient(ray.origin + ray.dir * t))
+                .try_normalize()
+                .unwrap_or(-ray.dir),
+            ray.dir,
+        ),
+    };
+    Some(Hit {
+        t,
+        normal,
+        color: v.color,
+    })
+}
+
+/// Where [`isosurface`] hits, without the normal (occlusion rays need no more): the ray
+/// parameter, and the axis of the box face it enters when it enters already inside the surface.
+fn isosurface_crossing(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32, Option<usize>)> {
     let (lo, hi) = v.bounds();
     let inv = ray.dir.recip();
     let t0 = (lo - ray.origin) * inv;
@@ -352,8 +395,6 @@ pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> 
     let mut previous_t = enter;
     let mut previous_inside = inside(enter);
     if previous_inside && started_outside_box {
-        // The surface there is the box's face, where the volume is cut open: its normal, not
-        // the gradient of the values beside the cut (`gbuffer_volume.wgsl` picks the same face).
         let near = t0.min(t1);
         let axis = if near.x >= near.y && near.x >= near.z {
             0
@@ -362,13 +403,7 @@ pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> 
         } else {
             2
         };
-        let mut normal = Vec3::ZERO;
-        normal[axis] = -ray.dir[axis].signum();
-        return Some(Hit {
-            t: enter,
-            normal,
-            color: v.color,
-        });
+        return Some((enter, Some(axis)));
     }
     let mut t = enter;
     while t < exit {
@@ -387,14 +422,7 @@ pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> 
             if b <= t_min || b >= t_max {
                 return None;
             }
-            let p = ray.origin + ray.dir * b;
-            // The gradient of trilinear samples can face away from the eye at a grazing hit.
-            let normal = bend_to_eye((-v.gradient(p)).try_normalize().unwrap_or(-ray.dir), ray.dir);
-            return Some(Hit {
-                t: b,
-                normal,
-                color: v.color,
-            });
+            return Some((b, None));
         }
         previous_inside = now_inside;
         previous_t = t;
