@@ -437,14 +437,12 @@ fn obj_points(path: &Path, text: &str, options: &MeshOptions) -> Result<Scene, L
     if positions.is_empty() {
         return Err(LoadError::new(path, "the file holds no geometry"));
     }
-    let offset = super::far_offset(positions.iter().copied());
-    let points = super::shifted(&positions, offset);
-    let colors = if colors.len() == points.len() {
+    let colors = if colors.len() == positions.len() {
         colors
     } else {
         Vec::new()
     };
-    super::points::point_scene(path, points, None, colors, options.point_radius, options.color, offset)
+    super::points::point_scene(path, &positions, None, colors, options.point_radius, options.color)
 }
 
 /// `text` with `color` (linear RGB) appended to the `v` lines that have no colour, in the file's
@@ -781,9 +779,13 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         }
     }
     drop(vertices);
+    if faces.is_empty() && strips.is_empty() {
+        // Vertices alone: a point cloud (a scan, particles), shown as spheres.
+        let radii = (radii.len() == positions.len()).then(|| radii.iter().map(|&r| r as f32).collect());
+        return super::points::point_scene(path, &positions, radii, colors, options.point_radius, options.color);
+    }
     let offset = super::far_offset(positions.iter().copied());
     let positions = super::shifted(&positions, offset);
-    let point_cloud = faces.is_empty() && strips.is_empty();
     let mut triangles = Vec::with_capacity(faces.len());
     for face in &faces {
         if !face.has_indices {
@@ -808,19 +810,6 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         }
     }
     check_indices(path, &triangles, positions.len())?;
-    if point_cloud {
-        // Vertices alone: a point cloud (a scan, particles), shown as spheres.
-        let radii = (radii.len() == positions.len()).then(|| radii.iter().map(|&r| r as f32).collect());
-        return super::points::point_scene(
-            path,
-            positions,
-            radii,
-            colors,
-            options.point_radius,
-            options.color,
-            offset,
-        );
-    }
     let normals = (normals.len() == positions.len()).then_some(normals);
     Ok(mesh_scene(
         path,

@@ -146,20 +146,22 @@ fn bounds(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
     )
 }
 
-/// The scene of a point cloud: a sphere per point, of `radii[i]` where the file gives radii,
-/// else `radius`, else [`auto_radius`]; `colors` per point or empty (then `color`).
+/// The scene of a point cloud at `positions` (the file's coordinates, recentred here where they
+/// lie far from the origin): a sphere per point, of `radii[i]` where the file gives radii, else
+/// `radius`, else [`auto_radius`]; `colors` per point or empty (then `color`).
 pub(super) fn point_scene(
     path: &Path,
-    points: Vec<Vec3>,
+    positions: &[DVec3],
     radii: Option<Vec<f32>>,
     colors: Vec<[f32; 3]>,
     radius: Option<f32>,
     color: [f32; 3],
-    offset: DVec3,
 ) -> Result<Scene, LoadError> {
-    if points.is_empty() {
+    if positions.is_empty() {
         return Err(LoadError::new(path, "the file holds no points"));
     }
+    let offset = super::far_offset(positions.iter().copied());
+    let points = super::shifted(positions, offset);
     let (radii, how) = match (radii, radius) {
         (Some(radii), _) => {
             if let Some(bad) = radii.iter().position(|r| !(r.is_finite() && *r > 0.0)) {
@@ -206,6 +208,13 @@ pub(super) fn point_scene(
     Ok(scene)
 }
 
+/// The fields of a point list's line, split at spaces, tabs and commas.
+fn list_fields(line: &str) -> Vec<&str> {
+    line.split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|f| !f.is_empty())
+        .collect()
+}
+
 /// Whether `text` is a bare point list (its first line three or more numbers), not an XYZ
 /// molecule (an atom count, a comment, then element and coordinates).
 pub(super) fn is_point_list(text: &str) -> bool {
@@ -216,10 +225,7 @@ pub(super) fn is_point_list(text: &str) -> bool {
     else {
         return false;
     };
-    let fields: Vec<&str> = first
-        .split(|c: char| c.is_whitespace() || c == ',')
-        .filter(|f| !f.is_empty())
-        .collect();
+    let fields = list_fields(first);
     fields.len() >= 3 && fields.iter().all(|f| f.parse::<f64>().is_ok())
 }
 
@@ -250,10 +256,7 @@ pub(super) fn load_point_list(
         if line.is_empty() {
             continue;
         }
-        let fields: Vec<&str> = line
-            .split(|c: char| c.is_whitespace() || c == ',')
-            .filter(|f| !f.is_empty())
-            .collect();
+        let fields = list_fields(line);
         if std::mem::take(&mut first) {
             if fields.len() == 1 && fields[0].parse::<u64>().is_ok() {
                 counted = true;
@@ -341,9 +344,7 @@ pub(super) fn load_point_list(
     } else {
         Vec::new()
     };
-    let offset = super::far_offset(positions.iter().copied());
-    let points = super::shifted(&positions, offset);
-    point_scene(path, points, None, colors, radius, color, offset)
+    point_scene(path, &positions, None, colors, radius, color)
 }
 
 /// The next line of a LAMMPS dump after the `ITEM:` line `number`, which announced `what`.
@@ -493,10 +494,8 @@ pub(super) fn load_lammps_dump(path: &Path, text: &str, radius: Option<f32>) -> 
             colors.push(super::molecule::CHAIN_PALETTE[kind.saturating_sub(1) % super::molecule::CHAIN_PALETTE.len()]);
         }
     }
-    let offset = super::far_offset(positions.iter().copied());
-    let points = super::shifted(&positions, offset);
     let radii = (!radii.is_empty()).then_some(radii);
-    point_scene(path, points, radii, colors, radius, [0.8; 3], offset)
+    point_scene(path, &positions, radii, colors, radius, [0.8; 3])
 }
 
 #[cfg(test)]
