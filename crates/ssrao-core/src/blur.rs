@@ -75,7 +75,7 @@ impl Default for BlurParams {
 pub fn blur_weight(params: &BlurParams, offset: i32, depth_p: f32, depth_q: f32, normal_dot: f32) -> f32 {
     let sigma = params.radius as f32 * 0.5 + 0.5;
     let spatial = (-(offset * offset) as f32 / (2.0 * sigma * sigma)).exp();
-    let relative = (depth_q - depth_p) / (params.depth_sigma * depth_p).max(1e-12);
+    let relative = (depth_q - depth_p) / (params.depth_sigma * depth_p).max(1e-30);
     let depth_w = (-0.5 * relative * relative).exp();
     let normal_w = normal_dot.max(0.0).powf(params.normal_power);
     spatial * depth_w * normal_w
@@ -233,7 +233,7 @@ impl RowPass<'_> {
                 .zip(normal_w.iter())
                 .zip(depth_q.iter().zip(&depth_p[span.clone()]))
             {
-                let relative = (dq - dp) / (params.depth_sigma * dp).max(1e-12);
+                let relative = (dq - dp) / (params.depth_sigma * dp).max(1e-30);
                 let tap = spatial_w * exp_nonpositive(-0.5 * relative * relative) * nw;
                 // Background neighbours are not sampled.
                 *tw = if dq.is_finite() { tap } else { 0.0 };

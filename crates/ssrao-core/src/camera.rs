@@ -59,7 +59,7 @@ impl Camera {
         width: u32,
         height: u32,
     ) -> Camera {
-        let radius = radius.max(1e-6);
+        let radius = radius.max(f32::MIN_POSITIVE);
         let aspect = width as f32 / height.max(1) as f32;
         let dir = view_dir.try_normalize().unwrap_or(Vec3::Z);
         let margin = 1.05;

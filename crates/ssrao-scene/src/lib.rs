@@ -307,7 +307,7 @@ impl Scene {
             let (lo, hi) = v.bounds();
             r = r.max(c.distance(lo)).max(c.distance(hi));
         }
-        Some((c, r.max(1e-6)))
+        Some((c, r.max(f32::MIN_POSITIVE)))
     }
 
     /// The scene's own camera: its fixed look-at view, or a framing of the bounding sphere from

@@ -437,7 +437,9 @@ pub fn triangle(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, t_min: f32, t_max: f32) ->
     let e2 = c - a;
     let pvec = ray.dir.cross(e2);
     let det = e1.dot(pvec);
-    if det.abs() < 1e-20 {
+    // Only a ray exactly in the triangle's plane is refused: an absolute threshold would drop
+    // every triangle of a mesh in small enough units (det scales as the area).
+    if det == 0.0 {
         return None;
     }
     let inv_det = 1.0 / det;
@@ -458,6 +460,27 @@ pub fn triangle(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, t_min: f32, t_max: f32) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A triangle is hit at the same place in any units: an absolute threshold on the
+    /// determinant (which scales as the area) missed every triangle under about 1e-10 across.
+    #[test]
+    fn triangles_are_hit_in_any_units() {
+        // Below 1e-12 the products of three lengths reach f32's subnormals.
+        for scale in [1e-12f32, 1e-9, 1e-6, 1.0, 1e6, 1e12] {
+            let [a, b, c] = [
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ]
+            .map(|p| p * scale);
+            let ray = Ray {
+                origin: Vec3::new(0.1, 0.2, 3.0) * scale,
+                dir: Vec3::new(0.0, 0.0, -1.0),
+            };
+            let hit = triangle(a, b, c, &ray, 0.0, f32::INFINITY).map(|(t, _, _)| t / scale);
+            assert!(hit.is_some_and(|t| (t - 3.0).abs() < 1e-5), "scale {scale}: {hit:?}");
+        }
+    }
 
     /// Brute force over every primitive, for comparison with the BVH.
     fn brute(scene: &Scene, ray: &Ray) -> Option<f32> {

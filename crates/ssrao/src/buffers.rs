@@ -581,9 +581,10 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             }
         }
     }
-    camera.near = (nearest * 0.5).max(1e-6);
+    // No absolute floors: depth may be in any unit.
+    camera.near = (nearest * 0.5).max(f32::MIN_POSITIVE);
     camera.far = farthest * 2.0;
-    let bounding_radius = (0.5 * (high - low).length()).max(1e-6);
+    let bounding_radius = (0.5 * (high - low).length()).max(f32::MIN_POSITIVE);
     if !bounding_radius.is_finite() {
         return Err(CliError::Parameter(format!(
             "{}: the points of this depth image span more than a 32-bit float holds: check the \

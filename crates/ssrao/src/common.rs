@@ -147,7 +147,8 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
             .ok_or_else(|| CliError::Parameter(format!("scene '{}' is empty", scene.name)))?,
     };
     let forward = camera.target - camera.eye;
-    if forward.length() < 1e-6 {
+    // Relative to the scene: a molecule in metres is 1e-9 across.
+    if forward.length() <= radius * 1e-6 {
         return Err(CliError::Camera("--eye and --target coincide".into()));
     }
     if forward.normalize().cross(camera.up.normalize_or_zero()).length() < 1e-4 {
@@ -170,24 +171,36 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
         )
     };
     format!(
-        "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; bounding radius {:.4}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {:.4} far {:.4}",
+        "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; bounding radius {}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {} far {}",
         scene.name,
         scene.spheres.len(),
         scene.cylinders.len(),
         scene.boxes.len(),
         scene.meshes.iter().map(|m| m.triangles.len()).sum::<usize>(),
         scene.volumes.iter().map(|v| v.voxel_count()).sum::<usize>(),
-        scene.volumes.first().map(|v| format!(" at iso {}", v.iso)).unwrap_or_default(),
-        radius,
+        scene.volumes.first().map(|v| format!(" at iso {}", length(v.iso))).unwrap_or_default(),
+        length(radius),
         camera.width,
         camera.height,
         camera.projection,
         in_file(camera.eye),
         in_file(camera.target),
         camera.up,
-        camera.near,
-        camera.far
+        length(camera.near),
+        length(camera.far)
     ) + &recentred
+}
+
+/// A length (or other value) for the log: four decimals without trailing zeros, or scientific
+/// notation where decimals would hide it (a molecule in metres) or pad it (a terrain in
+/// millimetres).
+pub fn length(value: f32) -> String {
+    if value == 0.0 || (1e-2..1e7).contains(&value.abs()) {
+        let text = format!("{value:.4}");
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{value:.4e}")
+    }
 }
 
 /// Milliseconds of a duration.

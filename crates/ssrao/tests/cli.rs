@@ -1517,3 +1517,66 @@ fn numpy_and_pfm_buffers_give_the_render_its_ao() {
         "truncated",
     );
 }
+
+/// The same mesh in other units (a model in metres of something micrometres across, or in
+/// millimetres of something kilometres across) gives the same AO: the loaders' areas and normals,
+/// the framing and the ray caster's triangle test were absolute below 1e-6 and above 1e11.
+#[test]
+fn a_mesh_in_any_units_gives_the_same_ao() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(data("meshes/teddyBear/teddyBear.obj")).unwrap();
+    let render = |scale: f64| -> Vec<f32> {
+        let scaled: String = text
+            .lines()
+            .map(|line| match line.strip_prefix("v ") {
+                Some(rest) => {
+                    let xyz: Vec<f64> = rest
+                        .split_whitespace()
+                        .map(|v| v.parse::<f64>().unwrap() * scale)
+                        .collect();
+                    format!("v {:e} {:e} {:e}\n", xyz[0], xyz[1], xyz[2])
+                }
+                None => format!("{line}\n"),
+            })
+            .collect();
+        let name = format!("bear-{scale:e}");
+        std::fs::write(dir.path().join(format!("{name}.obj")), scaled).unwrap();
+        let (obj, npy) = (format!("{name}.obj"), format!("{name}.npy"));
+        ssrao_ok(
+            dir.path(),
+            &[
+                "render",
+                &obj,
+                "--ground",
+                "--backend",
+                "cpu",
+                "--width",
+                "96",
+                "--height",
+                "72",
+                "--pass",
+                "ao",
+                "-o",
+                &npy,
+            ],
+        );
+        read_npy(&dir.path().join(npy)).1
+    };
+    let unit = render(1.0);
+    let covered = unit.iter().filter(|&&v| v < 0.999).count();
+    assert!(covered > 200, "{covered} occluded pixels");
+    for scale in [1e-9, 1e9] {
+        let worst = largest_difference(&render(scale), &unit);
+        assert!(worst < 2e-3, "scale {scale}: AO differs by {worst}");
+    }
+    // Beyond what 32-bit floats hold, a clear refusal rather than a wrong picture.
+    for (corner, radius) in [("1e-14", "8.66e-15"), ("1e30", "8.66e29")] {
+        let file = dir.path().join(format!("box-{corner}.obj"));
+        let text = format!("v 0 0 0\nv {corner} 0 0\nv 0 {corner} 0\nv 0 0 {corner}\nf 1 2 3\nf 1 3 4\nf 1 4 2\n");
+        std::fs::write(&file, text).unwrap();
+        assert_clean_failure(
+            &["render", file.to_str().unwrap(), "--backend", "cpu", "-o", "x.png"],
+            &format!("the scene is {radius} of the file's units in radius; ssrao renders radii from 1e-12 to 1e13"),
+        );
+    }
+}

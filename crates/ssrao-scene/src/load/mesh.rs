@@ -53,13 +53,17 @@ fn smooth_normals_with_colors(
     let cos_crease = crease_angle_deg.clamp(0.0, 180.0).to_radians().cos();
     let mut faces = Vec::with_capacity(triangles.len());
     for tri in triangles {
-        let [a, b, c] = tri.map(|i| positions[i as usize]);
+        // Face normals and corner angles in f64: in f32 the squared length of a cross product
+        // (the fourth power of the edges) underflows for edges under 1e-10 and overflows above
+        // 1e9, so the normals would depend on the file's units.
+        let [a, b, c] = tri.map(|i| positions[i as usize].as_dvec3());
         let n = (b - a).cross(c - a);
         if n.length_squared() > 0.0 && n.is_finite() {
-            faces.push((*tri, n.normalize()));
+            faces.push((*tri, n.normalize().as_vec3()));
         }
     }
-    let corner_angle = |p: Vec3, q: Vec3, r: Vec3| (q - p).angle_between(r - p);
+    let corner_angle =
+        |p: Vec3, q: Vec3, r: Vec3| (q.as_dvec3() - p.as_dvec3()).angle_between(r.as_dvec3() - p.as_dvec3()) as f32;
     // Each vertex's incident faces and corner angles, in face order, as one array with an
     // offset per vertex (a vector per vertex is an allocation per vertex: slow for millions).
     let mut first_incident = vec![0u32; positions.len() + 1];
@@ -122,7 +126,10 @@ fn visible_triangles(positions: &[Vec3], triangles: Vec<[u32; 3]>) -> Vec<[u32; 
     };
     let mut triangles = triangles;
     triangles.retain(|tri| {
-        let [a, b, c] = tri.map(|i| positions[i as usize]);
+        // In f64: the squared area of a triangle of f32 corners neither underflows nor
+        // overflows there, so a mesh modelled in metres at a micrometre scale (or in millimetres
+        // at a kilometre one) keeps its triangles.
+        let [a, b, c] = tri.map(|i| positions[i as usize].as_dvec3());
         let area = (b - a).cross(c - a);
         area.is_finite() && area.length_squared() > 0.0
     });
@@ -270,15 +277,22 @@ pub(super) fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut
     // Ear clipping is quadratic: very large polygons are fanned.
     const MAX_CLIPPED: usize = 4096;
     let n = polygon.len();
-    let at = |k: usize| positions.get(polygon[k] as usize).copied().unwrap_or(Vec3::ZERO);
+    // In f64, whatever the file's units (see `visible_triangles`).
+    let at = |k: usize| {
+        positions
+            .get(polygon[k] as usize)
+            .copied()
+            .unwrap_or(Vec3::ZERO)
+            .as_dvec3()
+    };
     // Newell's normal: the polygon's area vector, robust for non-planar and concave polygons.
-    let normal: Vec3 = (0..n).map(|k| at(k).cross(at((k + 1) % n))).sum();
+    let normal: DVec3 = (0..n).map(|k| at(k).cross(at((k + 1) % n))).sum();
     if n <= 3 || n > MAX_CLIPPED || !(normal.is_finite() && normal.length_squared() > 0.0) {
         return fan(polygon, out);
     }
     // 2D coordinates in the plane, counter-clockwise seen along `normal`.
     let (u, v) = normal.normalize().any_orthonormal_pair();
-    let flat: Vec<[f64; 2]> = (0..n).map(|k| [at(k).dot(u) as f64, at(k).dot(v) as f64]).collect();
+    let flat: Vec<[f64; 2]> = (0..n).map(|k| [at(k).dot(u), at(k).dot(v)]).collect();
     let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
     let convex = (0..n).all(|k| cross(flat[k], flat[(k + 1) % n], flat[(k + 2) % n]) >= 0.0);
     if convex {
@@ -367,6 +381,7 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     // their coordinates become f32.
     let point = |p: &[f64]| DVec3::new(p[0], p[1], p[2]);
     let offset = super::far_offset(models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3).map(point)));
+    let has_faces = models.iter().any(|model| !model.mesh.indices.is_empty());
     let mut meshes = Vec::new();
     for model in models {
         let m = &model.mesh;
@@ -405,7 +420,7 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .collect();
         meshes.push(build_mesh(positions, normals, colors, triangles, color, options));
     }
-    if meshes.iter().all(|m| m.triangles.is_empty()) {
+    if !has_faces {
         // No faces (tobj keeps no model then): `v` lines alone are a point cloud.
         return obj_points(path, &text, options);
     }
@@ -1218,6 +1233,65 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A mesh's triangles and smooth normals do not depend on its units: in f32 the squared
+    /// area of a triangle 1e-11 across underflowed (every triangle dropped as degenerate) and
+    /// that of one 1e11 across overflowed.
+    #[test]
+    fn triangles_and_normals_are_the_same_in_any_units() {
+        // A bumpy 12 x 12 heightfield, 1 across, without normals.
+        let side = 12u32;
+        let positions: Vec<Vec3> = (0..side * side)
+            .map(|k| {
+                let (i, j) = (
+                    (k % side) as f32 / (side - 1) as f32,
+                    (k / side) as f32 / (side - 1) as f32,
+                );
+                Vec3::new(i, 0.1 * (7.0 * i).sin() * (5.0 * j).cos(), j)
+            })
+            .collect();
+        let mut triangles = Vec::new();
+        for j in 0..side - 1 {
+            for i in 0..side - 1 {
+                let k = j * side + i;
+                triangles.push([k, k + side, k + 1]);
+                triangles.push([k + 1, k + side, k + side + 1]);
+            }
+        }
+        let build = |scale: f32| {
+            let scaled = positions.iter().map(|&p| p * scale).collect();
+            build_mesh(
+                scaled,
+                None,
+                Vec::new(),
+                triangles.clone(),
+                [1.0; 3],
+                &MeshOptions::default(),
+            )
+        };
+        let unit = build(1.0);
+        assert_eq!(unit.triangles.len(), triangles.len());
+        for scale in [1e-14f32, 1e-11, 1e11, 1e14] {
+            let mesh = build(scale);
+            assert_eq!(mesh.triangles.len(), unit.triangles.len(), "scale {scale}");
+            let worst = mesh
+                .normals
+                .iter()
+                .zip(&unit.normals)
+                .map(|(a, b)| (*a - *b).length())
+                .fold(0.0, f32::max);
+            assert!(worst < 1e-5, "scale {scale}: normals differ by {worst}");
+        }
+    }
+
+    /// A file with faces is a mesh even when every face has zero area: an error, not a point
+    /// cloud of its corners.
+    #[test]
+    fn an_obj_whose_faces_all_have_zero_area_is_not_a_point_cloud() {
+        let text = "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\n";
+        let scene = load_obj(Path::new("line.obj"), text.as_bytes(), &MeshOptions::default()).unwrap();
+        assert!(scene.spheres.is_empty() && scene.meshes.is_empty(), "{}", scene.name);
+    }
 
     /// Flat meshes are first seen from the side of their thin axis, everything else from the
     /// front: a terrain from above, a facade from +x; a cube, a figure and a z-flat plate in front.

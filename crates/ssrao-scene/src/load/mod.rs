@@ -277,6 +277,34 @@ pub(crate) fn shifted(points: &[DVec3], offset: DVec3) -> Vec<Vec3> {
     points.iter().map(|&p| (p - offset).as_vec3()).collect()
 }
 
+/// The bounding radii ssrao renders, in the file's units. The pipeline is in 32-bit floats,
+/// where products of three lengths (the ray caster's triangle test) leave the normal range
+/// outside these; within them a scene gives the same AO in any units (tested from 1e-11 to
+/// 1e13 times a mesh's own).
+pub const EXTENT_RANGE: std::ops::RangeInclusive<f64> = 1e-12..=1e13;
+
+/// Refuses a scene too small or too large for 32-bit floats, which would render wrong rather
+/// than fail.
+fn check_extent(path: &Path, scene: &Scene) -> Result<(), LoadError> {
+    let Some((min, max)) = scene.bounds() else {
+        return Ok(());
+    };
+    // Half the box's diagonal, in f64 (in f32 it underflows where the check matters).
+    let radius = ((max.as_dvec3() - min.as_dvec3()) * 0.5).length();
+    if EXTENT_RANGE.contains(&radius) {
+        return Ok(());
+    }
+    Err(LoadError::new(
+        path,
+        format!(
+            "the scene is {radius:.2e} of the file's units in radius; ssrao renders radii from {:e} to {:e} \
+             (32-bit floats): scale the coordinates into that range",
+            EXTENT_RANGE.start(),
+            EXTENT_RANGE.end()
+        ),
+    ))
+}
+
 /// Loads a file into a scene.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     // A directory is a DICOM series.
@@ -339,7 +367,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         })?,
     };
     let Some((min, max)) = scene.bounds() else {
-        return Err(LoadError::new(path, "the file holds no geometry"));
+        return Err(LoadError::new(
+            path,
+            "the file holds no geometry (no atom, point or voxel, and no face of non-zero area)",
+        ));
     };
     // Loaders that read f64 have recentred already; for the others (f32 formats: STL, glTF)
     // this keeps the precision the file has through the camera and G-buffer arithmetic.
@@ -355,5 +386,6 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     if !values_finite {
         return Err(LoadError::new(path, "the file holds non-finite coordinates"));
     }
+    check_extent(path, &scene)?;
     Ok(scene)
 }

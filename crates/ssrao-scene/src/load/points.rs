@@ -42,13 +42,18 @@ pub fn auto_radius(points: &[Vec3]) -> Option<f32> {
     if extent.max_element() <= 0.0 {
         return None;
     }
-    let volume = extent.max(Vec3::splat(extent.max_element() * 1e-3)).element_product();
-    let mut cell = (volume / points.len() as f32).cbrt();
+    // In f64: the box's volume in f32 underflows for clouds under 1e-13 across (and overflows
+    // above 1e13), which would leave the first cell size 0 (or infinite) whatever the units.
+    let volume = extent
+        .max(Vec3::splat(extent.max_element() * 1e-3))
+        .as_dvec3()
+        .element_product();
+    let mut cell = (volume / points.len() as f64).cbrt() as f32;
     let samples: Vec<usize> = (0..points.len())
         .step_by(points.len().div_ceil(SPACING_SAMPLES).max(1))
         .collect();
     let wanted = NEIGHBOURS.min(points.len() - 1).max(1);
-    while cell.is_finite() && cell <= 2.0 * extent.max_element() {
+    while cell.is_finite() && cell > 0.0 && cell <= 2.0 * extent.max_element() {
         let found = neighbour_spacing(points, &samples, min, cell, wanted);
         if found.len() * 2 >= samples.len() {
             let median = |k: usize| {
@@ -516,6 +521,16 @@ mod tests {
         points.extend_from_within(..50);
         let radius = auto_radius(&points).unwrap();
         assert!((radius - 0.15).abs() < 1e-5, "radius {radius}");
+        // In any units: the box's volume underflowed in f32 below 1e-13 across (the search then
+        // never ended) and overflowed above 1e13 (no radius).
+        for scale in [1e-15f32, 1e-9, 1e9, 1e15] {
+            let scaled: Vec<Vec3> = points.iter().map(|&p| p * scale).collect();
+            let radius = auto_radius(&scaled).map(|r| r / scale);
+            assert!(
+                radius.is_some_and(|r| (r - 0.15).abs() < 1e-4),
+                "scale {scale}: {radius:?}"
+            );
+        }
     }
 
     #[test]

@@ -21,7 +21,7 @@ struct BlurUniforms {
 fn blur_weight(offset: i32, depth_p: f32, depth_q: f32, normal_dot: f32) -> f32 {
     let sigma = f32(u.radius) * 0.5 + 0.5;
     let spatial = exp(-f32(offset * offset) / (2.0 * sigma * sigma));
-    let relative = (depth_q - depth_p) / max(u.depth_sigma * depth_p, 1e-12);
+    let relative = (depth_q - depth_p) / max(u.depth_sigma * depth_p, 1e-30);
     let depth_w = exp(-0.5 * relative * relative);
     // pow(0, p) is undefined in WGSL; the CPU's powf gives 0 there.
     var normal_w = 0.0;

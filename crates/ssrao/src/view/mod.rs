@@ -582,8 +582,9 @@ impl Viewer {
         let centre_depth = (Vec3::from(self.state.camera.target) - camera.eye).length();
         let radius = ssrao_core::integration_radius(&self.state.ao, &camera, self.bounds.1, centre_depth);
         self.radius_readout = format!(
-            "radius at the view centre: {:.4} world, {:.1} px",
-            radius.world, radius.pixels
+            "radius at the view centre: {} world, {:.1} px",
+            crate::common::length(radius.world),
+            radius.pixels
         );
         let (guarded_camera, options, guard) = self.guarded_frame(width, height, 1);
         let mut depth_range = (0.0f32, 1.0f32);
@@ -968,7 +969,7 @@ fn adjust_radius(p: &mut AoParams, delta: f32) {
     p.radius = match p.radius {
         RadiusMode::ObjectFraction(f) => RadiusMode::ObjectFraction((f + delta).max(0.001)),
         RadiusMode::ViewFraction(f) => RadiusMode::ViewFraction((f + delta).max(0.001)),
-        RadiusMode::World(r) => RadiusMode::World((r * (1.0 + delta * 10.0)).max(1e-6)),
+        RadiusMode::World(r) => RadiusMode::World((r * (1.0 + delta * 10.0)).max(f32::MIN_POSITIVE)),
     };
 }
 

@@ -48,7 +48,7 @@ impl OrbitCamera {
             });
         let up = camera.up.normalize_or(Vec3::Y);
         let offset = camera.eye - camera.target;
-        let distance = offset.length().max(1e-6);
+        let distance = offset.length().max(f32::MIN_POSITIVE);
         let dir = offset / distance;
         let (a, b) = basis(up);
         OrbitCamera {
@@ -135,7 +135,8 @@ impl OrbitCamera {
 
     /// Zoom by wheel steps (positive = closer).
     pub fn zoom(&mut self, steps: f32) {
-        self.distance = (self.distance * 0.88f32.powf(steps)).max(1e-5);
+        // No absolute floor: a scene may be a nanometre across in its file's units.
+        self.distance = (self.distance * 0.88f32.powf(steps)).max(f32::MIN_POSITIVE);
     }
 
     /// First-person move: `forward`, `right`, `up` in units of `speed` (world units).
@@ -152,7 +153,7 @@ impl OrbitCamera {
         let eye = self.eye();
         let offset = eye - point;
         let distance = offset.length();
-        if distance <= 1e-6 {
+        if distance <= self.distance * 1e-6 {
             return;
         }
         let dir = offset / distance;

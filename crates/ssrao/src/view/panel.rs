@@ -307,7 +307,7 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
             );
             let mut value = value;
             let range = if mode == 2 {
-                1e-4..=viewer.bounds.1.max(1e-3)
+                viewer.bounds.1 * 1e-4..=viewer.bounds.1
             } else {
                 0.001..=1.0
             };
