@@ -51,6 +51,50 @@ pub struct AaBox {
     pub inward: bool,
 }
 
+/// Where a cut-out surface is (foliage, chains, grilles drawn as textured quads: an OBJ
+/// material's `map_d`, or its `map_Kd`'s alpha; a glTF material of `alphaMode` `MASK`): one
+/// flag per texel, set where the texture's alpha reaches the material's cutoff, on a square of
+/// [`AlphaMask::SIZE`] texels a side resampled from the texture (so the CPU ray caster and the
+/// GPU rasteriser read the same texels). Row 0 is the image's top: `uv` in image coordinates (u
+/// right, v down, repeating), as glTF has them; the OBJ loader flips its v.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlphaMask {
+    /// Texels a side.
+    pub size: u32,
+    /// 1 where the surface is, 0 where it is cut away; row-major, `size * size`.
+    pub texels: Vec<u8>,
+}
+
+impl AlphaMask {
+    /// Texels a side of every mask: a 2048-texel leaf texture keeps stems a few texels wide, at
+    /// 1 MB a mask.
+    pub const SIZE: u32 = 1024;
+
+    /// The mask of an image of `width` x `height` whose alpha at texel `(x, y)` (row 0 at the
+    /// top) is `alpha(x, y)`, cut at `cutoff`: the nearest texel of the image per mask texel.
+    /// `None` where every texel is kept (no mask needed).
+    pub fn from_alpha(width: u32, height: u32, cutoff: f32, alpha: impl Fn(u32, u32) -> f32) -> Option<AlphaMask> {
+        if width == 0 || height == 0 {
+            return None;
+        }
+        let size = Self::SIZE;
+        let pick = |i: u32, extent: u32| ((((i as u64) * 2 + 1) * extent as u64) / (2 * size as u64)) as u32;
+        let texels: Vec<u8> = (0..size * size)
+            .map(|k| u8::from(alpha(pick(k % size, width), pick(k / size, height)) >= cutoff))
+            .collect();
+        texels.contains(&0).then_some(AlphaMask { size, texels })
+    }
+
+    /// Whether the surface is there at `uv` (image coordinates, repeating). The GPU's mesh
+    /// shader (`gbuffer_mesh.wgsl`) computes the texel the same way.
+    #[inline]
+    pub fn covers(&self, uv: glam::Vec2) -> bool {
+        let size = self.size as f32;
+        let texel = |t: f32| (((t - t.floor()) * size) as u32).min(self.size - 1);
+        self.texels[(texel(uv.y) * self.size + texel(uv.x)) as usize] != 0
+    }
+}
+
 /// An indexed triangle mesh with per-vertex normals.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
@@ -65,6 +109,22 @@ pub struct Mesh {
     /// Linear RGB albedo per vertex (same length as `positions`; interpolated across each
     /// triangle), or empty.
     pub colors: Vec<[f32; 3]>,
+    /// Texture coordinates of `mask` per vertex (same length as `positions`), or empty.
+    pub uvs: Vec<glam::Vec2>,
+    /// The mesh's cut-out mask, shared by the meshes of one material; `None`: opaque
+    /// everywhere (also when `uvs` is empty).
+    pub mask: Option<std::sync::Arc<AlphaMask>>,
+}
+
+impl Mesh {
+    /// Whether the surface of triangle `triangle` is there at barycentrics `(u, v)` of its second
+    /// and third corners: always without a mask.
+    #[inline]
+    pub fn covers(&self, triangle: usize, u: f32, v: f32) -> bool {
+        let Some(mask) = &self.mask else { return true };
+        let [a, b, c] = self.triangles[triangle].map(|i| self.uvs.get(i as usize).copied().unwrap_or_default());
+        mask.covers(a * (1.0 - u - v) + b * u + c * v)
+    }
 }
 
 /// A scalar volume shown as the isosurface `value = iso` (inside where `value >= iso`).
@@ -394,5 +454,43 @@ pub fn look_at(
         far: distance + radius * 1.5,
         width,
         height,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec2;
+
+    /// The mask samples its image's nearest texel (row 0 at the top), repeats, and is needed
+    /// only where something is cut away.
+    #[test]
+    fn an_alpha_mask_samples_the_nearest_texel_and_repeats() {
+        // A 4 x 2 image whose texel (3, 0) alone is cut away.
+        let mask = AlphaMask::from_alpha(4, 2, 0.5, |x, y| if (x, y) == (3, 0) { 0.0 } else { 1.0 }).unwrap();
+        assert_eq!(mask.size, AlphaMask::SIZE);
+        for (uv, covered) in [
+            ((0.9, 0.1), false),
+            ((0.7, 0.1), true),
+            ((0.9, 0.6), true),
+            ((1.9, 2.1), false),
+            ((-0.1, -0.9), false),
+            ((-0.3, 0.1), true),
+        ] {
+            assert_eq!(mask.covers(Vec2::new(uv.0, uv.1)), covered, "{uv:?}");
+        }
+        assert!(AlphaMask::from_alpha(4, 2, 0.5, |_, _| 0.5).is_none());
+        assert!(AlphaMask::from_alpha(0, 2, 0.5, |_, _| 0.0).is_none());
+        // A mesh without a mask is there everywhere; with one, where its texture coordinates say.
+        let mut mesh = Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            normals: vec![Vec3::Z; 3],
+            triangles: vec![[0, 1, 2]],
+            ..Default::default()
+        };
+        assert!(mesh.covers(0, 0.9, 0.05));
+        mesh.uvs = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0)];
+        mesh.mask = Some(std::sync::Arc::new(mask));
+        assert!(!mesh.covers(0, 0.9, 0.05) && mesh.covers(0, 0.1, 0.05));
     }
 }

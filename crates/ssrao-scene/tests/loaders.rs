@@ -2067,3 +2067,100 @@ fn lammps_dumps_load_their_first_frame_as_spheres() {
         "scaled coordinates need an orthogonal box",
     );
 }
+
+/// Cut-out masks from the textures materials name: an OBJ `map_Kd` with alpha, an OBJ `map_d`
+/// (a grey map) with v running up the image, a glTF `MASK` material at its `alphaCutoff` times
+/// its base colour alpha; an opaque texture, a missing one and an `OPAQUE` material give none.
+#[test]
+fn cut_out_masks_come_from_the_materials_textures() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    };
+    // 64 x 64: the top half (image rows 0-31) cut away, the bottom half kept.
+    let alpha = |_x: u32, y: u32| if y < 32 { 40u8 } else { 230u8 };
+    image::RgbaImage::from_fn(64, 64, |x, y| image::Rgba([200, 180, 150, alpha(x, y)]))
+        .save(dir.path().join("top-cut.png"))
+        .unwrap();
+    image::GrayImage::from_fn(64, 64, |x, y| image::Luma([alpha(x, y)]))
+        .save(dir.path().join("top-cut-grey.png"))
+        .unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([9, 9, 9]))
+        .save(dir.path().join("opaque.png"))
+        .unwrap();
+    write(
+        "cards.mtl",
+        b"newmtl kd\nmap_Kd top-cut.png\nnewmtl d\nmap_d top-cut-grey.png\n\
+          newmtl plain\nmap_Kd opaque.png\nnewmtl gone\nmap_d missing.png\n",
+    );
+    let quad = |material: &str, first: usize| {
+        format!(
+            "usemtl {material}\nv {x} 0 0\nv {x1} 0 0\nv {x1} 1 0\nv {x} 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+             f {a}/{a} {b}/{b} {c}/{c} {d}/{d}\n",
+            x = first,
+            x1 = first + 1,
+            a = first * 4 + 1,
+            b = first * 4 + 2,
+            c = first * 4 + 3,
+            d = first * 4 + 4
+        )
+    };
+    let obj: String = ["kd", "d", "plain", "gone"]
+        .iter()
+        .enumerate()
+        .map(|(i, m)| quad(m, i))
+        .collect();
+    let scene = load_default(&write("cards.obj", format!("mtllib cards.mtl\n{obj}").as_bytes()));
+    let mesh_at = |x: f32| {
+        scene
+            .meshes
+            .iter()
+            .find(|m| m.positions.iter().all(|p| p.x >= x && p.x <= x + 1.0))
+            .unwrap()
+    };
+    for x in [0.0, 1.0] {
+        let mesh = mesh_at(x);
+        let mask = mesh.mask.as_ref().expect("a mask");
+        // OBJ's v = 0.75 is the image's top quarter: cut; v = 0.25 kept.
+        assert!(!mask.covers(glam::Vec2::new(0.5, 1.0 - 0.75)) && mask.covers(glam::Vec2::new(0.5, 1.0 - 0.25)));
+        let top = mesh.positions.iter().position(|p| p.y == 1.0).unwrap();
+        let bottom = mesh.positions.iter().position(|p| p.y == 0.0).unwrap();
+        assert!(mesh.uvs[top].y < 0.01 && mesh.uvs[bottom].y > 0.99, "{:?}", mesh.uvs);
+    }
+    assert!(mesh_at(2.0).mask.is_none() && mesh_at(3.0).mask.is_none());
+
+    // glTF: one quad, TEXCOORD_0 (0,0) at the top left, the PNG as a separate file.
+    let floats: [f32; 20] = [
+        0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0., // positions
+        0., 1., 1., 1., 1., 0., 0., 0., // uvs: y = 1 at the bottom
+    ];
+    let mut bin: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    bin.extend([0u16, 1, 2, 0, 2, 3].iter().flat_map(|i| i.to_le_bytes()));
+    write("quad.bin", &bin);
+    let gltf = |mode: &str, cutoff: f32, factor: f32| {
+        let text = format!(
+            r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":1}},"indices":2,"material":0}}]}}],
+            "materials":[{{"alphaMode":"{mode}","alphaCutoff":{cutoff},
+                "pbrMetallicRoughness":{{"baseColorFactor":[1,1,1,{factor}],"baseColorTexture":{{"index":0}}}}}}],
+            "textures":[{{"source":0}}],"images":[{{"uri":"top-cut.png"}}],
+            "buffers":[{{"uri":"quad.bin","byteLength":92}}],
+            "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":32}},
+                           {{"buffer":0,"byteOffset":80,"byteLength":12}}],
+            "accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+                         {{"bufferView":1,"componentType":5126,"count":4,"type":"VEC2"}},
+                         {{"bufferView":2,"componentType":5123,"count":6,"type":"SCALAR"}}]}}"#
+        );
+        load_default(&write(&format!("quad-{mode}-{cutoff}-{factor}.gltf"), text.as_bytes()))
+    };
+    let mask = |scene: &Scene| scene.meshes[0].mask.clone();
+    let cut = mask(&gltf("MASK", 0.5, 1.0)).expect("a mask");
+    assert!(!cut.covers(glam::Vec2::new(0.5, 0.25)) && cut.covers(glam::Vec2::new(0.5, 0.75)));
+    // The cutoff below both alphas: nothing cut, no mask; the factor halves alpha: all cut.
+    assert!(mask(&gltf("MASK", 0.1, 1.0)).is_none());
+    let halved = mask(&gltf("MASK", 0.5, 0.5)).expect("a mask");
+    assert!(!halved.covers(glam::Vec2::new(0.5, 0.75)));
+    assert!(mask(&gltf("OPAQUE", 0.5, 1.0)).is_none() && mask(&gltf("BLEND", 0.5, 1.0)).is_none());
+}

@@ -148,7 +148,9 @@ impl<'a> Tracer<'a> {
             Primitive::Triangle { mesh, triangle: index } => {
                 let m = &self.scene.meshes[mesh as usize];
                 let [a, b, c] = m.triangles[index as usize].map(|i| m.positions[i as usize]);
-                triangle(a, b, c, ray, t_min, t_max).map(|(t, _, _)| t)
+                triangle(a, b, c, ray, t_min, t_max)
+                    .filter(|&(_, u, v)| m.covers(index as usize, u, v))
+                    .map(|(t, _, _)| t)
             }
             Primitive::Volume(i) => {
                 isosurface_crossing(&self.scene.volumes[i as usize], ray, t_min, t_max).map(|(t, _)| t)
@@ -323,11 +325,12 @@ pub fn aabox(b: &AaBox, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
     })
 }
 
-/// Ray-triangle intersection against triangle `index` of `m`, with the interpolated normal.
+/// Ray-triangle intersection against triangle `index` of `m`, with the interpolated normal;
+/// none where the mesh's mask cuts the triangle away (the ray goes on through the hole).
 pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
     let [ia, ib, ic] = m.triangles[index].map(|i| i as usize);
     let (a, b, c) = (m.positions[ia], m.positions[ib], m.positions[ic]);
-    let (t, u, v) = triangle(a, b, c, ray, t_min, t_max)?;
+    let (t, u, v) = triangle(a, b, c, ray, t_min, t_max).filter(|&(_, u, v)| m.covers(index, u, v))?;
     let n = m.normals[ia] * (1.0 - u - v) + m.normals[ib] * u + m.normals[ic] * v;
     let geometric = (b - a).cross(c - a);
     // On the eye's side of the triangle whatever its winding, and facing the eye at a
@@ -460,6 +463,44 @@ pub fn triangle(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, t_min: f32, t_max: f32) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A ray through a cut-out texel goes on to what is behind; closest hits and occlusion
+    /// rays alike.
+    #[test]
+    fn rays_pass_through_the_holes_of_a_mask() {
+        let mask = ssrao_scene::AlphaMask::from_alpha(2, 1, 0.5, |x, _| if x == 0 { 0.0 } else { 1.0 }).unwrap();
+        let mut scene = Scene::new("card before a wall");
+        for (z, mask) in [(0.0, Some(std::sync::Arc::new(mask))), (-1.0, None)] {
+            scene.meshes.push(Mesh {
+                positions: vec![
+                    Vec3::new(0.0, 0.0, z),
+                    Vec3::new(1.0, 0.0, z),
+                    Vec3::new(1.0, 1.0, z),
+                    Vec3::new(0.0, 1.0, z),
+                ],
+                normals: vec![Vec3::Z; 4],
+                triangles: vec![[0, 1, 2], [0, 2, 3]],
+                uvs: vec![
+                    glam::Vec2::new(0.0, 1.0),
+                    glam::Vec2::new(1.0, 1.0),
+                    glam::Vec2::new(1.0, 0.0),
+                    glam::Vec2::new(0.0, 0.0),
+                ],
+                mask,
+                ..Default::default()
+            });
+        }
+        let tracer = Tracer::new(&scene);
+        for (x, depth) in [(0.25, 1.0), (0.75, 0.0)] {
+            let ray = Ray {
+                origin: Vec3::new(x, 0.5, 1.0),
+                dir: Vec3::NEG_Z,
+            };
+            let hit = tracer.intersect(&ray, 0.0, f32::INFINITY).map(|h| h.t - 1.0);
+            assert!(hit.is_some_and(|t| (t - depth).abs() < 1e-6), "x {x}: {hit:?}");
+            assert_eq!(tracer.occluded(&ray, 0.0, 1.5), depth == 0.0, "x {x}");
+        }
+    }
 
     /// A triangle is hit at the same place in any units: an absolute threshold on the
     /// determinant (which scales as the area) missed every triangle under about 1e-10 across.

@@ -168,6 +168,23 @@ struct MeshVertex {
     color: [f32; 3],
 }
 
+/// Where a vertex lies on its mesh's cut-out mask (`gbuffer_mesh.wgsl`'s second vertex buffer;
+/// the first stays as the per-vertex variant reads it).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct MaskVertex {
+    uv: [f32; 2],
+    /// Layer of the mask texture array, or [`NO_MASK`].
+    layer: u32,
+}
+
+const NO_MASK: u32 = u32::MAX;
+
+const OPAQUE: MaskVertex = MaskVertex {
+    uv: [0.0; 2],
+    layer: NO_MASK,
+};
+
 struct VolumeGpu {
     bind_group: wgpu::BindGroup,
     _texture: wgpu::Texture,
@@ -177,6 +194,9 @@ struct VolumeGpu {
 /// instance buffers for spheres and cylinders, a 3D texture per volume.
 pub struct SceneGpu {
     mesh: Option<(wgpu::Buffer, wgpu::Buffer, u32)>,
+    mask_vertices: Option<wgpu::Buffer>,
+    mask_group: wgpu::BindGroup,
+    _masks: wgpu::Texture,
     spheres: Option<(wgpu::Buffer, u32)>,
     cylinders: Option<(wgpu::Buffer, u32)>,
     volumes: Vec<VolumeGpu>,
@@ -208,9 +228,27 @@ impl SceneGpu {
         scene: &Scene,
     ) -> Result<SceneGpu, GpuError> {
         let mut vertices: Vec<MeshVertex> = Vec::new();
+        let mut mask_vertices: Vec<MaskVertex> = Vec::new();
+        let mut masks: Vec<&ssrao_scene::AlphaMask> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         for mesh in &scene.meshes {
             let base = vertices.len() as u32;
+            match (&mesh.mask, mesh.uvs.len() == mesh.positions.len()) {
+                (Some(mask), true) => {
+                    let layer = match masks.iter().position(|&m| std::ptr::eq(m, &**mask)) {
+                        Some(layer) => layer,
+                        None => {
+                            masks.push(mask);
+                            masks.len() - 1
+                        }
+                    };
+                    mask_vertices.extend(mesh.uvs.iter().map(|uv| MaskVertex {
+                        uv: uv.to_array(),
+                        layer: layer as u32,
+                    }));
+                }
+                _ => mask_vertices.extend(std::iter::repeat_n(OPAQUE, mesh.positions.len())),
+            }
             let normals = if mesh.normals.len() == mesh.positions.len() {
                 mesh.normals.clone()
             } else {
@@ -249,6 +287,8 @@ impl SceneGpu {
                 indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
             }
         }
+        mask_vertices.resize(vertices.len(), OPAQUE);
+        let (mask_texture, mask_group) = upload_masks(device, queue, pass, &masks)?;
         let max_buffer = device.limits().max_buffer_size;
         let check = |bytes: usize, what: &str| {
             if bytes as u64 > max_buffer {
@@ -273,6 +313,13 @@ impl SceneGpu {
                 usage: wgpu::BufferUsages::INDEX,
             });
             (vb, ib, indices.len() as u32)
+        });
+        let mask_vertices = (!indices.is_empty()).then(|| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("ssrao mesh mask coordinates"),
+                contents: bytemuck::cast_slice(&mask_vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            })
         });
         let sphere_data: Vec<f32> = scene
             .spheres
@@ -386,6 +433,9 @@ impl SceneGpu {
         }
         Ok(SceneGpu {
             mesh,
+            mask_vertices,
+            mask_group,
+            _masks: mask_texture,
             spheres,
             cylinders,
             volumes,
@@ -409,6 +459,77 @@ impl SceneGpu {
     }
 }
 
+/// The scene's cut-out masks as the layers of one `R8Uint` texture array (one opaque texel when
+/// there are none: the binding is always there), and its bind group.
+fn upload_masks(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pass: &GBufferPass,
+    masks: &[&ssrao_scene::AlphaMask],
+) -> Result<(wgpu::Texture, wgpu::BindGroup), GpuError> {
+    let max_layers = device.limits().max_texture_array_layers as usize;
+    if masks.len() > max_layers {
+        return Err(GpuError::Limits(format!(
+            "the scene has {} cut-out masks, more than this device's {max_layers} texture array layers",
+            masks.len()
+        )));
+    }
+    let size = masks.first().map_or(1, |m| m.size);
+    let mut texels: Vec<u8> = masks.iter().flat_map(|m| m.texels.iter().copied()).collect();
+    if masks
+        .iter()
+        .any(|m| m.size != size || m.texels.len() != (size * size) as usize)
+    {
+        return Err(GpuError::Limits("the scene's cut-out masks differ in size".into()));
+    }
+    if texels.is_empty() {
+        texels.push(1);
+    }
+    let extent = wgpu::Extent3d {
+        width: size,
+        height: size,
+        depth_or_array_layers: masks.len().max(1) as u32,
+    };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("ssrao masks"),
+        size: extent,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R8Uint,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        &texels,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(size),
+            rows_per_image: Some(size),
+        },
+        extent,
+    );
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("ssrao masks"),
+        layout: &pass.mask_layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::TextureView(&view),
+        }],
+    });
+    Ok((texture, group))
+}
+
 fn area_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut normals = vec![Vec3::ZERO; positions.len()];
     for t in triangles {
@@ -429,6 +550,7 @@ pub struct GBufferPass {
     volume: wgpu::RenderPipeline,
     pub(crate) frame_layout: wgpu::BindGroupLayout,
     volume_layout: wgpu::BindGroupLayout,
+    mask_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
 }
@@ -516,6 +638,19 @@ impl GBufferPass {
                 },
             ],
         });
+        let mask_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ssrao masks"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Uint,
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
         let module = |name: &str, source: &str| shader(device, name, &format!("{COMMON}\n{source}"));
         let mesh_module = module("ssrao gbuffer mesh", include_str!("shaders/gbuffer_mesh.wgsl"));
         let sphere_module = module("ssrao gbuffer spheres", include_str!("shaders/gbuffer_spheres.wgsl"));
@@ -529,12 +664,19 @@ impl GBufferPass {
             device,
             "ssrao gbuffer mesh",
             &mesh_module,
-            &frame_only,
-            &[Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<MeshVertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3],
-            })],
+            &[Some(&frame_layout), Some(&mask_layout)],
+            &[
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<MeshVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3],
+                }),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<MaskVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![3 => Float32x2, 4 => Uint32],
+                }),
+            ],
             None,
         );
         let spheres = render_pipeline(
@@ -591,6 +733,7 @@ impl GBufferPass {
             volume,
             frame_layout,
             volume_layout,
+            mask_layout,
             frame_buffer,
             frame_group,
         }
@@ -647,9 +790,11 @@ impl GBufferPass {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.frame_group, &[]);
-        if let Some((vb, ib, count)) = &scene.mesh {
+        if let (Some((vb, ib, count)), Some(mask_vb)) = (&scene.mesh, &scene.mask_vertices) {
             pass.set_pipeline(&self.mesh);
+            pass.set_bind_group(1, &scene.mask_group, &[]);
             pass.set_vertex_buffer(0, vb.slice(..));
+            pass.set_vertex_buffer(1, mask_vb.slice(..));
             pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..*count, 0, 0..1);
         }

@@ -96,6 +96,53 @@ pub fn scene(kind: &str) -> Scene {
             });
             scene
         }
+        // Cut-out cards (leaves, grilles) over a ground: five quads at different depths and
+        // angles, their texture repeating 3 x 2 times, cut by a mask of round holes and a notch
+        // (so a flipped or shifted texel would show), seen through to the cards behind.
+        "masked-cards" => {
+            let mask = ssrao_scene::AlphaMask::from_alpha(200, 100, 0.5, |x, y| {
+                let (cx, cy) = ((x % 50) as f32 - 25.0, (y % 50) as f32 - 25.0);
+                let hole = cx * cx + cy * cy < 16.0 * 16.0;
+                let notch = x < 30 && y < 12;
+                if hole || notch {
+                    0.2
+                } else {
+                    0.9
+                }
+            })
+            .map(std::sync::Arc::new)
+            .expect("the mask has holes");
+            let mut scene = Scene::new("masked cards");
+            for k in 0..5 {
+                let (z, turn) = (k as f32 * -0.6, k as f32 * 0.35 - 0.7);
+                let (sin, cos) = turn.sin_cos();
+                let corner = |u: f32, v: f32| {
+                    glam::Vec3::new(
+                        k as f32 * 0.3 - 0.6 + (u - 0.5) * 1.6 * cos,
+                        v * 1.2,
+                        z + (u - 0.5) * 1.6 * sin,
+                    )
+                };
+                scene.meshes.push(ssrao_scene::Mesh {
+                    positions: vec![corner(0.0, 0.0), corner(1.0, 0.0), corner(1.0, 1.0), corner(0.0, 1.0)],
+                    normals: vec![glam::Vec3::new(-sin, 0.0, cos); 4],
+                    triangles: vec![[0, 1, 2], [0, 2, 3]],
+                    color: [0.3, 0.7, 0.3],
+                    colors: Vec::new(),
+                    uvs: [(0.0, 2.0), (3.0, 2.0), (3.0, 0.0), (0.0, 0.0)]
+                        .map(|(u, v)| glam::Vec2::new(u, v))
+                        .to_vec(),
+                    mask: Some(mask.clone()),
+                });
+            }
+            scene.add_ground(1.5, [0.8, 0.8, 0.8]);
+            scene.view = ssrao_scene::ViewHint::LookAt {
+                eye: glam::Vec3::new(0.4, 1.3, 1.9),
+                target: glam::Vec3::new(0.0, 0.5, -1.2),
+                up: glam::Vec3::Y,
+            };
+            scene
+        }
         "molecule" => load(&repo_file("tests/data/molecules/1ejg_crambin.pdb"), &options).expect("crambin loads"),
         "ball-and-stick" => {
             let mut options = LoadOptions::default();

@@ -90,6 +90,31 @@ fn raster_gbuffer_matches_ray_cast_mesh() {
     check_gbuffer("room", perspective());
 }
 
+/// Cut-out masks: the rasteriser discards the texels the ray caster passes through, so both see
+/// the cards behind and the ground through the same holes.
+#[test]
+fn raster_gbuffer_matches_ray_cast_cut_out_cards() {
+    let Some(mut renderer) = renderer() else { return };
+    check_gbuffer("masked-cards", perspective());
+    // The holes are there: without the mask, every pixel inside a card's outline would be the card.
+    let scene = scene("masked-cards");
+    let camera = camera(&scene, 256, 192, perspective());
+    let opaque = {
+        let mut opaque = scene.clone();
+        opaque.meshes.iter_mut().for_each(|mesh| mesh.mask = None);
+        opaque
+    };
+    let (cut, whole) = (
+        raster_gbuffer(&mut renderer, &scene, &camera),
+        raster_gbuffer(&mut renderer, &opaque, &camera),
+    );
+    let through = (0..cut.depth.len())
+        .filter(|&i| cut.depth[i] > whole.depth[i] * 1.01)
+        .count();
+    eprintln!("{through} pixels see through the holes");
+    assert!(through > 2000, "{through} pixels see through the holes");
+}
+
 /// Every raster normal faces the eye, as the CPU's do (`ssrao_core::face_eye`): the teddy
 /// bear's smooth normals along its silhouettes, and every normal of the bear wound inside out,
 /// which the mesh shader once wrote facing away (an AO image black all over).

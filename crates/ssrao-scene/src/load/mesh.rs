@@ -3,8 +3,9 @@
 //! angle-weighted smooth normals that respect a crease angle.
 
 use super::LoadError;
-use crate::{Mesh, Scene, ViewHint};
+use crate::{AlphaMask, Mesh, Scene, ViewHint};
 use glam::{DVec3, Mat4, Vec3};
+use std::collections::HashMap;
 use std::path::Path;
 
 /// Options of the mesh loaders.
@@ -38,14 +39,16 @@ impl Default for MeshOptions {
 /// angle of its own face, weighted by their corner angles. Corners are unshared afterwards, so
 /// creases stay sharp. Degenerate triangles are dropped.
 pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease_angle_deg: f32, color: [f32; 3]) -> Mesh {
-    smooth_normals_with_colors(positions, &[], triangles, crease_angle_deg, color)
+    smooth_normals_with_colors(positions, &[], &[], triangles, crease_angle_deg, color)
 }
 
-/// [`smooth_normals`] of a mesh with per-vertex colours (`vertex_colors` empty or one per
-/// position), carried to the unshared corners.
+/// [`smooth_normals`] of a mesh with per-vertex colours and texture coordinates
+/// (`vertex_colors`, `vertex_uvs`: each empty or one per position), carried to the unshared
+/// corners.
 fn smooth_normals_with_colors(
     positions: &[Vec3],
     vertex_colors: &[[f32; 3]],
+    vertex_uvs: &[glam::Vec2],
     triangles: &[[u32; 3]],
     crease_angle_deg: f32,
     color: [f32; 3],
@@ -106,6 +109,9 @@ fn smooth_normals_with_colors(
             mesh.normals.push(sum.try_normalize().unwrap_or(*face_normal));
             if let Some(&c) = vertex_colors.get(v as usize) {
                 mesh.colors.push(c);
+            }
+            if let Some(&uv) = vertex_uvs.get(v as usize) {
+                mesh.uvs.push(uv);
             }
         }
         mesh.triangles.push([base, base + 1, base + 2]);
@@ -177,13 +183,31 @@ pub(super) fn build_mesh(
     color: [f32; 3],
     options: &MeshOptions,
 ) -> Mesh {
+    build_masked_mesh(positions, normals, colors, triangles, color, None, options)
+}
+
+/// [`build_mesh`] of a mesh cut out by `mask` at its texture coordinates (one per position; a
+/// mask without usable ones is dropped: the mesh is opaque).
+pub(super) fn build_masked_mesh(
+    positions: Vec<Vec3>,
+    normals: Option<Vec<Vec3>>,
+    colors: Vec<[f32; 3]>,
+    triangles: Vec<[u32; 3]>,
+    color: [f32; 3],
+    mask: Option<(Vec<glam::Vec2>, std::sync::Arc<AlphaMask>)>,
+    options: &MeshOptions,
+) -> Mesh {
     let triangles = visible_triangles(&positions, triangles);
     let colors = if colors.len() == positions.len() && colors.iter().flatten().all(|c| c.is_finite()) {
         colors
     } else {
         Vec::new()
     };
-    match normals {
+    let (uvs, mask) = match mask {
+        Some((uvs, mask)) if uvs.len() == positions.len() && uvs.iter().all(|uv| uv.is_finite()) => (uvs, Some(mask)),
+        _ => (Vec::new(), None),
+    };
+    let mut mesh = match normals {
         Some(normals)
             if !options.recompute_normals
                 && normals.len() == positions.len()
@@ -195,10 +219,14 @@ pub(super) fn build_mesh(
                 triangles,
                 color,
                 colors,
+                uvs,
+                mask: None,
             }
         }
-        _ => smooth_normals_with_colors(&positions, &colors, &triangles, options.crease_angle_deg, color),
-    }
+        _ => smooth_normals_with_colors(&positions, &colors, &uvs, &triangles, options.crease_angle_deg, color),
+    };
+    mesh.mask = mask;
+    mesh
 }
 
 /// An sRGB colour of `full_scale` (255 for 8 bits, 1 for fractions; as PLY, OFF and OBJ files
@@ -382,6 +410,16 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let point = |p: &[f64]| DVec3::new(p[0], p[1], p[2]);
     let offset = super::far_offset(models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3).map(point)));
     let has_faces = models.iter().any(|model| !model.mesh.indices.is_empty());
+    let mut masks = super::mask::MaskCache::default();
+    // Texture names are relative to the MTL file, which is relative to the OBJ file; the MTL
+    // files of one OBJ are in its folder in practice.
+    let mask_of = |masks: &mut super::mask::MaskCache, material: &tobj::Material| {
+        let path = |name: &Option<String>| name.as_deref().and_then(|n| super::mask::texture_path(base, n));
+        match path(&material.dissolve_texture) {
+            Some(map_d) => masks.image_file(&map_d, true),
+            None => path(&material.diffuse_texture).and_then(|map_kd| masks.image_file(&map_kd, false)),
+        }
+    };
     let mut meshes = Vec::new();
     for model in models {
         let m = &model.mesh;
@@ -418,7 +456,23 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .chunks_exact(3)
             .map(|c| srgb_to_linear([c[0] as f32, c[1] as f32, c[2] as f32], 1.0))
             .collect();
-        meshes.push(build_mesh(positions, normals, colors, triangles, color, options));
+        // OBJ's v runs up the image; masks take it down.
+        let mask = m
+            .material_id
+            .and_then(|i| materials.get(i))
+            .filter(|_| m.texcoords.len() == m.positions.len() / 3 * 2)
+            .and_then(|material| mask_of(&mut masks, material))
+            .map(|mask| {
+                let uvs = m
+                    .texcoords
+                    .chunks_exact(2)
+                    .map(|t| glam::Vec2::new(t[0] as f32, 1.0 - t[1] as f32))
+                    .collect();
+                (uvs, mask)
+            });
+        meshes.push(build_masked_mesh(
+            positions, normals, colors, triangles, color, mask, options,
+        ));
     }
     if !has_faces {
         // No faces (tobj keeps no model then): `v` lines alone are a point cloud.
@@ -1148,6 +1202,10 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
     let mut meshes = Vec::new();
+    let mut masks = super::mask::MaskCache::default();
+    // Images decoded on first use, by the materials that cut out: a file's colour textures are
+    // never decoded.
+    let mut images: HashMap<usize, Option<gltf::image::Data>> = HashMap::new();
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let roots: Vec<gltf::Node> = match scene {
         Some(s) => s.nodes().collect(),
@@ -1217,12 +1275,33 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                         .collect()
                 })
                 .unwrap_or_default();
-            meshes.push(build_mesh(
+            // alphaMode MASK: the base colour's alpha (texture times factor) cut at alphaCutoff.
+            // BLEND is drawn opaque: what a half-transparent surface occludes is not defined.
+            let material = primitive.material();
+            let mask = (material.alpha_mode() == gltf::material::AlphaMode::Mask)
+                .then(|| material.pbr_metallic_roughness().base_color_texture())
+                .flatten()
+                .and_then(|info| {
+                    let uvs: Vec<glam::Vec2> = reader
+                        .read_tex_coords(info.tex_coord())?
+                        .into_f32()
+                        .map(glam::Vec2::from)
+                        .collect();
+                    let source = info.texture().source();
+                    let image = images
+                        .entry(source.index())
+                        .or_insert_with(|| gltf::image::Data::from_source(source.source(), Some(base), &buffers).ok())
+                        .as_ref()?;
+                    let cutoff = material.alpha_cutoff().unwrap_or(super::mask::DEFAULT_CUTOFF);
+                    Some((uvs, masks.gltf_image(source.index(), image, c[3], cutoff)?))
+                });
+            meshes.push(build_masked_mesh(
                 positions,
                 normals,
                 colors,
                 triangles,
                 [c[0], c[1], c[2]],
+                mask,
                 options,
             ));
         }

@@ -2,6 +2,7 @@
 //! transparently) and, where the extension says nothing, by the first bytes of the content.
 
 mod dicom;
+mod mask;
 mod mesh;
 mod metaimage;
 mod molecule;

@@ -1,0 +1,112 @@
+//! Cut-out masks from textures ([`AlphaMask`]): the alpha of an OBJ material's `map_d` or
+//! `map_Kd`, or of a glTF `MASK` material's base colour texture.
+
+use crate::AlphaMask;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Most distinct masks a scene keeps: the GPU holds them as the layers of one texture array,
+/// which every device has at least 256 of. Materials beyond are drawn opaque, on the CPU too.
+pub const MAX_MASKS: usize = 256;
+
+/// The alpha cutoff of OBJ materials (MTL has none) and glTF's default.
+pub const DEFAULT_CUTOFF: f32 = 0.5;
+
+/// The masks of one file, each texture decoded once however many materials use it.
+#[derive(Default)]
+pub(super) struct MaskCache {
+    masks: HashMap<(PathBuf, bool), Option<Arc<AlphaMask>>>,
+    kept: usize,
+}
+
+impl MaskCache {
+    /// The mask of the image file at `path`: its alpha channel, or with `luminance` (an MTL
+    /// `map_d`, a scalar map) its grey level where it has no alpha. `None` where the file is
+    /// missing or not an image, has no texel below the cutoff, or [`MAX_MASKS`] are kept.
+    pub(super) fn image_file(&mut self, path: &Path, luminance: bool) -> Option<Arc<AlphaMask>> {
+        let key = (path.to_path_buf(), luminance);
+        if let Some(mask) = self.masks.get(&key) {
+            return mask.clone();
+        }
+        let decoded = image::ImageReader::open(path)
+            .ok()
+            .and_then(|reader| reader.with_guessed_format().ok())
+            .and_then(|reader| reader.decode().ok());
+        let mask = decoded.and_then(|image| {
+            if image.color().has_alpha() {
+                let rgba = image.to_rgba8();
+                AlphaMask::from_alpha(rgba.width(), rgba.height(), DEFAULT_CUTOFF, |x, y| {
+                    rgba.get_pixel(x, y)[3] as f32 / 255.0
+                })
+            } else if luminance {
+                let grey = image.to_luma8();
+                AlphaMask::from_alpha(grey.width(), grey.height(), DEFAULT_CUTOFF, |x, y| {
+                    grey.get_pixel(x, y)[0] as f32 / 255.0
+                })
+            } else {
+                None
+            }
+        });
+        self.keep(key, mask)
+    }
+
+    /// The mask of a decoded glTF image at `cutoff`, scaled by the material's base colour
+    /// alpha `factor`; `index` is the image's index in the file.
+    pub(super) fn gltf_image(
+        &mut self,
+        index: usize,
+        image: &gltf::image::Data,
+        factor: f32,
+        cutoff: f32,
+    ) -> Option<Arc<AlphaMask>> {
+        use gltf::image::Format;
+        let key = (PathBuf::from(format!("#gltf-image-{index}-{factor}-{cutoff}")), false);
+        if let Some(mask) = self.masks.get(&key) {
+            return mask.clone();
+        }
+        // Bytes per texel and the offset of alpha in a texel (8- or 16-bit channels).
+        let layout = match image.format {
+            Format::R8G8 => Some((2, 1, false)),
+            Format::R8G8B8A8 => Some((4, 3, false)),
+            Format::R16G16 => Some((4, 2, true)),
+            Format::R16G16B16A16 => Some((8, 6, true)),
+            Format::R32G32B32A32FLOAT => Some((16, 12, false)),
+            _ => None,
+        };
+        let mask = layout.and_then(|(stride, offset, wide)| {
+            let pixels = &image.pixels;
+            (pixels.len() >= (image.width * image.height) as usize * stride).then_some(())?;
+            AlphaMask::from_alpha(image.width, image.height, cutoff, |x, y| {
+                let at = (y * image.width + x) as usize * stride + offset;
+                let alpha = match (stride, wide) {
+                    (16, _) => f32::from_le_bytes([pixels[at], pixels[at + 1], pixels[at + 2], pixels[at + 3]]),
+                    (_, true) => u16::from_le_bytes([pixels[at], pixels[at + 1]]) as f32 / 65535.0,
+                    _ => pixels[at] as f32 / 255.0,
+                };
+                alpha * factor
+            })
+        });
+        self.keep(key, mask)
+    }
+
+    fn keep(&mut self, key: (PathBuf, bool), mask: Option<AlphaMask>) -> Option<Arc<AlphaMask>> {
+        let mask = mask.filter(|_| self.kept < MAX_MASKS).map(Arc::new);
+        self.kept += usize::from(mask.is_some());
+        self.masks.insert(key, mask.clone());
+        mask
+    }
+}
+
+/// The file a material names, relative to `base` (the MTL file's folder): Windows separators
+/// as some exporters write them, and the last word where the line starts with options
+/// (`map_d -clamp on leaf.png`).
+pub(super) fn texture_path(base: &Path, name: &str) -> Option<PathBuf> {
+    let name = name.trim().replace('\\', "/");
+    let whole = base.join(&name);
+    if whole.is_file() {
+        return Some(whole);
+    }
+    let last = base.join(name.split_whitespace().last()?);
+    last.is_file().then_some(last)
+}
