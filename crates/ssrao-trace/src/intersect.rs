@@ -325,6 +325,14 @@ pub fn aabox(b: &AaBox, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
     })
 }
 
+/// `gradient` at unit length, divided by its largest component first: its squared length
+/// overflows f32 for values above about 1e19 per voxel (and underflows below 1e-19), and a
+/// volume's values are in whatever unit the scanner or simulation wrote. `None` for a zero
+/// gradient. `gbuffer_volume.wgsl` normalises the same way.
+fn unit_gradient(gradient: Vec3) -> Option<Vec3> {
+    (gradient / gradient.abs().max_element()).try_normalize()
+}
+
 /// Ray-triangle intersection against triangle `index` of `m`, with the interpolated normal;
 /// none where the mesh's mask cuts the triangle away (the ray goes on through the hole).
 pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
@@ -367,9 +375,7 @@ pub fn isosurface(v: &Volume, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> 
         }
         // The gradient of trilinear samples can face away from the eye at a grazing hit.
         None => bend_to_eye(
-            (-v.gradient(ray.origin + ray.dir * t))
-                .try_normalize()
-                .unwrap_or(-ray.dir),
+            unit_gradient(-v.gradient(ray.origin + ray.dir * t)).unwrap_or(-ray.dir),
             ray.dir,
         ),
     };

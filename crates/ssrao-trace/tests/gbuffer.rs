@@ -195,6 +195,40 @@ fn isosurface_of_a_sphere_distance_field_matches_the_sphere() {
     );
 }
 
+/// A volume's normals do not depend on its values' unit: the squared gradient of values near
+/// 1e25 overflowed f32 (every normal then faced the eye) and of values near 1e-25 underflowed.
+#[test]
+fn volume_normals_do_not_depend_on_the_values_unit() {
+    let view = |scale: f32| {
+        let (mut volume, center) = sphere_field(SPHERE_FIELD_SIDE);
+        volume.data.iter_mut().for_each(|v| *v *= scale);
+        let mut scene = Scene::new("scaled values");
+        scene.volumes.push(volume);
+        let camera = Camera {
+            eye: center + Vec3::new(0.5, 0.8, 4.0),
+            target: center,
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 40.0 },
+            near: 0.1,
+            far: 50.0,
+            width: 48,
+            height: 48,
+        };
+        render_gbuffer(&scene, &camera)
+    };
+    let unit = view(1.0);
+    let covered = (0..unit.len()).filter(|&i| unit.is_covered(i)).count();
+    assert!(covered > 600, "{covered}");
+    for scale in [1e-30f32, 1e-25, 1e25, 1e30] {
+        let gb = view(scale);
+        let worst = (0..unit.len())
+            .filter(|&i| unit.is_covered(i))
+            .map(|i| (gb.normal[i] - unit.normal[i]).length())
+            .fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "values times {scale}: normals differ by {worst}");
+    }
+}
+
 /// The scene and camera of [`gbuffer_matches_closed_form_spheres_and_boxes`], every length
 /// times `scale`.
 fn scaled_view(scale: f32) -> (Scene, Camera) {

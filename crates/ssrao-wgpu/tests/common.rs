@@ -143,6 +143,16 @@ pub fn scene(kind: &str) -> Scene {
             };
             scene
         }
+        // The skull with its values times 1e25 (a unit whose squared gradient overflows f32):
+        // both G-buffers must show the skull's normals.
+        "bright-volume" => {
+            let mut scene = scene("volume");
+            for volume in &mut scene.volumes {
+                volume.data.iter_mut().for_each(|v| *v *= 1e25);
+                volume.iso *= 1e25;
+            }
+            scene
+        }
         "molecule" => load(&repo_file("tests/data/molecules/1ejg_crambin.pdb"), &options).expect("crambin loads"),
         "ball-and-stick" => {
             let mut options = LoadOptions::default();

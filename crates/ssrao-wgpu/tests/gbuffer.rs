@@ -160,6 +160,7 @@ fn a_million_atom_lattice_renders_like_the_ray_cast() {
 fn raymarched_gbuffer_matches_ray_cast_volume() {
     check_gbuffer("volume", perspective());
     check_gbuffer("cut-volume", perspective());
+    check_gbuffer("bright-volume", perspective());
 }
 
 /// Golden AO images of the GPU pipeline, one per geometry kind (regenerate with SSRAO_BLESS=1).

@@ -139,8 +139,10 @@ fn fs_main(in: BoxVarying) -> GBufferOut {
         discard;
     }
     let p = origin + dir * hit_t;
+    // ssrao_trace::intersect::unit_gradient: scaled by its largest component before its length
+    // is taken, which would overflow for values above about 1e19.
     let g = -gradient(p);
-    let gl = length(g);
+    let largest = max(max(abs(g.x), abs(g.y)), abs(g.z));
     var world_normal = -dir;
     if cut {
         // Cut open at the box's face: that face's normal (ssrao_trace::intersect::isosurface).
@@ -152,8 +154,9 @@ fn fs_main(in: BoxVarying) -> GBufferOut {
         } else {
             world_normal.z = -sign(dir.z);
         }
-    } else if gl > 0.0 {
-        world_normal = bend_to_eye(g / gl, dir);
+    } else if largest > 0.0 {
+        let scaled = g / largest;
+        world_normal = bend_to_eye(scaled / length(scaled), dir);
     }
     let view_position = eye_ray.origin + eye_ray.dir * hit_t;
     let view_normal = normalize((frame.view * vec4<f32>(world_normal, 0.0)).xyz);
