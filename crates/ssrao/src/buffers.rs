@@ -71,8 +71,9 @@ pub struct BuffersArgs {
     /// Near plane (world units): needed by the normalized and ndc encodings.
     #[arg(long)]
     pub near: Option<f32>,
-    /// Far plane (world units): needed by the normalized and ndc encodings; linear depth beyond
-    /// it is background (without it, from 1e9 on).
+    /// Far plane (world units): needed by the normalized and ndc encodings (`inf` for an
+    /// infinite far plane, as reversed-Z engines use); linear depth beyond it is background
+    /// (without it, from 1e9 on).
     #[arg(long)]
     pub far: Option<f32>,
     /// Vertical field of view in degrees of the perspective camera that rendered the images.
@@ -506,33 +507,23 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     });
     let (near, far) = match (encoding, args.near, args.far) {
         (DepthEncoding::Linear, _, far) => (0.0, far.unwrap_or(BACKGROUND_DEPTH)),
+        // An infinite far plane (`--far inf`): the reversed-Z projection most engines use.
+        (DepthEncoding::Ndc | DepthEncoding::ReversedNdc, Some(n), Some(f))
+            if n.is_finite() && n > 0.0 && f == f32::INFINITY =>
+        {
+            (n, f)
+        }
         (_, Some(n), Some(f)) if n.is_finite() && f.is_finite() && n > 0.0 && f > n => (n, f),
         (_, Some(n), Some(f)) => {
             return Err(CliError::Parameter(format!(
-                "need 0 < --near < --far, got {n} and {f}"
+                "need 0 < --near < --far, got {n} and {f} (--far inf only with the ndc encodings)"
             )))
         }
         _ => return Err(CliError::Parameter(format!(
             "the {encoding:?} depth encoding needs --near and --far (PNG depth is read as normalized unless --depth-encoding says otherwise)"
         ))),
     };
-    // Linear view depth of a stored value, infinite for background.
-    let decode = |v: f32| -> f32 {
-        let (inside, depth) = match encoding {
-            // Without --far, 1e9 and beyond is the "nothing here" marker renderers write for
-            // empty pixels (Blender: 1e10) rather than geometry.
-            DepthEncoding::Linear => (v > 0.0 && v < far, v),
-            DepthEncoding::Normalized => ((0.0..1.0).contains(&v), near + v * (far - near)),
-            // Perspective [0, 1] depth: d = f (z - n) / (z (f - n)), so z = n f / (f - d (f - n)).
-            DepthEncoding::Ndc => ((0.0..1.0).contains(&v), near * far / (far - v * (far - near))),
-            DepthEncoding::ReversedNdc => (v > 0.0 && v <= 1.0, near * far / (near + v * (far - near))),
-        };
-        if inside {
-            depth
-        } else {
-            f32::INFINITY
-        }
-    };
+    let decode = |v: f32| linear_depth(encoding, near, far, v).unwrap_or(f32::INFINITY);
     // The camera's own space is the world: eye at the origin looking down -z.
     let mut camera = Camera {
         eye: Vec3::ZERO,
@@ -734,9 +725,110 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The linear view depth of a stored depth value `v` in `encoding` (clip planes `near`,
+/// `far`; `far` may be infinite for the ndc encodings), `None` for background.
+fn linear_depth(encoding: DepthEncoding, near: f32, far: f32, v: f32) -> Option<f32> {
+    let (near, far, v) = (near as f64, far as f64, v as f64);
+    let (inside, depth) = match encoding {
+        // Without --far, 1e9 and beyond is the "nothing here" marker renderers write for
+        // empty pixels (Blender: 1e10) rather than geometry.
+        DepthEncoding::Linear => (v > 0.0 && v < far, v),
+        DepthEncoding::Normalized => ((0.0..1.0).contains(&v), near + v * (far - near)),
+        // Perspective [0, 1] window depth (wgpu, Vulkan, D3D, and OpenGL's after its depth
+        // range): d = f (z - n) / (z (f - n)), so z = n f / (f - d (f - n)); n / (1 - d) for an
+        // infinite far plane.
+        DepthEncoding::Ndc => (
+            (0.0..1.0).contains(&v),
+            if far.is_infinite() {
+                near / (1.0 - v)
+            } else {
+                near * far / (far - v * (far - near))
+            },
+        ),
+        // Reversed Z: d = n (f - z) / (z (f - n)), so z = n f / (n + d (f - n)); n / d for an
+        // infinite far plane.
+        DepthEncoding::ReversedNdc => (
+            v > 0.0 && v <= 1.0,
+            if far.is_infinite() {
+                near / v
+            } else {
+                near * far / (near + v * (far - near))
+            },
+        ),
+    };
+    (inside && depth.is_finite()).then_some(depth as f32)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The ndc encodings invert the projection matrices renderers use (glam's, as wgpu and
+    /// Vulkan take them, and OpenGL's through its depth range), with finite and infinite far
+    /// planes, standard and reversed Z.
+    #[test]
+    fn hardware_depth_is_linearised_for_every_projection() {
+        use glam::camera::rh::proj::{directx, opengl};
+        use glam::{Mat4, Vec4};
+        let (near, far) = (0.1f32, 500.0f32);
+        let fov = 50f32.to_radians();
+        let gl_window = |m: Mat4| {
+            move |z: f32| {
+                let clip = m * Vec4::new(0.0, 0.0, -z, 1.0);
+                (clip.z / clip.w) * 0.5 + 0.5
+            }
+        };
+        let zero_one = |m: Mat4| {
+            move |z: f32| {
+                let clip = m * Vec4::new(0.0, 0.0, -z, 1.0);
+                clip.z / clip.w
+            }
+        };
+        let cases: [(&str, DepthEncoding, f32, Box<dyn Fn(f32) -> f32>); 5] = [
+            (
+                "perspective_rh",
+                DepthEncoding::Ndc,
+                far,
+                Box::new(zero_one(directx::perspective(fov, 1.5, near, far))),
+            ),
+            (
+                "perspective_rh_gl",
+                DepthEncoding::Ndc,
+                far,
+                Box::new(gl_window(opengl::perspective(fov, 1.5, near, far))),
+            ),
+            (
+                "perspective_infinite_rh",
+                DepthEncoding::Ndc,
+                f32::INFINITY,
+                Box::new(zero_one(directx::perspective_infinite(fov, 1.5, near))),
+            ),
+            (
+                "reversed, finite",
+                DepthEncoding::ReversedNdc,
+                far,
+                Box::new(zero_one(directx::perspective(fov, 1.5, far, near))),
+            ),
+            (
+                "directx::perspective_infinite_reverse",
+                DepthEncoding::ReversedNdc,
+                f32::INFINITY,
+                Box::new(zero_one(directx::perspective_infinite_reverse(fov, 1.5, near))),
+            ),
+        ];
+        for (name, encoding, far_plane, project) in cases {
+            for z in [0.2f32, 1.0, 3.7, 42.0, 300.0] {
+                let depth = linear_depth(encoding, near, far_plane, project(z));
+                assert!(
+                    depth.is_some_and(|d| (d - z).abs() <= 2e-3 * z),
+                    "{name}: z {z} -> {depth:?}"
+                );
+            }
+        }
+        // Background: the far plane's value (1, or 0 reversed).
+        assert_eq!(linear_depth(DepthEncoding::Ndc, near, far, 1.0), None);
+        assert_eq!(linear_depth(DepthEncoding::ReversedNdc, near, f32::INFINITY, 0.0), None);
+    }
 
     /// The forms a camera matrix is copied in: Blender's `repr` and `print`, a JSON array of
     /// rows, a plain list; translation and the last row are not used.

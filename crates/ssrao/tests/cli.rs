@@ -962,6 +962,18 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         &from_images,
     );
     assert!(worst < 1e-3, "millimetre EXR: largest difference {worst}");
+    // The reversed-Z depth of an infinite far plane (near / z, 0 = background), as most engines
+    // now write it: `--far inf`.
+    let reversed: Vec<f32> = depth.iter().map(|&d| if d > 0.0 { 0.05 / d } else { 0.0 }).collect();
+    write_exr(&dir.path().join("rz.exr"), (w, h), vec![("Z", reversed)]);
+    let from_reversed = ao_of(
+        "rz.exr",
+        "r-normal.exr",
+        &["--depth-encoding", "reversed-ndc", "--near", "0.05", "--far", "inf"],
+        "rz-ao.exr",
+    );
+    let worst = largest_difference(&from_reversed, &from_images);
+    assert!(worst < 2e-3, "reversed-Z with an infinite far plane: largest difference {worst}");
 }
 
 /// A depth camera's noise (here 0.2% of the depth, pixel by pixel) darkens the AO all over, as
