@@ -784,7 +784,9 @@ mod tests {
                 clip.z / clip.w
             }
         };
-        let cases: [(&str, DepthEncoding, f32, Box<dyn Fn(f32) -> f32>); 5] = [
+        // The stored depth of view depth z.
+        type Projector = Box<dyn Fn(f32) -> f32>;
+        let cases: [(&str, DepthEncoding, f32, Projector); 5] = [
             (
                 "perspective_rh",
                 DepthEncoding::Ndc,

@@ -973,7 +973,10 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
         "rz-ao.exr",
     );
     let worst = largest_difference(&from_reversed, &from_images);
-    assert!(worst < 2e-3, "reversed-Z with an infinite far plane: largest difference {worst}");
+    assert!(
+        worst < 2e-3,
+        "reversed-Z with an infinite far plane: largest difference {worst}"
+    );
 }
 
 /// A depth camera's noise (here 0.2% of the depth, pixel by pixel) darkens the AO all over, as
