@@ -2,14 +2,14 @@
 //!
 //! This program is such an application: it renders a scene of its own (a ground plane and a few
 //! boxes) with a plain depth-only pipeline — its own depth buffer, its own projection, standard
-//! or reverse Z, perspective or orthographic — then hands that depth texture to `AoPass` and gets
+//! or reverse Z, perspective (with a far plane or without) or orthographic — then hands that depth texture to `AoPass` and gets
 //! an AO texture back. No normals are given, so the pass reconstructs them from depth.
 //!
 //! To check the result it reads the depth back, linearises it on the CPU and runs the core's
 //! reference kernel on it: the two must agree within 2/255 on 99.9% of the covered pixels.
 //!
 //! ```text
-//! cargo run -p ssrao-wgpu --example aopass [-- --reverse-z] [--ortho] [--output ao.png]
+//! cargo run -p ssrao-wgpu --example aopass [-- --reverse-z] [--ortho | --infinite-far] [--output ao.png]
 //! ```
 
 use glam::Vec3;
@@ -24,6 +24,8 @@ pub struct Config {
     pub reverse_z: bool,
     /// Orthographic instead of perspective.
     pub orthographic: bool,
+    /// A perspective projection without a far plane (what reverse-Z engines use).
+    pub infinite_far: bool,
     /// Viewport.
     pub width: u32,
     /// Viewport.
@@ -118,12 +120,15 @@ pub fn run(config: Config) -> Result<Outcome, Box<dyn std::error::Error>> {
         )
     } else {
         let fov_y = 50f32.to_radians();
+        use glam::camera::rh::proj::directx;
         // Swapping near and far gives the reverse-Z matrix: near maps to 1, far to 0.
         let (z_near, z_far) = if config.reverse_z { (far, near) } else { (near, far) };
-        (
-            glam::camera::rh::proj::directx::perspective(fov_y, aspect, z_near, z_far),
-            Projection::Perspective { fov_y_deg: 50.0 },
-        )
+        let projection = match (config.infinite_far, config.reverse_z) {
+            (true, true) => directx::perspective_infinite_reverse(fov_y, aspect, near),
+            (true, false) => directx::perspective_infinite(fov_y, aspect, near),
+            (false, _) => directx::perspective(fov_y, aspect, z_near, z_far),
+        };
+        (projection, Projection::Perspective { fov_y_deg: 50.0 })
     };
 
     // --- The application's own depth pass. ---
@@ -325,6 +330,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let config = Config {
         reverse_z: args.iter().any(|a| a == "--reverse-z"),
         orthographic: args.iter().any(|a| a == "--ortho"),
+        infinite_far: args.iter().any(|a| a == "--infinite-far"),
         width: 320,
         height: 240,
     };

@@ -1,5 +1,5 @@
-//! The documented `AoPass` example, run in all four depth conventions: standard and reverse Z,
-//! perspective and orthographic, against the core kernel.
+//! The documented `AoPass` example, run in every depth convention: standard and reverse Z,
+//! perspective (with a far plane or without) and orthographic, against the core kernel.
 
 #[path = "../examples/aopass.rs"]
 mod aopass;
@@ -11,10 +11,12 @@ fn aopass_example_matches_the_core_kernel_in_every_depth_convention() {
         return;
     }
     for reverse_z in [false, true] {
-        for orthographic in [false, true] {
+        // Orthographic, perspective, perspective without a far plane.
+        for (orthographic, infinite_far) in [(true, false), (false, false), (false, true)] {
             let config = aopass::Config {
                 reverse_z,
                 orthographic,
+                infinite_far,
                 width: 160,
                 height: 120,
             };
