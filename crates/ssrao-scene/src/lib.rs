@@ -95,6 +95,49 @@ impl AlphaMask {
     }
 }
 
+/// A colour texture (an OBJ material's `map_Kd`, a glTF base colour texture), resampled at load
+/// to a square of [`ColorTexture::SIZE`] texels a side so that every texture of a scene fits one
+/// GPU texture array; sampled bilinearly in linear RGB, repeating, with `uv` in image
+/// coordinates (row 0 at the top) as [`AlphaMask`] takes them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColorTexture {
+    /// Texels a side.
+    pub size: u32,
+    /// sRGB-encoded RGB (the fourth byte unused), row-major, `size * size`.
+    pub texels: Vec<[u8; 4]>,
+}
+
+impl ColorTexture {
+    /// Texels a side: 4 MB a texture on the GPU, detail enough for a figure of a scanned object.
+    pub const SIZE: u32 = 1024;
+
+    /// Linear RGB at `uv` (image coordinates, repeating): the four nearest texels decoded from
+    /// sRGB, then weighted bilinearly. `gbuffer_mesh.wgsl` `texture_color` computes the same.
+    pub fn sample(&self, uv: glam::Vec2) -> [f32; 3] {
+        let size = self.size as f32;
+        let axis = |t: f32| {
+            let x = (t - t.floor()) * size - 0.5;
+            let low = x.floor();
+            let first = (low as i32).rem_euclid(self.size as i32) as u32;
+            (first, (first + 1) % self.size, x - low)
+        };
+        let ((x0, x1, fx), (y0, y1, fy)) = (axis(uv.x), axis(uv.y));
+        let texel = |x: u32, y: u32| {
+            let [r, g, b, _] = self.texels[(y * self.size + x) as usize];
+            glam::Vec3::new(srgb_byte(r), srgb_byte(g), srgb_byte(b))
+        };
+        let top = texel(x0, y0) * (1.0 - fx) + texel(x1, y0) * fx;
+        let bottom = texel(x0, y1) * (1.0 - fx) + texel(x1, y1) * fx;
+        (top * (1.0 - fy) + bottom * fy).to_array()
+    }
+}
+
+/// An sRGB byte in linear RGB.
+fn srgb_byte(value: u8) -> f32 {
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|i| ssrao_core::shading::srgb_to_linear(i as f32 / 255.0)))[value as usize]
+}
+
 /// An indexed triangle mesh with per-vertex normals.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
@@ -109,11 +152,14 @@ pub struct Mesh {
     /// Linear RGB albedo per vertex (same length as `positions`; interpolated across each
     /// triangle), or empty.
     pub colors: Vec<[f32; 3]>,
-    /// Texture coordinates of `mask` per vertex (same length as `positions`), or empty.
+    /// Texture coordinates of `mask` and `texture` per vertex (same length as `positions`), or
+    /// empty.
     pub uvs: Vec<glam::Vec2>,
     /// The mesh's cut-out mask, shared by the meshes of one material; `None`: opaque
     /// everywhere (also when `uvs` is empty).
     pub mask: Option<std::sync::Arc<AlphaMask>>,
+    /// The mesh's colour texture, which multiplies `color` (or `colors`); `None`: untextured.
+    pub texture: Option<std::sync::Arc<ColorTexture>>,
 }
 
 impl Mesh {
@@ -124,6 +170,16 @@ impl Mesh {
         let Some(mask) = &self.mask else { return true };
         let [a, b, c] = self.triangles[triangle].map(|i| self.uvs.get(i as usize).copied().unwrap_or_default());
         mask.covers(a * (1.0 - u - v) + b * u + c * v)
+    }
+
+    /// The colour `base` (the mesh's or its vertices' at the point) times the texture at
+    /// barycentrics `(u, v)` of triangle `triangle`: `base` without a texture.
+    #[inline]
+    pub fn textured(&self, triangle: usize, u: f32, v: f32, base: [f32; 3]) -> [f32; 3] {
+        let Some(texture) = &self.texture else { return base };
+        let [a, b, c] = self.triangles[triangle].map(|i| self.uvs.get(i as usize).copied().unwrap_or_default());
+        let color = texture.sample(a * (1.0 - u - v) + b * u + c * v);
+        [base[0] * color[0], base[1] * color[1], base[2] * color[2]]
     }
 }
 
@@ -492,5 +548,38 @@ mod tests {
         mesh.uvs = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0)];
         mesh.mask = Some(std::sync::Arc::new(mask));
         assert!(!mesh.covers(0, 0.9, 0.05) && mesh.covers(0, 0.1, 0.05));
+    }
+
+    /// Colour textures are sampled bilinearly in linear RGB, repeating, and multiply the base
+    /// colour.
+    #[test]
+    fn a_color_texture_is_bilinear_in_linear_rgb_and_repeats() {
+        // 2 x 2: black and white in a checker, sRGB 188 (linear 0.5) nowhere.
+        let (black, white) = ([0, 0, 0, 255], [255, 255, 255, 255]);
+        let texture = ColorTexture {
+            size: 2,
+            texels: vec![black, white, white, black],
+        };
+        let at = |u: f32, v: f32| texture.sample(Vec2::new(u, v));
+        assert_eq!(at(0.25, 0.25), [0.0; 3]);
+        assert_eq!(at(0.75, 0.25), [1.0; 3]);
+        // Halfway between texel centres: the mean of linear values, not of sRGB bytes.
+        assert!((at(0.5, 0.25)[0] - 0.5).abs() < 1e-6);
+        // Across the edge, wrapping to the other side's texels; at the centre all four.
+        assert!((at(0.0, 0.25)[1] - 0.5).abs() < 1e-6 && (at(1.0, 0.25)[1] - 0.5).abs() < 1e-6);
+        assert!((at(0.5, 0.5)[2] - 0.5).abs() < 1e-6);
+        assert_eq!(at(-0.25, 3.25), [1.0; 3]);
+        let mut mesh = Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            normals: vec![Vec3::Z; 3],
+            triangles: vec![[0, 1, 2]],
+            uvs: vec![Vec2::new(0.75, 0.25); 3],
+            ..Default::default()
+        };
+        assert_eq!(mesh.textured(0, 0.2, 0.3, [0.5, 0.25, 1.0]), [0.5, 0.25, 1.0]);
+        mesh.texture = Some(std::sync::Arc::new(texture));
+        assert_eq!(mesh.textured(0, 0.2, 0.3, [0.5, 0.25, 1.0]), [0.5, 0.25, 1.0]);
+        mesh.uvs = vec![Vec2::new(0.25, 0.25); 3];
+        assert_eq!(mesh.textured(0, 0.2, 0.3, [0.5, 0.25, 1.0]), [0.0; 3]);
     }
 }

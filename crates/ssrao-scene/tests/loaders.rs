@@ -2130,6 +2130,27 @@ fn cut_out_masks_come_from_the_materials_textures() {
         assert!(mesh.uvs[top].y < 0.01 && mesh.uvs[bottom].y > 0.99, "{:?}", mesh.uvs);
     }
     assert!(mesh_at(2.0).mask.is_none() && mesh_at(3.0).mask.is_none());
+    // The map_Kd is also the colour (Kd aside): sRGB (200, 180, 150) in linear RGB. A map_d
+    // alone, an opaque map_Kd, a missing file: no colour texture but the opaque one's.
+    let srgb = |c: f32| ssrao_core::shading::srgb_to_linear(c / 255.0);
+    let textured = mesh_at(0.0);
+    assert_eq!(textured.color, [1.0; 3]);
+    let sampled = textured
+        .texture
+        .as_ref()
+        .expect("a colour texture")
+        .sample(glam::Vec2::new(0.5, 0.6));
+    assert!(
+        (0..3).all(|c| (sampled[c] - srgb([200.0, 180.0, 150.0][c])).abs() < 1e-3),
+        "{sampled:?}"
+    );
+    assert!(mesh_at(1.0).texture.is_none() && mesh_at(3.0).texture.is_none());
+    let opaque = mesh_at(2.0)
+        .texture
+        .as_ref()
+        .expect("the opaque map_Kd colours")
+        .sample(glam::Vec2::new(0.3, 0.3));
+    assert!((opaque[0] - srgb(9.0)).abs() < 1e-4, "{opaque:?}");
 
     // glTF: one quad, TEXCOORD_0 (0,0) at the top left, the PNG as a separate file.
     let floats: [f32; 20] = [
@@ -2163,4 +2184,10 @@ fn cut_out_masks_come_from_the_materials_textures() {
     let halved = mask(&gltf("MASK", 0.5, 0.5)).expect("a mask");
     assert!(!halved.covers(glam::Vec2::new(0.5, 0.75)));
     assert!(mask(&gltf("OPAQUE", 0.5, 1.0)).is_none() && mask(&gltf("BLEND", 0.5, 1.0)).is_none());
+    // Every mode takes the base colour texture as the colour, times the factor (here 1).
+    let opaque = gltf("OPAQUE", 0.5, 1.0);
+    let texture = opaque.meshes[0].texture.as_ref().expect("a colour texture");
+    let sampled = texture.sample(glam::Vec2::new(0.5, 0.6));
+    assert!((sampled[1] - srgb(180.0)).abs() < 1e-3, "{sampled:?}");
+    assert_eq!(opaque.meshes[0].color, [1.0; 3]);
 }

@@ -355,6 +355,8 @@ pub fn mesh_triangle(m: &Mesh, index: usize, ray: &Ray, t_min: f32, t_max: f32) 
         }
         _ => m.color,
     };
+    // Times the colour texture, sampled as `gbuffer_mesh.wgsl` `texture_color` does.
+    let color = m.textured(index, u, v, color);
     Some(Hit { t, normal, color })
 }
 

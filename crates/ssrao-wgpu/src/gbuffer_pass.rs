@@ -168,22 +168,38 @@ struct MeshVertex {
     color: [f32; 3],
 }
 
-/// Where a vertex lies on its mesh's cut-out mask (`gbuffer_mesh.wgsl`'s second vertex buffer;
-/// the first stays as the per-vertex variant reads it).
+/// Where a vertex lies on its mesh's cut-out mask and colour texture (`gbuffer_mesh.wgsl`'s
+/// second vertex buffer; the first stays as the per-vertex variant reads it).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct MaskVertex {
+struct SurfaceVertex {
     uv: [f32; 2],
-    /// Layer of the mask texture array, or [`NO_MASK`].
-    layer: u32,
+    /// Layer of the mask texture array, or [`NO_LAYER`].
+    mask: u32,
+    /// Layer of the colour texture array, or [`NO_LAYER`].
+    texture: u32,
 }
 
-const NO_MASK: u32 = u32::MAX;
+/// No mask (opaque), no texture (the mesh colour alone).
+const NO_LAYER: u32 = u32::MAX;
 
-const OPAQUE: MaskVertex = MaskVertex {
+const PLAIN: SurfaceVertex = SurfaceVertex {
     uv: [0.0; 2],
-    layer: NO_MASK,
+    mask: NO_LAYER,
+    texture: NO_LAYER,
 };
+
+/// The layer of `item` in `layers` (compared by address: meshes of one material share it),
+/// added if new.
+fn layer_of<'a, T>(layers: &mut Vec<&'a T>, item: &'a T) -> u32 {
+    match layers.iter().position(|&known| std::ptr::eq(known, item)) {
+        Some(layer) => layer as u32,
+        None => {
+            layers.push(item);
+            (layers.len() - 1) as u32
+        }
+    }
+}
 
 struct VolumeGpu {
     bind_group: wgpu::BindGroup,
@@ -194,9 +210,9 @@ struct VolumeGpu {
 /// instance buffers for spheres and cylinders, a 3D texture per volume.
 pub struct SceneGpu {
     mesh: Option<(wgpu::Buffer, wgpu::Buffer, u32)>,
-    mask_vertices: Option<wgpu::Buffer>,
-    mask_group: wgpu::BindGroup,
-    _masks: wgpu::Texture,
+    surface_vertices: Option<wgpu::Buffer>,
+    surface_group: wgpu::BindGroup,
+    _surface_textures: (wgpu::Texture, wgpu::Texture),
     spheres: Option<(wgpu::Buffer, u32)>,
     cylinders: Option<(wgpu::Buffer, u32)>,
     volumes: Vec<VolumeGpu>,
@@ -228,26 +244,22 @@ impl SceneGpu {
         scene: &Scene,
     ) -> Result<SceneGpu, GpuError> {
         let mut vertices: Vec<MeshVertex> = Vec::new();
-        let mut mask_vertices: Vec<MaskVertex> = Vec::new();
+        let mut surface_vertices: Vec<SurfaceVertex> = Vec::new();
         let mut masks: Vec<&ssrao_scene::AlphaMask> = Vec::new();
+        let mut textures: Vec<&ssrao_scene::ColorTexture> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         for mesh in &scene.meshes {
             let base = vertices.len() as u32;
-            match (&mesh.mask, mesh.uvs.len() == mesh.positions.len()) {
-                (Some(mask), true) => {
-                    let layer = match masks.iter().position(|&m| std::ptr::eq(m, &**mask)) {
-                        Some(layer) => layer,
-                        None => {
-                            masks.push(mask);
-                            masks.len() - 1
-                        }
-                    };
-                    mask_vertices.extend(mesh.uvs.iter().map(|uv| MaskVertex {
-                        uv: uv.to_array(),
-                        layer: layer as u32,
-                    }));
-                }
-                _ => mask_vertices.extend(std::iter::repeat_n(OPAQUE, mesh.positions.len())),
+            if mesh.uvs.len() == mesh.positions.len() && (mesh.mask.is_some() || mesh.texture.is_some()) {
+                let mask = mesh.mask.as_deref().map_or(NO_LAYER, |m| layer_of(&mut masks, m));
+                let texture = mesh.texture.as_deref().map_or(NO_LAYER, |t| layer_of(&mut textures, t));
+                surface_vertices.extend(mesh.uvs.iter().map(|uv| SurfaceVertex {
+                    uv: uv.to_array(),
+                    mask,
+                    texture,
+                }));
+            } else {
+                surface_vertices.extend(std::iter::repeat_n(PLAIN, mesh.positions.len()));
             }
             let normals = if mesh.normals.len() == mesh.positions.len() {
                 mesh.normals.clone()
@@ -287,8 +299,8 @@ impl SceneGpu {
                 indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
             }
         }
-        mask_vertices.resize(vertices.len(), OPAQUE);
-        let (mask_texture, mask_group) = upload_masks(device, queue, pass, &masks)?;
+        surface_vertices.resize(vertices.len(), PLAIN);
+        let (surface_textures, surface_group) = upload_surfaces(device, queue, pass, &masks, &textures)?;
         let max_buffer = device.limits().max_buffer_size;
         let check = |bytes: usize, what: &str| {
             if bytes as u64 > max_buffer {
@@ -314,10 +326,10 @@ impl SceneGpu {
             });
             (vb, ib, indices.len() as u32)
         });
-        let mask_vertices = (!indices.is_empty()).then(|| {
+        let surface_vertices = (!indices.is_empty()).then(|| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("ssrao mesh mask coordinates"),
-                contents: bytemuck::cast_slice(&mask_vertices),
+                label: Some("ssrao mesh texture coordinates"),
+                contents: bytemuck::cast_slice(&surface_vertices),
                 usage: wgpu::BufferUsages::VERTEX,
             })
         });
@@ -433,9 +445,9 @@ impl SceneGpu {
         }
         Ok(SceneGpu {
             mesh,
-            mask_vertices,
-            mask_group,
-            _masks: mask_texture,
+            surface_vertices,
+            surface_group,
+            _surface_textures: surface_textures,
             spheres,
             cylinders,
             volumes,
@@ -459,44 +471,48 @@ impl SceneGpu {
     }
 }
 
-/// The scene's cut-out masks as the layers of one `R8Uint` texture array (one opaque texel when
-/// there are none: the binding is always there), and its bind group.
-fn upload_masks(
+/// Square layers of `size` texels a side, `bytes_per_texel` each, as one texture array of
+/// `format` (one layer of `empty` when there are none: the binding is always there), and a
+/// view of it.
+fn texture_array(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
-    pass: &GBufferPass,
-    masks: &[&ssrao_scene::AlphaMask],
-) -> Result<(wgpu::Texture, wgpu::BindGroup), GpuError> {
+    label: &str,
+    format: wgpu::TextureFormat,
+    (size, bytes_per_texel): (u32, u32),
+    layers: &[&[u8]],
+    empty: &[u8],
+) -> Result<(wgpu::Texture, wgpu::TextureView), GpuError> {
     let max_layers = device.limits().max_texture_array_layers as usize;
-    if masks.len() > max_layers {
+    if layers.len() > max_layers {
         return Err(GpuError::Limits(format!(
-            "the scene has {} cut-out masks, more than this device's {max_layers} texture array layers",
-            masks.len()
+            "the scene has {} {label}, more than this device's {max_layers} texture array layers",
+            layers.len()
         )));
     }
-    let size = masks.first().map_or(1, |m| m.size);
-    let mut texels: Vec<u8> = masks.iter().flat_map(|m| m.texels.iter().copied()).collect();
-    if masks
-        .iter()
-        .any(|m| m.size != size || m.texels.len() != (size * size) as usize)
-    {
-        return Err(GpuError::Limits("the scene's cut-out masks differ in size".into()));
-    }
-    if texels.is_empty() {
-        texels.push(1);
-    }
+    let (size, texels): (u32, Vec<u8>) = if layers.is_empty() {
+        (1, empty.to_vec())
+    } else {
+        if layers
+            .iter()
+            .any(|layer| layer.len() != (size * size * bytes_per_texel) as usize)
+        {
+            return Err(GpuError::Limits(format!("the scene's {label} differ in size")));
+        }
+        (size, layers.concat())
+    };
     let extent = wgpu::Extent3d {
         width: size,
         height: size,
-        depth_or_array_layers: masks.len().max(1) as u32,
+        depth_or_array_layers: layers.len().max(1) as u32,
     };
     let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("ssrao masks"),
+        label: Some(label),
         size: extent,
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::R8Uint,
+        format,
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
@@ -510,7 +526,7 @@ fn upload_masks(
         &texels,
         wgpu::TexelCopyBufferLayout {
             offset: 0,
-            bytes_per_row: Some(size),
+            bytes_per_row: Some(size * bytes_per_texel),
             rows_per_image: Some(size),
         },
         extent,
@@ -519,15 +535,53 @@ fn upload_masks(
         dimension: Some(wgpu::TextureViewDimension::D2Array),
         ..Default::default()
     });
+    Ok((texture, view))
+}
+
+/// The scene's cut-out masks (an `R8Uint` texture array) and colour textures (`Rgba8Unorm`,
+/// the sRGB bytes as stored: the shader decodes them as the CPU does), and their bind group.
+fn upload_surfaces(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pass: &GBufferPass,
+    masks: &[&ssrao_scene::AlphaMask],
+    textures: &[&ssrao_scene::ColorTexture],
+) -> Result<((wgpu::Texture, wgpu::Texture), wgpu::BindGroup), GpuError> {
+    let mask_layers: Vec<&[u8]> = masks.iter().map(|m| &m.texels[..]).collect();
+    let (mask_texture, mask_view) = texture_array(
+        device,
+        queue,
+        "cut-out masks",
+        wgpu::TextureFormat::R8Uint,
+        (masks.first().map_or(1, |m| m.size), 1),
+        &mask_layers,
+        &[1],
+    )?;
+    let color_layers: Vec<&[u8]> = textures.iter().map(|t| t.texels.as_flattened()).collect();
+    let (color_texture, color_view) = texture_array(
+        device,
+        queue,
+        "colour textures",
+        wgpu::TextureFormat::Rgba8Unorm,
+        (textures.first().map_or(1, |t| t.size), 4),
+        &color_layers,
+        &[255; 4],
+    )?;
     let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("ssrao masks"),
-        layout: &pass.mask_layout,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: wgpu::BindingResource::TextureView(&view),
-        }],
+        label: Some("ssrao surfaces"),
+        layout: &pass.surface_layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&mask_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(&color_view),
+            },
+        ],
     });
-    Ok((texture, group))
+    Ok(((mask_texture, color_texture), group))
 }
 
 fn area_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
@@ -550,7 +604,7 @@ pub struct GBufferPass {
     volume: wgpu::RenderPipeline,
     pub(crate) frame_layout: wgpu::BindGroupLayout,
     volume_layout: wgpu::BindGroupLayout,
-    mask_layout: wgpu::BindGroupLayout,
+    surface_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
 }
@@ -638,18 +692,22 @@ impl GBufferPass {
                 },
             ],
         });
-        let mask_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("ssrao masks"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Uint,
-                    view_dimension: wgpu::TextureViewDimension::D2Array,
-                    multisampled: false,
-                },
-                count: None,
-            }],
+        let array_entry = |binding: u32, sample_type: wgpu::TextureSampleType| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type,
+                view_dimension: wgpu::TextureViewDimension::D2Array,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let surface_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ssrao surfaces"),
+            entries: &[
+                array_entry(0, wgpu::TextureSampleType::Uint),
+                array_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
+            ],
         });
         let module = |name: &str, source: &str| shader(device, name, &format!("{COMMON}\n{source}"));
         let mesh_module = module("ssrao gbuffer mesh", include_str!("shaders/gbuffer_mesh.wgsl"));
@@ -664,7 +722,7 @@ impl GBufferPass {
             device,
             "ssrao gbuffer mesh",
             &mesh_module,
-            &[Some(&frame_layout), Some(&mask_layout)],
+            &[Some(&frame_layout), Some(&surface_layout)],
             &[
                 Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<MeshVertex>() as u64,
@@ -672,9 +730,9 @@ impl GBufferPass {
                     attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3],
                 }),
                 Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<MaskVertex>() as u64,
+                    array_stride: std::mem::size_of::<SurfaceVertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![3 => Float32x2, 4 => Uint32],
+                    attributes: &wgpu::vertex_attr_array![3 => Float32x2, 4 => Uint32, 5 => Uint32],
                 }),
             ],
             None,
@@ -733,7 +791,7 @@ impl GBufferPass {
             volume,
             frame_layout,
             volume_layout,
-            mask_layout,
+            surface_layout,
             frame_buffer,
             frame_group,
         }
@@ -790,11 +848,11 @@ impl GBufferPass {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.frame_group, &[]);
-        if let (Some((vb, ib, count)), Some(mask_vb)) = (&scene.mesh, &scene.mask_vertices) {
+        if let (Some((vb, ib, count)), Some(surface_vb)) = (&scene.mesh, &scene.surface_vertices) {
             pass.set_pipeline(&self.mesh);
-            pass.set_bind_group(1, &scene.mask_group, &[]);
+            pass.set_bind_group(1, &scene.surface_group, &[]);
             pass.set_vertex_buffer(0, vb.slice(..));
-            pass.set_vertex_buffer(1, mask_vb.slice(..));
+            pass.set_vertex_buffer(1, surface_vb.slice(..));
             pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..*count, 0, 0..1);
         }

@@ -112,6 +112,18 @@ pub fn scene(kind: &str) -> Scene {
             })
             .map(std::sync::Arc::new)
             .expect("the mask has holes");
+            // And a colour texture: smooth gradients with a sharp stripe, sampled bilinearly.
+            let size = 64u32;
+            let texture = std::sync::Arc::new(ssrao_scene::ColorTexture {
+                size,
+                texels: (0..size * size)
+                    .map(|k| {
+                        let (x, y) = (k % size, k / size);
+                        let stripe = if (20..24).contains(&x) { 255 } else { 0 };
+                        [(x * 4) as u8, (y * 4) as u8, stripe, 255]
+                    })
+                    .collect(),
+            });
             let mut scene = Scene::new("masked cards");
             for k in 0..5 {
                 let (z, turn) = (k as f32 * -0.6, k as f32 * 0.35 - 0.7);
@@ -133,6 +145,7 @@ pub fn scene(kind: &str) -> Scene {
                         .map(|(u, v)| glam::Vec2::new(u, v))
                         .to_vec(),
                     mask: Some(mask.clone()),
+                    texture: Some(texture.clone()),
                 });
             }
             scene.add_ground(1.5, [0.8, 0.8, 0.8]);

@@ -3,7 +3,7 @@
 //! angle-weighted smooth normals that respect a crease angle.
 
 use super::LoadError;
-use crate::{AlphaMask, Mesh, Scene, ViewHint};
+use crate::{AlphaMask, ColorTexture, Mesh, Scene, ViewHint};
 use glam::{DVec3, Mat4, Vec3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -183,18 +183,34 @@ pub(super) fn build_mesh(
     color: [f32; 3],
     options: &MeshOptions,
 ) -> Mesh {
-    build_masked_mesh(positions, normals, colors, triangles, color, None, options)
+    build_masked_mesh(
+        positions,
+        normals,
+        colors,
+        triangles,
+        color,
+        Surface::default(),
+        options,
+    )
 }
 
-/// [`build_mesh`] of a mesh cut out by `mask` at its texture coordinates (one per position; a
-/// mask without usable ones is dropped: the mesh is opaque).
+/// A mesh's texture coordinates (one per position) and the textures they index.
+#[derive(Default)]
+pub(super) struct Surface {
+    uvs: Vec<glam::Vec2>,
+    mask: Option<std::sync::Arc<AlphaMask>>,
+    texture: Option<std::sync::Arc<ColorTexture>>,
+}
+
+/// [`build_mesh`] of a mesh with textures at its texture coordinates (without usable ones, one
+/// per position, the textures are dropped: the mesh is opaque and of its colour).
 pub(super) fn build_masked_mesh(
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     colors: Vec<[f32; 3]>,
     triangles: Vec<[u32; 3]>,
     color: [f32; 3],
-    mask: Option<(Vec<glam::Vec2>, std::sync::Arc<AlphaMask>)>,
+    surface: Surface,
     options: &MeshOptions,
 ) -> Mesh {
     let triangles = visible_triangles(&positions, triangles);
@@ -203,10 +219,11 @@ pub(super) fn build_masked_mesh(
     } else {
         Vec::new()
     };
-    let (uvs, mask) = match mask {
-        Some((uvs, mask)) if uvs.len() == positions.len() && uvs.iter().all(|uv| uv.is_finite()) => (uvs, Some(mask)),
-        _ => (Vec::new(), None),
-    };
+    let usable = (surface.mask.is_some() || surface.texture.is_some())
+        && surface.uvs.len() == positions.len()
+        && surface.uvs.iter().all(|uv| uv.is_finite());
+    let surface = if usable { surface } else { Surface::default() };
+    let uvs = surface.uvs;
     let mut mesh = match normals {
         Some(normals)
             if !options.recompute_normals
@@ -221,11 +238,13 @@ pub(super) fn build_masked_mesh(
                 colors,
                 uvs,
                 mask: None,
+                texture: None,
             }
         }
         _ => smooth_normals_with_colors(&positions, &colors, &uvs, &triangles, options.crease_angle_deg, color),
     };
-    mesh.mask = mask;
+    mesh.mask = surface.mask;
+    mesh.texture = surface.texture;
     mesh
 }
 
@@ -410,15 +429,19 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let point = |p: &[f64]| DVec3::new(p[0], p[1], p[2]);
     let offset = super::far_offset(models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3).map(point)));
     let has_faces = models.iter().any(|model| !model.mesh.indices.is_empty());
-    let mut masks = super::mask::MaskCache::default();
+    let mut textures = super::textures::TextureCache::default();
     // Texture names are relative to the MTL file, which is relative to the OBJ file; the MTL
-    // files of one OBJ are in its folder in practice.
-    let mask_of = |masks: &mut super::mask::MaskCache, material: &tobj::Material| {
-        let path = |name: &Option<String>| name.as_deref().and_then(|n| super::mask::texture_path(base, n));
-        match path(&material.dissolve_texture) {
-            Some(map_d) => masks.image_file(&map_d, true),
-            None => path(&material.diffuse_texture).and_then(|map_kd| masks.image_file(&map_kd, false)),
-        }
+    // files of one OBJ are in its folder in practice. A `map_Kd` is the colour (Kd aside, as
+    // Blender reads it) and, with alpha, the cut-out mask unless a `map_d` gives one.
+    let surface_of = |textures: &mut super::textures::TextureCache, material: &tobj::Material| {
+        let path = |name: &Option<String>| name.as_deref().and_then(|n| super::textures::texture_path(base, n));
+        let map_kd = path(&material.diffuse_texture);
+        let mask = match path(&material.dissolve_texture) {
+            Some(map_d) => textures.mask_file(&map_d, true),
+            None => map_kd.as_ref().and_then(|map_kd| textures.mask_file(map_kd, false)),
+        };
+        let texture = map_kd.and_then(|map_kd| textures.color_file(&map_kd));
+        (mask, texture)
     };
     let mut meshes = Vec::new();
     for model in models {
@@ -456,22 +479,26 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .chunks_exact(3)
             .map(|c| srgb_to_linear([c[0] as f32, c[1] as f32, c[2] as f32], 1.0))
             .collect();
-        // OBJ's v runs up the image; masks take it down.
-        let mask = m
+        // OBJ's v runs up the image; textures take it down.
+        let (mask, texture) = m
             .material_id
             .and_then(|i| materials.get(i))
             .filter(|_| m.texcoords.len() == m.positions.len() / 3 * 2)
-            .and_then(|material| mask_of(&mut masks, material))
-            .map(|mask| {
-                let uvs = m
-                    .texcoords
-                    .chunks_exact(2)
-                    .map(|t| glam::Vec2::new(t[0] as f32, 1.0 - t[1] as f32))
-                    .collect();
-                (uvs, mask)
-            });
+            .map(|material| surface_of(&mut textures, material))
+            .unwrap_or_default();
+        let surface = Surface {
+            uvs: m
+                .texcoords
+                .chunks_exact(2)
+                .map(|t| glam::Vec2::new(t[0] as f32, 1.0 - t[1] as f32))
+                .collect(),
+            mask,
+            texture,
+        };
+        // A textured OBJ material is the texture's colour (Kd is often a placeholder).
+        let color = if surface.texture.is_some() { [1.0; 3] } else { color };
         meshes.push(build_masked_mesh(
-            positions, normals, colors, triangles, color, mask, options,
+            positions, normals, colors, triangles, color, surface, options,
         ));
     }
     if !has_faces {
@@ -1202,9 +1229,8 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
     let mut meshes = Vec::new();
-    let mut masks = super::mask::MaskCache::default();
-    // Images decoded on first use, by the materials that cut out: a file's colour textures are
-    // never decoded.
+    let mut textures = super::textures::TextureCache::default();
+    // Images decoded on first use: those no material uses never are.
     let mut images: HashMap<usize, Option<gltf::image::Data>> = HashMap::new();
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let roots: Vec<gltf::Node> = match scene {
@@ -1275,12 +1301,13 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                         .collect()
                 })
                 .unwrap_or_default();
-            // alphaMode MASK: the base colour's alpha (texture times factor) cut at alphaCutoff.
-            // BLEND is drawn opaque: what a half-transparent surface occludes is not defined.
+            // The base colour texture multiplies the base colour. alphaMode MASK: its alpha (times
+            // the factor's) cut at alphaCutoff. BLEND is drawn opaque: what a half-transparent
+            // surface occludes is not defined.
             let material = primitive.material();
-            let mask = (material.alpha_mode() == gltf::material::AlphaMode::Mask)
-                .then(|| material.pbr_metallic_roughness().base_color_texture())
-                .flatten()
+            let surface = material
+                .pbr_metallic_roughness()
+                .base_color_texture()
                 .and_then(|info| {
                     let uvs: Vec<glam::Vec2> = reader
                         .read_tex_coords(info.tex_coord())?
@@ -1292,16 +1319,24 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                         .entry(source.index())
                         .or_insert_with(|| gltf::image::Data::from_source(source.source(), Some(base), &buffers).ok())
                         .as_ref()?;
-                    let cutoff = material.alpha_cutoff().unwrap_or(super::mask::DEFAULT_CUTOFF);
-                    Some((uvs, masks.gltf_image(source.index(), image, c[3], cutoff)?))
-                });
+                    let cutoff = material.alpha_cutoff().unwrap_or(super::textures::DEFAULT_CUTOFF);
+                    let mask = (material.alpha_mode() == gltf::material::AlphaMode::Mask)
+                        .then(|| textures.gltf_mask(source.index(), image, c[3], cutoff))
+                        .flatten();
+                    Some(Surface {
+                        uvs,
+                        mask,
+                        texture: textures.gltf_color(source.index(), image),
+                    })
+                })
+                .unwrap_or_default();
             meshes.push(build_masked_mesh(
                 positions,
                 normals,
                 colors,
                 triangles,
                 [c[0], c[1], c[2]],
-                mask,
+                surface,
                 options,
             ));
         }

@@ -2,13 +2,13 @@
 //! transparently) and, where the extension says nothing, by the first bytes of the content.
 
 mod dicom;
-mod mask;
 mod mesh;
 mod metaimage;
 mod molecule;
 mod nrrd;
 mod points;
 mod small_molecule;
+mod textures;
 mod tiff;
 mod volume;
 mod vtk;

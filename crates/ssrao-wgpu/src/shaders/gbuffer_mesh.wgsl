@@ -7,17 +7,21 @@ struct MeshVertex {
     @location(2) color: vec3<f32>,
 }
 
-// A second vertex buffer: where each vertex lies on its mesh's cut-out mask.
-struct MaskVertex {
+// A second vertex buffer: where each vertex lies on its mesh's cut-out mask and colour texture.
+struct SurfaceVertex {
     @location(3) uv: vec2<f32>,
-    // The mask's layer in `masks`, or NO_MASK.
-    @location(4) layer: u32,
+    // The mask's layer in `masks`, or NO_LAYER.
+    @location(4) mask: u32,
+    // The colour texture's layer in `textures`, or NO_LAYER.
+    @location(5) texture: u32,
 }
 
-const NO_MASK: u32 = 0xffffffffu;
+const NO_LAYER: u32 = 0xffffffffu;
 
 // ssrao_scene::AlphaMask, one per layer: 1 where the surface is.
 @group(1) @binding(0) var masks: texture_2d_array<u32>;
+// ssrao_scene::ColorTexture, one per layer: sRGB bytes.
+@group(1) @binding(1) var textures: texture_2d_array<f32>;
 
 struct MeshVarying {
     // Invariant so the per-vertex variant's second draw lands on exactly these depths.
@@ -26,11 +30,12 @@ struct MeshVarying {
     @location(1) view_normal: vec3<f32>,
     @location(2) color: vec3<f32>,
     @location(3) uv: vec2<f32>,
-    @location(4) @interpolate(flat) layer: u32,
+    @location(4) @interpolate(flat) mask: u32,
+    @location(5) @interpolate(flat) texture: u32,
 }
 
 @vertex
-fn vs_main(v: MeshVertex, m: MaskVertex) -> MeshVarying {
+fn vs_main(v: MeshVertex, m: SurfaceVertex) -> MeshVarying {
     let view_position = (frame.view * vec4<f32>(v.position, 1.0)).xyz;
     var out: MeshVarying;
     out.clip = frame.proj * vec4<f32>(view_position, 1.0);
@@ -38,18 +43,49 @@ fn vs_main(v: MeshVertex, m: MaskVertex) -> MeshVarying {
     out.view_normal = (frame.view * vec4<f32>(v.normal, 0.0)).xyz;
     out.color = v.color;
     out.uv = m.uv;
-    out.layer = m.layer;
+    out.mask = m.mask;
+    out.texture = m.texture;
     return out;
 }
 
 // ssrao_scene::AlphaMask::covers: the texel of `uv` (repeating), the same arithmetic.
 fn covered(uv: vec2<f32>, layer: u32) -> bool {
-    if layer == NO_MASK {
+    if layer == NO_LAYER {
         return true;
     }
     let size = textureDimensions(masks).x;
     let texel = min(vec2<u32>((uv - floor(uv)) * f32(size)), vec2<u32>(size - 1u));
     return textureLoad(masks, texel, layer, 0).r != 0u;
+}
+
+// ssrao_core::shading::srgb_to_linear.
+fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.04045 {
+        return v / 12.92;
+    }
+    return pow((v + 0.055) / 1.055, 2.4);
+}
+
+fn texel_color(x: u32, y: u32, layer: u32) -> vec3<f32> {
+    let c = textureLoad(textures, vec2<u32>(x, y), layer, 0);
+    return vec3<f32>(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b));
+}
+
+// ssrao_scene::ColorTexture::sample: bilinear in linear RGB, repeating; white without a texture.
+fn texture_color(uv: vec2<f32>, layer: u32) -> vec3<f32> {
+    if layer == NO_LAYER {
+        return vec3<f32>(1.0);
+    }
+    let size = textureDimensions(textures).x;
+    let side = i32(size);
+    let x = (uv - floor(uv)) * f32(size) - 0.5;
+    let low = floor(x);
+    let first = vec2<u32>(((vec2<i32>(low) % side) + side) % side);
+    let second = (first + 1u) % size;
+    let f = x - low;
+    let top = texel_color(first.x, first.y, layer) * (1.0 - f.x) + texel_color(second.x, first.y, layer) * f.x;
+    let bottom = texel_color(first.x, second.y, layer) * (1.0 - f.x) + texel_color(second.x, second.y, layer) * f.x;
+    return top * (1.0 - f.y) + bottom * f.y;
 }
 
 struct MeshOut {
@@ -72,7 +108,7 @@ fn fs_main(in: MeshVarying) -> MeshOut {
     }
     // Derivatives before the mask's discard, in uniform control flow.
     var eye_side = cross(dpdx(in.view_position), dpdy(in.view_position));
-    if !covered(in.uv, in.layer) {
+    if !covered(in.uv, in.mask) {
         discard;
     }
     if dot(eye_side, eye_side) == 0.0 {
@@ -86,6 +122,6 @@ fn fs_main(in: MeshVarying) -> MeshOut {
         normal = -normal;
     }
     out.normal = vec4<f32>(bend_to_eye(normal, ray), 0.0);
-    out.albedo = vec4<f32>(in.color, 1.0);
+    out.albedo = vec4<f32>(in.color * texture_color(in.uv, in.texture), 1.0);
     return out;
 }

@@ -1,7 +1,8 @@
-//! Cut-out masks from textures ([`AlphaMask`]): the alpha of an OBJ material's `map_d` or
-//! `map_Kd`, or of a glTF `MASK` material's base colour texture.
+//! Textures of materials: cut-out masks ([`AlphaMask`]: the alpha of an OBJ material's `map_d`
+//! or `map_Kd`, or of a glTF `MASK` material's base colour texture) and colour textures
+//! ([`ColorTexture`]: `map_Kd`, the base colour texture).
 
-use crate::AlphaMask;
+use crate::{AlphaMask, ColorTexture};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -10,21 +11,99 @@ use std::sync::Arc;
 /// which every device has at least 256 of. Materials beyond are drawn opaque, on the CPU too.
 pub const MAX_MASKS: usize = 256;
 
+/// Most distinct colour textures a scene keeps (4 MB each on the GPU); meshes of materials
+/// beyond keep their material colour, on the CPU too.
+pub const MAX_TEXTURES: usize = 64;
+
 /// The alpha cutoff of OBJ materials (MTL has none) and glTF's default.
 pub const DEFAULT_CUTOFF: f32 = 0.5;
 
-/// The masks of one file, each texture decoded once however many materials use it.
+/// The masks and colour textures of one file, each image decoded once however many materials
+/// use it.
 #[derive(Default)]
-pub(super) struct MaskCache {
+pub(super) struct TextureCache {
     masks: HashMap<(PathBuf, bool), Option<Arc<AlphaMask>>>,
     kept: usize,
+    colors: HashMap<PathBuf, Option<Arc<ColorTexture>>>,
 }
 
-impl MaskCache {
+/// `image` resampled to a [`ColorTexture`].
+fn color_texture(image: &image::RgbImage) -> Option<ColorTexture> {
+    if image.width() == 0 || image.height() == 0 {
+        return None;
+    }
+    let size = ColorTexture::SIZE;
+    let resized = image::imageops::resize(image, size, size, image::imageops::FilterType::Triangle);
+    Some(ColorTexture {
+        size,
+        texels: resized.pixels().map(|p| [p[0], p[1], p[2], 255]).collect(),
+    })
+}
+
+impl TextureCache {
+    /// The colour texture of the image file at `path` (`None` where it is missing or not an
+    /// image, or [`MAX_TEXTURES`] are kept).
+    pub(super) fn color_file(&mut self, path: &Path) -> Option<Arc<ColorTexture>> {
+        if let Some(texture) = self.colors.get(path) {
+            return texture.clone();
+        }
+        let texture = image::ImageReader::open(path)
+            .ok()
+            .and_then(|reader| reader.with_guessed_format().ok())
+            .and_then(|reader| reader.decode().ok())
+            .and_then(|image| color_texture(&image.to_rgb8()));
+        self.keep_color(path.to_path_buf(), texture)
+    }
+
+    /// The colour texture of a decoded glTF image; `index` is the image's index in the file.
+    pub(super) fn gltf_color(&mut self, index: usize, image: &gltf::image::Data) -> Option<Arc<ColorTexture>> {
+        use gltf::image::Format;
+        let key = PathBuf::from(format!("#gltf-image-{index}"));
+        if let Some(texture) = self.colors.get(&key) {
+            return texture.clone();
+        }
+        // Channels per texel, bytes per channel, and whether the first channel is grey (R8,
+        // R8G8: luminance and alpha); 16-bit channels keep their high byte (little-endian).
+        let layout = match image.format {
+            Format::R8 => Some((1, 1, true)),
+            Format::R8G8 => Some((2, 1, true)),
+            Format::R8G8B8 => Some((3, 1, false)),
+            Format::R8G8B8A8 => Some((4, 1, false)),
+            Format::R16 => Some((1, 2, true)),
+            Format::R16G16 => Some((2, 2, true)),
+            Format::R16G16B16 => Some((3, 2, false)),
+            Format::R16G16B16A16 => Some((4, 2, false)),
+            _ => None,
+        };
+        let texture = layout.and_then(|(channels, bytes, grey)| {
+            let pixels = &image.pixels;
+            let stride = channels * bytes;
+            (pixels.len() >= (image.width * image.height) as usize * stride).then_some(())?;
+            let rgb = image::RgbImage::from_fn(image.width, image.height, |x, y| {
+                let at = (y * image.width + x) as usize * stride;
+                let byte = |channel: usize| pixels[at + channel * bytes + bytes - 1];
+                if grey {
+                    image::Rgb([byte(0); 3])
+                } else {
+                    image::Rgb([byte(0), byte(1), byte(2)])
+                }
+            });
+            color_texture(&rgb)
+        });
+        self.keep_color(key, texture)
+    }
+
+    fn keep_color(&mut self, key: PathBuf, texture: Option<ColorTexture>) -> Option<Arc<ColorTexture>> {
+        let kept = self.colors.values().filter(|t| t.is_some()).count();
+        let texture = texture.filter(|_| kept < MAX_TEXTURES).map(Arc::new);
+        self.colors.insert(key, texture.clone());
+        texture
+    }
+
     /// The mask of the image file at `path`: its alpha channel, or with `luminance` (an MTL
     /// `map_d`, a scalar map) its grey level where it has no alpha. `None` where the file is
     /// missing or not an image, has no texel below the cutoff, or [`MAX_MASKS`] are kept.
-    pub(super) fn image_file(&mut self, path: &Path, luminance: bool) -> Option<Arc<AlphaMask>> {
+    pub(super) fn mask_file(&mut self, path: &Path, luminance: bool) -> Option<Arc<AlphaMask>> {
         let key = (path.to_path_buf(), luminance);
         if let Some(mask) = self.masks.get(&key) {
             return mask.clone();
@@ -53,7 +132,7 @@ impl MaskCache {
 
     /// The mask of a decoded glTF image at `cutoff`, scaled by the material's base colour
     /// alpha `factor`; `index` is the image's index in the file.
-    pub(super) fn gltf_image(
+    pub(super) fn gltf_mask(
         &mut self,
         index: usize,
         image: &gltf::image::Data,
