@@ -5,7 +5,6 @@
 use super::LoadError;
 use crate::{AlphaMask, ColorTexture, Mesh, Scene, ViewHint};
 use glam::{DVec3, Mat4, Vec3};
-use std::collections::HashMap;
 use std::path::Path;
 
 /// Options of the mesh loaders.
@@ -1230,8 +1229,9 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
         .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
     let mut meshes = Vec::new();
     let mut textures = super::textures::TextureCache::default();
-    // Images decoded on first use: those no material uses never are.
-    let mut images: HashMap<usize, Option<gltf::image::Data>> = HashMap::new();
+    // Images decoded on first use (those no material uses never are), and only the last kept:
+    // decoded, a scene's textures would take gigabytes; what is made of them is cached.
+    let mut last_image: Option<(usize, Option<gltf::image::Data>)> = None;
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let roots: Vec<gltf::Node> = match scene {
         Some(s) => s.nodes().collect(),
@@ -1315,18 +1315,25 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                         .map(glam::Vec2::from)
                         .collect();
                     let source = info.texture().source();
-                    let image = images
-                        .entry(source.index())
-                        .or_insert_with(|| gltf::image::Data::from_source(source.source(), Some(base), &buffers).ok())
-                        .as_ref()?;
+                    let index = source.index();
                     let cutoff = material.alpha_cutoff().unwrap_or(super::textures::DEFAULT_CUTOFF);
-                    let mask = (material.alpha_mode() == gltf::material::AlphaMode::Mask)
-                        .then(|| textures.gltf_mask(source.index(), image, c[3], cutoff))
-                        .flatten();
+                    let masked = material.alpha_mode() == gltf::material::AlphaMode::Mask;
+                    if !textures.has_gltf(index, masked.then_some((c[3], cutoff)))
+                        && last_image.as_ref().map(|(i, _)| *i) != Some(index)
+                    {
+                        last_image = Some((
+                            index,
+                            gltf::image::Data::from_source(source.source(), Some(base), &buffers).ok(),
+                        ));
+                    }
+                    let image = last_image
+                        .as_ref()
+                        .and_then(|(i, image)| (*i == index).then_some(image.as_ref()).flatten());
+                    let mask = masked.then(|| textures.gltf_mask(index, image, c[3], cutoff)).flatten();
                     Some(Surface {
                         uvs,
                         mask,
-                        texture: textures.gltf_color(source.index(), image),
+                        texture: textures.gltf_color(index, image),
                     })
                 })
                 .unwrap_or_default();

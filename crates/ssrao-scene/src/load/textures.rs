@@ -55,13 +55,22 @@ impl TextureCache {
         self.keep_color(path.to_path_buf(), texture)
     }
 
-    /// The colour texture of a decoded glTF image; `index` is the image's index in the file.
-    pub(super) fn gltf_color(&mut self, index: usize, image: &gltf::image::Data) -> Option<Arc<ColorTexture>> {
+    /// Whether the colour texture of glTF image `index` is made, and its mask of `(factor,
+    /// cutoff)` where one is wanted: then the image need not be decoded.
+    pub(super) fn has_gltf(&self, index: usize, mask: Option<(f32, f32)>) -> bool {
+        self.colors.contains_key(&gltf_color_key(index))
+            && mask.is_none_or(|(factor, cutoff)| self.masks.contains_key(&gltf_mask_key(index, factor, cutoff)))
+    }
+
+    /// The colour texture of glTF image `index`, made from `image` (decoded) unless made
+    /// before.
+    pub(super) fn gltf_color(&mut self, index: usize, image: Option<&gltf::image::Data>) -> Option<Arc<ColorTexture>> {
         use gltf::image::Format;
-        let key = PathBuf::from(format!("#gltf-image-{index}"));
+        let key = gltf_color_key(index);
         if let Some(texture) = self.colors.get(&key) {
             return texture.clone();
         }
+        let image = image?;
         // Channels per texel, bytes per channel, and whether the first channel is grey (R8,
         // R8G8: luminance and alpha); 16-bit channels keep their high byte (little-endian).
         let layout = match image.format {
@@ -130,20 +139,21 @@ impl TextureCache {
         self.keep(key, mask)
     }
 
-    /// The mask of a decoded glTF image at `cutoff`, scaled by the material's base colour
-    /// alpha `factor`; `index` is the image's index in the file.
+    /// The mask of glTF image `index` at `cutoff`, its alpha scaled by the material's base
+    /// colour alpha `factor`, made from `image` (decoded) unless made before.
     pub(super) fn gltf_mask(
         &mut self,
         index: usize,
-        image: &gltf::image::Data,
+        image: Option<&gltf::image::Data>,
         factor: f32,
         cutoff: f32,
     ) -> Option<Arc<AlphaMask>> {
         use gltf::image::Format;
-        let key = (PathBuf::from(format!("#gltf-image-{index}-{factor}-{cutoff}")), false);
+        let key = gltf_mask_key(index, factor, cutoff);
         if let Some(mask) = self.masks.get(&key) {
             return mask.clone();
         }
+        let image = image?;
         // Bytes per texel and the offset of alpha in a texel (8- or 16-bit channels).
         let layout = match image.format {
             Format::R8G8 => Some((2, 1, false)),
@@ -175,6 +185,14 @@ impl TextureCache {
         self.masks.insert(key, mask.clone());
         mask
     }
+}
+
+fn gltf_color_key(index: usize) -> PathBuf {
+    PathBuf::from(format!("#gltf-image-{index}"))
+}
+
+fn gltf_mask_key(index: usize, factor: f32, cutoff: f32) -> (PathBuf, bool) {
+    (PathBuf::from(format!("#gltf-image-{index}-{factor}-{cutoff}")), false)
 }
 
 /// The file a material names, relative to `base` (the MTL file's folder): Windows separators
