@@ -47,11 +47,7 @@ impl TextureCache {
         if let Some(texture) = self.colors.get(path) {
             return texture.clone();
         }
-        let texture = image::ImageReader::open(path)
-            .ok()
-            .and_then(|reader| reader.with_guessed_format().ok())
-            .and_then(|reader| reader.decode().ok())
-            .and_then(|image| color_texture(&image.to_rgb8()));
+        let texture = decode_file(path).and_then(|image| color_texture(&image.to_rgb8()));
         self.keep_color(path.to_path_buf(), texture)
     }
 
@@ -65,40 +61,11 @@ impl TextureCache {
     /// The colour texture of glTF image `index`, made from `image` (decoded) unless made
     /// before.
     pub(super) fn gltf_color(&mut self, index: usize, image: Option<&gltf::image::Data>) -> Option<Arc<ColorTexture>> {
-        use gltf::image::Format;
         let key = gltf_color_key(index);
         if let Some(texture) = self.colors.get(&key) {
             return texture.clone();
         }
-        let image = image?;
-        // Channels per texel, bytes per channel, and whether the first channel is grey (R8,
-        // R8G8: luminance and alpha); 16-bit channels keep their high byte (little-endian).
-        let layout = match image.format {
-            Format::R8 => Some((1, 1, true)),
-            Format::R8G8 => Some((2, 1, true)),
-            Format::R8G8B8 => Some((3, 1, false)),
-            Format::R8G8B8A8 => Some((4, 1, false)),
-            Format::R16 => Some((1, 2, true)),
-            Format::R16G16 => Some((2, 2, true)),
-            Format::R16G16B16 => Some((3, 2, false)),
-            Format::R16G16B16A16 => Some((4, 2, false)),
-            _ => None,
-        };
-        let texture = layout.and_then(|(channels, bytes, grey)| {
-            let pixels = &image.pixels;
-            let stride = channels * bytes;
-            (pixels.len() >= (image.width * image.height) as usize * stride).then_some(())?;
-            let rgb = image::RgbImage::from_fn(image.width, image.height, |x, y| {
-                let at = (y * image.width + x) as usize * stride;
-                let byte = |channel: usize| pixels[at + channel * bytes + bytes - 1];
-                if grey {
-                    image::Rgb([byte(0); 3])
-                } else {
-                    image::Rgb([byte(0), byte(1), byte(2)])
-                }
-            });
-            color_texture(&rgb)
-        });
+        let texture = gltf_image(image?).and_then(|image| color_texture(&image.to_rgb8()));
         self.keep_color(key, texture)
     }
 
@@ -117,11 +84,7 @@ impl TextureCache {
         if let Some(mask) = self.masks.get(&key) {
             return mask.clone();
         }
-        let decoded = image::ImageReader::open(path)
-            .ok()
-            .and_then(|reader| reader.with_guessed_format().ok())
-            .and_then(|reader| reader.decode().ok());
-        let mask = decoded.and_then(|image| {
+        let mask = decode_file(path).and_then(|image| {
             if image.color().has_alpha() {
                 let rgba = image.to_rgba8();
                 AlphaMask::from_alpha(rgba.width(), rgba.height(), DEFAULT_CUTOFF, |x, y| {
@@ -148,32 +111,15 @@ impl TextureCache {
         factor: f32,
         cutoff: f32,
     ) -> Option<Arc<AlphaMask>> {
-        use gltf::image::Format;
         let key = gltf_mask_key(index, factor, cutoff);
         if let Some(mask) = self.masks.get(&key) {
             return mask.clone();
         }
-        let image = image?;
-        // Bytes per texel and the offset of alpha in a texel (8- or 16-bit channels).
-        let layout = match image.format {
-            Format::R8G8 => Some((2, 1, false)),
-            Format::R8G8B8A8 => Some((4, 3, false)),
-            Format::R16G16 => Some((4, 2, true)),
-            Format::R16G16B16A16 => Some((8, 6, true)),
-            Format::R32G32B32A32FLOAT => Some((16, 12, false)),
-            _ => None,
-        };
-        let mask = layout.and_then(|(stride, offset, wide)| {
-            let pixels = &image.pixels;
-            (pixels.len() >= (image.width * image.height) as usize * stride).then_some(())?;
-            AlphaMask::from_alpha(image.width, image.height, cutoff, |x, y| {
-                let at = (y * image.width + x) as usize * stride + offset;
-                let alpha = match (stride, wide) {
-                    (16, _) => f32::from_le_bytes([pixels[at], pixels[at + 1], pixels[at + 2], pixels[at + 3]]),
-                    (_, true) => u16::from_le_bytes([pixels[at], pixels[at + 1]]) as f32 / 65535.0,
-                    _ => pixels[at] as f32 / 255.0,
-                };
-                alpha * factor
+        // Without an alpha channel, alpha is 1: cut only where the factor is below the cutoff.
+        let mask = gltf_image(image?).and_then(|image| {
+            let rgba = image.to_rgba8();
+            AlphaMask::from_alpha(rgba.width(), rgba.height(), cutoff, |x, y| {
+                rgba.get_pixel(x, y)[3] as f32 / 255.0 * factor
             })
         });
         self.keep(key, mask)
@@ -185,6 +131,48 @@ impl TextureCache {
         self.masks.insert(key, mask.clone());
         mask
     }
+}
+
+/// The image file at `path`, decoded (its format from its content); `None` where it is missing
+/// or not an image ssrao reads.
+fn decode_file(path: &Path) -> Option<image::DynamicImage> {
+    image::ImageReader::open(path)
+        .ok()?
+        .with_guessed_format()
+        .ok()?
+        .decode()
+        .ok()
+}
+
+/// A decoded glTF image as the image crate's, whatever its channels.
+fn gltf_image(image: &gltf::image::Data) -> Option<image::DynamicImage> {
+    use gltf::image::Format;
+    use image::{DynamicImage, ImageBuffer};
+    let (width, height, bytes) = (image.width, image.height, &image.pixels);
+    let wide = || -> Vec<u16> {
+        bytes
+            .chunks_exact(2)
+            .map(|b| u16::from_le_bytes([b[0], b[1]]))
+            .collect()
+    };
+    let float = || -> Vec<f32> {
+        bytes
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect()
+    };
+    Some(match image.format {
+        Format::R8 => DynamicImage::ImageLuma8(ImageBuffer::from_raw(width, height, bytes.to_vec())?),
+        Format::R8G8 => DynamicImage::ImageLumaA8(ImageBuffer::from_raw(width, height, bytes.to_vec())?),
+        Format::R8G8B8 => DynamicImage::ImageRgb8(ImageBuffer::from_raw(width, height, bytes.to_vec())?),
+        Format::R8G8B8A8 => DynamicImage::ImageRgba8(ImageBuffer::from_raw(width, height, bytes.to_vec())?),
+        Format::R16 => DynamicImage::ImageLuma16(ImageBuffer::from_raw(width, height, wide())?),
+        Format::R16G16 => DynamicImage::ImageLumaA16(ImageBuffer::from_raw(width, height, wide())?),
+        Format::R16G16B16 => DynamicImage::ImageRgb16(ImageBuffer::from_raw(width, height, wide())?),
+        Format::R16G16B16A16 => DynamicImage::ImageRgba16(ImageBuffer::from_raw(width, height, wide())?),
+        Format::R32G32B32FLOAT => DynamicImage::ImageRgb32F(ImageBuffer::from_raw(width, height, float())?),
+        Format::R32G32B32A32FLOAT => DynamicImage::ImageRgba32F(ImageBuffer::from_raw(width, height, float())?),
+    })
 }
 
 fn gltf_color_key(index: usize) -> PathBuf {
