@@ -432,16 +432,57 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     // Texture names are relative to the MTL file, which is relative to the OBJ file; the MTL
     // files of one OBJ are in its folder in practice. A `map_Kd` is the colour (Kd aside, as
     // Blender reads it) and, with alpha, the cut-out mask unless a `map_d` gives one.
-    let surface_of = |textures: &mut super::textures::TextureCache, material: &tobj::Material| {
+    let maps = |material: &tobj::Material| {
         let path = |name: &Option<String>| name.as_deref().and_then(|n| super::textures::texture_path(base, n));
-        let map_kd = path(&material.diffuse_texture);
-        let mask = match path(&material.dissolve_texture) {
+        (path(&material.dissolve_texture), path(&material.diffuse_texture))
+    };
+    let surface_of = |textures: &mut super::textures::TextureCache, material: &tobj::Material| {
+        let (map_d, map_kd) = maps(material);
+        let mask = match map_d {
             Some(map_d) => textures.mask_file(&map_d, true),
             None => map_kd.as_ref().and_then(|map_kd| textures.mask_file(map_kd, false)),
         };
         let texture = map_kd.and_then(|map_kd| textures.color_file(&map_kd));
         (mask, texture)
     };
+    // The textures of the materials that textured models use, decoded in parallel first.
+    {
+        use super::textures::{ImageJob, ImageSource, MaskRule};
+        let mut jobs = Vec::new();
+        for model in &models {
+            let m = &model.mesh;
+            let Some(material) = m.material_id.and_then(|i| materials.get(i)) else {
+                continue;
+            };
+            if m.texcoords.len() != m.positions.len() / 3 * 2 {
+                continue;
+            }
+            let (map_d, map_kd) = maps(material);
+            let kd_masks = if map_d.is_none() {
+                vec![MaskRule::File { luminance: false }]
+            } else {
+                Vec::new()
+            };
+            if let Some(map_d) = map_d {
+                let masks = vec![MaskRule::File { luminance: true }];
+                ImageJob {
+                    source: ImageSource::File(map_d),
+                    color: false,
+                    masks,
+                }
+                .merge_into(&mut jobs);
+            }
+            if let Some(map_kd) = map_kd {
+                ImageJob {
+                    source: ImageSource::File(map_kd),
+                    color: true,
+                    masks: kd_masks,
+                }
+                .merge_into(&mut jobs);
+            }
+        }
+        textures.prefetch(jobs, &[], base);
+    }
     let mut meshes = Vec::new();
     for model in models {
         let m = &model.mesh;
@@ -1232,6 +1273,38 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
     // Images decoded on first use (those no material uses never are), and only the last kept:
     // decoded, a scene's textures would take gigabytes; what is made of them is cached.
     let mut last_image: Option<(usize, Option<gltf::image::Data>)> = None;
+    // The base colour textures of every material a primitive uses, decoded in parallel first.
+    {
+        use super::textures::{ImageJob, ImageSource, MaskRule};
+        let mut jobs = Vec::new();
+        for primitive in gltf
+            .document
+            .meshes()
+            .flat_map(|mesh| mesh.primitives().collect::<Vec<_>>())
+        {
+            let material = primitive.material();
+            let pbr = material.pbr_metallic_roughness();
+            let Some(info) = pbr.base_color_texture() else { continue };
+            let source = info.texture().source();
+            let masks = if material.alpha_mode() == gltf::material::AlphaMode::Mask {
+                let cutoff = material.alpha_cutoff().unwrap_or(super::textures::DEFAULT_CUTOFF);
+                vec![MaskRule::Gltf {
+                    factor: pbr.base_color_factor()[3],
+                    cutoff,
+                }]
+            } else {
+                Vec::new()
+            };
+            let source = ImageSource::Gltf(source.index(), source.source());
+            ImageJob {
+                source,
+                color: true,
+                masks,
+            }
+            .merge_into(&mut jobs);
+        }
+        textures.prefetch(jobs, &buffers, base);
+    }
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let roots: Vec<gltf::Node> = match scene {
         Some(s) => s.nodes().collect(),

@@ -27,6 +27,74 @@ pub(super) struct TextureCache {
     colors: HashMap<PathBuf, Option<Arc<ColorTexture>>>,
 }
 
+/// Where an image comes from.
+pub(super) enum ImageSource<'a> {
+    /// A file a material names.
+    File(PathBuf),
+    /// Image `index` of a glTF file.
+    Gltf(usize, gltf::image::Source<'a>),
+}
+
+/// A mask to make of an image.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum MaskRule {
+    /// [`TextureCache::mask_file`]'s: the alpha, or with `luminance` the grey level.
+    File { luminance: bool },
+    /// [`TextureCache::gltf_mask`]'s: the alpha times `factor`, cut at `cutoff`.
+    Gltf { factor: f32, cutoff: f32 },
+}
+
+/// What to make of one image: its colour texture and masks.
+pub(super) struct ImageJob<'a> {
+    pub source: ImageSource<'a>,
+    pub color: bool,
+    pub masks: Vec<MaskRule>,
+}
+
+impl<'a> ImageJob<'a> {
+    /// Adds `job` to `jobs`, merged with the job of the same image if there is one.
+    pub(super) fn merge_into(self, jobs: &mut Vec<ImageJob<'a>>) {
+        let same = |other: &ImageJob| match (&self.source, &other.source) {
+            (ImageSource::File(a), ImageSource::File(b)) => a == b,
+            (ImageSource::Gltf(a, _), ImageSource::Gltf(b, _)) => a == b,
+            _ => false,
+        };
+        match jobs.iter_mut().find(|other| same(other)) {
+            Some(other) => {
+                other.color |= self.color;
+                for rule in self.masks {
+                    if !other.masks.contains(&rule) {
+                        other.masks.push(rule);
+                    }
+                }
+            }
+            None => jobs.push(self),
+        }
+    }
+}
+
+/// The mask of `image` by `rule`.
+fn mask_of(image: &image::DynamicImage, rule: MaskRule) -> Option<AlphaMask> {
+    let by_channel = |channel: usize, cutoff: f32, factor: f32| {
+        let rgba = image.to_rgba8();
+        AlphaMask::from_alpha(rgba.width(), rgba.height(), cutoff, |x, y| {
+            rgba.get_pixel(x, y)[channel] as f32 / 255.0 * factor
+        })
+    };
+    match rule {
+        MaskRule::File { .. } if image.color().has_alpha() => by_channel(3, DEFAULT_CUTOFF, 1.0),
+        MaskRule::File { luminance: true } => {
+            let grey = image.to_luma8();
+            AlphaMask::from_alpha(grey.width(), grey.height(), DEFAULT_CUTOFF, |x, y| {
+                grey.get_pixel(x, y)[0] as f32 / 255.0
+            })
+        }
+        MaskRule::File { luminance: false } => None,
+        // Without an alpha channel, alpha is 1: cut only where the factor is below the cutoff.
+        MaskRule::Gltf { factor, cutoff } => by_channel(3, cutoff, factor),
+    }
+}
+
 /// `image` resampled to a [`ColorTexture`].
 fn color_texture(image: &image::RgbImage) -> Option<ColorTexture> {
     if image.width() == 0 || image.height() == 0 {
@@ -69,6 +137,58 @@ impl TextureCache {
         self.keep_color(key, texture)
     }
 
+    /// Makes what `jobs` ask for, the images decoded and resampled in parallel (a scene's
+    /// textures are most of its loading time), and keeps it in the order of `jobs`, so the
+    /// caps keep the same materials as the calls one by one would. `buffers` and `base` are a
+    /// glTF file's, for its images.
+    pub(super) fn prefetch(&mut self, jobs: Vec<ImageJob>, buffers: &[gltf::buffer::Data], base: &Path) {
+        use rayon::prelude::*;
+        type Made = (Option<Option<ColorTexture>>, Vec<Option<AlphaMask>>);
+        let made: Vec<Made> = jobs
+            .par_iter()
+            .map(|job| {
+                let image = match &job.source {
+                    ImageSource::File(path) => decode_file(path),
+                    ImageSource::Gltf(_, source) => gltf::image::Data::from_source(source.clone(), Some(base), buffers)
+                        .ok()
+                        .and_then(|data| gltf_image(&data)),
+                };
+                let color = job
+                    .color
+                    .then(|| image.as_ref().and_then(|image| color_texture(&image.to_rgb8())));
+                let masks = job
+                    .masks
+                    .iter()
+                    .map(|&rule| image.as_ref().and_then(|image| mask_of(image, rule)))
+                    .collect();
+                (color, masks)
+            })
+            .collect();
+        for (job, (color, masks)) in jobs.iter().zip(made) {
+            if let Some(texture) = color {
+                let key = match &job.source {
+                    ImageSource::File(path) => path.clone(),
+                    ImageSource::Gltf(index, _) => gltf_color_key(*index),
+                };
+                if !self.colors.contains_key(&key) {
+                    self.keep_color(key, texture);
+                }
+            }
+            for (&rule, mask) in job.masks.iter().zip(masks) {
+                let key = match (&job.source, rule) {
+                    (ImageSource::File(path), MaskRule::File { luminance }) => (path.clone(), luminance),
+                    (ImageSource::Gltf(index, _), MaskRule::Gltf { factor, cutoff }) => {
+                        gltf_mask_key(*index, factor, cutoff)
+                    }
+                    _ => continue,
+                };
+                if !self.masks.contains_key(&key) {
+                    self.keep(key, mask);
+                }
+            }
+        }
+    }
+
     fn keep_color(&mut self, key: PathBuf, texture: Option<ColorTexture>) -> Option<Arc<ColorTexture>> {
         let kept = self.colors.values().filter(|t| t.is_some()).count();
         let texture = texture.filter(|_| kept < MAX_TEXTURES).map(Arc::new);
@@ -84,21 +204,7 @@ impl TextureCache {
         if let Some(mask) = self.masks.get(&key) {
             return mask.clone();
         }
-        let mask = decode_file(path).and_then(|image| {
-            if image.color().has_alpha() {
-                let rgba = image.to_rgba8();
-                AlphaMask::from_alpha(rgba.width(), rgba.height(), DEFAULT_CUTOFF, |x, y| {
-                    rgba.get_pixel(x, y)[3] as f32 / 255.0
-                })
-            } else if luminance {
-                let grey = image.to_luma8();
-                AlphaMask::from_alpha(grey.width(), grey.height(), DEFAULT_CUTOFF, |x, y| {
-                    grey.get_pixel(x, y)[0] as f32 / 255.0
-                })
-            } else {
-                None
-            }
-        });
+        let mask = decode_file(path).and_then(|image| mask_of(&image, MaskRule::File { luminance }));
         self.keep(key, mask)
     }
 
@@ -115,13 +221,7 @@ impl TextureCache {
         if let Some(mask) = self.masks.get(&key) {
             return mask.clone();
         }
-        // Without an alpha channel, alpha is 1: cut only where the factor is below the cutoff.
-        let mask = gltf_image(image?).and_then(|image| {
-            let rgba = image.to_rgba8();
-            AlphaMask::from_alpha(rgba.width(), rgba.height(), cutoff, |x, y| {
-                rgba.get_pixel(x, y)[3] as f32 / 255.0 * factor
-            })
-        });
+        let mask = gltf_image(image?).and_then(|image| mask_of(&image, MaskRule::Gltf { factor, cutoff }));
         self.keep(key, mask)
     }
 
