@@ -2191,3 +2191,49 @@ fn cut_out_masks_come_from_the_materials_textures() {
     assert!((sampled[1] - srgb(180.0)).abs() < 1e-3, "{sampled:?}");
     assert_eq!(opaque.meshes[0].color, [1.0; 3]);
 }
+
+/// `KHR_texture_transform` moves a glTF texture's coordinates: scale, rotation (counter-clockwise
+/// in v-down UV space, as implementations have it), offset, and its own coordinate set.
+#[test]
+fn gltf_texture_transforms_move_the_texture_coordinates() {
+    let dir = tempfile::tempdir().unwrap();
+    image::RgbImage::from_pixel(4, 4, image::Rgb([200, 100, 50]))
+        .save(dir.path().join("c.png"))
+        .unwrap();
+    // A triangle whose TEXCOORD_0 is (1, 0) at every corner, TEXCOORD_1 (0, 1).
+    let floats: [f32; 21] = [
+        0., 0., 0., 1., 0., 0., 0., 1., 0., 1., 0., 1., 0., 1., 0., 0., 1., 0., 1., 0., 1.,
+    ];
+    let bin: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    std::fs::write(dir.path().join("t.bin"), &bin).unwrap();
+    let load_with = |transform: &str| {
+        let text = format!(
+            r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["KHR_texture_transform"],"scene":0,"scenes":[{{"nodes":[0]}}],
+            "nodes":[{{"mesh":0}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":1,"TEXCOORD_1":2}},"material":0}}]}}],
+            "materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0{transform}}}}}}}],
+            "textures":[{{"source":0}}],"images":[{{"uri":"c.png"}}],
+            "buffers":[{{"uri":"t.bin","byteLength":84}}],
+            "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":24}},
+                           {{"buffer":0,"byteOffset":60,"byteLength":24}}],
+            "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+                         {{"bufferView":1,"componentType":5126,"count":3,"type":"VEC2"}},
+                         {{"bufferView":2,"componentType":5126,"count":3,"type":"VEC2"}}]}}"#
+        );
+        let path = dir.path().join("t.gltf");
+        std::fs::write(&path, text).unwrap();
+        let scene = load_default(&path);
+        assert!(scene.meshes[0].texture.is_some());
+        scene.meshes[0].uvs[0]
+    };
+    let close = |a: glam::Vec2, b: [f32; 2]| (a - glam::Vec2::from(b)).length() < 1e-5;
+    let plain = load_with("");
+    assert!(close(plain, [1.0, 0.0]), "{plain}");
+    let moved = load_with(r#","extensions":{"KHR_texture_transform":{"offset":[0.25,0.5],"scale":[2,3]}}"#);
+    assert!(close(moved, [2.25, 0.5]), "{moved}");
+    // A quarter turn takes u = (1, 0) to (0, -1): counter-clockwise with v pointing down.
+    let turned = load_with(r#","extensions":{"KHR_texture_transform":{"rotation":1.5707963}}"#);
+    assert!(close(turned, [0.0, -1.0]), "{turned}");
+    let other_set = load_with(r#","extensions":{"KHR_texture_transform":{"texCoord":1}}"#);
+    assert!(close(other_set, [0.0, 1.0]), "{other_set}");
+}

@@ -1113,6 +1113,17 @@ fn undecoded_extension<'a>(mut required: impl Iterator<Item = &'a str>) -> Optio
     })
 }
 
+/// `uv` moved by a glTF texture's `KHR_texture_transform` (the extension's order: scale, then
+/// rotation, then offset), or as it is without one. The rotation is counter-clockwise in the
+/// v-down UV space, as Babylon, three.js, Blender and the extension's test model have it; the
+/// GLSL listing in the extension's text rotates the other way (KhronosGroup/glTF issue 1563).
+fn texture_transform(transform: Option<&gltf::texture::TextureTransform>, uv: glam::Vec2) -> glam::Vec2 {
+    let Some(t) = transform else { return uv };
+    let scaled = uv * glam::Vec2::from(t.scale());
+    let (sin, cos) = t.rotation().sin_cos();
+    glam::Vec2::new(cos * scaled.x + sin * scaled.y, -sin * scaled.x + cos * scaled.y) + glam::Vec2::from(t.offset())
+}
+
 /// Why the gltf crate failed on a file, where the reason is one ssrao can name better than its
 /// schema error: glTF 1.0 (a different schema) and compressed geometry. Read from the JSON, so
 /// only on the failure path.
@@ -1382,10 +1393,17 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                 .pbr_metallic_roughness()
                 .base_color_texture()
                 .and_then(|info| {
+                    // KHR_texture_transform: offset, rotation and scale of the coordinates, and
+                    // which set they are.
+                    let transform = info.texture_transform();
+                    let set = transform
+                        .as_ref()
+                        .and_then(|t| t.tex_coord())
+                        .unwrap_or(info.tex_coord());
                     let uvs: Vec<glam::Vec2> = reader
-                        .read_tex_coords(info.tex_coord())?
+                        .read_tex_coords(set)?
                         .into_f32()
-                        .map(glam::Vec2::from)
+                        .map(|uv| texture_transform(transform.as_ref(), glam::Vec2::from(uv)))
                         .collect();
                     let source = info.texture().source();
                     let index = source.index();
