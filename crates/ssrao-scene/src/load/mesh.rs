@@ -182,7 +182,7 @@ pub(super) fn build_mesh(
     color: [f32; 3],
     options: &MeshOptions,
 ) -> Mesh {
-    build_masked_mesh(
+    build_textured_mesh(
         positions,
         normals,
         colors,
@@ -203,7 +203,7 @@ pub(super) struct Surface {
 
 /// [`build_mesh`] of a mesh with textures at its texture coordinates (without usable ones, one
 /// per position, the textures are dropped: the mesh is opaque and of its colour).
-pub(super) fn build_masked_mesh(
+pub(super) fn build_textured_mesh(
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     colors: Vec<[f32; 3]>,
@@ -537,7 +537,7 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         };
         // A textured OBJ material is the texture's colour (Kd is often a placeholder).
         let color = if surface.texture.is_some() { [1.0; 3] } else { color };
-        meshes.push(build_masked_mesh(
+        meshes.push(build_textured_mesh(
             positions, normals, colors, triangles, color, surface, options,
         ));
     }
@@ -1428,7 +1428,7 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                     })
                 })
                 .unwrap_or_default();
-            meshes.push(build_masked_mesh(
+            meshes.push(build_textured_mesh(
                 positions,
                 normals,
                 colors,

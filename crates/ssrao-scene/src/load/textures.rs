@@ -75,14 +75,14 @@ impl<'a> ImageJob<'a> {
 
 /// The mask of `image` by `rule`.
 fn mask_of(image: &image::DynamicImage, rule: MaskRule) -> Option<AlphaMask> {
-    let by_channel = |channel: usize, cutoff: f32, factor: f32| {
+    let by_alpha = |cutoff: f32, factor: f32| {
         let rgba = image.to_rgba8();
         AlphaMask::from_alpha(rgba.width(), rgba.height(), cutoff, |x, y| {
-            rgba.get_pixel(x, y)[channel] as f32 / 255.0 * factor
+            rgba.get_pixel(x, y)[3] as f32 / 255.0 * factor
         })
     };
     match rule {
-        MaskRule::File { .. } if image.color().has_alpha() => by_channel(3, DEFAULT_CUTOFF, 1.0),
+        MaskRule::File { .. } if image.color().has_alpha() => by_alpha(DEFAULT_CUTOFF, 1.0),
         MaskRule::File { luminance: true } => {
             let grey = image.to_luma8();
             AlphaMask::from_alpha(grey.width(), grey.height(), DEFAULT_CUTOFF, |x, y| {
@@ -91,7 +91,7 @@ fn mask_of(image: &image::DynamicImage, rule: MaskRule) -> Option<AlphaMask> {
         }
         MaskRule::File { luminance: false } => None,
         // Without an alpha channel, alpha is 1: cut only where the factor is below the cutoff.
-        MaskRule::Gltf { factor, cutoff } => by_channel(3, cutoff, factor),
+        MaskRule::Gltf { factor, cutoff } => by_alpha(cutoff, factor),
     }
 }
 
@@ -138,9 +138,9 @@ impl TextureCache {
     }
 
     /// Makes what `jobs` ask for, the images decoded and resampled in parallel (a scene's
-    /// textures are most of its loading time), and keeps it in the order of `jobs`, so the
-    /// caps keep the same materials as the calls one by one would. `buffers` and `base` are a
-    /// glTF file's, for its images.
+    /// textures are most of its loading time), and keeps it in the order of `jobs` (the order
+    /// the loader meets the materials in), so the caps fall on the same materials every time.
+    /// `buffers` and `base` are a glTF file's, for its images.
     pub(super) fn prefetch(&mut self, jobs: Vec<ImageJob>, buffers: &[gltf::buffer::Data], base: &Path) {
         use rayon::prelude::*;
         type Made = (Option<Option<ColorTexture>>, Vec<Option<AlphaMask>>);
