@@ -2237,3 +2237,45 @@ fn gltf_texture_transforms_move_the_texture_coordinates() {
     let other_set = load_with(r#","extensions":{"KHR_texture_transform":{"texCoord":1}}"#);
     assert!(close(other_set, [0.0, 1.0]), "{other_set}");
 }
+
+/// A PLY file's texture: `comment TextureFile` and per-vertex texture coordinates (`s t`, as
+/// MeshLab writes them, v running up): the colour, and a mask where the image has alpha.
+#[test]
+fn ply_texture_files_colour_and_cut_the_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    // The image's top half transparent, its colour (200, 100, 50).
+    image::RgbaImage::from_fn(8, 8, |_, y| image::Rgba([200, 100, 50, if y < 4 { 0 } else { 255 }]))
+        .save(dir.path().join("skin.png"))
+        .unwrap();
+    let ply = |texture: &str, names: (&str, &str)| {
+        let text = format!(
+            "ply\nformat ascii 1.0\n{texture}element vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+             property float {}\nproperty float {}\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
+             0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n4 0 1 2 3\n",
+            names.0, names.1
+        );
+        let path = dir.path().join("quad.ply");
+        std::fs::write(&path, text).unwrap();
+        load_default(&path)
+    };
+    for names in [("s", "t"), ("texture_u", "texture_v")] {
+        let scene = ply("comment TextureFile skin.png\n", names);
+        let mesh = &scene.meshes[0];
+        let texture = mesh.texture.as_ref().expect("a colour texture");
+        let red = texture.sample(glam::Vec2::new(0.5, 0.75))[0];
+        assert!(
+            (red - ssrao_core::shading::srgb_to_linear(200.0 / 255.0)).abs() < 1e-3,
+            "{red}"
+        );
+        // The corner at y = 1 has t = 1: the image's top row, cut away.
+        let top = mesh.positions.iter().position(|p| p.y == 1.0).unwrap();
+        assert!(mesh.uvs[top].y.abs() < 1e-6, "{:?}", mesh.uvs[top]);
+        let mask = mesh.mask.as_ref().expect("a mask");
+        assert!(!mask.covers(glam::Vec2::new(0.5, 0.25)) && mask.covers(glam::Vec2::new(0.5, 0.75)));
+    }
+    // No TextureFile, or one that is missing: untextured.
+    assert!(ply("", ("s", "t")).meshes[0].texture.is_none());
+    assert!(ply("comment TextureFile gone.png\n", ("s", "t")).meshes[0]
+        .texture
+        .is_none());
+}

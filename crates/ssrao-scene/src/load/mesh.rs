@@ -715,6 +715,10 @@ struct PlyVertex {
     channels: [(f32, f32); 6],
     /// The `radius` property of a point cloud's vertex.
     radius: Option<f64>,
+    /// Texture coordinates (`s t`, `u v`, `texture_u texture_v` or `texture_s texture_t`), and
+    /// which of the two the vertex holds, one bit each.
+    uv: [f64; 2],
+    uv_present: u8,
 }
 
 impl PlyVertex {
@@ -728,6 +732,12 @@ impl PlyVertex {
             "nz" => 5,
             "radius" => {
                 self.radius = Some(value);
+                return ply_rs_bw::ply::PropertyAccessResult::Set;
+            }
+            "s" | "u" | "texture_u" | "texture_s" | "t" | "v" | "texture_v" | "texture_t" => {
+                let axis = usize::from(matches!(name, "t" | "v" | "texture_v" | "texture_t"));
+                self.uv[axis] = value;
+                self.uv_present |= 1 << axis;
                 return ply_rs_bw::ply::PropertyAccessResult::Set;
             }
             _ => {
@@ -899,9 +909,14 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let mut normals = Vec::with_capacity(vertices.len());
     let mut colors = Vec::with_capacity(vertices.len());
     let mut radii = Vec::new();
+    // Texture coordinates, v running up the image as MeshLab writes them (flipped here).
+    let mut uvs = Vec::new();
     for (i, v) in vertices.iter().enumerate() {
         if let Some(color) = v.color() {
             colors.push(color);
+        }
+        if v.uv_present == 0b11 {
+            uvs.push(glam::Vec2::new(v.uv[0] as f32, 1.0 - v.uv[1] as f32));
         }
         if let Some(radius) = v.radius {
             radii.push(radius);
@@ -947,15 +962,33 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     }
     check_indices(path, &triangles, positions.len())?;
     let normals = (normals.len() == positions.len()).then_some(normals);
+    // The texture a `comment TextureFile name` line names (MeshLab's, as other tools read it):
+    // the colour, and a cut-out mask where it has alpha.
+    let texture_file = header
+        .comments
+        .iter()
+        .find_map(|c| c.trim().strip_prefix("TextureFile"))
+        .and_then(|name| super::textures::texture_path(path.parent().unwrap_or(Path::new(".")), name));
+    let surface = match texture_file {
+        Some(file) if uvs.len() == positions.len() => {
+            let mut textures = super::textures::TextureCache::default();
+            Surface {
+                mask: textures.mask_file(&file, false),
+                texture: textures.color_file(&file),
+                uvs,
+            }
+        }
+        _ => Surface::default(),
+    };
+    let color = if surface.texture.is_some() {
+        [1.0; 3]
+    } else {
+        options.color
+    };
     Ok(mesh_scene(
         path,
-        vec![build_mesh(
-            positions,
-            normals,
-            colors,
-            triangles,
-            options.color,
-            options,
+        vec![build_textured_mesh(
+            positions, normals, colors, triangles, color, surface, options,
         )],
         offset,
     ))
