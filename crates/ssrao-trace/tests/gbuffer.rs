@@ -142,6 +142,20 @@ fn sphere_field(columns: usize) -> (Volume, Vec3) {
     (volume, center)
 }
 
+/// A 48 x 48 view of [`sphere_field`]'s sphere from the front, a little above and to the side.
+fn sphere_field_camera(center: Vec3) -> Camera {
+    Camera {
+        eye: center + Vec3::new(0.5, 0.8, 4.0),
+        target: center,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y_deg: 40.0 },
+        near: 0.1,
+        far: 50.0,
+        width: 48,
+        height: 48,
+    }
+}
+
 #[test]
 fn isosurface_of_a_sphere_distance_field_matches_the_sphere() {
     let radius = 1.0;
@@ -154,16 +168,7 @@ fn isosurface_of_a_sphere_distance_field_matches_the_sphere() {
         radius,
         color: [1.0; 3],
     });
-    let camera = Camera {
-        eye: center + Vec3::new(0.5, 0.8, 4.0),
-        target: center,
-        up: Vec3::Y,
-        projection: Projection::Perspective { fov_y_deg: 40.0 },
-        near: 0.1,
-        far: 50.0,
-        width: 48,
-        height: 48,
-    };
+    let camera = sphere_field_camera(center);
     let a = render_gbuffer(&volume_scene, &camera);
     let b = render_gbuffer(&sphere_scene, &camera);
     let center_view = camera.world_to_view(center);
@@ -204,16 +209,7 @@ fn volume_normals_do_not_depend_on_the_values_unit() {
         volume.data.iter_mut().for_each(|v| *v *= scale);
         let mut scene = Scene::new("scaled values");
         scene.volumes.push(volume);
-        let camera = Camera {
-            eye: center + Vec3::new(0.5, 0.8, 4.0),
-            target: center,
-            up: Vec3::Y,
-            projection: Projection::Perspective { fov_y_deg: 40.0 },
-            near: 0.1,
-            far: 50.0,
-            width: 48,
-            height: 48,
-        };
+        let camera = sphere_field_camera(center);
         render_gbuffer(&scene, &camera)
     };
     let unit = view(1.0);
