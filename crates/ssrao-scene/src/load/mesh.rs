@@ -432,32 +432,35 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     // Texture names are relative to the MTL file, which is relative to the OBJ file; the MTL
     // files of one OBJ are in its folder in practice. A `map_Kd` is the colour (Kd aside, as
     // Blender reads it) and, with alpha, the cut-out mask unless a `map_d` gives one.
-    let maps = |material: &tobj::Material| {
-        let path = |name: &Option<String>| name.as_deref().and_then(|n| super::textures::texture_path(base, n));
-        (path(&material.dissolve_texture), path(&material.diffuse_texture))
+    // Each material's `map_d` and `map_Kd` files, found once (a file of thousands of groups
+    // shares a few materials).
+    let maps: Vec<(Option<std::path::PathBuf>, Option<std::path::PathBuf>)> = materials
+        .iter()
+        .map(|material| {
+            let path = |name: &Option<String>| name.as_deref().and_then(|n| super::textures::texture_path(base, n));
+            (path(&material.dissolve_texture), path(&material.diffuse_texture))
+        })
+        .collect();
+    // The material of a model that has texture coordinates.
+    let textured_material = |m: &tobj::Mesh| {
+        m.material_id
+            .filter(|&i| i < maps.len() && m.texcoords.len() == m.positions.len() / 3 * 2)
     };
-    let surface_of = |textures: &mut super::textures::TextureCache, material: &tobj::Material| {
-        let (map_d, map_kd) = maps(material);
+    let surface_of = |textures: &super::textures::TextureCache, material: usize| {
+        let (map_d, map_kd) = &maps[material];
         let mask = match map_d {
-            Some(map_d) => textures.mask_file(&map_d, true),
+            Some(map_d) => textures.mask_file(map_d, true),
             None => map_kd.as_ref().and_then(|map_kd| textures.mask_file(map_kd, false)),
         };
-        let texture = map_kd.and_then(|map_kd| textures.color_file(&map_kd));
+        let texture = map_kd.as_ref().and_then(|map_kd| textures.color_file(map_kd));
         (mask, texture)
     };
     // The textures of the materials that textured models use, decoded in parallel first.
     {
         use super::textures::{ImageJob, ImageSource, MaskRule};
         let mut jobs = Vec::new();
-        for model in &models {
-            let m = &model.mesh;
-            let Some(material) = m.material_id.and_then(|i| materials.get(i)) else {
-                continue;
-            };
-            if m.texcoords.len() != m.positions.len() / 3 * 2 {
-                continue;
-            }
-            let (map_d, map_kd) = maps(material);
+        for material in models.iter().filter_map(|model| textured_material(&model.mesh)) {
+            let (map_d, map_kd) = maps[material].clone();
             let kd_masks = if map_d.is_none() {
                 vec![MaskRule::File { luminance: false }]
             } else {
@@ -520,11 +523,8 @@ pub(super) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .map(|c| srgb_to_linear([c[0] as f32, c[1] as f32, c[2] as f32], 1.0))
             .collect();
         // OBJ's v runs up the image; textures take it down.
-        let (mask, texture) = m
-            .material_id
-            .and_then(|i| materials.get(i))
-            .filter(|_| m.texcoords.len() == m.positions.len() / 3 * 2)
-            .map(|material| surface_of(&mut textures, material))
+        let (mask, texture) = textured_material(m)
+            .map(|material| surface_of(&textures, material))
             .unwrap_or_default();
         let surface = Surface {
             uvs: m
@@ -971,7 +971,14 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         .and_then(|name| super::textures::texture_path(path.parent().unwrap_or(Path::new(".")), name));
     let surface = match texture_file {
         Some(file) if uvs.len() == positions.len() => {
+            use super::textures::{ImageJob, ImageSource, MaskRule};
             let mut textures = super::textures::TextureCache::default();
+            let job = ImageJob {
+                source: ImageSource::File(file.clone()),
+                color: true,
+                masks: vec![MaskRule::File { luminance: false }],
+            };
+            textures.prefetch(vec![job], &[], Path::new("."));
             Surface {
                 mask: textures.mask_file(&file, false),
                 texture: textures.color_file(&file),
@@ -1314,10 +1321,9 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
         .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
     let mut meshes = Vec::new();
     let mut textures = super::textures::TextureCache::default();
-    // Images decoded on first use (those no material uses never are), and only the last kept:
-    // decoded, a scene's textures would take gigabytes; what is made of them is cached.
-    let mut last_image: Option<(usize, Option<gltf::image::Data>)> = None;
-    // The base colour textures of every material a primitive uses, decoded in parallel first.
+    // The base colour textures of every material a primitive uses, decoded in parallel first
+    // (images no material uses never are), and only what is made of them kept: decoded, a
+    // scene's textures would take gigabytes.
     {
         use super::textures::{ImageJob, ImageSource, MaskRule};
         let mut jobs = Vec::new();
@@ -1438,26 +1444,15 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
                         .into_f32()
                         .map(|uv| texture_transform(transform.as_ref(), glam::Vec2::from(uv)))
                         .collect();
-                    let source = info.texture().source();
-                    let index = source.index();
+                    let index = info.texture().source().index();
                     let cutoff = material.alpha_cutoff().unwrap_or(super::textures::DEFAULT_CUTOFF);
-                    let masked = material.alpha_mode() == gltf::material::AlphaMode::Mask;
-                    if !textures.has_gltf(index, masked.then_some((c[3], cutoff)))
-                        && last_image.as_ref().map(|(i, _)| *i) != Some(index)
-                    {
-                        last_image = Some((
-                            index,
-                            gltf::image::Data::from_source(source.source(), Some(base), &buffers).ok(),
-                        ));
-                    }
-                    let image = last_image
-                        .as_ref()
-                        .and_then(|(i, image)| (*i == index).then_some(image.as_ref()).flatten());
-                    let mask = masked.then(|| textures.gltf_mask(index, image, c[3], cutoff)).flatten();
+                    let mask = (material.alpha_mode() == gltf::material::AlphaMode::Mask)
+                        .then(|| textures.gltf_mask(index, c[3], cutoff))
+                        .flatten();
                     Some(Surface {
                         uvs,
                         mask,
-                        texture: textures.gltf_color(index, image),
+                        texture: textures.gltf_color(index),
                     })
                 })
                 .unwrap_or_default();

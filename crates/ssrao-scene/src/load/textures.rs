@@ -18,13 +18,14 @@ pub const MAX_TEXTURES: usize = 64;
 /// The alpha cutoff of OBJ materials (MTL has none) and glTF's default.
 pub const DEFAULT_CUTOFF: f32 = 0.5;
 
-/// The masks and colour textures of one file, each image decoded once however many materials
-/// use it.
+/// The masks and colour textures of one file, made by [`TextureCache::prefetch`] (each image
+/// decoded once however many materials use it) and then looked up per mesh.
 #[derive(Default)]
 pub(super) struct TextureCache {
     masks: HashMap<(PathBuf, bool), Option<Arc<AlphaMask>>>,
-    kept: usize,
+    masks_kept: usize,
     colors: HashMap<PathBuf, Option<Arc<ColorTexture>>>,
+    colors_kept: usize,
 }
 
 /// Where an image comes from.
@@ -109,32 +110,26 @@ fn color_texture(image: &image::RgbImage) -> Option<ColorTexture> {
 }
 
 impl TextureCache {
-    /// The colour texture of the image file at `path` (`None` where it is missing or not an
-    /// image, or [`MAX_TEXTURES`] are kept).
-    pub(super) fn color_file(&mut self, path: &Path) -> Option<Arc<ColorTexture>> {
-        if let Some(texture) = self.colors.get(path) {
-            return texture.clone();
-        }
-        let texture = decode_file(path).and_then(|image| color_texture(&image.to_rgb8()));
-        self.keep_color(path.to_path_buf(), texture)
+    /// The colour texture [`TextureCache::prefetch`] made of the image file at `path` (`None`
+    /// where it is missing or not an image, or [`MAX_TEXTURES`] were kept).
+    pub(super) fn color_file(&self, path: &Path) -> Option<Arc<ColorTexture>> {
+        self.colors.get(path).cloned().flatten()
     }
 
-    /// Whether the colour texture of glTF image `index` is made, and its mask of `(factor,
-    /// cutoff)` where one is wanted: then the image need not be decoded.
-    pub(super) fn has_gltf(&self, index: usize, mask: Option<(f32, f32)>) -> bool {
-        self.colors.contains_key(&gltf_color_key(index))
-            && mask.is_none_or(|(factor, cutoff)| self.masks.contains_key(&gltf_mask_key(index, factor, cutoff)))
+    /// The colour texture made of glTF image `index`.
+    pub(super) fn gltf_color(&self, index: usize) -> Option<Arc<ColorTexture>> {
+        self.colors.get(&gltf_color_key(index)).cloned().flatten()
     }
 
-    /// The colour texture of glTF image `index`, made from `image` (decoded) unless made
-    /// before.
-    pub(super) fn gltf_color(&mut self, index: usize, image: Option<&gltf::image::Data>) -> Option<Arc<ColorTexture>> {
-        let key = gltf_color_key(index);
-        if let Some(texture) = self.colors.get(&key) {
-            return texture.clone();
-        }
-        let texture = gltf_image(image?).and_then(|image| color_texture(&image.to_rgb8()));
-        self.keep_color(key, texture)
+    /// The mask made of the image file at `path` by [`MaskRule::File`] (`None` also where it
+    /// has no texel below the cutoff, or [`MAX_MASKS`] were kept).
+    pub(super) fn mask_file(&self, path: &Path, luminance: bool) -> Option<Arc<AlphaMask>> {
+        self.masks.get(&(path.to_path_buf(), luminance)).cloned().flatten()
+    }
+
+    /// The mask made of glTF image `index` by [`MaskRule::Gltf`].
+    pub(super) fn gltf_mask(&self, index: usize, factor: f32, cutoff: f32) -> Option<Arc<AlphaMask>> {
+        self.masks.get(&gltf_mask_key(index, factor, cutoff)).cloned().flatten()
     }
 
     /// Makes what `jobs` ask for, the images decoded and resampled in parallel (a scene's
@@ -171,7 +166,9 @@ impl TextureCache {
                     ImageSource::Gltf(index, _) => gltf_color_key(*index),
                 };
                 if !self.colors.contains_key(&key) {
-                    self.keep_color(key, texture);
+                    let texture = texture.filter(|_| self.colors_kept < MAX_TEXTURES).map(Arc::new);
+                    self.colors_kept += usize::from(texture.is_some());
+                    self.colors.insert(key, texture);
                 }
             }
             for (&rule, mask) in job.masks.iter().zip(masks) {
@@ -183,53 +180,12 @@ impl TextureCache {
                     _ => continue,
                 };
                 if !self.masks.contains_key(&key) {
-                    self.keep(key, mask);
+                    let mask = mask.filter(|_| self.masks_kept < MAX_MASKS).map(Arc::new);
+                    self.masks_kept += usize::from(mask.is_some());
+                    self.masks.insert(key, mask);
                 }
             }
         }
-    }
-
-    fn keep_color(&mut self, key: PathBuf, texture: Option<ColorTexture>) -> Option<Arc<ColorTexture>> {
-        let kept = self.colors.values().filter(|t| t.is_some()).count();
-        let texture = texture.filter(|_| kept < MAX_TEXTURES).map(Arc::new);
-        self.colors.insert(key, texture.clone());
-        texture
-    }
-
-    /// The mask of the image file at `path`: its alpha channel, or with `luminance` (an MTL
-    /// `map_d`, a scalar map) its grey level where it has no alpha. `None` where the file is
-    /// missing or not an image, has no texel below the cutoff, or [`MAX_MASKS`] are kept.
-    pub(super) fn mask_file(&mut self, path: &Path, luminance: bool) -> Option<Arc<AlphaMask>> {
-        let key = (path.to_path_buf(), luminance);
-        if let Some(mask) = self.masks.get(&key) {
-            return mask.clone();
-        }
-        let mask = decode_file(path).and_then(|image| mask_of(&image, MaskRule::File { luminance }));
-        self.keep(key, mask)
-    }
-
-    /// The mask of glTF image `index` at `cutoff`, its alpha scaled by the material's base
-    /// colour alpha `factor`, made from `image` (decoded) unless made before.
-    pub(super) fn gltf_mask(
-        &mut self,
-        index: usize,
-        image: Option<&gltf::image::Data>,
-        factor: f32,
-        cutoff: f32,
-    ) -> Option<Arc<AlphaMask>> {
-        let key = gltf_mask_key(index, factor, cutoff);
-        if let Some(mask) = self.masks.get(&key) {
-            return mask.clone();
-        }
-        let mask = gltf_image(image?).and_then(|image| mask_of(&image, MaskRule::Gltf { factor, cutoff }));
-        self.keep(key, mask)
-    }
-
-    fn keep(&mut self, key: (PathBuf, bool), mask: Option<AlphaMask>) -> Option<Arc<AlphaMask>> {
-        let mask = mask.filter(|_| self.kept < MAX_MASKS).map(Arc::new);
-        self.kept += usize::from(mask.is_some());
-        self.masks.insert(key, mask.clone());
-        mask
     }
 }
 
