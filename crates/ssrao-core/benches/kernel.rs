@@ -3,16 +3,16 @@
 //! visibility bitmask) for their cost; all again on the fully covered room.
 //! Throughput is reported in taps (depth fetches along rays), counted by the kernel itself.
 //!
-//! Frames are rendered as a real-time caller renders them: into one reused image
-//! ([`compute_ao_into`]), with the tap tables of the parameters cached across frames. The
-//! `_avx2` and `_scalar` variants cap the run-time dispatch to show what each SIMD path gains
-//! (they allocate their image per frame).
+//! Frames are rendered as a real-time caller renders them: by one [`AoKernel`] (which keeps the
+//! tap tables of the parameters across frames) into one reused image. The `_avx2` and `_scalar`
+//! variants cap the run-time dispatch to show what each SIMD path gains (they allocate their
+//! image per frame).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use ssrao_core::kernel::{compute_ao_with_simd, SimdLevel};
+use ssrao_core::kernel::SimdLevel;
 use ssrao_core::{
-    blur_ao, compute_ao, compute_ao_into, compute_ao_with_stats, AoImage, AoParams, BlurParams, Camera, GBuffer,
-    Preset, Projection,
+    blur_ao, compute_ao, compute_ao_with_stats, AoImage, AoKernel, AoParams, BlurParams, Camera, GBuffer, Preset,
+    Projection,
 };
 
 /// The G-buffer, camera and bounding radius of a built-in scene at 1280x720, default camera.
@@ -45,9 +45,13 @@ fn kernel(c: &mut Criterion) {
     ] {
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
-        let mut image = AoImage::filled(1, 1, 1.0);
+        let (mut kernel, mut image) = (AoKernel::new(), AoImage::filled(1, 1, 1.0));
         group.bench_function(name, |b| {
-            b.iter(|| compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap())
+            b.iter(|| {
+                kernel
+                    .compute_into(&gbuffer, &camera, radius, &params, &mut image)
+                    .unwrap()
+            })
         });
     }
     // The blur of a sparse frame (88% background).
@@ -65,8 +69,9 @@ fn kernel(c: &mut Criterion) {
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
         for (suffix, level) in [("avx2", SimdLevel::Avx2), ("scalar", SimdLevel::Scalar)] {
+            let mut kernel = AoKernel::with_simd_cap(level);
             group.bench_function(format!("{prefix}_{suffix}"), |b| {
-                b.iter(|| compute_ao_with_simd(&gbuffer, &camera, radius, &params, level).unwrap())
+                b.iter(|| kernel.compute(&gbuffer, &camera, radius, &params).unwrap())
             });
         }
     }
@@ -84,9 +89,13 @@ fn kernel(c: &mut Criterion) {
         let params = preset.params();
         let (_, stats) = compute_ao_with_stats(&gbuffer, &camera, radius, &params).unwrap();
         group.throughput(Throughput::Elements(stats.taps));
-        let mut image = AoImage::filled(1, 1, 1.0);
+        let (mut kernel, mut image) = (AoKernel::new(), AoImage::filled(1, 1, 1.0));
         group.bench_function(name, |b| {
-            b.iter(|| compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap())
+            b.iter(|| {
+                kernel
+                    .compute_into(&gbuffer, &camera, radius, &params, &mut image)
+                    .unwrap()
+            })
         });
     }
     // The edge-aware blur after each estimator (pass 3), on the room's AO.

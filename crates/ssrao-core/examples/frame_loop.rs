@@ -6,7 +6,7 @@
 //! (defaults: `default default 20`; SCENE a built-in scene or a file); `scripts/instructions`
 //! counts its instructions per frame.
 
-use ssrao_core::{compute_ao_into, AoImage, Preset, Projection};
+use ssrao_core::{AoImage, AoKernel, Preset, Projection};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -37,12 +37,15 @@ fn main() {
     };
     let gbuffer = ssrao_trace::render_gbuffer(&scene, &camera);
     let params = preset.params();
-    let mut image = AoImage::filled(1, 1, 1.0);
+    let (mut kernel, mut image) = (AoKernel::new(), AoImage::filled(1, 1, 1.0));
     // The first frame builds the tap tables; the loop measures what later frames cost.
-    compute_ao_into(&gbuffer, &camera, radius, &params, &mut image).unwrap_or_else(|error| exit(&error.to_string()));
+    kernel
+        .compute_into(&gbuffer, &camera, radius, &params, &mut image)
+        .unwrap_or_else(|error| exit(&error.to_string()));
     let start = std::time::Instant::now();
     for _ in 0..frames {
-        compute_ao_into(&gbuffer, &camera, radius, &params, &mut image)
+        kernel
+            .compute_into(&gbuffer, &camera, radius, &params, &mut image)
             .unwrap_or_else(|error| exit(&error.to_string()));
     }
     let per_frame_ms = start.elapsed().as_secs_f64() * 1e3 / frames.max(1) as f64;

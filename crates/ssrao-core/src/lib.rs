@@ -22,7 +22,7 @@ pub use camera::{Camera, Projection};
 pub use gbuffer::{bend_to_eye, crop_window, denoise_depth, face_eye, GBuffer, MIN_EYE_COS};
 pub use kernel::{
     compute_ao, compute_ao_into, compute_ao_with_stats, integration_radius, tap_distances, tap_distances_jittered,
-    vertex_ao, AoError, AoImage, AoStats, Radius,
+    vertex_ao, AoError, AoImage, AoKernel, AoStats, Radius,
 };
 pub use metrics::{compare, ErrorMetrics};
 pub use params::{

@@ -7,7 +7,7 @@ use crate::cli::{Backend, BenchArgs};
 use crate::common::{load_scene, CliError};
 use crate::output::report;
 use indicatif::{ProgressBar, ProgressStyle};
-use ssrao_core::{compute_ao_with_stats, Preset, Projection};
+use ssrao_core::{AoKernel, Preset, Projection};
 use std::time::Instant;
 
 /// One measured configuration.
@@ -123,6 +123,8 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         bar.set_style(style.progress_chars("=> "));
     }
     let mut records = Vec::new();
+    // One kernel for every CPU run: as a real-time caller, it keeps the tap tables between frames.
+    let mut kernel = AoKernel::new();
     for scene_name in &scenes {
         let mut scene_args = args.scene.clone();
         if std::path::Path::new(scene_name).exists() {
@@ -171,7 +173,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     let mut taps = 0;
                     for _ in 0..repeats {
                         let t = Instant::now();
-                        let (_, stats) = compute_ao_with_stats(gbuffer, &camera, bounding_radius, &params)?;
+                        let (_, stats) = kernel.compute(gbuffer, &camera, bounding_radius, &params)?;
                         times.push(t.elapsed().as_secs_f64() * 1e3);
                         taps = stats.taps;
                     }
