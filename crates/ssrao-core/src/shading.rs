@@ -192,9 +192,10 @@ impl FromStr for ShadingMode {
     }
 }
 
-/// Ambient and diffuse weights of the Lambert mode.
-const LAMBERT_AMBIENT: f32 = 0.25;
-const LAMBERT_DIFFUSE: f32 = 0.75;
+/// Lambert shading's ambient term (the headlight adds [`LAMBERT_DIFFUSE`] times the cosine).
+pub const LAMBERT_AMBIENT: f32 = 0.25;
+/// Lambert shading's diffuse weight.
+pub const LAMBERT_DIFFUSE: f32 = 0.75;
 
 /// Colour of one covered pixel before AO (linear RGB).
 #[inline]

@@ -1,10 +1,9 @@
 //! Pass 2, the reusable AO pass.
 
-use crate::uniforms::{ao_uniforms, direction_table, distance_table, ViewInfo};
+use crate::uniforms::{ao_uniforms, direction_table, distance_table, estimator_code, LinearizeUniforms, ViewInfo};
 use crate::GpuError;
-use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
-use ssrao_core::{AoError, AoParams};
+use ssrao_core::{AoError, AoParams, Estimator};
 use wgpu::util::DeviceExt;
 
 /// Format of the AO texture: ambient accessibility, 1 = open, 0 = fully occluded.
@@ -53,16 +52,6 @@ pub struct AoInputs<'a> {
     pub view: ViewInfo,
     /// Radius of the scene's bounding sphere (world units), for `RadiusMode::ObjectFraction`.
     pub bounding_radius: f32,
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct LinearizeUniforms {
-    inverse_projection: [[f32; 4]; 4],
-    width: u32,
-    height: u32,
-    background_depth: f32,
-    _pad: u32,
 }
 
 /// A single-mip 2D texture.
@@ -173,19 +162,40 @@ pub(crate) fn compute_pipeline(
     module: &wgpu::ShaderModule,
     layout: &wgpu::BindGroupLayout,
 ) -> wgpu::ComputePipeline {
+    compute_pipeline_with(device, label, module, &[Some(layout)], "main", &[])
+}
+
+/// A compute pipeline of `module`'s `entry_point` over bind groups `layouts`, with the
+/// pipeline-overridable `constants`.
+pub(crate) fn compute_pipeline_with(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    entry_point: &str,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
-        bind_group_layouts: &[Some(layout)],
+        bind_group_layouts: layouts,
         immediate_size: 0,
     });
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),
         layout: Some(&pipeline_layout),
         module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
+        entry_point: Some(entry_point),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants,
+            ..Default::default()
+        },
         cache: None,
     })
+}
+
+/// The value of the AO shaders' pipeline constant `ESTIMATOR` for `estimator`.
+pub(crate) fn estimator_constant(estimator: Estimator) -> [(&'static str, f64); 1] {
+    [("ESTIMATOR", f64::from(estimator_code(estimator)))]
 }
 
 pub(crate) fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
@@ -267,7 +277,8 @@ pub(crate) fn workgroups(width: u32, height: u32) -> (u32, u32) {
 /// # }
 /// ```
 pub struct AoPass {
-    pipeline: wgpu::ComputePipeline,
+    /// One pipeline per estimator (`ESTIMATOR`), built on first use.
+    pipelines: [Option<wgpu::ComputePipeline>; 3],
     pub(crate) layout: wgpu::BindGroupLayout,
     pub(crate) module: wgpu::ShaderModule,
     linearize_pipeline: wgpu::ComputePipeline,
@@ -278,8 +289,9 @@ pub struct AoPass {
     output: Option<Target>,
     linear_depth: Option<Target>,
     placeholder: Target,
-    /// The bind group of the last encode (the per-vertex variant reuses it).
-    pub(crate) last_bind_group: Option<wgpu::BindGroup>,
+    /// The bind group and the estimator of the last encode (the per-vertex variant reuses
+    /// them).
+    pub(crate) last_bind_group: Option<(wgpu::BindGroup, Estimator)>,
 }
 
 impl AoPass {
@@ -297,8 +309,7 @@ impl AoPass {
                 storage_texture_entry(6, AO_FORMAT),
             ],
         });
-        let module = shader(device, "ssrao ao", include_str!("shaders/ao.wgsl"));
-        let pipeline = compute_pipeline(device, "ssrao ao", &module, &layout);
+        let module = shader(device, "ssrao ao", &crate::shaders::ao());
         let linearize_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ssrao linearize"),
             entries: &[
@@ -316,7 +327,7 @@ impl AoPass {
                 storage_texture_entry(2, wgpu::TextureFormat::R32Float),
             ],
         });
-        let linearize_module = shader(device, "ssrao linearize", include_str!("shaders/linearize.wgsl"));
+        let linearize_module = shader(device, "ssrao linearize", &crate::shaders::linearize());
         let linearize_pipeline = compute_pipeline(device, "ssrao linearize", &linearize_module, &linearize_layout);
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("ssrao ao uniforms"),
@@ -331,7 +342,7 @@ impl AoPass {
             mapped_at_creation: false,
         });
         AoPass {
-            pipeline,
+            pipelines: Default::default(),
             layout,
             module,
             linearize_pipeline,
@@ -416,7 +427,7 @@ impl AoPass {
                         DepthConvention::Standard => 1.0,
                         DepthConvention::ReverseZ => 0.0,
                     },
-                    _pad: 0,
+                    _pad0: 0,
                 };
                 queue.write_buffer(&self.linearize_uniforms, 0, bytemuck::bytes_of(&uniforms));
                 let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -492,16 +503,32 @@ impl AoPass {
                 },
             ],
         });
+        let pipeline = self.pipeline(device, params.estimator);
         dispatch(
             encoder,
             "ssrao ao",
-            &self.pipeline,
+            pipeline,
             &bind_group,
             (width, height),
             pass_timestamps(timestamps),
         );
-        self.last_bind_group = Some(bind_group);
+        self.last_bind_group = Some((bind_group, params.estimator));
         Ok(())
+    }
+
+    /// The AO pipeline of `estimator` (built on first use).
+    fn pipeline(&mut self, device: &wgpu::Device, estimator: Estimator) -> &wgpu::ComputePipeline {
+        let (layout, module) = (&self.layout, &self.module);
+        self.pipelines[estimator_code(estimator) as usize].get_or_insert_with(|| {
+            compute_pipeline_with(
+                device,
+                "ssrao ao",
+                module,
+                &[Some(layout)],
+                "main",
+                &estimator_constant(estimator),
+            )
+        })
     }
 
     /// The AO texture of the last [`AoPass::encode`].

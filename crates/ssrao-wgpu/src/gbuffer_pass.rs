@@ -645,10 +645,6 @@ fn render_pipeline(
     })
 }
 
-/// The camera uniform and render-target outputs every pass-1 shader (and the per-vertex
-/// variant's re-raster) shares.
-pub(crate) const COMMON: &str = include_str!("shaders/gbuffer_common.wgsl");
-
 impl GBufferPass {
     /// Compiles the four geometry pipelines.
     pub fn new(device: &wgpu::Device) -> GBufferPass {
@@ -689,14 +685,11 @@ impl GBufferPass {
                 array_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
             ],
         });
-        let module = |name: &str, source: &str| shader(device, name, &format!("{COMMON}\n{source}"));
-        let mesh_module = module("ssrao gbuffer mesh", include_str!("shaders/gbuffer_mesh.wgsl"));
-        let sphere_module = module("ssrao gbuffer spheres", include_str!("shaders/gbuffer_spheres.wgsl"));
-        let cylinder_module = module(
-            "ssrao gbuffer cylinders",
-            include_str!("shaders/gbuffer_cylinders.wgsl"),
-        );
-        let volume_module = module("ssrao gbuffer volume", include_str!("shaders/gbuffer_volume.wgsl"));
+        use crate::shaders::{gbuffer, Geometry};
+        let mesh_module = shader(device, "ssrao gbuffer mesh", &gbuffer(Geometry::Mesh));
+        let sphere_module = shader(device, "ssrao gbuffer spheres", &gbuffer(Geometry::Spheres));
+        let cylinder_module = shader(device, "ssrao gbuffer cylinders", &gbuffer(Geometry::Cylinders));
+        let volume_module = shader(device, "ssrao gbuffer volume", &gbuffer(Geometry::Volume));
         let frame_only = [Some(&frame_layout)];
         let mesh = render_pipeline(
             device,

@@ -21,9 +21,13 @@
 mod ao_pass;
 mod context;
 mod gbuffer_pass;
+#[doc(hidden)]
+pub mod layout;
 mod post;
 mod readback;
 mod renderer;
+#[doc(hidden)]
+pub mod shaders;
 mod uniforms;
 mod vertex_ao;
 
@@ -33,6 +37,8 @@ pub use gbuffer_pass::{GBufferPass, GBufferTargets, SceneGpu, ALBEDO_FORMAT, NOR
 pub use post::{BlurPass, CompositePass, COLOR_FORMAT};
 pub use readback::{read_region, read_texture};
 pub use renderer::{FrameOutput, FrameSource, PassTimings, RenderOptions, Renderer};
+#[doc(hidden)]
+pub use uniforms::uniform_layouts;
 pub use uniforms::ViewInfo;
 pub use vertex_ao::VertexAoPass;
 

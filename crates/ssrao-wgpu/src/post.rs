@@ -52,7 +52,7 @@ impl BlurPass {
                 storage_texture_entry(4, AO_FORMAT),
             ],
         });
-        let module = shader(device, "ssrao blur", include_str!("shaders/blur.wgsl"));
+        let module = shader(device, "ssrao blur", &crate::shaders::blur());
         BlurPass {
             pipeline: compute_pipeline(device, "ssrao blur", &module, &layout),
             layout,
@@ -93,7 +93,8 @@ impl BlurPass {
                 horizontal: (direction == 0) as u32,
                 depth_sigma: params.depth_sigma,
                 normal_power: params.normal_power,
-                _pad: [0; 2],
+                _pad0: 0,
+                _pad1: 0,
             };
             queue.write_buffer(&self.uniforms[direction], 0, bytemuck::bytes_of(&uniforms));
             let mut group = entries(&self.uniforms[direction], &[depth, normals, source]);
@@ -173,7 +174,7 @@ impl CompositePass {
                 storage_texture_entry(6, COLOR_FORMAT),
             ],
         });
-        let module = shader(device, "ssrao composite", include_str!("shaders/composite.wgsl"));
+        let module = shader(device, "ssrao composite", &crate::shaders::composite());
         CompositePass {
             pipeline: compute_pipeline(device, "ssrao composite", &module, &layout),
             layout,
@@ -202,23 +203,23 @@ impl CompositePass {
         background: [f32; 3],
         timestamps: Option<(&wgpu::QuerySet, u32)>,
     ) {
-        let (mode_index, probe) = match mode {
-            ShadingMode::AoOnly => (0, None),
-            ShadingMode::Flat => (1, None),
-            ShadingMode::Lambert => (2, None),
-            ShadingMode::SphericalHarmonics(probe) => (3, Some(probe)),
+        let probe = match mode {
+            ShadingMode::SphericalHarmonics(probe) => Some(probe),
+            ShadingMode::AoOnly | ShadingMode::Flat | ShadingMode::Lambert => None,
         };
         let uniforms = CompositeUniforms {
             width: view.width,
             height: view.height,
             perspective: view.perspective as u32,
-            mode: mode_index,
+            mode: crate::uniforms::shading_code(mode),
             stored_positions: stored_positions as u32,
             half_x: view.half_x,
             half_y: view.half_y,
             probe_scale: probe.map_or(1.0, |p| p.scale),
             albedo_on: colors as u32,
-            _pad: [0; 3],
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
             background: [background[0], background[1], background[2], 1.0],
             probe: std::array::from_fn(|i| {
                 probe.map_or([0.0; 4], |p| {

@@ -1,6 +1,8 @@
-//! Host-side mirrors of the shaders' uniform structs, filled from the core's types.
+//! The shaders' uniform structs (declared once, their WGSL generated: [`crate::layout`]) and the
+//! codes of the enum knobs, filled from the core's types.
 
-use bytemuck::{Pod, Zeroable};
+use crate::layout::StructLayout;
+use crate::{gpu_enum, gpu_struct};
 use glam::Mat4;
 use ssrao_core::directions::direction_sets;
 use ssrao_core::directions::step_jitter;
@@ -8,7 +10,7 @@ use ssrao_core::kernel::RADIUS_QUANTUM;
 use ssrao_core::params::{
     ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping, RadiusMode,
 };
-use ssrao_core::{tap_distances_jittered, AoParams, Camera};
+use ssrao_core::{tap_distances_jittered, AoParams, Camera, ShadingMode};
 
 /// What the screen-space passes need to know about the camera: the viewport and the
 /// projection's half extents (the tangents of the half field of view, or the half sizes of an
@@ -72,38 +74,135 @@ impl ViewInfo {
     }
 }
 
-/// Mirror of `AoUniforms` in `ao.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub(crate) struct AoUniforms {
-    pub width: u32,
-    pub height: u32,
-    pub perspective: u32,
-    pub estimator: u32,
-    pub directions: u32,
-    pub set_count: u32,
-    pub steps: u32,
-    pub stored_positions: u32,
-    pub half_x: f32,
-    pub half_y: f32,
-    pub pixel_scale: f32,
-    pub diagonal: f32,
-    pub radius_mode: u32,
-    pub radius_value: f32,
-    pub max_radius_px: f32,
-    pub falloff_target: f32,
-    pub term: u32,
-    pub min_cos_angle: f32,
-    pub normalization: u32,
-    pub occlusion_factor: f32,
-    pub mapping: u32,
-    pub space: u32,
-    pub normal_source: u32,
-    pub bounding_radius: f32,
-    pub radius_slots: u32,
-    pub thickness: f32,
-    pub depth_ratio: f32,
-    pub _pad: u32,
+gpu_struct! {
+    /// What the AO pass reads of the parameters and the view (WGSL `u` in the AO shaders).
+    pub(crate) struct AoUniforms {
+        width: u32,
+        height: u32,
+        /// 1 = perspective, 0 = orthographic.
+        perspective: u32,
+        /// [`estimator_code`]: which estimator's pipeline runs (it is also a pipeline constant).
+        estimator: u32,
+        directions: u32,
+        /// 1, or 16 with the per-pixel rotation.
+        set_count: u32,
+        steps: u32,
+        /// 1 = MRT positions, 0 = unproject depth.
+        stored_positions: u32,
+        /// `tan(fov/2) * aspect` (perspective) or the half width (orthographic).
+        half_x: f32,
+        half_y: f32,
+        /// Pixels per world unit at depth 1 (perspective) or everywhere (orthographic).
+        pixel_scale: f32,
+        diagonal: f32,
+        /// [`radius_mode_code`].
+        radius_mode: u32,
+        radius_value: f32,
+        max_radius_px: f32,
+        falloff_target: f32,
+        /// [`term_code`].
+        term: u32,
+        min_cos_angle: f32,
+        /// [`normalization_code`].
+        normalization: u32,
+        occlusion_factor: f32,
+        /// [`mapping_code`].
+        mapping: u32,
+        /// [`space_code`].
+        space: u32,
+        /// [`normal_source_code`].
+        normal_source: u32,
+        bounding_radius: f32,
+        radius_slots: u32,
+        /// Horizon integral: occluder thickness behind its surface, x R.
+        thickness: f32,
+        /// Visibility bitmask: occluder depth / its extent along the march.
+        depth_ratio: f32,
+        _pad0: u32,
+    }
+}
+
+gpu_enum! {
+    /// The code of an estimator.
+    estimator_code, ESTIMATOR_CONSTANTS: Estimator {
+        Estimator::Seed => ESTIMATOR_SEED = 0,
+        Estimator::HorizonIntegral => ESTIMATOR_HORIZON = 1,
+        Estimator::VisibilityBitmask => ESTIMATOR_BITMASK = 2,
+    }
+}
+
+gpu_enum! {
+    /// The code of a radius mode.
+    radius_mode_code, RADIUS_MODE_CONSTANTS: RadiusMode {
+        RadiusMode::ObjectFraction(_) => RADIUS_OBJECT_FRACTION = 0,
+        RadiusMode::ViewFraction(_) => RADIUS_VIEW_FRACTION = 1,
+        RadiusMode::World(_) => RADIUS_WORLD = 2,
+    }
+}
+
+gpu_enum! {
+    /// The code of an occlusion term.
+    term_code, TERM_CONSTANTS: OcclusionTerm {
+        OcclusionTerm::Direction => TERM_DIRECTION = 0,
+        OcclusionTerm::OccluderNormal => TERM_OCCLUDER_NORMAL = 1,
+    }
+}
+
+gpu_enum! {
+    /// The code of a per-ray normalisation.
+    normalization_code, NORMALIZATION_CONSTANTS: Normalization {
+        Normalization::Hits => NORMALIZATION_HITS = 0,
+        Normalization::Steps => NORMALIZATION_STEPS = 1,
+    }
+}
+
+gpu_enum! {
+    /// The code of an output mapping.
+    mapping_code, MAPPING_CONSTANTS: OutputMapping {
+        OutputMapping::Smoothstep => MAPPING_SMOOTHSTEP = 0,
+        OutputMapping::Linear => MAPPING_LINEAR = 1,
+    }
+}
+
+gpu_enum! {
+    /// The code of a computation space.
+    space_code, SPACE_CONSTANTS: ComputeSpace {
+        ComputeSpace::World => SPACE_WORLD = 0,
+        ComputeSpace::Screen => SPACE_SCREEN = 1,
+    }
+}
+
+gpu_enum! {
+    /// The code of a normal source.
+    normal_source_code, NORMAL_SOURCE_CONSTANTS: NormalSource {
+        NormalSource::GBuffer => NORMALS_GBUFFER = 0,
+        NormalSource::Depth => NORMALS_DEPTH = 1,
+    }
+}
+
+gpu_enum! {
+    /// The code of a shading mode.
+    shading_code, SHADING_CONSTANTS: ShadingMode {
+        ShadingMode::AoOnly => SHADING_AO_ONLY = 0,
+        ShadingMode::Flat => SHADING_FLAT = 1,
+        ShadingMode::Lambert => SHADING_LAMBERT = 2,
+        ShadingMode::SphericalHarmonics(_) => SHADING_SPHERICAL_HARMONICS = 3,
+    }
+}
+
+/// Every enum code the shaders name, by WGSL constant.
+pub(crate) fn enum_constants() -> Vec<(&'static str, u32)> {
+    [
+        ESTIMATOR_CONSTANTS,
+        RADIUS_MODE_CONSTANTS,
+        TERM_CONSTANTS,
+        NORMALIZATION_CONSTANTS,
+        MAPPING_CONSTANTS,
+        SPACE_CONSTANTS,
+        NORMAL_SOURCE_CONSTANTS,
+        SHADING_CONSTANTS,
+    ]
+    .concat()
 }
 
 /// Number of quarter-pixel radius slots the kernel can reach, as on the CPU.
@@ -120,10 +219,8 @@ pub(crate) fn ao_uniforms(
     stored_positions: bool,
     normals_from_depth: bool,
 ) -> AoUniforms {
-    let (radius_mode, radius_value) = match params.radius {
-        RadiusMode::ObjectFraction(f) => (0, f),
-        RadiusMode::ViewFraction(f) => (1, f),
-        RadiusMode::World(r) => (2, r),
+    let radius_value = match params.radius {
+        RadiusMode::ObjectFraction(value) | RadiusMode::ViewFraction(value) | RadiusMode::World(value) => value,
     };
     let set_count = match params.layout {
         DirectionLayout::Even if params.rotate_per_pixel => ssrao_core::directions::ROTATION_COUNT as u32,
@@ -137,11 +234,7 @@ pub(crate) fn ao_uniforms(
         width: view.width,
         height: view.height,
         perspective: view.perspective as u32,
-        estimator: match params.estimator {
-            Estimator::Seed => 0,
-            Estimator::HorizonIntegral => 1,
-            Estimator::VisibilityBitmask => 2,
-        },
+        estimator: estimator_code(params.estimator),
         directions,
         set_count,
         steps: params.steps,
@@ -150,22 +243,26 @@ pub(crate) fn ao_uniforms(
         half_y: view.half_y,
         pixel_scale: view.pixel_scale(),
         diagonal: view.diagonal(),
-        radius_mode,
+        radius_mode: radius_mode_code(params.radius),
         radius_value,
         max_radius_px: params.max_radius_px,
         falloff_target: params.falloff_target,
-        term: (params.term == OcclusionTerm::OccluderNormal) as u32,
+        term: term_code(params.term),
         min_cos_angle: params.min_cos_angle,
-        normalization: (params.normalization == Normalization::Steps) as u32,
+        normalization: normalization_code(params.normalization),
         occlusion_factor: params.occlusion_factor,
-        mapping: (params.mapping == OutputMapping::Linear) as u32,
-        space: (params.space == ComputeSpace::Screen) as u32,
-        normal_source: (normals_from_depth || params.normals == NormalSource::Depth) as u32,
+        mapping: mapping_code(params.mapping),
+        space: space_code(params.space),
+        normal_source: normal_source_code(if normals_from_depth {
+            NormalSource::Depth
+        } else {
+            params.normals
+        }),
         bounding_radius,
         radius_slots: radius_slots(params),
         thickness: params.thickness,
         depth_ratio: params.depth_ratio,
-        _pad: 0,
+        _pad0: 0,
     }
 }
 
@@ -208,21 +305,22 @@ pub(crate) fn distance_table(params: &AoParams) -> Vec<f32> {
     table
 }
 
-/// Mirror of `Frame` in `gbuffer_common.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub(crate) struct FrameUniforms {
-    pub view: [[f32; 4]; 4],
-    pub proj: [[f32; 4]; 4],
-    pub view_inverse: [[f32; 4]; 4],
-    pub width: f32,
-    pub height: f32,
-    pub half_x: f32,
-    pub half_y: f32,
-    pub perspective: u32,
-    pub near: f32,
-    pub far: f32,
-    pub _pad: u32,
+gpu_struct! {
+    /// The camera of the G-buffer passes (WGSL `frame`).
+    pub(crate) struct FrameUniforms {
+        view: [[f32; 4]; 4],
+        proj: [[f32; 4]; 4],
+        view_inverse: [[f32; 4]; 4],
+        width: f32,
+        height: f32,
+        half_x: f32,
+        half_y: f32,
+        /// 1 = perspective, 0 = orthographic.
+        perspective: u32,
+        near: f32,
+        far: f32,
+        _pad0: u32,
+    }
 }
 
 impl FrameUniforms {
@@ -240,54 +338,101 @@ impl FrameUniforms {
             perspective: camera.is_perspective() as u32,
             near: camera.near,
             far: camera.far,
-            _pad: 0,
+            _pad0: 0,
         }
     }
 }
 
-/// Mirror of `BlurUniforms` in `blur.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub(crate) struct BlurUniforms {
-    pub width: u32,
-    pub height: u32,
-    pub radius: u32,
-    pub horizontal: u32,
-    pub depth_sigma: f32,
-    pub normal_power: f32,
-    pub _pad: [u32; 2],
+gpu_struct! {
+    /// One direction of the blur (WGSL `u` in `blur.wgsl`).
+    pub(crate) struct BlurUniforms {
+        width: u32,
+        height: u32,
+        radius: u32,
+        /// 1 = along rows, 0 = along columns.
+        horizontal: u32,
+        depth_sigma: f32,
+        normal_power: f32,
+        _pad0: u32,
+        _pad1: u32,
+    }
 }
 
-/// Mirror of `CompositeUniforms` in `composite.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub(crate) struct CompositeUniforms {
-    pub width: u32,
-    pub height: u32,
-    pub perspective: u32,
-    pub mode: u32,
-    pub stored_positions: u32,
-    pub half_x: f32,
-    pub half_y: f32,
-    pub probe_scale: f32,
-    pub albedo_on: u32,
-    pub _pad: [u32; 3],
-    pub background: [f32; 4],
-    pub probe: [[f32; 4]; 9],
+gpu_struct! {
+    /// The composite's shading (WGSL `u` in `composite.wgsl`).
+    pub(crate) struct CompositeUniforms {
+        width: u32,
+        height: u32,
+        /// 1 = perspective, 0 = orthographic.
+        perspective: u32,
+        /// [`shading_code`].
+        mode: u32,
+        stored_positions: u32,
+        half_x: f32,
+        half_y: f32,
+        probe_scale: f32,
+        /// 0: white surfaces (the viewer's colour toggle).
+        albedo_on: u32,
+        _pad0: u32,
+        _pad1: u32,
+        _pad2: u32,
+        /// Linear RGB, alpha 1.
+        background: [f32; 4],
+        /// The light probe's nine spherical-harmonic coefficients (RGB, 0).
+        probe: [[f32; 4]; 9],
+    }
 }
 
-/// Mirror of `VolumeUniforms` in `gbuffer_volume.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub(crate) struct VolumeUniforms {
-    pub origin: [f32; 3],
-    pub iso: f32,
-    pub spacing: [f32; 3],
-    pub _pad0: f32,
-    pub dims: [u32; 3],
-    pub _pad1: u32,
-    pub color: [f32; 3],
-    pub _pad2: f32,
+gpu_struct! {
+    /// One volume of the G-buffer's ray march (WGSL `volume` in `volume.wgsl`).
+    pub(crate) struct VolumeUniforms {
+        origin: [f32; 3],
+        iso: f32,
+        spacing: [f32; 3],
+        _pad0: f32,
+        dims: [u32; 3],
+        _pad1: u32,
+        color: [f32; 3],
+        _pad2: f32,
+    }
+}
+
+gpu_struct! {
+    /// Hardware depth to linear depth (WGSL `u` in `linearize.wgsl`).
+    pub(crate) struct LinearizeUniforms {
+        inverse_projection: [[f32; 4]; 4],
+        width: u32,
+        height: u32,
+        /// The far plane's hardware depth: 1 (standard) or 0 (reverse Z).
+        background_depth: f32,
+        _pad0: u32,
+    }
+}
+
+gpu_struct! {
+    /// The per-vertex variant's evaluation (WGSL `vertex_frame` in the AO shaders).
+    pub(crate) struct VertexFrame {
+        view: [[f32; 4]; 4],
+        proj: [[f32; 4]; 4],
+        vertex_count: u32,
+        near: f32,
+        far: f32,
+        _pad0: u32,
+    }
+}
+
+/// Every uniform struct's WGSL declaration with its Rust offsets, for the shader tests.
+#[doc(hidden)]
+pub fn uniform_layouts() -> Vec<StructLayout> {
+    vec![
+        StructLayout::of::<AoUniforms>(),
+        StructLayout::of::<FrameUniforms>(),
+        StructLayout::of::<BlurUniforms>(),
+        StructLayout::of::<CompositeUniforms>(),
+        StructLayout::of::<VolumeUniforms>(),
+        StructLayout::of::<LinearizeUniforms>(),
+        StructLayout::of::<VertexFrame>(),
+    ]
 }
 
 #[cfg(test)]

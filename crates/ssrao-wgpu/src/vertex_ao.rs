@@ -4,24 +4,14 @@
 use crate::ao_pass::{AoPass, Target, AO_FORMAT};
 use crate::gbuffer_pass::{GBufferPass, GBufferTargets, SceneGpu, DEPTH_FORMAT};
 use crate::readback::map_buffer;
+use crate::uniforms::{estimator_code, VertexFrame};
 use crate::GpuError;
-use bytemuck::{Pod, Zeroable};
 use ssrao_core::Camera;
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct VertexFrame {
-    view: [[f32; 4]; 4],
-    proj: [[f32; 4]; 4],
-    vertex_count: u32,
-    near: f32,
-    far: f32,
-    _pad: u32,
-}
 
 /// Pipelines and buffers of the per-vertex variant.
 pub struct VertexAoPass {
-    evaluate: Option<wgpu::ComputePipeline>,
+    /// The evaluation pipeline of each estimator (`ESTIMATOR`), built on first use.
+    evaluate: [Option<wgpu::ComputePipeline>; 3],
     evaluate_layout: wgpu::BindGroupLayout,
     raster: wgpu::RenderPipeline,
     raster_layout: wgpu::BindGroupLayout,
@@ -57,15 +47,7 @@ impl VertexAoPass {
             label: Some("ssrao vertex ao raster"),
             entries: &[storage(0, true, wgpu::ShaderStages::VERTEX)],
         });
-        let module = crate::ao_pass::shader(
-            device,
-            "ssrao vertex ao raster",
-            &format!(
-                "{}\n{}",
-                crate::gbuffer_pass::COMMON,
-                include_str!("shaders/vertex_ao_raster.wgsl")
-            ),
-        );
+        let module = crate::ao_pass::shader(device, "ssrao vertex ao raster", &crate::shaders::vertex_ao_raster());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ssrao vertex ao raster"),
             bind_group_layouts: &[Some(&gbuffer.frame_layout), Some(&raster_layout)],
@@ -108,7 +90,7 @@ impl VertexAoPass {
             cache: None,
         });
         VertexAoPass {
-            evaluate: None,
+            evaluate: Default::default(),
             evaluate_layout,
             raster,
             raster_layout,
@@ -144,24 +126,20 @@ impl VertexAoPass {
         else {
             return Ok(());
         };
-        let ao_group = ao_pass
+        let (ao_group, estimator) = ao_pass
             .last_bind_group
             .as_ref()
             .ok_or_else(|| GpuError::Wgpu("the AO pass must be encoded before the per-vertex variant".into()))?;
-        let evaluate = self.evaluate.get_or_insert_with(|| {
-            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("ssrao vertex ao"),
-                bind_group_layouts: &[Some(&ao_pass.layout), Some(&self.evaluate_layout)],
-                immediate_size: 0,
-            });
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("ssrao vertex ao"),
-                layout: Some(&layout),
-                module: &ao_pass.module,
-                entry_point: Some("vertex_main"),
-                compilation_options: Default::default(),
-                cache: None,
-            })
+        let evaluate_layout = &self.evaluate_layout;
+        let evaluate = self.evaluate[estimator_code(*estimator) as usize].get_or_insert_with(|| {
+            crate::ao_pass::compute_pipeline_with(
+                device,
+                "ssrao vertex ao",
+                &ao_pass.module,
+                &[Some(&ao_pass.layout), Some(evaluate_layout)],
+                "vertex_main",
+                &crate::ao_pass::estimator_constant(*estimator),
+            )
         });
         let frame = VertexFrame {
             view: camera.view_matrix().to_cols_array_2d(),
@@ -169,7 +147,7 @@ impl VertexAoPass {
             vertex_count,
             near: camera.near,
             far: camera.far,
-            _pad: 0,
+            _pad0: 0,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
         let size = vertex_count as u64 * 4;

@@ -2,17 +2,7 @@
 // right of the panel). Encodes exactly as the PNG writer does (shaded colour sRGB-encoded; AO,
 // depth and normals as stored values), so a window screenshot and `ssrao render` agree.
 
-struct BlitUniforms {
-    mode: u32,        // 0 = final colour, 1 = AO, 2 = depth, 3 = normal
-    depth_min: f32,
-    depth_max: f32,
-    guard: u32,       // guard band: the frame is the window of the targets offset by this
-    view_left: u32,   // the 3D view's first column in the window (right of the panel)
-    frame_per_view_x: f32, // frame pixels per window pixel (the render scale; 1 at full size)
-    frame_per_view_y: f32,
-    _pad: u32,
-}
-
+// `BlitUniforms` and the SHOWN_* codes are generated from `view::blit` (ssrao_wgpu's layout).
 @group(0) @binding(0) var<uniform> u: BlitUniforms;
 @group(0) @binding(1) var color_tex: texture_2d<f32>;
 @group(0) @binding(2) var ao_tex: texture_2d<f32>;
@@ -37,18 +27,18 @@ fn linear_to_srgb(c: f32) -> f32 {
 fn shown(p: vec2<i32>) -> vec4<f32> {
     let depth = textureLoad(depth_tex, p, 0).x;
     switch u.mode {
-        case 1u: {
+        case SHOWN_AO: {
             let a = textureLoad(ao_tex, p, 0).x;
             return vec4<f32>(a, a, a, 1.0);
         }
-        case 2u: {
+        case SHOWN_DEPTH: {
             if depth <= 0.0 {
                 return vec4<f32>(0.0, 0.0, 0.0, 1.0);
             }
             let g = 1.0 - 0.9 * (depth - u.depth_min) / max(u.depth_max - u.depth_min, 1e-12);
             return vec4<f32>(g, g, g, 1.0);
         }
-        case 3u: {
+        case SHOWN_NORMAL: {
             if depth <= 0.0 {
                 return vec4<f32>(0.0, 0.0, 0.0, 1.0);
             }

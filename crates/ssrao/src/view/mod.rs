@@ -4,6 +4,7 @@
 //! scene's bounding sphere (the note's `MAX_LENGTH`), renders the four passes with
 //! `ssrao_wgpu::Renderer`, and draws the chosen buffer with the panel on top.
 
+mod blit;
 mod orbit;
 mod panel;
 mod state;
@@ -376,7 +377,7 @@ impl Viewer {
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ssrao blit"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("blit.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(blit::source().into()),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ssrao blit"),
@@ -410,7 +411,7 @@ impl Viewer {
         });
         let blit_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("ssrao blit uniforms"),
-            size: 32,
+            size: std::mem::size_of::<blit::BlitUniforms>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -651,25 +652,18 @@ impl Viewer {
             (Some(color), Some(ao), Some(targets))
                 if targets.width == width + 2 * guard && targets.height == height + 2 * guard =>
             {
-                let mode = match self.shown {
-                    Shown::Final => 0u32,
-                    Shown::Ao => 1,
-                    Shown::Depth => 2,
-                    Shown::Normal => 3,
-                };
                 // Frame pixels per window pixel: the frame fills the view whatever its scale.
-                let frame_per_view = [width as f32 / view_width as f32, height as f32 / view_height as f32];
-                let uniforms: [u32; 8] = [
-                    mode,
-                    depth_range.0.to_bits(),
-                    depth_range.1.to_bits(),
+                let uniforms = blit::BlitUniforms {
+                    mode: blit::shown_code(self.shown),
+                    depth_min: depth_range.0,
+                    depth_max: depth_range.1,
                     guard,
                     view_left,
-                    frame_per_view[0].to_bits(),
-                    frame_per_view[1].to_bits(),
-                    0,
-                ];
-                queue.write_buffer(&gfx.blit_uniforms, 0, bytemuck::cast_slice(&uniforms));
+                    frame_per_view_x: width as f32 / view_width as f32,
+                    frame_per_view_y: height as f32 / view_height as f32,
+                    _pad0: 0,
+                };
+                queue.write_buffer(&gfx.blit_uniforms, 0, bytemuck::bytes_of(&uniforms));
                 let entries = [
                     wgpu::BindGroupEntry {
                         binding: 0,

@@ -1,22 +1,8 @@
-// Pass 1 (G-buffer), shared by every geometry kind: the camera and the render targets.
-// Conventions are the core's (`ssrao_core::camera`): view space right-handed, -Z forward,
-// linear depth = -z_view, clip depth in [0, 1], row 0 at the top.
+// Pass 1 (G-buffer), shared by every geometry kind: the camera and the render targets (the
+// prelude's conventions; clip depth in [0, 1]).
 
-struct Frame {
-    view: mat4x4<f32>,
-    proj: mat4x4<f32>,
-    view_inverse: mat4x4<f32>,
-    width: f32,
-    height: f32,
-    half_x: f32,
-    half_y: f32,
-    perspective: u32,
-    near: f32,
-    far: f32,
-    _pad: u32,
-}
-
-@group(0) @binding(0) var<uniform> frame: Frame;
+// `FrameUniforms` (generated from `ssrao_wgpu::uniforms::FrameUniforms`).
+@group(0) @binding(0) var<uniform> frame: FrameUniforms;
 
 // The multiple render targets of the note's MRT path.
 struct GBufferOut {
@@ -34,23 +20,17 @@ struct ViewRay {
 
 // Camera::view_ray through the centre of the pixel under `frag_xy` (which is that centre).
 fn view_ray(frag_xy: vec2<f32>) -> ViewRay {
-    let x = floor(frag_xy.x);
-    let y = floor(frag_xy.y);
-    let w = frame.width;
-    let h = frame.height;
-    let ndc = vec2<f32>((2.0 * x + 1.0 - w) / w, (h - 2.0 * y - 1.0) / h);
+    let ndc = pixel_center_ndc(floor(frag_xy), vec2<f32>(frame.width, frame.height));
     if frame.perspective == 1u {
         return ViewRay(vec3<f32>(0.0), normalize(vec3<f32>(ndc.x * frame.half_x, ndc.y * frame.half_y, -1.0)));
     }
     return ViewRay(vec3<f32>(ndc.x * frame.half_x, ndc.y * frame.half_y, 0.0), vec3<f32>(0.0, 0.0, -1.0));
 }
 
-// ssrao_core::gbuffer::MIN_EYE_COS and bend_to_eye: a unit normal on the eye's side of its
-// surface, seen along the unit `ray`, turned towards the eye where its cosine with the direction
-// to the eye is less than MIN_EYE_COS, to that cosine (interpolated and estimated normals face
-// away at silhouettes).
-const MIN_EYE_COS: f32 = 0.05;
-
+// ssrao_core::gbuffer::bend_to_eye: a unit normal on the eye's side of its surface, seen along
+// the unit `ray`, turned towards the eye where its cosine with the direction to the eye is less
+// than MIN_EYE_COS (generated from the core's), to that cosine (interpolated and estimated
+// normals face away at silhouettes).
 fn bend_to_eye(normal: vec3<f32>, ray: vec3<f32>) -> vec3<f32> {
     let away = dot(normal, ray);
     if away <= -MIN_EYE_COS {

@@ -4,17 +4,7 @@
 // where the volume is cut open there), with trilinear
 // interpolation done by hand (`Volume::sample`) so both sides read the same values.
 
-struct VolumeUniforms {
-    origin: vec3<f32>,
-    iso: f32,
-    spacing: vec3<f32>,
-    _pad0: f32,
-    dims: vec3<u32>,
-    _pad1: u32,
-    color: vec3<f32>,
-    _pad2: f32,
-}
-
+// `VolumeUniforms` (generated from `ssrao_wgpu::uniforms::VolumeUniforms`).
 @group(1) @binding(0) var<uniform> volume: VolumeUniforms;
 @group(1) @binding(1) var voxels: texture_3d<f32>;
 

@@ -1,7 +1,7 @@
 // The per-vertex variant's second half: the mesh drawn again over the G-buffer's depth, the
 // vertices' AO interpolated across each triangle by the rasteriser.
 
-// `Frame` and `frame` come from gbuffer_common.wgsl, prepended at load.
+// `frame` comes from gbuffer/common.wgsl, composed before this file.
 @group(1) @binding(0) var<storage, read> vertex_ao: array<f32>;
 
 struct Varying {

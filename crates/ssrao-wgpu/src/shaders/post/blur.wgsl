@@ -1,16 +1,6 @@
 // Pass 3: one direction of the edge-aware separable blur. WGSL twin of `ssrao_core::blur`.
 
-struct BlurUniforms {
-    width: u32,
-    height: u32,
-    radius: u32,
-    horizontal: u32,
-    depth_sigma: f32,
-    normal_power: f32,
-    _pad0: u32,
-    _pad1: u32,
-}
-
+// `BlurUniforms` (generated from `ssrao_wgpu::uniforms::BlurUniforms`).
 @group(0) @binding(0) var<uniform> u: BlurUniforms;
 @group(0) @binding(1) var depth_tex: texture_2d<f32>;
 @group(0) @binding(2) var normal_tex: texture_2d<f32>;
@@ -39,7 +29,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = vec2<i32>(id.xy);
     let center = textureLoad(source, p, 0).x;
     let depth_p = textureLoad(depth_tex, p, 0).x;
-    if depth_p <= 0.0 {
+    if !is_covered(depth_p) {
         textureStore(destination, p, vec4<f32>(center, 0.0, 0.0, 1.0));
         return;
     }
@@ -56,7 +46,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             continue;
         }
         let depth_q = textureLoad(depth_tex, q, 0).x;
-        if depth_q <= 0.0 {
+        if !is_covered(depth_q) {
             continue;
         }
         let w = blur_weight(o, depth_p, depth_q, dot(normal_p, textureLoad(normal_tex, q, 0).xyz));

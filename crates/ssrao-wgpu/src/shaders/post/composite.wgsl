@@ -1,23 +1,7 @@
 // Pass 4: shading x AO. WGSL twin of `ssrao_core::shading` (shade_pixel, composite,
 // LightProbe::irradiance). Output is linear RGB; the host encodes it like the CPU path.
 
-struct CompositeUniforms {
-    width: u32,
-    height: u32,
-    perspective: u32,
-    mode: u32,               // 0 = AO only, 1 = flat, 2 = Lambert, 3 = spherical harmonics
-    stored_positions: u32,
-    half_x: f32,
-    half_y: f32,
-    probe_scale: f32,
-    albedo_on: u32,          // 0: white surfaces (the viewer's colour toggle)
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-    background: vec4<f32>,
-    probe: array<vec4<f32>, 9>,
-}
-
+// `CompositeUniforms` (generated from `ssrao_wgpu::uniforms::CompositeUniforms`).
 @group(0) @binding(0) var<uniform> u: CompositeUniforms;
 @group(0) @binding(1) var depth_tex: texture_2d<f32>;
 @group(0) @binding(2) var position_tex: texture_2d<f32>;
@@ -25,9 +9,6 @@ struct CompositeUniforms {
 @group(0) @binding(4) var albedo_tex: texture_2d<f32>;
 @group(0) @binding(5) var ao_tex: texture_2d<f32>;
 @group(0) @binding(6) var color_out: texture_storage_2d<rgba32float, write>;
-
-const LAMBERT_AMBIENT: f32 = 0.25;
-const LAMBERT_DIFFUSE: f32 = 0.75;
 
 // LightProbe::irradiance (Ramamoorthi & Hanrahan 2001, Eq. 13)
 fn irradiance(n: vec3<f32>) -> vec3<f32> {
@@ -47,25 +28,20 @@ fn position_at(p: vec2<i32>, depth: f32) -> vec3<f32> {
     if u.stored_positions == 1u {
         return textureLoad(position_tex, p, 0).xyz;
     }
-    let w = f32(u.width);
-    let h = f32(u.height);
-    let ndc = vec2<f32>((2.0 * f32(p.x) + 1.0 - w) / w, (h - 2.0 * f32(p.y) - 1.0) / h);
-    if u.perspective == 1u {
-        return vec3<f32>(ndc.x * u.half_x * depth, ndc.y * u.half_y * depth, -depth);
-    }
-    return vec3<f32>(ndc.x * u.half_x, ndc.y * u.half_y, -depth);
+    let ndc = pixel_center_ndc(vec2<f32>(p), vec2<f32>(f32(u.width), f32(u.height)));
+    return unproject_ndc(ndc, depth, vec2<f32>(u.half_x, u.half_y), u.perspective == 1u);
 }
 
 // shading::shade_pixel
 fn shade(albedo: vec3<f32>, position: vec3<f32>, normal: vec3<f32>) -> vec3<f32> {
     switch u.mode {
-        case 0u: {
+        case SHADING_AO_ONLY: {
             return vec3<f32>(1.0);
         }
-        case 1u: {
+        case SHADING_FLAT: {
             return albedo;
         }
-        case 2u: {
+        case SHADING_LAMBERT: {
             var to_eye = vec3<f32>(0.0, 0.0, 1.0);
             if u.perspective == 1u {
                 let l = length(position);
@@ -87,7 +63,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = vec2<i32>(id.xy);
     let depth = textureLoad(depth_tex, p, 0).x;
     var color = u.background.xyz;
-    if depth > 0.0 {
+    if is_covered(depth) {
         var albedo = vec3<f32>(1.0);
         if u.albedo_on == 1u {
             albedo = textureLoad(albedo_tex, p, 0).xyz;
