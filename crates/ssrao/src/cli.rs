@@ -3,10 +3,8 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use glam::{DVec3, Vec3};
-use ssrao_core::{
-    AoParams, ComputeSpace, DirectionLayout, NormalSource, Normalization, OcclusionTerm, OutputMapping, Preset,
-    RadiusMode, ShadingMode,
-};
+use ssrao_core::params::{Domain, Knob, KnobValue, KNOBS};
+use ssrao_core::{AoParams, Preset, ShadingMode};
 use std::path::PathBuf;
 
 /// Screen-space ray-cast ambient occlusion (Varetto 2009).
@@ -97,82 +95,6 @@ pub enum Pass {
     Normal,
     /// All four, as FILE-ao.png, FILE-shaded.png, FILE-depth.png, FILE-normal.png.
     All,
-}
-
-/// Estimators.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum EstimatorArg {
-    /// The note's estimator (Eq. 1-4 over the samples that rise above the horizon).
-    Seed,
-    /// Cosine-weighted visibility with a hard cutoff at R (horizon integral).
-    Horizon,
-    /// Cosine-weighted visibility with a hard cutoff at R from a 32-sector visibility bitmask
-    /// per half-slice: each occluder only --depth-ratio times as deep as it is wide, so thin
-    /// structures (bonds, railings, lamps) stay thin.
-    Bitmask,
-}
-
-/// Direction layouts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum LayoutArg {
-    /// Evenly spaced angles.
-    Even,
-    /// The author's square-perimeter layout (8 hw - 2 rays).
-    Square,
-}
-
-/// Radius modes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum RadiusModeArg {
-    /// Fraction of the scene bounding-sphere radius, projected at the shaded point.
-    Object,
-    /// Fraction of the viewport diagonal.
-    View,
-}
-
-/// Occlusion terms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum TermArg {
-    /// N_P . (O - P) / |O - P|.
-    Direction,
-    /// N_O . (P - O) / |P - O|.
-    OccluderNormal,
-}
-
-/// Normalisations.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum NormalizationArg {
-    /// Divide by contributing samples (author).
-    Hits,
-    /// Divide by the number of steps S (Eq. 2).
-    Steps,
-}
-
-/// Output mappings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MappingArg {
-    /// 1 - smoothstep(0, 1, occ * factor) (author).
-    Smoothstep,
-    /// 1 - clamp(occ * factor).
-    Linear,
-}
-
-/// Computation spaces.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum SpaceArg {
-    /// View-space positions.
-    World,
-    /// Pixel offsets and depth differences.
-    Screen,
-}
-
-/// Normal sources.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum NormalsArg {
-    /// G-buffer normals.
-    Gbuffer,
-    /// Normals reconstructed from depth.
-    Depth,
 }
 
 /// A point x,y,z, kept in f64: files far from the origin are recentred on load, and a point in
@@ -269,87 +191,99 @@ pub struct ViewArgs {
     pub ortho: bool,
 }
 
-/// Every parameter of the AO estimator.
-#[derive(Debug, Clone, clap::Args)]
+/// Every parameter of the AO estimator: a preset, refined by a flag per knob of the core's knob
+/// table ([`ssrao_core::params::KNOBS`]), from which the flags, their help (with the `default`
+/// preset's value) and their parsing are derived.
+#[derive(Debug, Clone)]
 pub struct AoArgs {
-    /// Parameter preset: fast, seed, horizon, default, high, author. The flags below refine it.
-    #[arg(long, default_value = "default")]
+    /// Parameter preset: fast, seed, horizon, default, high, author. The knob flags refine it.
     pub preset: Preset,
-    /// Estimator: seed (the note's), horizon (truth-matched horizon integral) or bitmask
-    /// (truth-matched visibility bitmask) [default preset: bitmask].
-    #[arg(long, value_enum)]
-    pub estimator: Option<EstimatorArg>,
-    /// Direction layout [default preset: even].
-    #[arg(long, value_enum)]
-    pub layout: Option<LayoutArg>,
-    /// Number of directions N (square layout: the author's num_samples) [default preset: 8].
-    #[arg(long)]
-    pub directions: Option<u32>,
-    /// Rotate directions and offset the samples along them per pixel, 4x4 patterns (true/false)
-    /// [default preset: true].
-    #[arg(long)]
-    pub rotate: Option<bool>,
-    /// Most steps per ray S [default preset: 16].
-    #[arg(long)]
-    pub steps: Option<u32>,
-    /// Base step in pixels, 0 = radius / steps [default preset: 0].
-    #[arg(long, allow_hyphen_values = true)]
-    pub step_px: Option<f32>,
-    /// Step growth k in step(d) = step + k d^2, d in pixels [default preset: 0].
-    #[arg(long, allow_hyphen_values = true)]
-    pub step_growth: Option<f32>,
-    /// Radius mode: object (bounding sphere) or view (viewport diagonal) [default preset: object].
-    #[arg(long, value_enum)]
-    pub radius_mode: Option<RadiusModeArg>,
-    /// Radius fraction d_radius [default preset: 0.1].
-    #[arg(long, allow_hyphen_values = true)]
-    pub radius_fraction: Option<f32>,
-    /// Absolute world radius R (overrides the radius mode).
-    #[arg(long, allow_hyphen_values = true)]
-    pub radius_world: Option<f32>,
-    /// Pixel radius clamp, in pixels of a frame --clamp-reference-height high [default preset: 32].
-    #[arg(long, allow_hyphen_values = true)]
-    pub max_radius_px: Option<f32>,
-    /// Frames taller than this scale --max-radius-px with their height, so 4K/8K images show
-    /// the AO of the preview; 0 = absolute clamp [default preset: 720].
-    #[arg(long, allow_hyphen_values = true)]
-    pub clamp_reference_height: Option<f32>,
-    /// Falloff target occ(d_max)/occ(0) [default preset: 0.5263158].
-    #[arg(long, allow_hyphen_values = true)]
-    pub falloff_target: Option<f32>,
-    /// Occlusion term [default preset: direction].
-    #[arg(long, value_enum)]
-    pub term: Option<TermArg>,
-    /// Minimum cosine for a sample to count [default preset: 0.2].
-    #[arg(long, allow_hyphen_values = true)]
-    pub min_cos_angle: Option<f32>,
-    /// Horizon integral: how far behind its visible surface an occluder is assumed to extend,
-    /// in units of the world radius; 0 = visible surfaces only (thin structures such as fences
-    /// want little) [default preset: 0.75].
-    #[arg(long, allow_hyphen_values = true)]
-    pub thickness: Option<f32>,
-    /// Visibility bitmask: how deep an occluder reaches behind its visible surface, as a
-    /// multiple of its extent along the march [default preset: 2].
-    #[arg(long, allow_hyphen_values = true)]
-    pub depth_ratio: Option<f32>,
-    /// Per-ray normalisation [default preset: hits].
-    #[arg(long, value_enum)]
-    pub normalization: Option<NormalizationArg>,
-    /// Occlusion factor [default preset: 1].
-    #[arg(long, allow_hyphen_values = true)]
-    pub occlusion_factor: Option<f32>,
-    /// Output mapping [default preset: linear].
-    #[arg(long, value_enum)]
-    pub mapping: Option<MappingArg>,
-    /// Space of O - P [default preset: world].
-    #[arg(long, value_enum)]
-    pub space: Option<SpaceArg>,
-    /// Normal source [default preset: gbuffer].
-    #[arg(long, value_enum)]
-    pub normals: Option<NormalsArg>,
+    /// The knobs given on the command line, in the table's order.
+    pub given: Vec<(&'static Knob, KnobValue)>,
     /// Use the depth-only G-buffer (positions reconstructed from depth).
-    #[arg(long)]
     pub depth_only: bool,
+}
+
+/// The clap id of a knob's flag (its name with underscores, as clap's derive names ids).
+fn knob_id(knob: &Knob) -> String {
+    knob.name.replace('-', "_")
+}
+
+/// The flag of a knob: `--name VALUE`, parsed and checked by the knob, its help the knob's
+/// summary with the `default` preset's value, its long help the knob's documentation.
+fn knob_arg(knob: &'static Knob) -> clap::Arg {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    let default = knob
+        .get(&Preset::Default.params())
+        .map(|value| format!(" [default preset: {}]", knob.format(value)))
+        .unwrap_or_default();
+    let arg = clap::Arg::new(knob_id(knob))
+        .long(knob.name)
+        .action(clap::ArgAction::Set)
+        .help(format!("{}{default}", knob.summary))
+        .long_help(format!("{}{default}\n\n{}", knob.summary, knob.doc));
+    match knob.domain {
+        Domain::Choice(options) => {
+            let values = options
+                .iter()
+                .map(|option| PossibleValue::new(option.name).help(option.doc));
+            arg.value_name(knob.name.to_uppercase().replace('-', "_")).value_parser(
+                PossibleValuesParser::new(values)
+                    .map(move |name: String| knob.parse(&name).expect("one of the possible values")),
+            )
+        }
+        _ => arg
+            .allow_hyphen_values(true)
+            .value_name(match knob.domain {
+                Domain::Count { .. } => "N",
+                Domain::Flag => "BOOL",
+                _ => "X",
+            })
+            .value_parser(move |text: &str| knob.parse(text)),
+    }
+}
+
+impl clap::Args for AoArgs {
+    fn augment_args(command: clap::Command) -> clap::Command {
+        command
+            .arg(
+                clap::Arg::new("preset")
+                    .long("preset")
+                    .default_value("default")
+                    .value_parser(|text: &str| text.parse::<Preset>())
+                    .help("Parameter preset: fast, seed, horizon, default, high, author. The flags below refine it."),
+            )
+            .args(KNOBS.iter().map(knob_arg))
+            .arg(
+                clap::Arg::new("depth_only")
+                    .long("depth-only")
+                    .action(clap::ArgAction::SetTrue)
+                    .help("Use the depth-only G-buffer (positions reconstructed from depth)."),
+            )
+    }
+
+    fn augment_args_for_update(command: clap::Command) -> clap::Command {
+        AoArgs::augment_args(command)
+    }
+}
+
+impl clap::FromArgMatches for AoArgs {
+    fn from_arg_matches(matches: &clap::ArgMatches) -> Result<AoArgs, clap::Error> {
+        let given = KNOBS
+            .iter()
+            .filter_map(|knob| Some((knob, *matches.get_one::<KnobValue>(&knob_id(knob))?)))
+            .collect();
+        Ok(AoArgs {
+            preset: *matches.get_one::<Preset>("preset").expect("--preset has a default"),
+            given,
+            depth_only: matches.get_flag("depth_only"),
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, matches: &clap::ArgMatches) -> Result<(), clap::Error> {
+        *self = AoArgs::from_arg_matches(matches)?;
+        Ok(())
+    }
 }
 
 /// What happens around the AO kernel in every command that renders frames: the blur and the
@@ -627,113 +561,39 @@ pub struct BenchArgs {
 }
 
 impl AoArgs {
-    /// The preset refined by the explicit flags.
+    /// The preset refined by the knobs given, in the table's order (a radius mode, then a
+    /// fraction, then a world radius, which overrides both).
     pub fn ao_params(&self) -> AoParams {
-        let mut p = self.preset.params();
-        if let Some(e) = self.estimator {
-            p.estimator = match e {
-                EstimatorArg::Seed => ssrao_core::Estimator::Seed,
-                EstimatorArg::Horizon => ssrao_core::Estimator::HorizonIntegral,
-                EstimatorArg::Bitmask => ssrao_core::Estimator::VisibilityBitmask,
-            };
+        let mut params = self.preset.params();
+        for (knob, value) in &self.given {
+            // The value was checked when the flag was parsed.
+            let _ = knob.set(&mut params, *value);
         }
-        if let Some(l) = self.layout {
-            p.layout = match l {
-                LayoutArg::Even => DirectionLayout::Even,
-                LayoutArg::Square => DirectionLayout::SquarePerimeter,
-            };
+        params
+    }
+
+    /// The value given for the knob `name`, if any.
+    pub fn given(&self, name: &str) -> Option<KnobValue> {
+        self.given
+            .iter()
+            .find(|(knob, _)| knob.name == name)
+            .map(|(_, value)| *value)
+    }
+
+    /// The world radius given (`--radius-world`), if any.
+    pub fn radius_world(&self) -> Option<f32> {
+        match self.given("radius-world") {
+            Some(KnobValue::Real(radius)) => Some(radius),
+            _ => None,
         }
-        if let Some(v) = self.directions {
-            p.directions = v;
-        }
-        if let Some(v) = self.rotate {
-            p.rotate_per_pixel = v;
-        }
-        if let Some(v) = self.steps {
-            p.steps = v;
-        }
-        if let Some(v) = self.step_px {
-            p.step_px = v;
-        }
-        if let Some(v) = self.step_growth {
-            p.step_growth = v;
-        }
-        let fraction = match p.radius {
-            RadiusMode::ObjectFraction(f) | RadiusMode::ViewFraction(f) => f,
-            RadiusMode::World(_) => 0.1,
-        };
-        let fraction = self.radius_fraction.unwrap_or(fraction);
-        if let Some(mode) = self.radius_mode {
-            p.radius = match mode {
-                RadiusModeArg::Object => RadiusMode::ObjectFraction(fraction),
-                RadiusModeArg::View => RadiusMode::ViewFraction(fraction),
-            };
-        } else if let RadiusMode::ObjectFraction(_) = p.radius {
-            p.radius = RadiusMode::ObjectFraction(fraction);
-        } else if let RadiusMode::ViewFraction(_) = p.radius {
-            p.radius = RadiusMode::ViewFraction(fraction);
-        }
-        if let Some(r) = self.radius_world {
-            p.radius = RadiusMode::World(r);
-        }
-        if let Some(v) = self.max_radius_px {
-            p.max_radius_px = v;
-        }
-        if let Some(v) = self.clamp_reference_height {
-            p.clamp_reference_height = v;
-        }
-        if let Some(v) = self.falloff_target {
-            p.falloff_target = v;
-        }
-        if let Some(t) = self.term {
-            p.term = match t {
-                TermArg::Direction => OcclusionTerm::Direction,
-                TermArg::OccluderNormal => OcclusionTerm::OccluderNormal,
-            };
-        }
-        if let Some(v) = self.min_cos_angle {
-            p.min_cos_angle = v;
-        }
-        if let Some(v) = self.thickness {
-            p.thickness = v;
-        }
-        if let Some(v) = self.depth_ratio {
-            p.depth_ratio = v;
-        }
-        if let Some(n) = self.normalization {
-            p.normalization = match n {
-                NormalizationArg::Hits => Normalization::Hits,
-                NormalizationArg::Steps => Normalization::Steps,
-            };
-        }
-        if let Some(v) = self.occlusion_factor {
-            p.occlusion_factor = v;
-        }
-        if let Some(m) = self.mapping {
-            p.mapping = match m {
-                MappingArg::Smoothstep => OutputMapping::Smoothstep,
-                MappingArg::Linear => OutputMapping::Linear,
-            };
-        }
-        if let Some(s) = self.space {
-            p.space = match s {
-                SpaceArg::World => ComputeSpace::World,
-                SpaceArg::Screen => ComputeSpace::Screen,
-            };
-        }
-        if let Some(n) = self.normals {
-            p.normals = match n {
-                NormalsArg::Gbuffer => NormalSource::GBuffer,
-                NormalsArg::Depth => NormalSource::Depth,
-            };
-        }
-        p
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ssrao_core::params::RadiusMode;
+
     use clap::CommandFactory;
 
     /// The help text's "[default preset: X]" claims must match `Preset::Default`.

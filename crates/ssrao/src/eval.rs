@@ -123,9 +123,9 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
-    let radius = reference_radius(args.ao.radius_world, bounding_radius)?;
+    let radius = reference_radius(args.ao.radius_world(), bounding_radius)?;
     params.radius = RadiusMode::World(radius);
-    if args.ao.max_radius_px.is_none() {
+    if args.ao.given("max-radius-px").is_none() {
         params.max_radius_px = EVAL_MAX_RADIUS_PX;
     }
     params.validate().map_err(AoError::from)?;

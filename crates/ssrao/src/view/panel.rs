@@ -1,9 +1,7 @@
 //! The egui panel: every AO parameter, grouped, each with a one-sentence tooltip; the HUD.
 
 use super::{Shown, Viewer};
-use ssrao_core::params::{
-    ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping, RadiusMode,
-};
+use ssrao_core::params::{AoParams, Domain, Knob, KnobValue, Section, Slider, KNOBS};
 use ssrao_core::{Preset, ShadingMode, PROBES};
 use std::path::PathBuf;
 
@@ -54,6 +52,73 @@ fn slider<N: egui::emath::Numeric>(
     range: std::ops::RangeInclusive<N>,
 ) {
     ui.add(egui::Slider::new(value, range).text(label)).on_hover_text(tip);
+}
+
+/// The widget of one knob of the table: a slider, a checkbox or a combo box by its domain, its
+/// label and tooltip from the table; an optional knob (a world radius) gets a checkbox that
+/// takes it into and out of effect, switched on at a tenth of the scene radius. A knob not in
+/// effect (a fraction under a world radius) is not shown.
+fn knob_widget(ui: &mut egui::Ui, knob: &Knob, params: &mut AoParams, scene_radius: f32) {
+    if knob.is_optional() {
+        let mut on = knob.get(params).is_some();
+        if ui.checkbox(&mut on, knob.label).on_hover_text(knob.summary).changed() {
+            if on {
+                let _ = knob.set(params, KnobValue::Real(0.1 * scene_radius));
+            } else {
+                knob.unset(params);
+            }
+        }
+    }
+    let Some(value) = knob.get(params) else {
+        return;
+    };
+    let (label, tip) = (knob.label, knob.summary);
+    let changed = match (knob.domain, value) {
+        (Domain::Count { slider, .. }, KnobValue::Count(mut v)) => {
+            slider_widget(ui, label, tip, &mut v, slider.0..=slider.1, false);
+            KnobValue::Count(v)
+        }
+        (Domain::Real { slider, .. }, KnobValue::Real(mut v)) => {
+            match slider {
+                Slider::Linear(low, high) => slider_widget(ui, label, tip, &mut v, low..=high, false),
+                Slider::Log(low, high) => slider_widget(ui, label, tip, &mut v, low..=high, true),
+                Slider::SceneRadius(low, high) => {
+                    slider_widget(ui, label, tip, &mut v, low * scene_radius..=high * scene_radius, true)
+                }
+                Slider::Hidden => return,
+            }
+            KnobValue::Real(v)
+        }
+        (Domain::Flag, KnobValue::Flag(mut v)) => {
+            if knob.is_optional() {
+                return;
+            }
+            ui.checkbox(&mut v, label).on_hover_text(tip);
+            KnobValue::Flag(v)
+        }
+        (Domain::Choice(options), KnobValue::Choice(mut i)) => {
+            let labels: Vec<(usize, &str)> = options.iter().map(|o| o.label).enumerate().collect();
+            combo(ui, label, tip, &mut i, &labels);
+            KnobValue::Choice(i)
+        }
+        _ => return,
+    };
+    if changed != value {
+        // The widgets stay inside the knob's domain; a value outside it is not taken.
+        let _ = knob.set(params, changed);
+    }
+}
+
+fn slider_widget<N: egui::emath::Numeric>(
+    ui: &mut egui::Ui,
+    label: &str,
+    tip: &str,
+    value: &mut N,
+    range: std::ops::RangeInclusive<N>,
+    logarithmic: bool,
+) {
+    ui.add(egui::Slider::new(value, range).logarithmic(logarithmic).text(label))
+        .on_hover_text(tip);
 }
 
 /// Draws the panel, docked at the window's left, and the HUD; or, hidden, a button that shows it.
@@ -235,7 +300,11 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
                 ui.label("preset")
                     .on_hover_text("Replace every parameter below by a preset's values.");
                 for preset in Preset::ALL {
-                    if ui.button(preset.name()).on_hover_text("Apply this preset (and its estimator's blur).").clicked() {
+                    if ui
+                        .button(preset.name())
+                        .on_hover_text("Apply this preset (and its estimator's blur).")
+                        .clicked()
+                    {
                         state.ao = preset.params();
                         let blur = ssrao_core::BlurParams::for_estimator(state.ao.estimator);
                         (state.blur_radius, state.blur_depth_sigma) = (blur.radius, blur.depth_sigma);
@@ -243,168 +312,19 @@ fn ao_section(ui: &mut egui::Ui, viewer: &mut Viewer) {
                 }
             });
             let p = &mut state.ao;
-            combo(
-                ui,
-                "estimator",
-                "The note's estimator (Eq. 1-4), the truth-matched horizon integral, or the visibility bitmask (each occluder only `depth ratio` times as deep as it is wide).",
-                &mut p.estimator,
-                &[
-                    (Estimator::Seed, "seed (note)"),
-                    (Estimator::HorizonIntegral, "horizon integral"),
-                    (Estimator::VisibilityBitmask, "visibility bitmask"),
-                ],
-            );
-            ui.label("Directions and steps");
-            combo(
-                ui,
-                "layout",
-                "Evenly spaced angles, or the author's square-perimeter layout (8 hw - 2 rays).",
-                &mut p.layout,
-                &[
-                    (DirectionLayout::Even, "even"),
-                    (DirectionLayout::SquarePerimeter, "square"),
-                ],
-            );
-            slider(
-                ui,
-                "directions",
-                "Number of screen-space directions N (Eq. 1).",
-                &mut p.directions,
-                1..=64,
-            );
-            ui.checkbox(&mut p.rotate_per_pixel, "rotate per pixel")
-                .on_hover_text("Rotate the directions and offset the samples along them in 4x4 patterns (trades banding for noise the blur removes).");
-            slider(ui, "steps", "Samples per direction at most.", &mut p.steps, 1..=128);
-            slider(
-                ui,
-                "step px",
-                "Base step in pixels; 0 spreads the steps over the radius.",
-                &mut p.step_px,
-                0.0..=16.0,
-            );
-            slider(
-                ui,
-                "step growth k",
-                "Steps grow as k d^2 (0 = constant step).",
-                &mut p.step_growth,
-                0.0..=0.2,
-            );
-            ui.label("Radius");
-            let mut mode = match p.radius {
-                RadiusMode::ObjectFraction(_) => 0,
-                RadiusMode::ViewFraction(_) => 1,
-                RadiusMode::World(_) => 2,
-            };
-            let value = match p.radius {
-                RadiusMode::ObjectFraction(v) | RadiusMode::ViewFraction(v) | RadiusMode::World(v) => v,
-            };
-            combo(
-                ui,
-                "radius mode",
-                "MAX_LENGTH as a fraction of the projected bounding sphere, of the view diagonal, or a world radius.",
-                &mut mode,
-                &[(0, "object fraction"), (1, "view fraction"), (2, "world")],
-            );
-            let mut value = value;
-            let range = if mode == 2 {
-                viewer.bounds.1 * 1e-4..=viewer.bounds.1
-            } else {
-                0.001..=1.0
-            };
-            ui.add(egui::Slider::new(&mut value, range).logarithmic(true).text("radius"))
-                .on_hover_text("The integration radius d_radius in the mode above.");
-            p.radius = match mode {
-                0 => RadiusMode::ObjectFraction(value),
-                1 => RadiusMode::ViewFraction(value),
-                _ => RadiusMode::World(value),
-            };
-            slider(
-                ui,
-                "max pixel radius",
-                "Clamp of the ray length in pixels of a 720-row frame, scaled up for taller windows (the world radius scales with it).",
-                &mut p.max_radius_px,
-                1.0..=256.0,
-            );
-            ui.label("Occlusion term");
-            slider(
-                ui,
-                "falloff target",
-                "occ(d_max) / occ(0): sets B of Eq. 4.",
-                &mut p.falloff_target,
-                0.01..=1.0,
-            );
-            slider(
-                ui,
-                "min cos angle",
-                "Samples closer than this to the tangent plane do not count (Eq. 3).",
-                &mut p.min_cos_angle,
-                -0.99..=0.99,
-            );
-            slider(
-                ui,
-                "thickness",
-                "Horizon integral: how far behind its visible surface an occluder is assumed to extend, in units of the radius (0 = visible surfaces only).",
-                &mut p.thickness,
-                0.0..=4.0,
-            );
-            slider(
-                ui,
-                "depth ratio",
-                "Visibility bitmask: how deep an occluder reaches behind its visible surface, as a multiple of its extent along the march.",
-                &mut p.depth_ratio,
-                0.0..=8.0,
-            );
-            slider(
-                ui,
-                "occlusion factor",
-                "Scales the averaged occlusion before mapping.",
-                &mut p.occlusion_factor,
-                0.0..=8.0,
-            );
-            combo(
-                ui,
-                "normalisation",
-                "Divide each ray by the samples that counted (author) or by the steps S (Eq. 2).",
-                &mut p.normalization,
-                &[
-                    (Normalization::Hits, "hits (author)"),
-                    (Normalization::Steps, "steps (Eq. 2)"),
-                ],
-            );
-            combo(
-                ui,
-                "term",
-                "N.(O-P)/|O-P| with the shaded normal, or with the occluder's normal.",
-                &mut p.term,
-                &[
-                    (OcclusionTerm::Direction, "direction"),
-                    (OcclusionTerm::OccluderNormal, "occluder normal"),
-                ],
-            );
-            combo(
-                ui,
-                "mapping",
-                "Occlusion to accessibility: 1 - smoothstep (author) or 1 - x.",
-                &mut p.mapping,
-                &[
-                    (OutputMapping::Smoothstep, "smoothstep"),
-                    (OutputMapping::Linear, "linear"),
-                ],
-            );
-            combo(
-                ui,
-                "space",
-                "Evaluate Eq. 3 with view-space positions or in screen space.",
-                &mut p.space,
-                &[(ComputeSpace::World, "world"), (ComputeSpace::Screen, "screen")],
-            );
-            combo(
-                ui,
-                "normals",
-                "Shaded normals from the G-buffer or reconstructed from depth.",
-                &mut p.normals,
-                &[(NormalSource::GBuffer, "G-buffer"), (NormalSource::Depth, "from depth")],
-            );
+            for (section, heading) in [
+                (Section::Estimator, None),
+                (Section::Directions, Some("Directions and steps")),
+                (Section::Radius, Some("Radius")),
+                (Section::Occlusion, Some("Occlusion term")),
+            ] {
+                if let Some(heading) = heading {
+                    ui.label(heading);
+                }
+                for knob in KNOBS.iter().filter(|knob| knob.section == section) {
+                    knob_widget(ui, knob, p, viewer.bounds.1);
+                }
+            }
             if let Err(e) = p.validate() {
                 ui.colored_label(egui::Color32::RED, e.to_string());
                 *p = Preset::Default.params();

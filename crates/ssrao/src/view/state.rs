@@ -98,4 +98,66 @@ mod tests {
         assert!(ViewState::from_toml(&broken).unwrap_err().contains("directions"));
         assert!(ViewState::from_toml("not toml [").is_err());
     }
+
+    /// A state as the viewer saved it before the knob table (serde's field names: the radius as a
+    /// table, `rotate-per-pixel`, long option names), and one that predates the clamp's reference
+    /// height, load with their parameters; a misspelt knob is refused by name.
+    #[test]
+    fn states_saved_in_the_older_form_still_load() {
+        let older = r#"
+ao-enabled = true
+colors-enabled = true
+shading = "lambert"
+blur-radius = 1
+blur-depth-sigma = 0.01
+blur-normal-power = 8.0
+per-vertex = false
+
+[ao]
+estimator = "visibility-bitmask"
+layout = "square-perimeter"
+directions = 8
+rotate-per-pixel = false
+steps = 32
+step-px = 1.0
+step-growth = 0.0
+max-radius-px = 32.0
+falloff-target = 0.5263158
+term = "occluder-normal"
+min-cos-angle = 0.2
+normalization = "steps"
+occlusion-factor = 1.0
+mapping = "smoothstep"
+space = "screen"
+normals = "g-buffer"
+
+[ao.radius]
+view-fraction = 0.05
+
+[camera]
+"#;
+        let camera = toml::to_string(&OrbitCamera::framing(&ssrao_scene::builtin::room(), 64, 48)).unwrap();
+        let state = ViewState::from_toml(&format!("{older}{camera}")).unwrap();
+        let expected = AoParams {
+            estimator: ssrao_core::Estimator::VisibilityBitmask,
+            layout: ssrao_core::DirectionLayout::SquarePerimeter,
+            rotate_per_pixel: false,
+            steps: 32,
+            step_px: 1.0,
+            radius: RadiusMode::ViewFraction(0.05),
+            // Older than the field: an absolute clamp, as it rendered then.
+            clamp_reference_height: 0.0,
+            term: ssrao_core::OcclusionTerm::OccluderNormal,
+            normalization: ssrao_core::Normalization::Steps,
+            occlusion_factor: 1.0,
+            mapping: ssrao_core::OutputMapping::Smoothstep,
+            space: ssrao_core::ComputeSpace::Screen,
+            ..ssrao_core::Preset::Default.params()
+        };
+        assert_eq!(state.ao, expected);
+        assert_eq!(state.background, [1.0; 3]);
+        let misspelt = format!("{older}{camera}").replace("steps = 32", "stepz = 32");
+        let error = ViewState::from_toml(&misspelt).unwrap_err();
+        assert!(error.contains("unknown parameter 'stepz'"), "{error}");
+    }
 }

@@ -4,16 +4,16 @@
 //! ray-casting* (2009): (1) average over N directions, (2) average along a ray, (3) the occlusion
 //! of one sample, (4) the falloff `f(d) = B d^2 + 1`.
 
-use std::fmt;
-use std::str::FromStr;
+mod knobs;
+mod presets;
+#[cfg(feature = "serde")]
+mod serde;
+
+pub use knobs::{knob, Choice, Domain, Knob, KnobValue, Range, Section, Slider, KNOBS};
+pub use presets::Preset;
 
 /// Which quantity is estimated from the marched samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum Estimator {
     /// The note's estimator: Eq. 3 over the samples that rise above the horizon, Eq. 2 and Eq. 1.
     Seed,
@@ -47,11 +47,6 @@ impl Estimator {
 
 /// How the screen-space directions of Eq. 1 are laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum DirectionLayout {
     /// `directions` rays at evenly spaced angles `2 pi i / N` (optionally rotated per pixel).
     Even,
@@ -64,11 +59,6 @@ pub enum DirectionLayout {
 
 /// Where the integration radius (the note's `MAX_LENGTH`) comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum RadiusMode {
     /// World radius `R = fraction * scene bounding-sphere radius`, projected to pixels at the
     /// shaded point (the author's default, recomputed every frame).
@@ -82,11 +72,6 @@ pub enum RadiusMode {
 
 /// Which vector Eq. 3 dots with the sample direction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum OcclusionTerm {
     /// `max(0, N_P . (O - P) / |O - P|)`: the note's Eq. 3 as written (default).
     Direction,
@@ -98,11 +83,6 @@ pub enum OcclusionTerm {
 
 /// How the samples of one ray are averaged (Eq. 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum Normalization {
     /// The author's code: divide each ray's sum by the number of samples that contributed
     /// (`max(1, hits)`).
@@ -113,11 +93,6 @@ pub enum Normalization {
 
 /// How the averaged occlusion becomes the output value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum OutputMapping {
     /// The author's code: `1 - smoothstep(0, 1, occlusion * factor)`.
     Smoothstep,
@@ -127,11 +102,6 @@ pub enum OutputMapping {
 
 /// Where the vector `O - P` of Eq. 3 is formed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum ComputeSpace {
     /// From view-space positions (stored or unprojected): exact (default).
     World,
@@ -144,11 +114,6 @@ pub enum ComputeSpace {
 
 /// Where the shaded point's normal comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub enum NormalSource {
     /// The G-buffer's normals (default).
     GBuffer,
@@ -158,88 +123,63 @@ pub enum NormalSource {
 
 /// Parameters of the ambient-occlusion estimator. One struct, shared by the CPU reference and
 /// the GPU shader. Output convention: **ambient accessibility**, 1 = open, 0 = fully occluded.
+///
+/// Each field is described once, in the knob table ([`KNOBS`]: its name on the command line and
+/// in saved states, its domain, its documentation), from which validation, the CLI, the viewer's
+/// panel and the TOML form of a parameter set are derived.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "kebab-case")
-)]
 pub struct AoParams {
-    /// The estimator (the note's, or the truth-matched horizon integral).
+    /// Knob `estimator`: the note's estimator or a truth-matched one.
     pub estimator: Estimator,
-    /// Eq. 1: direction layout.
+    /// Knob `layout`: the direction layout of Eq. 1.
     pub layout: DirectionLayout,
-    /// Eq. 1: number of directions N (`Even`), or the author's `num_samples` (`SquarePerimeter`).
+    /// Knob `directions`: the number of directions N of Eq. 1 (`SquarePerimeter`: the author's
+    /// `num_samples`).
     pub directions: u32,
-    /// Eq. 1: rotate the evenly spaced directions per pixel by a 4x4 interleaved pattern, and
-    /// offset the samples along each ray by a second one ([`crate::directions::step_jitter`]):
-    /// turns the banding of fixed directions and distances into high-frequency noise that the
-    /// blur removes.
+    /// Knob `rotate`: rotate the directions, and offset the samples along them, per pixel
+    /// ([`crate::directions::step_jitter`]).
     pub rotate_per_pixel: bool,
-    /// Eq. 2: the most steps `S` a ray takes.
+    /// Knob `steps`: the most steps `S` a ray takes (Eq. 2).
     pub steps: u32,
-    /// Eq. 2: base step in pixels (the author's `dstep`); 0 = `pixel_radius / steps`.
+    /// Knob `step-px`: the base step in pixels (the author's `dstep`); 0 = `pixel_radius / steps`.
     pub step_px: f32,
-    /// Varying step `step(d) = step_px + k d^2` (d in pixels along the ray); 0 = constant step.
+    /// Knob `step-growth`: `k` of the varying step `step(d) = step_px + k d^2`.
     pub step_growth: f32,
-    /// The integration radius (`MAX_LENGTH`) and its mode.
+    /// Knobs `radius-mode`, `radius-fraction`, `radius-world`: the integration radius
+    /// (`MAX_LENGTH`) and its mode.
     pub radius: RadiusMode,
-    /// The pixel radius is clamped to `[1, max_radius_px]`; the world radius is scaled by the same
-    /// factor so that B (Eq. 4) stays consistent. A clamp above [`MAX_PIXEL_RADIUS`] (after the
-    /// frame-height scaling) acts as that: no ray that long stays in any image.
+    /// Knob `max-radius-px`: the pixel radius is clamped to `[1, max_radius_px]` (the world radius
+    /// scaled by the same factor); above [`MAX_PIXEL_RADIUS`] it acts as that.
     pub max_radius_px: f32,
-    /// `max_radius_px` counts pixels of a frame this many pixels high: a taller frame scales the
-    /// clamp by `height / clamp_reference_height` ([`AoParams::max_radius_px_for`]), so that a
-    /// figure rendered at 4K or 8K shows the AO of the same view at the reference size, only
-    /// sharper (at the same taps per pixel), instead of the contact shadows alone that a fixed
-    /// pixel clamp leaves at high resolution. Shorter frames keep `max_radius_px` (a clamp of a
-    /// few pixels shows no AO). 0 = the clamp is absolute (the author's shader, and saved
-    /// parameter sets that predate this field: they render as they did).
-    #[cfg_attr(feature = "serde", serde(default))]
+    /// Knob `clamp-reference-height`: `max_radius_px` counts pixels of a frame this many pixels
+    /// high ([`AoParams::max_radius_px_for`]); 0 = an absolute clamp.
     pub clamp_reference_height: f32,
-    /// Eq. 4: `occ(d_max) / occ(0)`; B is chosen so this holds. The author's value is `1 / 1.9`.
+    /// Knob `falloff-target`: `occ(d_max) / occ(0)` of Eq. 4, which sets B.
     pub falloff_target: f32,
-    /// Eq. 3: which vector the direction is dotted with.
+    /// Knob `term`: which vector Eq. 3 dots the direction with.
     pub term: OcclusionTerm,
-    /// Eq. 3: a sample counts only where its cosine term exceeds this (author: 0.2, about 78
-    /// degrees from the normal). It also rejects the near-tangent samples that depth precision
-    /// produces on flat surfaces.
+    /// Knob `min-cos-angle`: a sample counts only where its cosine term exceeds this (Eq. 3).
     pub min_cos_angle: f32,
-    /// Eq. 2: per-ray averaging.
+    /// Knob `normalization`: the per-ray average of Eq. 2.
     pub normalization: Normalization,
-    /// Multiplier on the averaged occlusion before the output mapping (author: 1; presets other
-    /// than `author` use 3, chosen by measurement).
+    /// Knob `occlusion-factor`: multiplies the averaged occlusion before the output mapping.
     pub occlusion_factor: f32,
-    /// Output mapping.
+    /// Knob `mapping`: occlusion to accessibility.
     pub mapping: OutputMapping,
-    /// Space in which `O - P` is formed.
+    /// Knob `space`: where `O - P` of Eq. 3 is formed.
     pub space: ComputeSpace,
-    /// Source of the shaded point's normal.
+    /// Knob `normals`: where the shaded point's normal comes from.
     pub normals: NormalSource,
-    /// Horizon integral: how far behind its visible surface an occluder is assumed to
-    /// extend, in units of the world radius R. A depth buffer holds front surfaces only; a
-    /// sample whose front surface lies beyond R can still hide the shaded point if its solid
-    /// part reaches into the radius (a sphere's hidden top over the slab it touches). 0 counts
-    /// visible surfaces only; a large value is the height-field assumption (dark halos behind
-    /// every silhouette). Default 0.75, chosen by measurement (BENCHMARKS.md); scenes of thin
-    /// structures (fences, foliage) want less.
-    #[cfg_attr(feature = "serde", serde(default = "default_thickness"))]
+    /// Knob `thickness`: the horizon integral's occluder thickness behind its visible surface, in
+    /// units of the world radius.
     pub thickness: f32,
-    /// Visibility bitmask: how deep an occluder is assumed to reach behind its visible surface,
-    /// as a multiple of its extent along the march (see [`Estimator::VisibilityBitmask`]).
-    /// Default 2, chosen by measurement (BENCHMARKS.md, "Visibility bitmask"); larger values
-    /// tend towards the horizon integral's solid occluders, smaller ones towards shells.
-    #[cfg_attr(feature = "serde", serde(default = "default_depth_ratio"))]
+    /// Knob `depth-ratio`: the bitmask's occluder depth behind its visible surface, as a multiple
+    /// of its extent along the march.
     pub depth_ratio: f32,
 }
 
 /// [`AoParams::depth_ratio`] of the presets (and of saved parameter sets that predate it).
 pub const DEFAULT_DEPTH_RATIO: f32 = 2.0;
-
-#[cfg(feature = "serde")]
-fn default_depth_ratio() -> f32 {
-    DEFAULT_DEPTH_RATIO
-}
 
 /// [`AoParams::thickness`] of the presets (and of saved parameter sets that predate it).
 pub const DEFAULT_THICKNESS: f32 = 0.75;
@@ -255,142 +195,9 @@ pub const MAX_PIXEL_RADIUS: f32 = 65536.0;
 /// (about 27 pixels) stays inside the 32-pixel clamp.
 pub const CLAMP_REFERENCE_HEIGHT: f32 = 720.0;
 
-#[cfg(feature = "serde")]
-fn default_thickness() -> f32 {
-    DEFAULT_THICKNESS
-}
-
 impl Default for AoParams {
     fn default() -> Self {
         Preset::Default.params()
-    }
-}
-
-/// Named parameter sets, chosen by measurement against reference AO (BENCHMARKS.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Preset {
-    /// The note's estimator, 4 directions x 8 steps (the cheapest).
-    Fast,
-    /// The note's estimator, 8 directions x 16 steps, rotated per pixel, occlusion factor 3.
-    Seed,
-    /// The truth-matched horizon integral, 8 directions x 16 steps, rotated per pixel: about a
-    /// third of the seed estimator's error, at about the bitmask's cost; occluders are solid
-    /// below their horizon, so thin structures (bonds, railings) come out too dark.
-    Horizon,
-    /// The truth-matched visibility bitmask, 8 directions x 16 steps, rotated per pixel: the
-    /// closest to ray-traced AO on solid and thin structures alike (BENCHMARKS.md); on the GPU
-    /// about as fast as `horizon`, and on the CPU too (its SIMD paths skip the directions where
-    /// nothing rises above the tangent plane).
-    Default,
-    /// The visibility bitmask with 16 directions x 32 steps and a larger pixel-radius cap.
-    High,
-    /// The author's shader: the note's estimator, square layout with 8 samples (6 rays), 1-pixel
-    /// steps, radius fraction 0.1, no rotation, occlusion factor 1.
-    Author,
-}
-
-impl Preset {
-    /// All presets, in order of cost.
-    pub const ALL: [Preset; 6] = [
-        Preset::Fast,
-        Preset::Seed,
-        Preset::Horizon,
-        Preset::Default,
-        Preset::High,
-        Preset::Author,
-    ];
-
-    /// The parameter set of this preset.
-    pub fn params(self) -> AoParams {
-        let seed = AoParams {
-            estimator: Estimator::Seed,
-            layout: DirectionLayout::Even,
-            directions: 8,
-            rotate_per_pixel: true,
-            steps: 16,
-            step_px: 0.0,
-            step_growth: 0.0,
-            radius: RadiusMode::ObjectFraction(0.1),
-            max_radius_px: 32.0,
-            clamp_reference_height: CLAMP_REFERENCE_HEIGHT,
-            falloff_target: 1.0 / 1.9,
-            term: OcclusionTerm::Direction,
-            min_cos_angle: 0.2,
-            normalization: Normalization::Hits,
-            // Measured against reference AO (BENCHMARKS.md, "occlusion factor"): 3 minimises the
-            // error of the note's estimator on the room and nearly so on sphere-on-plane; the
-            // author's shader used 1.
-            occlusion_factor: 3.0,
-            mapping: OutputMapping::Smoothstep,
-            space: ComputeSpace::World,
-            normals: NormalSource::GBuffer,
-            thickness: DEFAULT_THICKNESS,
-            depth_ratio: DEFAULT_DEPTH_RATIO,
-        };
-        let horizon = AoParams {
-            estimator: Estimator::HorizonIntegral,
-            occlusion_factor: 1.0,
-            mapping: OutputMapping::Linear,
-            ..seed
-        };
-        let bitmask = AoParams {
-            estimator: Estimator::VisibilityBitmask,
-            ..horizon
-        };
-        match self {
-            Preset::Fast => AoParams {
-                directions: 4,
-                steps: 8,
-                ..seed
-            },
-            Preset::Seed => seed,
-            Preset::Horizon => horizon,
-            Preset::Default => bitmask,
-            Preset::High => AoParams {
-                directions: 16,
-                steps: 32,
-                max_radius_px: 64.0,
-                ..bitmask
-            },
-            Preset::Author => AoParams {
-                layout: DirectionLayout::SquarePerimeter,
-                directions: 8,
-                rotate_per_pixel: false,
-                steps: 32,
-                step_px: 1.0,
-                occlusion_factor: 1.0,
-                clamp_reference_height: 0.0,
-                ..seed
-            },
-        }
-    }
-
-    /// Lower-case name used on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Fast => "fast",
-            Preset::Seed => "seed",
-            Preset::Horizon => "horizon",
-            Preset::Default => "default",
-            Preset::High => "high",
-            Preset::Author => "author",
-        }
-    }
-}
-
-impl fmt::Display for Preset {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Preset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Preset::ALL
-            .into_iter()
-            .find(|p| p.name() == s)
-            .ok_or_else(|| format!("unknown preset '{s}' (expected fast, seed, horizon, default, high, author)"))
     }
 }
 
@@ -403,7 +210,7 @@ pub enum ParamError {
         /// Parameter name as on the command line.
         name: &'static str,
         /// Human-readable domain.
-        expected: &'static str,
+        expected: String,
         /// The rejected value.
         value: String,
     },
@@ -415,93 +222,9 @@ pub const MAX_STEPS: u32 = 1024;
 pub const MAX_DIRECTIONS: u32 = 256;
 
 impl AoParams {
-    /// Checks every field against its domain.
+    /// Checks every parameter against its domain ([`KNOBS`]): the first out of range is the error.
     pub fn validate(&self) -> Result<(), ParamError> {
-        fn check(ok: bool, name: &'static str, expected: &'static str, value: f32) -> Result<(), ParamError> {
-            if ok {
-                Ok(())
-            } else {
-                Err(ParamError::OutOfRange {
-                    name,
-                    expected,
-                    value: value.to_string(),
-                })
-            }
-        }
-        let d = self.directions as f32;
-        check(
-            (1..=MAX_DIRECTIONS).contains(&self.directions),
-            "directions",
-            "between 1 and 256",
-            d,
-        )?;
-        check(
-            (1..=MAX_STEPS).contains(&self.steps),
-            "steps",
-            "between 1 and 1024",
-            self.steps as f32,
-        )?;
-        check(
-            self.step_px.is_finite() && self.step_px >= 0.0,
-            "step-px",
-            "a finite number >= 0",
-            self.step_px,
-        )?;
-        check(
-            self.step_growth.is_finite() && self.step_growth >= 0.0,
-            "step-growth",
-            "a finite number >= 0",
-            self.step_growth,
-        )?;
-        let (name, value) = match self.radius {
-            RadiusMode::ObjectFraction(v) => ("radius-fraction", v),
-            RadiusMode::ViewFraction(v) => ("radius-fraction", v),
-            RadiusMode::World(v) => ("radius-world", v),
-        };
-        check(value.is_finite() && value > 0.0, name, "a finite number > 0", value)?;
-        check(
-            self.max_radius_px.is_finite() && self.max_radius_px >= 1.0,
-            "max-radius-px",
-            "a finite number >= 1",
-            self.max_radius_px,
-        )?;
-        check(
-            self.clamp_reference_height.is_finite() && self.clamp_reference_height >= 0.0,
-            "clamp-reference-height",
-            "a finite number >= 0",
-            self.clamp_reference_height,
-        )?;
-        check(
-            self.falloff_target > 0.0 && self.falloff_target <= 1.0,
-            "falloff-target",
-            "in (0, 1]",
-            self.falloff_target,
-        )?;
-        check(
-            (-1.0..1.0).contains(&self.min_cos_angle),
-            "min-cos-angle",
-            "in [-1, 1)",
-            self.min_cos_angle,
-        )?;
-        check(
-            self.occlusion_factor.is_finite() && self.occlusion_factor >= 0.0,
-            "occlusion-factor",
-            "a finite number >= 0",
-            self.occlusion_factor,
-        )?;
-        check(
-            self.thickness.is_finite() && self.thickness >= 0.0,
-            "thickness",
-            "a finite number >= 0",
-            self.thickness,
-        )?;
-        check(
-            self.depth_ratio.is_finite() && self.depth_ratio >= 0.0,
-            "depth-ratio",
-            "a finite number >= 0",
-            self.depth_ratio,
-        )?;
-        Ok(())
+        KNOBS.iter().try_for_each(|knob| knob.check(self))
     }
 
     /// The pixel-radius clamp of a frame `height` pixels high: `max_radius_px`, scaled by
