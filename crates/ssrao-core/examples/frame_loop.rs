@@ -3,7 +3,7 @@
 //! real-time caller does), and prints the mean time per frame.
 //!
 //! `cargo run --release -p ssrao-core --example frame_loop -- [SCENE] [PRESET] [FRAMES]`
-//! (defaults: `default default 20`; SCENE a built-in scene or a file); `scripts/instructions`
+//! (defaults: `default default 20`; SCENE a built-in scene or a file); `scripts/bench/instructions`
 //! counts its instructions per frame.
 
 use ssrao_core::{AoImage, AoKernel, Preset, Projection};

@@ -95,6 +95,7 @@ impl GpuContext {
 
 /// Runs `f`, turning any wgpu validation or out-of-memory error it raises into an error (wgpu's
 /// default is to panic).
+#[cfg(feature = "scene")]
 pub(crate) fn checked<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Result<T, GpuError> {
     let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);

@@ -16,30 +16,38 @@
 //!
 //! Another application uses [`AoPass`] alone: hand it a depth texture (standard or reverse-Z,
 //! perspective or orthographic, optional normals) and the projection, get an AO texture back.
-//! See `examples/aopass.rs`.
+//! See `examples/aopass.rs`. The G-buffer passes, [`Renderer`] and the per-vertex variant need
+//! ssrao's scenes and sit behind the default feature `scene`; with `default-features = false`
+//! the crate depends on `ssrao-core` and wgpu alone (no file parsers).
 
 mod ao_pass;
 mod context;
+#[cfg(feature = "scene")]
 mod gbuffer_pass;
 #[doc(hidden)]
 pub mod layout;
 mod post;
 mod readback;
+#[cfg(feature = "scene")]
 mod renderer;
 #[doc(hidden)]
 pub mod shaders;
 mod uniforms;
+#[cfg(feature = "scene")]
 mod vertex_ao;
 
 pub use ao_pass::{AoInputs, AoPass, DepthConvention, DepthInput, AO_FORMAT};
 pub use context::{GpuContext, NO_GPU_ENV};
+#[cfg(feature = "scene")]
 pub use gbuffer_pass::{GBufferPass, GBufferTargets, SceneGpu, ALBEDO_FORMAT, NORMAL_FORMAT};
 pub use post::{BlurPass, CompositePass, COLOR_FORMAT};
 pub use readback::{read_region, read_texture};
+#[cfg(feature = "scene")]
 pub use renderer::{FrameOutput, FrameSource, PassTimings, RenderOptions, Renderer};
 #[doc(hidden)]
 pub use uniforms::uniform_layouts;
 pub use uniforms::ViewInfo;
+#[cfg(feature = "scene")]
 pub use vertex_ao::VertexAoPass;
 
 /// Why the GPU path could not run.

@@ -96,6 +96,7 @@ pub(crate) fn map_buffer(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result
 }
 
 /// f32 values of a texture with 4-byte float texels (R32Float).
+#[cfg(feature = "scene")]
 pub(crate) fn read_f32(
     device: &wgpu::Device,
     queue: &wgpu::Queue,

@@ -323,7 +323,9 @@ gpu_struct! {
     }
 }
 
+#[cfg(feature = "scene")]
 impl FrameUniforms {
+    /// The uniforms of `camera`.
     pub fn new(camera: &Camera) -> FrameUniforms {
         let view = camera.view_matrix();
         let info = ViewInfo::from_camera(camera);

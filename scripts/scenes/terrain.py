@@ -3,7 +3,7 @@
 120 x 120 vertices, placed at UTM-like coordinates (512000, 300, 4100000) as survey data is, so it
 also exercises the loader's recentring. Used by BENCHMARKS.md ("Heightfields").
 
-Usage: scripts/terrain.py OUTPUT.ply
+Usage: scripts/scenes/terrain.py OUTPUT.ply
 """
 import math
 import sys

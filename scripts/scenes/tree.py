@@ -3,7 +3,7 @@
 (tree.obj, tree.mtl, leaf.png in the folder given), on an eight-sided trunk. Foliage as games
 and architectural scenes draw it, for AO on cut-out surfaces. Used by BENCHMARKS.md ("Foliage").
 
-    python3 scripts/tree.py OUT_DIR
+    python3 scripts/scenes/tree.py OUT_DIR
 """
 import math
 import os

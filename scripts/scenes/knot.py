@@ -4,7 +4,7 @@ normals (the loader smooths them) and wound inside out, as exported meshes somet
 smooth coarse mesh whose interpolated normals face away from the eye along every silhouette.
 Used by BENCHMARKS.md ("Normals along silhouettes").
 
-Usage: scripts/knot.py OUTPUT.obj
+Usage: scripts/scenes/knot.py OUTPUT.obj
 """
 import math
 import sys

@@ -4,7 +4,7 @@ overlapping the 400 placed before it) in a 20 x 12 x 20 box as a LAMMPS dump wit
 three types: a porous packing whose gaps show grains that hide others. Used by BENCHMARKS.md
 ("Particles").
 
-Usage: scripts/pour.py OUTPUT.lammpstrj
+Usage: scripts/scenes/pour.py OUTPUT.lammpstrj
 """
 import math
 import random
