@@ -1,6 +1,7 @@
 //! File loaders: the format is chosen by extension (a trailing `.gz` is decompressed
 //! transparently) and, where the extension says nothing, by the first bytes of the content.
 
+mod common;
 mod dicom;
 mod mesh;
 mod metaimage;
@@ -18,7 +19,7 @@ pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, Mol
 pub use volume::{otsu_threshold, raw_sidecar_path, VolumeOptions};
 
 use crate::Scene;
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -252,32 +253,6 @@ pub(crate) fn first_of(mut scene: Scene, count: u64, what: &str) -> Scene {
     scene
 }
 
-/// How far from the origin, in multiples of its half-diagonal, a box of points may lie before
-/// it is recentred: there f32 coordinates resolve 1.2e-4 of the box, about the depth precision of
-/// a 16-bit buffer, and ordinary files (a molecule off its origin, a building beside its site's)
-/// stay as they are.
-const FAR: f64 = 1000.0;
-
-/// The centre of the bounding box of `points` if it lies more than [`FAR`] half-diagonals from
-/// the origin, else zero: the shift that keeps f32 coordinates precise.
-pub(crate) fn far_offset(points: impl IntoIterator<Item = DVec3>) -> DVec3 {
-    let (min, max) = points.into_iter().filter(|p| p.is_finite()).fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(min, max), p| (min.min(p), max.max(p)),
-    );
-    let centre = (min + max) * 0.5;
-    if centre.is_finite() && centre.length() > FAR * ((max - min) * 0.5).length() {
-        centre
-    } else {
-        DVec3::ZERO
-    }
-}
-
-/// `points` (read in f64) less `offset`, as f32.
-pub(crate) fn shifted(points: &[DVec3], offset: DVec3) -> Vec<Vec3> {
-    points.iter().map(|&p| (p - offset).as_vec3()).collect()
-}
-
 /// The bounding radii ssrao renders, in the file's units. The pipeline is in 32-bit floats,
 /// where products of three lengths (the ray caster's triangle test) leave the normal range
 /// outside these; within them a scene gives the same AO in any units (tested from 1e-11 to
@@ -375,7 +350,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     };
     // Loaders that read f64 have recentred already; for the others (f32 formats: STL, glTF)
     // this keeps the precision the file has through the camera and G-buffer arithmetic.
-    let shift = far_offset([min.as_dvec3(), max.as_dvec3()]);
+    let shift = common::far_offset([min.as_dvec3(), max.as_dvec3()]);
     if shift != DVec3::ZERO {
         scene.recentre(shift);
     }

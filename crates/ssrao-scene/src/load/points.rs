@@ -165,8 +165,8 @@ pub(super) fn point_scene(
     if positions.is_empty() {
         return Err(LoadError::new(path, "the file holds no points"));
     }
-    let offset = super::far_offset(positions.iter().copied());
-    let points = super::shifted(positions, offset);
+    let offset = crate::load::common::far_offset(positions.iter().copied());
+    let points = crate::load::common::shifted(positions, offset);
     let (radii, how) = match (radii, radius) {
         (Some(radii), _) => {
             if let Some(bad) = radii.iter().position(|r| !(r.is_finite() && *r > 0.0)) {
@@ -206,7 +206,7 @@ pub(super) fn point_scene(
         })
         .collect();
     scene.view = ViewHint::Framing {
-        direction: super::mesh::framing_direction(scene.bounds()),
+        direction: crate::load::common::framing_direction(scene.bounds()),
         up: Vec3::Y,
     };
     scene.offset = offset;
@@ -344,7 +344,7 @@ pub(super) fn load_point_list(
         };
         colors
             .iter()
-            .map(|c| super::mesh::srgb_to_linear([c[0] as f32, c[1] as f32, c[2] as f32], scale))
+            .map(|c| crate::load::common::srgb_to_linear([c[0] as f32, c[1] as f32, c[2] as f32], scale))
             .collect()
     } else {
         Vec::new()

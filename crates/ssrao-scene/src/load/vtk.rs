@@ -5,7 +5,7 @@
 //! corners), as ParaView, VTK and meshio write them, and their parallel forms (`.pvti`, `.pvtp`,
 //! `.pvtu`: pieces in serial files beside them). Lines and vertices are not drawn.
 
-use super::mesh::{build_mesh, mesh_scene, triangulate_polygon, MeshOptions};
+use super::mesh::build::{build_mesh, mesh_scene, triangulate_polygon, MeshOptions};
 use super::volume::{volume_scene, VolumeOptions};
 use super::LoadError;
 use crate::Scene;
@@ -365,12 +365,12 @@ impl Surface {
     }
 
     fn into_scene(mut self, path: &Path, options: &MeshOptions) -> Result<Scene, LoadError> {
-        let offset = super::far_offset(self.points.iter().copied());
-        let positions = super::shifted(&self.points, offset);
+        let offset = crate::load::common::far_offset(self.points.iter().copied());
+        let positions = crate::load::common::shifted(&self.points, offset);
         for polygon in &self.polygons {
             triangulate_polygon(&positions, polygon, &mut self.triangles);
         }
-        super::mesh::check_indices(path, &self.triangles, positions.len())?;
+        super::mesh::build::check_indices(path, &self.triangles, positions.len())?;
         if self.triangles.is_empty() {
             return Err(LoadError::new(
                 path,

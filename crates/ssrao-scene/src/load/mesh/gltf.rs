@@ -1,0 +1,334 @@
+//! glTF and GLB (gltf): node transforms, `KHR_mesh_quantization`, `COLOR_0`, base colour
+//! textures with `KHR_texture_transform`, cut-out (`MASK`) materials.
+
+use super::build::{build_textured_mesh, check_indices, mesh_scene, MeshOptions, Surface};
+use crate::load::LoadError;
+use crate::Scene;
+use glam::{DVec3, Mat4, Vec3};
+use std::path::Path;
+
+/// The first of `required` (a file's `extensionsRequired`) that encodes geometry ssrao does not
+/// decode, as the error to report.
+fn undecoded_extension<'a>(mut required: impl Iterator<Item = &'a str>) -> Option<String> {
+    const UNDECODED: [&str; 2] = ["KHR_draco_mesh_compression", "EXT_meshopt_compression"];
+    required.find(|e| UNDECODED.contains(e)).map(|e| {
+        format!("the file's geometry needs the extension {e}, which ssrao does not decode; export it uncompressed")
+    })
+}
+
+/// `uv` moved by a glTF texture's `KHR_texture_transform` (the extension's order: scale, then
+/// rotation, then offset), or as it is without one. The rotation is counter-clockwise in the
+/// v-down UV space, as Babylon, three.js, Blender and the extension's test model have it; the
+/// GLSL listing in the extension's text rotates the other way (KhronosGroup/glTF issue 1563).
+fn texture_transform(transform: Option<&gltf::texture::TextureTransform>, uv: glam::Vec2) -> glam::Vec2 {
+    let Some(t) = transform else { return uv };
+    let scaled = uv * glam::Vec2::from(t.scale());
+    let (sin, cos) = t.rotation().sin_cos();
+    glam::Vec2::new(cos * scaled.x + sin * scaled.y, -sin * scaled.x + cos * scaled.y) + glam::Vec2::from(t.offset())
+}
+
+/// Why the gltf crate failed on a file, where the reason is one ssrao can name better than its
+/// schema error: glTF 1.0 (a different schema) and compressed geometry. Read from the JSON, so
+/// only on the failure path.
+fn gltf_unsupported(bytes: &[u8]) -> Option<String> {
+    const UPGRADE: &str = "ssrao reads glTF 2.0; convert the file (e.g. with Blender or gltf-pipeline)";
+    let json = if bytes.starts_with(b"glTF") {
+        let version = bytes.get(4..8).map(|v| u32::from_le_bytes([v[0], v[1], v[2], v[3]]));
+        if version != Some(2) {
+            return Some(format!(
+                "binary glTF version {} is not supported: {UPGRADE}",
+                version.unwrap_or(0)
+            ));
+        }
+        // The JSON chunk: length at byte 12, type at 16, data from 20.
+        let length = bytes
+            .get(12..16)
+            .map(|v| u32::from_le_bytes([v[0], v[1], v[2], v[3]]) as usize)?;
+        bytes.get(20..20usize.checked_add(length)?)?
+    } else {
+        bytes
+    };
+    let root: serde_json::Value = serde_json::from_slice(json).ok()?;
+    if let Some(version) = root.pointer("/asset/version").and_then(|v| v.as_str()) {
+        if !version.starts_with('2') {
+            return Some(format!("glTF {version} is not supported: {UPGRADE}"));
+        }
+    }
+    undecoded_extension(
+        root.get("extensionsRequired")?
+            .as_array()?
+            .iter()
+            .filter_map(|e| e.as_str()),
+    )
+}
+
+/// The three-component vectors of an accessor stored as integers, as `KHR_mesh_quantization`
+/// allows for positions and normals (gltfpack writes them): signed or unsigned bytes and shorts,
+/// normalised (`max(c / 127, -1)`, `c / 255`, `max(c / 32767, -1)`, `c / 65535`) or not.
+/// `Ok(None)` for float accessors, which the gltf crate reads.
+fn quantized_vec3(accessor: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> Result<Option<Vec<Vec3>>, String> {
+    use gltf::accessor::{DataType, Dimensions};
+    let data_type = accessor.data_type();
+    if data_type == DataType::F32 {
+        return Ok(None);
+    }
+    let what = || format!("accessor {}", accessor.index());
+    if accessor.dimensions() != Dimensions::Vec3 || data_type == DataType::U32 {
+        return Err(format!(
+            "{}: a position or normal must be 3 floats, bytes or shorts",
+            what()
+        ));
+    }
+    let (Some(view), None) = (accessor.view(), accessor.sparse()) else {
+        return Err(format!("{}: sparse quantized vectors are not supported", what()));
+    };
+    let component = data_type.size();
+    let element = 3 * component;
+    let stride = view.stride().unwrap_or(element);
+    let data = &buffers
+        .get(view.buffer().index())
+        .ok_or_else(|| format!("{}: its buffer is missing", what()))?
+        .0;
+    let start = view.offset() + accessor.offset();
+    let count = accessor.count();
+    let end = start + stride * count.saturating_sub(1) + element;
+    if count > 0 && (stride < element || end > view.offset() + view.length() || end > data.len()) {
+        return Err(format!("{}: its elements lie outside its buffer view", what()));
+    }
+    let normalized = accessor.normalized();
+    let decode = |bytes: &[u8]| -> f32 {
+        match data_type {
+            DataType::I8 if normalized => (bytes[0] as i8 as f32 / 127.0).max(-1.0),
+            DataType::I8 => bytes[0] as i8 as f32,
+            DataType::U8 if normalized => bytes[0] as f32 / 255.0,
+            DataType::U8 => bytes[0] as f32,
+            DataType::I16 if normalized => (i16::from_le_bytes([bytes[0], bytes[1]]) as f32 / 32767.0).max(-1.0),
+            DataType::I16 => i16::from_le_bytes([bytes[0], bytes[1]]) as f32,
+            DataType::U16 if normalized => u16::from_le_bytes([bytes[0], bytes[1]]) as f32 / 65535.0,
+            DataType::U16 => u16::from_le_bytes([bytes[0], bytes[1]]) as f32,
+            DataType::U32 | DataType::F32 => unreachable!("handled above"),
+        }
+    };
+    Ok(Some(
+        (0..count)
+            .map(|i| {
+                let at = start + i * stride;
+                Vec3::from_array(std::array::from_fn(|k| {
+                    decode(&data[at + k * component..at + (k + 1) * component])
+                }))
+            })
+            .collect(),
+    ))
+}
+
+/// The triangles of a primitive's index list in its mode; points and lines have none.
+fn primitive_triangles(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]> {
+    use gltf::mesh::Mode;
+    match mode {
+        Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        // Every other triangle of a strip is flipped back to the strip's winding.
+        Mode::TriangleStrip => (0..indices.len().saturating_sub(2))
+            .map(|i| {
+                let [a, b, c] = [indices[i], indices[i + 1], indices[i + 2]];
+                if i % 2 == 0 {
+                    [a, b, c]
+                } else {
+                    [b, a, c]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (1..indices.len().saturating_sub(1))
+            .map(|i| [indices[0], indices[i], indices[i + 1]])
+            .collect(),
+        Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip => Vec::new(),
+    }
+}
+
+pub(crate) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
+    match gltf::Gltf::from_slice(bytes) {
+        Ok(gltf) => {
+            if let Some(message) = undecoded_extension(gltf.document.extensions_required()) {
+                return Err(LoadError::new(path, message));
+            }
+            gltf_scene(path, gltf, options)
+        }
+        Err(error) => {
+            if let Some(message) = gltf_unsupported(bytes) {
+                return Err(LoadError::new(path, message));
+            }
+            let gltf::Error::Validation(errors) = error else {
+                return Err(LoadError::new(path, format!("glTF: {error}")));
+            };
+            // Exporters leave out fields the schema requires but drawing does not use (accessor
+            // bounds, most often); like other viewers, such files are read anyway, and only when
+            // that fails too (a panic of the reader on inconsistent data included) is the
+            // schema's complaint reported.
+            let lenient = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let gltf = gltf::Gltf::from_slice_without_validation(bytes).ok()?;
+                gltf_scene(path, gltf, options)
+                    .ok()
+                    .filter(|scene| !scene.meshes.is_empty())
+            }));
+            lenient
+                .ok()
+                .flatten()
+                .ok_or_else(|| LoadError::new(path, format!("glTF: {}", gltf::Error::Validation(errors))))
+        }
+    }
+}
+
+/// The triangles of every node's meshes, placed by the node's world transform.
+fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Scene, LoadError> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
+    let mut meshes = Vec::new();
+    let mut textures = crate::load::textures::TextureCache::default();
+    // The base colour textures of every material a primitive uses, decoded in parallel first
+    // (images no material uses never are), and only what is made of them kept: decoded, a
+    // scene's textures would take gigabytes.
+    {
+        use crate::load::textures::{ImageJob, ImageSource, MaskRule};
+        let mut jobs = Vec::new();
+        for primitive in gltf
+            .document
+            .meshes()
+            .flat_map(|mesh| mesh.primitives().collect::<Vec<_>>())
+        {
+            let material = primitive.material();
+            let pbr = material.pbr_metallic_roughness();
+            let Some(info) = pbr.base_color_texture() else { continue };
+            let source = info.texture().source();
+            let masks = if material.alpha_mode() == gltf::material::AlphaMode::Mask {
+                let cutoff = material.alpha_cutoff().unwrap_or(crate::load::textures::DEFAULT_CUTOFF);
+                vec![MaskRule::Gltf {
+                    factor: pbr.base_color_factor()[3],
+                    cutoff,
+                }]
+            } else {
+                Vec::new()
+            };
+            let source = ImageSource::Gltf(source.index(), source.source());
+            ImageJob {
+                source,
+                color: true,
+                masks,
+            }
+            .merge_into(&mut jobs);
+        }
+        textures.prefetch(jobs, &buffers, base);
+    }
+    let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
+    let roots: Vec<gltf::Node> = match scene {
+        Some(s) => s.nodes().collect(),
+        None => gltf.document.nodes().collect(),
+    };
+    // A node hierarchy is a forest: a path longer than the number of nodes has a cycle.
+    let node_count = gltf.document.nodes().len();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY, 1)).collect();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > node_count {
+            return Err(LoadError::new(
+                path,
+                format!(
+                    "glTF: node {} is its own ancestor (the node hierarchy has a cycle)",
+                    node.index()
+                ),
+            ));
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        for child in node.children() {
+            stack.push((child, world, depth + 1));
+        }
+        let Some(mesh) = node.mesh() else { continue };
+        let normal_matrix = world.inverse().transpose();
+        for primitive in mesh.primitives() {
+            let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let quantized = |semantic: gltf::Semantic| -> Result<Option<Vec<Vec3>>, LoadError> {
+                match primitive.get(&semantic) {
+                    Some(accessor) => {
+                        quantized_vec3(&accessor, &buffers).map_err(|e| LoadError::new(path, format!("glTF: {e}")))
+                    }
+                    None => Ok(None),
+                }
+            };
+            let mut positions: Vec<Vec3> = match quantized(gltf::Semantic::Positions)? {
+                Some(positions) => positions,
+                None => match reader.read_positions() {
+                    Some(positions) => positions.map(Vec3::from).collect(),
+                    None => continue,
+                },
+            };
+            positions.iter_mut().for_each(|p| *p = world.transform_point3(*p));
+            let mut normals = match quantized(gltf::Semantic::Normals)? {
+                Some(normals) => Some(normals),
+                None => reader.read_normals().map(|n| n.map(Vec3::from).collect::<Vec<_>>()),
+            };
+            for normal in normals.iter_mut().flatten() {
+                *normal = normal_matrix.transform_vector3(*normal);
+            }
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..positions.len() as u32).collect(),
+            };
+            let triangles = primitive_triangles(primitive.mode(), &indices);
+            if triangles.is_empty() {
+                continue;
+            }
+            check_indices(path, &triangles, positions.len())?;
+            let c = primitive.material().pbr_metallic_roughness().base_color_factor();
+            // COLOR_0 is linear and multiplies the base colour (glTF 2.0, 3.9.2).
+            let colors = reader
+                .read_colors(0)
+                .map(|colors| {
+                    colors
+                        .into_rgb_f32()
+                        .map(|v| [v[0] * c[0], v[1] * c[1], v[2] * c[2]])
+                        .collect()
+                })
+                .unwrap_or_default();
+            // The base colour texture multiplies the base colour. alphaMode MASK: its alpha (times
+            // the factor's) cut at alphaCutoff. BLEND is drawn opaque: what a half-transparent
+            // surface occludes is not defined.
+            let material = primitive.material();
+            let surface = material
+                .pbr_metallic_roughness()
+                .base_color_texture()
+                .and_then(|info| {
+                    // KHR_texture_transform: offset, rotation and scale of the coordinates, and
+                    // which set they are.
+                    let transform = info.texture_transform();
+                    let set = transform
+                        .as_ref()
+                        .and_then(|t| t.tex_coord())
+                        .unwrap_or(info.tex_coord());
+                    let uvs: Vec<glam::Vec2> = reader
+                        .read_tex_coords(set)?
+                        .into_f32()
+                        .map(|uv| texture_transform(transform.as_ref(), glam::Vec2::from(uv)))
+                        .collect();
+                    let index = info.texture().source().index();
+                    let cutoff = material.alpha_cutoff().unwrap_or(crate::load::textures::DEFAULT_CUTOFF);
+                    let mask = (material.alpha_mode() == gltf::material::AlphaMode::Mask)
+                        .then(|| textures.gltf_mask(index, c[3], cutoff))
+                        .flatten();
+                    Some(Surface {
+                        uvs,
+                        mask,
+                        texture: textures.gltf_color(index),
+                    })
+                })
+                .unwrap_or_default();
+            meshes.push(build_textured_mesh(
+                positions,
+                normals,
+                colors,
+                triangles,
+                [c[0], c[1], c[2]],
+                surface,
+                options,
+            ));
+        }
+    }
+    Ok(mesh_scene(path, meshes, DVec3::ZERO))
+}
