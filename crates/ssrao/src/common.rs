@@ -1,6 +1,6 @@
 //! What every command shares: loading the scene, building the camera, errors.
 
-use crate::cli::{SceneArgs, ViewArgs};
+use crate::args::{Backend, SceneArgs, ViewArgs};
 use crate::output::WriteError;
 use glam::DVec3;
 use ssrao_core::{AoError, Camera, Projection};
@@ -38,8 +38,8 @@ pub enum CliError {
 /// software rasteriser (llvmpipe, SwiftShader, WARP) unless `needs_gpu`: ssrao's CPU kernel is
 /// several times faster than its own shaders run on a software adapter, and it is the reference.
 /// `gpu` takes any adapter and fails when there is none.
-pub fn gpu_renderer(backend: crate::cli::Backend, needs_gpu: bool) -> Result<Option<ssrao_wgpu::Renderer>, CliError> {
-    use crate::cli::Backend;
+pub fn gpu_renderer(backend: Backend, needs_gpu: bool) -> Result<Option<ssrao_wgpu::Renderer>, CliError> {
+    use crate::args::Backend;
     if backend == Backend::Cpu {
         return Ok(None);
     }

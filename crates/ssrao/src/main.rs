@@ -1,13 +1,10 @@
 //! `ssrao`: screen-space ray-cast ambient occlusion from the command line.
 
-mod bench;
-mod buffers;
+mod args;
 mod cli;
+mod commands;
 mod common;
-mod eval;
 mod output;
-mod render;
-mod sweep;
 mod view;
 
 use clap::Parser;
@@ -31,14 +28,14 @@ fn main() -> ExitCode {
     let cli = cli::Cli::parse();
     let command = cli
         .command
-        .unwrap_or_else(|| cli::Command::Render(cli::RenderArgs::defaults()));
+        .unwrap_or_else(|| cli::Command::Render(commands::render::RenderArgs::defaults()));
     let result = match command {
-        cli::Command::Render(args) => render::run(&args),
-        cli::Command::Reference(args) => eval::run_reference(&args),
-        cli::Command::Eval(args) => eval::run_eval(&args),
-        cli::Command::Bench(args) => bench::run(&args),
+        cli::Command::Render(args) => commands::render::run(&args),
+        cli::Command::Reference(args) => commands::reference::run(&args),
+        cli::Command::Eval(args) => commands::eval::run(&args),
+        cli::Command::Bench(args) => commands::bench::run(&args),
         cli::Command::View(args) => view::run(&args),
-        cli::Command::Ao(args) => buffers::run(&args),
+        cli::Command::Ao(args) => commands::ao::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

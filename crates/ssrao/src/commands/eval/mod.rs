@@ -1,87 +1,60 @@
-//! `ssrao reference` and `ssrao eval`: the ray-traced truth, and the screen-space estimate
-//! measured against it at a matched world radius.
+//! `ssrao eval`: the screen-space estimate measured against the ray-traced truth at a matched
+//! world radius, for one parameter set or a sweep of them ([`sweep`]).
 
-use crate::cli::{EvalArgs, ReferenceArgs};
+mod estimate;
+mod sweep;
+
+use crate::args::{AoArgs, Backend, FrameArgs, SceneArgs, ViewArgs};
+use crate::commands::reference::{map_reference_error, progress, reference_radius};
 use crate::common::{describe, load_scene, make_camera, ms, resolve_guard_band, CliError};
 use crate::output::{report, write_all, FileFormat, ImageData, OutputImage};
-use indicatif::{ProgressBar, ProgressStyle};
+use clap::Parser;
+use estimate::Estimate;
 use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, ErrorMetrics, RadiusMode};
 use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// Arguments of `ssrao eval`.
+#[derive(Debug, Clone, Parser)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    #[command(flatten)]
+    pub frame: FrameArgs,
+    /// Reference rays per pixel.
+    #[arg(long, default_value_t = 256)]
+    pub samples: u32,
+    /// Random seed of the reference.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Prefix of the images written: PREFIX-heatmap.png and PREFIX-side.png.
+    #[arg(long, short, default_value = "ssrao-eval")]
+    pub output: PathBuf,
+    /// Also write the metrics as JSON to this file ("-" for standard output, the report then going
+    /// to standard error).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Quality sweep instead of one estimate: estimator {seed, horizon, bitmask} x directions {4, 8, 16} x
+    /// steps {8, 16, 32} against one reference, with the Pareto front of error against cost.
+    #[arg(long)]
+    pub sweep: bool,
+    /// Where the screen-space AO and blur run (on the same ray-cast G-buffer either way; the
+    /// reference is always the CPU ray tracer). The sweep's cost axis is then GPU time.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// With --sweep: plot MAE against milliseconds to this SVG file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
 /// Pixel-radius clamp used by `eval` unless one is given: high enough that the screen-space
 /// radius is the world radius everywhere in view.
 const EVAL_MAX_RADIUS_PX: f32 = 4096.0;
-
-fn progress(rows: u32, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(rows as u64);
-    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows, {eta} left") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(what.to_string());
-    bar
-}
-
-fn reference_radius(given: Option<f32>, bounding_radius: f32) -> Result<f32, CliError> {
-    let r = given.unwrap_or(0.1 * bounding_radius);
-    if !(r.is_finite() && r > 0.0) {
-        return Err(CliError::Parameter(format!(
-            "radius-world must be a finite number > 0, got {r}"
-        )));
-    }
-    Ok(r)
-}
-
-fn map_reference_error(e: ssrao_trace::ReferenceError) -> CliError {
-    CliError::Parameter(e.to_string())
-}
-
-/// Runs `ssrao reference`.
-pub fn run_reference(args: &ReferenceArgs) -> Result<(), CliError> {
-    let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
-    let scene = load_scene(&args.scene)?;
-    let camera = make_camera(&args.view, &scene)?;
-    let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
-    let radius = reference_radius(args.radius_world, bounding_radius)?;
-    report!("ssrao reference: {}", describe(&scene, &camera));
-    report!(
-        "  world radius {radius}, {} rays per pixel, seed {}",
-        args.samples,
-        args.seed
-    );
-    let tracer = Tracer::new(&scene);
-    let gbuffer = render_gbuffer_with(&tracer, &camera);
-    let t = Instant::now();
-    let bar = progress(camera.height, "reference AO");
-    let params = ReferenceParams {
-        radius,
-        samples: args.samples,
-        seed: args.seed,
-    };
-    let ao = reference_ao(&tracer, &camera, &gbuffer, &params, Some(&bar)).map_err(map_reference_error)?;
-    bar.finish_and_clear();
-    report!("  reference {:.1} ms", ms(t.elapsed()));
-    let image = OutputImage {
-        path: args.output.clone(),
-        width: camera.width,
-        height: camera.height,
-        data: ImageData::Grey(ao.data),
-    };
-    write_all(&[image], format)?;
-    report!("  wrote {}", args.output.display());
-    Ok(())
-}
-
-/// One screen-space estimate compared with the reference.
-pub struct Estimate {
-    /// The blurred AO image.
-    pub image: AoImage,
-    /// Its error against the reference.
-    pub metrics: ErrorMetrics,
-    /// Milliseconds for AO and blur.
-    pub ms: f64,
-}
 
 /// Signed error as colour: red where the estimate is darker than the truth, blue where it is
 /// lighter, white where they agree; saturates at 0.25.
@@ -111,7 +84,7 @@ pub fn metrics_json(metrics: &ErrorMetrics, radius: f32, extra: &[(&str, serde_j
 }
 
 /// Runs `ssrao eval`.
-pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
+pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     crate::output::reserve_stdout_for(args.json.as_deref());
     let mut params = args.ao.ao_params();
     let guard = resolve_guard_band(
@@ -202,7 +175,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<(), CliError> {
         })
     };
     if args.sweep {
-        return crate::sweep::run(args, &scene.name, radius, &params, &estimate);
+        return sweep::run(args, &scene.name, radius, &params, &estimate);
     }
     let Estimate {
         image: ssao,

@@ -1,13 +1,123 @@
 //! `ssrao render`: G-buffer by ray casting, AO, blur, shading, output.
 
-use crate::cli::{Pass, RenderArgs};
+use crate::args::{AoArgs, Backend, FrameArgs, SceneArgs, ViewArgs};
 use crate::common::{
     check_frame_memory, describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError,
 };
 use crate::output::{write_all, FileFormat, ImageData, OutputImage};
+use clap::{Parser, ValueEnum};
+use ssrao_core::ShadingMode;
 use ssrao_core::{blur_ao, box_downsample, composite, compute_ao_with_stats, AoError, BlurParams, Camera, GBuffer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Arguments of `ssrao render`.
+#[derive(Debug, Clone, Parser)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    #[command(flatten)]
+    pub frame: FrameArgs,
+    /// Shading: ao, flat, lambert, sh, sh:PROBE (grace-cathedral, st-peters, galileos-tomb,
+    /// vine-street-kitchen, campus-sunset, funston-beach-sunset).
+    #[arg(long, default_value = "lambert")]
+    pub shading: ShadingMode,
+    /// Output image: PNG; 32-bit float OpenEXR with --exr or an .exr name; float32 NumPy arrays
+    /// with an .npy name (float files hold the buffers: linear colour, linear view depth, signed
+    /// view-space normals).
+    #[arg(long, short, default_value = "ssrao.png")]
+    pub output: PathBuf,
+    /// Which pass to write.
+    #[arg(long, value_enum, default_value = "shaded")]
+    pub pass: Pass,
+    /// Write 32-bit float OpenEXR instead of 8-bit PNG.
+    #[arg(long)]
+    pub exr: bool,
+    /// Where the passes run: gpu (wgpu: rasterised / impostor G-buffer, compute-shader AO), cpu
+    /// (ray-cast G-buffer, the reference kernel), auto (a hardware GPU when one exists).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Antialiasing for figures: render N x N samples per pixel and average them (AO and
+    /// shading; depth and normal passes take the centre sample). Radii, clamp and steps scale
+    /// with the frame, so the AO looks as at N = 1. The frame's sides must stay <= 16384.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8))]
+    pub supersample: u32,
+    /// Background of the shaded image: white, black, an sRGB colour as #rrggbb, or transparent
+    /// (a PNG or EXR with alpha: 0 off the scene, partial at supersampled edges).
+    #[arg(long, default_value = "white", value_parser = parse_background)]
+    pub background: Background,
+    /// Print per-pass GPU times (median of 5 frames, from timestamp queries).
+    #[arg(long)]
+    pub timings: bool,
+    /// The author's per-vertex variant: AO evaluated at mesh vertices and interpolated (GPU
+    /// backend; impostors and volumes keep per-pixel AO).
+    #[arg(long)]
+    pub per_vertex: bool,
+}
+
+impl RenderArgs {
+    /// The arguments of a bare `ssrao`.
+    pub fn defaults() -> RenderArgs {
+        RenderArgs::parse_from(["render"])
+    }
+}
+
+/// Which image `render` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Pass {
+    /// Ambient accessibility (1 = open, white).
+    Ao,
+    /// Shaded colour x AO.
+    Shaded,
+    /// Linear depth: near = white (PNG), or the view depth itself, 0 for background (EXR).
+    Depth,
+    /// View-space normals: as RGB `n * 0.5 + 0.5` (PNG), or signed (EXR).
+    Normal,
+    /// All four, as FILE-ao.png, FILE-shaded.png, FILE-depth.png, FILE-normal.png.
+    All,
+}
+
+/// The background of `render`'s shaded image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Background {
+    /// This colour, linear RGB.
+    Color([f32; 3]),
+    /// None: the image gets an alpha channel.
+    Transparent,
+}
+
+impl Background {
+    /// The colour the composite is given: black for a transparent background, whose colour then
+    /// counts for nothing (the alpha divides it out).
+    pub fn color(self) -> [f32; 3] {
+        match self {
+            Background::Color(color) => color,
+            Background::Transparent => [0.0; 3],
+        }
+    }
+}
+
+/// `--background`: white, black, transparent or #rrggbb (sRGB).
+fn parse_background(text: &str) -> Result<Background, String> {
+    match text.to_ascii_lowercase().as_str() {
+        "white" => return Ok(Background::Color([1.0; 3])),
+        "black" => return Ok(Background::Color([0.0; 3])),
+        "transparent" | "none" => return Ok(Background::Transparent),
+        _ => {}
+    }
+    let hex = text.strip_prefix('#').filter(|hex| hex.len() == 6 && hex.is_ascii());
+    let channel = |i: usize| hex.and_then(|hex| u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).ok());
+    match (channel(0), channel(1), channel(2)) {
+        (Some(r), Some(g), Some(b)) => Ok(Background::Color(
+            [r, g, b].map(|c| ssrao_core::shading::srgb_to_linear(c as f32 / 255.0)),
+        )),
+        _ => Err(format!("'{text}' is not white, black, transparent or #rrggbb")),
+    }
+}
 
 /// Largest side of a rendered frame (as for --width and --height).
 const MAX_FRAME_SIDE: u64 = 16384;
@@ -60,8 +170,8 @@ pub fn normal_image(gb: &GBuffer) -> Vec<[f32; 3]> {
 /// Whether `--backend auto` gives a frame `side` pixels on its longer side to the CPU because the
 /// GPU's textures reach only `max_texture_side` (a big supersampled figure on an adapter that
 /// allows 8192); `--backend gpu` reports it instead, and the per-vertex variant has no CPU twin.
-fn cpu_for_oversized_frame(backend: crate::cli::Backend, per_vertex: bool, side: u32, max_texture_side: u32) -> bool {
-    backend == crate::cli::Backend::Auto && !per_vertex && side > max_texture_side
+fn cpu_for_oversized_frame(backend: Backend, per_vertex: bool, side: u32, max_texture_side: u32) -> bool {
+    backend == Backend::Auto && !per_vertex && side > max_texture_side
 }
 
 /// Runs `ssrao render`.
@@ -176,7 +286,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         None => composite(&gbuffer, &ao, &render_camera, args.shading, background),
     });
     // A transparent background's alpha: the scene's coverage, averaged like the colours.
-    let transparent = args.background == crate::cli::Background::Transparent;
+    let transparent = args.background == Background::Transparent;
     let coverage: Option<Vec<f32>> = (transparent && shaded.is_some()).then(|| {
         (0..gbuffer.len())
             .map(|i| if gbuffer.is_covered(i) { 1.0 } else { 0.0 })
@@ -417,7 +527,7 @@ fn render_gpu(
 #[cfg(test)]
 mod tests {
     use super::cpu_for_oversized_frame;
-    use crate::cli::Backend;
+    use crate::args::Backend;
 
     #[test]
     fn auto_renders_frames_beyond_the_gpus_textures_on_the_cpu() {

@@ -21,7 +21,7 @@
 //! - the scene's bounding sphere (for the default radius, a fraction of it) is the sphere around
 //!   the box of the reconstructed points.
 
-use crate::cli::{AoArgs, FrameArgs};
+use crate::args::{AoArgs, FrameArgs};
 use crate::common::{ms, CliError};
 use crate::output::{write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};

@@ -1,9 +1,9 @@
 //! `ssrao eval --sweep`: error against the reference and cost over a grid of estimator options,
 //! with the Pareto front (no other configuration is both faster and more accurate).
 
-use crate::cli::EvalArgs;
+use super::estimate::Estimate;
+use super::EvalArgs;
 use crate::common::CliError;
-use crate::eval::Estimate;
 use crate::output::report;
 use ssrao_core::{AoParams, ErrorMetrics, Estimator, Preset};
 

@@ -3,12 +3,45 @@
 //! and as JSON. The CPU backend times the reference AO kernel; the GPU backend times every pass
 //! (G-buffer, AO, blur, composite) with timestamp queries.
 
-use crate::cli::{Backend, BenchArgs};
+use crate::args::{Backend, SceneArgs};
 use crate::common::{load_scene, CliError};
 use crate::output::report;
+use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{AoKernel, Preset, Projection};
+use std::path::PathBuf;
 use std::time::Instant;
+
+/// Arguments of `ssrao bench`.
+#[derive(Debug, Clone, Parser)]
+pub struct BenchArgs {
+    /// Loader options for file scenes (the positional file and --scene are ignored: see --scenes).
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Scenes: built-in names or files.
+    #[arg(long, value_delimiter = ',', default_values_t = ["default".to_string(), "sphere-on-plane".to_string(), "room".to_string()])]
+    pub scenes: Vec<String>,
+    /// Presets.
+    #[arg(long, value_delimiter = ',', default_values_t = ["fast".to_string(), "seed".to_string(), "default".to_string(), "high".to_string()])]
+    pub presets: Vec<String>,
+    /// Image sizes, WIDTHxHEIGHT.
+    #[arg(long, value_delimiter = ',', default_values_t = ["1280x720".to_string(), "1920x1080".to_string()])]
+    pub sizes: Vec<String>,
+    /// Runs per configuration (median and spread reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// Backends: cpu (the reference kernel, AO pass only) and gpu (every pass, GPU timestamps).
+    /// Without an adapter the gpu rows are skipped with a notice.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Backend::Cpu, Backend::Gpu])]
+    pub backends: Vec<Backend>,
+    /// A matrix that runs in seconds (CI): default and room, fast and default, 160x90, one run.
+    #[arg(long)]
+    pub tiny: bool,
+    /// Write the records as JSON to this file ("-" for standard output, the report then going to
+    /// standard error).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
 
 /// One measured configuration.
 #[derive(Debug, Clone)]
