@@ -8,6 +8,9 @@
 //! variants cap the run-time dispatch to show what each SIMD path gains (they allocate their
 //! image per frame).
 
+// criterion_group! and criterion_main! define undocumented items.
+#![allow(missing_docs)]
+
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ssrao_core::kernel::SimdLevel;
 use ssrao_core::{

@@ -175,6 +175,8 @@ impl RowPass<'_> {
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
+    // The row pass compiled for AVX2 (the same code, vectorised wider): needs AVX2 at run time.
+    #[allow(unsafe_code)]
     unsafe fn run_avx2(&self, y: usize, row: &mut [f32], scratch: &mut RowScratch) {
         self.run(y, row, scratch)
     }
@@ -286,6 +288,7 @@ fn pass(image: &AoImage, gbuffer: &GBuffer, params: &BlurParams, horizontal: boo
     };
     #[cfg(target_arch = "x86_64")]
     let avx2 = std::is_x86_feature_detected!("avx2") && std::env::var_os("SSRAO_NO_SIMD").is_none();
+    #[allow(unsafe_code)]
     out.data.par_chunks_mut(w.max(1)).enumerate().for_each_init(
         || RowScratch::new(w),
         |scratch, (y, row)| {

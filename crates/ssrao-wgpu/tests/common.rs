@@ -22,6 +22,7 @@ pub fn renderer() -> Option<Renderer> {
     }
 }
 
+/// A file of the repository, by its path from the root.
 pub fn repo_file(relative: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(relative)
 }
@@ -178,12 +179,14 @@ pub fn scene(kind: &str) -> Scene {
     }
 }
 
+/// The scene's default camera at `width` x `height`.
 pub fn camera(scene: &Scene, width: u32, height: u32, projection: Projection) -> Camera {
     scene
         .default_camera(projection, width, height)
         .expect("scene is not empty")
 }
 
+/// The default 45-degree perspective.
 pub fn perspective() -> Projection {
     Projection::Perspective { fov_y_deg: 45.0 }
 }

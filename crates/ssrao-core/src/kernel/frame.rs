@@ -13,6 +13,7 @@ use glam::{IVec2, Vec2, Vec3};
 use rayon::prelude::*;
 use std::borrow::Cow;
 
+/// The integration radius at one shaded point, after the pixel clamp.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Radius {
     /// Ray length in pixels, clamped to `[1, max_radius_px]`.

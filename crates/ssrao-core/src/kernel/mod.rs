@@ -332,6 +332,8 @@ impl AoKernel {
     /// [`AoKernel::compute`] writing into `out` (resized to the G-buffer), so that a caller
     /// rendering frame after frame reuses one image instead of allocating (and page-faulting in)
     /// a new one per frame.
+    // The dispatcher enters the SIMD paths at the instruction set it checked.
+    #[allow(unsafe_code)]
     pub fn compute_into(
         &mut self,
         gbuffer: &GBuffer,
@@ -541,6 +543,8 @@ fn by_band(out: &mut [f32], width: usize, band: impl Fn(u32, &mut [f32], &mut Ao
 }
 
 /// The per-vertex variant's values of `points` (see [`AoKernel::vertex_ao`]), in parallel.
+// As the dispatcher: the SIMD path at the instruction set the frame records.
+#[allow(unsafe_code)]
 fn vertices<P: PositionSource + Sync>(
     frame: &Frame<'_>,
     positions: &P,

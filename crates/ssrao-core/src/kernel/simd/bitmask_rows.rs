@@ -347,12 +347,14 @@ pub(crate) unsafe fn group_masks<const PERSPECTIVE: bool>(
     let table = group.table;
     let planned = table.planned as usize;
     debug_assert!(planned <= MAX_PLANNED);
-    let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(|c| _mm512_loadu_ps(c.as_ptr()));
+    // SAFETY (the loads of this block): each row of `lanes` holds 16 values, one vector.
+    let load = |row: &[f32; GROUP]| unsafe { _mm512_loadu_ps(row.as_ptr()) };
+    let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(load);
     let (position, normal, view) = (load3(&lanes.position), load3(&lanes.normal), load3(&lanes.view));
-    let plane_x = _mm512_loadu_ps(lanes.plane_x.as_ptr());
-    let radius_sq = _mm512_loadu_ps(lanes.radius_sq.as_ptr());
-    let [base, per_dx, per_dy, other] = lanes.tangent.each_ref().map(|field| _mm512_loadu_ps(field.as_ptr()));
-    let floor_scale = _mm512_loadu_ps(lanes.floor_scale.as_ptr());
+    let plane_x = load(&lanes.plane_x);
+    let radius_sq = load(&lanes.radius_sq);
+    let [base, per_dx, per_dy, other] = lanes.tangent.each_ref().map(load);
+    let floor_scale = load(&lanes.floor_scale);
     let floor_rounding = _mm512_set1_ps(RISE_FLOOR_ROUNDING);
     let (min_step, floor_slack) = (frame.min_plane_step, lanes.floor_slack);
     let step = frame.plane_step;
@@ -376,7 +378,7 @@ pub(crate) unsafe fn group_masks<const PERSPECTIVE: bool>(
     let mut starts = [0u16; MAX_PLANNED];
     let mut above_bits = [0u16; MAX_PLANNED];
     for (d, scales) in scales.iter().enumerate() {
-        let scale = _mm512_loadu_ps(scales.as_ptr());
+        let scale = load(scales);
         let marched = group.active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(scale, zero);
         if marched == 0 {
             masks[d] = [0; GROUP];
@@ -560,7 +562,8 @@ pub(crate) unsafe fn group_masks<const PERSPECTIVE: bool>(
             let bits = _mm512_andnot_si512(sectors_below_16(from), sectors_below_16(to));
             mask = _mm512_mask_or_epi32(mask, hides, mask, bits);
         }
-        _mm512_storeu_si512(masks[d].as_mut_ptr() as *mut __m512i, mask);
+        // SAFETY: each row of `masks` holds 16 masks, one vector.
+        unsafe { _mm512_storeu_si512(masks[d].as_mut_ptr() as *mut __m512i, mask) };
     }
     taps
 }

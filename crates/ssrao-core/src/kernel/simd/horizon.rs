@@ -425,67 +425,72 @@ pub(crate) unsafe fn horizon_group_avx512<const PERSPECTIVE: bool>(
     lanes: &HorizonLanes,
     horizons: &mut [[f32; GROUP]],
 ) -> u64 {
-    use std::arch::x86_64::*;
-    let table = group.table;
-    let active = group.active;
-    let planned = table.planned as usize;
-    let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(|c| _mm512_loadu_ps(c.as_ptr()));
-    let thickness_sq = _mm512_loadu_ps(lanes.thickness_sq.as_ptr());
-    let march = MarchLanes {
-        position: load3(&lanes.position),
-        normal: load3(&lanes.normal),
-        view: load3(&lanes.view),
-        radius_sq: _mm512_loadu_ps(lanes.radius_sq.as_ptr()),
-        thickness_sq,
-        line_scale: _mm512_loadu_ps(lanes.line_scale.as_ptr()),
-        reach_sq: _mm512_loadu_ps(lanes.reach_sq.as_ptr()),
-        thick: active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(thickness_sq, _mm512_setzero_ps()),
-    };
-    let plane_x = _mm512_loadu_ps(lanes.plane_x.as_ptr());
-    let step = frame.plane_step;
-    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
-    let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
-    let depths = split_depth.as_ptr().add(group.split_base);
-    // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
-    let mut taps = if group.bounded {
-        0
-    } else {
-        table.tap_count * active.count_ones() as u64
-    };
-    for (d, out) in horizons.iter_mut().enumerate().take(table.ranges.len()) {
-        let mut horizon = _mm512_set1_ps(-1.0);
-        // The lanes whose ray is still inside the image.
-        let mut alive = active;
-        for tap in table.row_taps.get_unchecked(d * planned..(d + 1) * planned) {
-            if group.bounded {
-                alive &= lanes_inside(group, columns, tap, width, height);
-                if alive == 0 {
-                    break;
+    // SAFETY: the caller's contract (`# Safety` of `horizon_group`): the CPU has AVX-512F, every
+    // active lane is a covered pixel whose taps (unless the group is bounded) lie inside the split
+    // layout, and the arrays read and written hold 16 lanes per row.
+    unsafe {
+        use std::arch::x86_64::*;
+        let table = group.table;
+        let active = group.active;
+        let planned = table.planned as usize;
+        let load3 = |v: &[[f32; GROUP]; 3]| v.each_ref().map(|c| _mm512_loadu_ps(c.as_ptr()));
+        let thickness_sq = _mm512_loadu_ps(lanes.thickness_sq.as_ptr());
+        let march = MarchLanes {
+            position: load3(&lanes.position),
+            normal: load3(&lanes.normal),
+            view: load3(&lanes.view),
+            radius_sq: _mm512_loadu_ps(lanes.radius_sq.as_ptr()),
+            thickness_sq,
+            line_scale: _mm512_loadu_ps(lanes.line_scale.as_ptr()),
+            reach_sq: _mm512_loadu_ps(lanes.reach_sq.as_ptr()),
+            thick: active & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(thickness_sq, _mm512_setzero_ps()),
+        };
+        let plane_x = _mm512_loadu_ps(lanes.plane_x.as_ptr());
+        let step = frame.plane_step;
+        let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+        let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
+        let depths = split_depth.as_ptr().add(group.split_base);
+        // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
+        let mut taps = if group.bounded {
+            0
+        } else {
+            table.tap_count * active.count_ones() as u64
+        };
+        for (d, out) in horizons.iter_mut().enumerate().take(table.ranges.len()) {
+            let mut horizon = _mm512_set1_ps(-1.0);
+            // The lanes whose ray is still inside the image.
+            let mut alive = active;
+            for tap in table.row_taps.get_unchecked(d * planned..(d + 1) * planned) {
+                if group.bounded {
+                    alive &= lanes_inside(group, columns, tap, width, height);
+                    if alive == 0 {
+                        break;
+                    }
                 }
+                // Samples that round to the centre pixel are padding, not taps.
+                if tap.inv_distance == 0.0 {
+                    continue;
+                }
+                if group.bounded {
+                    taps += alive.count_ones() as u64;
+                }
+                // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
+                // still alive); the other lanes load nothing.
+                let depth = _mm512_maskz_loadu_ps(
+                    alive,
+                    depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
+                );
+                // `VisibilityMarch::sample_position`'s coordinates, the tap's part computed once.
+                let coords_x = _mm512_add_ps(plane_x, _mm512_set1_ps(tap.dx as f32 * step.x));
+                let coords_y = _mm512_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
+                let (valid, key) = sample_key::<PERSPECTIVE>(&march, alive, depth, coords_x, coords_y);
+                horizon = _mm512_mask_max_ps(horizon, valid, horizon, key);
             }
-            // Samples that round to the centre pixel are padding, not taps.
-            if tap.inv_distance == 0.0 {
-                continue;
-            }
-            if group.bounded {
-                taps += alive.count_ones() as u64;
-            }
-            // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or lanes
-            // still alive); the other lanes load nothing.
-            let depth = _mm512_maskz_loadu_ps(
-                alive,
-                depths.offset(*tap.split_delta.get_unchecked(group.residue) as isize),
-            );
-            // `VisibilityMarch::sample_position`'s coordinates, the tap's part computed once.
-            let coords_x = _mm512_add_ps(plane_x, _mm512_set1_ps(tap.dx as f32 * step.x));
-            let coords_y = _mm512_set1_ps(lanes.plane_y + tap.dy as f32 * step.y);
-            let (valid, key) = sample_key::<PERSPECTIVE>(&march, alive, depth, coords_x, coords_y);
-            horizon = _mm512_mask_max_ps(horizon, valid, horizon, key);
+            _mm512_storeu_ps(out.as_mut_ptr(), cosine(horizon));
         }
-        _mm512_storeu_ps(out.as_mut_ptr(), cosine(horizon));
+        taps
     }
-    taps
 }
 
 /// [`horizon_group`] with AVX2: the group as two halves of eight lanes, the same per-lane

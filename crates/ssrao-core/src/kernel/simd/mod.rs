@@ -4,6 +4,10 @@
 //! [`spec`](crate::kernel::spec), which it falls back on for what it does not take (pixels
 //! near the edges, marches longer than its buffers); the dispatcher in [`crate::kernel`] chooses
 //! the path once per frame, at the instruction set it records in [`Frame::simd`].
+//!
+//! The one place of the crate with unsafe code (with the blur's AVX2 rows): the intrinsics take
+//! raw pointers and need the instruction set at run time; each `unsafe` says why it holds.
+#![allow(unsafe_code)]
 
 pub(crate) mod bitmask;
 pub(crate) mod bitmask_rows;

@@ -52,135 +52,140 @@ pub(crate) unsafe fn seed_group_avx512(
     scratch: &mut Scratch,
     stats: &mut AoStats,
 ) -> [f32; GROUP] {
-    use std::arch::x86_64::*;
-    let table = group.table;
-    let active = group.active;
-    debug_assert!(table.ranges.len() <= MAX_DIRECTIONS);
-    // Phase 1 writes whole vectors past the end of the list, hence the slack of one vector.
-    let capacity = table.row_taps.len() * GROUP + GROUP;
-    if scratch.rises.len() < capacity {
-        scratch.rises.resize(capacity, 0);
-    }
-    let rise_list = scratch.rises.as_mut_ptr();
-    let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
-    // Lane l's column is `column + 4 l`; its pixel `y * width + column + 4 l` (row-major) and
-    // `split_base + l` (split layout).
-    let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
-    let pixel = _mm512_add_epi32(columns, _mm512_set1_epi32(group.y * width));
-    let keys = split_keys.as_ptr().add(group.split_base);
-    let key_p = _mm512_maskz_loadu_ps(active, keys);
-    let packed_base = _mm512_or_si512(_mm512_slli_epi32::<8>(pixel), lane_ids);
-
-    // Phase 1: the horizon march, four directions at a time (independent chains of maxima),
-    // samples nearest first; each ray's rises are listed in sample order.
-    let planned = table.planned as usize;
-    let directions = table.ranges.len();
-    let residue = group.residue;
-    let mut rises = 0usize;
-    // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
-    let mut taps = if group.bounded {
-        0
-    } else {
-        table.tap_count * active.count_ones() as u64
-    };
-    let mut march = |first: usize, count: usize| {
-        let mut horizons = [_mm512_setzero_ps(); 4];
-        // The lanes whose ray in each direction is still inside the image.
-        let mut alive = [active; 4];
-        for j in 0..planned {
-            for (i, horizon) in horizons.iter_mut().enumerate().take(count) {
-                let tap = table.row_taps.get_unchecked((first + i) * planned + j);
-                let lanes = if group.bounded {
-                    alive[i] &= lanes_inside(group, columns, tap, width, height);
-                    // Samples that round to the centre pixel are padding, not taps.
-                    if tap.inv_distance != 0.0 {
-                        taps += alive[i].count_ones() as u64;
-                    }
-                    alive[i]
-                } else {
-                    active
-                };
-                // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or
-                // lanes still alive); the other lanes load nothing.
-                let key = _mm512_maskz_loadu_ps(lanes, keys.offset(*tap.split_delta.get_unchecked(residue) as isize));
-                let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, key_p), _mm512_set1_ps(tap.inv_distance));
-                let rose = lanes & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, *horizon);
-                *horizon = _mm512_max_ps(*horizon, coefficient);
-                // One entry per rise, `sample pixel * 256 + direction * 16 + lane`, branch-free.
-                let packed = _mm512_add_epi32(packed_base, _mm512_set1_epi32(tap.packed));
-                // SAFETY: `rises + 16 <= capacity`: at most 16 rises per tap.
-                _mm512_storeu_si512(
-                    rise_list.add(rises) as *mut _,
-                    _mm512_maskz_compress_epi32(rose, packed),
-                );
-                rises += rose.count_ones() as usize;
-            }
+    // SAFETY: the caller's contract (`# Safety` of `seed_group`): the CPU has AVX-512F, every
+    // active lane is a covered pixel whose taps (unless the group is bounded) lie inside the split
+    // layout and the image, and the scratch lists are sized for every rise.
+    unsafe {
+        use std::arch::x86_64::*;
+        let table = group.table;
+        let active = group.active;
+        debug_assert!(table.ranges.len() <= MAX_DIRECTIONS);
+        // Phase 1 writes whole vectors past the end of the list, hence the slack of one vector.
+        let capacity = table.row_taps.len() * GROUP + GROUP;
+        if scratch.rises.len() < capacity {
+            scratch.rises.resize(capacity, 0);
         }
-    };
-    let mut first = 0;
-    while first + 4 <= directions {
-        march(first, 4);
-        first += 4;
-    }
-    while first < directions {
-        march(first, 1);
-        first += 1;
-    }
-    stats.visible_samples += rises as u64;
-    stats.taps += taps;
+        let rise_list = scratch.rises.as_mut_ptr();
+        let lane_ids = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let (width, height) = (frame.gbuffer.width as i32, frame.gbuffer.height as i32);
+        // Lane l's column is `column + 4 l`; its pixel `y * width + column + 4 l` (row-major) and
+        // `split_base + l` (split layout).
+        let columns = _mm512_add_epi32(_mm512_set1_epi32(group.column), _mm512_slli_epi32::<2>(lane_ids));
+        let pixel = _mm512_add_epi32(columns, _mm512_set1_epi32(group.y * width));
+        let keys = split_keys.as_ptr().add(group.split_base);
+        let key_p = _mm512_maskz_loadu_ps(active, keys);
+        let packed_base = _mm512_or_si512(_mm512_slli_epi32::<8>(pixel), lane_ids);
 
-    // Phase 2: Eq. 3 and 4 for the listed rises, 16 at a time; the shaded point's values are
-    // looked up by lane.
-    let xyz = stored.as_ptr() as *const f32;
-    let normals = frame.normals.as_ptr() as *const f32;
-    let pixel3 = _mm512_mullo_epi32(pixel, _mm512_set1_epi32(3));
-    let zero = _mm512_setzero_ps();
-    let gather = |base: *const f32| _mm512_mask_i32gather_ps::<4>(zero, active, pixel3, base);
-    let (px, py, pz) = (gather(xyz), gather(xyz.add(1)), gather(xyz.add(2)));
-    let (nx, ny, nz) = (gather(normals), gather(normals.add(1)), gather(normals.add(2)));
-    let shaded = ShadedLanes {
-        position: [px, py, pz],
-        normal: [nx, ny, nz],
-        falloff_b: _mm512_loadu_ps(falloff_b.as_ptr()),
-    };
-    let mut sums = [0f32; MAX_DIRECTIONS * GROUP];
-    let mut hits = [0u32; MAX_DIRECTIONS * GROUP];
-    // A ray is `direction * 16 + lane`.
-    let lane_of = |ray: __m512i| _mm512_and_si512(ray, _mm512_set1_epi32(15));
-    // SAFETY: the list holds `rises` entries whose pixel indices lie inside `stored`.
-    evaluate_rises(
-        rise_list as *const i32,
-        rises,
-        8,
-        lane_of,
-        stored,
-        &shaded,
-        frame.params.min_cos_angle,
-        &mut sums,
-        &mut hits,
-    );
-
-    // Eq. 2 per ray, as `Frame::ray_value` does it, summed over directions in order (lane-wise
-    // IEEE operations: the scalar path's bits).
-    let mut totals = _mm512_setzero_ps();
-    for d in 0..table.ranges.len() {
-        let sum = _mm512_loadu_ps(sums.as_ptr().add(d * GROUP));
-        let value = match frame.params.normalization {
-            Normalization::Hits => {
-                let count = _mm512_max_epu32(
-                    _mm512_loadu_si512(hits.as_ptr().add(d * GROUP) as *const _),
-                    _mm512_set1_epi32(1),
-                );
-                _mm512_div_ps(sum, _mm512_cvtepu32_ps(count))
-            }
-            Normalization::Steps => _mm512_div_ps(sum, _mm512_set1_ps(table.planned)),
+        // Phase 1: the horizon march, four directions at a time (independent chains of maxima),
+        // samples nearest first; each ray's rises are listed in sample order.
+        let planned = table.planned as usize;
+        let directions = table.ranges.len();
+        let residue = group.residue;
+        let mut rises = 0usize;
+        // Taps of a bounded group are counted as they are taken; an unbounded one takes them all.
+        let mut taps = if group.bounded {
+            0
+        } else {
+            table.tap_count * active.count_ones() as u64
         };
-        totals = _mm512_add_ps(totals, value);
+        let mut march = |first: usize, count: usize| {
+            let mut horizons = [_mm512_setzero_ps(); 4];
+            // The lanes whose ray in each direction is still inside the image.
+            let mut alive = [active; 4];
+            for j in 0..planned {
+                for (i, horizon) in horizons.iter_mut().enumerate().take(count) {
+                    let tap = table.row_taps.get_unchecked((first + i) * planned + j);
+                    let lanes = if group.bounded {
+                        alive[i] &= lanes_inside(group, columns, tap, width, height);
+                        // Samples that round to the centre pixel are padding, not taps.
+                        if tap.inv_distance != 0.0 {
+                            taps += alive[i].count_ones() as u64;
+                        }
+                        alive[i]
+                    } else {
+                        active
+                    };
+                    // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or
+                    // lanes still alive); the other lanes load nothing.
+                    let key = _mm512_maskz_loadu_ps(lanes, keys.offset(*tap.split_delta.get_unchecked(residue) as isize));
+                    let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, key_p), _mm512_set1_ps(tap.inv_distance));
+                    let rose = lanes & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, *horizon);
+                    *horizon = _mm512_max_ps(*horizon, coefficient);
+                    // One entry per rise, `sample pixel * 256 + direction * 16 + lane`, branch-free.
+                    let packed = _mm512_add_epi32(packed_base, _mm512_set1_epi32(tap.packed));
+                    // SAFETY: `rises + 16 <= capacity`: at most 16 rises per tap.
+                    _mm512_storeu_si512(
+                        rise_list.add(rises) as *mut _,
+                        _mm512_maskz_compress_epi32(rose, packed),
+                    );
+                    rises += rose.count_ones() as usize;
+                }
+            }
+        };
+        let mut first = 0;
+        while first + 4 <= directions {
+            march(first, 4);
+            first += 4;
+        }
+        while first < directions {
+            march(first, 1);
+            first += 1;
+        }
+        stats.visible_samples += rises as u64;
+        stats.taps += taps;
+
+        // Phase 2: Eq. 3 and 4 for the listed rises, 16 at a time; the shaded point's values are
+        // looked up by lane.
+        let xyz = stored.as_ptr() as *const f32;
+        let normals = frame.normals.as_ptr() as *const f32;
+        let pixel3 = _mm512_mullo_epi32(pixel, _mm512_set1_epi32(3));
+        let zero = _mm512_setzero_ps();
+        let gather = |base: *const f32| _mm512_mask_i32gather_ps::<4>(zero, active, pixel3, base);
+        let (px, py, pz) = (gather(xyz), gather(xyz.add(1)), gather(xyz.add(2)));
+        let (nx, ny, nz) = (gather(normals), gather(normals.add(1)), gather(normals.add(2)));
+        let shaded = ShadedLanes {
+            position: [px, py, pz],
+            normal: [nx, ny, nz],
+            falloff_b: _mm512_loadu_ps(falloff_b.as_ptr()),
+        };
+        let mut sums = [0f32; MAX_DIRECTIONS * GROUP];
+        let mut hits = [0u32; MAX_DIRECTIONS * GROUP];
+        // A ray is `direction * 16 + lane`.
+        let lane_of = |ray: __m512i| _mm512_and_si512(ray, _mm512_set1_epi32(15));
+        // SAFETY: the list holds `rises` entries whose pixel indices lie inside `stored`.
+        evaluate_rises(
+            rise_list as *const i32,
+            rises,
+            8,
+            lane_of,
+            stored,
+            &shaded,
+            frame.params.min_cos_angle,
+            &mut sums,
+            &mut hits,
+        );
+
+        // Eq. 2 per ray, as `Frame::ray_value` does it, summed over directions in order (lane-wise
+        // IEEE operations: the scalar path's bits).
+        let mut totals = _mm512_setzero_ps();
+        for d in 0..table.ranges.len() {
+            let sum = _mm512_loadu_ps(sums.as_ptr().add(d * GROUP));
+            let value = match frame.params.normalization {
+                Normalization::Hits => {
+                    let count = _mm512_max_epu32(
+                        _mm512_loadu_si512(hits.as_ptr().add(d * GROUP) as *const _),
+                        _mm512_set1_epi32(1),
+                    );
+                    _mm512_div_ps(sum, _mm512_cvtepu32_ps(count))
+                }
+                Normalization::Steps => _mm512_div_ps(sum, _mm512_set1_ps(table.planned)),
+            };
+            totals = _mm512_add_ps(totals, value);
+        }
+        let mut out = [0f32; GROUP];
+        _mm512_storeu_ps(out.as_mut_ptr(), totals);
+        out
     }
-    let mut out = [0f32; GROUP];
-    _mm512_storeu_ps(out.as_mut_ptr(), totals);
-    out
 }
 
 /// [`seed_group`] with AVX2: the group as two halves of eight lanes, each lane's keys loaded
