@@ -42,15 +42,15 @@ pub struct GBufferTargets {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// [`LINEAR_DEPTH_FORMAT`].
+    /// Linear view depth (`R32Float`, 0 = background).
     pub linear_depth: wgpu::Texture,
-    /// [`POSITION_FORMAT`].
+    /// View-space positions (`Rgba32Float`).
     pub position: wgpu::Texture,
     /// [`NORMAL_FORMAT`].
     pub normal: wgpu::Texture,
     /// [`ALBEDO_FORMAT`].
     pub albedo: wgpu::Texture,
-    /// [`DEPTH_FORMAT`].
+    /// The hardware depth buffer of the raster.
     pub depth: wgpu::Texture,
     /// Views of the five textures, in the same order.
     pub views: [wgpu::TextureView; 5],

@@ -1,6 +1,6 @@
 //! One definition of what the host and the shaders share: each uniform struct is declared once,
-//! in Rust ([`gpu_struct!`]), and its WGSL declaration is generated from the same field list;
-//! each enum knob's codes are declared once ([`gpu_enum!`]), as the function that fills the
+//! in Rust ([`gpu_struct!`](crate::gpu_struct)), and its WGSL declaration is generated from the same field list;
+//! each enum knob's codes are declared once ([`gpu_enum!`](crate::gpu_enum)), as the function that fills the
 //! uniform and the named WGSL constants the shaders compare with. The shader tests reflect every
 //! generated struct with naga and check each field's offset against the Rust struct's.
 
@@ -43,7 +43,7 @@ impl WgslType for [[f32; 4]; 9] {
 /// A field of a [`GpuStruct`]: its name, its WGSL type and its byte offset in the Rust struct.
 pub type GpuField = (&'static str, &'static str, usize);
 
-/// A struct the host writes into a buffer and a shader reads, declared with [`gpu_struct!`].
+/// A struct the host writes into a buffer and a shader reads, declared with [`gpu_struct!`](crate::gpu_struct).
 pub trait GpuStruct: bytemuck::Pod {
     /// The struct's name, in Rust and WGSL.
     const NAME: &'static str;

@@ -24,7 +24,7 @@
 //! conditioned `key = 1/z` (perspective) or `key = -z` (orthographic), with `c = key_o - key_p`
 //! over the pixel distance; background has `key = 0` (perspective) or `-inf`, which never counts.
 //!
-//! **Layout.** [`taps`] places the samples and [`frame`] sets up a frame and its shaded points;
+//! **Layout.** `taps` places the samples and `frame` sets up a frame and its shaded points;
 //! `spec` holds each estimator's specification (scalar, one sample at a time, no SIMD) and
 //! `simd` their x86-64 paths, which compute the same bits. [`AoKernel`] owns what is kept
 //! between frames (tap tables, buffers), and its dispatcher chooses the path once per frame from

@@ -102,7 +102,7 @@ pub(crate) struct TapTable {
     pub(crate) lane_dy: Vec<f32>,
     /// [`Tap::step_px`] of each lane (0 likewise): the bitmask's run link.
     pub(crate) lane_step_px: Vec<f32>,
-    /// The samples for the row-vectorised path ([`split`]), direction-major and padded like the
+    /// The samples for the row paths (the SIMD module `rows`), direction-major and padded like the
     /// lane layout: `row_taps[d * planned + j]` (offset 0 and inverse distance 0 where the sample
     /// rounds to the centre pixel, which never rises above a horizon).
     pub(crate) row_taps: Vec<RowTap>,
@@ -113,7 +113,7 @@ pub(crate) struct TapTable {
 /// One sample of the row-vectorised path.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct RowTap {
-    /// Index offset in the split layout ([`SplitLayout`]) for a pixel whose column is `residue
+    /// Index offset in the split layout (the SIMD row paths' `SplitLayout`) for a pixel whose column is `residue
     /// (mod 4)`: `split_delta[residue]`.
     pub(crate) split_delta: [i32; 4],
     /// `delta * 256 + direction * 16`: added to a lane's `pixel * 256 + lane` it names the sample
@@ -125,10 +125,10 @@ pub(crate) struct RowTap {
     pub(crate) dy: i32,
     /// [`Tap::step_px`] (0 where the sample rounds to the centre pixel).
     pub(crate) step_px: f32,
-    /// The pixel offset as floats (the bitmask's [`TangentPlane::rise`]).
+    /// The pixel offset as floats (the bitmask's [`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise)).
     pub(crate) dx_f: f32,
     pub(crate) dy_f: f32,
-    /// The pixel distance from the shaded pixel: [`RiseFloor`]'s `delta`, in pixels; +inf where
+    /// The pixel distance from the shaded pixel: the bitmask row marches' `RiseFloor`'s `delta`, in pixels; +inf where
     /// the sample rounds to the centre pixel, so that its bound is +inf (or NaN): never passed.
     pub(crate) distance_px: f32,
     /// All lanes (`0xff`), or none where the sample rounds to the centre pixel (padding).

@@ -57,7 +57,7 @@ thread_local! {
     static IN_FOREIGN_PARSER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// True while a third-party parser runs under [`guarded`] on this thread. A program's panic hook
+/// True while a third-party parser runs under `guarded` on this thread. A program's panic hook
 /// can stay silent then: the panic is turned into a [`LoadError`].
 pub fn in_foreign_parser() -> bool {
     IN_FOREIGN_PARSER.with(|flag| flag.get())

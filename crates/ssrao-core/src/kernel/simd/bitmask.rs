@@ -116,7 +116,7 @@ pub(crate) const RISE_FLOOR_ROUNDING: f32 = 1.0 / 262_144.0;
 
 /// Pass 0's bound of the SIMD row marches of the bitmask: a sample at depth `depth` whose pixel
 /// lies `delta` (view-plane units) from the shaded pixel, and that the exact test finds above the
-/// tangent plane ([`TangentPlane::rise`] `> ε |S - P|`), rises more than
+/// tangent plane ([`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise) `> ε |S - P|`), rises more than
 /// `depth scale max(delta - slack, 0)` (perspective) or `scale max(delta - slack - ρ |depth|, 0)`
 /// (orthographic, `ρ` = [`RISE_FLOOR_ROUNDING`]). One multiply per sample instead of the
 /// offset's length: pass 0 only has to know that no sample can rise, and the exact test, run

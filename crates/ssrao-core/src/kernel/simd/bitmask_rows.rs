@@ -310,7 +310,7 @@ pub(crate) unsafe fn group_visibility_in<const WIDE: bool>(
     (visibility, taps)
 }
 
-/// [`sector`], 16 lanes.
+/// [`sector`](crate::kernel::simd::bitmask::sector), 16 lanes.
 #[target_feature(enable = "avx512f")]
 #[inline]
 pub(crate) fn sector_16(cos_theta: __m512, scale: __m512) -> __m512i {
@@ -325,7 +325,7 @@ pub(crate) fn sector_16(cos_theta: __m512, scale: __m512) -> __m512i {
     _mm512_cvttps_epi32(clamped)
 }
 
-/// [`sectors_below`], 16 lanes.
+/// [`sectors_below`](crate::kernel::simd::bitmask::sectors_below), 16 lanes.
 #[target_feature(enable = "avx512f")]
 #[inline]
 pub(crate) fn sectors_below_16(count: __m512i) -> __m512i {

@@ -518,7 +518,7 @@ pub(crate) unsafe fn horizon_group_avx2(
 }
 
 /// What [`sample_key_avx2`] needs of eight shaded points, lane by lane (one point broadcast, or
-/// one per lane): what [`VisibilityMarch`](crate::kernel::spec::march::VisibilityMarch) holds per point.
+/// one per lane): what [`VisibilityMarch`] holds per point.
 pub(crate) struct MarchLanes8 {
     pub position: [std::arch::x86_64::__m256; 3],
     pub normal: [std::arch::x86_64::__m256; 3],

@@ -84,7 +84,7 @@ impl Frame<'_> {
     /// The rows of one band (from row `y0`) of the horizon integral ([`horizon::horizon_group`],
     /// [`horizon::slice_visibility_lanes`]) or the visibility bitmask
     /// ([`bitmask_rows::group_visibility`]) by the row-vectorised path ([`Frame::split_groups`]); the
-    /// other pixels go through [`Frame::pixel`]. Every path gives the same bits.
+    /// other pixels go through [`pixel`]. Every path gives the same bits.
     pub(crate) fn visibility_rows<P: PositionSource>(
         &self,
         positions: &P,

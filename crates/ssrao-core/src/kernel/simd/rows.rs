@@ -318,7 +318,7 @@ impl Frame<'_> {
         x
     }
 
-    /// The groups of one image row `y` for the row-vectorised paths ([`split`]): the covered
+    /// The groups of one image row `y` for the row paths (this module): the covered
     /// pixels (`split`'s coverage) of each residue class of the columns (mod 4), sixteen at a
     /// time; those with the same radius slot (hence tap table) form a group when there are at
     /// least [`MIN_GROUP_LANES`] of them (near the edges, a bounded one), passed to `group` with
@@ -442,7 +442,7 @@ pub(crate) fn lanes_inside_avx2(
     _mm256_movemask_ps(_mm256_castsi256_ps(inside)) as u8
 }
 
-/// One image row of `depth` in the split layout: its [`horizon_key`](crate::kernel::frame::horizon_key)s
+/// One image row of `depth` in the split layout: its [`horizon_key`]s
 /// (`Some(perspective)`), written to `keys` (row-major, when given) and to `split` (the row's four
 /// sub-rows of `quarter` entries; padding entries get the background key), or the depths
 /// themselves (`None`; padding entries infinite), in one pass; `coverage[residue * groups + g]`

@@ -28,7 +28,7 @@ pub(crate) struct Scratch {
 /// # Safety
 /// The CPU must support AVX-512F; every active lane's pixel must be covered and, unless the group
 /// is bounded, at least the table's reach from every image edge; the image must have at most
-/// [`MAX_PIXELS`] pixels and the table at most [`MAX_DIRECTIONS`] directions.
+/// [`MAX_PIXELS`](crate::kernel::simd::rows::MAX_PIXELS) pixels and the table at most [`MAX_DIRECTIONS`] directions.
 pub(crate) unsafe fn seed_group(
     frame: &Frame<'_>,
     stored: &[Vec3],
@@ -423,7 +423,7 @@ impl Frame<'_> {
     /// The rows of one band (from row `y0`) of the note's estimator by the row-vectorised path
     /// ([`Frame::split_groups`], [`seed_group`] with AVX-512, [`seed_group_avx2`]
     /// with AVX2); the other pixels go through [`Frame::wide_seed_pixels`] (AVX-512) or
-    /// [`Frame::pixel`]. Every path gives the same bits.
+    /// [`pixel`](crate::kernel::simd::pixel). Every path gives the same bits.
     pub(crate) fn split_seed_rows(
         &self,
         stored: &[Vec3],

@@ -1,7 +1,7 @@
 //! The visibility bitmask ([`Estimator::VisibilityBitmask`]), sample by sample: the
 //! specification that its SIMD paths match bit for bit.
 //!
-//! Each direction is half a slice cut into [`BITMASK_SECTORS`] sectors (Therrien et al. 2023).
+//! Each direction is half a slice cut into [`BITMASK_SECTORS`](crate::kernel::BITMASK_SECTORS) sectors (Therrien et al. 2023).
 //! The march is cut into occluders, runs of consecutive samples on one continuous surface
 //! ([`RUN_LINK`]); an occluder is taken to reach `depth_ratio` times its extent along the march
 //! behind its front surface, and each of its samples hides the sectors of its line of sight
@@ -21,7 +21,7 @@ use glam::Vec3;
 /// Consecutive samples of a march belong to one occluder when they are at most this many
 /// lateral pixel spacings apart in view space (a surface up to about 83 degrees from facing the
 /// camera stays one occluder; a depth jump to another surface starts a new one, and so does a
-/// plane seen at a more grazing angle). Chosen with [`AoParams::depth_ratio`] by measurement
+/// plane seen at a more grazing angle). Chosen with [`AoParams::depth_ratio`](crate::params::AoParams::depth_ratio) by measurement
 /// (BENCHMARKS.md, "Visibility bitmask").
 pub const RUN_LINK: f32 = 8.0;
 
@@ -46,7 +46,7 @@ pub(crate) struct Above {
 
 /// The sectors of `slice` that one sample hides (see [`Frame::sector_mask`]): the segment of
 /// the line of sight from its front surface `front` (`offset` from the shaded point, `rise`
-/// above its tangent plane: [`TangentPlane::rise`]) to `thickness` behind it, clipped to the
+/// above its tangent plane: [`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise)) to `thickness` behind it, clipped to the
 /// ball of the world radius.
 #[inline(always)]
 pub(crate) fn segment_sectors(
@@ -105,7 +105,7 @@ pub(crate) fn segment_sectors(
 
 impl Frame<'_> {
     /// The visibility bitmask of the shaded point of `march`, pixel `(x, y)`: per direction,
-    /// the [`BITMASK_SECTORS`] sectors of the half-slice that its samples occlude
+    /// the [`BITMASK_SECTORS`](crate::kernel::BITMASK_SECTORS) sectors of the half-slice that its samples occlude
     /// ([`Frame::sector_mask`]), integrated by [`occluded_lanes`]; normalised by the
     /// open-hemisphere sum as the horizon integral is, so an open surface is exactly 1.
     pub(crate) fn bitmask_visibility(&self, march: &VisibilityMarch<'_>, x: i32, y: i32, stats: &mut AoStats) -> f32 {

@@ -63,13 +63,13 @@ impl TangentPlane {
 pub(crate) struct VisibilityMarch<'t> {
     pub(crate) shaded: &'t Shaded,
     pub(crate) table: &'t TapTable,
-    /// [`Camera::view_plane_coords`] of the shaded pixel.
+    /// [`Camera::view_plane_coords`](crate::Camera::view_plane_coords) of the shaded pixel.
     pub(crate) plane: Vec2,
     /// Unit vector from the shaded point towards the eye (perspective) or `+z`.
     pub(crate) view: Vec3,
     /// The world radius squared.
     pub(crate) radius_sq: f32,
-    /// [`AoParams::thickness`] in world units, squared.
+    /// [`AoParams::thickness`](crate::params::AoParams::thickness) in world units, squared.
     pub(crate) thickness_sq: f32,
     /// `1 / depth` of the shaded point: scales lines of sight to about unit length.
     pub(crate) line_scale: f32,
@@ -79,7 +79,7 @@ pub(crate) struct VisibilityMarch<'t> {
 
 impl VisibilityMarch<'_> {
     /// View-space position of the sample `(dx, dy)` pixels away with linear depth `depth`:
-    /// [`Camera::unproject`] with the sample's view-plane coordinates stepped from the shaded
+    /// [`Camera::unproject`](crate::Camera::unproject) with the sample's view-plane coordinates stepped from the shaded
     /// pixel's. The SIMD twins compute it with the same operations in the same order.
     #[inline(always)]
     pub(crate) fn sample_position(&self, step: Vec2, dx: f32, dy: f32, depth: f32, perspective: bool) -> Vec3 {

@@ -1,6 +1,6 @@
 //! The specification of every estimator: scalar code, one sample at a time, that calls no SIMD.
 //! The note's estimator is [`seed`]; the two truth-matched estimators share [`march`] and the
-//! closed-form slice integrals of [`slice`], the horizon integral is [`horizon`] and the
+//! closed-form slice integrals of [`slice`](mod@slice), the horizon integral is [`horizon`] and the
 //! visibility bitmask [`bitmask`]; [`vertex`] places the author's per-vertex variant. Every SIMD
 //! path of [`crate::kernel`] computes the same bits (tests compare them on real scenes).
 
