@@ -1,4 +1,5 @@
-//! Mesh loaders (OBJ, PLY, STL, OFF, glTF) on real files and as exporters write them: triangles, normals, colours, textures, cut-out masks, recentring.
+//! Mesh loaders (OBJ, PLY, STL, OFF, glTF) on real files and as exporters write them: triangles,
+//! normals, colours, textures, cut-out masks, recentring.
 
 mod common;
 
@@ -12,7 +13,11 @@ fn ply_and_stl_in_ascii_and_binary() {
     let v = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
     let faces = [[0u32, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
     let dir = tempfile::tempdir().unwrap();
-    let mut ascii_ply = String::from("ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n");
+    let mut ascii_ply = String::from(
+        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n\
+        property float y\nproperty float z\nelement face 4\nproperty list uchar int \
+        vertex_indices\nend_header\n",
+    );
     for p in v {
         ascii_ply += &format!("{} {} {}\n", p.x, p.y, p.z);
     }
@@ -20,7 +25,10 @@ fn ply_and_stl_in_ascii_and_binary() {
         ascii_ply += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
     }
     std::fs::write(dir.path().join("a.ply"), ascii_ply).unwrap();
-    let mut binary_ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n".to_vec();
+    let mut binary_ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float \
+        x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int \
+        vertex_indices\nend_header\n"
+        .to_vec();
     for p in v {
         for c in p.to_array() {
             binary_ply.extend(c.to_le_bytes());
@@ -515,7 +523,8 @@ fn quantized_gltf_geometry_is_decoded_and_compressed_geometry_is_named() {
             "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":24,"byteStride":8}},
                            {{"buffer":0,"byteOffset":24,"byteLength":12,"byteStride":4}},
                            {{"buffer":0,"byteOffset":36,"byteLength":6}}],
-            "accessors":[{{"bufferView":0,"componentType":5122,"normalized":true,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+            "accessors":[{{"bufferView":0,"componentType":5122,"normalized":true,"count":3,"type":"VEC3",
+                           "min":[0,0,0],"max":[1,1,0]}},
                          {{"bufferView":1,"componentType":5120,"normalized":true,"count":3,"type":"VEC3"}},
                          {{"bufferView":2,"componentType":5123,"count":3,"type":"SCALAR"}}],
             "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1}},"indices":2}}]}}],
@@ -585,7 +594,8 @@ fn terrain_files(shift: [f64; 3]) -> [(&'static str, String); 3] {
         faces(0).iter().map(|f| format!("4 {f}")).collect::<Vec<_>>().join("\n")
     );
     let ply = format!(
-        "ply\nformat ascii 1.0\nelement vertex {}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n{}\n{}\n",
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty double x\nproperty double y\nproperty \
+            double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n{}\n{}\n",
         vertices.len(),
         quads.len(),
         xyz.join("\n"),
@@ -632,7 +642,8 @@ fn files_far_from_the_origin_are_recentred_in_double_precision() {
     }
     // An f32 format (ASCII STL) keeps what precision its file has, but is recentred for the
     // arithmetic after it.
-    let stl = "solid t\nfacet normal 0 1 0\nouter loop\nvertex 512000 0 4100000\nvertex 512001 0 4100000\nvertex 512000 0 4100001\nendloop\nendfacet\nendsolid t\n";
+    let stl = "solid t\nfacet normal 0 1 0\nouter loop\nvertex 512000 0 4100000\nvertex 512001 0 \
+        4100000\nvertex 512000 0 4100001\nendloop\nendfacet\nendsolid t\n";
     let path = dir.path().join("far.stl");
     std::fs::write(&path, stl).unwrap();
     let scene = load_default(&path);
@@ -788,7 +799,8 @@ fn gltf_texture_transforms_move_the_texture_coordinates() {
     std::fs::write(dir.path().join("t.bin"), &bin).unwrap();
     let load_with = |transform: &str| {
         let text = format!(
-            r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["KHR_texture_transform"],"scene":0,"scenes":[{{"nodes":[0]}}],
+            r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["KHR_texture_transform"],"scene":0,
+            "scenes":[{{"nodes":[0]}}],
             "nodes":[{{"mesh":0}}],
             "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":1,"TEXCOORD_1":2}},"material":0}}]}}],
             "materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0{transform}}}}}}}],

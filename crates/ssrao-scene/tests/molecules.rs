@@ -443,7 +443,8 @@ fn broken_sd_and_mol2_files_name_the_line() {
     );
     expect_error(
         "v3000.sdf",
-        b"x\n\n\n  0  0  0     0  0            999 V3000\nM  V30 BEGIN CTAB\nM  V30 BEGIN ATOM\nM  V30 1 C 0 zero 0 0\n",
+        b"x\n\n\n  0  0  0     0  0            999 V3000\nM  V30 BEGIN CTAB\nM  V30 BEGIN ATOM\nM  \
+            V30 1 C 0 zero 0 0\n",
         ":7: 'zero' is not a number",
     );
     let mol2 = std::fs::read_to_string(repo_data("molecules/caffeine.mol2")).unwrap();

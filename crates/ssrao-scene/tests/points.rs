@@ -132,7 +132,10 @@ fn lammps_dumps_load_their_first_frame_as_spheres() {
     assert_ne!(scene.spheres[0].color, scene.spheres[1].color);
 
     // `dump atom` style with x y z and no size: the spacing gives one (a line of beads 1 apart).
-    let mut atoms = String::from("ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n20\nITEM: BOX BOUNDS ff ff ff\n0 20\n0 1\n0 1\nITEM: ATOMS id type x y z\n");
+    let mut atoms = String::from(
+        "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n20\nITEM: BOX BOUNDS \
+        ff ff ff\n0 20\n0 1\n0 1\nITEM: ATOMS id type x y z\n",
+    );
     for i in 0..20 {
         atoms.push_str(&format!("{} 1 {i}.0 0.5 0.5\n", i + 1));
     }
@@ -160,7 +163,8 @@ fn lammps_dumps_load_their_first_frame_as_spheres() {
     );
     expect_error(
         "tilted.lammpstrj",
-        b"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS xy xz yz pp pp pp\n0 1 0\n0 1 0\n0 1 0\nITEM: ATOMS id xs ys zs\n1 0 0 0\n",
+        b"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS xy xz yz pp pp pp\n0 1 0\n\
+            0 1 0\n0 1 0\nITEM: ATOMS id xs ys zs\n1 0 0 0\n",
         "scaled coordinates need an orthogonal box",
     );
 }

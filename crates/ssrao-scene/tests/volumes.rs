@@ -1,4 +1,5 @@
-//! Volume loaders (DICOM, NIfTI, NRRD, MetaImage, TIFF, VTK, INR, raw) on real files: voxels, spacing, orientation, isovalues.
+//! Volume loaders (DICOM, NIfTI, NRRD, MetaImage, TIFF, VTK, INR, raw) on real files: voxels,
+//! spacing, orientation, isovalues.
 
 mod common;
 
@@ -341,7 +342,10 @@ fn nrrd_text_encodings_skips_series_and_bad_headers() {
 fn metaimage_series_channels_and_bad_headers() {
     let dir = tempfile::tempdir().unwrap();
     let header = |extra: &str| {
-        format!("ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementSpacing = 1 1.5 2\n{extra}ElementType = MET_UCHAR\nElementDataFile = LOCAL\n")
+        format!(
+            "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementSpacing = 1 1.5 2\n\
+            {extra}ElementType = MET_UCHAR\nElementDataFile = LOCAL\n"
+        )
     };
     // Two interleaved channels: the first is shown.
     let mut bytes = header("ElementNumberOfChannels = 2\n").into_bytes();
@@ -352,7 +356,9 @@ fn metaimage_series_channels_and_bad_headers() {
     assert_eq!((v.dims, v.spacing), ([2, 2, 2], glam::Vec3::new(1.0, 1.5, 2.0)));
     assert_eq!(v.data, (0..8).map(|i| i as f32).collect::<Vec<_>>());
     // A series (NDims 4, big-endian uint16): the first volume.
-    let mut bytes = b"NDims = 4\nDimSize = 2 2 2 2\nElementType = MET_USHORT\nBinaryDataByteOrderMSB = True\nElementDataFile = LOCAL\n".to_vec();
+    let mut bytes = b"NDims = 4\nDimSize = 2 2 2 2\nElementType = MET_USHORT\n\
+        BinaryDataByteOrderMSB = True\nElementDataFile = LOCAL\n"
+        .to_vec();
     bytes.extend((0..16u16).flat_map(|i| (i * 1000).to_be_bytes()));
     let path = dir.path().join("series.mha");
     std::fs::write(&path, &bytes).unwrap();
@@ -473,7 +479,13 @@ fn vtk_files_load_as_volumes_and_surfaces() {
             assert!(normal.dot((a + b + c) / 3.0 - centre) > 0.0, "a face winds inward");
         }
     }
-    expect_error("grid.vtk", b"# vtk DataFile Version 3.0\nx\nASCII\nDATASET RECTILINEAR_GRID\nDIMENSIONS 2 2 2\nX_COORDINATES 2 float\n0 1\nY_COORDINATES 2 float\n0 1\nZ_COORDINATES 2 float\n0 1\n", "rectilinear");
+    expect_error(
+        "grid.vtk",
+        b"# vtk DataFile Version 3.0\nx\nASCII\nDATASET RECTILINEAR_GRID\n\
+        DIMENSIONS 2 2 2\nX_COORDINATES 2 float\n0 1\nY_COORDINATES 2 float\n0 1\nZ_COORDINATES 2 \
+        float\n0 1\n",
+        "rectilinear",
+    );
     expect_error(
         "cut.vtp",
         &std::fs::read(repo_data("vtk/skull16_iso.vtp")).unwrap()[..3000],

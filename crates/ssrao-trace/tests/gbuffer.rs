@@ -353,7 +353,8 @@ fn mesh_normals_face_the_eye_and_out_of_the_surface() {
                 let radial = (gb.position_at(&camera, x, y) - centre).normalize();
                 assert!(
                     normal.dot(radial) > 0.7,
-                    "inside out {inside_out}, pixel ({x}, {y}): normal {normal} points into the sphere (radial {radial})"
+                    "inside out {inside_out}, pixel ({x}, {y}): normal {normal} points into the \
+                        sphere (radial {radial})"
                 );
                 if eye_cos < MIN_EYE_COS + 1e-4 {
                     bent += 1;

@@ -1,9 +1,10 @@
 //! Using `ssrao_wgpu::AoPass` from another wgpu application.
 //!
 //! This program is such an application: it renders a scene of its own (a ground plane and a few
-//! boxes) with a plain depth-only pipeline — its own depth buffer, its own projection, standard
-//! or reverse Z, perspective (with a far plane or without) or orthographic — then hands that depth texture to `AoPass` and gets
-//! an AO texture back. No normals are given, so the pass reconstructs them from depth.
+//! boxes) with a plain depth-only pipeline — its own depth buffer, its own projection, standard or
+//! reverse Z, perspective (with a far plane or without) or orthographic — then hands that depth
+//! texture to `AoPass` and gets an AO texture back. No normals are given, so the pass reconstructs
+//! them from depth.
 //!
 //! To check the result it reads the depth back, linearises it on the CPU and runs the core's
 //! reference kernel on it: the two must agree within 2/255 on 99.9% of the covered pixels.

@@ -389,7 +389,8 @@ impl AoPass {
             if distance_bytes > binding_limit {
                 return Err(GpuError::Limits(format!(
                     "the sample distances for a pixel-radius clamp of {} px with {} steps take {} MB, more than \
-                     this device's storage-buffer limit of {} MB: lower max_radius_px (--max-radius-px) or the steps, or use the CPU",
+                     this device's storage-buffer limit of {} MB: lower max_radius_px (--max-radius-px) or \
+                     the steps, or use the CPU",
                     params.max_radius_px,
                     params.steps,
                     distance_bytes.div_ceil(1 << 20),

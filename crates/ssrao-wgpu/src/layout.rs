@@ -111,7 +111,10 @@ impl StructLayout {
 #[macro_export]
 #[doc(hidden)]
 macro_rules! gpu_enum {
-    ($(#[$meta:meta])* $code:ident, $constants:ident: $enum:ty { $($variant:pat => $name:ident = $value:literal,)* }) => {
+    (
+        $(#[$meta:meta])*
+        $code:ident, $constants:ident: $enum:ty { $($variant:pat => $name:ident = $value:literal,)* }
+    ) => {
         $(#[$meta])*
         pub fn $code(value: $enum) -> u32 {
             match value {

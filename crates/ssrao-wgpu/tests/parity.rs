@@ -106,7 +106,8 @@ fn check_ao_parity(kind: &str, projection: Projection, stored_positions: bool) {
         );
         assert!(
             fraction >= REQUIRED,
-            "{kind} / {name} / {projection:?} / stored {stored_positions}: only {:.3}% of pixels within 2/255 (worst {worst})",
+            "{kind} / {name} / {projection:?} / stored {stored_positions}: only {:.3}% of pixels \
+                within 2/255 (worst {worst})",
             fraction * 100.0
         );
     }

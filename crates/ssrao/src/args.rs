@@ -38,8 +38,11 @@ pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
 /// What to render: a file or a built-in scene, and how to read it.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SceneArgs {
-    /// Input file: .pdb .cif .pqr .xyz .gro .sdf .mol .mol2 (molecules), .obj .ply .stl .off .gltf .glb .vtp .vtu (meshes),
-    /// .dcm or a DICOM directory, .nii .hdr .nrrd .nhdr .mha .mhd .tif .vti .inr .raw (volumes), .vtk (either); a .ply or .obj without faces, an .xyz of bare x y z lines, a .pts or .csv point list or a LAMMPS dump (.lammpstrj .dump) is a point cloud (spheres); optionally gzipped. Without a file, --scene is rendered.
+    /// Input file: .pdb .cif .pqr .xyz .gro .sdf .mol .mol2 (molecules), .obj .ply .stl .off .gltf
+    /// .glb .vtp .vtu (meshes), .dcm or a DICOM directory, .nii .hdr .nrrd .nhdr .mha .mhd .tif
+    /// .vti .inr .raw (volumes), .vtk (either); a .ply or .obj without faces, an .xyz of bare x y z
+    /// lines, a .pts or .csv point list or a LAMMPS dump (.lammpstrj .dump) is a point cloud
+    /// (spheres); optionally gzipped. Without a file, --scene is rendered.
     pub file: Option<PathBuf>,
     /// Built-in scene (when no file is given): default, sphere-on-plane, room, slabs, lattice.
     #[arg(long, default_value = "default")]

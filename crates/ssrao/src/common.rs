@@ -171,14 +171,19 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
         )
     };
     format!(
-        "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; bounding radius {}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {} far {}",
+        "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; bounding \
+            radius {}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {} far {}",
         scene.name,
         scene.spheres.len(),
         scene.cylinders.len(),
         scene.boxes.len(),
         scene.meshes.iter().map(|m| m.triangles.len()).sum::<usize>(),
         scene.volumes.iter().map(|v| v.voxel_count()).sum::<usize>(),
-        scene.volumes.first().map(|v| format!(" at iso {}", length(v.iso))).unwrap_or_default(),
+        scene
+            .volumes
+            .first()
+            .map(|v| format!(" at iso {}", length(v.iso)))
+            .unwrap_or_default(),
         length(radius),
         camera.width,
         camera.height,
@@ -254,7 +259,8 @@ pub fn check_frame_memory(pixels: u64) -> Result<(), CliError> {
             Ok(())
         }
         MemoryVerdict::TooLarge { needed, total } => Err(CliError::Parameter(format!(
-            "the frame needs about {} of memory and this machine has {}: render it smaller (or with a smaller --supersample)",
+            "the frame needs about {} of memory and this machine has {}: render it smaller (or \
+                with a smaller --supersample)",
             gigabytes(needed),
             gigabytes(total)
         ))),

@@ -1,4 +1,5 @@
-//! End-to-end tests of the `ssrao` binary: `ssrao ao`: AO from another renderer's depth and normal images (EXR, NumPy, PFM, PNG), and its refusals of bad input.
+//! End-to-end tests of the `ssrao` binary: `ssrao ao`: AO from another renderer's depth and normal
+//! images (EXR, NumPy, PFM, PNG), and its refusals of bad input.
 
 mod common;
 

@@ -1,4 +1,5 @@
-//! End-to-end tests of the `ssrao` binary: Where the passes run: the GPU against the CPU golden images, and `--backend auto` with a software adapter and with none.
+//! End-to-end tests of the `ssrao` binary: Where the passes run: the GPU against the CPU golden
+//! images, and `--backend auto` with a software adapter and with none.
 
 mod common;
 

@@ -1,4 +1,5 @@
-//! End-to-end tests of the `ssrao` binary: `ssrao reference` and `ssrao eval`: the truth, the metrics against it, the sweep, JSON output.
+//! End-to-end tests of the `ssrao` binary: `ssrao reference` and `ssrao eval`: the truth, the
+//! metrics against it, the sweep, JSON output.
 
 mod common;
 

@@ -1,4 +1,5 @@
-//! End-to-end tests of the `ssrao` binary: `ssrao render` (and a bare `ssrao`): files in and out, golden images, bad input, figures.
+//! End-to-end tests of the `ssrao` binary: `ssrao render` (and a bare `ssrao`): files in and out,
+//! golden images, bad input, figures.
 
 mod common;
 

@@ -125,7 +125,8 @@ pub(crate) struct RowTap {
     pub(crate) dy: i32,
     /// [`Tap::step_px`] (0 where the sample rounds to the centre pixel).
     pub(crate) step_px: f32,
-    /// The pixel offset as floats (the bitmask's [`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise)).
+    /// The pixel offset as floats (the bitmask's
+    /// [`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise)).
     pub(crate) dx_f: f32,
     pub(crate) dy_f: f32,
     /// The pixel distance from the shaded pixel: the bitmask row marches' `RiseFloor`'s `delta`, in pixels; +inf where

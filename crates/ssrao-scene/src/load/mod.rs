@@ -294,7 +294,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = format.ok_or_else(|| {
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, .dcm or a DICOM directory, .tif stacks, optionally .gz)",
+            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, \
+                .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw \
+                with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, .dcm or a \
+                DICOM directory, .tif stacks, optionally .gz)",
         )
     })?;
     let mut scene = match format {

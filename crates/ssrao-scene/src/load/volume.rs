@@ -383,7 +383,15 @@ pub(super) fn load_inr(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
     };
     let size = voxel.size();
     if body.len() < count * size {
-        return Err(LoadError::new(path, format!("truncated: {count} voxels of {size} bytes need {} bytes after the header at byte {header_len}, found {}", count * size, body.len())));
+        return Err(LoadError::new(
+            path,
+            format!(
+                "truncated: {count} voxels of {size} bytes need {} \
+            bytes after the header at byte {header_len}, found {}",
+                count * size,
+                body.len()
+            ),
+        ));
     }
     let data = voxel.decode(&body[..count * size], big_endian);
     volume_scene(path, dims, spacing, data, None, options)

@@ -259,7 +259,8 @@ fn read_npy(path: &Path) -> Result<FloatPlanes, String> {
         [c, h, w] if c <= 4 => (h, w, c, [1, 2, 0]),
         _ => {
             return Err(format!(
-                "array of shape {shape:?}: expected (height, width), (height, width, channels) or (channels, height, width)"
+                "array of shape {shape:?}: expected (height, width), (height, width, channels) or \
+                    (channels, height, width)"
             ))
         }
     };
@@ -519,9 +520,12 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
                 "need 0 < --near < --far, got {n} and {f} (--far inf only with the ndc encodings)"
             )))
         }
-        _ => return Err(CliError::Parameter(format!(
-            "the {encoding:?} depth encoding needs --near and --far (PNG depth is read as normalized unless --depth-encoding says otherwise)"
-        ))),
+        _ => {
+            return Err(CliError::Parameter(format!(
+                "the {encoding:?} depth encoding needs --near and --far (PNG depth is read as \
+                normalized unless --depth-encoding says otherwise)"
+            )))
+        }
     };
     let decode = |v: f32| linear_depth(encoding, near, far, v).unwrap_or(f32::INFINITY);
     // The camera's own space is the world: eye at the origin looking down -z.

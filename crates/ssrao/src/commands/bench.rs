@@ -19,10 +19,10 @@ pub struct BenchArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
     /// Scenes: built-in names or files.
-    #[arg(long, value_delimiter = ',', default_values_t = ["default".to_string(), "sphere-on-plane".to_string(), "room".to_string()])]
+    #[arg(long, value_delimiter = ',', default_values = ["default", "sphere-on-plane", "room"])]
     pub scenes: Vec<String>,
     /// Presets.
-    #[arg(long, value_delimiter = ',', default_values_t = ["fast".to_string(), "seed".to_string(), "default".to_string(), "high".to_string()])]
+    #[arg(long, value_delimiter = ',', default_values = ["fast", "seed", "default", "high"])]
     pub presets: Vec<String>,
     /// Image sizes, WIDTHxHEIGHT.
     #[arg(long, value_delimiter = ',', default_values_t = ["1280x720".to_string(), "1920x1080".to_string()])]

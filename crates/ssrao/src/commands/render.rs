@@ -186,7 +186,8 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     );
     if fine_width.max(fine_height) > MAX_FRAME_SIDE {
         return Err(CliError::Parameter(format!(
-            "--supersample {factor} at {}x{} needs a {fine_width}x{fine_height} frame; its sides must be at most {MAX_FRAME_SIDE}",
+            "--supersample {factor} at {}x{} needs a {fine_width}x{fine_height} frame; its sides \
+                must be at most {MAX_FRAME_SIDE}",
             args.view.width, args.view.height
         )));
     }
@@ -507,7 +508,8 @@ fn render_gpu(
                 v[v.len() / 2]
             };
             println!(
-                "  GPU pass times (median of {}): gbuffer {:.3} ms, ao {:.3} ms, blur {:.3} ms, composite {:.3} ms, total {:.3} ms",
+                "  GPU pass times (median of {}): gbuffer {:.3} ms, ao {:.3} ms, blur {:.3} ms, \
+                    composite {:.3} ms, total {:.3} ms",
                 runs.len(),
                 median(&|t| t.gbuffer_ms.unwrap_or(0.0)),
                 median(&|t| t.ao_ms),

@@ -1,4 +1,5 @@
-//! What the mouse and keys do: orbit, pan, zoom, fly, picking a point, the original viewer's keys, and the panel's requests.
+//! What the mouse and keys do: orbit, pan, zoom, fly, picking a point, the original viewer's keys,
+//! and the panel's requests.
 
 use super::*;
 
@@ -102,7 +103,8 @@ impl Viewer {
         if changed {
             let p = &self.state.ao;
             println!(
-                "ao {} | radius {:?} | step px {} | occlusion factor {:.2} | max radius px {} | directions {} | min cos {:.2} | colours {}",
+                "ao {} | radius {:?} | step px {} | occlusion factor {:.2} | max radius px {} | \
+                    directions {} | min cos {:.2} | colours {}",
                 if self.state.ao_enabled { "on" } else { "off" },
                 p.radius,
                 p.step_px,

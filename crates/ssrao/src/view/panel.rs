@@ -281,7 +281,11 @@ fn view_section(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
             0.25..=1.0,
         );
         ui.label("drag: rotate | right/middle drag: pan | wheel: zoom | double-click: centre on point")
-            .on_hover_text("Keys of the original viewer: a AO, t colours, Up/Down radius, Left/Right step, PgUp/PgDn factor, Home/End max radius, ,/. directions, -/+ min cos.");
+            .on_hover_text(
+                "Keys of the original viewer: a AO, t colours, Up/Down radius, \
+                Left/Right step, PgUp/PgDn factor, Home/End max radius, ,/. directions, -/+ min \
+                cos.",
+            );
     });
 }
 
@@ -350,7 +354,8 @@ fn blur_and_shading(ui: &mut egui::Ui, viewer: &mut Viewer) {
         slider(
             ui,
             "radius",
-            "Edge-aware blur radius in pixels of a 720-row frame, scaled like the pixel-radius clamp in taller windows and screenshots (0 = off).",
+            "Edge-aware blur radius in pixels of a 720-row frame, scaled like the pixel-radius \
+                clamp in taller windows and screenshots (0 = off).",
             &mut state.blur_radius,
             0..=8,
         );

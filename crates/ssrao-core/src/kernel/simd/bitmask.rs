@@ -116,22 +116,22 @@ pub(crate) const RISE_FLOOR_ROUNDING: f32 = 1.0 / 262_144.0;
 
 /// Pass 0's bound of the SIMD row marches of the bitmask: a sample at depth `depth` whose pixel
 /// lies `delta` (view-plane units) from the shaded pixel, and that the exact test finds above the
-/// tangent plane ([`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise) `> ε |S - P|`), rises more than
-/// `depth scale max(delta - slack, 0)` (perspective) or `scale max(delta - slack - ρ |depth|, 0)`
-/// (orthographic, `ρ` = [`RISE_FLOOR_ROUNDING`]). One multiply per sample instead of the
-/// offset's length: pass 0 only has to know that no sample can rise, and the exact test, run
-/// where one may, decides the rest (the masks are those of the scalar path, bit for bit).
+/// tangent plane ([`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise) `> ε |S -
+/// P|`), rises more than `depth scale max(delta - slack, 0)` (perspective) or `scale max(delta -
+/// slack - ρ |depth|, 0)` (orthographic, `ρ` = [`RISE_FLOOR_ROUNDING`]). One multiply per sample
+/// instead of the offset's length: pass 0 only has to know that no sample can rise, and the exact
+/// test, run where one may, decides the rest (the masks are those of the scalar path, bit for bit).
 ///
-/// Why: with `c_S = S / depth` and `c_P = P / depth_P` the points' rays scaled to unit depth,
-/// `S - P = depth (c_S - c_P) + (depth - depth_P) c_P`; the lateral vector `c_S - c_P` makes an
-/// angle with `c_P` (whose z is -1) of sine at least `1 / |c_P|`, so in exact arithmetic
-/// `|S - P| >= |depth| |c_S - c_P| / |c_P|`. And `|c_S - c_P| >= delta - |e|`, `e` the offset
-/// of the shaded point from its pixel's ray (0 for depth-reconstructed positions; a projected
-/// vertex or a stored position may be off it). The row marches take `delta` as the tap's pixel
-/// distance times the shorter side of a pixel, which is at most the true one. `slack` is `|e|` plus the roundings: those of the
-/// sample's position and offset are at most a few units in the last place of the view plane's
-/// extent, and [`RISE_FLOOR_ROUNDING`] is 64; [`TANGENT_EPSILON_FLOOR`] covers the relative ones.
-/// Orthographic: `|S - P| >= |c_S - P.xy| >= delta - |e|`, the depth's rounding apart.
+/// Why: with `c_S = S / depth` and `c_P = P / depth_P` the points' rays scaled to unit depth, `S -
+/// P = depth (c_S - c_P) + (depth - depth_P) c_P`; the lateral vector `c_S - c_P` makes an angle
+/// with `c_P` (whose z is -1) of sine at least `1 / |c_P|`, so in exact arithmetic `|S - P| >=
+/// |depth| |c_S - c_P| / |c_P|`. And `|c_S - c_P| >= delta - |e|`, `e` the offset of the shaded
+/// point from its pixel's ray (0 for depth-reconstructed positions; a projected vertex or a stored
+/// position may be off it). The row marches take `delta` as the tap's pixel distance times the
+/// shorter side of a pixel, which is at most the true one. `slack` is `|e|` plus the roundings:
+/// those of the sample's position and offset are at most a few units in the last place of the view
+/// plane's extent, and [`RISE_FLOOR_ROUNDING`] is 64; [`TANGENT_EPSILON_FLOOR`] covers the relative
+/// ones. Orthographic: `|S - P| >= |c_S - P.xy| >= delta - |e|`, the depth's rounding apart.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct RiseFloor {
     /// `ε' / |c_P|` (perspective) or `ε'` (orthographic), `ε'` = [`TANGENT_EPSILON_FLOOR`]; 0
@@ -189,8 +189,8 @@ pub(crate) fn sector(cos_theta: __m256, scale: __m256) -> __m256i {
     _mm256_cvttps_epi32(clamped)
 }
 
-/// [`sectors_below`](crate::kernel::spec::slice::sectors_below), lane-wise: a variable shift of 32 gives 0, so `(1 << 32) - 1` is
-/// all ones, as it should be.
+/// [`sectors_below`](crate::kernel::spec::slice::sectors_below), lane-wise: a variable shift of 32
+/// gives 0, so `(1 << 32) - 1` is all ones, as it should be.
 #[target_feature(enable = "avx2")]
 #[inline]
 pub(crate) fn sectors_below(count: __m256i) -> __m256i {
@@ -341,8 +341,8 @@ impl Runs {
     }
 }
 
-/// What [`segment_sectors`](crate::kernel::spec::bitmask::segment_sectors) needs of the shaded points, lane by lane (pass 2 of both AVX2
-/// marches).
+/// What [`segment_sectors`](crate::kernel::spec::bitmask::segment_sectors) needs of the shaded
+/// points, lane by lane (pass 2 of both AVX2 marches).
 pub(crate) struct Segment {
     pub(crate) normal: [__m256; 3],
     pub(crate) view: [__m256; 3],
@@ -743,7 +743,8 @@ mod tests {
                 if exact(depth) {
                     assert!(
                         passes(depth),
-                        "case {case}: {projection:?} {width}x{height} pixel ({x}, {y}) offset ({dx}, {dy}) depth {depth} (shaded at {depth_o}): {floor:?}"
+                        "case {case}: {projection:?} {width}x{height} pixel ({x}, {y}) offset \
+                            ({dx}, {dy}) depth {depth} (shaded at {depth_o}): {floor:?}"
                     );
                     // How close the bound comes: within 5% of the exact test's edge.
                     let rise = tangent.rise(dx, dy, depth, perspective);

@@ -164,10 +164,10 @@ pub(crate) fn group_half_slices(dir: glam::Vec2, lanes: &HorizonLanes) -> ([Half
 /// march runs at `frame.simd`: AVX-512, or AVX2 below it.
 ///
 /// # Safety
-/// The CPU must support AVX2, and AVX-512F where `frame.simd` is that level; every active lane's pixel must be covered and, unless the group
-/// is bounded, at least the table's reach from every image edge; the table must plan at most
-/// [`MAX_PLANNED`] samples and have at most [`MAX_DIRECTIONS`]
-/// directions.
+/// The CPU must support AVX2, and AVX-512F where `frame.simd` is that level; every active lane's
+/// pixel must be covered and, unless the group is bounded, at least the table's reach from every
+/// image edge; the table must plan at most [`MAX_PLANNED`] samples and have at most
+/// [`MAX_DIRECTIONS`] directions.
 pub(crate) unsafe fn group_visibility(
     frame: &Frame<'_>,
     split_depth: &[f32],

@@ -107,7 +107,8 @@ pub(crate) unsafe fn seed_group_avx512(
                     };
                     // SAFETY: the loaded lanes' samples are inside the image (interior pixels, or
                     // lanes still alive); the other lanes load nothing.
-                    let key = _mm512_maskz_loadu_ps(lanes, keys.offset(*tap.split_delta.get_unchecked(residue) as isize));
+                    let key =
+                        _mm512_maskz_loadu_ps(lanes, keys.offset(*tap.split_delta.get_unchecked(residue) as isize));
                     let coefficient = _mm512_mul_ps(_mm512_sub_ps(key, key_p), _mm512_set1_ps(tap.inv_distance));
                     let rose = lanes & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(coefficient, *horizon);
                     *horizon = _mm512_max_ps(*horizon, coefficient);

@@ -1,12 +1,12 @@
 //! The visibility bitmask ([`Estimator::VisibilityBitmask`]), sample by sample: the
 //! specification that its SIMD paths match bit for bit.
 //!
-//! Each direction is half a slice cut into [`BITMASK_SECTORS`](crate::kernel::BITMASK_SECTORS) sectors (Therrien et al. 2023).
-//! The march is cut into occluders, runs of consecutive samples on one continuous surface
-//! ([`RUN_LINK`]); an occluder is taken to reach `depth_ratio` times its extent along the march
-//! behind its front surface, and each of its samples hides the sectors of its line of sight
-//! from the front surface to that depth ([`segment_sectors`]). The hidden sectors are
-//! integrated in closed form ([`occluded_lanes`]) and normalised by the open hemisphere.
+//! Each direction is half a slice cut into [`BITMASK_SECTORS`](crate::kernel::BITMASK_SECTORS)
+//! sectors (Therrien et al. 2023). The march is cut into occluders, runs of consecutive samples on
+//! one continuous surface ([`RUN_LINK`]); an occluder is taken to reach `depth_ratio` times its
+//! extent along the march behind its front surface, and each of its samples hides the sectors of
+//! its line of sight from the front surface to that depth ([`segment_sectors`]). The hidden sectors
+//! are integrated in closed form ([`occluded_lanes`]) and normalised by the open hemisphere.
 //!
 //! [`Estimator::VisibilityBitmask`]: crate::params::Estimator::VisibilityBitmask
 
@@ -18,11 +18,12 @@ use crate::kernel::taps::{Tap, LANES};
 use crate::kernel::AoStats;
 use glam::Vec3;
 
-/// Consecutive samples of a march belong to one occluder when they are at most this many
-/// lateral pixel spacings apart in view space (a surface up to about 83 degrees from facing the
-/// camera stays one occluder; a depth jump to another surface starts a new one, and so does a
-/// plane seen at a more grazing angle). Chosen with [`AoParams::depth_ratio`](crate::params::AoParams::depth_ratio) by measurement
-/// (BENCHMARKS.md, "Visibility bitmask").
+/// Consecutive samples of a march belong to one occluder when they are at most this many lateral
+/// pixel spacings apart in view space (a surface up to about 83 degrees from facing the camera
+/// stays one occluder; a depth jump to another surface starts a new one, and so does a plane seen
+/// at a more grazing angle). Chosen with
+/// [`AoParams::depth_ratio`](crate::params::AoParams::depth_ratio) by measurement (BENCHMARKS.md,
+/// "Visibility bitmask").
 pub const RUN_LINK: f32 = 8.0;
 
 /// One occluder of [`Frame::sector_mask`] being marched: the offset from the shaded point of
@@ -44,10 +45,10 @@ pub(crate) struct Above {
     pub(crate) last_tap: usize,
 }
 
-/// The sectors of `slice` that one sample hides (see [`Frame::sector_mask`]): the segment of
-/// the line of sight from its front surface `front` (`offset` from the shaded point, `rise`
-/// above its tangent plane: [`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise)) to `thickness` behind it, clipped to the
-/// ball of the world radius.
+/// The sectors of `slice` that one sample hides (see [`Frame::sector_mask`]): the segment of the
+/// line of sight from its front surface `front` (`offset` from the shaded point, `rise` above its
+/// tangent plane: [`TangentPlane::rise`](crate::kernel::spec::march::TangentPlane::rise)) to
+/// `thickness` behind it, clipped to the ball of the world radius.
 #[inline(always)]
 pub(crate) fn segment_sectors(
     march: &VisibilityMarch<'_>,
@@ -173,14 +174,14 @@ impl Frame<'_> {
     }
 
     /// The sectors of direction `d`'s half-slice hidden by its samples. The march is cut into
-    /// occluders, runs of consecutive covered samples on one continuous surface: each sample
-    /// within [`RUN_LINK`] lateral pixel spacings (at its depth) of the previous one. An occluder whose samples above the shaded point's tangent plane span `extent`
-    /// (at least one spacing; the part of a run below that plane is the surface it stands on,
-    /// not the occluder) is taken to reach `depth_ratio x extent` behind its front surface, and
-    /// each of its samples hides the segment of its line of sight from the front surface to
-    /// that depth ([`segment_sectors`]).
-    /// A run's depth is known only at its end, so its samples above the tangent plane are visited
-    /// twice (the second time from cache; [`AoStats::taps`] counts each tap once).
+    /// occluders, runs of consecutive covered samples on one continuous surface: each sample within
+    /// [`RUN_LINK`] lateral pixel spacings (at its depth) of the previous one. An occluder whose
+    /// samples above the shaded point's tangent plane span `extent` (at least one spacing; the part
+    /// of a run below that plane is the surface it stands on, not the occluder) is taken to reach
+    /// `depth_ratio x extent` behind its front surface, and each of its samples hides the segment
+    /// of its line of sight from the front surface to that depth ([`segment_sectors`]). A run's
+    /// depth is known only at its end, so its samples above the tangent plane are visited twice
+    /// (the second time from cache; [`AoStats::taps`] counts each tap once).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn sector_mask(
         &self,

@@ -131,7 +131,9 @@ pub(crate) fn slice_visibility(dirs: &[Vec2], horizons: &[f32], view: Vec3, norm
     }
 }
 
-/// Sectors per half-slice of [`Estimator::VisibilityBitmask`](crate::params::Estimator::VisibilityBitmask) (one bit each of a `u32`).
+/// Sectors per half-slice of
+/// [`Estimator::VisibilityBitmask`](crate::params::Estimator::VisibilityBitmask) (one bit each of a
+/// `u32`).
 pub const BITMASK_SECTORS: u32 = 32;
 
 /// The bits of the sectors `0..count` (`count <= 32`).

@@ -6,7 +6,8 @@
 fn segment_sectors(s: Shaded, m: March, slice: HalfSlice, front: vec3<f32>, thickness: f32) -> u32 {
     let to_sample = front - s.position;
     let front_above = dot(to_sample, s.normal);
-    if front_above <= 0.0 || front_above * front_above <= TANGENT_EPSILON * TANGENT_EPSILON * dot(to_sample, to_sample) {
+    let epsilon_sq = TANGENT_EPSILON * TANGENT_EPSILON;
+    if front_above <= 0.0 || front_above * front_above <= epsilon_sq * dot(to_sample, to_sample) {
         return 0u;
     }
     var line = vec3<f32>(0.0, 0.0, -1.0);
@@ -48,7 +49,16 @@ fn segment_sectors(s: Shaded, m: March, slice: HalfSlice, front: vec3<f32>, thic
 // The second visit of Frame::sector_mask's `emit`: the samples of taps start..end of one
 // occluder (from its first sample above the tangent plane to its last), each hiding `thickness`
 // of its line of sight.
-fn run_sectors(s: Shaded, m: March, slice: HalfSlice, screen_dir: vec2<f32>, base: u32, start: u32, end: u32, thickness: f32) -> u32 {
+fn run_sectors(
+    s: Shaded,
+    m: March,
+    slice: HalfSlice,
+    screen_dir: vec2<f32>,
+    base: u32,
+    start: u32,
+    end: u32,
+    thickness: f32,
+) -> u32 {
     var mask = 0u;
     for (var j = start; j < end; j++) {
         let offset = sample_offset(screen_dir, distances[base + 1u + j]);

@@ -52,7 +52,8 @@ fn slice_sector(slice: HalfSlice, cos_theta: f32) -> u32 {
 
 // HalfSlice::antiderivative
 fn slice_antiderivative(slice: HalfSlice, cos_theta: f32, sin_theta: f32, theta: f32) -> f32 {
-    let weighted = (2.0 * cos_theta * cos_theta - 1.0) * slice.normal_on_view + (2.0 * cos_theta * sin_theta) * slice.normal_on_ortho;
+    let weighted = (2.0 * cos_theta * cos_theta - 1.0) * slice.normal_on_view
+        + (2.0 * cos_theta * sin_theta) * slice.normal_on_ortho;
     return 0.25 * (2.0 * theta * slice.normal_on_ortho - weighted);
 }
 
