@@ -43,7 +43,8 @@ def main(path):
             for j in range(FACETS):
                 angle = 2 * math.pi * j / FACETS
                 c, s = math.cos(angle), math.sin(angle)
-                out.write("v %.6f %.6f %.6f\n" % tuple(p[i] + RADIUS * (c * across[i] + s * other[i]) for i in range(3)))
+                vertex = tuple(p[i] + RADIUS * (c * across[i] + s * other[i]) for i in range(3))
+                out.write("v %.6f %.6f %.6f\n" % vertex)
         for k in range(RINGS):
             for j in range(FACETS):
                 a0, a1 = k * FACETS + j, k * FACETS + (j + 1) % FACETS

@@ -34,7 +34,8 @@ def main():
 
     def leaf(x, y):
         u, v = x / size, y / size
-        inside = any(((u - cx) / a) ** 2 + ((v - 0.5) / b) ** 2 < 1 for cx, a, b in ((0.3, 0.18, 0.42), (0.72, 0.2, 0.4)))
+        leaves = ((0.3, 0.18, 0.42), (0.72, 0.2, 0.4))
+        inside = any(((u - cx) / a) ** 2 + ((v - 0.5) / b) ** 2 < 1 for cx, a, b in leaves)
         return (60, 150, 40, 255 if inside else 0)
 
     png_rgba(os.path.join(out, "leaf.png"), size, size, leaf)
@@ -77,7 +78,8 @@ def main():
         sides = 8
         for j in range(sides):
             a = 2 * math.pi * j / sides
-            f.write("v %.5f 0 %.5f\nv %.5f 3.0 %.5f\n" % (0.18 * math.cos(a), 0.18 * math.sin(a), 0.14 * math.cos(a), 0.14 * math.sin(a)))
+            ring = (0.18 * math.cos(a), 0.18 * math.sin(a), 0.14 * math.cos(a), 0.14 * math.sin(a))
+            f.write("v %.5f 0 %.5f\nv %.5f 3.0 %.5f\n" % ring)
         f.write("usemtl bark\n")
         for j in range(sides):
             a0 = base + 2 * j + 1

@@ -27,8 +27,8 @@ pub(crate) fn dot3(a: [std::arch::x86_64::__m256; 3], b: [std::arch::x86_64::__m
 }
 
 /// `base[index[l]]` for the eight lanes: what `_mm256_i32gather_ps` does, by eight scalar loads,
-/// which are faster than the gather instruction on the project VM's CPU (BENCHMARKS.md, "The
-/// bitmask on the CPU"; the gather is slow on many x86 CPUs).
+/// which are faster than the gather instruction on every CPU the project measured (BENCHMARKS.md,
+/// "What bounds each estimator"; the gather is slow on many x86 CPUs).
 ///
 /// # Safety
 /// Every `base + index[l]` must be readable.

@@ -23,7 +23,7 @@ use glam::Vec3;
 /// stays one occluder; a depth jump to another surface starts a new one, and so does a plane seen
 /// at a more grazing angle). Chosen with
 /// [`AoParams::depth_ratio`](crate::params::AoParams::depth_ratio) by measurement (BENCHMARKS.md,
-/// "Visibility bitmask").
+/// "The bitmask's occluder depth").
 pub const RUN_LINK: f32 = 8.0;
 
 /// One occluder of [`Frame::sector_mask`] being marched: the offset from the shaded point of
