@@ -15,13 +15,15 @@ pub enum Preset {
     /// The note's estimator, 8 directions x 16 steps, rotated per pixel, occlusion factor 3.
     Seed,
     /// The truth-matched horizon integral, 8 directions x 16 steps, rotated per pixel: about a
-    /// third of the seed estimator's error, at about the bitmask's cost; occluders are solid
-    /// below their horizon, so thin structures (bonds, railings) come out too dark.
+    /// third of the seed estimator's error; occluders are solid below their horizon, so thin
+    /// structures (bonds, railings) come out too dark. About a third of the bitmask's cost on
+    /// the GPU and, on real data, on the CPU.
     Horizon,
     /// The truth-matched visibility bitmask, 8 directions x 16 steps, rotated per pixel: the
-    /// closest to ray-traced AO on solid and thin structures alike (BENCHMARKS.md); on the GPU
-    /// about as fast as `horizon`, and on the CPU too (its SIMD paths skip the directions where
-    /// nothing rises above the tangent plane).
+    /// closest to ray-traced AO on solid and thin structures alike (BENCHMARKS.md). It costs
+    /// about 3x the horizon integral on the GPU (lavapipe) and 2-3x on the CPU on real data;
+    /// about as much as it on smooth synthetic scenes, whose empty directions its SIMD paths
+    /// skip.
     Default,
     /// The visibility bitmask with 16 directions x 32 steps and a larger pixel-radius cap.
     High,
