@@ -124,6 +124,11 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// The scene it traces.
+    pub fn scene(&self) -> &'a Scene {
+        self.scene
+    }
+
     /// Number of primitives in the BVH.
     pub fn primitive_count(&self) -> usize {
         self.primitives.len()

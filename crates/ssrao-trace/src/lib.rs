@@ -9,4 +9,4 @@ pub mod reference;
 
 pub use gbuffer::{render_gbuffer, render_gbuffer_with};
 pub use intersect::{Hit, Ray, Tracer};
-pub use reference::{reference_ao, ReferenceError, ReferenceParams};
+pub use reference::{reference_ao, ReferenceError, ReferenceParams, MAX_SAMPLES};

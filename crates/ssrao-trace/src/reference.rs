@@ -30,10 +30,14 @@ pub enum ReferenceError {
     /// Non-positive or non-finite radius.
     #[error("reference radius must be a finite number > 0, got {0}")]
     Radius(f32),
-    /// Zero samples.
-    #[error("reference samples must be at least 1")]
-    Samples,
+    /// Too few or too many rays per pixel.
+    #[error("reference samples must be 1 to {MAX_SAMPLES}, got {0}")]
+    Samples(u32),
 }
+
+/// The most rays per pixel: 256 x 256 strata (far past where the estimate stops changing; a
+/// 1920x1080 frame of them is 1.4e11 rays).
+pub const MAX_SAMPLES: u32 = 65536;
 
 /// A small, fast, well-mixed hash (SplitMix64 finaliser) for per-pixel random numbers.
 #[inline]
@@ -82,10 +86,15 @@ pub fn reference_ao(
     if !(params.radius.is_finite() && params.radius > 0.0) {
         return Err(ReferenceError::Radius(params.radius));
     }
-    if params.samples == 0 {
-        return Err(ReferenceError::Samples);
+    if !(1..=MAX_SAMPLES).contains(&params.samples) {
+        return Err(ReferenceError::Samples(params.samples));
     }
-    let strata = (params.samples as f32).sqrt().ceil() as u32;
+    let strata = (params.samples as f64).sqrt().ceil() as u32;
+    let reach = 2.0
+        * tracer
+            .scene()
+            .bounding_sphere()
+            .map_or(f32::INFINITY, |(_, radius)| radius);
     let count = strata * strata;
     let view_to_world = camera.view_matrix().inverse();
     let width = gbuffer.width as usize;
@@ -99,9 +108,10 @@ pub fn reference_ao(
             let p = view_to_world.transform_point3(gbuffer.position_at(camera, x as u32, y as u32));
             let n = view_to_world.transform_vector3(gbuffer.normal[i]).normalize();
             // Leave the surface by a distance that scales with the point's magnitude (so the
-            // start is off the surface in f32) or, near the origin, with the radius: relative
+            // start is off the surface in f32) or, near the origin, with the radius, at most the
+            // scene's diameter (a radius past the scene would lift the ray out of it): relative
             // both ways, so a scene micrometres across is traced as one metres across.
-            let epsilon = 1e-4 * p.abs().max_element().max(params.radius);
+            let epsilon = 1e-4 * p.abs().max_element().max(params.radius.min(reach));
             let origin = p + n * epsilon;
             let mut open = 0u32;
             let pixel_seed = mix(params.seed ^ mix(i as u64 + 1));

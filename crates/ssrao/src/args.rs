@@ -78,6 +78,13 @@ pub struct SceneArgs {
     pub iso: Option<f32>,
 }
 
+impl SceneArgs {
+    /// The file the scene is read from, if any: an input no output may replace.
+    pub fn inputs(&self) -> Vec<&std::path::Path> {
+        self.file.iter().map(PathBuf::as_path).collect()
+    }
+}
+
 /// The camera and image size.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ViewArgs {
@@ -94,9 +101,10 @@ pub struct ViewArgs {
     /// Point looked at x,y,z in the file's coordinates (default: bounding-sphere centre).
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     pub target: Option<DVec3>,
-    /// Up vector x,y,z.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
-    pub up: Vec3,
+    /// Up vector x,y,z (default: the scene's own up, from the file or the view it is framed from;
+    /// 0,1,0 with --eye).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<Vec3>,
     /// Vertical field of view in degrees (perspective).
     #[arg(long, default_value_t = 45.0)]
     pub fov: f32,
@@ -279,4 +287,9 @@ pub enum Backend {
     Gpu,
     /// The CPU reference.
     Cpu,
+}
+
+/// `--samples` of the reference: 1 to [`ssrao_trace::MAX_SAMPLES`] rays per pixel.
+pub fn reference_rays() -> clap::builder::RangedI64ValueParser<u32> {
+    clap::value_parser!(u32).range(1..=ssrao_trace::MAX_SAMPLES as i64)
 }

@@ -2,7 +2,7 @@
 
 use crate::args::{Backend, SceneArgs, ViewArgs};
 use crate::output::WriteError;
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 use ssrao_core::{AoError, Camera, Projection};
 use ssrao_scene::load::{MeshOptions, MoleculeOptions};
 use ssrao_scene::{builtin, look_at, LoadError, LoadOptions, Scene, ViewHint};
@@ -113,6 +113,9 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
     }
 }
 
+/// How far from the scene's centre, in bounding radii, `--eye` and `--target` may be.
+const MAX_CAMERA_DISTANCE: f64 = 1e5;
+
 /// Builds the camera from flags, or from the scene's own view.
 pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     let (center, radius) = scene
@@ -131,20 +134,41 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     };
     let (w, h) = (args.width, args.height);
     // The flags are in the file's coordinates; the scene may have been recentred.
-    let in_scene = |p: Option<DVec3>| p.map(|p| (p - scene.offset).as_vec3());
-    let camera = match (in_scene(args.eye), in_scene(args.target), scene.view) {
-        (Some(eye), target, _) => look_at(eye, target.unwrap_or(center), args.up, center, radius, projection, w, h),
-        (None, Some(target), ViewHint::LookAt { eye, up, .. }) => {
-            look_at(eye, target, up, center, radius, projection, w, h)
+    let in_scene = |name: &str, point: Option<DVec3>| -> Result<Option<Vec3>, CliError> {
+        let Some(point) = point else { return Ok(None) };
+        let local = point - scene.offset;
+        let distance = local.distance(center.as_dvec3());
+        // Farther than this, 32-bit depths cannot tell the scene's surfaces apart.
+        if !distance.is_finite() || distance > MAX_CAMERA_DISTANCE * radius as f64 {
+            return Err(CliError::Camera(format!(
+                "--{name} {},{},{} is {distance:.3e} from the scene's centre, over {MAX_CAMERA_DISTANCE:.0e} \
+                    times its bounding radius {radius}: 32-bit depths that far cannot resolve the scene",
+                point.x, point.y, point.z
+            )));
         }
-        (None, Some(target), ViewHint::Framing { direction, up }) => {
+        Ok(Some(local.as_vec3()))
+    };
+    let (eye, target) = (in_scene("eye", args.eye)?, in_scene("target", args.target)?);
+    // --up replaces the scene's own up wherever it is given.
+    let view = match (args.up, scene.view) {
+        (Some(up), ViewHint::Framing { direction, .. }) => ViewHint::Framing { direction, up },
+        (Some(up), ViewHint::LookAt { eye, target, .. }) => ViewHint::LookAt { eye, target, up },
+        (None, view) => view,
+    };
+    let camera = match (eye, target, view) {
+        (Some(eye), target, _) => {
+            let up = args.up.unwrap_or(Vec3::Y);
+            look_at(eye, target.unwrap_or(center), up, center, radius, projection, w, h)
+        }
+        (None, target, ViewHint::LookAt { eye, target: own, up }) => {
+            look_at(eye, target.unwrap_or(own), up, center, radius, projection, w, h)
+        }
+        (None, target, ViewHint::Framing { direction, up }) => {
+            let target = target.unwrap_or(center);
             let mut camera = Camera::framing(target, radius, direction, up, projection, w, h);
             camera.far += center.distance(target);
             camera
         }
-        (None, None, _) => scene
-            .default_camera(projection, w, h)
-            .ok_or_else(|| CliError::Parameter(format!("scene '{}' is empty", scene.name)))?,
     };
     let forward = camera.target - camera.eye;
     // Relative to the scene: a molecule in metres is 1e-9 across.

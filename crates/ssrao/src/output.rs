@@ -53,6 +53,91 @@ pub enum WriteError {
         /// Cause.
         message: String,
     },
+    /// The output path names something that is not a regular file, which renaming the new file
+    /// over it would replace.
+    #[error("will not write {path}: it is {kind}, not a regular file (ssrao writes regular files and new paths)")]
+    NotRegular {
+        /// Target path.
+        path: PathBuf,
+        /// What is there ("a symbolic link", "a directory", "a device", ...).
+        kind: &'static str,
+    },
+    /// The output path names one of the command's inputs.
+    #[error("will not write {path}: it is the input {input}")]
+    IsInput {
+        /// Target path.
+        path: PathBuf,
+        /// The input it names.
+        input: PathBuf,
+    },
+    /// Two outputs of one command have the same path.
+    #[error("will not write {path} twice: two outputs of this command have that name")]
+    Twice {
+        /// Target path.
+        path: PathBuf,
+    },
+}
+
+/// What stands at `path` when it is not a regular file (`None`: a regular file, or nothing).
+fn not_regular(path: &Path) -> Option<&'static str> {
+    let file_type = fs::symlink_metadata(path).ok()?.file_type();
+    if file_type.is_file() {
+        return None;
+    }
+    if file_type.is_symlink() {
+        return Some("a symbolic link");
+    }
+    if file_type.is_dir() {
+        return Some("a directory");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if file_type.is_fifo() {
+            return Some("a FIFO");
+        }
+        if file_type.is_socket() {
+            return Some("a socket");
+        }
+        if file_type.is_block_device() || file_type.is_char_device() {
+            return Some("a device");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// Checks, before a command does any work, that writing `outputs` destroys nothing but earlier
+/// outputs: no output names an input (by any spelling or hard link), none is a symbolic link,
+/// device, FIFO or directory, and no two are the same path. `-` (standard output) is skipped.
+pub fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<(), WriteError> {
+    let outputs: Vec<&Path> = outputs.iter().copied().filter(|path| path.as_os_str() != "-").collect();
+    for (i, &path) in outputs.iter().enumerate() {
+        if let Some(kind) = not_regular(path) {
+            return Err(WriteError::NotRegular {
+                path: path.to_path_buf(),
+                kind,
+            });
+        }
+        if let Some(&input) = inputs
+            .iter()
+            .find(|input| same_file::is_same_file(path, input).unwrap_or(false))
+        {
+            return Err(WriteError::IsInput {
+                path: path.to_path_buf(),
+                input: input.to_path_buf(),
+            });
+        }
+        let spelled = std::path::absolute(path).ok();
+        let twice = outputs[..i]
+            .iter()
+            .any(|earlier| *earlier == path || (spelled.is_some() && std::path::absolute(earlier).ok() == spelled));
+        if twice {
+            return Err(WriteError::Twice {
+                path: path.to_path_buf(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Pixel data of one output image.
@@ -275,33 +360,81 @@ fn encode(image: &OutputImage, format: FileFormat, tmp: &Path) -> Result<(), Wri
 }
 
 /// Writes all images or none: each goes to a temporary sibling first; only when every one
-/// succeeded are they renamed into place.
+/// succeeded are they renamed into place, and if a rename fails, the files renamed before it are
+/// removed and the files they replaced put back. The targets are checked by [`check_outputs`]
+/// first (no input, link, device or directory is replaced).
 pub fn write_all(images: &[OutputImage], format: FileFormat) -> Result<(), WriteError> {
-    let mut written: Vec<PathBuf> = Vec::new();
-    let cleanup = |written: &[PathBuf]| {
-        for p in written {
-            let _ = fs::remove_file(p);
+    let paths: Vec<&Path> = images.iter().map(|image| image.path.as_path()).collect();
+    check_outputs(&paths, &[])?;
+    let mut encoded: Vec<PathBuf> = Vec::new();
+    let remove_all = |files: &[PathBuf]| {
+        for file in files {
+            let _ = fs::remove_file(file);
         }
     };
     for image in images {
         let tmp = temp_path(&image.path);
         if let Err(e) = encode(image, format, &tmp) {
             let _ = fs::remove_file(&tmp);
-            cleanup(&written);
+            remove_all(&encoded);
             return Err(e);
         }
-        written.push(tmp);
+        encoded.push(tmp);
     }
-    for (image, tmp) in images.iter().zip(&written) {
-        if let Err(source) = fs::rename(tmp, &image.path) {
-            cleanup(&written);
+    let targets: Vec<PathBuf> = images.iter().map(|image| image.path.clone()).collect();
+    put_in_place(&encoded, &targets)
+}
+
+/// Renames each of `files` onto its target, all or none: a target that exists is first moved
+/// aside, and put back if a later rename fails.
+fn put_in_place(files: &[PathBuf], targets: &[PathBuf]) -> Result<(), WriteError> {
+    // (target, what it replaced: the moved-aside copy, if there was one)
+    let mut placed: Vec<(&PathBuf, Option<PathBuf>)> = Vec::new();
+    let undo = |placed: &[(&PathBuf, Option<PathBuf>)]| {
+        for (target, aside) in placed.iter().rev() {
+            let _ = fs::remove_file(target);
+            if let Some(aside) = aside {
+                let _ = fs::rename(aside, target);
+            }
+        }
+    };
+    for (i, (file, target)) in files.iter().zip(targets).enumerate() {
+        let aside = target.exists().then(|| aside_path(target));
+        let result = match &aside {
+            Some(aside) => fs::rename(target, aside).and_then(|()| {
+                fs::rename(file, target).inspect_err(|_| {
+                    let _ = fs::rename(aside, target);
+                })
+            }),
+            None => fs::rename(file, target),
+        };
+        if let Err(source) = result {
+            undo(&placed);
+            for file in &files[i..] {
+                let _ = fs::remove_file(file);
+            }
             return Err(WriteError::Io {
-                path: image.path.clone(),
+                path: target.clone(),
                 source,
             });
         }
+        placed.push((target, aside));
+    }
+    for (_, aside) in placed {
+        if let Some(aside) = aside {
+            let _ = fs::remove_file(aside);
+        }
     }
     Ok(())
+}
+
+/// Where an existing target waits while the new files are put in place.
+fn aside_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.old-{}", std::process::id()))
 }
 
 /// Writes `value` as pretty JSON to `path`, or to standard output when `path` is `-`. A file is
@@ -312,6 +445,7 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), WriteErr
         print!("{text}");
         return Ok(());
     }
+    check_outputs(&[path], &[])?;
     let tmp = temp_path(path);
     let io = |source| WriteError::Io {
         path: path.to_path_buf(),
@@ -323,4 +457,47 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), WriteErr
     }
     report!("  wrote {}", path.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_rename_puts_back_what_the_earlier_ones_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = |name: &str| dir.path().join(name);
+        fs::write(path("a.png"), b"old a").unwrap();
+        fs::write(path("new-a"), b"new a").unwrap();
+        fs::write(path("new-b"), b"new b").unwrap();
+        fs::write(path("new-c"), b"new c").unwrap();
+        // The second target's folder does not exist, so its rename fails after the first's.
+        let targets = [path("a.png"), path("missing/b.png"), path("c.png")];
+        let error = put_in_place(&[path("new-a"), path("new-b"), path("new-c")], &targets).unwrap_err();
+        assert!(error.to_string().contains("b.png"), "{error}");
+        assert_eq!(fs::read(path("a.png")).unwrap(), b"old a");
+        let mut left: Vec<String> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["a.png"], "only the old file is left");
+    }
+
+    #[test]
+    fn renames_replace_every_target_when_all_succeed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = |name: &str| dir.path().join(name);
+        fs::write(path("a.png"), b"old a").unwrap();
+        fs::write(path("new-a"), b"new a").unwrap();
+        fs::write(path("new-b"), b"new b").unwrap();
+        put_in_place(&[path("new-a"), path("new-b")], &[path("a.png"), path("b.png")]).unwrap();
+        assert_eq!(fs::read(path("a.png")).unwrap(), b"new a");
+        assert_eq!(fs::read(path("b.png")).unwrap(), b"new b");
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            2,
+            "no file set aside is left"
+        );
+    }
 }

@@ -23,7 +23,7 @@
 
 use crate::args::{AoArgs, FrameArgs};
 use crate::common::{ms, CliError};
-use crate::output::{write_all, FileFormat, ImageData, OutputImage};
+use crate::output::{check_outputs, write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use glam::Vec3;
 use ssrao_core::{bend_to_eye, blur_ao, compute_ao_with_stats, denoise_depth, face_eye, Camera, GBuffer, Projection};
@@ -446,6 +446,10 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
 pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     let t = Instant::now();
     let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
+    let inputs: Vec<&Path> = std::iter::once(args.depth.as_path())
+        .chain(args.normal.as_deref())
+        .collect();
+    check_outputs(&[&args.output], &inputs)?;
     if args.frame.guard_band.is_some_and(|g| g > 0) {
         return Err(CliError::Parameter(
             "--guard-band needs the scene beyond the frame, which depth images do not hold".into(),

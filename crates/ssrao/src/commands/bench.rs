@@ -118,6 +118,13 @@ fn parse_size(text: &str) -> Result<(u32, u32), CliError> {
 /// Runs `ssrao bench`.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     crate::output::reserve_stdout_for(args.json.as_deref());
+    let scene_files: Vec<&std::path::Path> = args
+        .scenes
+        .iter()
+        .map(std::path::Path::new)
+        .filter(|path| path.is_file())
+        .collect();
+    crate::output::check_outputs(&args.json.as_deref().into_iter().collect::<Vec<_>>(), &scene_files)?;
     let (scenes, presets, sizes, repeats) = if args.tiny {
         (
             vec!["default".to_string(), "room".to_string()],

@@ -3,7 +3,7 @@
 
 use crate::args::{SceneArgs, ViewArgs};
 use crate::common::{describe, load_scene, make_camera, ms, CliError};
-use crate::output::{report, write_all, FileFormat, ImageData, OutputImage};
+use crate::output::{check_outputs, report, write_all, FileFormat, ImageData, OutputImage};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
@@ -21,8 +21,8 @@ pub struct ReferenceArgs {
     /// radius of the default preset).
     #[arg(long, allow_hyphen_values = true)]
     pub radius_world: Option<f32>,
-    /// Rays per pixel (rounded up to a square for stratification).
-    #[arg(long, default_value_t = 256)]
+    /// Rays per pixel (rounded up to a square for stratification), 1 to 65536.
+    #[arg(long, default_value_t = 256, value_parser = crate::args::reference_rays())]
     pub samples: u32,
     /// Random seed.
     #[arg(long, default_value_t = 1)]
@@ -63,6 +63,7 @@ pub(crate) fn map_reference_error(e: ssrao_trace::ReferenceError) -> CliError {
 /// Runs `ssrao reference`.
 pub fn run(args: &ReferenceArgs) -> Result<(), CliError> {
     let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
+    check_outputs(&[&args.output], &args.scene.inputs())?;
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();

@@ -4,7 +4,7 @@ use crate::args::{AoArgs, Backend, FrameArgs, SceneArgs, ViewArgs};
 use crate::common::{
     check_frame_memory, describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError,
 };
-use crate::output::{write_all, FileFormat, ImageData, OutputImage};
+use crate::output::{check_outputs, write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use ssrao_core::ShadingMode;
 use ssrao_core::{blur_ao, box_downsample, composite, compute_ao_with_stats, AoError, BlurParams, Camera, GBuffer};
@@ -122,6 +122,26 @@ fn parse_background(text: &str) -> Result<Background, String> {
 /// Largest side of a rendered frame (as for --width and --height).
 const MAX_FRAME_SIDE: u64 = 16384;
 
+/// The file a pass is written to: `-o` itself, or with `--pass all` its name with the pass's
+/// (`fig.png` -> `fig-ao.png`).
+fn pass_output(args: &RenderArgs, pass: &str, format: FileFormat) -> PathBuf {
+    if args.pass == Pass::All {
+        pass_path(&args.output, pass, format)
+    } else {
+        args.output.clone()
+    }
+}
+
+/// Every file the command writes.
+fn output_paths(args: &RenderArgs, format: FileFormat) -> Vec<PathBuf> {
+    match args.pass {
+        Pass::All => ["ao", "shaded", "depth", "normal"]
+            .map(|pass| pass_output(args, pass, format))
+            .to_vec(),
+        _ => vec![args.output.clone()],
+    }
+}
+
 fn pass_path(output: &Path, pass: &str, format: FileFormat) -> PathBuf {
     let stem = output
         .file_stem()
@@ -177,6 +197,11 @@ fn cpu_for_oversized_frame(backend: Backend, per_vertex: bool, side: u32, max_te
 /// Runs `ssrao render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
+    let outputs = output_paths(args, format);
+    check_outputs(
+        &outputs.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+        &args.scene.inputs(),
+    )?;
     let params = args.ao.ao_params();
     params.validate().map_err(AoError::from)?;
     let factor = args.supersample.max(1);
@@ -313,13 +338,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     };
     let (w, h) = (camera.width, camera.height);
     let mut images = Vec::new();
-    let path_for = |name: &str| {
-        if args.pass == Pass::All {
-            pass_path(&args.output, name, format)
-        } else {
-            args.output.clone()
-        }
-    };
+    let path_for = |name: &str| pass_output(args, name, format);
     if wants(Pass::Ao) {
         images.push(OutputImage {
             path: path_for("ao"),

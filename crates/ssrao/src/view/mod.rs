@@ -120,6 +120,13 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
                 .into(),
         ));
     }
+    let screenshots: Vec<&std::path::Path> = [&args.screenshot, &args.window_screenshot]
+        .into_iter()
+        .filter_map(|path| path.as_deref())
+        .collect();
+    let mut inputs = args.scene.inputs();
+    inputs.extend(args.state.as_deref());
+    crate::output::check_outputs(&screenshots, &inputs)?;
     let blur = args
         .frame
         .blur(args.ao.ao_params().estimator)

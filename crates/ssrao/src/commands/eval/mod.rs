@@ -7,7 +7,7 @@ mod sweep;
 use crate::args::{AoArgs, Backend, FrameArgs, SceneArgs, ViewArgs};
 use crate::commands::reference::{map_reference_error, progress, reference_radius};
 use crate::common::{describe, load_scene, make_camera, ms, resolve_guard_band, CliError};
-use crate::output::{report, write_all, FileFormat, ImageData, OutputImage};
+use crate::output::{check_outputs, report, write_all, FileFormat, ImageData, OutputImage};
 use clap::Parser;
 use estimate::Estimate;
 use ssrao_core::{blur_ao, compare, compute_ao, AoError, AoImage, AoParams, ErrorMetrics, RadiusMode};
@@ -26,8 +26,8 @@ pub struct EvalArgs {
     pub ao: AoArgs,
     #[command(flatten)]
     pub frame: FrameArgs,
-    /// Reference rays per pixel.
-    #[arg(long, default_value_t = 256)]
+    /// Reference rays per pixel, 1 to 65536.
+    #[arg(long, default_value_t = 256, value_parser = crate::args::reference_rays())]
     pub samples: u32,
     /// Random seed of the reference.
     #[arg(long, default_value_t = 1)]
@@ -83,9 +83,23 @@ pub fn metrics_json(metrics: &ErrorMetrics, radius: f32, extra: &[(&str, serde_j
     object
 }
 
+/// The images `ssrao eval` writes: `-o PREFIX` gives `PREFIX-heatmap.png` and `PREFIX-side.png`.
+fn image_paths(args: &EvalArgs) -> [PathBuf; 2] {
+    let prefix = args.output.to_string_lossy().into_owned();
+    ["heatmap", "side"].map(|name| PathBuf::from(format!("{prefix}-{name}.png")))
+}
+
 /// Runs `ssrao eval`.
 pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     crate::output::reserve_stdout_for(args.json.as_deref());
+    let images = image_paths(args);
+    let outputs: Vec<&std::path::Path> = (if args.sweep { &[] } else { &images[..] })
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(args.json.as_deref())
+        .chain(args.plot.as_deref())
+        .collect();
+    check_outputs(&outputs, &args.scene.inputs())?;
     let mut params = args.ao.ao_params();
     let guard = resolve_guard_band(
         args.frame.guard_band,
@@ -202,16 +216,16 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         .map(|((&e, &r), &m)| if m { heat(e, r) } else { [0.0; 3] })
         .collect();
     let side = side_by_side(&ssao, &reference, &heatmap);
-    let prefix = args.output.to_string_lossy().into_owned();
+    let [heatmap_path, side_path] = image_paths(args);
     let images = [
         OutputImage {
-            path: PathBuf::from(format!("{prefix}-heatmap.png")),
+            path: heatmap_path,
             width: w,
             height: h,
             data: ImageData::DisplayRgb(heatmap),
         },
         OutputImage {
-            path: PathBuf::from(format!("{prefix}-side.png")),
+            path: side_path,
             width: w * 3,
             height: h,
             data: ImageData::DisplayRgb(side),
