@@ -521,3 +521,21 @@ fn numpy_and_pfm_buffers_give_the_render_its_ao() {
         "truncated",
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn a_depth_image_that_is_a_device_or_a_fifo_is_refused_at_once() {
+    assert_clean_failure(
+        &["ao", "--depth", "/dev/zero", "--fov", "45", "-o", "a.png"],
+        "is a device",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let status = std::process::Command::new("mkfifo")
+        .arg(dir.path().join("d.npy"))
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = common::ssrao(dir.path(), &["ao", "--depth", "d.npy", "--fov", "45", "-o", "a.png"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is a FIFO"));
+}

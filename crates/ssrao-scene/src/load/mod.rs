@@ -149,9 +149,47 @@ pub enum Format {
     VtkXml,
 }
 
-/// Reads a whole file, decompressing gzip (by magic number, whatever the name).
+/// What stands at `path` when it exists and is not a regular file (following links): "a FIFO",
+/// "a device", "a directory", "a socket". Data is read from regular files only: a FIFO would
+/// block, and a device such as `/dev/zero` would never end.
+pub fn not_a_regular_file(path: &Path) -> Option<&'static str> {
+    let file_type = std::fs::metadata(path).ok()?.file_type();
+    if file_type.is_file() {
+        return None;
+    }
+    if file_type.is_dir() {
+        return Some("a directory");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if file_type.is_fifo() {
+            return Some("a FIFO");
+        }
+        if file_type.is_socket() {
+            return Some("a socket");
+        }
+        if file_type.is_block_device() || file_type.is_char_device() {
+            return Some("a device");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// Reads a whole regular file (see [`not_a_regular_file`]).
+pub(crate) fn read_regular(path: &Path) -> Result<Vec<u8>, LoadError> {
+    if let Some(kind) = not_a_regular_file(path) {
+        return Err(LoadError::new(
+            path,
+            format!("is {kind}: data is read from regular files only"),
+        ));
+    }
+    std::fs::read(path).map_err(|e| LoadError::new(path, format!("cannot read: {e}")))
+}
+
+/// Reads a whole regular file, decompressing gzip (by magic number, whatever the name).
 pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
-    let raw = std::fs::read(path).map_err(|e| LoadError::new(path, format!("cannot read: {e}")))?;
+    let raw = read_regular(path)?;
     if raw.starts_with(&[0x1f, 0x8b]) {
         let mut out = Vec::new();
         flate2::read::MultiGzDecoder::new(&raw[..])

@@ -155,6 +155,15 @@ pub(super) fn read_data_file(
         ));
     }
     let data_path = header.parent().unwrap_or(Path::new("")).join(name);
+    if let Some(kind) = super::not_a_regular_file(&data_path) {
+        return Err(LoadError::new(
+            &data_path,
+            format!(
+                "the data file of {} is {kind}: data is read from regular files only",
+                header.display()
+            ),
+        ));
+    }
     let bytes = std::fs::read(&data_path).map_err(|e| {
         LoadError::new(
             &data_path,
@@ -476,6 +485,13 @@ fn nifti_directions(
 pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
     use nifti::{InMemNiftiObject, NiftiObject, NiftiVolume, RandomAccessNiftiVolume, ReaderOptions};
     let detached = bytes.get(344..347) == Some(b"ni1");
+    let image = path.with_extension("img");
+    if let Some(kind) = detached.then(|| super::not_a_regular_file(&image)).flatten() {
+        return Err(LoadError::new(
+            &image,
+            format!("is {kind}: data is read from regular files only"),
+        ));
+    }
     let object = if detached {
         ReaderOptions::new().read_file(path)
     } else {
@@ -647,6 +663,12 @@ pub fn raw_sidecar_path(path: &Path) -> std::path::PathBuf {
 /// A raw volume with its sidecar header (see [`raw_sidecar_path`]).
 pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
     let sidecar = raw_sidecar_path(path);
+    if let Some(kind) = super::not_a_regular_file(&sidecar) {
+        return Err(LoadError::new(
+            &sidecar,
+            format!("is {kind}: a raw volume's header must be a regular file"),
+        ));
+    }
     let text = std::fs::read_to_string(&sidecar).map_err(|e| {
         // The voxels of a MetaImage or NRRD pair: its header is the file to open.
         let header = ["mhd", "nhdr"]

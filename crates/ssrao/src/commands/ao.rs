@@ -352,6 +352,10 @@ fn read_pfm(path: &Path) -> Result<FloatPlanes, String> {
 /// one or three colour channels.
 fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliError> {
     let fail = |message: String| CliError::Parameter(format!("{}: {message}", path.display()));
+    // A FIFO would block and a device such as /dev/zero never end.
+    if let Some(kind) = ssrao_scene::load::not_a_regular_file(path) {
+        return Err(fail(format!("is {kind}: buffers are read from regular files only")));
+    }
     if has_extension(path, "npy") || has_extension(path, "pfm") {
         let image = if has_extension(path, "npy") {
             read_npy(path)

@@ -177,9 +177,45 @@ pub(crate) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Res
     }
 }
 
+/// The file a glTF URI names, resolved as the gltf crate resolves it (`file:` URIs as they are,
+/// relative ones percent-decoded against `base`); `None` for embedded `data:` and other schemes.
+fn uri_file(base: &Path, uri: &str) -> Option<std::path::PathBuf> {
+    if let Some(rest) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
+        return Some(rest.into());
+    }
+    if uri.contains(':') {
+        return None;
+    }
+    Some(base.join(&*urlencoding::decode(uri).ok()?))
+}
+
+/// Refuses a glTF file whose buffers or images name a file that is not a regular file (a FIFO
+/// would block the load, `/dev/zero` never end it).
+fn check_references(path: &Path, base: &Path, document: &gltf::Document) -> Result<(), LoadError> {
+    let buffers = document.buffers().filter_map(|buffer| match buffer.source() {
+        gltf::buffer::Source::Uri(uri) => Some(uri),
+        gltf::buffer::Source::Bin => None,
+    });
+    let images = document.images().filter_map(|image| match image.source() {
+        gltf::image::Source::Uri { uri, .. } => Some(uri),
+        gltf::image::Source::View { .. } => None,
+    });
+    for uri in buffers.chain(images) {
+        let Some(file) = uri_file(base, uri) else { continue };
+        if let Some(kind) = crate::load::not_a_regular_file(&file) {
+            return Err(LoadError::new(
+                path,
+                format!("glTF: '{uri}' names {kind}: data is read from regular files only"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The triangles of every node's meshes, placed by the node's world transform.
 fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Scene, LoadError> {
     let base = path.parent().unwrap_or(Path::new("."));
+    check_references(path, base, &gltf.document)?;
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
     let mut meshes = Vec::new();

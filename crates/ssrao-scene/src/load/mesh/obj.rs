@@ -31,7 +31,12 @@ pub(crate) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let base = path.parent().unwrap_or(Path::new("."));
     let parse = |text: &str| {
         tobj::load_obj_buf(&mut text.as_bytes(), &load_options, |mtl| {
-            tobj::load_mtl(base.join(mtl))
+            let mtl = base.join(mtl);
+            // A material library that is a FIFO or a device is taken as missing (not read).
+            match crate::load::not_a_regular_file(&mtl) {
+                Some(_) => Err(tobj::LoadError::OpenFileFailed),
+                None => tobj::load_mtl(mtl),
+            }
         })
     };
     let (models, materials) = match parse(&text) {
