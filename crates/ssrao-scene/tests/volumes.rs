@@ -57,6 +57,13 @@ fn otsu_separates_two_populations() {
     let t = ssrao_scene::load::otsu_threshold(&values).unwrap();
     assert!(t > 0.9 && t < 10.0, "{t}");
     assert!(ssrao_scene::load::otsu_threshold(&[1.0; 10]).is_none());
+    // Ranges too small or too large for an f32 scale (255 / 1e-38 is infinite; 3e38 - -3e38 is):
+    // once an index past the histogram's end, or an infinite threshold.
+    for (low, high) in [(0.0, 1e-38), (1e-45, 1e-44), (-3e38, 3e38), (0.0, f32::MAX)] {
+        let mask: Vec<f32> = (0..1000).map(|i| if i % 7 == 0 { high } else { low }).collect();
+        let t = ssrao_scene::load::otsu_threshold(&mask).unwrap();
+        assert!(t > low && t < high, "{t} for {low}/{high}");
+    }
     // A binary mask (and a 0/255 one): half-way between its two values, where the trilinear
     // surface of a one-voxel step lies half-way between the voxels, not on the outer ones.
     for (low, high) in [(0.0, 1.0), (0.0, 255.0), (-500.0, 500.0)] {

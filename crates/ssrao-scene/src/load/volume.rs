@@ -106,8 +106,20 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
     const BINS: usize = 256;
     let mut histogram = [0u64; BINS];
     let scale = (BINS - 1) as f32 / (hi - lo);
+    // A range under about 1e-36 (or over f32's largest) makes the scale infinite (or zero) in f32;
+    // such volumes are binned in f64, every other one in f32 as it always was.
+    let in_f32 = scale.is_finite() && scale > 0.0;
+    let (lo_wide, scale_wide) = (lo as f64, (BINS - 1) as f64 / (hi as f64 - lo as f64));
+    let bin = |v: f32| {
+        let bin = if in_f32 {
+            ((v - lo) * scale) as usize
+        } else {
+            ((v as f64 - lo_wide) * scale_wide) as usize
+        };
+        bin.min(BINS - 1)
+    };
     for &v in values.iter().filter(|v| v.is_finite()) {
-        histogram[((v - lo) * scale) as usize] += 1;
+        histogram[bin(v)] += 1;
     }
     let total: u64 = histogram.iter().sum();
     let sum_all: f64 = histogram.iter().enumerate().map(|(i, &c)| i as f64 * c as f64).sum();
@@ -136,7 +148,12 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
     }
     // The threshold sits at the upper edge of the best "below" bin, or in the middle of a run
     // of equally good ones.
-    Some(lo + ((best + best_last) as f32 * 0.5 + 1.0) / scale)
+    let edge = (best + best_last) as f32 * 0.5 + 1.0;
+    Some(if in_f32 {
+        lo + edge / scale
+    } else {
+        (lo_wide + edge as f64 / scale_wide) as f32
+    })
 }
 
 /// The voxels a volume header names (`field`, on `line` of `header`): a single file beside the
