@@ -17,7 +17,10 @@ fn volumes_load_with_dimensions_spacing_and_a_histogram_isovalue() {
         let bytes = std::fs::read(&p).unwrap();
         expect_error("truncated.inr", &bytes[..bytes.len() / 2], "truncated");
         let options = LoadOptions {
-            volume: ssrao_scene::load::VolumeOptions { iso: Some(2.9) },
+            volume: ssrao_scene::load::VolumeOptions {
+                iso: Some(2.9),
+                ..Default::default()
+            },
             ..Default::default()
         };
         assert_eq!(load(&p, &options).unwrap().volumes[0].iso, 2.9);
@@ -25,7 +28,10 @@ fn volumes_load_with_dimensions_spacing_and_a_histogram_isovalue() {
         // empty picture.
         for iso in [1e6f32, -1e6] {
             let options = LoadOptions {
-                volume: ssrao_scene::load::VolumeOptions { iso: Some(iso) },
+                volume: ssrao_scene::load::VolumeOptions {
+                    iso: Some(iso),
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             let Err(error) = load(&p, &options) else {

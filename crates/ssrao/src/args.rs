@@ -76,6 +76,10 @@ pub struct SceneArgs {
     /// Volumes: isovalue of the surface shown (default: Otsu threshold of the histogram).
     #[arg(long, allow_hyphen_values = true)]
     pub iso: Option<f32>,
+    /// Volumes: the most memory a volume may take once loaded, in GiB (12 bytes a voxel; default:
+    /// half the physical memory). A file that claims more is refused with the size it needs.
+    #[arg(long)]
+    pub max_memory: Option<f64>,
 }
 
 impl SceneArgs {

@@ -84,6 +84,11 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
                 )));
             }
 
+            if let Some(gib) = args.max_memory.filter(|gib| !(gib.is_finite() && *gib > 0.0)) {
+                return Err(CliError::Parameter(format!(
+                    "--max-memory must be a number of GiB > 0, got {gib}"
+                )));
+            }
             let options = LoadOptions {
                 molecule: MoleculeOptions {
                     drop_water: args.no_water,
@@ -105,7 +110,10 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
                     point_radius: args.point_radius,
                     ..Default::default()
                 },
-                volume: ssrao_scene::load::VolumeOptions { iso: args.iso },
+                volume: ssrao_scene::load::VolumeOptions {
+                    iso: args.iso,
+                    max_memory: args.max_memory.map(|gib| (gib * (1u64 << 30) as f64) as u64),
+                },
             };
             Ok(ssrao_scene::load(path, &options)?)
         }

@@ -539,3 +539,49 @@ fn a_depth_image_that_is_a_device_or_a_fifo_is_refused_at_once() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("is a FIFO"));
 }
+
+#[test]
+fn buffer_sizes_a_header_claims_are_checked_before_reading() {
+    let dir = tempfile::tempdir().unwrap();
+    // A NumPy header whose shape's product wraps to 0 in 64 bits, then 16 bytes of data: once
+    // read as an empty array and indexed past its end.
+    let dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296), }";
+    let mut header = dict.to_string();
+    while !(10 + header.len() + 1).is_multiple_of(64) {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut npy = b"\x93NUMPY\x01\x00".to_vec();
+    npy.extend((header.len() as u16).to_le_bytes());
+    npy.extend(header.as_bytes());
+    npy.extend([0u8; 16]);
+    std::fs::write(dir.path().join("wraps.npy"), npy).unwrap();
+    let out = ssrao(
+        dir.path(),
+        &["ao", "--depth", "wraps.npy", "--fov", "45", "-o", "a.png"],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // npyz's unchecked product panics in a debug build (caught) and wraps in a release one.
+    let refused = stderr.contains("needs more data") || stderr.contains("malformed input");
+    assert!(
+        !out.status.success() && stderr.contains("wraps.npy") && refused,
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+
+    // An OpenEXR file whose data window claims 65536 x 65536 pixels (17 GB as f32).
+    let small = dir.path().join("small.exr");
+    write_exr(&small, (4, 4), vec![("Z", vec![1.0; 16])]);
+    let mut exr = std::fs::read(&small).unwrap();
+    for name in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
+        let at = exr.windows(name.len()).position(|w| w == name).unwrap() + name.len() + 4;
+        for (k, value) in [0i32, 0, 65535, 65535].iter().enumerate() {
+            exr[at + 4 * k..at + 4 * k + 4].copy_from_slice(&value.to_le_bytes());
+        }
+    }
+    std::fs::write(dir.path().join("huge.exr"), exr).unwrap();
+    let out = ssrao(dir.path(), &["ao", "--depth", "huge.exr", "--fov", "45", "-o", "a.png"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("65536x65536"), "{stderr}");
+    assert!(!dir.path().join("a.png").exists());
+}

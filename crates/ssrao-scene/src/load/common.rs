@@ -62,6 +62,13 @@ pub(crate) fn framing_direction(bounds: Option<(Vec3, Vec3)>) -> Vec3 {
     }
 }
 
+/// How many of `count` records a header announces to reserve room for, when each takes at least
+/// `min_bytes` of the file's `bytes`: never more than the file can hold, so that a count of 1e9
+/// in a file of a few bytes reserves nothing (the file then ends before its records, an error).
+pub(crate) fn capacity_for(count: usize, bytes: usize, min_bytes: usize) -> usize {
+    count.min(bytes / min_bytes.max(1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -180,12 +180,14 @@ pub(super) fn load_metaimage(path: &Path, bytes: &[u8], options: &VolumeOptions)
         external = read;
         (data_path, &external[..])
     };
-    let count: usize = array_sizes.iter().product();
-    let needed = count * voxel.size();
+    let count = super::volume::voxel_count(path, &array_sizes, options)?;
+    let needed = count.saturating_mul(voxel.size());
     let inflated;
     let body: &[u8] = if compressed {
-        let mut out = Vec::with_capacity(needed);
+        // Inflation stops at the size the header declares: a zlib bomb inflates no further.
+        let mut out = Vec::with_capacity(needed.min(stored.len().saturating_mul(4)));
         flate2::read::ZlibDecoder::new(stored)
+            .take(needed as u64)
             .read_to_end(&mut out)
             .map_err(|e| LoadError::new(&data_path, format!("corrupt zlib voxel data: {e}")))?;
         inflated = out;

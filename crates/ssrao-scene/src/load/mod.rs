@@ -70,19 +70,23 @@ pub(crate) fn guarded<T>(
     parser: &str,
     run: impl FnOnce() -> Result<T, LoadError>,
 ) -> Result<T, LoadError> {
+    without_panics(parser, run).unwrap_or_else(|message| Err(LoadError::new(path, message)))
+}
+
+/// Runs a third-party parser outside the loaders (the readers of `ssrao ao`), giving its own
+/// result, or the panic inside it as the message "malformed input: the PARSER parser failed
+/// (...)". A program's panic hook stays silent meanwhile ([`in_foreign_parser`]).
+pub fn without_panics<T>(parser: &str, run: impl FnOnce() -> T) -> Result<T, String> {
     let previous = IN_FOREIGN_PARSER.with(|flag| flag.replace(true));
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run));
     IN_FOREIGN_PARSER.with(|flag| flag.set(previous));
-    outcome.unwrap_or_else(|payload| {
+    outcome.map_err(|payload| {
         let message = payload
             .downcast_ref::<&str>()
             .map(|s| s.to_string())
             .or_else(|| payload.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "no message".into());
-        Err(LoadError::new(
-            path,
-            format!("malformed input: the {parser} parser failed ({message})"),
-        ))
+        format!("malformed input: the {parser} parser failed ({message})")
     })
 }
 

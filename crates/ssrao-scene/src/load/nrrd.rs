@@ -194,8 +194,8 @@ pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
         stored = &stored[newline + 1..];
     }
 
-    let count: usize = sizes.iter().product();
-    let needed = count * voxel.size();
+    let count = super::volume::voxel_count(path, &sizes, options)?;
+    let needed = count.saturating_mul(voxel.size());
     let inflated;
     let data = match encoding {
         Encoding::Ascii => {
@@ -220,8 +220,11 @@ pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
         }
         Encoding::Raw | Encoding::Gzip => {
             let body: &[u8] = if encoding == Encoding::Gzip {
-                let mut out = Vec::with_capacity(needed);
+                // Inflation stops at the size the header declares: a gzip bomb inflates no further.
+                let declared = needed.saturating_add(byte_skip.max(0) as usize);
+                let mut out = Vec::with_capacity(declared.min(stored.len().saturating_mul(4)));
                 flate2::read::MultiGzDecoder::new(stored)
+                    .take(declared as u64)
                     .read_to_end(&mut out)
                     .map_err(|e| LoadError::new(&data_path, format!("corrupt gzip voxel data: {e}")))?;
                 inflated = out;

@@ -447,7 +447,9 @@ pub(super) fn load_lammps_dump(path: &Path, text: &str, radius: Option<f32>) -> 
         ));
     }
     let (radius_column, diameter_column, type_column) = (column(&["radius"]), column(&["diameter"]), column(&["type"]));
-    let (mut positions, mut radii, mut colors) = (Vec::with_capacity(count), Vec::new(), Vec::new());
+    // At least "1 1 0 0 0\n" an atom.
+    let capacity = super::common::capacity_for(count, text.len(), 10);
+    let (mut positions, mut radii, mut colors) = (Vec::with_capacity(capacity), Vec::new(), Vec::new());
     for read in 0..count {
         let (number, line) = lines.next().ok_or_else(|| {
             LoadError::new(

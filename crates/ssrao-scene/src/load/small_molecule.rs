@@ -132,7 +132,7 @@ fn v2000(
             builder.atom(Vec3::from_array(position), element, "", "", None),
         );
     }
-    let mut bonds = Vec::with_capacity(bond_count);
+    let mut bonds = Vec::with_capacity(bond_count.min(lines.len()));
     for bond in 0..bond_count {
         let number = 5 + atoms + bond;
         let line = lines

@@ -35,28 +35,35 @@ fn ome_attribute<'a>(description: &'a str, name: &str) -> Option<&'a str> {
 /// by `description`.
 fn slice_pages(description: &str, pages: usize) -> Vec<usize> {
     let count = |value: Option<f64>| value.filter(|v| *v >= 1.0).map(|v| v as usize);
+    // Page z * stride for z below `size`, up to the last page the file holds: a description that
+    // claims 1e12 slices walks only the file's pages.
+    let every = |size: usize, stride: usize| -> Vec<usize> {
+        (0..size)
+            .map_while(|z| z.checked_mul(stride).filter(|&page| page < pages))
+            .collect()
+    };
     if description.contains("<OME") {
         let size = |axis: &str| {
             count(ome_attribute(description, &format!("Size{axis}")).and_then(|v| v.parse().ok())).unwrap_or(1)
         };
         let order = ome_attribute(description, "DimensionOrder").unwrap_or("XYZCT");
         // Strides of Z, C and T in page order, the letters after XY from fastest to slowest.
-        let mut stride = 1;
+        let mut stride = 1usize;
         let (mut z_stride, mut z_size) = (1, pages);
         for axis in order.chars().skip(2) {
             let size = size(&axis.to_string());
             if axis == 'Z' {
                 (z_stride, z_size) = (stride, size);
             }
-            stride *= size;
+            stride = stride.saturating_mul(size);
         }
-        return (0..z_size).map(|z| z * z_stride).filter(|&p| p < pages).collect();
+        return every(z_size, z_stride);
     }
     if description.starts_with("ImageJ=") {
         // ImageJ stores hyperstacks channel fastest, then slices, then frames.
         let channels = count(imagej_value(description, "channels")).unwrap_or(1);
         let slices = count(imagej_value(description, "slices")).unwrap_or(pages / channels.max(1));
-        return (0..slices).map(|z| z * channels).filter(|&p| p < pages).collect();
+        return every(slices, channels);
     }
     (0..pages).collect()
 }
@@ -165,5 +172,31 @@ fn to_f32(result: DecodingResult) -> Vec<f32> {
         DecodingResult::I16(v) => v.into_iter().map(f32::from).collect(),
         DecodingResult::I32(v) => v.into_iter().map(|x| x as f32).collect(),
         DecodingResult::I64(v) => v.into_iter().map(|x| x as f32).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::slice_pages;
+
+    #[test]
+    fn a_description_that_claims_more_slices_than_pages_walks_the_pages_only() {
+        // Once 1e12 iterations: a hang.
+        assert_eq!(
+            slice_pages("ImageJ=1.54f\nimages=4\nslices=1000000000000\n", 4),
+            [0, 1, 2, 3]
+        );
+        assert_eq!(
+            slice_pages("ImageJ=1.54f\nchannels=2\nslices=1000000000000\n", 5),
+            [0, 2, 4]
+        );
+        let ome = |order: &str| {
+            format!(
+                r#"<OME><Image><Pixels DimensionOrder="{order}" SizeZ="1000000000000" SizeC="3" SizeT="1000000000000"/></Image></OME>"#
+            )
+        };
+        assert_eq!(slice_pages(&ome("XYZCT"), 3), [0, 1, 2]);
+        assert_eq!(slice_pages(&ome("XYCZT"), 7), [0, 3, 6]);
+        assert_eq!(slice_pages(&ome("XYTCZ"), 7), [0]);
     }
 }

@@ -15,6 +15,51 @@ use std::path::Path;
 pub struct VolumeOptions {
     /// Isovalue; `None` = Otsu threshold of the histogram.
     pub iso: Option<f32>,
+    /// The most memory, in bytes, a volume may take once loaded ([`BYTES_PER_VOXEL`] a voxel);
+    /// `None`: half the machine's physical memory ([`default_memory_budget`]).
+    pub max_memory: Option<u64>,
+}
+
+/// Memory a voxel takes while a volume loads: its 4-byte value decoded, the copy of the first
+/// volume of a series and the copy turned onto the patient's axes.
+pub const BYTES_PER_VOXEL: u64 = 12;
+
+/// Half the machine's physical memory (`MemTotal` of `/proc/meminfo`), or 8 GiB where it is not
+/// known: the default most memory a volume may take.
+pub fn default_memory_budget() -> u64 {
+    let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|text| {
+        let line = text.lines().find(|line| line.starts_with("MemTotal:"))?;
+        let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        kib.checked_mul(1024)
+    });
+    total.map_or(8 << 30, |bytes| bytes / 2)
+}
+
+/// The voxel count of an array of `sizes` (a header's claim), refused where the product
+/// overflows or the volume would take more memory than `options` allow, with what it claims and
+/// what it would need.
+pub(super) fn voxel_count(path: &Path, sizes: &[usize], options: &VolumeOptions) -> Result<usize, LoadError> {
+    let budget = options.max_memory.unwrap_or_else(default_memory_budget);
+    let claimed = || sizes.iter().map(usize::to_string).collect::<Vec<_>>().join(" x ");
+    let count = sizes.iter().try_fold(1usize, |count, &size| count.checked_mul(size));
+    let needed = count.and_then(|count| (count as u64).checked_mul(BYTES_PER_VOXEL));
+    match (count, needed) {
+        (Some(count), Some(needed)) if needed <= budget => Ok(count),
+        (_, needed) => Err(LoadError::new(
+            path,
+            format!(
+                "a volume of {} voxels would need {} of memory, more than the {} allowed (--max-memory)",
+                claimed(),
+                needed.map_or("more than 16 EiB".to_string(), gibibytes),
+                gibibytes(budget)
+            ),
+        )),
+    }
+}
+
+/// `bytes` as GiB, for messages.
+fn gibibytes(bytes: u64) -> String {
+    format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
 }
 
 /// How one voxel is stored on disk.
@@ -497,6 +542,27 @@ fn nifti_directions(
         .then_some(directions)
 }
 
+/// The sizes of every axis a NIfTI-1 header gives (`dim[1..=dim[0]]`, 16-bit, in the byte order
+/// `sizeof_hdr` = 348 tells), or `None` for a header too short or of neither order.
+fn nifti1_sizes(bytes: &[u8]) -> Option<Vec<usize>> {
+    let header: [u8; 4] = bytes.get(..4)?.try_into().ok()?;
+    let big_endian = match header {
+        h if i32::from_le_bytes(h) == 348 => false,
+        h if i32::from_be_bytes(h) == 348 => true,
+        _ => return None,
+    };
+    let dim = |k: usize| {
+        let b: [u8; 2] = bytes.get(40 + 2 * k..42 + 2 * k)?.try_into().ok()?;
+        Some(if big_endian {
+            i16::from_be_bytes(b)
+        } else {
+            i16::from_le_bytes(b)
+        })
+    };
+    let axes = dim(0)?.clamp(0, 7) as usize;
+    (1..=axes).map(|k| dim(k).map(|d| d.max(1) as usize)).collect()
+}
+
 /// NIfTI-1 through the nifti crate (scaling slope/intercept applied by it), from `bytes` (the
 /// file as read, gunzipped); a detached header (`ni1`, `.hdr`) by path, for its `.img`.
 pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
@@ -508,6 +574,10 @@ pub(super) fn load_nifti(path: &Path, bytes: &[u8], options: &VolumeOptions) -> 
             &image,
             format!("is {kind}: data is read from regular files only"),
         ));
+    }
+    // The nifti crate allocates what the header claims, every volume of a series: checked first.
+    if let Some(sizes) = nifti1_sizes(bytes) {
+        voxel_count(path, &sizes, options)?;
     }
     let object = if detached {
         ReaderOptions::new().read_file(path)
@@ -594,6 +664,7 @@ pub(super) fn load_nifti2(path: &Path, bytes: &[u8], options: &VolumeOptions) ->
     }
     let dim: Vec<u64> = dim.iter().map(|&d| d as u64).collect();
     let (dims, volumes) = first_volume(path, &dim)?;
+    voxel_count(path, &dims, options)?;
     let voxel = match datatype {
         2 => VoxelType::U8,
         4 => VoxelType::I16,

@@ -41,7 +41,7 @@ pub(super) fn load_vtk(
         } => {
             let dims = extent.clone().into_dims().map(|d| d as usize);
             let start = extent_start(&extent);
-            let mut data = vec![f32::NAN; dims.iter().product()];
+            let mut data = vec![f32::NAN; super::volume::voxel_count(path, &dims, volume)?];
             for piece in pieces {
                 let piece = loaded(path, piece)?;
                 let piece_dims = piece.extent.clone().into_dims().map(|d| d as usize);

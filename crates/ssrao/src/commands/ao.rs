@@ -225,13 +225,28 @@ struct FloatPlanes {
 fn read_npy(path: &Path) -> Result<FloatPlanes, String> {
     use npyz::{DType, TypeChar};
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
-    let file = npyz::NpyFile::new(&bytes[..]).map_err(|e| format!("not a NumPy .npy file: {e}"))?;
+    // npyz multiplies the shape's lengths unchecked (a panic in a debug build, a wrapped product
+    // in a release one, which the check below catches).
+    let file = ssrao_scene::load::without_panics("npyz", || npyz::NpyFile::new(&bytes[..]))?
+        .map_err(|e| format!("not a NumPy .npy file: {e}"))?;
     let shape: Vec<usize> = file.shape().iter().map(|&d| d as usize).collect();
     let fortran = file.order() == npyz::Order::Fortran;
     let DType::Plain(type_str) = file.dtype() else {
         return Err("the array has a structured dtype; expected numbers".into());
     };
     let (kind, size) = (type_str.type_char(), type_str.size_field());
+    // The shape's product, checked against the data the file holds (a shape whose product wraps
+    // in 64 bits once read a few values and indexed past them).
+    let elements = shape.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
+    if elements
+        .and_then(|n| n.checked_mul(size.max(1) as usize))
+        .is_none_or(|needed| needed > bytes.len())
+    {
+        return Err(format!(
+            "the array's shape {shape:?} needs more data than the file's {} bytes",
+            bytes.len()
+        ));
+    }
     let values: Vec<f32> = match (kind, size) {
         (TypeChar::Float, 2) => file
             .into_vec::<npyz::half::f16>()
@@ -252,6 +267,12 @@ fn read_npy(path: &Path) -> Result<FloatPlanes, String> {
         _ => return Err(format!("unsupported dtype {type_str} (integers and floats are read)")),
     }
     .map_err(|e| format!("truncated or corrupt array data: {e}"))?;
+    if Some(values.len()) != elements {
+        return Err(format!(
+            "the array holds {} values, not the {shape:?} of its shape",
+            values.len()
+        ));
+    }
     // (height, width, channels) as axis lengths, and which axis each is.
     let (height, width, channels, axes) = match shape[..] {
         [h, w] => (h, w, 1, [0, 1, 2]),
@@ -350,6 +371,9 @@ fn read_pfm(path: &Path) -> Result<FloatPlanes, String> {
 /// Reads one channel per entry of `preferred` from `path`: in EXR files the channel with one of
 /// the entry's names (a single entry falls back to the first channel), in PNG files the first
 /// one or three colour channels.
+/// The largest side of a buffer `ssrao ao` reads (as `render`'s frames).
+const MAX_BUFFER_SIDE: usize = 16384;
+
 fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliError> {
     let fail = |message: String| CliError::Parameter(format!("{}: {message}", path.display()));
     // A FIFO would block and a device such as /dev/zero never end.
@@ -383,6 +407,18 @@ fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, CliErro
         });
     }
     if has_extension(path, "exr") {
+        // The exr crate allocates what the header claims: its size is checked first.
+        let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| fail(e.to_string()))?;
+        if let Some(header) = meta.headers.first() {
+            let size = header.layer_size;
+            if size.width().max(size.height()) > MAX_BUFFER_SIDE {
+                return Err(fail(format!(
+                    "an image of {}x{} pixels: buffers are read up to {MAX_BUFFER_SIDE} pixels a side",
+                    size.width(),
+                    size.height()
+                )));
+            }
+        }
         let image = exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| fail(e.to_string()))?;
         let layer = &image.layer_data;
         let (width, height) = (layer.size.width(), layer.size.height());

@@ -92,7 +92,8 @@ pub(crate) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     // colours are integers to 255 or fractions of 1.
     let color_at = if keyword.contains('N') { 6 } else { 3 };
     let colored = keyword.contains('C');
-    let mut positions = Vec::with_capacity(vertex_count);
+    // At least "0 0 0\n" a vertex and "3 0 1 2\n" a face.
+    let mut positions = Vec::with_capacity(crate::load::common::capacity_for(vertex_count, bytes.len(), 6));
     let mut colors = Vec::new();
     for _ in 0..vertex_count {
         let (line, tokens) = next_line("a vertex")?;
@@ -115,7 +116,7 @@ pub(crate) fn load_off(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     }
     let offset = crate::load::common::far_offset(positions.iter().copied());
     let positions = crate::load::common::shifted(&positions, offset);
-    let mut triangles = Vec::with_capacity(face_count * 2);
+    let mut triangles = Vec::with_capacity(crate::load::common::capacity_for(face_count, bytes.len(), 8));
     for _ in 0..face_count {
         let (line, tokens) = next_line("a face")?;
         let corners = count(line, number(line, tokens[0], "a face size")?, "face size")?;
