@@ -2,12 +2,14 @@
 //!
 //! What ssrao renders: a [`Scene`] of analytic shapes (spheres, axis-aligned boxes) and triangle
 //! meshes, with colours, a bounding sphere (the note's adaptive radius needs it) and a default
-//! view. Built-in scenes live in [`builtin`].
+//! view. Built-in scenes live in [`builtin`]; [`load()`] reads every file format; [`buffers`] reads
+//! the depth and normal images of other renderers.
 
+pub mod buffers;
 pub mod builtin;
 pub mod load;
 
-pub use load::{load, LoadError, LoadOptions};
+pub use load::{load, load_bytes, LoadError, LoadOptions};
 
 use glam::{DVec3, Vec3};
 use ssrao_core::{Camera, Projection};
@@ -314,6 +316,12 @@ pub struct Scene {
     /// coordinates there lose the precision AO needs; zero otherwise. Cameras given in the file's
     /// coordinates subtract it.
     pub offset: DVec3,
+    /// What the loader noticed and worked round (NaN voxels, points far from the rest), for the
+    /// user to read: the command line prints each after the file's name.
+    pub warnings: Vec<String>,
+    /// Set by the loader where a few points lie far from the rest (a mistyped coordinate): the
+    /// bounding sphere of the rest, which [`Scene::framing_sphere`] returns. `None` otherwise.
+    pub bulk: Option<(Vec3, f32)>,
 }
 
 impl Scene {
@@ -332,6 +340,8 @@ impl Scene {
                 up: Vec3::Y,
             },
             offset: DVec3::ZERO,
+            warnings: Vec::new(),
+            bulk: None,
         }
     }
 
@@ -356,6 +366,9 @@ impl Scene {
         }
         if let ViewHint::LookAt { eye, target, .. } = &mut self.view {
             (*eye, *target) = (moved(*eye), moved(*target));
+        }
+        if let Some((center, _)) = &mut self.bulk {
+            *center = moved(*center);
         }
         self.offset += shift;
     }
@@ -426,10 +439,18 @@ impl Scene {
         Some((c, r.max(f32::MIN_POSITIVE)))
     }
 
-    /// The scene's own camera: its fixed look-at view, or a framing of the bounding sphere from
-    /// its preferred direction. `None` for an empty scene.
+    /// The sphere the view frames and the adaptive AO radius follows: the bounding sphere, or
+    /// [`Scene::bulk`] where the loader found a few points far from the rest (one coordinate at
+    /// 1e6 would otherwise shrink everything else below a pixel). `None` for an empty scene.
+    pub fn framing_sphere(&self) -> Option<(Vec3, f32)> {
+        self.bulk.or_else(|| self.bounding_sphere())
+    }
+
+    /// The scene's own camera: its fixed look-at view, or a framing of the
+    /// [framing sphere](Scene::framing_sphere) from its preferred direction. `None` for an empty
+    /// scene.
     pub fn default_camera(&self, projection: Projection, width: u32, height: u32) -> Option<Camera> {
-        let (center, radius) = self.bounding_sphere()?;
+        let (center, radius) = self.framing_sphere()?;
         Some(match self.view {
             ViewHint::Framing { direction, up } => {
                 Camera::framing(center, radius, direction, up, projection, width, height)

@@ -1,6 +1,8 @@
 //! Data is read from regular files only: a scene file, or a file it names (a material library,
 //! a data file, a glTF buffer), that is a FIFO or a device is refused or passed over at once,
-//! where reading it would block forever (a FIFO) or never end (`/dev/zero`).
+//! where reading it would block forever (a FIFO) or never end (`/dev/zero`). The loads here let
+//! files name files anywhere: a device outside the folder is refused by the folder rule too
+//! (`references.rs`), and this is the rule for one the user allowed.
 #![cfg(unix)]
 
 use ssrao_scene::{load, LoadOptions, Scene};
@@ -12,7 +14,11 @@ use std::time::Duration;
 fn load_promptly(path: PathBuf) -> Result<Scene, String> {
     let (send, receive) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let _ = send.send(load(&path, &LoadOptions::default()).map_err(|e| e.to_string()));
+        let options = LoadOptions {
+            references: ssrao_scene::load::References::Anywhere,
+            ..Default::default()
+        };
+        let _ = send.send(load(&path, &options).map_err(|e| e.to_string()));
     });
     receive
         .recv_timeout(Duration::from_secs(20))

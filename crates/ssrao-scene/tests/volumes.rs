@@ -80,6 +80,121 @@ fn otsu_separates_two_populations() {
     }
 }
 
+/// A 16^3 volume: background noise in 0..0.1 with a 4^3 block of 10 in one corner (64 voxels).
+fn block_in_noise() -> Vec<f32> {
+    (0..4096)
+        .map(|i: usize| {
+            let (x, y, z) = (i % 16, i / 16 % 16, i / 256);
+            if x < 4 && y < 4 && z < 4 {
+                10.0
+            } else {
+                (i * 7919 % 100) as f32 * 0.001
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn the_automatic_isovalue_leaves_out_a_few_outlying_voxels() {
+    use ssrao_scene::load::{automatic_isovalue, otsu_threshold};
+    let clean = block_in_noise();
+    let expected = automatic_isovalue(&clean).unwrap();
+    assert!(expected > 0.1 && expected < 10.0, "{expected}");
+    // One hot voxel, one cold one, and both: plain Otsu puts the surface round the outlier (or
+    // round the whole box); the automatic isovalue still separates the block from the noise.
+    for outliers in [
+        vec![(100, 1e30)],
+        vec![(200, -1e30)],
+        vec![(100, 3e6), (300, -7e5), (500, 1e30)],
+    ] {
+        let mut values = clean.clone();
+        for &(index, value) in &outliers {
+            values[index] = value;
+        }
+        let plain = otsu_threshold(&values).unwrap();
+        assert!(!(plain > 0.1 && plain < 10.0), "plain Otsu {plain} was not fooled");
+        let iso = automatic_isovalue(&values).unwrap();
+        assert!(iso > 0.1 && iso < 10.0, "{iso} with {outliers:?}");
+    }
+    // A block of 8 voxels is an object, not an outlier.
+    let mut small = vec![0.0f32; 4096];
+    for i in [0, 1, 16, 17, 256, 257, 272, 273] {
+        small[i] = 1.0;
+    }
+    let iso = automatic_isovalue(&small).unwrap();
+    assert!(iso > 0.0 && iso < 1.0, "{iso}");
+}
+
+#[test]
+fn nan_and_infinite_voxels_are_taken_as_the_lowest_value_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("holes.nrrd");
+    let mut values = block_in_noise();
+    for (k, v) in values.iter_mut().enumerate().filter(|(k, _)| k % 97 == 5) {
+        *v = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][k % 3];
+    }
+    let mut bytes = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 16 16 16\nencoding: raw\nendian: little\n\n".to_vec();
+    bytes.extend(values.iter().flat_map(|v| v.to_le_bytes()));
+    std::fs::write(&path, bytes).unwrap();
+    let scene = load_default(&path);
+    let volume = &scene.volumes[0];
+    assert!(volume.data.iter().all(|v| v.is_finite()));
+    assert!(volume.iso > 0.1 && volume.iso < 10.0, "{}", volume.iso);
+    let holes = values.iter().filter(|v| !v.is_finite()).count();
+    assert_eq!(scene.warnings.len(), 1, "{:?}", scene.warnings);
+    assert!(
+        scene.warnings[0].starts_with(&format!("{holes} of 4096 voxels are NaN or infinite")),
+        "{:?}",
+        scene.warnings
+    );
+    // A volume of nothing but NaN has no surface: an error, not a blank image.
+    let nothing = dir.path().join("nothing.nrrd");
+    let mut bytes = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nendian: little\n\n".to_vec();
+    bytes.extend((0..8).flat_map(|_| f32::NAN.to_le_bytes()));
+    std::fs::write(&nothing, bytes).unwrap();
+    let error = ssrao_scene::load(&nothing, &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("every voxel is NaN or infinite"), "{error}");
+}
+
+#[test]
+fn a_nifti_slope_that_overflows_f32_leaves_the_finite_voxels() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 16^3 uint8 NIfTI-1 of two values in the block-in-noise pattern, scaled by -1e38.
+    let write = |voxels: &[u8]| {
+        let mut nifti = vec![0u8; 352];
+        nifti[..4].copy_from_slice(&348i32.to_le_bytes());
+        for (k, d) in [3i16, 16, 16, 16].iter().enumerate() {
+            nifti[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
+        }
+        nifti[70..72].copy_from_slice(&2i16.to_le_bytes()); // datatype: uint8
+        nifti[72..74].copy_from_slice(&8i16.to_le_bytes()); // bitpix
+        for k in 0..4 {
+            nifti[76 + 4 * k..80 + 4 * k].copy_from_slice(&1f32.to_le_bytes()); // pixdim
+        }
+        nifti[108..112].copy_from_slice(&352f32.to_le_bytes()); // vox_offset
+        nifti[112..116].copy_from_slice(&(-1e38f32).to_le_bytes()); // scl_slope
+        nifti[344..348].copy_from_slice(b"n+1\0");
+        nifti.extend_from_slice(voxels);
+        let path = dir.path().join("scaled.nii");
+        std::fs::write(&path, nifti).unwrap();
+        ssrao_scene::load(&path, &Default::default())
+    };
+    let block = block_in_noise();
+    // Voxels 0 and 2 scale to 0 and -2e38, both finite: the surface lies between them.
+    let two: Vec<u8> = block.iter().map(|&v| if v > 1.0 { 0 } else { 2 }).collect();
+    let scene = write(&two).unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    let iso = scene.volumes[0].iso;
+    assert!(iso < 0.0 && iso > -2e38, "{iso}");
+    // Voxels 0 and 255: -2.55e40 overflows to infinity; what is left is one value, and the
+    // refusal says so rather than calling the volume constant.
+    let wide: Vec<u8> = block.iter().map(|&v| if v > 1.0 { 255 } else { 0 }).collect();
+    let error = write(&wide).unwrap_err().to_string();
+    assert!(error.contains("finite voxels all hold one value"), "{error}");
+}
+
 #[test]
 fn raw_volume_with_sidecar() {
     let dir = tempfile::tempdir().unwrap();
@@ -117,6 +232,24 @@ fn raw_volume_with_sidecar() {
     std::fs::write(&sidecar, "dims = 8 8 9\ntype = int16\n").unwrap();
     let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
     assert!(error.contains("ball.raw") && error.contains("truncated"), "{error}");
+    // An offset past any file (once an index out of bounds: it saturated, then wrapped), and a
+    // spacing whose volume is too small for f32 arithmetic: refused for what they are.
+    std::fs::write(&sidecar, "dims = 8 8 8\ntype = int16\noffset = 1e300\n").unwrap();
+    let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(
+        error.contains("ball.raw.txt") && error.contains("offset = 1e300 is past the end"),
+        "{error}"
+    );
+    std::fs::write(
+        &sidecar,
+        "dims = 8 8 8\ntype = int16\noffset = 16\nspacing = 1e-45 1e-45 1e-45\n",
+    )
+    .unwrap();
+    let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(
+        error.contains("ball.raw") && error.contains("renders radii from"),
+        "{error}"
+    );
     std::fs::remove_file(&sidecar).unwrap();
     let error = load(&raw, &LoadOptions::default()).unwrap_err().to_string();
     assert!(error.contains("sidecar"), "{error}");

@@ -60,6 +60,54 @@ pub struct Tracer<'a> {
     to_bvh_units: f32,
 }
 
+/// Primitives that share one box centre, past which [`break_ties`] widens their boxes.
+const TIED_CENTRES: usize = 8;
+
+/// Widens the boxes of primitives that share a centre (duplicated points, concentric shells) by
+/// a pseudo-random 0 to 1e-5 of the scene's extent on each side. Among equal centres obvhs'
+/// PLOC builder finds equal merge costs and, taking the last of equals, merges such a group one
+/// primitive at a time: a chain, built in quadratic time (10,000 coincident spheres took 3 s,
+/// 40,000 over a minute) and deeper than its 32-entry traversal stack, which then loses hits.
+/// Widened boxes still bound their primitives, so hits are unchanged; scenes without such
+/// groups are left exactly as they were.
+fn break_ties(bounds: &mut [Bounded]) {
+    let centre_bits = |b: &Bounded| {
+        let centre = (b.aabb.min + b.aabb.max) * 0.5;
+        [centre.x, centre.y, centre.z].map(f32::to_bits)
+    };
+    let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| centre_bits(&bounds[i as usize]));
+    let mut tied = Vec::new();
+    for group in order.chunk_by(|&a, &b| centre_bits(&bounds[a as usize]) == centre_bits(&bounds[b as usize])) {
+        if group.len() >= TIED_CENTRES {
+            tied.extend_from_slice(group);
+        }
+    }
+    if tied.is_empty() {
+        return;
+    }
+    let (min, max) = bounds
+        .iter()
+        .fold((Vec3A::INFINITY, Vec3A::NEG_INFINITY), |(min, max), b| {
+            (min.min(b.aabb.min), max.max(b.aabb.max))
+        });
+    let scale = 1e-5 * (max - min).max_element().max(f32::MIN_POSITIVE);
+    // A fixed hash of the index (splitmix64): the same scene always builds the same tree.
+    let unit = |seed: u64| {
+        let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    };
+    for i in tied {
+        let seed = 6 * i as u64;
+        let low = Vec3A::new(unit(seed), unit(seed + 1), unit(seed + 2)) * scale;
+        let high = Vec3A::new(unit(seed + 3), unit(seed + 4), unit(seed + 5)) * scale;
+        let b = &mut bounds[i as usize];
+        b.aabb = Aabb::new(b.aabb.min - low, b.aabb.max + high);
+    }
+}
+
 fn aabb(min: Vec3, max: Vec3) -> Aabb {
     Aabb::new(Vec3A::from(min), Vec3A::from(max))
 }
@@ -113,6 +161,7 @@ impl<'a> Tracer<'a> {
         for b in &mut bounds {
             b.aabb = Aabb::new(b.aabb.min * to_bvh_units, b.aabb.max * to_bvh_units);
         }
+        break_ties(&mut bounds);
         let bvh = (!bounds.is_empty()).then(|| {
             obvhs::cwbvh::builder::build_cwbvh(&bounds, BvhBuildParams::medium_build(), &mut Duration::default())
         });

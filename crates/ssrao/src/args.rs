@@ -80,6 +80,11 @@ pub struct SceneArgs {
     /// half the physical memory). A file that claims more is refused with the size it needs.
     #[arg(long)]
     pub max_memory: Option<f64>,
+    /// Let the file read the files it names (NRRD/MetaImage data files, glTF buffers and images,
+    /// OBJ materials and textures, PLY textures, VTK pieces) outside its own folder and the
+    /// folders below it; without it such a name is refused.
+    #[arg(long)]
+    pub references_anywhere: bool,
 }
 
 impl SceneArgs {

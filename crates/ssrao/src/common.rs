@@ -63,6 +63,11 @@ pub fn gpu_renderer(backend: Backend, needs_gpu: bool) -> Result<Option<ssrao_wg
 /// The scene of a command: the file, or the built-in scene, with a ground slab on request.
 pub fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
     let mut scene = load_scene_only(args)?;
+    if let Some(path) = &args.file {
+        for warning in &scene.warnings {
+            eprintln!("ssrao: warning: {}: {warning}", path.display());
+        }
+    }
     if args.ground {
         scene.add_ground(1.5, [0.8, 0.8, 0.8]);
     }
@@ -114,6 +119,11 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
                     iso: args.iso,
                     max_memory: args.max_memory.map(|gib| (gib * (1u64 << 30) as f64) as u64),
                 },
+                references: if args.references_anywhere {
+                    ssrao_scene::load::References::Anywhere
+                } else {
+                    ssrao_scene::load::References::WithinFolder
+                },
             };
             Ok(ssrao_scene::load(path, &options)?)
         }
@@ -127,7 +137,7 @@ const MAX_CAMERA_DISTANCE: f64 = 1e5;
 /// Builds the camera from flags, or from the scene's own view.
 pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     let (center, radius) = scene
-        .bounding_sphere()
+        .framing_sphere()
         .ok_or_else(|| CliError::Parameter(format!("scene '{}' is empty", scene.name)))?;
     if !(args.fov.is_finite() && args.fov > 0.5 && args.fov < 179.0) {
         return Err(CliError::Camera(format!(
@@ -192,7 +202,7 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
 /// One line describing the scene and camera (the eye and target in the file's coordinates, as
 /// `--eye` and `--target` take them), and a second for a recentred file.
 pub fn describe(scene: &Scene, camera: &Camera) -> String {
-    let (_, radius) = scene.bounding_sphere().unwrap_or_default();
+    let (_, radius) = scene.framing_sphere().unwrap_or_default();
     let in_file = |p: glam::Vec3| p.as_dvec3() + scene.offset;
     let recentred = if scene.offset == DVec3::ZERO {
         String::new()
@@ -275,8 +285,22 @@ pub const FRAME_BYTES_PER_PIXEL: u64 = 120;
 
 /// Whether a frame of `pixels` fits this machine's memory: an error when its estimate exceeds
 /// the physical memory (the allocation would abort the process, or swap for minutes), a one-line
-/// warning when it exceeds what is available now. Skipped where `/proc/meminfo` is unreadable.
+/// warning when it exceeds what is available now. Also refused past half the address-space limit
+/// (`ulimit -v`). The physical checks are skipped where `/proc/meminfo` is unreadable.
 pub fn check_frame_memory(pixels: u64) -> Result<(), CliError> {
+    // Under `ulimit -v` an allocation past the limit aborts the process: refused like a frame
+    // larger than the machine.
+    if let Some(limit) = ssrao_scene::load::address_space_limit() {
+        let needed = pixels * FRAME_BYTES_PER_PIXEL;
+        if needed > limit / 2 {
+            return Err(CliError::Parameter(format!(
+                "the frame needs about {} of memory and this process may map at most {} (ulimit -v), \
+                 half of it for the frame: render it smaller (or with a smaller --supersample)",
+                gigabytes(needed),
+                gigabytes(limit)
+            )));
+        }
+    }
     let Ok(meminfo) = std::fs::read_to_string("/proc/meminfo") else {
         return Ok(());
     };

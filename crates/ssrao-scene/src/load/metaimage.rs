@@ -22,7 +22,12 @@ struct Entry {
 }
 
 /// Reads `.mha` (voxels in the file) and `.mhd` (voxels in the file it names) volumes.
-pub(super) fn load_metaimage(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
+pub(super) fn load_metaimage(
+    path: &Path,
+    bytes: &[u8],
+    options: &VolumeOptions,
+    references: super::References,
+) -> Result<Scene, LoadError> {
     let mut entries: HashMap<String, Entry> = HashMap::new();
     let mut offset = 0;
     let mut line_number = 0;
@@ -176,7 +181,8 @@ pub(super) fn load_metaimage(path: &Path, bytes: &[u8], options: &VolumeOptions)
     let (data_path, stored) = if data_entry.value.eq_ignore_ascii_case("local") {
         (path.to_path_buf(), &bytes[data_start..])
     } else {
-        let (data_path, read) = read_data_file(path, "ElementDataFile", &data_entry.value, data_entry.line)?;
+        let (data_path, read) =
+            read_data_file(path, "ElementDataFile", &data_entry.value, data_entry.line, references)?;
         external = read;
         (data_path, &external[..])
     };

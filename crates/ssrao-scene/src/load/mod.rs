@@ -16,10 +16,13 @@ mod vtk;
 
 pub use mesh::{smooth_normals, MeshOptions};
 pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, MoleculeStyle};
-pub use volume::{otsu_threshold, raw_sidecar_path, VolumeOptions};
+pub use volume::{
+    address_space_limit, automatic_isovalue, default_memory_budget, otsu_threshold, raw_sidecar_path, VolumeOptions,
+    BYTES_PER_VOXEL,
+};
 
 use crate::Scene;
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -99,6 +102,63 @@ pub struct LoadOptions {
     pub mesh: MeshOptions,
     /// Volume options.
     pub volume: VolumeOptions,
+    /// Where the files a file names may be read from.
+    pub references: References,
+}
+
+/// Where the files a file names (an NRRD or MetaImage data file, a glTF buffer or image, an OBJ
+/// material library or texture, a PLY texture, a VTK piece) may be read from. A file from
+/// elsewhere is a file like any other, and a hostile one would otherwise read (and render) what
+/// its reader may read: `data file: ../../../etc/shadow`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum References {
+    /// The referring file's folder and the folders below it, links resolved (default).
+    #[default]
+    WithinFolder,
+    /// Anywhere the user may read (`--references-anywhere`).
+    Anywhere,
+}
+
+/// The file that `name`, written in the file `referrer`, names: relative names are resolved
+/// against `referrer`'s folder, and with [`References::WithinFolder`] the file (links followed)
+/// must lie in that folder or below it. A file that does not exist is returned as it is named,
+/// for its reader to report.
+pub(crate) fn referenced_file(referrer: &Path, name: &Path, references: References) -> Result<PathBuf, String> {
+    let file = folder_of(referrer).join(name);
+    check_reference(referrer, &file, references).map_err(|()| outside(referrer, name.display()))?;
+    Ok(file)
+}
+
+/// The folder `path` is in (`.` for a bare file name).
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(folder) if !folder.as_os_str().is_empty() => folder,
+        _ => Path::new("."),
+    }
+}
+
+/// Whether `references` allows `referrer` to read `file` (a path as it will be opened): a file
+/// that does not exist is allowed, for its reader to report.
+pub(crate) fn check_reference(referrer: &Path, file: &Path, references: References) -> Result<(), ()> {
+    if references == References::Anywhere {
+        return Ok(());
+    }
+    let Ok(canonical_file) = file.canonicalize() else {
+        return Ok(());
+    };
+    match folder_of(referrer).canonicalize() {
+        Ok(canonical_folder) if canonical_file.starts_with(&canonical_folder) => Ok(()),
+        _ => Err(()),
+    }
+}
+
+/// The refusal of a reference `name` outside `referrer`'s folder.
+pub(crate) fn outside(referrer: &Path, name: impl std::fmt::Display) -> String {
+    format!(
+        "'{name}' is outside the folder of {} (files are read from a file's folder and below; \
+            --references-anywhere allows others)",
+        referrer.display()
+    )
 }
 
 /// Formats ssrao reads.
@@ -326,13 +386,22 @@ fn check_extent(path: &Path, scene: &Scene) -> Result<(), LoadError> {
 /// Loads a file into a scene.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     // A directory is a DICOM series.
-    let (bytes, format) = if path.is_dir() {
-        (Vec::new(), Some(Format::Dicom))
-    } else {
-        let bytes = read_bytes(path)?;
-        let format = detect_format(path, &bytes);
-        (bytes, format)
-    };
+    if path.is_dir() {
+        return load_as(path, &[], Some(Format::Dicom), options);
+    }
+    let bytes = read_bytes(path)?;
+    load_bytes(path, &bytes, options)
+}
+
+/// Loads a scene from `bytes`, the contents of the file `path` as read (gunzipped): the format
+/// from the name and the contents, and the files it names (data files, materials, textures,
+/// pieces) beside `path`. What [`load`] does after reading; the fuzz targets call it. A DICOM
+/// file is read from `path` itself.
+pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Scene, LoadError> {
+    load_as(path, bytes, detect_format(path, bytes), options)
+}
+
+fn load_as(path: &Path, bytes: &[u8], format: Option<Format>, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = format.ok_or_else(|| {
         LoadError::new(
             path,
@@ -344,46 +413,53 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
     })?;
     let mut scene = match format {
         Format::Pdb | Format::Mmcif => guarded(path, "pdbtbx", || {
-            molecule::load_pdbtbx(path, &bytes, format == Format::Mmcif, &options.molecule)
+            molecule::load_pdbtbx(path, bytes, format == Format::Mmcif, &options.molecule)
         })?,
-        Format::Pqr => molecule::load_pqr(path, &bytes, &options.molecule)?,
+        Format::Pqr => molecule::load_pqr(path, bytes, &options.molecule)?,
         Format::PointList => {
-            let text = std::str::from_utf8(&bytes).map_err(|_| LoadError::new(path, "the point list is not text"))?;
+            let text = std::str::from_utf8(bytes).map_err(|_| LoadError::new(path, "the point list is not text"))?;
             points::load_point_list(path, text, options.mesh.point_radius, options.mesh.color)?
         }
         Format::LammpsDump => {
-            let text = std::str::from_utf8(&bytes).map_err(|_| LoadError::new(path, "LAMMPS dump is not text"))?;
+            let text = std::str::from_utf8(bytes).map_err(|_| LoadError::new(path, "LAMMPS dump is not text"))?;
             points::load_lammps_dump(path, text, options.mesh.point_radius)?
         }
-        Format::Xyz => match std::str::from_utf8(&bytes) {
+        Format::Xyz => match std::str::from_utf8(bytes) {
             Ok(text) if points::is_point_list(text) => {
                 points::load_point_list(path, text, options.mesh.point_radius, options.mesh.color)?
             }
-            _ => molecule::load_xyz(path, &bytes, &options.molecule)?,
+            _ => molecule::load_xyz(path, bytes, &options.molecule)?,
         },
-        Format::Gro => molecule::load_gro(path, &bytes, &options.molecule)?,
-        Format::Sdf => small_molecule::load_sdf(path, &bytes, &options.molecule)?,
-        Format::Mol2 => small_molecule::load_mol2(path, &bytes, &options.molecule)?,
-        Format::Obj => guarded(path, "tobj", || mesh::load_obj(path, &bytes, &options.mesh))?,
-        Format::Ply => guarded(path, "ply-rs-bw", || mesh::load_ply(path, &bytes, &options.mesh))?,
-        Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, &bytes, &options.mesh))?,
-        Format::Off => mesh::load_off(path, &bytes, &options.mesh)?,
-        Format::Gltf => guarded(path, "gltf", || mesh::load_gltf(path, &bytes, &options.mesh))?,
-        Format::Nifti if volume::is_nifti2(&bytes) => volume::load_nifti2(path, &bytes, &options.volume)?,
-        Format::Nifti => guarded(path, "nifti", || volume::load_nifti(path, &bytes, &options.volume))?,
-        Format::Inr => volume::load_inr(path, &bytes, &options.volume)?,
-        Format::Raw => volume::load_raw(path, &bytes, &options.volume)?,
-        Format::Nrrd => nrrd::load_nrrd(path, &bytes, &options.volume)?,
-        Format::MetaImage => metaimage::load_metaimage(path, &bytes, &options.volume)?,
+        Format::Gro => molecule::load_gro(path, bytes, &options.molecule)?,
+        Format::Sdf => small_molecule::load_sdf(path, bytes, &options.molecule)?,
+        Format::Mol2 => small_molecule::load_mol2(path, bytes, &options.molecule)?,
+        Format::Obj => guarded(path, "tobj", || {
+            mesh::load_obj(path, bytes, &options.mesh, options.references)
+        })?,
+        Format::Ply => guarded(path, "ply-rs-bw", || {
+            mesh::load_ply(path, bytes, &options.mesh, options.references)
+        })?,
+        Format::Stl => guarded(path, "stl_io", || mesh::load_stl(path, bytes, &options.mesh))?,
+        Format::Off => mesh::load_off(path, bytes, &options.mesh)?,
+        Format::Gltf => guarded(path, "gltf", || {
+            mesh::load_gltf(path, bytes, &options.mesh, options.references)
+        })?,
+        Format::Nifti if volume::is_nifti2(bytes) => volume::load_nifti2(path, bytes, &options.volume)?,
+        Format::Nifti => guarded(path, "nifti", || volume::load_nifti(path, bytes, &options.volume))?,
+        Format::Inr => volume::load_inr(path, bytes, &options.volume)?,
+        Format::Raw => volume::load_raw(path, bytes, &options.volume)?,
+        Format::Nrrd => nrrd::load_nrrd(path, bytes, &options.volume, options.references)?,
+        Format::MetaImage => metaimage::load_metaimage(path, bytes, &options.volume, options.references)?,
         Format::Dicom => guarded(path, "dicom-rs", || dicom::load_dicom(path, &options.volume))?,
-        Format::Tiff => guarded(path, "tiff", || tiff::load_tiff(path, &bytes, &options.volume))?,
+        Format::Tiff => guarded(path, "tiff", || tiff::load_tiff(path, bytes, &options.volume))?,
         Format::VtkLegacy | Format::VtkXml => guarded(path, "vtkio", || {
             vtk::load_vtk(
                 path,
-                &bytes,
+                bytes,
                 format == Format::VtkLegacy,
                 &options.mesh,
                 &options.volume,
+                options.references,
             )
         })?,
     };
@@ -408,5 +484,93 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, LoadError> {
         return Err(LoadError::new(path, "the file holds non-finite coordinates"));
     }
     check_extent(path, &scene)?;
+    if let Some(far) = far_points(&scene) {
+        scene.warnings.push(format!(
+            "{} of {} points lie far from the rest (up to {:.3e} from their centre, {:.0} times \
+             their radius); the view frames the rest",
+            far.count,
+            far.of,
+            far.distance,
+            far.distance / far.bulk.1
+        ));
+        scene.bulk = Some(far.bulk);
+    }
     Ok(scene)
 }
+
+/// A few points far from the rest of a scene's, and the bounding sphere of the rest.
+struct FarPoints {
+    count: usize,
+    of: usize,
+    /// The farthest point's distance from the rest's centre.
+    distance: f32,
+    bulk: (Vec3, f32),
+}
+
+/// The points (atoms, bond ends, vertices) that lie more than [`FAR_SPANS`] interquartile spans
+/// (the largest axis's) outside the quartiles, where they are one, or at most one in a thousand, and the
+/// rest's bounding sphere is under a quarter of the whole one; `None` otherwise. Quartiles
+/// because they ignore the outliers they are to find; a wide margin because real distributions
+/// end within about 2.5 spans (a Gaussian at 4 sigma) and only a stray point lies dozens away.
+fn far_points(scene: &Scene) -> Option<FarPoints> {
+    let points: Vec<(Vec3, f32)> = scene
+        .spheres
+        .iter()
+        .map(|s| (s.center, s.radius))
+        .chain(scene.cylinders.iter().flat_map(|c| [(c.a, c.radius), (c.b, c.radius)]))
+        .chain(scene.meshes.iter().flat_map(|m| m.positions.iter().map(|&p| (p, 0.0))))
+        .collect();
+    if points.len() < 8 || !scene.volumes.is_empty() || !scene.boxes.is_empty() {
+        return None;
+    }
+    // Quartiles of a strided sample of at most 2^20 points: exact enough, and bounded in time.
+    let stride = points.len().div_ceil(1 << 20);
+    let quartiles = |axis: usize| {
+        let mut values: Vec<f32> = points.iter().step_by(stride).map(|(p, _)| p[axis]).collect();
+        let n = values.len();
+        let (_, &mut q1, _) = values.select_nth_unstable_by(n / 4, f32::total_cmp);
+        let (_, &mut q3, _) = values.select_nth_unstable_by(3 * n / 4, f32::total_cmp);
+        (q1, q3)
+    };
+    let [(x1, x3), (y1, y3), (z1, z3)] = [0, 1, 2].map(quartiles);
+    let (q1, q3) = (Vec3::new(x1, y1, z1), Vec3::new(x3, y3, z3));
+    let span = (q3 - q1).max_element();
+    if span <= 0.0 {
+        return None;
+    }
+    let (low, high) = (q1 - FAR_SPANS * span, q3 + FAR_SPANS * span);
+    let near = |p: Vec3| p.cmpge(low).all() && p.cmple(high).all();
+    let count = points.iter().filter(|(p, _)| !near(*p)).count();
+    if count == 0 || count > (points.len() / 1000).max(1) {
+        return None;
+    }
+    let (min, max) = points
+        .iter()
+        .filter(|(p, _)| near(*p))
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(min, max), &(p, r)| {
+            (min.min(p - r), max.max(p + r))
+        });
+    let center = (min + max) * 0.5;
+    let radius = points
+        .iter()
+        .filter(|(p, _)| near(*p))
+        .fold(0f32, |r, &(p, radius)| r.max(center.distance(p) + radius))
+        .max(f32::MIN_POSITIVE);
+    let (_, whole) = scene.bounding_sphere()?;
+    if whole < 4.0 * radius {
+        return None;
+    }
+    let distance = points
+        .iter()
+        .filter(|(p, _)| !near(*p))
+        .fold(0f32, |d, &(p, _)| d.max(center.distance(p)));
+    Some(FarPoints {
+        count,
+        of: points.len(),
+        distance,
+        bulk: (center, radius),
+    })
+}
+
+/// How many interquartile spans outside the quartiles a point is far from the rest.
+const FAR_SPANS: f32 = 20.0;

@@ -30,7 +30,12 @@ struct Field {
 }
 
 /// Reads `.nrrd` (attached data) and `.nhdr` (detached data) volumes.
-pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Result<Scene, LoadError> {
+pub(super) fn load_nrrd(
+    path: &Path,
+    bytes: &[u8],
+    options: &VolumeOptions,
+    references: super::References,
+) -> Result<Scene, LoadError> {
     if !bytes.starts_with(b"NRRD000") {
         return Err(LoadError::at_line(path, 1, "not an NRRD file (no NRRD000x magic)"));
     }
@@ -178,7 +183,7 @@ pub(super) fn load_nrrd(path: &Path, bytes: &[u8], options: &VolumeOptions) -> R
     let detached;
     let (data_path, mut stored) = match get(&["data file", "datafile"]) {
         Some(field) => {
-            let (data_path, read) = read_data_file(path, "data file", &field.value, field.line)?;
+            let (data_path, read) = read_data_file(path, "data file", &field.value, field.line, references)?;
             detached = read;
             (data_path, &detached[..])
         }

@@ -239,15 +239,25 @@ fn gltf_mask_key(index: usize, factor: f32, cutoff: f32) -> (PathBuf, bool) {
     (PathBuf::from(format!("#gltf-image-{index}-{factor}-{cutoff}")), false)
 }
 
-/// The file a material names, relative to `base` (the MTL file's folder): Windows separators
-/// as some exporters write them, and the last word where the line starts with options
-/// (`map_d -clamp on leaf.png`).
-pub(super) fn texture_path(base: &Path, name: &str) -> Option<PathBuf> {
+/// The file a material of `referrer` names, relative to its folder, where `references` allows
+/// it (an error where it does not): Windows separators as some exporters write them, and the last
+/// word where the line starts with options (`map_d -clamp on leaf.png`). `None` where no such
+/// file exists.
+pub(super) fn texture_path(
+    referrer: &Path,
+    name: &str,
+    references: crate::load::References,
+) -> Result<Option<PathBuf>, String> {
     let name = name.trim().replace('\\', "/");
-    let whole = base.join(&name);
-    if whole.is_file() {
-        return Some(whole);
+    let last = name.split_whitespace().last().unwrap_or("");
+    for candidate in [name.as_str(), last] {
+        if candidate.is_empty() {
+            continue;
+        }
+        let file = crate::load::referenced_file(referrer, Path::new(candidate), references)?;
+        if file.is_file() {
+            return Ok(Some(file));
+        }
     }
-    let last = base.join(name.split_whitespace().last()?);
-    last.is_file().then_some(last)
+    Ok(None)
 }

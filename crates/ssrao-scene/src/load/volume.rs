@@ -25,14 +25,25 @@ pub struct VolumeOptions {
 pub const BYTES_PER_VOXEL: u64 = 12;
 
 /// Half the machine's physical memory (`MemTotal` of `/proc/meminfo`), or 8 GiB where it is not
-/// known: the default most memory a volume may take.
+/// known, and at most half the process's [address-space limit](address_space_limit): the
+/// default most memory a volume may take. Under `ulimit -v` an allocation past the limit aborts
+/// the process, so the limit is a budget like the memory itself.
 pub fn default_memory_budget() -> u64 {
     let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|text| {
         let line = text.lines().find(|line| line.starts_with("MemTotal:"))?;
         let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
         kib.checked_mul(1024)
     });
-    total.map_or(8 << 30, |bytes| bytes / 2)
+    let physical = total.map_or(8 << 30, |bytes| bytes / 2);
+    address_space_limit().map_or(physical, |limit| physical.min(limit / 2))
+}
+
+/// The process's address-space limit in bytes (`ulimit -v`: the soft limit "Max address space"
+/// of `/proc/self/limits`), where one is set.
+pub fn address_space_limit() -> Option<u64> {
+    let limits = std::fs::read_to_string("/proc/self/limits").ok()?;
+    let line = limits.lines().find(|line| line.starts_with("Max address space"))?;
+    line.split_whitespace().nth(3)?.parse().ok()
 }
 
 /// The voxel count of an array of `sizes` (a header's claim), refused where the product
@@ -140,11 +151,54 @@ impl VoxelType {
 
 /// Otsu's threshold over a 256-bin histogram of the finite values.
 pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
-    let (lo, hi) = values
+    let (lo, hi) = finite_range(values);
+    otsu_within(values, lo, hi)
+}
+
+/// The least and greatest finite values (infinite, reversed, where there are none).
+fn finite_range(values: &[f32]) -> (f32, f32) {
+    values
         .iter()
         .filter(|v| v.is_finite())
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    // Only finite values were folded, so this also covers an empty or constant input.
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
+}
+
+/// The isovalue a volume is shown at when none is given: Otsu's threshold, with any class of
+/// fewer than 8 voxels left out (one in a million in big volumes; none under 1000 voxels) and
+/// the threshold found again among the rest.
+/// One hot voxel at 1e30 would otherwise squeeze every other value into the histogram's first
+/// bin and put the surface round that voxel alone; a small object is still a class of its own.
+pub fn automatic_isovalue(values: &[f32]) -> Option<f32> {
+    let (mut lo, mut hi) = finite_range(values);
+    let outliers = outlier_voxels(values.iter().filter(|v| v.is_finite()).count());
+    // Each round leaves out at least one value, and a handful of rounds covers a handful of
+    // outliers at different magnitudes; more than that is data, not outliers.
+    for _ in 0..8 {
+        let iso = otsu_within(values, lo, hi)?;
+        let within = || values.iter().copied().filter(|&v| v >= lo && v <= hi);
+        let above = within().filter(|&v| v >= iso).count();
+        let below = within().filter(|&v| v < iso).count();
+        if above < outliers {
+            hi = within().filter(|&v| v < iso).fold(f32::NEG_INFINITY, f32::max);
+        } else if below < outliers {
+            lo = within().filter(|&v| v >= iso).fold(f32::INFINITY, f32::min);
+        } else {
+            return Some(iso);
+        }
+    }
+    otsu_within(values, lo, hi)
+}
+
+/// How many voxels a class of values must hold to be taken for an object rather than for
+/// outliers: 8 (a 2^3 block), one in a million in big volumes, and in volumes under 8000 voxels
+/// one in a thousand (none under 1000: there every value is data).
+fn outlier_voxels(finite_voxels: usize) -> usize {
+    (finite_voxels / 1_000_000).max((finite_voxels / 1000).min(8))
+}
+
+/// Otsu's threshold over a 256-bin histogram of the values in `lo..=hi` (`None` where that range
+/// is empty or a single value; `lo` and `hi` are never NaN).
+fn otsu_within(values: &[f32], lo: f32, hi: f32) -> Option<f32> {
     if hi <= lo {
         return None;
     }
@@ -163,7 +217,7 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
         };
         bin.min(BINS - 1)
     };
-    for &v in values.iter().filter(|v| v.is_finite()) {
+    for &v in values.iter().filter(|&&v| v >= lo && v <= hi) {
         histogram[bin(v)] += 1;
     }
     let total: u64 = histogram.iter().sum();
@@ -202,12 +256,14 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
 }
 
 /// The voxels a volume header names (`field`, on `line` of `header`): a single file beside the
-/// header, read whole; a list or a numbered pattern of slices is refused.
+/// header (where `references` allows it), read whole; a list or a numbered pattern of slices is
+/// refused.
 pub(super) fn read_data_file(
     header: &Path,
     field: &str,
     name: &str,
     line: usize,
+    references: super::References,
 ) -> Result<(std::path::PathBuf, Vec<u8>), LoadError> {
     if name.to_ascii_uppercase().starts_with("LIST") || name.contains('%') || name.split_whitespace().count() > 1 {
         return Err(LoadError::at_line(
@@ -216,7 +272,8 @@ pub(super) fn read_data_file(
             format!("{field} '{name}': only a single data file is read, not a list or a pattern"),
         ));
     }
-    let data_path = header.parent().unwrap_or(Path::new("")).join(name);
+    let data_path = super::referenced_file(header, Path::new(name), references)
+        .map_err(|message| LoadError::at_line(header, line, format!("{field}: {message}")))?;
     if let Some(kind) = super::not_a_regular_file(&data_path) {
         return Err(LoadError::new(
             &data_path,
@@ -332,9 +389,37 @@ pub(super) fn volume_scene(
             format!("voxel spacing must be positive, got {spacing:?}"),
         ));
     }
+    let mut data = data;
+    let mut warnings = Vec::new();
+    let non_finite = data.iter().filter(|v| !v.is_finite()).count();
+    if non_finite > 0 {
+        let (lowest, _) = finite_range(&data);
+        if !lowest.is_finite() {
+            return Err(LoadError::new(path, "every voxel is NaN or infinite: no isosurface"));
+        }
+        // NaN marks "no data" in most files that hold it; taken as the lowest value it is outside
+        // the surface, and it no longer poisons the interpolation of its neighbours.
+        for v in data.iter_mut().filter(|v| !v.is_finite()) {
+            *v = lowest;
+        }
+        warnings.push(format!(
+            "{non_finite} of {} voxels are NaN or infinite; they are taken as the lowest value ({lowest})",
+            data.len()
+        ));
+    }
     let iso = match options.iso {
         Some(iso) => iso,
-        None => otsu_threshold(&data).ok_or_else(|| LoadError::new(path, "the volume is constant: no isosurface"))?,
+        None => automatic_isovalue(&data).ok_or_else(|| {
+            let message = if non_finite > 0 {
+                format!(
+                    "the volume's {} finite voxels all hold one value: no isosurface",
+                    data.len() - non_finite
+                )
+            } else {
+                "the volume is constant: no isosurface".to_string()
+            };
+            LoadError::new(path, message)
+        })?,
     };
     let (lowest, highest) = data
         .iter()
@@ -362,6 +447,7 @@ pub(super) fn volume_scene(
         Some(directions) => orient(dims, spacing, data, directions),
         None => (dims, spacing, data),
     };
+    scene.warnings = warnings;
     scene.view = ViewHint::Framing {
         direction: if anatomy.is_some() {
             Vec3::new(-0.3, 1.0, 0.2)
@@ -841,10 +927,21 @@ pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
         other => return Err(LoadError::at_line(&sidecar, line, format!("unknown type '{other}'"))),
     };
     let size = voxel.size();
-    let count = dims[0] * dims[1] * dims[2];
-    let start = offset as usize;
+    let count = voxel_count(path, &dims, options)?;
     let needed = count * size;
-    if bytes.len() < start + needed {
+    // Compared in f64 first: an offset of 1e300 saturates to usize::MAX, where `start + needed`
+    // would wrap.
+    if offset > bytes.len() as f64 {
+        return Err(LoadError::new(
+            &sidecar,
+            format!(
+                "offset = {offset:e} is past the end of the data ({} bytes)",
+                bytes.len()
+            ),
+        ));
+    }
+    let start = offset as usize;
+    if bytes.len() - start < needed {
         return Err(LoadError::new(
             path,
             format!(

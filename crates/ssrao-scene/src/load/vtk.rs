@@ -7,7 +7,7 @@
 
 use super::mesh::build::{build_mesh, mesh_scene, triangulate_polygon, MeshOptions};
 use super::volume::{volume_scene, VolumeOptions};
-use super::LoadError;
+use super::{referenced_file, LoadError, References};
 use crate::Scene;
 use glam::{DVec3, Vec3};
 use std::collections::HashMap;
@@ -23,6 +23,7 @@ pub(super) fn load_vtk(
     legacy: bool,
     mesh: &MeshOptions,
     volume: &VolumeOptions,
+    references: References,
 ) -> Result<Scene, LoadError> {
     let vtk = if legacy {
         // Binary legacy files are big-endian, as the format says and VTK writes them.
@@ -43,7 +44,7 @@ pub(super) fn load_vtk(
             let start = extent_start(&extent);
             let mut data = vec![f32::NAN; super::volume::voxel_count(path, &dims, volume)?];
             for piece in pieces {
-                let piece = loaded(path, piece)?;
+                let piece = loaded(path, piece, references)?;
                 let piece_dims = piece.extent.clone().into_dims().map(|d| d as usize);
                 let offset = [0, 1, 2].map(|a| (extent_start(&piece.extent)[a] - start[a]).max(0) as usize);
                 let values = first_scalar(&piece.data, piece_dims.iter().product())
@@ -71,7 +72,7 @@ pub(super) fn load_vtk(
         DataSet::PolyData { pieces, .. } => {
             let mut surface = Surface::default();
             for piece in pieces {
-                let piece = loaded(path, piece)?;
+                let piece = loaded(path, piece, references)?;
                 let base = surface.add_points(path, &piece.points)?;
                 if let Some(polys) = piece.polys {
                     for polygon in cells(polys) {
@@ -89,7 +90,7 @@ pub(super) fn load_vtk(
         DataSet::UnstructuredGrid { pieces, .. } => {
             let mut surface = Surface::default();
             for piece in pieces {
-                let piece = loaded(path, piece)?;
+                let piece = loaded(path, piece, references)?;
                 let base = surface.add_points(path, &piece.points)?;
                 let corners = cells(piece.cells.cell_verts);
                 if corners.len() != piece.cells.types.len() {
@@ -202,11 +203,12 @@ fn without_empty_topology(xml: &[u8]) -> std::borrow::Cow<'_, [u8]> {
 }
 
 /// The data of `piece`: inline, or (parallel formats: `.pvtu`, `.pvtp`, `.pvti`) in the serial
-/// file it names beside `path`, read as the serial files are.
-fn loaded<P: PieceData>(path: &Path, piece: Piece<P>) -> Result<P, LoadError> {
+/// file it names beside `path` (where `references` allows), read as the serial files are.
+fn loaded<P: PieceData>(path: &Path, piece: Piece<P>, references: References) -> Result<P, LoadError> {
     match piece {
         Piece::Source(name, _) => {
-            let piece_path = path.parent().unwrap_or(Path::new("")).join(&name);
+            let piece_path =
+                referenced_file(path, Path::new(&name), references).map_err(|e| LoadError::new(path, e))?;
             let bytes = super::read_bytes(&piece_path)?;
             let vtk = vtkio::Vtk::parse_xml(&without_empty_topology(&bytes)[..])
                 .map_err(|e| LoadError::new(&piece_path, format!("VTK piece of {}: {e}", path.display())))?;

@@ -179,7 +179,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             Some(renderer) => Some(renderer.upload(&scene)?),
             None => None,
         };
-        let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
+        let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
         for &(width, height) in &sizes {
             let camera = scene
                 .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, width, height)

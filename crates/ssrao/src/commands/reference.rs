@@ -66,7 +66,7 @@ pub fn run(args: &ReferenceArgs) -> Result<(), CliError> {
     check_outputs(&[&args.output], &args.scene.inputs())?;
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
-    let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
+    let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
     let radius = reference_radius(args.radius_world, bounding_radius)?;
     report!("ssrao reference: {}", describe(&scene, &camera));
     report!(

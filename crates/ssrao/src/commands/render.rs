@@ -220,7 +220,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let scene = load_scene(&args.scene)?;
     let t_load = t.elapsed();
     let camera = make_camera(&args.view, &scene)?;
-    let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
+    let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
     println!("ssrao render: {}", describe(&scene, &camera));
     println!("  preset {} -> {:?}", args.ao.preset, params);
 

@@ -29,7 +29,7 @@ impl Viewer {
         let Some(gfx) = &mut self.gfx else { return };
         match result.and_then(|scene| Ok((gfx.renderer.upload(&scene)?, scene))) {
             Ok((scene_gpu, scene)) => {
-                let Some(bounds) = scene.bounding_sphere() else {
+                let Some(bounds) = scene.framing_sphere() else {
                     self.message = format!("{}: the scene is empty", loading.path.display());
                     return;
                 };

@@ -178,7 +178,7 @@ mod tests {
             .unwrap();
         let orbit = OrbitCamera::framing(&scene, 320, 240);
         assert!(orbit.eye().distance(reference.eye) < 1e-3 * orbit.distance);
-        let camera = orbit.camera(320, 240, scene.bounding_sphere().unwrap());
+        let camera = orbit.camera(320, 240, scene.framing_sphere().unwrap());
         assert!(camera.eye.distance(reference.eye) < 1e-3 * orbit.distance);
         assert!(camera.near > 0.0 && camera.far > camera.near);
     }

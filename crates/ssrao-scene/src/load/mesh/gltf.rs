@@ -144,13 +144,18 @@ fn primitive_triangles(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]>
     }
 }
 
-pub(crate) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
+pub(crate) fn load_gltf(
+    path: &Path,
+    bytes: &[u8],
+    options: &MeshOptions,
+    references: crate::load::References,
+) -> Result<Scene, LoadError> {
     match gltf::Gltf::from_slice(bytes) {
         Ok(gltf) => {
             if let Some(message) = undecoded_extension(gltf.document.extensions_required()) {
                 return Err(LoadError::new(path, message));
             }
-            gltf_scene(path, gltf, options)
+            gltf_scene(path, gltf, options, references)
         }
         Err(error) => {
             if let Some(message) = gltf_unsupported(bytes) {
@@ -163,16 +168,24 @@ pub(crate) fn load_gltf(path: &Path, bytes: &[u8], options: &MeshOptions) -> Res
             // bounds, most often); like other viewers, such files are read anyway, and only when
             // that fails too (a panic of the reader on inconsistent data included) is the
             // schema's complaint reported.
+            // A refusal (a reference outside the folder, a graph too big to place) is reported
+            // as it is: the schema's complaint would hide it.
             let lenient = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let gltf = gltf::Gltf::from_slice_without_validation(bytes).ok()?;
-                gltf_scene(path, gltf, options)
+                if let Err(refusal) = check_document(path, &gltf.document, references) {
+                    return Some(Err(refusal));
+                }
+                gltf_scene(path, gltf, options, references)
                     .ok()
                     .filter(|scene| !scene.meshes.is_empty())
+                    .map(Ok)
             }));
-            lenient
-                .ok()
-                .flatten()
-                .ok_or_else(|| LoadError::new(path, format!("glTF: {}", gltf::Error::Validation(errors))))
+            lenient.ok().flatten().unwrap_or_else(|| {
+                Err(LoadError::new(
+                    path,
+                    format!("glTF: {}", gltf::Error::Validation(errors)),
+                ))
+            })
         }
     }
 }
@@ -190,8 +203,13 @@ fn uri_file(base: &Path, uri: &str) -> Option<std::path::PathBuf> {
 }
 
 /// Refuses a glTF file whose buffers or images name a file that is not a regular file (a FIFO
-/// would block the load, `/dev/zero` never end it).
-fn check_references(path: &Path, base: &Path, document: &gltf::Document) -> Result<(), LoadError> {
+/// would block the load, `/dev/zero` never end it) or one `references` does not allow.
+fn check_references(
+    path: &Path,
+    base: &Path,
+    document: &gltf::Document,
+    references: crate::load::References,
+) -> Result<(), LoadError> {
     let buffers = document.buffers().filter_map(|buffer| match buffer.source() {
         gltf::buffer::Source::Uri(uri) => Some(uri),
         gltf::buffer::Source::Bin => None,
@@ -202,6 +220,12 @@ fn check_references(path: &Path, base: &Path, document: &gltf::Document) -> Resu
     });
     for uri in buffers.chain(images) {
         let Some(file) = uri_file(base, uri) else { continue };
+        if crate::load::check_reference(path, &file, references).is_err() {
+            return Err(LoadError::new(
+                path,
+                format!("glTF: {}", crate::load::outside(path, uri)),
+            ));
+        }
         if let Some(kind) = crate::load::not_a_regular_file(&file) {
             return Err(LoadError::new(
                 path,
@@ -212,10 +236,112 @@ fn check_references(path: &Path, base: &Path, document: &gltf::Document) -> Resu
     Ok(())
 }
 
+/// The nodes drawn from: the default scene's, the first scene's, or (without scenes) all.
+fn roots(document: &gltf::Document) -> Vec<gltf::Node<'_>> {
+    match document.default_scene().or_else(|| document.scenes().next()) {
+        Some(scene) => scene.nodes().collect(),
+        None => document.nodes().collect(),
+    }
+}
+
+/// What is checked before anything is read or placed: the files the document names, and the
+/// size of its node graph.
+fn check_document(
+    path: &Path,
+    document: &gltf::Document,
+    references: crate::load::References,
+) -> Result<(), LoadError> {
+    check_references(path, path.parent().unwrap_or(Path::new(".")), document, references)?;
+    check_instances(path, document, &roots(document))
+}
+
+/// The most triangles the nodes of a glTF file may place, instances counted (about 4 GB once
+/// built), and the most node instances (each a transform and a stack entry).
+const MAX_PLACED_TRIANGLES: u64 = 50_000_000;
+const MAX_NODE_INSTANCES: u64 = 1 << 24;
+
+/// Refuses a node graph with a cycle, and one that places more than [`MAX_NODE_INSTANCES`]
+/// nodes or [`MAX_PLACED_TRIANGLES`] triangles: a node may be listed as a child more than once
+/// (or by several parents), so 25 levels of a node listing one child twice place its mesh 2^25
+/// times. The number of times each node is placed is counted over the graph in topological
+/// order, before anything is placed.
+fn check_instances(path: &Path, document: &gltf::Document, roots: &[gltf::Node]) -> Result<(), LoadError> {
+    let count = document.nodes().len();
+    let mut parents = vec![0usize; count];
+    for node in document.nodes() {
+        for child in node.children() {
+            parents[child.index()] += 1;
+        }
+    }
+    // Placements of each node as f64: exact to 2^53, and past the limits they only grow.
+    let mut placed = vec![0f64; count];
+    for root in roots {
+        placed[root.index()] += 1.0;
+    }
+    let nodes: Vec<gltf::Node> = document.nodes().collect();
+    let mut ready: Vec<usize> = (0..count).filter(|&n| parents[n] == 0).collect();
+    let mut ordered = 0;
+    while let Some(n) = ready.pop() {
+        ordered += 1;
+        for child in nodes[n].children() {
+            placed[child.index()] += placed[n];
+            parents[child.index()] -= 1;
+            if parents[child.index()] == 0 {
+                ready.push(child.index());
+            }
+        }
+    }
+    if ordered < count {
+        let node = (0..count).find(|&n| parents[n] > 0).unwrap_or(0);
+        return Err(LoadError::new(
+            path,
+            format!("glTF: node {node} is its own ancestor (the node hierarchy has a cycle)"),
+        ));
+    }
+    let instances: f64 = placed.iter().sum();
+    let triangles: f64 = nodes
+        .iter()
+        .filter_map(|node| Some(placed[node.index()] * mesh_triangle_bound(&node.mesh()?) as f64))
+        .sum();
+    if instances > MAX_NODE_INSTANCES as f64 || triangles > MAX_PLACED_TRIANGLES as f64 {
+        return Err(LoadError::new(
+            path,
+            format!(
+                "glTF: the node graph places {instances:.0} nodes and up to {triangles:.0} triangles \
+                 (nodes listed as children more than once are placed once per listing); ssrao places \
+                 at most {MAX_NODE_INSTANCES} nodes and {MAX_PLACED_TRIANGLES} triangles"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// At least the number of triangles `mesh` holds, from its accessors' counts.
+fn mesh_triangle_bound(mesh: &gltf::Mesh) -> u64 {
+    mesh.primitives()
+        .map(|primitive| {
+            let count = primitive
+                .indices()
+                .or_else(|| primitive.get(&gltf::Semantic::Positions))
+                .map_or(0, |accessor| accessor.count() as u64);
+            match primitive.mode() {
+                gltf::mesh::Mode::Triangles => count / 3,
+                gltf::mesh::Mode::TriangleStrip | gltf::mesh::Mode::TriangleFan => count.saturating_sub(2),
+                _ => 0,
+            }
+        })
+        .sum()
+}
+
 /// The triangles of every node's meshes, placed by the node's world transform.
-fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Scene, LoadError> {
+fn gltf_scene(
+    path: &Path,
+    gltf: gltf::Gltf,
+    options: &MeshOptions,
+    references: crate::load::References,
+) -> Result<Scene, LoadError> {
     let base = path.parent().unwrap_or(Path::new("."));
-    check_references(path, base, &gltf.document)?;
+    check_document(path, &gltf.document, references)?;
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| LoadError::new(path, format!("glTF buffers: {e}")))?;
     let mut meshes = Vec::new();
@@ -254,27 +380,12 @@ fn gltf_scene(path: &Path, gltf: gltf::Gltf, options: &MeshOptions) -> Result<Sc
         }
         textures.prefetch(jobs, &buffers, base);
     }
-    let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
-    let roots: Vec<gltf::Node> = match scene {
-        Some(s) => s.nodes().collect(),
-        None => gltf.document.nodes().collect(),
-    };
-    // A node hierarchy is a forest: a path longer than the number of nodes has a cycle.
-    let node_count = gltf.document.nodes().len();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY, 1)).collect();
-    while let Some((node, parent, depth)) = stack.pop() {
-        if depth > node_count {
-            return Err(LoadError::new(
-                path,
-                format!(
-                    "glTF: node {} is its own ancestor (the node hierarchy has a cycle)",
-                    node.index()
-                ),
-            ));
-        }
+    let roots = roots(&gltf.document);
+    let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY)).collect();
+    while let Some((node, parent)) = stack.pop() {
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         for child in node.children() {
-            stack.push((child, world, depth + 1));
+            stack.push((child, world));
         }
         let Some(mesh) = node.mesh() else { continue };
         let normal_matrix = world.inverse().transpose();

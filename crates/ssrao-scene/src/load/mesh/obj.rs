@@ -11,8 +11,13 @@ use glam::{DVec3, Vec3};
 use std::path::Path;
 
 /// OBJ through tobj, from bytes (so `.obj.gz` works too), materials from the `mtllib` files
-/// beside it.
-pub(crate) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
+/// beside it (where `references` allows them).
+pub(crate) fn load_obj(
+    path: &Path,
+    bytes: &[u8],
+    options: &MeshOptions,
+    references: crate::load::References,
+) -> Result<Scene, LoadError> {
     // Polygons are triangulated here (`triangulate_polygon`): tobj fans them.
     let load_options = tobj::LoadOptions {
         triangulate: false,
@@ -28,10 +33,18 @@ pub(crate) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
             .flat_map(|line| [line, "\n"])
             .collect();
     }
-    let base = path.parent().unwrap_or(Path::new("."));
+    // A material library outside the folder refuses the file (tobj's callback can only say it
+    // failed: the reason is kept here).
+    let refused = std::cell::RefCell::new(None);
     let parse = |text: &str| {
         tobj::load_obj_buf(&mut text.as_bytes(), &load_options, |mtl| {
-            let mtl = base.join(mtl);
+            let mtl = match crate::load::referenced_file(path, mtl, references) {
+                Ok(mtl) => mtl,
+                Err(message) => {
+                    refused.borrow_mut().get_or_insert(message);
+                    return Err(tobj::LoadError::OpenFileFailed);
+                }
+            };
             // A material library that is a FIFO or a device is taken as missing (not read).
             match crate::load::not_a_regular_file(&mtl) {
                 Some(_) => Err(tobj::LoadError::OpenFileFailed),
@@ -46,6 +59,9 @@ pub(crate) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
         parsed => parsed,
     }
     .map_err(|e| LoadError::new(path, format!("OBJ: {e}")))?;
+    if let Some(message) = refused.into_inner() {
+        return Err(LoadError::new(path, format!("OBJ material library {message}")));
+    }
     // A missing or broken MTL file is not fatal: the meshes get the default colour.
     let materials = materials.unwrap_or_default();
     // tobj reads f64 (its `use_f64` feature), so files far from the origin are recentred before
@@ -63,13 +79,17 @@ pub(crate) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let maps: Vec<(Option<std::path::PathBuf>, Option<std::path::PathBuf>)> = materials
         .iter()
         .map(|material| {
-            let path = |name: &Option<String>| {
-                name.as_deref()
-                    .and_then(|n| crate::load::textures::texture_path(base, n))
+            let texture = |name: &Option<String>| match name.as_deref() {
+                Some(name) => crate::load::textures::texture_path(path, name, references)
+                    .map_err(|message| LoadError::new(path, format!("OBJ texture {message}"))),
+                None => Ok(None),
             };
-            (path(&material.dissolve_texture), path(&material.diffuse_texture))
+            Ok((
+                texture(&material.dissolve_texture)?,
+                texture(&material.diffuse_texture)?,
+            ))
         })
-        .collect();
+        .collect::<Result<_, LoadError>>()?;
     // The material of a model that has texture coordinates.
     let textured_material = |m: &tobj::Mesh| {
         m.material_id
@@ -113,7 +133,7 @@ pub(crate) fn load_obj(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
                 .merge_into(&mut jobs);
             }
         }
-        textures.prefetch(jobs, &[], base);
+        textures.prefetch(jobs, &[], path.parent().unwrap_or(Path::new(".")));
     }
     let mut meshes = Vec::new();
     for model in models {
@@ -247,7 +267,13 @@ mod tests {
     #[test]
     fn an_obj_whose_faces_all_have_zero_area_is_not_a_point_cloud() {
         let text = "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\n";
-        let scene = load_obj(Path::new("line.obj"), text.as_bytes(), &MeshOptions::default()).unwrap();
+        let scene = load_obj(
+            Path::new("line.obj"),
+            text.as_bytes(),
+            &MeshOptions::default(),
+            Default::default(),
+        )
+        .unwrap();
         assert!(scene.spheres.is_empty() && scene.meshes.is_empty(), "{}", scene.name);
     }
 }

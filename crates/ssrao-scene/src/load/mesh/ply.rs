@@ -211,7 +211,12 @@ impl ply_rs_bw::ply::PropertyAccess for PlySkipped {
     }
 }
 
-pub(crate) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Result<Scene, LoadError> {
+pub(crate) fn load_ply(
+    path: &Path,
+    bytes: &[u8],
+    options: &MeshOptions,
+    references: crate::load::References,
+) -> Result<Scene, LoadError> {
     let ply_error = |e: &dyn std::fmt::Display| LoadError::new(path, format!("PLY: {e}"));
     let cleaned = ply_with_clean_header(bytes);
     let mut reader = ply_rs_bw::parser::Reader::new(std::io::BufReader::new(&cleaned[..]));
@@ -306,11 +311,15 @@ pub(crate) fn load_ply(path: &Path, bytes: &[u8], options: &MeshOptions) -> Resu
     let normals = (normals.len() == positions.len()).then_some(normals);
     // The texture a `comment TextureFile name` line names (MeshLab's, as other tools read it):
     // the colour, and a cut-out mask where it has alpha.
-    let texture_file = header
+    let texture_file = match header
         .comments
         .iter()
         .find_map(|c| c.trim().strip_prefix("TextureFile"))
-        .and_then(|name| crate::load::textures::texture_path(path.parent().unwrap_or(Path::new(".")), name));
+    {
+        Some(name) => crate::load::textures::texture_path(path, name, references)
+            .map_err(|message| LoadError::new(path, format!("PLY texture {message}")))?,
+        None => None,
+    };
     let surface = match texture_file {
         Some(file) if uvs.len() == positions.len() => {
             use crate::load::textures::{ImageJob, ImageSource, MaskRule};

@@ -109,7 +109,7 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     )?;
     let scene = load_scene(&args.scene)?;
     let camera = make_camera(&args.view, &scene)?;
-    let (_, bounding_radius) = scene.bounding_sphere().unwrap_or_default();
+    let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
     let radius = reference_radius(args.ao.radius_world(), bounding_radius)?;
     params.radius = RadiusMode::World(radius);
     if args.ao.given("max-radius-px").is_none() {

@@ -1,0 +1,333 @@
+//! Images of depth and normals that another renderer, a depth camera or Python wrote, as `ssrao
+//! ao` reads them: OpenEXR (channels by name), NumPy `.npy` (any integer or float dtype, C or
+//! Fortran order, `(height, width[, channels])` or PyTorch's `(channels, height, width)`), PFM
+//! and PNG. Every reader refuses, before allocating, what the file cannot hold: sizes past
+//! [`MAX_BUFFER_SIDE`], shapes whose product overflows or exceeds the data, special files.
+
+use crate::load::LoadError;
+use std::io::Cursor;
+use std::path::Path;
+
+/// A decoded image, row 0 at the top.
+pub struct Channels {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// One row-major plane per channel asked for, in that order.
+    pub planes: Vec<Vec<f32>>,
+    /// Whether it came from a float file (EXR, NumPy, PFM: values as stored) rather than PNG
+    /// (0..1).
+    pub float: bool,
+    /// For an integer image (PNG), the stored value that reads as 1 (255 or 65535).
+    pub integer_max: f32,
+}
+
+fn has_extension(path: &Path, extension: &str) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case(extension))
+}
+
+/// A float image read from a `.npy` or `.pfm` file: its size and its channels, each a plane of
+/// `width * height` values, row 0 at the top.
+struct FloatPlanes {
+    width: usize,
+    height: usize,
+    planes: Vec<Vec<f32>>,
+}
+
+/// A NumPy array of an image: `(height, width)`, `(height, width, channels)` or, where the last
+/// axis is too long to be channels, `(channels, height, width)` (PyTorch's order); any integer
+/// or float dtype (f16 too), C or Fortran order. Values are taken as they are (a uint16 depth in
+/// millimetres is linear depth in millimetres).
+fn read_npy(bytes: &[u8]) -> Result<FloatPlanes, String> {
+    use npyz::{DType, TypeChar};
+    // npyz multiplies the shape's lengths unchecked (a panic in a debug build, a wrapped product
+    // in a release one, which the check below catches).
+    let file = crate::load::without_panics("npyz", || npyz::NpyFile::new(bytes))?
+        .map_err(|e| format!("not a NumPy .npy file: {e}"))?;
+    let shape: Vec<usize> = file.shape().iter().map(|&d| d as usize).collect();
+    let fortran = file.order() == npyz::Order::Fortran;
+    let DType::Plain(type_str) = file.dtype() else {
+        return Err("the array has a structured dtype; expected numbers".into());
+    };
+    let (kind, size) = (type_str.type_char(), type_str.size_field());
+    // The shape's product, checked against the data the file holds (a shape whose product wraps
+    // in 64 bits once read a few values and indexed past them).
+    let elements = shape.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
+    if elements
+        .and_then(|n| n.checked_mul(size.max(1) as usize))
+        .is_none_or(|needed| needed > bytes.len())
+    {
+        return Err(format!(
+            "the array's shape {shape:?} needs more data than the file's {} bytes",
+            bytes.len()
+        ));
+    }
+    let values: Vec<f32> = match (kind, size) {
+        (TypeChar::Float, 2) => file
+            .into_vec::<npyz::half::f16>()
+            .map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Float, 4) => file.into_vec::<f32>(),
+        (TypeChar::Float, 8) => file
+            .into_vec::<f64>()
+            .map(|v| v.into_iter().map(|x| x as f32).collect()),
+        (TypeChar::Uint, 1) => file.into_vec::<u8>().map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Uint, 2) => file.into_vec::<u16>().map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Uint, 4) => file
+            .into_vec::<u32>()
+            .map(|v| v.into_iter().map(|x| x as f32).collect()),
+        (TypeChar::Int, 2) => file.into_vec::<i16>().map(|v| v.into_iter().map(f32::from).collect()),
+        (TypeChar::Int, 4) => file
+            .into_vec::<i32>()
+            .map(|v| v.into_iter().map(|x| x as f32).collect()),
+        _ => return Err(format!("unsupported dtype {type_str} (integers and floats are read)")),
+    }
+    .map_err(|e| format!("truncated or corrupt array data: {e}"))?;
+    if Some(values.len()) != elements {
+        return Err(format!(
+            "the array holds {} values, not the {shape:?} of its shape",
+            values.len()
+        ));
+    }
+    // (height, width, channels) as axis lengths, and which axis each is.
+    let (height, width, channels, axes) = match shape[..] {
+        [h, w] => (h, w, 1, [0, 1, 2]),
+        [h, w, c] if c <= 4 => (h, w, c, [0, 1, 2]),
+        [c, h, w] if c <= 4 => (h, w, c, [1, 2, 0]),
+        _ => {
+            return Err(format!(
+                "array of shape {shape:?}: expected (height, width), (height, width, channels) or \
+                    (channels, height, width)"
+            ))
+        }
+    };
+    // Element strides of the stored axes (C order: the last fastest), then of y, x and channel.
+    let lengths = [shape[0], shape[1], shape.get(2).copied().unwrap_or(1)];
+    let mut strides = [0usize; 3];
+    let mut stride = 1;
+    for axis in if fortran { [0, 1, 2] } else { [2, 1, 0] } {
+        strides[axis] = stride;
+        stride *= lengths[axis];
+    }
+    let [y_stride, x_stride, c_stride] = axes.map(|axis| strides[axis]);
+    let at = |y: usize, x: usize, c: usize| values[y * y_stride + x * x_stride + c * c_stride];
+    let planes = (0..channels)
+        .map(|c| {
+            (0..height)
+                .flat_map(|y| (0..width).map(move |x| (y, x)))
+                .map(|(y, x)| at(y, x, c))
+                .collect()
+        })
+        .collect();
+    Ok(FloatPlanes { width, height, planes })
+}
+
+/// A Portable Float Map (`PF` colour, `Pf` grey; as PBRT and Mitsuba write): rows stored bottom
+/// to top, byte order from the sign of the scale (negative: little-endian).
+fn read_pfm(bytes: &[u8]) -> Result<FloatPlanes, String> {
+    // Three whitespace-separated tokens after the magic, then one whitespace byte, then data.
+    let mut tokens = Vec::new();
+    let mut at = 0;
+    while tokens.len() < 4 {
+        while at < bytes.len() && bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        let start = at;
+        while at < bytes.len() && !bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        if start == at {
+            return Err("the PFM header ends early".into());
+        }
+        tokens.push(String::from_utf8_lossy(&bytes[start..at]).into_owned());
+    }
+    let data = &bytes[(at + 1).min(bytes.len())..];
+    let channels = match tokens[0].as_str() {
+        "PF" => 3,
+        "Pf" => 1,
+        other => return Err(format!("not a PFM file (magic '{other}', expected PF or Pf)")),
+    };
+    let number = |t: &str| t.parse::<usize>().ok().filter(|&n| n > 0 && n <= 1 << 16);
+    let (Some(width), Some(height)) = (number(&tokens[1]), number(&tokens[2])) else {
+        return Err(format!("bad PFM size '{} {}'", tokens[1], tokens[2]));
+    };
+    let scale: f32 = tokens[3]
+        .parse()
+        .ok()
+        .filter(|s: &f32| s.is_finite() && *s != 0.0)
+        .ok_or_else(|| format!("bad PFM scale '{}'", tokens[3]))?;
+    let count = width * height * channels;
+    if data.len() < count * 4 {
+        return Err(format!(
+            "truncated: {count} floats need {} bytes, found {}",
+            count * 4,
+            data.len()
+        ));
+    }
+    let value = |i: usize| {
+        let b = [data[4 * i], data[4 * i + 1], data[4 * i + 2], data[4 * i + 3]];
+        if scale < 0.0 {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
+    };
+    let planes = (0..channels)
+        .map(|c| {
+            (0..height)
+                .flat_map(|y| (0..width).map(move |x| ((height - 1 - y) * width + x) * channels + c))
+                .map(value)
+                .collect()
+        })
+        .collect();
+    Ok(FloatPlanes { width, height, planes })
+}
+
+/// The largest side of a buffer read (as the frames `ssrao render` makes).
+pub const MAX_BUFFER_SIDE: usize = 16384;
+
+/// Reads one channel per entry of `preferred` from `path`: in EXR files the channel with one of
+/// the entry's names (a single entry falls back to the first channel), in NumPy and PFM files
+/// the first channels in order, in PNG files the first one or three colour channels. Only a
+/// regular file is read (a FIFO would block, a device such as /dev/zero never end).
+pub fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, LoadError> {
+    let bytes = crate::load::read_regular(path)?;
+    decode_channels(path, &bytes, preferred)
+}
+
+/// [`read_channels`] of a file's contents already in memory; `path` names the file in errors and
+/// gives its format by extension (`.exr`, `.npy`, `.pfm`; any other is an image the `image`
+/// crate reads, by extension or else by its contents).
+pub fn decode_channels(path: &Path, bytes: &[u8], preferred: &[&[&str]]) -> Result<Channels, LoadError> {
+    let fail = |message: String| LoadError::new(path, message);
+    if has_extension(path, "npy") || has_extension(path, "pfm") {
+        let image = if has_extension(path, "npy") {
+            read_npy(bytes)
+        } else {
+            read_pfm(bytes)
+        }
+        .map_err(fail)?;
+        let planes = (0..preferred.len())
+            .map(|k| {
+                image.planes.get(k).cloned().ok_or_else(|| {
+                    fail(format!(
+                        "holds {} channels; {} are needed",
+                        image.planes.len(),
+                        preferred.len()
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        return Ok(Channels {
+            width: image.width as u32,
+            height: image.height as u32,
+            planes,
+            float: true,
+            integer_max: 1.0,
+        });
+    }
+    if has_extension(path, "exr") {
+        // The exr crate allocates what the header claims: its size is checked first.
+        let meta =
+            exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(|e| fail(e.to_string()))?;
+        if let Some(header) = meta.headers.first() {
+            let size = header.layer_size;
+            if size.width().max(size.height()) > MAX_BUFFER_SIDE {
+                return Err(fail(format!(
+                    "an image of {}x{} pixels: buffers are read up to {MAX_BUFFER_SIDE} pixels a side",
+                    size.width(),
+                    size.height()
+                )));
+            }
+            // Every channel is decoded (then copied to f32): a file of many channels at the
+            // largest side would take more than the machine has.
+            let channels = header.channels.list.len() as u64;
+            let needed = size.area() as u64 * channels * 8;
+            let budget = crate::load::default_memory_budget();
+            if needed > budget {
+                return Err(fail(format!(
+                    "an image of {}x{} pixels and {channels} channels would need {:.1} GiB to decode, \
+                     more than the {:.1} GiB allowed",
+                    size.width(),
+                    size.height(),
+                    needed as f64 / (1u64 << 30) as f64,
+                    budget as f64 / (1u64 << 30) as f64
+                )));
+            }
+        }
+        use exr::prelude::{ReadChannels as _, ReadLayers as _};
+        let image = exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(Cursor::new(bytes))
+            .map_err(|e| fail(e.to_string()))?;
+        let layer = &image.layer_data;
+        let (width, height) = (layer.size.width(), layer.size.height());
+        let channels = &layer.channel_data.list;
+        // Exact names first, then names ending in `.candidate` (multi-pass files such as
+        // Blender's: `ViewLayer.Depth.Z`), candidates in the order given.
+        let lower: Vec<String> = channels
+            .iter()
+            .map(|c| c.name.to_string().to_ascii_lowercase())
+            .collect();
+        let mut planes = Vec::new();
+        for names in preferred {
+            let names: Vec<String> = names.iter().map(|n| n.to_ascii_lowercase()).collect();
+            let position = |matches: &dyn Fn(&str, &str) -> bool| {
+                names
+                    .iter()
+                    .find_map(|name| lower.iter().position(|channel| matches(channel, name)))
+            };
+            let found = position(&|channel, name| channel == name)
+                .or_else(|| position(&|channel, name| channel.ends_with(&format!(".{name}"))))
+                .or(if preferred.len() == 1 { Some(0) } else { None })
+                .and_then(|index| channels.get(index));
+            let channel = found.ok_or_else(|| {
+                fail(format!(
+                    "no channel named {} (channels: {})",
+                    names.join(" or "),
+                    channels
+                        .iter()
+                        .map(|c| c.name.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?;
+            planes.push(channel.sample_data.values_as_f32().collect());
+        }
+        return Ok(Channels {
+            width: width as u32,
+            height: height as u32,
+            planes,
+            float: true,
+            integer_max: 1.0,
+        });
+    }
+    // Grey images expand to three equal channels; one channel asked for is the first.
+    let reader = match image::ImageFormat::from_path(path) {
+        Ok(format) => image::ImageReader::with_format(Cursor::new(bytes), format),
+        Err(_) => image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| fail(e.to_string()))?,
+    };
+    let image = reader.decode().map_err(|e| fail(e.to_string()))?;
+    let integer_max = match image.color().bytes_per_pixel() / image.color().channel_count() {
+        1 => 255.0,
+        2 => 65535.0,
+        _ => 1.0,
+    };
+    let image = image.to_rgb32f();
+    let planes = (0..preferred.len())
+        .map(|k| image.pixels().map(|p| p.0[k]).collect())
+        .collect();
+    Ok(Channels {
+        width: image.width(),
+        height: image.height(),
+        planes,
+        float: false,
+        integer_max,
+    })
+}
