@@ -126,12 +126,17 @@ fn the_automatic_isovalue_leaves_out_a_few_outlying_voxels() {
 }
 
 #[test]
-fn nan_and_infinite_voxels_are_taken_as_the_lowest_value_with_a_warning() {
+fn nan_and_infinite_voxels_take_their_neighbours_mean_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("holes.nrrd");
     let mut values = block_in_noise();
     for (k, v) in values.iter_mut().enumerate().filter(|(k, _)| k % 97 == 5) {
         *v = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][k % 3];
+    }
+    // One inside the block (all its neighbours 10), and a corner whose neighbours are NaN too.
+    values[1 + 16 + 256] = f32::NAN;
+    for corner in [4095, 4094, 4095 - 16, 4095 - 256] {
+        values[corner] = f32::NAN;
     }
     let mut bytes = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 16 16 16\nencoding: raw\nendian: little\n\n".to_vec();
     bytes.extend(values.iter().flat_map(|v| v.to_le_bytes()));
@@ -139,6 +144,13 @@ fn nan_and_infinite_voxels_are_taken_as_the_lowest_value_with_a_warning() {
     let scene = load_default(&path);
     let volume = &scene.volumes[0];
     assert!(volume.data.iter().all(|v| v.is_finite()));
+    assert_eq!(volume.data[1 + 16 + 256], 10.0);
+    let lowest = values
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f32::INFINITY, f32::min);
+    assert_eq!(volume.data[4095], lowest);
     assert!(volume.iso > 0.1 && volume.iso < 10.0, "{}", volume.iso);
     let holes = values.iter().filter(|v| !v.is_finite()).count();
     assert_eq!(scene.warnings.len(), 1, "{:?}", scene.warnings);

@@ -397,13 +397,10 @@ pub(super) fn volume_scene(
         if !lowest.is_finite() {
             return Err(LoadError::new(path, "every voxel is NaN or infinite: no isosurface"));
         }
-        // NaN marks "no data" in most files that hold it; taken as the lowest value it is outside
-        // the surface, and it no longer poisons the interpolation of its neighbours.
-        for v in data.iter_mut().filter(|v| !v.is_finite()) {
-            *v = lowest;
-        }
+        fill_non_finite(&mut data, dims, lowest);
         warnings.push(format!(
-            "{non_finite} of {} voxels are NaN or infinite; they are taken as the lowest value ({lowest})",
+            "{non_finite} of {} voxels are NaN or infinite; each is taken as the mean of its finite \
+             neighbours, or where it has none as the lowest value ({lowest})",
             data.len()
         ));
     }
@@ -465,6 +462,42 @@ pub(super) fn volume_scene(
         color: [0.85, 0.8, 0.72],
     });
     Ok(scene)
+}
+
+/// Replaces each NaN or infinite voxel by the mean of its finite face neighbours, or by `lowest`
+/// where it has none: a corrupt voxel inside an object then leaves no pit in its surface, and a
+/// region of "no data" (NaN outside a mask, the usual use) lies below every surface. Either way
+/// it no longer poisons the interpolation of its neighbours.
+fn fill_non_finite(data: &mut [f32], dims: [usize; 3], lowest: f32) {
+    let [nx, ny, nz] = dims;
+    if data.len() != nx * ny * nz {
+        data.iter_mut().filter(|v| !v.is_finite()).for_each(|v| *v = lowest);
+        return;
+    }
+    let filled: Vec<(usize, f32)> = (0..data.len())
+        .filter(|&index| !data[index].is_finite())
+        .map(|index| {
+            let (x, y, z) = (index % nx, index / nx % ny, index / (nx * ny));
+            let neighbours = [
+                (x > 0).then(|| index - 1),
+                (x + 1 < nx).then(|| index + 1),
+                (y > 0).then(|| index - nx),
+                (y + 1 < ny).then(|| index + nx),
+                (z > 0).then(|| index - nx * ny),
+                (z + 1 < nz).then(|| index + nx * ny),
+            ];
+            let (sum, count) = neighbours
+                .into_iter()
+                .flatten()
+                .map(|n| data[n])
+                .filter(|v| v.is_finite())
+                .fold((0f64, 0u32), |(sum, count), v| (sum + v as f64, count + 1));
+            (index, if count > 0 { (sum / count as f64) as f32 } else { lowest })
+        })
+        .collect();
+    for (index, value) in filled {
+        data[index] = value;
+    }
 }
 
 /// INRIMAGE-4: a text header of 256-byte blocks (`#INRIMAGE-4#{`, `KEY=VALUE` lines, `##}`),
