@@ -195,8 +195,12 @@ fn without_empty_topology(xml: &[u8]) -> std::borrow::Cow<'_, [u8]> {
     let mut out = Vec::with_capacity(xml.len());
     let mut from = 0;
     for range in removed {
-        out.extend_from_slice(&xml[from..range.start]);
-        from = range.end;
+        // Sections found inside one another (a malformed file: `<Polys><Verts></Verts></Polys>`)
+        // overlap: what is already cut is not cut again.
+        if range.start >= from {
+            out.extend_from_slice(&xml[from..range.start]);
+        }
+        from = from.max(range.end);
     }
     out.extend_from_slice(&xml[from..]);
     std::borrow::Cow::Owned(out)
@@ -391,5 +395,25 @@ impl Surface {
             )],
             offset,
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::without_empty_topology;
+
+    /// Found by the `meshes` fuzz target: nested empty sections once sliced backwards (a panic).
+    #[test]
+    fn nested_empty_sections_are_cut_once() {
+        let xml = b"<Piece NumberOfVerts=\"0\" NumberOfPolys=\"0\"><Polys>a<Verts>b</Verts>c</Polys>d</Piece>";
+        assert_eq!(
+            &without_empty_topology(xml)[..],
+            b"<Piece NumberOfVerts=\"0\" NumberOfPolys=\"0\">d</Piece>"
+        );
+        let overlapping = b"<Piece NumberOfVerts=\"0\" NumberOfPolys=\"0\"><Polys><Verts></Polys></Verts>e</Piece>";
+        assert_eq!(
+            &without_empty_topology(overlapping)[..],
+            b"<Piece NumberOfVerts=\"0\" NumberOfPolys=\"0\">e</Piece>"
+        );
     }
 }
