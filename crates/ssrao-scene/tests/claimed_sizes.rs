@@ -39,15 +39,7 @@ fn volumes_larger_than_the_memory_budget_are_refused_with_their_size() {
                ElementDataFile = LOCAL\n\0\0\0\0";
     expect_error("huge.mha", mha.as_bytes(), "would need");
     // A NIfTI-1 header that claims 32767^3 voxels.
-    let mut nifti = vec![0u8; 352];
-    nifti[..4].copy_from_slice(&348i32.to_le_bytes());
-    for (k, d) in [3i16, 32767, 32767, 32767].iter().enumerate() {
-        nifti[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
-    }
-    nifti[70..72].copy_from_slice(&2i16.to_le_bytes()); // datatype: uint8
-    nifti[72..74].copy_from_slice(&8i16.to_le_bytes()); // bitpix
-    nifti[108..112].copy_from_slice(&352f32.to_le_bytes()); // vox_offset
-    nifti[344..348].copy_from_slice(b"n+1\0");
+    let nifti = common::nifti1_uint8([32767; 3], 0.0, &[]);
     expect_error("huge.nii", &nifti, "would need");
 }
 

@@ -175,20 +175,7 @@ fn a_nifti_slope_that_overflows_f32_leaves_the_finite_voxels() {
     let dir = tempfile::tempdir().unwrap();
     // A 16^3 uint8 NIfTI-1 of two values in the block-in-noise pattern, scaled by -1e38.
     let write = |voxels: &[u8]| {
-        let mut nifti = vec![0u8; 352];
-        nifti[..4].copy_from_slice(&348i32.to_le_bytes());
-        for (k, d) in [3i16, 16, 16, 16].iter().enumerate() {
-            nifti[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
-        }
-        nifti[70..72].copy_from_slice(&2i16.to_le_bytes()); // datatype: uint8
-        nifti[72..74].copy_from_slice(&8i16.to_le_bytes()); // bitpix
-        for k in 0..4 {
-            nifti[76 + 4 * k..80 + 4 * k].copy_from_slice(&1f32.to_le_bytes()); // pixdim
-        }
-        nifti[108..112].copy_from_slice(&352f32.to_le_bytes()); // vox_offset
-        nifti[112..116].copy_from_slice(&(-1e38f32).to_le_bytes()); // scl_slope
-        nifti[344..348].copy_from_slice(b"n+1\0");
-        nifti.extend_from_slice(voxels);
+        let nifti = nifti1_uint8([16; 3], -1e38, voxels);
         let path = dir.path().join("scaled.nii");
         std::fs::write(&path, nifti).unwrap();
         ssrao_scene::load(&path, &Default::default())

@@ -91,3 +91,23 @@ pub fn expect_error_at(path: &Path, needle: &str) {
     let name = path.file_name().unwrap().to_string_lossy();
     assert!(error.contains(&*name) && error.contains(needle), "{error}");
 }
+
+/// A single-file NIfTI-1 (`n+1`) of uint8 voxels: the header with `dims` (x, y, z), unit voxel
+/// sizes and `slope` (`scl_slope`; 0 means none), then `voxels`.
+pub fn nifti1_uint8(dims: [i16; 3], slope: f32, voxels: &[u8]) -> Vec<u8> {
+    let mut nifti = vec![0u8; 352];
+    nifti[..4].copy_from_slice(&348i32.to_le_bytes());
+    for (k, d) in [3, dims[0], dims[1], dims[2]].iter().enumerate() {
+        nifti[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
+    }
+    nifti[70..72].copy_from_slice(&2i16.to_le_bytes()); // datatype: uint8
+    nifti[72..74].copy_from_slice(&8i16.to_le_bytes()); // bitpix
+    for k in 0..4 {
+        nifti[76 + 4 * k..80 + 4 * k].copy_from_slice(&1f32.to_le_bytes()); // pixdim
+    }
+    nifti[108..112].copy_from_slice(&352f32.to_le_bytes()); // vox_offset
+    nifti[112..116].copy_from_slice(&slope.to_le_bytes()); // scl_slope
+    nifti[344..348].copy_from_slice(b"n+1\0");
+    nifti.extend_from_slice(voxels);
+    nifti
+}
