@@ -26,6 +26,10 @@ fn broken_files_give_errors_not_panics() {
         "PLY",
     );
     expect_error("nothing.abc", b"hello", "unknown file format");
+    // The refusal lists what is read, the point and particle formats included.
+    for extension in [".pts .csv", ".lammpstrj .dump", ".mol2", ".pvtu", ".dcm"] {
+        expect_error("nothing.abc", b"hello", extension);
+    }
     expect_error(
         "count.xyz",
         b"three\nwater\nO 0 0 0\n",

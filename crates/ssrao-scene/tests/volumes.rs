@@ -171,6 +171,27 @@ fn nan_and_infinite_voxels_take_their_neighbours_mean_with_a_warning() {
 }
 
 #[test]
+fn an_isovalue_outside_the_values_is_refused_with_readable_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiny.nrrd");
+    let mut bytes = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nendian: little\n\n".to_vec();
+    bytes.extend((0..8).flat_map(|i| if i == 0 { 2.1714552e-13f32 } else { 0.0 }.to_le_bytes()));
+    std::fs::write(&path, bytes).unwrap();
+    let options = LoadOptions {
+        volume: ssrao_scene::load::VolumeOptions {
+            iso: Some(1000.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let error = load(&path, &options).unwrap_err().to_string();
+    assert!(
+        error.contains("isovalue 1000 is outside the volume's values (0 to 2.1715e-13]"),
+        "{error}"
+    );
+}
+
+#[test]
 fn a_nifti_slope_that_overflows_f32_leaves_the_finite_voxels() {
     let dir = tempfile::tempdir().unwrap();
     // A 16^3 uint8 NIfTI-1 of two values in the block-in-noise pattern, scaled by -1e38.

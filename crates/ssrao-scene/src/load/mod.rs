@@ -265,37 +265,61 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
     }
 }
 
+/// Every extension ssrao reads, with its format (a trailing `.gz` aside): [`detect_format`]
+/// and the refusal of an unknown one both read this table, so the message lists them all.
+const EXTENSIONS: &[(&str, Format)] = &[
+    ("pdb", Format::Pdb),
+    ("ent", Format::Pdb),
+    ("pdb1", Format::Pdb),
+    ("cif", Format::Mmcif),
+    ("mmcif", Format::Mmcif),
+    ("pqr", Format::Pqr),
+    ("xyz", Format::Xyz),
+    ("gro", Format::Gro),
+    ("sdf", Format::Sdf),
+    ("sd", Format::Sdf),
+    ("mol", Format::Sdf),
+    ("mol2", Format::Mol2),
+    ("lammpstrj", Format::LammpsDump),
+    ("dump", Format::LammpsDump),
+    ("pts", Format::PointList),
+    ("csv", Format::PointList),
+    ("obj", Format::Obj),
+    ("ply", Format::Ply),
+    ("stl", Format::Stl),
+    ("off", Format::Off),
+    ("gltf", Format::Gltf),
+    ("glb", Format::Gltf),
+    ("nii", Format::Nifti),
+    ("hdr", Format::Nifti),
+    ("inr", Format::Inr),
+    ("raw", Format::Raw),
+    ("nrrd", Format::Nrrd),
+    ("nhdr", Format::Nrrd),
+    ("mha", Format::MetaImage),
+    ("mhd", Format::MetaImage),
+    ("vtk", Format::VtkLegacy),
+    ("dcm", Format::Dicom),
+    ("dicom", Format::Dicom),
+    ("tif", Format::Tiff),
+    ("tiff", Format::Tiff),
+    ("vti", Format::VtkXml),
+    ("vtp", Format::VtkXml),
+    ("vtu", Format::VtkXml),
+    ("pvti", Format::VtkXml),
+    ("pvtp", Format::VtkXml),
+    ("pvtu", Format::VtkXml),
+];
+
 /// The format of `path` from its extension (ignoring `.gz`), else from `content`.
 pub fn detect_format(path: &Path, content: &[u8]) -> Option<Format> {
     let name = path.file_name()?.to_string_lossy().to_lowercase();
     let name = name.strip_suffix(".gz").unwrap_or(&name);
     let ext = name.rsplit_once('.').map(|(_, e)| e).unwrap_or("");
-    let by_ext = match ext {
-        "pdb" | "ent" | "pdb1" => Some(Format::Pdb),
-        "cif" | "mmcif" => Some(Format::Mmcif),
-        "pqr" => Some(Format::Pqr),
-        "xyz" => Some(Format::Xyz),
-        "gro" => Some(Format::Gro),
-        "sdf" | "sd" | "mol" => Some(Format::Sdf),
-        "mol2" => Some(Format::Mol2),
-        "lammpstrj" | "dump" => Some(Format::LammpsDump),
-        "pts" | "csv" => Some(Format::PointList),
-        "obj" => Some(Format::Obj),
-        "ply" => Some(Format::Ply),
-        "stl" => Some(Format::Stl),
-        "off" => Some(Format::Off),
-        "gltf" | "glb" => Some(Format::Gltf),
-        "nii" | "hdr" => Some(Format::Nifti),
-        "inr" => Some(Format::Inr),
-        "raw" => Some(Format::Raw),
-        "nrrd" | "nhdr" => Some(Format::Nrrd),
-        "mha" | "mhd" => Some(Format::MetaImage),
-        "vtk" => Some(Format::VtkLegacy),
-        "dcm" | "dicom" => Some(Format::Dicom),
-        "tif" | "tiff" => Some(Format::Tiff),
-        "vti" | "vtp" | "vtu" | "pvti" | "pvtp" | "pvtu" => Some(Format::VtkXml),
-        _ => None,
-    };
+    let by_ext = EXTENSIONS
+        .iter()
+        .find(|(extension, _)| *extension == ext)
+        .map(|&(_, format)| format);
     by_ext.or_else(|| {
         let head = String::from_utf8_lossy(&content[..content.len().min(512)]);
         let first = head.trim_start();
@@ -403,12 +427,17 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Sc
 
 fn load_as(path: &Path, bytes: &[u8], format: Option<Format>, options: &LoadOptions) -> Result<Scene, LoadError> {
     let format = format.ok_or_else(|| {
+        let extensions: Vec<String> = EXTENSIONS
+            .iter()
+            .map(|(extension, _)| format!(".{extension}"))
+            .collect();
         LoadError::new(
             path,
-            "unknown file format (expected .pdb, .cif, .pqr, .xyz, .gro, .sdf, .mol, .mol2, .obj, \
-                .ply, .stl, .off, .gltf, .glb, .nii, .hdr, .nrrd, .nhdr, .mha, .mhd, .inr, .raw \
-                with a .raw.txt header, .vtk, .vti, .vtp, .vtu and their parallel forms, .dcm or a \
-                DICOM directory, .tif stacks, optionally .gz)",
+            format!(
+                "unknown file format: ssrao reads {} (a .raw with a .raw.txt header beside it), a \
+                 DICOM directory, and any of them gzipped (.gz)",
+                extensions.join(" ")
+            ),
         )
     })?;
     let mut scene = match format {

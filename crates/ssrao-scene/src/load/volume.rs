@@ -400,8 +400,9 @@ pub(super) fn volume_scene(
         fill_non_finite(&mut data, dims, lowest);
         warnings.push(format!(
             "{non_finite} of {} voxels are NaN or infinite; each is taken as the mean of its finite \
-             neighbours, or where it has none as the lowest value ({lowest})",
-            data.len()
+             neighbours, or where it has none as the lowest value ({})",
+            data.len(),
+            readable(lowest)
         ));
     }
     let iso = match options.iso {
@@ -429,7 +430,12 @@ pub(super) fn volume_scene(
     if !(iso > lowest && iso <= highest) {
         return Err(LoadError::new(
             path,
-            format!("isovalue {iso} is outside the volume's values ({lowest} to {highest}]: no isosurface"),
+            format!(
+                "isovalue {} is outside the volume's values ({} to {}]: no isosurface",
+                readable(iso),
+                readable(lowest),
+                readable(highest)
+            ),
         ));
     }
     let mut scene = Scene::new(
@@ -462,6 +468,16 @@ pub(super) fn volume_scene(
         color: [0.85, 0.8, 0.72],
     });
     Ok(scene)
+}
+
+/// `value` for a message: in scientific notation where plain digits would run long (2.17e-13,
+/// not 0.00000000000021714552), as it is otherwise.
+fn readable(value: f32) -> String {
+    if value != 0.0 && !(1e-3..1e7).contains(&value.abs()) {
+        format!("{value:.4e}")
+    } else {
+        format!("{value}")
+    }
 }
 
 /// Replaces each NaN or infinite voxel by the mean of its finite face neighbours, or by `lowest`
