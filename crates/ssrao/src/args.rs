@@ -146,6 +146,12 @@ impl clap::Args for AoArgs {
                     .help("Parameter preset: fast, seed, horizon, default, high, author. The flags below refine it."),
             )
             .args(KNOBS.iter().map(knob_arg))
+            .args(
+                KNOBS
+                    .iter()
+                    .filter(|knob| matches!(knob.domain, Domain::Flag))
+                    .map(negated_knob_arg),
+            )
             .arg(
                 clap::Arg::new("depth_only")
                     .long("depth-only")
@@ -163,7 +169,13 @@ impl clap::FromArgMatches for AoArgs {
     fn from_arg_matches(matches: &clap::ArgMatches) -> Result<AoArgs, clap::Error> {
         let given = KNOBS
             .iter()
-            .filter_map(|knob| Some((knob, *matches.get_one::<KnobValue>(&knob_id(knob))?)))
+            .filter_map(|knob| {
+                let negated = matches!(knob.domain, Domain::Flag) && matches.get_flag(&negated_id(knob));
+                if negated {
+                    return Some((knob, KnobValue::Flag(false)));
+                }
+                Some((knob, *matches.get_one::<KnobValue>(&knob_id(knob))?))
+            })
             .collect();
         Ok(AoArgs {
             preset: *matches.get_one::<Preset>("preset").expect("--preset has a default"),
@@ -212,8 +224,23 @@ fn knob_id(knob: &Knob) -> String {
     knob.name.replace('-', "_")
 }
 
+/// The clap id of an on/off knob's `--no-` switch.
+fn negated_id(knob: &Knob) -> String {
+    format!("no_{}", knob_id(knob))
+}
+
+/// `--no-name`, which turns the on/off knob `name` off (`--name` alone turns it on).
+fn negated_knob_arg(knob: &'static Knob) -> clap::Arg {
+    clap::Arg::new(negated_id(knob))
+        .long(format!("no-{}", knob.name))
+        .action(clap::ArgAction::SetTrue)
+        .conflicts_with(knob_id(knob))
+        .help(format!("Turn off --{}.", knob.name))
+}
+
 /// The flag of a knob: `--name VALUE`, parsed and checked by the knob, its help the knob's
-/// summary with the `default` preset's value, its long help the knob's documentation.
+/// summary with the `default` preset's value, its long help the knob's documentation. An on/off
+/// knob is a switch: `--name` turns it on, `--no-name` off, and `--name=false` still reads.
 fn knob_arg(knob: &'static Knob) -> clap::Arg {
     use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
     let default = knob
@@ -235,11 +262,16 @@ fn knob_arg(knob: &'static Knob) -> clap::Arg {
                     .map(move |name: String| knob.parse(&name).expect("one of the possible values")),
             )
         }
+        Domain::Flag => arg
+            .num_args(0..=1)
+            .require_equals(true)
+            .default_missing_value("true")
+            .value_name("BOOL")
+            .value_parser(move |text: &str| knob.parse(text)),
         _ => arg
             .allow_hyphen_values(true)
             .value_name(match knob.domain {
                 Domain::Count { .. } => "N",
-                Domain::Flag => "BOOL",
                 _ => "X",
             })
             .value_parser(move |text: &str| knob.parse(text)),

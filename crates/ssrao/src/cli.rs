@@ -31,7 +31,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// Time the passes over scenes x presets x sizes x backends: table and JSON.
     Bench(BenchArgs),
-    /// The interactive viewer: a window with every parameter in a panel (needs a GPU).
+    /// The interactive viewer: a window with every parameter in a panel (a GPU adapter, or a
+    /// software one such as lavapipe).
     View(ViewerArgs),
     /// AO from another renderer's depth (and normal) images, on the CPU.
     Ao(BuffersArgs),
@@ -81,5 +82,29 @@ mod tests {
             );
         }
         assert_eq!(RenderArgs::defaults().ao.ao_params(), p);
+    }
+
+    /// An on/off knob is a switch: `--rotate` on, `--no-rotate` off, `--rotate=BOOL` either,
+    /// and both switches at once a usage error.
+    #[test]
+    fn on_off_knobs_are_switches() {
+        let rotate = |args: &[&str]| -> Result<bool, clap::Error> {
+            let cli = Cli::try_parse_from(["ssrao", "render", "--preset", "author"].iter().chain(args))?;
+            let Some(Command::Render(render)) = cli.command else {
+                panic!("a render")
+            };
+            Ok(render.ao.ao_params().rotate_per_pixel)
+        };
+        // The author preset does not rotate; the default one does.
+        assert!(!rotate(&[]).unwrap());
+        assert!(rotate(&["--rotate"]).unwrap());
+        assert!(rotate(&["--rotate=true"]).unwrap());
+        let cli = Cli::try_parse_from(["ssrao", "render", "--no-rotate"]).unwrap();
+        let Some(Command::Render(render)) = cli.command else {
+            panic!("a render")
+        };
+        assert!(!render.ao.ao_params().rotate_per_pixel);
+        assert!(!rotate(&["--rotate=false"]).unwrap());
+        assert!(rotate(&["--rotate", "--no-rotate"]).is_err());
     }
 }

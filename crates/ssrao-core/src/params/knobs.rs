@@ -463,7 +463,7 @@ pub const KNOBS: &[Knob] = &[
             Section::Directions,
             Domain::Flag,
             (
-                "Rotate directions and offset the samples along them per pixel, 4x4 patterns (true/false).",
+                "Rotate directions and offset the samples along them per pixel, 4x4 patterns (--no-rotate: off).",
                 "Eq. 1: rotating the directions per pixel by a 4x4 interleaved pattern, and offsetting the samples \
                  along each ray by a second one, turns the banding of fixed directions and distances into \
                  high-frequency noise that the blur removes.",
