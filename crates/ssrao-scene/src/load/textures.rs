@@ -102,6 +102,16 @@ fn color_texture(image: &image::RgbImage) -> Option<ColorTexture> {
         return None;
     }
     let size = ColorTexture::SIZE;
+    // A triangle filter's support grows with the reduction: 59392 x 256 texels took seconds.
+    // Box sampling first (linear in the texels) brings a side over twice the size down to it.
+    let limit = 2 * size;
+    let shrunk;
+    let image = if image.width() > limit || image.height() > limit {
+        shrunk = image::imageops::thumbnail(image, image.width().min(limit), image.height().min(limit));
+        &shrunk
+    } else {
+        image
+    };
     let resized = image::imageops::resize(image, size, size, image::imageops::FilterType::Triangle);
     Some(ColorTexture {
         size,
@@ -260,4 +270,33 @@ pub(super) fn texture_path(
         }
     }
     Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::color_texture;
+    use crate::ColorTexture;
+
+    /// A texture far wider than the colour texture (the fuzzer's was 59392 x 256, which a
+    /// triangle filter took seconds over) is box-sampled first: the horizontal ramp it holds comes
+    /// out where it was, column by column, and the vertical one too.
+    #[test]
+    fn a_very_wide_texture_keeps_its_ramps() {
+        let (width, height) = (9000u32, 40u32);
+        let image = image::RgbImage::from_fn(width, height, |x, y| {
+            image::Rgb([(x * 255 / (width - 1)) as u8, (y * 255 / (height - 1)) as u8, 0])
+        });
+        let texture = color_texture(&image).unwrap();
+        let size = ColorTexture::SIZE as usize;
+        for column in [0, size / 4, size / 2, size - 1] {
+            let expected = (column as f32 + 0.5) / size as f32 * 255.0;
+            let red = texture.texels[size / 2 * size + column][0] as f32;
+            assert!((red - expected).abs() < 4.0, "column {column}: {red} vs {expected}");
+        }
+        for row in [size / 4, size / 2, 3 * size / 4] {
+            let expected = (row as f32 + 0.5) / size as f32 * 255.0;
+            let green = texture.texels[row * size + size / 2][1] as f32;
+            assert!((green - expected).abs() < 8.0, "row {row}: {green} vs {expected}");
+        }
+    }
 }
