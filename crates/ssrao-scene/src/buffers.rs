@@ -9,6 +9,7 @@ use std::io::Cursor;
 use std::path::Path;
 
 /// A decoded image, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Channels {
     /// Width in pixels.
     pub width: u32,
@@ -35,6 +36,30 @@ struct FloatPlanes {
     planes: Vec<Vec<f32>>,
 }
 
+/// Refuses an NPY file whose header claims more bytes than the file holds: npyz allocates the
+/// claimed length (up to 4 GiB in a version 2 file) before reading it.
+fn check_npy_header_length(bytes: &[u8]) -> Result<(), String> {
+    let (Some(&major), true) = (bytes.get(6), bytes.starts_with(b"\x93NUMPY")) else {
+        return Ok(()); // npyz names what is wrong with the magic or the version
+    };
+    let (start, length) = match major {
+        1 => (10, bytes.get(8..10).map(|b| u16::from_le_bytes([b[0], b[1]]) as usize)),
+        _ => (
+            12,
+            bytes
+                .get(8..12)
+                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize),
+        ),
+    };
+    match length {
+        Some(length) if length > bytes.len().saturating_sub(start) => Err(format!(
+            "not a NumPy .npy file: its header claims {length} bytes and the file holds {}",
+            bytes.len()
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// A NumPy array of an image: `(height, width)`, `(height, width, channels)` or, where the last
 /// axis is too long to be channels, `(channels, height, width)` (PyTorch's order); any integer
 /// or float dtype (f16 too), C or Fortran order. Values are taken as they are (a uint16 depth in
@@ -43,6 +68,7 @@ fn read_npy(bytes: &[u8]) -> Result<FloatPlanes, String> {
     use npyz::{DType, TypeChar};
     // npyz multiplies the shape's lengths unchecked (a panic in a debug build, a wrapped product
     // in a release one, which the check below catches).
+    check_npy_header_length(bytes)?;
     let file = crate::load::without_panics("npyz", || npyz::NpyFile::new(bytes))?
         .map_err(|e| format!("not a NumPy .npy file: {e}"))?;
     let shape: Vec<usize> = file.shape().iter().map(|&d| d as usize).collect();
@@ -330,4 +356,26 @@ pub fn decode_channels(path: &Path, bytes: &[u8], preferred: &[&[&str]]) -> Resu
         float: false,
         integer_max,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decode_channels;
+    use std::path::Path;
+
+    /// Found by the `buffers` fuzz target: a version 2 NPY header length of 2 GiB was allocated
+    /// before it was read.
+    #[test]
+    fn an_npy_header_longer_than_the_file_is_refused() {
+        let mut npy = b"\x93NUMPY\x02\x00".to_vec();
+        npy.extend(0x7fff_fffcu32.to_le_bytes());
+        npy.extend(b"{'descr': '<f4', 'fortran_order': False, 'shape': (1, 1), }\n");
+        let error = decode_channels(Path::new("depth.npy"), &npy, &[&["depth"]])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("depth.npy") && error.contains("header claims 2147483644 bytes"),
+            "{error}"
+        );
+    }
 }
