@@ -31,6 +31,12 @@ pub enum CliError {
     /// The GPU backend failed.
     #[error("GPU backend: {0}")]
     Gpu(#[from] ssrao_wgpu::GpuError),
+    /// `--backend gpu` found no adapter: what wgpu said, and what to do.
+    #[error(
+        "GPU backend: no GPU adapter ({0}): install a Vulkan, Metal or DX12 driver (on Debian, \
+         `apt install mesa-vulkan-drivers` gives Mesa's software lavapipe) or use --backend cpu"
+    )]
+    NoAdapter(String),
 }
 
 /// The GPU renderer the backend choice asks for: `None` for the CPU. `auto` falls back to the
@@ -56,6 +62,7 @@ pub fn gpu_renderer(backend: Backend, needs_gpu: bool) -> Result<Option<ssrao_wg
             eprintln!("ssrao: {e}; using the CPU backend");
             Ok(None)
         }
+        Err(ssrao_wgpu::GpuError::NoAdapter(reason)) => Err(CliError::NoAdapter(reason)),
         Err(e) => Err(e.into()),
     }
 }

@@ -95,5 +95,10 @@ fn without_an_adapter_auto_falls_back_and_gpu_fails() {
     let error = String::from_utf8_lossy(&gpu.stderr);
     assert_eq!(error.lines().count(), 1, "one error line: {error}");
     assert!(error.contains("no GPU adapter"), "{error}");
+    // The refusal says what to do next.
+    assert!(
+        error.contains("mesa-vulkan-drivers") && error.contains("--backend cpu"),
+        "{error}"
+    );
     assert!(!dir.path().join("out.png").exists(), "no output after a failure");
 }
