@@ -209,7 +209,15 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
 /// One line describing the scene and camera (the eye and target in the file's coordinates, as
 /// `--eye` and `--target` take them), and a second for a recentred file.
 pub fn describe(scene: &Scene, camera: &Camera) -> String {
-    let (_, radius) = scene.framing_sphere().unwrap_or_default();
+    let (_, bounding) = scene.bounding_sphere().unwrap_or_default();
+    let radius = match scene.bulk {
+        Some((_, framed)) => format!(
+            "framing radius {}, bounding radius {}",
+            length(framed),
+            length(bounding)
+        ),
+        None => format!("bounding radius {}", length(bounding)),
+    };
     let in_file = |p: glam::Vec3| p.as_dvec3() + scene.offset;
     let recentred = if scene.offset == DVec3::ZERO {
         String::new()
@@ -220,8 +228,8 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
         )
     };
     format!(
-        "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; bounding \
-            radius {}), {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {} far {}",
+        "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; {}), \
+            {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {} far {}",
         scene.name,
         scene.spheres.len(),
         scene.cylinders.len(),
@@ -233,7 +241,7 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
             .first()
             .map(|v| format!(" at iso {}", length(v.iso)))
             .unwrap_or_default(),
-        length(radius),
+        radius,
         camera.width,
         camera.height,
         camera.projection,
