@@ -41,6 +41,13 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease_angle_d
     smooth_normals_with_colors(positions, &[], &[], triangles, crease_angle_deg, color)
 }
 
+/// The most triangles round a vertex whose corners there are smoothed: the corners of a vertex
+/// with more keep their triangles' normals. The crease test compares each corner with every
+/// other round the vertex, so a vertex of valence k costs k^2: 61,000 triangles fanned round one
+/// corner of a 90 KB file took seconds. Smooth meshes stay far below it (a UV sphere of 512
+/// segments has 512 at its poles).
+const MAX_SMOOTHED_VALENCE: usize = 512;
+
 /// [`smooth_normals`] of a mesh with per-vertex colours and texture coordinates
 /// (`vertex_colors`, `vertex_uvs`: each empty or one per position), carried to the unshared
 /// corners.
@@ -98,10 +105,16 @@ fn smooth_normals_with_colors(
         let base = mesh.positions.len() as u32;
         for &v in tri {
             let mut sum = Vec3::ZERO;
-            for &(g, weight) in incident_to(v) {
-                let other = faces[g as usize].1;
-                if other.dot(*face_normal) >= cos_crease - 1e-6 {
-                    sum += other * weight;
+            let around = incident_to(v);
+            // The crease test is quadratic in a vertex's valence: past MAX_SMOOTHED_VALENCE
+            // (a fan of thousands of triangles round one corner, as a malformed polygon makes)
+            // the corner keeps its triangle's normal.
+            if around.len() <= MAX_SMOOTHED_VALENCE {
+                for &(g, weight) in around {
+                    let other = faces[g as usize].1;
+                    if other.dot(*face_normal) >= cos_crease - 1e-6 {
+                        sum += other * weight;
+                    }
                 }
             }
             mesh.positions.push(positions[v as usize]);
@@ -408,6 +421,33 @@ mod tests {
                 .map(|(a, b)| (*a - *b).length())
                 .fold(0.0, f32::max);
             assert!(worst < 1e-5, "scale {scale}: normals differ by {worst}");
+        }
+    }
+
+    /// Found by the `volumes` fuzz target (a legacy VTK polygon of 61,475 corners, fanned): past
+    /// `MAX_SMOOTHED_VALENCE` triangles round a vertex its corners keep their triangles' normals,
+    /// and below it they are smoothed as before.
+    #[test]
+    fn corners_round_a_vertex_of_huge_valence_keep_their_faces_normals() {
+        for (segments, smoothed) in [(64u32, true), (20_000, false)] {
+            // A cone: apex 0 over a ring, its sides 10 degrees apart at most.
+            let mut positions = vec![Vec3::new(0.0, 1.0, 0.0)];
+            positions.extend((0..segments).map(|k| {
+                let angle = k as f32 / segments as f32 * std::f32::consts::TAU;
+                Vec3::new(angle.cos(), 0.0, angle.sin())
+            }));
+            let triangles: Vec<[u32; 3]> = (0..segments).map(|k| [0, (k + 1) % segments + 1, k + 1]).collect();
+            let mesh = smooth_normals(&positions, &triangles, 60.0, [1.0; 3]);
+            let (apex_normal, face_normal) = {
+                let [a, b, c] = mesh.triangles[0].map(|i| i as usize);
+                let face = (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+                (mesh.normals[a], face.normalize())
+            };
+            let differs = (apex_normal - face_normal).length() > 1e-3;
+            assert_eq!(
+                differs, smoothed,
+                "{segments} segments: {apex_normal} vs face {face_normal}"
+            );
         }
     }
 
