@@ -14,6 +14,133 @@ use dicom_pixeldata::PixelDecoder;
 use glam::{DVec3, Vec3};
 use std::path::{Path, PathBuf};
 
+/// Refuses a DICOM file one of whose elements claims more bytes than the file holds after it:
+/// dicom-rs zero-fills a value's claimed length before reading it, so a 1 KB file claiming
+/// 4 GiB took 4 GB of memory and seconds. The elements are walked as explicit or implicit VR
+/// little endian (the transfer syntax of the meta group), into sequences and items, over the
+/// fragments of encapsulated pixel data, an unknown VR read as dicom-rs reads it (as UN); a file
+/// the walk cannot follow (big endian, deflated) is left to dicom-rs.
+fn check_element_lengths(path: &Path, bytes: &[u8]) -> Result<(), LoadError> {
+    const UNDEFINED: u32 = u32::MAX;
+    let u16_at = |at: usize| bytes.get(at..at + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    let u32_at = |at: usize| {
+        bytes
+            .get(at..at + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    if !is_dicom(bytes) {
+        return Ok(());
+    }
+    let (mut at, mut implicit, mut in_fragments) = (132usize, false, false);
+    while let (Some(group), Some(element)) = (u16_at(at), u16_at(at + 2)) {
+        let start = at;
+        if group == 0xFFFE {
+            // Items and delimiters: a tag and a 4-byte length, no VR.
+            let Some(length) = u32_at(at + 4) else { return Ok(()) };
+            at += 8;
+            match element {
+                0xE0DD => in_fragments = false,
+                0xE00D => {}
+                // A fragment of encapsulated pixel data: bytes, skipped.
+                0xE000 if in_fragments => {
+                    if length == UNDEFINED {
+                        return Ok(());
+                    }
+                    if length as usize > bytes.len() - at {
+                        return Err(too_long(path, group, element, length, start, bytes.len()));
+                    }
+                    at += length as usize;
+                }
+                // An item of a sequence: its elements are walked in turn.
+                0xE000 => {
+                    if length != UNDEFINED && length as usize > bytes.len() - at {
+                        return Err(too_long(path, group, element, length, start, bytes.len()));
+                    }
+                }
+                _ => return Ok(()),
+            }
+            continue;
+        }
+        let (length, vr) = if group == 0x0002 || !implicit {
+            let Some(vr) = bytes.get(at + 4..at + 6) else {
+                return Ok(());
+            };
+            let vr = [vr[0], vr[1]];
+            // The VRs of a 2-byte length; every other, an unknown one included, has a 4-byte
+            // length after 2 reserved bytes, as dicom-rs reads it (an unknown VR as UN).
+            let short = matches!(
+                &vr,
+                b"AE"
+                    | b"AS"
+                    | b"AT"
+                    | b"CS"
+                    | b"DA"
+                    | b"DS"
+                    | b"DT"
+                    | b"FL"
+                    | b"FD"
+                    | b"IS"
+                    | b"LO"
+                    | b"LT"
+                    | b"PN"
+                    | b"SH"
+                    | b"SL"
+                    | b"SS"
+                    | b"ST"
+                    | b"TM"
+                    | b"UI"
+                    | b"UL"
+                    | b"US"
+            );
+            let long = !short;
+            let length = if long {
+                u32_at(at + 8)
+            } else {
+                u16_at(at + 6).map(u32::from)
+            };
+            let Some(length) = length else { return Ok(()) };
+            at += if long { 12 } else { 8 };
+            (length, vr)
+        } else {
+            let Some(length) = u32_at(at + 4) else { return Ok(()) };
+            at += 8;
+            (length, *b"  ")
+        };
+        if length == UNDEFINED {
+            // A sequence (walked into), or encapsulated pixel data: fragments up to the
+            // sequence delimiter.
+            in_fragments = &vr != b"SQ" && !(implicit && group != 0x0002);
+            continue;
+        }
+        if length as usize > bytes.len() - at {
+            return Err(too_long(path, group, element, length, start, bytes.len()));
+        }
+        if (group, element) == (0x0002, 0x0010) {
+            let syntax = String::from_utf8_lossy(&bytes[at..at + length as usize]);
+            match syntax.trim_end_matches(['\0', ' ']) {
+                "1.2.840.10008.1.2" => implicit = true,
+                // Big endian and deflated data sets are not walked.
+                "1.2.840.10008.1.2.2" | "1.2.840.10008.1.2.1.99" => return Ok(()),
+                _ => {}
+            }
+        }
+        if &vr != b"SQ" {
+            at += length as usize;
+        }
+    }
+    Ok(())
+}
+
+/// The refusal of an element that claims more bytes than its file holds.
+fn too_long(path: &Path, group: u16, element: u16, length: u32, offset: usize, size: usize) -> LoadError {
+    LoadError::new(
+        path,
+        format!(
+            "DICOM element ({group:04X},{element:04X}) at byte {offset} claims {length} bytes; the file holds {size}"
+        ),
+    )
+}
+
 /// Whether `bytes` start like a DICOM file (the `DICM` mark after the 128-byte preamble).
 pub(super) fn is_dicom(bytes: &[u8]) -> bool {
     bytes.get(128..132) == Some(b"DICM")
@@ -67,6 +194,7 @@ fn orientation(object: &DefaultDicomObject) -> Option<(DVec3, DVec3)> {
 /// A DICOM directory, or the series of one DICOM file.
 pub(super) fn load_dicom(path: &Path, options: &VolumeOptions) -> Result<Scene, LoadError> {
     let open = |file: &Path| {
+        check_element_lengths(file, &super::read_regular(file)?)?;
         OpenFileOptions::new()
             .open_file(file)
             .map_err(|e| LoadError::new(file, format!("DICOM: {e}")))
@@ -261,4 +389,70 @@ fn has_dicom_mark(file: &Path) -> bool {
     std::fs::File::open(file)
         .and_then(|mut f| f.read_exact(&mut head))
         .is_ok_and(|_| is_dicom(&head))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_element_lengths;
+    use std::path::Path;
+
+    /// A preamble, the mark, a transfer syntax and then `elements`.
+    fn dicom(syntax: &str, elements: &[u8]) -> Vec<u8> {
+        let mut bytes = vec![0u8; 128];
+        bytes.extend(b"DICM");
+        let mut uid = syntax.as_bytes().to_vec();
+        if uid.len() % 2 == 1 {
+            uid.push(0);
+        }
+        bytes.extend([0x02, 0x00, 0x10, 0x00, b'U', b'I']);
+        bytes.extend((uid.len() as u16).to_le_bytes());
+        bytes.extend(uid);
+        bytes.extend(elements);
+        bytes
+    }
+
+    /// Found by the `dicom` fuzz target: a 1 KB file whose element claimed 4 GiB, which dicom-rs
+    /// zero-filled before reading (4 GB of memory, seconds).
+    #[test]
+    fn an_element_longer_than_the_file_is_refused() {
+        let explicit = "1.2.840.10008.1.2.1";
+        // Pixel data (OB) claiming 4 GiB - 16 bytes.
+        let mut pixels = vec![0xE0, 0x7F, 0x10, 0x00, b'O', b'B', 0, 0];
+        pixels.extend(0xFFFF_FFF0u32.to_le_bytes());
+        pixels.extend([0u8; 16]);
+        let error = check_element_lengths(Path::new("bomb.dcm"), &dicom(explicit, &pixels)).unwrap_err();
+        assert!(
+            error.to_string().contains("bomb.dcm")
+                && error
+                    .to_string()
+                    .contains("(7FE0,0010) at byte 160 claims 4294967280 bytes"),
+            "{error}"
+        );
+        // An unknown VR (the fuzzer's file: bytes of 0xC0) has a 4-byte length, as UN.
+        let mut unknown = vec![0xC0; 8];
+        unknown.extend(0xC0C0_C0C0u32.to_le_bytes());
+        assert!(check_element_lengths(Path::new("u.dcm"), &dicom(explicit, &unknown)).is_err());
+        // Implicit VR: the same claim, read as a 4-byte length after the tag.
+        let mut implicit = vec![0x10, 0x00, 0x10, 0x00];
+        implicit.extend(0x7FFF_0000u32.to_le_bytes());
+        assert!(check_element_lengths(Path::new("i.dcm"), &dicom("1.2.840.10008.1.2", &implicit)).is_err());
+        // A sequence of undefined length holding an item that claims too much.
+        let mut sequence = vec![0x08, 0x00, 0x15, 0x11, b'S', b'Q', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF];
+        sequence.extend([0xFE, 0xFF, 0x00, 0xE0]);
+        sequence.extend(0x1000_0000u32.to_le_bytes());
+        assert!(check_element_lengths(Path::new("s.dcm"), &dicom(explicit, &sequence)).is_err());
+        // What a well-formed file holds passes: a short string, a sequence with an item and its
+        // delimiters, encapsulated pixel data with an offset table and a fragment.
+        let mut good = vec![0x10, 0x00, 0x10, 0x00, b'P', b'N', 4, 0];
+        good.extend(b"Doe^");
+        good.extend(&sequence[..12]);
+        good.extend([0xFE, 0xFF, 0x00, 0xE0, 0xFF, 0xFF, 0xFF, 0xFF]);
+        good.extend([0x08, 0x00, 0x50, 0x11, b'U', b'I', 2, 0, b'1', 0]);
+        good.extend([0xFE, 0xFF, 0x0D, 0xE0, 0, 0, 0, 0, 0xFE, 0xFF, 0xDD, 0xE0, 0, 0, 0, 0]);
+        good.extend([0xE0, 0x7F, 0x10, 0x00, b'O', b'B', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF]);
+        good.extend([0xFE, 0xFF, 0x00, 0xE0, 0, 0, 0, 0]);
+        good.extend([0xFE, 0xFF, 0x00, 0xE0, 4, 0, 0, 0, 1, 2, 3, 4]);
+        good.extend([0xFE, 0xFF, 0xDD, 0xE0, 0, 0, 0, 0]);
+        check_element_lengths(Path::new("good.dcm"), &dicom(explicit, &good)).unwrap();
+    }
 }
