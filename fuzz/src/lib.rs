@@ -21,17 +21,19 @@ pub const BUFFERS: &[&str] = &["exr", "npy", "pfm", "png"];
 /// stopping the fuzzer.
 pub const FUZZ_MEMORY_BUDGET: u64 = 256 << 20;
 
-/// Run once before fuzzing (`fuzz_target!(init: ...)`): a panic inside a third-party parser,
-/// which the loaders catch and report as an error naming the file, is let through; any other
-/// panic, ssrao's own code's included where a loader ran it under that catch, still ends the
-/// run as libFuzzer's hook does. Without this every caught parser panic would count as a crash.
+/// Run once before fuzzing (`fuzz_target!(init: ...)`): a panic raised outside ssrao's own
+/// crates while a third-party parser runs, which the loaders catch and report as an error naming
+/// the file, is let through; any other panic, ssrao's own code's included where a loader ran it
+/// under that catch, still ends the run as libFuzzer's hook does. Without this every caught parser panic would count as a crash.
 pub fn init() {
     let fuzzer_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        let third_party = info
+        // Raised in a registry crate, or in the standard library on its behalf (vtkio's
+        // `vec![0; n]` overflowing its capacity is located in alloc): not in ssrao's crates.
+        let ours = info
             .location()
-            .is_some_and(|location| location.file().contains("/registry/src/"));
-        if !(third_party && ssrao_scene::load::in_foreign_parser()) {
+            .is_none_or(|location| location.file().contains("crates/ssrao"));
+        if ours || !ssrao_scene::load::in_foreign_parser() {
             fuzzer_hook(info);
         }
     }));

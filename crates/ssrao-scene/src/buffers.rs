@@ -56,9 +56,30 @@ fn check_npy_header_length(bytes: &[u8]) -> Result<(), String> {
             "not a NumPy .npy file: its header claims {length} bytes and the file holds {}",
             bytes.len()
         )),
-        _ => Ok(()),
+        Some(length) => {
+            // npyz parses the header's Python literal recursively: thousands of nested brackets
+            // took seconds (and deeper ones would overflow the stack). A real header nests two.
+            let mut depth = 0usize;
+            for &byte in &bytes[start..start + length] {
+                match byte {
+                    b'(' | b'[' | b'{' => depth += 1,
+                    b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+                    _ => {}
+                }
+                if depth > MAX_NPY_NESTING {
+                    return Err(format!(
+                        "not a NumPy .npy file: its header nests brackets more than {MAX_NPY_NESTING} deep"
+                    ));
+                }
+            }
+            Ok(())
+        }
+        None => Ok(()),
     }
 }
+
+/// The deepest nesting of brackets an NPY header may have (`{'shape': (1, 2)}` has 2).
+const MAX_NPY_NESTING: usize = 8;
 
 /// A NumPy array of an image: `(height, width)`, `(height, width, channels)` or, where the last
 /// axis is too long to be channels, `(channels, height, width)` (PyTorch's order); any integer
@@ -364,7 +385,7 @@ mod tests {
     use std::path::Path;
 
     /// Found by the `buffers` fuzz target: a version 2 NPY header length of 2 GiB was allocated
-    /// before it was read.
+    /// before it was read, and a header of thousands of nested brackets took seconds to parse.
     #[test]
     fn an_npy_header_longer_than_the_file_is_refused() {
         let mut npy = b"\x93NUMPY\x02\x00".to_vec();
@@ -375,6 +396,17 @@ mod tests {
             .to_string();
         assert!(
             error.contains("depth.npy") && error.contains("header claims 2147483644 bytes"),
+            "{error}"
+        );
+        let header = format!("{}\n", "(".repeat(5000));
+        let mut nested = b"\x93NUMPY\x01\x00".to_vec();
+        nested.extend((header.len() as u16).to_le_bytes());
+        nested.extend(header.as_bytes());
+        let error = decode_channels(Path::new("deep.npy"), &nested, &[&["depth"]])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("deep.npy") && error.contains("nests brackets"),
             "{error}"
         );
     }
