@@ -175,13 +175,22 @@ pub fn automatic_isovalue(values: &[f32]) -> Option<f32> {
     // outliers at different magnitudes; more than that is data, not outliers.
     for _ in 0..8 {
         let iso = otsu_within(values, lo, hi)?;
-        let within = || values.iter().copied().filter(|&v| v >= lo && v <= hi);
-        let above = within().filter(|&v| v >= iso).count();
-        let below = within().filter(|&v| v < iso).count();
+        // One pass: each class's count, and the value next to the split on either side.
+        let (mut above, mut below) = (0usize, 0usize);
+        let (mut highest_below, mut lowest_above) = (f32::NEG_INFINITY, f32::INFINITY);
+        for &v in values.iter().filter(|&&v| v >= lo && v <= hi) {
+            if v >= iso {
+                above += 1;
+                lowest_above = lowest_above.min(v);
+            } else {
+                below += 1;
+                highest_below = highest_below.max(v);
+            }
+        }
         if above < outliers {
-            hi = within().filter(|&v| v < iso).fold(f32::NEG_INFINITY, f32::max);
+            hi = highest_below;
         } else if below < outliers {
-            lo = within().filter(|&v| v >= iso).fold(f32::INFINITY, f32::min);
+            lo = lowest_above;
         } else {
             return Some(iso);
         }
