@@ -9,6 +9,7 @@ use super::volume::{volume_scene, VolumeOptions};
 use super::LoadError;
 use crate::Scene;
 use dicom_dictionary_std::tags;
+use dicom_object::file::ReadPreamble;
 use dicom_object::{DefaultDicomObject, OpenFileOptions};
 use dicom_pixeldata::PixelDecoder;
 use glam::{DVec3, Vec3};
@@ -19,8 +20,9 @@ use std::path::{Path, PathBuf};
 /// 4 GiB took 4 GB of memory and seconds. The elements are walked as explicit or implicit VR
 /// little endian (the transfer syntax of the meta group), into sequences and items, over the
 /// fragments of encapsulated pixel data, an unknown VR read as dicom-rs reads it (as UN); a file
-/// the walk cannot follow (big endian, deflated) is left to dicom-rs.
-fn check_element_lengths(path: &Path, bytes: &[u8]) -> Result<(), LoadError> {
+/// the walk cannot follow (big endian, deflated) is left to dicom-rs. `mark` is the offset of the
+/// `DICM` mark ([`dicom_mark`]); the meta group follows it.
+fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), LoadError> {
     const UNDEFINED: u32 = u32::MAX;
     let u16_at = |at: usize| bytes.get(at..at + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
     let u32_at = |at: usize| {
@@ -28,10 +30,7 @@ fn check_element_lengths(path: &Path, bytes: &[u8]) -> Result<(), LoadError> {
             .get(at..at + 4)
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     };
-    if !is_dicom(bytes) {
-        return Ok(());
-    }
-    let (mut at, mut implicit, mut in_fragments) = (132usize, false, false);
+    let (mut at, mut implicit, mut in_fragments) = (mark + 4, false, false);
     while let (Some(group), Some(element)) = (u16_at(at), u16_at(at + 2)) {
         let start = at;
         if group == 0xFFFE {
@@ -146,6 +145,29 @@ pub(super) fn is_dicom(bytes: &[u8]) -> bool {
     bytes.get(128..132) == Some(b"DICM")
 }
 
+/// The offset of the `DICM` mark that dicom-rs reads a file from: after the 128-byte preamble,
+/// or at the start of a stream written without one.
+fn dicom_mark(bytes: &[u8]) -> Option<usize> {
+    if is_dicom(bytes) {
+        Some(128)
+    } else {
+        bytes.starts_with(b"DICM").then_some(0)
+    }
+}
+
+/// A DICOM file read once and parsed from those bytes, after [`check_element_lengths`] has
+/// walked the same bytes: the check and the parse cannot see different files.
+fn open_checked(file: &Path) -> Result<DefaultDicomObject, LoadError> {
+    let bytes = super::read_regular(file)?;
+    let mark =
+        dicom_mark(&bytes).ok_or_else(|| LoadError::new(file, "not a DICOM file: no DICM mark at byte 128 (or 0)"))?;
+    check_element_lengths(file, &bytes, mark)?;
+    OpenFileOptions::new()
+        .read_preamble(ReadPreamble::Never)
+        .from_reader(&bytes[mark..])
+        .map_err(|e| LoadError::new(file, format!("DICOM: {e}")))
+}
+
 /// One image of a series, as the volume needs it.
 struct Slice {
     path: PathBuf,
@@ -193,16 +215,10 @@ fn orientation(object: &DefaultDicomObject) -> Option<(DVec3, DVec3)> {
 
 /// A DICOM directory, or the series of one DICOM file.
 pub(super) fn load_dicom(path: &Path, options: &VolumeOptions) -> Result<Scene, LoadError> {
-    let open = |file: &Path| {
-        check_element_lengths(file, &super::read_regular(file)?)?;
-        OpenFileOptions::new()
-            .open_file(file)
-            .map_err(|e| LoadError::new(file, format!("DICOM: {e}")))
-    };
     let (directory, chosen) = if path.is_dir() {
         (path.to_path_buf(), None)
     } else {
-        let object = open(path)?;
+        let object = open_checked(path)?;
         let frames = integer(&object, tags::NUMBER_OF_FRAMES).unwrap_or(1) as u32;
         if frames > 1 {
             return multi_frame(path, &object, frames, options);
@@ -224,7 +240,7 @@ pub(super) fn load_dicom(path: &Path, options: &VolumeOptions) -> Result<Scene, 
     }
     let mut slices = Vec::with_capacity(files.len());
     for file in files {
-        let object = open(&file)?;
+        let object = open_checked(&file)?;
         if object.element_opt(tags::PIXEL_DATA).ok().flatten().is_none() {
             continue;
         }
@@ -385,15 +401,15 @@ fn decode(path: &Path, object: &DefaultDicomObject) -> Result<Vec<f32>, LoadErro
 /// Whether `file` carries the DICOM mark (read from its first 132 bytes).
 fn has_dicom_mark(file: &Path) -> bool {
     use std::io::Read;
-    let mut head = [0u8; 132];
+    let mut head = Vec::with_capacity(132);
     std::fs::File::open(file)
-        .and_then(|mut f| f.read_exact(&mut head))
-        .is_ok_and(|_| is_dicom(&head))
+        .and_then(|f| f.take(132).read_to_end(&mut head))
+        .is_ok_and(|_| dicom_mark(&head).is_some())
 }
 
 #[cfg(test)]
 mod tests {
-    use super::check_element_lengths;
+    use super::{check_element_lengths, open_checked};
     use std::path::Path;
 
     /// A preamble, the mark, a transfer syntax and then `elements`.
@@ -420,7 +436,7 @@ mod tests {
         let mut pixels = vec![0xE0, 0x7F, 0x10, 0x00, b'O', b'B', 0, 0];
         pixels.extend(0xFFFF_FFF0u32.to_le_bytes());
         pixels.extend([0u8; 16]);
-        let error = check_element_lengths(Path::new("bomb.dcm"), &dicom(explicit, &pixels)).unwrap_err();
+        let error = check_element_lengths(Path::new("bomb.dcm"), &dicom(explicit, &pixels), 128).unwrap_err();
         assert!(
             error.to_string().contains("bomb.dcm")
                 && error
@@ -431,16 +447,16 @@ mod tests {
         // An unknown VR (the fuzzer's file: bytes of 0xC0) has a 4-byte length, as UN.
         let mut unknown = vec![0xC0; 8];
         unknown.extend(0xC0C0_C0C0u32.to_le_bytes());
-        assert!(check_element_lengths(Path::new("u.dcm"), &dicom(explicit, &unknown)).is_err());
+        assert!(check_element_lengths(Path::new("u.dcm"), &dicom(explicit, &unknown), 128).is_err());
         // Implicit VR: the same claim, read as a 4-byte length after the tag.
         let mut implicit = vec![0x10, 0x00, 0x10, 0x00];
         implicit.extend(0x7FFF_0000u32.to_le_bytes());
-        assert!(check_element_lengths(Path::new("i.dcm"), &dicom("1.2.840.10008.1.2", &implicit)).is_err());
+        assert!(check_element_lengths(Path::new("i.dcm"), &dicom("1.2.840.10008.1.2", &implicit), 128).is_err());
         // A sequence of undefined length holding an item that claims too much.
         let mut sequence = vec![0x08, 0x00, 0x15, 0x11, b'S', b'Q', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF];
         sequence.extend([0xFE, 0xFF, 0x00, 0xE0]);
         sequence.extend(0x1000_0000u32.to_le_bytes());
-        assert!(check_element_lengths(Path::new("s.dcm"), &dicom(explicit, &sequence)).is_err());
+        assert!(check_element_lengths(Path::new("s.dcm"), &dicom(explicit, &sequence), 128).is_err());
         // What a well-formed file holds passes: a short string, a sequence with an item and its
         // delimiters, encapsulated pixel data with an offset table and a fragment.
         let mut good = vec![0x10, 0x00, 0x10, 0x00, b'P', b'N', 4, 0];
@@ -453,6 +469,32 @@ mod tests {
         good.extend([0xFE, 0xFF, 0x00, 0xE0, 0, 0, 0, 0]);
         good.extend([0xFE, 0xFF, 0x00, 0xE0, 4, 0, 0, 0, 1, 2, 3, 4]);
         good.extend([0xFE, 0xFF, 0xDD, 0xE0, 0, 0, 0, 0]);
-        check_element_lengths(Path::new("good.dcm"), &dicom(explicit, &good)).unwrap();
+        check_element_lengths(Path::new("good.dcm"), &dicom(explicit, &good), 128).unwrap();
+    }
+
+    /// Found by the `dicom` fuzz target: a file written without the preamble (the mark at byte
+    /// 0, which dicom-rs reads) escaped the walk, and a meta-group string claiming 2.4 GB was
+    /// allocated by dicom-rs while reading the meta group.
+    #[test]
+    fn a_file_without_preamble_is_walked_too() {
+        let mut stream = b"DICM".to_vec();
+        stream.extend([0x02, 0x00, 0x00, 0x00, b'U', b'L', 4, 0]);
+        stream.extend(100u32.to_le_bytes());
+        // Media storage SOP class UID with an unknown VR: a 4-byte length, 0x9000_0000.
+        stream.extend([0x02, 0x00, 0x02, 0x00, b'Z', b'Z', 0, 0]);
+        stream.extend(0x9000_0000u32.to_le_bytes());
+        stream.extend(b"1.2.3");
+        let folder = tempfile::tempdir().unwrap();
+        let file = folder.path().join("stream.dcm");
+        std::fs::write(&file, &stream).unwrap();
+        let error = open_checked(&file).unwrap_err().to_string();
+        assert!(
+            error.contains("stream.dcm") && error.contains("(0002,0002) at byte 16 claims 2415919104 bytes"),
+            "{error}"
+        );
+        // Without any mark the file is refused by name.
+        std::fs::write(&file, b"not dicom at all").unwrap();
+        let error = open_checked(&file).unwrap_err().to_string();
+        assert!(error.contains("no DICM mark"), "{error}");
     }
 }
