@@ -298,10 +298,13 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
 /// triangle of the file's own quads and convex n-gons as before), ear clipping in its plane when
 /// it is not, since a fan then covers its notches and holes (an L-shaped floor, a ring cut
 /// open, as CAD and modelling programs export n-gons). A polygon no ear can be cut from
-/// (self-intersecting, or too flat to have a plane) is fanned.
+/// (self-intersecting, or too flat to have a plane) is fanned, and so is one whose ears take more
+/// than [`EAR_TESTS_PER_CORNER_SQUARED`] `n²` corner tests to find.
 pub(crate) fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut Vec<[u32; 3]>) {
-    // Ear clipping is quadratic: very large polygons are fanned.
-    const MAX_CLIPPED: usize = 4096;
+    // Ear clipping tests every corner against each candidate ear: cubic in the worst case, so
+    // very large polygons are fanned and the tests are counted against a quadratic budget (a
+    // fuzzed VTK polygon of thousands of corners took seconds before).
+    const MAX_CLIPPED: usize = 1024;
     let n = polygon.len();
     // In f64, whatever the file's units (see `visible_triangles`).
     let at = |k: usize| {
@@ -326,6 +329,7 @@ pub(crate) fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut
     }
     let mut left: Vec<usize> = (0..n).collect();
     let start = out.len();
+    let mut tests_left = EAR_TESTS_PER_CORNER_SQUARED * n * n;
     while left.len() > 3 {
         let m = left.len();
         let ear = (0..m).find(|&i| {
@@ -333,6 +337,11 @@ pub(crate) fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut
             if cross(flat[a], flat[b], flat[c]) <= 0.0 {
                 return false;
             }
+            // Out of budget: no ear, so the polygon is fanned.
+            if tests_left < m {
+                return false;
+            }
+            tests_left -= m;
             // No other corner inside or on the triangle (a shared position is not "other").
             left.iter().all(|&k| {
                 k == a
@@ -356,6 +365,10 @@ pub(crate) fn triangulate_polygon(positions: &[Vec3], polygon: &[u32], out: &mut
     }
     out.push([polygon[left[0]], polygon[left[1]], polygon[left[2]]]);
 }
+
+/// The corner tests ear clipping may spend on a polygon of `n` corners, per `n²`: a simple
+/// polygon's ears are found in about `n²/2`, a few times that where reflex corners crowd.
+const EAR_TESTS_PER_CORNER_SQUARED: usize = 8;
 
 /// Text in UTF-16 (with its byte-order mark, as some Windows exporters write it) or UTF-8, where
 /// bytes that are not UTF-8 (Latin-1 comments and names from old exporters) become U+FFFD: only
@@ -476,5 +489,54 @@ mod tests {
             .map(|k| if k % 2 == 0 { [1, 2, 3] } else { [3, 2, 1] })
             .collect();
         assert_eq!(visible_triangles(&positions, repeated), vec![[1, 2, 3]]);
+    }
+
+    /// The area of triangles over `positions`, in the xy plane.
+    fn area(positions: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
+        triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3());
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    /// Found by the `volumes` fuzz target: a VTK polygon of thousands of corners took seconds to
+    /// ear-clip (cubic in the worst case). A comb of 1,000 corners (250 teeth, a reflex corner
+    /// between each two) is still clipped inside its outline within the budget; past
+    /// `MAX_CLIPPED` corners (1,200 here) a polygon is fanned.
+    #[test]
+    fn large_concave_polygons_are_clipped_within_a_quadratic_budget() {
+        // Teeth 1 wide and 3 tall, 1 apart, on a spine 1 tall: counter-clockwise from the
+        // bottom left, along the bottom, then back over the teeth.
+        let comb = |teeth: usize| -> Vec<Vec3> {
+            let right = 2.0 * teeth as f32 - 1.0;
+            let mut points = vec![Vec3::ZERO, Vec3::new(right, 0.0, 0.0)];
+            for t in (0..teeth).rev() {
+                let x = 2.0 * t as f32;
+                points.extend([Vec3::new(x + 1.0, 3.0, 0.0), Vec3::new(x, 3.0, 0.0)]);
+                if t > 0 {
+                    points.extend([Vec3::new(x, 1.0, 0.0), Vec3::new(x - 1.0, 1.0, 0.0)]);
+                }
+            }
+            points
+        };
+        // Three for each tooth and one for each gap.
+        let outline_area = |teeth: usize| (4 * teeth - 1) as f64;
+        let points = comb(250);
+        let polygon: Vec<u32> = (0..points.len() as u32).collect();
+        let mut triangles = Vec::new();
+        triangulate_polygon(&points, &polygon, &mut triangles);
+        assert_eq!(triangles.len(), points.len() - 2);
+        let (clipped, outline) = (area(&points, &triangles), outline_area(250));
+        assert!((clipped - outline).abs() < 1e-6 * outline, "{clipped} vs {outline}");
+        // A fan from the first corner sweeps across the notches: more area than the outline.
+        let points = comb(300);
+        let polygon: Vec<u32> = (0..points.len() as u32).collect();
+        let mut triangles = Vec::new();
+        triangulate_polygon(&points, &polygon, &mut triangles);
+        assert_eq!(triangles.len(), points.len() - 2);
+        assert!(area(&points, &triangles) > 1.01 * outline_area(300));
     }
 }
