@@ -9,6 +9,7 @@
 
 pub mod blur;
 pub mod camera;
+pub mod depth_input;
 pub mod directions;
 pub mod gbuffer;
 pub mod kernel;

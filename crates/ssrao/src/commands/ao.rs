@@ -1,43 +1,21 @@
 //! `ssrao ao`: ambient occlusion from another renderer's depth (and normal) images, on the CPU.
 //!
-//! The images become a depth-only [`GBuffer`] (positions are reconstructed from depth and the
-//! camera given on the command line), and the frame goes through the same kernel and blur as
-//! `ssrao render --backend cpu`. Decisions, written down once:
-//! - the view is the camera's own space (x right, y up, looking down -z), so only the projection
-//!   is needed: `--fov` (vertical, degrees) or `--ortho-half-height`;
-//! - depth is linear view depth (`-z`) in EXR files unless `--depth-encoding` says otherwise,
-//!   and a normalised 0..1 ramp from `--near` to `--far` in PNG files, or stored units times
-//!   `--depth-scale` (a depth camera's millimetre PNG); `--ray-distance` converts a
-//!   distance along each pixel's ray (what some renderers store) to view depth;
-//! - background: values that are not finite or not positive once decoded, beyond `--far` (linear
-//!   depth without `--far`: 1e9 and beyond, the empty-pixel value renderers such as Blender
-//!   write), and the far-plane value 1 of normalised and hardware depth;
-//! - normals (optional; reconstructed from depth without them) are view-space unit vectors,
-//!   stored signed in EXR and as `n * 0.5 + 0.5` in PNG unless `--normal-encoding` says
-//!   otherwise, turned to face the camera (negated where the depth shows a back face, bent
-//!   where a smooth normal faces away along a silhouette); `--flip-normal-y` / `--flip-normal-z` adapt other
-//!   axis conventions; world-space normals (`--normal-space world`) are brought to view space
-//!   with the camera's `--camera-to-world` matrix (its 3x3 part `M`, normals by `M^T`);
-//! - the scene's bounding sphere (for the default radius, a fraction of it) is the sphere around
-//!   the box of the reconstructed points.
+//! The images become a depth-only G-buffer by [`ssrao_core::depth_input`] (which writes down
+//! the conventions: view space, depth encodings, background, normals), and the frame goes through
+//! the same kernel and blur as `ssrao render --backend cpu`.
 
 use crate::args::{AoArgs, FrameArgs};
 use crate::common::{check_frame_memory, ms, CliError};
 use crate::output::{check_outputs, write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use glam::Vec3;
-use ssrao_core::{bend_to_eye, blur_ao, compute_ao_with_stats, denoise_depth, face_eye, Camera, GBuffer, Projection};
-use ssrao_scene::buffers::read_channels;
+use ssrao_core::depth_input::{
+    self, depth_frame, DepthConventions, DepthFrame, ProjectionInput, Spelling, StoredImage,
+};
+use ssrao_core::{blur_ao, compute_ao_with_stats};
+use ssrao_scene::buffers::{read_channels, Channels};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// Width of `--depth-denoise`'s range kernel, relative to the pixel's depth: a few times the
-/// noise of depth cameras (0.1-0.5% of the depth at their working range), a fraction of the
-/// jump at a silhouette.
-const DENOISE_RELATIVE_SIGMA: f32 = 0.01;
-
-/// Linear depths from here on are background unless `--far` says otherwise.
-const BACKGROUND_DEPTH: f32 = 1e9;
 
 /// Arguments of `ssrao ao`.
 #[derive(Debug, Clone, Parser)]
@@ -77,9 +55,10 @@ pub struct BuffersArgs {
     /// (without it, from 1e9 on).
     #[arg(long)]
     pub far: Option<f32>,
-    /// Vertical field of view in degrees of the perspective camera that rendered the images.
-    #[arg(long, default_value_t = 45.0, conflicts_with = "focal_px")]
-    pub fov: f32,
+    /// Vertical field of view in degrees of the perspective camera that rendered the images
+    /// [default: 45].
+    #[arg(long, conflicts_with = "focal_px")]
+    pub fov: Option<f32>,
     /// The camera's vertical focal length in pixels instead of --fov (a pinhole camera's fy, as
     /// OpenCV, COLMAP and NeRF data give it): fov = 2 atan(height / (2 fy)). The principal point is
     /// taken at the image centre.
@@ -142,6 +121,26 @@ pub enum NormalEncoding {
     Signed,
     /// Components in [0, 1]: `n * 0.5 + 0.5`.
     Unsigned,
+}
+
+impl From<DepthEncoding> for depth_input::DepthEncoding {
+    fn from(encoding: DepthEncoding) -> Self {
+        match encoding {
+            DepthEncoding::Linear => Self::Linear,
+            DepthEncoding::Normalized => Self::Normalized,
+            DepthEncoding::Ndc => Self::Ndc,
+            DepthEncoding::ReversedNdc => Self::ReversedNdc,
+        }
+    }
+}
+
+impl From<NormalEncoding> for depth_input::NormalEncoding {
+    fn from(encoding: NormalEncoding) -> Self {
+        match encoding {
+            NormalEncoding::Signed => Self::Signed,
+            NormalEncoding::Unsigned => Self::Unsigned,
+        }
+    }
 }
 
 /// Normal spaces.
@@ -208,149 +207,8 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
             "--guard-band needs the scene beyond the frame, which depth images do not hold".into(),
         ));
     }
-    let depth_image = read_channels(&args.depth, &[&["depth.Z", "depth", "Z", "R", "Y", "V"]])?;
-    let (width, height) = (depth_image.width, depth_image.height);
-    if width == 0 || height == 0 {
-        return Err(CliError::Parameter(format!(
-            "{}: the image is empty",
-            args.depth.display()
-        )));
-    }
-    check_frame_memory(width as u64 * height as u64)?;
-    let projection = match (args.ortho_half_height, args.focal_px) {
-        (Some(h), _) if h.is_finite() && h > 0.0 => Projection::Orthographic { half_height: h },
-        (Some(h), _) => return Err(CliError::Parameter(format!("--ortho-half-height must be > 0, got {h}"))),
-        (None, Some(f)) if f.is_finite() && f > 0.0 => Projection::Perspective {
-            fov_y_deg: (2.0 * (height as f32 / (2.0 * f)).atan()).to_degrees(),
-        },
-        (None, Some(f)) => return Err(CliError::Parameter(format!("--focal-px must be > 0, got {f}"))),
-        (None, None) if args.fov.is_finite() && args.fov > 0.0 && args.fov < 180.0 => {
-            Projection::Perspective { fov_y_deg: args.fov }
-        }
-        (None, None) => {
-            return Err(CliError::Parameter(format!(
-                "--fov must be in (0, 180) degrees, got {}",
-                args.fov
-            )))
-        }
-    };
-    // A depth scale turns stored units (a PNG's integers, a float image's values) into linear
-    // depth; 0 stays 0, no data.
-    let mut depth_image = depth_image;
-    if let Some(scale) = args.depth_scale {
-        if !(scale.is_finite() && scale > 0.0) {
-            return Err(CliError::Parameter(format!(
-                "--depth-scale must be a finite number > 0, got {scale}"
-            )));
-        }
-        if args.depth_encoding.is_some_and(|e| e != DepthEncoding::Linear) {
-            return Err(CliError::Parameter(
-                "--depth-scale gives linear depth: it does not go with another --depth-encoding".into(),
-            ));
-        }
-        let per_value = scale
-            * if depth_image.float {
-                1.0
-            } else {
-                depth_image.integer_max
-            };
-        for value in &mut depth_image.planes[0] {
-            *value *= per_value;
-        }
-        depth_image.float = true;
-    }
-    let encoding = args.depth_encoding.unwrap_or(if depth_image.float {
-        DepthEncoding::Linear
-    } else {
-        DepthEncoding::Normalized
-    });
-    let (near, far) = match (encoding, args.near, args.far) {
-        (DepthEncoding::Linear, _, far) => (0.0, far.unwrap_or(BACKGROUND_DEPTH)),
-        // An infinite far plane (`--far inf`): the reversed-Z projection most engines use.
-        (DepthEncoding::Ndc | DepthEncoding::ReversedNdc, Some(n), Some(f))
-            if n.is_finite() && n > 0.0 && f == f32::INFINITY =>
-        {
-            (n, f)
-        }
-        (_, Some(n), Some(f)) if n.is_finite() && f.is_finite() && n > 0.0 && f > n => (n, f),
-        (_, Some(n), Some(f)) => {
-            return Err(CliError::Parameter(format!(
-                "need 0 < --near < --far, got {n} and {f} (--far inf only with the ndc encodings)"
-            )))
-        }
-        _ => {
-            return Err(CliError::Parameter(format!(
-                "the {encoding:?} depth encoding needs --near and --far (PNG depth is read as \
-                normalized unless --depth-encoding says otherwise)"
-            )))
-        }
-    };
-    let decode = |v: f32| linear_depth(encoding, near, far, v).unwrap_or(f32::INFINITY);
-    // The camera's own space is the world: eye at the origin looking down -z.
-    let mut camera = Camera {
-        eye: Vec3::ZERO,
-        target: Vec3::NEG_Z,
-        up: Vec3::Y,
-        projection,
-        near: 1e-6,
-        far: f32::MAX,
-        width,
-        height,
-    };
-    let mut gbuffer = GBuffer::new(width, height).without_positions();
-    for (i, &value) in depth_image.planes[0].iter().enumerate() {
-        let mut depth = decode(value);
-        if args.ray_distance && depth.is_finite() && camera.is_perspective() {
-            // The pixel's ray at unit view depth has length |(ndc * half extents, 1)|.
-            let (x, y) = ((i % width as usize) as u32, (i / width as usize) as u32);
-            depth /= camera.unproject(x, y, 1.0).length();
-        }
-        gbuffer.depth[i] = if depth.is_finite() { depth } else { f32::INFINITY };
-    }
-    if let Some(radius_px) = args.depth_denoise.filter(|&r| r > 0) {
-        if radius_px > 32 {
-            return Err(CliError::Parameter(format!(
-                "--depth-denoise is a radius in pixels, at most 32: got {radius_px}"
-            )));
-        }
-        gbuffer.depth = denoise_depth(&gbuffer.depth, width, radius_px, DENOISE_RELATIVE_SIGMA);
-    }
-    let covered = gbuffer.covered_count();
-    if covered == 0 {
-        return Err(CliError::Parameter(format!(
-            "{}: no pixel has a depth in range ({encoding:?} encoding): nothing to shade",
-            args.depth.display()
-        )));
-    }
-    let (mut low, mut high) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-    let (mut nearest, mut farthest) = (f32::MAX, 0.0f32);
-    for y in 0..height {
-        for x in 0..width {
-            let i = gbuffer.index(x, y);
-            if gbuffer.is_covered(i) {
-                let p = gbuffer.position_at(&camera, x, y);
-                (low, high) = (low.min(p), high.max(p));
-                (nearest, farthest) = (nearest.min(gbuffer.depth[i]), farthest.max(gbuffer.depth[i]));
-            }
-        }
-    }
-    // No absolute floors: depth may be in any unit.
-    camera.near = (nearest * 0.5).max(f32::MIN_POSITIVE);
-    camera.far = farthest * 2.0;
-    let bounding_radius = (0.5 * (high - low).length()).max(f32::MIN_POSITIVE);
-    if !bounding_radius.is_finite() {
-        return Err(CliError::Parameter(format!(
-            "{}: the points of this depth image span more than a 32-bit float holds: check the \
-             camera (--fov or --ortho-half-height) and the depth's scale",
-            args.depth.display()
-        )));
-    }
-    // World to view for normals: positions go view -> world by M, so normals go back by M^T
-    // (the inverse transpose of M^-1), scale or not.
-    let world_to_view = match (args.normal_space, &args.camera_to_world) {
-        (NormalSpace::World, Some(matrix)) => {
-            Some(parse_camera_to_world(matrix).map_err(CliError::Parameter)?.transpose())
-        }
+    let camera_to_world = match (args.normal_space, &args.camera_to_world) {
+        (NormalSpace::World, Some(matrix)) => Some(parse_camera_to_world(matrix).map_err(CliError::Parameter)?),
         (NormalSpace::World, None) => {
             return Err(CliError::Parameter(
                 "--normal-space world needs --camera-to-world (the camera that rendered the images)".into(),
@@ -363,12 +221,20 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         }
         (NormalSpace::View, None) => None,
     };
-    if world_to_view.is_some() && args.normal.is_none() {
+    if camera_to_world.is_some() && args.normal.is_none() {
         return Err(CliError::Parameter(
             "--normal-space world describes a --normal image, and none is given".into(),
         ));
     }
-    let from_depth = gbuffer.normals_from_depth(&camera);
+    let depth_image = read_channels(&args.depth, &[&["depth.Z", "depth", "Z", "R", "Y", "V"]])?;
+    let (width, height) = (depth_image.width, depth_image.height);
+    if width == 0 || height == 0 {
+        return Err(CliError::Parameter(format!(
+            "{}: the image is empty",
+            args.depth.display()
+        )));
+    }
+    check_frame_memory(width as u64 * height as u64)?;
     let normal_image = match &args.normal {
         Some(path) => {
             let image = read_channels(
@@ -391,54 +257,46 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         }
         None => None,
     };
-    let signed = args
-        .normal_encoding
-        .map_or(normal_image.as_ref().is_some_and(|n| n.float), |e| {
-            e == NormalEncoding::Signed
-        });
-    for y in 0..height {
-        for x in 0..width {
-            let i = gbuffer.index(x, y);
-            if !gbuffer.is_covered(i) {
-                continue;
-            }
-            let mut normal = from_depth[i];
-            if let Some(image) = &normal_image {
-                let mut n = Vec3::new(image.planes[0][i], image.planes[1][i], image.planes[2][i]);
-                if !signed {
-                    n = n * 2.0 - Vec3::ONE;
-                }
-                if let Some(world_to_view) = world_to_view {
-                    n = world_to_view * n;
-                }
-                if args.flip_normal_y {
-                    n.y = -n.y;
-                }
-                if args.flip_normal_z {
-                    n.z = -n.z;
-                }
-                // A normal that does not decode to a direction falls back to the depth's.
-                if let Some(n) = n.try_normalize() {
-                    normal = n;
-                }
-            }
-            // Facing the camera, as every G-buffer of ssrao holds them. A normal facing away is
-            // put on the eye's side of the surface the depth shows: negated where it is a back
-            // face's, bent where a smooth normal faces away along a silhouette (negating that
-            // one would turn it into the surface). The depth's normals are too rough to overrule
-            // a normal that faces the eye.
-            let ray = if camera.is_perspective() {
-                gbuffer.position_at(&camera, x, y).normalize_or(Vec3::NEG_Z)
-            } else {
-                Vec3::NEG_Z
-            };
-            gbuffer.normal[i] = if normal.dot(ray) < 0.0 {
-                bend_to_eye(normal, ray)
-            } else {
-                face_eye(normal, from_depth[i], ray)
-            };
-        }
-    }
+    let conventions = DepthConventions {
+        projection: ProjectionInput {
+            fov_deg: args.fov,
+            focal_px: args.focal_px,
+            ortho_half_height: args.ortho_half_height,
+        },
+        encoding: args.depth_encoding.map(Into::into),
+        depth_scale: args.depth_scale,
+        ray_distance: args.ray_distance,
+        near: args.near,
+        far: args.far,
+        denoise_radius_px: args.depth_denoise.unwrap_or(0),
+        normal_encoding: args.normal_encoding.map(Into::into),
+        camera_to_world,
+        flip_normal_y: args.flip_normal_y,
+        flip_normal_z: args.flip_normal_z,
+    };
+    let stored = |image: &Channels| (!image.float).then_some(image.integer_max);
+    let depth = StoredImage {
+        width,
+        height,
+        planes: [&depth_image.planes[0][..]],
+        integer_max: stored(&depth_image),
+    };
+    let normals = normal_image.as_ref().map(|image| StoredImage {
+        width,
+        height,
+        planes: [&image.planes[0][..], &image.planes[1][..], &image.planes[2][..]],
+        integer_max: stored(image),
+    });
+    let DepthFrame {
+        gbuffer,
+        camera,
+        bounding_radius,
+        encoding,
+        covered,
+        depth_range: (nearest, farthest),
+    } = depth_frame(&depth, normals.as_ref(), &conventions, Spelling::Flags)
+        .map_err(|e| CliError::Parameter(format!("{}: {e}", args.depth.display())))?;
+    let projection = camera.projection;
     let t_load = t.elapsed();
 
     // Without a normal image the G-buffer already holds the normals from depth, so the
@@ -487,112 +345,9 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The linear view depth of a stored depth value `v` in `encoding` (clip planes `near`,
-/// `far`; `far` may be infinite for the ndc encodings), `None` for background.
-fn linear_depth(encoding: DepthEncoding, near: f32, far: f32, v: f32) -> Option<f32> {
-    let (near, far, v) = (near as f64, far as f64, v as f64);
-    let (inside, depth) = match encoding {
-        // Without --far, 1e9 and beyond is the "nothing here" marker renderers write for
-        // empty pixels (Blender: 1e10) rather than geometry.
-        DepthEncoding::Linear => (v > 0.0 && v < far, v),
-        DepthEncoding::Normalized => ((0.0..1.0).contains(&v), near + v * (far - near)),
-        // Perspective [0, 1] window depth (wgpu, Vulkan, D3D, and OpenGL's after its depth
-        // range): d = f (z - n) / (z (f - n)), so z = n f / (f - d (f - n)); n / (1 - d) for an
-        // infinite far plane.
-        DepthEncoding::Ndc => (
-            (0.0..1.0).contains(&v),
-            if far.is_infinite() {
-                near / (1.0 - v)
-            } else {
-                near * far / (far - v * (far - near))
-            },
-        ),
-        // Reversed Z: d = n (f - z) / (z (f - n)), so z = n f / (n + d (f - n)); n / d for an
-        // infinite far plane.
-        DepthEncoding::ReversedNdc => (
-            v > 0.0 && v <= 1.0,
-            if far.is_infinite() {
-                near / v
-            } else {
-                near * far / (near + v * (far - near))
-            },
-        ),
-    };
-    (inside && depth.is_finite()).then_some(depth as f32)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The ndc encodings invert the projection matrices renderers use (glam's, as wgpu and
-    /// Vulkan take them, and OpenGL's through its depth range), with finite and infinite far
-    /// planes, standard and reversed Z.
-    #[test]
-    fn hardware_depth_is_linearised_for_every_projection() {
-        use glam::camera::rh::proj::{directx, opengl};
-        use glam::{Mat4, Vec4};
-        let (near, far) = (0.1f32, 500.0f32);
-        let fov = 50f32.to_radians();
-        let gl_window = |m: Mat4| {
-            move |z: f32| {
-                let clip = m * Vec4::new(0.0, 0.0, -z, 1.0);
-                (clip.z / clip.w) * 0.5 + 0.5
-            }
-        };
-        let zero_one = |m: Mat4| {
-            move |z: f32| {
-                let clip = m * Vec4::new(0.0, 0.0, -z, 1.0);
-                clip.z / clip.w
-            }
-        };
-        // The stored depth of view depth z.
-        type Projector = Box<dyn Fn(f32) -> f32>;
-        let cases: [(&str, DepthEncoding, f32, Projector); 5] = [
-            (
-                "perspective_rh",
-                DepthEncoding::Ndc,
-                far,
-                Box::new(zero_one(directx::perspective(fov, 1.5, near, far))),
-            ),
-            (
-                "perspective_rh_gl",
-                DepthEncoding::Ndc,
-                far,
-                Box::new(gl_window(opengl::perspective(fov, 1.5, near, far))),
-            ),
-            (
-                "perspective_infinite_rh",
-                DepthEncoding::Ndc,
-                f32::INFINITY,
-                Box::new(zero_one(directx::perspective_infinite(fov, 1.5, near))),
-            ),
-            (
-                "reversed, finite",
-                DepthEncoding::ReversedNdc,
-                far,
-                Box::new(zero_one(directx::perspective(fov, 1.5, far, near))),
-            ),
-            (
-                "directx::perspective_infinite_reverse",
-                DepthEncoding::ReversedNdc,
-                f32::INFINITY,
-                Box::new(zero_one(directx::perspective_infinite_reverse(fov, 1.5, near))),
-            ),
-        ];
-        for (name, encoding, far_plane, project) in cases {
-            for z in [0.2f32, 1.0, 3.7, 42.0, 300.0] {
-                let depth = linear_depth(encoding, near, far_plane, project(z));
-                assert!(
-                    depth.is_some_and(|d| (d - z).abs() <= 2e-3 * z),
-                    "{name}: z {z} -> {depth:?}"
-                );
-            }
-        }
-        // Background: the far plane's value (1, or 0 reversed).
-        assert_eq!(linear_depth(DepthEncoding::Ndc, near, far, 1.0), None);
-        assert_eq!(linear_depth(DepthEncoding::ReversedNdc, near, f32::INFINITY, 0.0), None);
-    }
 
     /// The forms a camera matrix is copied in: Blender's `repr` and `print`, a JSON array of
     /// rows, a plain list; translation and the last row are not used.
