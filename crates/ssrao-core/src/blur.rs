@@ -63,6 +63,29 @@ impl BlurParams {
     }
 }
 
+impl BlurParams {
+    /// The blur of `estimator` ([`BlurParams::for_estimator`]) with the radius and the depth
+    /// tolerance a user gave, checked; the error names `blur-depth-sigma`.
+    pub fn with_overrides(
+        estimator: Estimator,
+        radius: Option<u32>,
+        depth_sigma: Option<f32>,
+    ) -> Result<BlurParams, String> {
+        let base = BlurParams::for_estimator(estimator);
+        let depth_sigma = depth_sigma.unwrap_or(base.depth_sigma);
+        if !(depth_sigma.is_finite() && depth_sigma > 0.0) {
+            return Err(format!(
+                "blur-depth-sigma must be a finite number > 0, got {depth_sigma}"
+            ));
+        }
+        Ok(BlurParams {
+            radius: radius.unwrap_or(base.radius),
+            depth_sigma,
+            ..base
+        })
+    }
+}
+
 impl Default for BlurParams {
     /// The blur of the default preset's estimator.
     fn default() -> Self {

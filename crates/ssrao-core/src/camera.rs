@@ -269,6 +269,15 @@ impl PrimaryRays {
     }
 }
 
+/// The guard band used unless one is given: the preset's pixel-radius clamp (how far outside
+/// the frame an occluder can matter), at most a quarter of the smaller image side, in whole
+/// multiples of 4 pixels so that the per-pixel rotation pattern (4 x 4) stays where it is and
+/// pixels far from the edges get exactly the values they get without a guard band.
+pub fn default_guard_band(max_radius_px: f32, width: u32, height: u32) -> u32 {
+    let wanted = (max_radius_px.ceil().max(0.0) as u32).div_ceil(4) * 4;
+    wanted.min(width.min(height) / 16 * 4)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

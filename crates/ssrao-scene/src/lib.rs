@@ -8,8 +8,10 @@
 pub mod buffers;
 pub mod builtin;
 pub mod load;
+pub mod view;
 
 pub use load::{load, load_bytes, LoadError, LoadOptions};
+pub use view::{look_at, ViewRequest, MAX_CAMERA_DISTANCE};
 
 use glam::{DVec3, Vec3};
 use ssrao_core::{Camera, Projection};
@@ -498,39 +500,6 @@ impl Scene {
             + self.boxes.len()
             + self.meshes.iter().map(|m| m.triangles.len()).sum::<usize>()
             + self.volumes.len()
-    }
-}
-
-/// A camera at `eye` looking at `target`, with clip planes and (orthographic) extent chosen from
-/// the bounding sphere `(center, radius)` so the whole scene is inside the view volume.
-#[allow(clippy::too_many_arguments)]
-pub fn look_at(
-    eye: Vec3,
-    target: Vec3,
-    up: Vec3,
-    center: Vec3,
-    radius: f32,
-    projection: Projection,
-    width: u32,
-    height: u32,
-) -> Camera {
-    let distance = eye.distance(center);
-    let aspect = width as f32 / height.max(1) as f32;
-    let projection = match projection {
-        Projection::Orthographic { .. } => Projection::Orthographic {
-            half_height: radius * 1.05 / aspect.min(1.0),
-        },
-        p => p,
-    };
-    Camera {
-        eye,
-        target,
-        up,
-        projection,
-        near: (distance - radius * 1.5).max(radius * 1e-3),
-        far: distance + radius * 1.5,
-        width,
-        height,
     }
 }
 

@@ -303,18 +303,7 @@ impl FrameArgs {
     /// The blur for `estimator`: its own ([`ssrao_core::BlurParams::for_estimator`]) with the
     /// flags given.
     pub fn blur(&self, estimator: ssrao_core::Estimator) -> Result<ssrao_core::BlurParams, String> {
-        let base = ssrao_core::BlurParams::for_estimator(estimator);
-        let depth_sigma = self.blur_depth_sigma.unwrap_or(base.depth_sigma);
-        if !(depth_sigma.is_finite() && depth_sigma > 0.0) {
-            return Err(format!(
-                "blur-depth-sigma must be a finite number > 0, got {depth_sigma}"
-            ));
-        }
-        Ok(ssrao_core::BlurParams {
-            radius: self.blur_radius.unwrap_or(base.radius),
-            depth_sigma,
-            ..base
-        })
+        ssrao_core::BlurParams::with_overrides(estimator, self.blur_radius, self.blur_depth_sigma)
     }
 }
 

@@ -2,10 +2,11 @@
 
 use crate::args::{Backend, SceneArgs, ViewArgs};
 use crate::output::WriteError;
-use glam::{DVec3, Vec3};
-use ssrao_core::{AoError, Camera, Projection};
+use glam::DVec3;
+use ssrao_core::depth_input::Spelling;
+use ssrao_core::{AoError, Camera};
 use ssrao_scene::load::{MeshOptions, MoleculeOptions};
-use ssrao_scene::{builtin, look_at, LoadError, LoadOptions, Scene, ViewHint};
+use ssrao_scene::{builtin, LoadError, LoadOptions, Scene, ViewRequest};
 
 /// Everything a command can fail with.
 #[derive(Debug, thiserror::Error)]
@@ -138,72 +139,21 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
     }
 }
 
-/// How far from the scene's centre, in bounding radii, `--eye` and `--target` may be.
-const MAX_CAMERA_DISTANCE: f64 = 1e5;
-
 /// Builds the camera from flags, or from the scene's own view.
 pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
-    let (center, radius) = scene
-        .framing_sphere()
-        .ok_or_else(|| CliError::Parameter(format!("scene '{}' is empty", scene.name)))?;
-    if !(args.fov.is_finite() && args.fov > 0.5 && args.fov < 179.0) {
-        return Err(CliError::Camera(format!(
-            "--fov must be in (0.5, 179) degrees, got {}",
-            args.fov
-        )));
+    if scene.framing_sphere().is_none() {
+        return Err(CliError::Parameter(format!("scene '{}' is empty", scene.name)));
     }
-    let projection = if args.ortho {
-        Projection::Orthographic { half_height: radius }
-    } else {
-        Projection::Perspective { fov_y_deg: args.fov }
+    let view = ViewRequest {
+        width: args.width,
+        height: args.height,
+        eye: args.eye,
+        target: args.target,
+        up: args.up,
+        fov_deg: args.fov,
+        ortho: args.ortho,
     };
-    let (w, h) = (args.width, args.height);
-    // The flags are in the file's coordinates; the scene may have been recentred.
-    let in_scene = |name: &str, point: Option<DVec3>| -> Result<Option<Vec3>, CliError> {
-        let Some(point) = point else { return Ok(None) };
-        let local = point - scene.offset;
-        let distance = local.distance(center.as_dvec3());
-        // Farther than this, 32-bit depths cannot tell the scene's surfaces apart.
-        if !distance.is_finite() || distance > MAX_CAMERA_DISTANCE * radius as f64 {
-            return Err(CliError::Camera(format!(
-                "--{name} {},{},{} is {distance:.3e} from the scene's centre, over {MAX_CAMERA_DISTANCE:.0e} \
-                    times its bounding radius {radius}: 32-bit depths that far cannot resolve the scene",
-                point.x, point.y, point.z
-            )));
-        }
-        Ok(Some(local.as_vec3()))
-    };
-    let (eye, target) = (in_scene("eye", args.eye)?, in_scene("target", args.target)?);
-    // --up replaces the scene's own up wherever it is given.
-    let view = match (args.up, scene.view) {
-        (Some(up), ViewHint::Framing { direction, .. }) => ViewHint::Framing { direction, up },
-        (Some(up), ViewHint::LookAt { eye, target, .. }) => ViewHint::LookAt { eye, target, up },
-        (None, view) => view,
-    };
-    let camera = match (eye, target, view) {
-        (Some(eye), target, _) => {
-            let up = args.up.unwrap_or(Vec3::Y);
-            look_at(eye, target.unwrap_or(center), up, center, radius, projection, w, h)
-        }
-        (None, target, ViewHint::LookAt { eye, target: own, up }) => {
-            look_at(eye, target.unwrap_or(own), up, center, radius, projection, w, h)
-        }
-        (None, target, ViewHint::Framing { direction, up }) => {
-            let target = target.unwrap_or(center);
-            let mut camera = Camera::framing(target, radius, direction, up, projection, w, h);
-            camera.far += center.distance(target);
-            camera
-        }
-    };
-    let forward = camera.target - camera.eye;
-    // Relative to the scene: a molecule in metres is 1e-9 across.
-    if forward.length() <= radius * 1e-6 {
-        return Err(CliError::Camera("--eye and --target coincide".into()));
-    }
-    if forward.normalize().cross(camera.up.normalize_or_zero()).length() < 1e-4 {
-        return Err(CliError::Camera("--up is parallel to the view direction".into()));
-    }
-    Ok(camera)
+    scene.camera_for(&view, Spelling::Flags).map_err(CliError::Camera)
 }
 
 /// One line describing the scene and camera (the eye and target in the file's coordinates, as
@@ -270,14 +220,7 @@ pub fn ms(d: std::time::Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-/// The guard band used unless one is given: the preset's pixel-radius clamp (how far outside
-/// the frame an occluder can matter), at most a quarter of the smaller image side, in whole
-/// multiples of 4 pixels so that the per-pixel rotation pattern (4 x 4) stays where it is and
-/// pixels far from the edges get exactly the values they get without a guard band.
-pub fn default_guard_band(max_radius_px: f32, width: u32, height: u32) -> u32 {
-    let wanted = (max_radius_px.ceil().max(0.0) as u32).div_ceil(4) * 4;
-    wanted.min(width.min(height) / 16 * 4)
-}
+pub use ssrao_core::camera::default_guard_band;
 
 /// The guard band of a `width` x `height` frame: `given`, or [`default_guard_band`]. A given band
 /// wider than the image's larger side is refused (it would multiply the frame's memory for no
