@@ -1,0 +1,175 @@
+"""Screen-space ray-cast ambient occlusion (Varetto 2009) for NumPy depth and normals.
+
+    import numpy as np, ssrao
+    ao = ssrao.ao(depth, normal, fov=50.0)           # (H, W) float32, 1 = open
+    ao = ssrao.ao(depth, focal_px=525.0, depth_scale=0.001, preset="high")
+    scene = ssrao.load("protein.pdb")
+    frame = scene.render(width=640, height=480, passes=("ao", "depth", "normal"))
+    truth = scene.reference(width=640, height=480)
+    ssrao.compare(frame["ao"], truth)                # {'mae': ..., 'ssim': ...}
+
+Everything runs on the CPU, in parallel, with the GIL released. The conventions are those of
+the command line's `ssrao ao` (see `help(ssrao.ao)`); the parameters those of `ssrao render
+--help`, as attributes of `ssrao.AoParams`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from ._ssrao import AoParams, LoadError, Scene, __version__, compare, load
+from ._ssrao import ao as _ao
+from ._ssrao import Scene as _Scene
+
+__all__ = ["AoParams", "LoadError", "Scene", "ao", "compare", "load", "presets", "__version__"]
+
+_BACKENDS = ("auto", "cpu")
+
+
+def presets() -> list:
+    """The names of the presets, fastest first (`AoParams(preset)` builds one)."""
+    return AoParams.presets()
+
+
+def _params(preset: str, params: Optional[AoParams], knobs: dict) -> AoParams:
+    base = params if params is not None else AoParams(preset)
+    return base.replace(**knobs) if knobs else base
+
+
+def ao(
+    depth: Any,
+    normal: Any = None,
+    *,
+    fov: Optional[float] = None,
+    focal_px: Optional[float] = None,
+    ortho_half_height: Optional[float] = None,
+    depth_kind: Optional[str] = None,
+    near: Optional[float] = None,
+    far: Optional[float] = None,
+    depth_scale: Optional[float] = None,
+    depth_denoise: int = 0,
+    normal_encoding: Optional[str] = None,
+    normal_space: str = "view",
+    camera_to_world: Any = None,
+    flip_normal_y: bool = False,
+    flip_normal_z: bool = False,
+    preset: str = "default",
+    params: Optional[AoParams] = None,
+    blur_radius: Optional[int] = None,
+    blur_depth_sigma: Optional[float] = None,
+    **knobs: Any,
+):
+    """Ambient accessibility (1 = open, 0 = occluded) of a depth image, as `ssrao ao` computes it.
+
+    depth: (H, W), or (N, H, W) for a batch (frames run in parallel); any real dtype and
+        layout (float32 C-contiguous is read in place, anything else converted once). Values
+        that are not finite or not positive, and linear depth of 1e9 and beyond (or beyond
+        `far`), are background.
+    normal: optional (H, W, 3) or (3, H, W) (with a leading N for a batch), unit vectors in
+        the camera's space (x right, y up, z toward the viewer) unless normal_space="world".
+        Without it, normals are reconstructed from depth. A normal facing away from the eye
+        is turned toward it; one that is not a direction falls back to the depth's.
+    fov / focal_px / ortho_half_height: the projection of the camera that rendered the
+        depth, exactly one: vertical field of view in degrees, vertical focal length in
+        pixels (fy; the principal point at the image centre), or half the view height of an
+        orthographic camera.
+    depth_kind: "linear" (view depth, the default), "ray-distance" (distance from the eye
+        along each pixel's ray), "normalized" (0 at near, 1 at far), "ndc" (a [0, 1]
+        hardware depth buffer from near to far; far=float("inf") for an infinite far plane)
+        or "reversed-ndc" (1 near, 0 far).
+    near, far: clip planes, needed by "normalized", "ndc" and "reversed-ndc".
+    depth_scale: world units per stored unit (a depth camera's millimetres: 0.001); 0 is no data.
+    depth_denoise: edge-preserving smoothing radius in pixels (at most 32) for noisy depth.
+    normal_encoding: "signed" (components in [-1, 1], the default) or "unsigned" (n * 0.5 + 0.5).
+    normal_space: "view" or "world" (then camera_to_world, a 4x4, 3x4 or 3x3 camera-to-world
+        matrix whose columns are the camera's right, up and backward axes, is needed).
+    flip_normal_y, flip_normal_z: negate a normal component (image-down or left-handed spaces).
+    preset: "fast", "default", "high", ... (see ssrao.presets()); params: an AoParams instead;
+        **knobs: any AoParams attribute on top (directions=16, radius_world=0.5, ...).
+    blur_radius, blur_depth_sigma: the edge-aware blur (default: the estimator's own).
+
+    Returns float32 (H, W) or (N, H, W). Raises ValueError naming the argument at fault.
+    """
+    return _ao(
+        depth,
+        normal,
+        fov=fov,
+        focal_px=focal_px,
+        ortho_half_height=ortho_half_height,
+        depth_kind=depth_kind,
+        near=near,
+        far=far,
+        depth_scale=depth_scale,
+        depth_denoise=depth_denoise,
+        normal_encoding=normal_encoding,
+        normal_space=normal_space,
+        camera_to_world=camera_to_world,
+        flip_normal_y=flip_normal_y,
+        flip_normal_z=flip_normal_z,
+        params=_params(preset, params, knobs),
+        blur_radius=blur_radius,
+        blur_depth_sigma=blur_depth_sigma,
+    )
+
+
+def _render(
+    self: _Scene,
+    *,
+    eye: Any = None,
+    target: Any = None,
+    up: Any = None,
+    fov: float = 45.0,
+    ortho: bool = False,
+    width: int = 1280,
+    height: int = 720,
+    passes: Any = ("ao", "shaded"),
+    preset: str = "default",
+    params: Optional[AoParams] = None,
+    backend: str = "auto",
+    **knobs: Any,
+) -> dict:
+    """Render the scene on the CPU, as `ssrao render --backend cpu` does.
+
+    eye, target, up: three numbers each, in the file's coordinates (the scene's own view
+        without them); fov: vertical, degrees; ortho: an orthographic view of the whole scene.
+    passes: any of "ao" (H, W) ambient accessibility, "shaded" (H, W, 3) linear RGB albedo x
+        AO on white, "depth" (H, W) linear view depth (inf for background), "normal" (H, W, 3)
+        view-space normals facing the eye (0 for background).
+    preset / params / **knobs: as for ssrao.ao.
+    backend: "auto" or "cpu" (the package renders on the CPU; the GPU pipeline is the command
+        line's and the wgpu crate's).
+
+    Returns a dict of float32 arrays, one per pass.
+    """
+    if backend not in _BACKENDS:
+        raise ValueError(f"backend must be one of {_BACKENDS}, got {backend!r}")
+    return self._render(
+        eye=eye,
+        target=target,
+        up=up,
+        fov=fov,
+        ortho=ortho,
+        width=width,
+        height=height,
+        passes=list(passes),
+        params=_params(preset, params, knobs),
+    )
+
+
+_Scene.render = _render
+
+
+def _knob_doc() -> str:
+    lines = [AoParams.__doc__ or "", "", "Parameters (the default preset's values):", ""]
+    default = AoParams()
+    for knob in AoParams.knobs():
+        value = getattr(default, knob["name"])
+        lines.append(f"{knob['name']} = {value!r}  ({knob['expected']})")
+        lines.append(f"    {knob['summary']}")
+    return "\n".join(lines)
+
+
+try:
+    AoParams.__doc__ = _knob_doc()
+except (AttributeError, TypeError):  # an interpreter whose extension types keep their doc
+    pass

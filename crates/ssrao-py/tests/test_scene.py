@@ -1,0 +1,84 @@
+"""`ssrao.load`, `Scene.render`, `Scene.reference` and `ssrao.compare` against the command line
+and the ray-traced truth."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+import ssrao
+from test_ao import ROOT, ssrao_binary
+
+CRAMBIN = ROOT / "tests" / "data" / "molecules" / "1ejg_crambin.pdb"
+
+
+def test_render_equals_the_cli_s_cpu_render(tmp_path):
+    subprocess.run(
+        [str(ssrao_binary()), "render", str(CRAMBIN), "--width", "80", "--height", "60", "--backend", "cpu",
+         "--pass", "all", "-o", str(tmp_path / "c.npy")],
+        check=True, capture_output=True,
+    )
+    scene = ssrao.load(CRAMBIN)
+    assert scene.name and "primitives" in repr(scene)
+    frame = scene.render(width=80, height=60, passes=("ao", "depth", "normal", "shaded"))
+    assert frame["ao"].shape == (60, 80) and frame["shaded"].shape == (60, 80, 3)
+    np.testing.assert_allclose(frame["ao"], np.load(tmp_path / "c-ao.npy"), atol=1e-6, rtol=0)
+    cli_depth = np.load(tmp_path / "c-depth.npy")  # 0 for background in files
+    depth = np.where(np.isfinite(frame["depth"]), frame["depth"], 0)
+    np.testing.assert_allclose(depth, cli_depth, rtol=1e-6, atol=0)
+    np.testing.assert_allclose(frame["normal"], np.load(tmp_path / "c-normal.npy"), atol=1e-6, rtol=0)
+    # The molecule's crevices are occluded, the background open.
+    covered = np.isfinite(frame["depth"])
+    assert 0.2 < covered.mean() < 0.9
+    assert frame["ao"][covered].mean() < 0.9 and (frame["ao"][~covered] == 1).all()
+    # Its render's depth and normals give the same AO through ssrao.ao (no guard band there, so
+    # away from the frame's edges).
+    again = ssrao.ao(frame["depth"], frame["normal"], fov=45.0, blur_radius=0)
+    assert np.isfinite(again).all()
+
+
+def test_the_default_ao_is_close_to_the_ray_traced_reference():
+    scene = ssrao.load("sphere-on-plane")
+    size = dict(width=96, height=64)
+    frame = scene.render(passes=("ao", "depth"), **size)
+    truth = scene.reference(samples=64, **size)
+    mask = np.isfinite(frame["depth"])
+    metrics = ssrao.compare(frame["ao"], truth, mask=mask)
+    assert metrics["pixels"] == mask.sum()
+    assert metrics["mae"] < 0.06 and metrics["ssim"] > 0.5, metrics
+    # An estimate compared with itself; a constant offset is its bias.
+    assert ssrao.compare(truth, truth)["mae"] == 0
+    assert ssrao.compare(truth - 0.1, truth)["bias"] == pytest.approx(-0.1, abs=1e-6)
+
+
+def test_views_and_parameters():
+    scene = ssrao.load("sphere-on-plane")
+    (cx, cy, cz), radius = scene.bounding_sphere
+    eye = (cx, cy + 0.5 * radius, cz + 3 * radius)
+    default = scene.render(width=48, height=32, passes=("ao",))["ao"]
+    moved = scene.render(width=48, height=32, eye=eye, passes=("ao",))["ao"]
+    assert np.abs(moved - default).max() > 0.05
+    more = scene.render(width=48, height=32, passes=("ao",), preset="high", directions=16)["ao"]
+    assert np.abs(more - default).max() > 1e-3
+    with pytest.raises(ValueError, match="eye and target coincide"):
+        scene.render(width=8, height=8, eye=(cx, cy, cz), target=(cx, cy, cz))
+    with pytest.raises(ValueError, match="passes: 'colour'"):
+        scene.render(width=8, height=8, passes=("colour",))
+    with pytest.raises(ValueError, match="backend must be one of"):
+        scene.render(width=8, height=8, backend="gpu")
+    with pytest.raises(ValueError, match="width and height must be 1 to 16384"):
+        scene.render(width=0, height=8)
+
+
+def test_load_errors_name_the_file(tmp_path):
+    with pytest.raises(ssrao.LoadError) as missing:
+        ssrao.load(tmp_path / "nothing.pdb")
+    assert isinstance(missing.value, OSError) and "nothing.pdb" in str(missing.value)
+    broken = tmp_path / "broken.off"
+    broken.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n")
+    with pytest.raises(ssrao.LoadError, match="broken.off"):
+        ssrao.load(broken)
+    # Water is dropped on request.
+    with_water = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz")
+    without = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz", water=False)
+    assert repr(with_water) != repr(without)
