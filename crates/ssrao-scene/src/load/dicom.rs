@@ -17,25 +17,50 @@ use std::path::{Path, PathBuf};
 
 /// Refuses a DICOM file one of whose elements claims more bytes than the file holds after it:
 /// dicom-rs zero-fills a value's claimed length before reading it, so a 1 KB file claiming
-/// 4 GiB took 4 GB of memory and seconds. The elements are walked as explicit or implicit VR
-/// little endian (the transfer syntax of the meta group), into sequences and items, over the
-/// fragments of encapsulated pixel data, an unknown VR read as dicom-rs reads it (as UN); a file
-/// the walk cannot follow (big endian, deflated) is left to dicom-rs. `mark` is the offset of the
-/// `DICM` mark ([`dicom_mark`]); the meta group follows it.
+/// 4 GiB took 4 GB of memory and seconds. The elements are walked as dicom-rs reads them: the meta
+/// group as explicit VR little endian, the data set in the transfer syntax it names (explicit or
+/// implicit VR, little or big endian), into sequences and items, over the fragments of
+/// encapsulated pixel data, an unknown VR as UN and an unknown item tag as an element of a 4-byte
+/// length. A deflated data set is left to dicom-rs (it inflates what it reads). `mark` is the
+/// offset of the `DICM` mark ([`dicom_mark`]); the meta group follows it.
 fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), LoadError> {
     const UNDEFINED: u32 = u32::MAX;
-    let u16_at = |at: usize| bytes.get(at..at + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
-    let u32_at = |at: usize| {
-        bytes
-            .get(at..at + 4)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    let u16_at = |at: usize, big: bool| {
+        bytes.get(at..at + 2).map(|b| {
+            let b = [b[0], b[1]];
+            if big {
+                u16::from_be_bytes(b)
+            } else {
+                u16::from_le_bytes(b)
+            }
+        })
+    };
+    let u32_at = |at: usize, big: bool| {
+        bytes.get(at..at + 4).map(|b| {
+            let b = [b[0], b[1], b[2], b[3]];
+            if big {
+                u32::from_be_bytes(b)
+            } else {
+                u32::from_le_bytes(b)
+            }
+        })
     };
     let (mut at, mut implicit, mut in_fragments) = (mark + 4, false, false);
-    while let (Some(group), Some(element)) = (u16_at(at), u16_at(at + 2)) {
+    // The data set's byte order, and whether the walk is past the meta group.
+    let (mut big_endian_syntax, mut in_meta) = (false, true);
+    loop {
+        // The meta group is little endian whatever the transfer syntax.
+        in_meta = in_meta && u16_at(at, false) == Some(0x0002);
+        let big = big_endian_syntax && !in_meta;
+        let (Some(group), Some(element)) = (u16_at(at, big), u16_at(at + 2, big)) else {
+            break;
+        };
         let start = at;
         if group == 0xFFFE {
             // Items and delimiters: a tag and a 4-byte length, no VR.
-            let Some(length) = u32_at(at + 4) else { return Ok(()) };
+            let Some(length) = u32_at(at + 4, big) else {
+                return Ok(());
+            };
             at += 8;
             match element {
                 0xE0DD => in_fragments = false,
@@ -56,7 +81,16 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
                         return Err(too_long(path, group, element, length, start, bytes.len()));
                     }
                 }
-                _ => return Ok(()),
+                // Any other tag of the item group: dicom-rs reads its claimed length as a value.
+                _ => {
+                    if length == UNDEFINED {
+                        return Ok(());
+                    }
+                    if length as usize > bytes.len() - at {
+                        return Err(too_long(path, group, element, length, start, bytes.len()));
+                    }
+                    at += length as usize;
+                }
             }
             continue;
         }
@@ -93,15 +127,17 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             );
             let long = !short;
             let length = if long {
-                u32_at(at + 8)
+                u32_at(at + 8, big)
             } else {
-                u16_at(at + 6).map(u32::from)
+                u16_at(at + 6, big).map(u32::from)
             };
             let Some(length) = length else { return Ok(()) };
             at += if long { 12 } else { 8 };
             (length, vr)
         } else {
-            let Some(length) = u32_at(at + 4) else { return Ok(()) };
+            let Some(length) = u32_at(at + 4, big) else {
+                return Ok(());
+            };
             at += 8;
             (length, *b"  ")
         };
@@ -118,8 +154,9 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             let syntax = String::from_utf8_lossy(&bytes[at..at + length as usize]);
             match syntax.trim_end_matches(['\0', ' ']) {
                 "1.2.840.10008.1.2" => implicit = true,
-                // Big endian and deflated data sets are not walked.
-                "1.2.840.10008.1.2.2" | "1.2.840.10008.1.2.1.99" => return Ok(()),
+                "1.2.840.10008.1.2.2" => big_endian_syntax = true,
+                // A deflated data set is not walked.
+                "1.2.840.10008.1.2.1.99" => return Ok(()),
                 _ => {}
             }
         }
@@ -457,6 +494,23 @@ mod tests {
         sequence.extend([0xFE, 0xFF, 0x00, 0xE0]);
         sequence.extend(0x1000_0000u32.to_le_bytes());
         assert!(check_element_lengths(Path::new("s.dcm"), &dicom(explicit, &sequence), 128).is_err());
+        // Found by the fuzz target's short run: an item-group tag that is neither an item nor
+        // a delimiter, (FFFE,FFFF), whose 4-byte length dicom-rs allocated (3.9 GB).
+        let mut odd_item = vec![0xFE, 0xFF, 0xFF, 0xFF];
+        odd_item.extend(0xF7FF_FFFFu32.to_le_bytes());
+        let error = check_element_lengths(Path::new("o.dcm"), &dicom(explicit, &odd_item), 128).unwrap_err();
+        assert!(error.to_string().contains("(FFFE,FFFF)"), "{error}");
+        // Explicit VR big endian: the data set's tags and lengths read in its byte order.
+        let mut big = vec![0x00, 0x10, 0x00, 0x10, b'O', b'B', 0, 0];
+        big.extend(0x7FFF_0000u32.to_be_bytes());
+        let error = check_element_lengths(Path::new("b.dcm"), &dicom("1.2.840.10008.1.2.2", &big), 128).unwrap_err();
+        assert!(
+            error.to_string().contains("(0010,0010)") && error.to_string().contains("2147418112"),
+            "{error}"
+        );
+        let mut big_name = vec![0x00, 0x10, 0x00, 0x10, b'P', b'N', 0, 4];
+        big_name.extend(b"Doe^");
+        check_element_lengths(Path::new("b.dcm"), &dicom("1.2.840.10008.1.2.2", &big_name), 128).unwrap();
         // What a well-formed file holds passes: a short string, a sequence with an item and its
         // delimiters, encapsulated pixel data with an offset table and a fragment.
         let mut good = vec![0x10, 0x00, 0x10, 0x00, b'P', b'N', 4, 0];
