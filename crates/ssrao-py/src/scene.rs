@@ -1,6 +1,7 @@
 //! `ssrao.load` and `ssrao.Scene`: a file (or a built-in scene) loaded as `ssrao render` loads
-//! it, rendered on the CPU as `ssrao render --backend cpu` renders it (the ray-cast G-buffer with
-//! the default guard band, the kernel, the blur, the composite), and its ray-traced reference.
+//! it, rendered as `ssrao render` renders it (the G-buffer with the default guard band, the
+//! kernel, the blur, the composite; on the CPU by ray casting, or on the GPU through
+//! `ssrao_wgpu::Renderer`), and its ray-traced reference.
 
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -11,6 +12,7 @@ use ssrao_core::{blur_ao, compute_ao, AoImage, BlurParams, Camera, GBuffer, Shad
 use ssrao_scene::{LoadOptions, ViewRequest};
 use ssrao_trace::{reference_ao, render_gbuffer_with, ReferenceParams, Tracer};
 use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
 
 use crate::params::AoParams as PyParams;
 use crate::LoadError;
@@ -111,9 +113,37 @@ impl Scene {
     }
 }
 
-/// The frame's G-buffer and blurred AO on the CPU, rendered with the default guard band and cut
-/// back to the frame, as `ssrao render --backend cpu` renders them.
-fn render_cpu(scene: &ssrao_scene::Scene, frame: &Frame) -> Result<(GBuffer, AoImage), String> {
+/// Where a frame is rendered.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Backend {
+    /// A hardware GPU where there is one, else the CPU (a software adapter runs ssrao's shaders
+    /// several times slower than its CPU kernel).
+    Auto,
+    /// Any adapter, software ones included; an error without one.
+    Gpu,
+    /// The CPU.
+    Cpu,
+}
+
+/// The process's GPU renderer, made on first use: `Err` says why there is none.
+fn renderer() -> &'static Result<Mutex<ssrao_wgpu::Renderer>, String> {
+    static RENDERER: OnceLock<Result<Mutex<ssrao_wgpu::Renderer>, String>> = OnceLock::new();
+    RENDERER.get_or_init(|| {
+        ssrao_wgpu::GpuContext::new()
+            .map(|ctx| Mutex::new(ssrao_wgpu::Renderer::new(ctx)))
+            .map_err(|e| e.to_string())
+    })
+}
+
+/// The frame's G-buffer, blurred AO and composite (`shading` on `background`), rendered with the
+/// default guard band and cut back to the frame, as `ssrao render` renders them.
+fn render_frame(
+    scene: &ssrao_scene::Scene,
+    frame: &Frame,
+    backend: Backend,
+    shading: ShadingMode,
+    background: [f32; 3],
+) -> Result<(GBuffer, AoImage, Vec<[f32; 3]>), String> {
     let camera = &frame.camera;
     let params = &frame.params;
     let guard =
@@ -121,12 +151,68 @@ fn render_cpu(scene: &ssrao_scene::Scene, frame: &Frame) -> Result<(GBuffer, AoI
     let guarded = camera.with_guard_band(guard);
     let guarded_params = params.for_guard_band(camera, &guarded);
     let blur = BlurParams::for_estimator(params.estimator).scaled(params.clamp_scale_for(camera.height));
-    let tracer = Tracer::new(scene);
-    let gbuffer = render_gbuffer_with(&tracer, &guarded);
-    let ao = compute_ao(&gbuffer, &guarded, frame.bounding_radius, &guarded_params).map_err(|e| e.to_string())?;
-    let ao = blur_ao(&ao, &gbuffer, &blur);
+    let gpu = match backend {
+        Backend::Cpu => None,
+        Backend::Auto | Backend::Gpu => match renderer() {
+            Ok(renderer) => {
+                let renderer = renderer
+                    .lock()
+                    .map_err(|_| "the GPU renderer failed in another call".to_string())?;
+                let side = guarded.width.max(guarded.height);
+                let fits = side <= renderer.ctx.device.limits().max_texture_dimension_2d;
+                let wanted = backend == Backend::Gpu || !renderer.ctx.is_software();
+                (wanted && (fits || backend == Backend::Gpu)).then_some(renderer)
+            }
+            Err(reason) if backend == Backend::Gpu => {
+                return Err(format!(
+                    "backend='gpu': {reason}; install a Vulkan, Metal or DX12 driver \
+                     (on Debian, mesa-vulkan-drivers gives the software lavapipe) or use backend='cpu'"
+                ))
+            }
+            Err(_) => None,
+        },
+    };
+    let (gbuffer, ao, colors) = match gpu {
+        Some(mut renderer) => {
+            let error = |e: ssrao_wgpu::GpuError| format!("GPU backend: {e}");
+            let scene_gpu = renderer.upload(scene).map_err(error)?;
+            let options = ssrao_wgpu::RenderOptions {
+                params: guarded_params,
+                blur,
+                shading,
+                background,
+                stored_positions: true,
+                per_vertex: false,
+                colors: true,
+            };
+            renderer
+                .render(
+                    ssrao_wgpu::FrameSource::Scene(&scene_gpu),
+                    &guarded,
+                    frame.bounding_radius,
+                    &options,
+                )
+                .map_err(error)?;
+            let output = renderer.read_frame().map_err(error)?;
+            (output.gbuffer, output.ao, Some(output.color))
+        }
+        None => {
+            let tracer = Tracer::new(scene);
+            let gbuffer = render_gbuffer_with(&tracer, &guarded);
+            let ao =
+                compute_ao(&gbuffer, &guarded, frame.bounding_radius, &guarded_params).map_err(|e| e.to_string())?;
+            let ao = blur_ao(&ao, &gbuffer, &blur);
+            (gbuffer, ao, None)
+        }
+    };
     let (w, h) = (camera.width, camera.height);
-    Ok((gbuffer.crop(guard, guard, w, h), ao.crop(guard, guard, w, h)))
+    let (gbuffer, ao) = (gbuffer.crop(guard, guard, w, h), ao.crop(guard, guard, w, h));
+    // The CPU composites the frame as cut back, as `ssrao render` does.
+    let colors = match colors {
+        Some(colors) => ssrao_core::crop_window(&colors, guarded.width, guard, guard, w, h),
+        None => ssrao_core::composite(&gbuffer, &ao, camera, shading, background),
+    };
+    Ok((gbuffer, ao, colors))
 }
 
 /// `values` as an array of `shape`.
@@ -155,15 +241,17 @@ impl Scene {
         self.inner.warnings.clone()
     }
 
-    /// Renders the scene on the CPU (`Scene.render` in Python takes a preset and knobs and calls
-    /// this). Returns a dict of float32 arrays, one per pass asked for:
-    /// `ao` (H, W) ambient accessibility, 1 = open; `shaded` (H, W, 3) linear RGB, albedo x AO;
+    /// Renders the scene (`Scene.render` in Python takes a preset and knobs and calls this).
+    /// Returns a dict of float32 arrays, one per pass asked for:
+    /// `ao` (H, W) ambient accessibility, 1 = open; `shaded` (H, W, 3) linear RGB in `shading`
+    /// (`ssrao render --shading`'s modes) on white;
     /// `depth` (H, W) linear view depth, inf for background; `normal` (H, W, 3) view-space unit
     /// normals facing the eye (0 for background). `eye`, `target` and `up` are in the file's
     /// coordinates (the scene's own view without them).
     #[pyo3(name = "_render", signature = (
         *, eye = None, target = None, up = None, fov = 45.0, ortho = false, width = 1280,
-        height = 720, passes = vec!["ao".to_string(), "shaded".to_string()], params = None
+        height = 720, passes = vec!["ao".to_string(), "shaded".to_string()], params = None,
+        shading = "lambert", backend = "auto"
     ))]
     #[allow(clippy::too_many_arguments)]
     fn render<'py>(
@@ -178,7 +266,22 @@ impl Scene {
         height: u32,
         passes: Vec<String>,
         params: Option<PyParams>,
+        shading: &str,
+        backend: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let shading: ShadingMode = shading
+            .parse()
+            .map_err(|e: String| PyValueError::new_err(format!("shading: {e}")))?;
+        let backend = match backend {
+            "auto" => Backend::Auto,
+            "gpu" => Backend::Gpu,
+            "cpu" => Backend::Cpu,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "backend must be 'auto', 'gpu' or 'cpu', got '{other}'"
+                )))
+            }
+        };
         for pass in &passes {
             if !["ao", "shaded", "depth", "normal"].contains(&pass.as_str()) {
                 return Err(PyValueError::new_err(format!(
@@ -188,21 +291,17 @@ impl Scene {
         }
         let frame = self.frame(eye, target, up, fov, ortho, (width, height), params)?;
         let wants = |name: &str| passes.iter().any(|p| p == name);
-        let (shaded, depth, normal) = (wants("shaded"), wants("depth"), wants("normal"));
+        let (depth, normal) = (wants("depth"), wants("normal"));
+        // On white, as `ssrao render`'s default background.
         let (gbuffer, ao, colors) = py
-            .detach(|| {
-                let (gbuffer, ao) = render_cpu(&self.inner, &frame)?;
-                let colors =
-                    shaded.then(|| ssrao_core::composite(&gbuffer, &ao, &frame.camera, ShadingMode::Flat, [1.0; 3]));
-                Ok::<_, String>((gbuffer, ao, colors))
-            })
+            .detach(|| render_frame(&self.inner, &frame, backend, shading, [1.0; 3]))
             .map_err(PyValueError::new_err)?;
         let (h, w) = (height as usize, width as usize);
         let result = PyDict::new(py);
         if wants("ao") {
             result.set_item("ao", array(py, ao.data, &[h, w])?)?;
         }
-        if let Some(colors) = colors {
+        if wants("shaded") {
             result.set_item("shaded", array(py, colors.into_flattened(), &[h, w, 3])?)?;
         }
         if depth {

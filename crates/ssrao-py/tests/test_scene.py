@@ -20,13 +20,14 @@ def test_render_equals_the_cli_s_cpu_render(tmp_path):
     )
     scene = ssrao.load(CRAMBIN)
     assert scene.name and "primitives" in repr(scene)
-    frame = scene.render(width=80, height=60, passes=("ao", "depth", "normal", "shaded"))
+    frame = scene.render(width=80, height=60, passes=("ao", "depth", "normal", "shaded"), backend="cpu")
     assert frame["ao"].shape == (60, 80) and frame["shaded"].shape == (60, 80, 3)
     np.testing.assert_allclose(frame["ao"], np.load(tmp_path / "c-ao.npy"), atol=1e-6, rtol=0)
     cli_depth = np.load(tmp_path / "c-depth.npy")  # 0 for background in files
     depth = np.where(np.isfinite(frame["depth"]), frame["depth"], 0)
     np.testing.assert_allclose(depth, cli_depth, rtol=1e-6, atol=0)
     np.testing.assert_allclose(frame["normal"], np.load(tmp_path / "c-normal.npy"), atol=1e-6, rtol=0)
+    np.testing.assert_allclose(frame["shaded"], np.load(tmp_path / "c-shaded.npy"), atol=1e-6, rtol=0)
     # The molecule's crevices are occluded, the background open.
     covered = np.isfinite(frame["depth"])
     assert 0.2 < covered.mean() < 0.9
@@ -64,8 +65,10 @@ def test_views_and_parameters():
         scene.render(width=8, height=8, eye=(cx, cy, cz), target=(cx, cy, cz))
     with pytest.raises(ValueError, match="passes: 'colour'"):
         scene.render(width=8, height=8, passes=("colour",))
-    with pytest.raises(ValueError, match="backend must be one of"):
-        scene.render(width=8, height=8, backend="gpu")
+    with pytest.raises(ValueError, match="backend must be 'auto', 'gpu' or 'cpu'"):
+        scene.render(width=8, height=8, backend="metal")
+    with pytest.raises(ValueError, match="shading: unknown shading 'glossy'"):
+        scene.render(width=8, height=8, shading="glossy")
     with pytest.raises(ValueError, match="width and height must be 1 to 16384"):
         scene.render(width=0, height=8)
 
@@ -82,3 +85,17 @@ def test_load_errors_name_the_file(tmp_path):
     with_water = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz")
     without = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz", water=False)
     assert repr(with_water) != repr(without)
+
+
+def test_the_gpu_backend_matches_the_cpu():
+    """On the adapter the machine has (lavapipe in CI, where a missing adapter fails the test)."""
+    scene = ssrao.load(CRAMBIN)
+    size = dict(width=64, height=48, passes=("ao", "depth", "shaded"))
+    gpu = scene.render(backend="gpu", **size)
+    cpu = scene.render(backend="cpu", **size)
+    both = np.isfinite(gpu["depth"]) & np.isfinite(cpu["depth"])
+    # Silhouettes may differ by a pixel between the rasteriser and the ray caster.
+    assert (np.isfinite(gpu["depth"]) != np.isfinite(cpu["depth"])).mean() < 0.02
+    assert np.abs(gpu["depth"][both] - cpu["depth"][both]).max() < 1e-3 * np.nanmax(cpu["depth"][both])
+    assert np.abs(gpu["ao"][both] - cpu["ao"][both]).mean() < 0.01
+    assert np.abs(gpu["shaded"][both] - cpu["shaded"][both]).mean() < 0.01

@@ -8,7 +8,8 @@
     truth = scene.reference(width=640, height=480)
     ssrao.compare(frame["ao"], truth)                # {'mae': ..., 'ssim': ...}
 
-Everything runs on the CPU, in parallel, with the GIL released. The conventions are those of
+`ssrao.ao` runs on the CPU; `Scene.render` on a hardware GPU where there is one (wgpu), else
+on the CPU; both in parallel with the GIL released. The conventions are those of
 the command line's `ssrao ao` (see `help(ssrao.ao)`); the parameters those of `ssrao render
 --help`, as attributes of `ssrao.AoParams`.
 """
@@ -22,9 +23,6 @@ from ._ssrao import ao as _ao
 from ._ssrao import Scene as _Scene
 
 __all__ = ["AoParams", "LoadError", "Scene", "ao", "compare", "load", "presets", "__version__"]
-
-_BACKENDS = ("auto", "cpu")
-
 
 def presets() -> list:
     """The names of the presets, fastest first (`AoParams(preset)` builds one)."""
@@ -125,24 +123,24 @@ def _render(
     passes: Any = ("ao", "shaded"),
     preset: str = "default",
     params: Optional[AoParams] = None,
+    shading: str = "lambert",
     backend: str = "auto",
     **knobs: Any,
 ) -> dict:
-    """Render the scene on the CPU, as `ssrao render --backend cpu` does.
+    """Render the scene as `ssrao render` does.
 
     eye, target, up: three numbers each, in the file's coordinates (the scene's own view
         without them); fov: vertical, degrees; ortho: an orthographic view of the whole scene.
-    passes: any of "ao" (H, W) ambient accessibility, "shaded" (H, W, 3) linear RGB albedo x
-        AO on white, "depth" (H, W) linear view depth (inf for background), "normal" (H, W, 3)
-        view-space normals facing the eye (0 for background).
+    passes: any of "ao" (H, W) ambient accessibility, "shaded" (H, W, 3) linear RGB on white,
+        "depth" (H, W) linear view depth (inf for background), "normal" (H, W, 3) view-space
+        normals facing the eye (0 for background).
     preset / params / **knobs: as for ssrao.ao.
-    backend: "auto" or "cpu" (the package renders on the CPU; the GPU pipeline is the command
-        line's and the wgpu crate's).
+    shading: "ao", "flat", "lambert", "sh" or "sh:PROBE", as `ssrao render --shading`.
+    backend: "auto" (a hardware GPU where there is one, else the CPU), "gpu" (any adapter,
+        software ones included; ValueError without one) or "cpu".
 
     Returns a dict of float32 arrays, one per pass.
     """
-    if backend not in _BACKENDS:
-        raise ValueError(f"backend must be one of {_BACKENDS}, got {backend!r}")
     return self._render(
         eye=eye,
         target=target,
@@ -153,6 +151,8 @@ def _render(
         height=height,
         passes=list(passes),
         params=_params(preset, params, knobs),
+        shading=shading,
+        backend=backend,
     )
 
 

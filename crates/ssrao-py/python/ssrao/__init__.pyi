@@ -100,10 +100,11 @@ class Scene:
         passes: Sequence[Pass] = ("ao", "shaded"),
         preset: str = "default",
         params: Optional[AoParams] = None,
-        backend: Literal["auto", "cpu"] = "auto",
+        shading: str = "lambert",
+        backend: Literal["auto", "gpu", "cpu"] = "auto",
         **knobs: Any,
     ) -> Dict[str, Float32Array]:
-        """Render on the CPU: a dict of float32 arrays, one per pass."""
+        """Render as `ssrao render` does: a dict of float32 arrays, one per pass."""
     def reference(
         self,
         *,
