@@ -86,3 +86,12 @@ def test_the_stubs_declare_every_knob_and_function():
     stub_ao = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "ao")
     stub_names = {a.arg for a in stub_ao.args.args + stub_ao.args.kwonlyargs}
     assert stub_names == set(inspect.signature(ssrao.ao).parameters) - {"knobs"}
+
+
+def test_presets_as_an_enum():
+    assert [p.value for p in ssrao.Preset] == ssrao.presets()
+    assert ssrao.Preset.HIGH == "high" and ssrao.Preset.HIGH.params() == ssrao.AoParams("high")
+    tree = ast.parse(STUB.read_text())
+    stub = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Preset")
+    declared = [n.targets[0].id for n in stub.body if isinstance(n, ast.Assign)]
+    assert declared == [p.name for p in ssrao.Preset]

@@ -42,7 +42,7 @@ def test_the_default_ao_is_close_to_the_ray_traced_reference():
     scene = ssrao.load("sphere-on-plane")
     size = dict(width=96, height=64)
     frame = scene.render(passes=("ao", "depth"), **size)
-    truth = scene.reference(samples=64, **size)
+    truth = ssrao.reference(scene, samples=64, **size)
     mask = np.isfinite(frame["depth"])
     metrics = ssrao.compare(frame["ao"], truth, mask=mask)
     assert metrics["pixels"] == mask.sum()
@@ -59,7 +59,7 @@ def test_views_and_parameters():
     default = scene.render(width=48, height=32, passes=("ao",))["ao"]
     moved = scene.render(width=48, height=32, eye=eye, passes=("ao",))["ao"]
     assert np.abs(moved - default).max() > 0.05
-    more = scene.render(width=48, height=32, passes=("ao",), preset="high", directions=16)["ao"]
+    more = scene.render(width=48, height=32, passes=("ao",), preset=ssrao.Preset.HIGH, directions=16)["ao"]
     assert np.abs(more - default).max() > 1e-3
     with pytest.raises(ValueError, match="eye and target coincide"):
         scene.render(width=8, height=8, eye=(cx, cy, cz), target=(cx, cy, cz))

@@ -5,7 +5,7 @@
     ao = ssrao.ao(depth, focal_px=525.0, depth_scale=0.001, preset="high")
     scene = ssrao.load("protein.pdb")
     frame = scene.render(width=640, height=480, passes=("ao", "depth", "normal"))
-    truth = scene.reference(width=640, height=480)
+    truth = ssrao.reference(scene, width=640, height=480)
     ssrao.compare(frame["ao"], truth)                # {'mae': ..., 'ssim': ...}
 
 `ssrao.ao` runs on the CPU; `Scene.render` on a hardware GPU where there is one (wgpu), else
@@ -16,21 +16,33 @@ the command line's `ssrao ao` (see `help(ssrao.ao)`); the parameters those of `s
 
 from __future__ import annotations
 
+import enum
 from typing import Any, Optional
 
 from ._ssrao import AoParams, LoadError, Scene, __version__, compare, load
 from ._ssrao import ao as _ao
 from ._ssrao import Scene as _Scene
 
-__all__ = ["AoParams", "LoadError", "Scene", "ao", "compare", "load", "presets", "__version__"]
+__all__ = [
+    "AoParams", "LoadError", "Preset", "Scene", "ao", "compare", "load", "presets", "reference", "__version__",
+]
+
+Preset = enum.Enum("Preset", {name.upper(): name for name in AoParams.presets()}, type=str)
+Preset.__doc__ = """The presets by name (`Preset.HIGH == "high"`); `Preset.HIGH.params()` is its AoParams."""
+Preset.params = lambda self: AoParams(self.value)
 
 def presets() -> list:
     """The names of the presets, fastest first (`AoParams(preset)` builds one)."""
     return AoParams.presets()
 
 
+def reference(scene: _Scene, **view: Any):
+    """Ray-traced AO of a scene's view: `scene.reference(**view)` (see `help(ssrao.Scene.reference)`)."""
+    return scene.reference(**view)
+
+
 def _params(preset: str, params: Optional[AoParams], knobs: dict) -> AoParams:
-    base = params if params is not None else AoParams(preset)
+    base = params if params is not None else AoParams(str(preset.value if isinstance(preset, Preset) else preset))
     return base.replace(**knobs) if knobs else base
 
 

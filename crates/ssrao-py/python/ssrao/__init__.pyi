@@ -1,5 +1,6 @@
 """Type stubs of the ssrao package (the extension module `ssrao._ssrao` and its wrappers)."""
 
+from enum import Enum
 from os import PathLike
 from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
 
@@ -120,6 +121,20 @@ class Scene:
         seed: int = 1,
     ) -> Float32Array:
         """Ray-traced AO within the world radius (default a tenth of the bounding radius)."""
+
+class Preset(str, Enum):
+    """The presets by name; `Preset.HIGH.params()` is its AoParams."""
+
+    FAST = "fast"
+    SEED = "seed"
+    HORIZON = "horizon"
+    DEFAULT = "default"
+    HIGH = "high"
+    AUTHOR = "author"
+    def params(self) -> AoParams: ...
+
+def reference(scene: Scene, **view: Any) -> Float32Array:
+    """Ray-traced AO of a scene's view: `scene.reference(**view)`."""
 
 def presets() -> List[str]:
     """The names of the presets, fastest first."""
