@@ -24,11 +24,12 @@ pub struct Scene {
     inner: ssrao_scene::Scene,
 }
 
-/// `ssrao.load(path, *, water=True, hydrogens=True, references_anywhere=False)`: a file in any of
-/// the formats `ssrao render` reads, or a built-in scene by name (`"spheres"`, ...). Raises
-/// `ssrao.LoadError` (an `OSError`) naming the file.
+/// `ssrao.load(path, *, water=False, hydrogens=True, references_anywhere=False)`: a file in any of
+/// the formats `ssrao render` reads, or a built-in scene by name (`"room"`, ...). Molecules'
+/// waters are left out unless `water=True`, as on the command line. Raises `ssrao.LoadError` (an
+/// `OSError`) naming the file.
 #[pyfunction]
-#[pyo3(signature = (path, *, water = true, hydrogens = true, references_anywhere = false))]
+#[pyo3(signature = (path, *, water = false, hydrogens = true, references_anywhere = false))]
 pub(crate) fn load(
     py: Python<'_>,
     path: &Bound<'_, PyAny>,

@@ -81,9 +81,9 @@ def test_load_errors_name_the_file(tmp_path):
     broken.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n")
     with pytest.raises(ssrao.LoadError, match="broken.off"):
         ssrao.load(broken)
-    # Water is dropped on request.
-    with_water = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz")
-    without = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz", water=False)
+    # Waters are left out unless asked for, as on the command line.
+    without = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz")
+    with_water = ssrao.load(ROOT / "tests" / "data" / "molecules" / "3o21.pdb.gz", water=True)
     assert repr(with_water) != repr(without)
 
 

@@ -47,8 +47,12 @@ pub struct SceneArgs {
     /// Built-in scene (when no file is given): default, sphere-on-plane, room, slabs, lattice.
     #[arg(long, default_value = "default")]
     pub scene: String,
-    /// Molecules: leave out water.
-    #[arg(long)]
+    /// Molecules: draw water molecules, which are left out by default (their oxygens speckle a
+    /// protein's surface in red).
+    #[arg(long, overrides_with = "no_water")]
+    pub water: bool,
+    /// Molecules: leave out water (the default).
+    #[arg(long, hide = true)]
     pub no_water: bool,
     /// Molecules: leave out hydrogens.
     #[arg(long)]

@@ -104,7 +104,7 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
             }
             let options = LoadOptions {
                 molecule: MoleculeOptions {
-                    drop_water: args.no_water,
+                    drop_water: !args.water,
                     drop_hydrogens: args.no_hydrogens,
                     coloring: if args.color_by_chain {
                         ssrao_scene::load::MoleculeColoring::Chain

@@ -500,3 +500,29 @@ fn a_mesh_in_any_units_gives_the_same_ao() {
         );
     }
 }
+
+/// Waters are left out unless asked for: 3o21's 578 water oxygens speckled its surface in red.
+#[test]
+fn waters_are_left_out_unless_asked_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = data("molecules/3o21.pdb.gz");
+    let spheres = |extra: &[&str]| {
+        let mut args = vec![
+            "render",
+            &file,
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--backend",
+            "cpu",
+            "-o",
+            "w.png",
+        ];
+        args.extend(extra);
+        String::from_utf8_lossy(&ssrao_ok(dir.path(), &args).stdout).into_owned()
+    };
+    assert!(spheres(&[]).contains("12215 spheres"));
+    assert!(spheres(&["--water"]).contains("12793 spheres"));
+    assert!(spheres(&["--water", "--no-water"]).contains("12215 spheres"));
+}

@@ -167,7 +167,7 @@ def ao(
 def load(
     path: Union[str, "PathLike[str]"],
     *,
-    water: bool = True,
+    water: bool = False,
     hydrogens: bool = True,
     references_anywhere: bool = False,
 ) -> Scene:
