@@ -142,16 +142,39 @@ pub fn cpk_color(element: &str) -> [f32; 3] {
     }
 }
 
-pub(super) const CHAIN_PALETTE: [[f32; 3]; 8] = [
-    [0.35, 0.55, 0.85],
-    [0.85, 0.55, 0.35],
-    [0.45, 0.75, 0.45],
-    [0.8, 0.4, 0.5],
-    [0.6, 0.5, 0.8],
-    [0.75, 0.7, 0.35],
-    [0.35, 0.7, 0.75],
-    [0.7, 0.7, 0.7],
-];
+/// The colour (linear RGB) of the `index`-th chain (or atom type) of a file: distinct for any
+/// number of chains, as the ribosome's 74 need. Hues step by the golden angle round the OKLab
+/// hue circle (perceptually even), so neighbours in the file's order are far apart and no hue
+/// repeats; the lightness cycles over three levels so that chains of close hues still differ.
+/// Lightness and chroma stay inside the sRGB gamut at every hue (no clamping), light enough for
+/// the AO to read on every chain.
+pub(super) fn chain_color(index: usize) -> [f32; 3] {
+    const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653; // radians: pi (3 - sqrt 5)
+    const LIGHTNESS: [f64; 3] = [0.70, 0.62, 0.78];
+    const CHROMA: f64 = 0.10;
+    // The first chain blue-ish, as the palette before it.
+    let hue = 4.0 + index as f64 * GOLDEN_ANGLE;
+    let (l, a, b) = (LIGHTNESS[index % 3], CHROMA * hue.cos(), CHROMA * hue.sin());
+    oklab_to_linear_srgb(l, a, b)
+}
+
+/// OKLab to linear sRGB (Ottosson 2020), clamped to [0, 1].
+fn oklab_to_linear_srgb(l: f64, a: f64, b: f64) -> [f32; 3] {
+    oklab_to_linear_srgb_unclamped(l, a, b).map(|c| c.clamp(0.0, 1.0) as f32)
+}
+
+/// OKLab to linear sRGB, outside [0, 1] where the colour is outside the gamut.
+fn oklab_to_linear_srgb_unclamped(l: f64, a: f64, b: f64) -> [f64; 3] {
+    let l_ = l + 0.396_337_777_4 * a + 0.215_803_757_3 * b;
+    let m_ = l - 0.105_561_345_8 * a - 0.063_854_172_8 * b;
+    let s_ = l - 0.089_484_177_5 * a - 1.291_485_548_0 * b;
+    let (l3, m3, s3) = (l_ * l_ * l_, m_ * m_ * m_, s_ * s_ * s_);
+    [
+        4.076_741_662_1 * l3 - 3.307_711_591_3 * m3 + 0.230_969_929_2 * s3,
+        -1.268_438_004_6 * l3 + 2.609_757_401_1 * m3 - 0.341_319_396_5 * s3,
+        -0.004_196_086_3 * l3 - 0.703_418_614_7 * m3 + 1.707_614_701_0 * s3,
+    ]
+}
 
 fn is_water(residue: &str) -> bool {
     // PDB names, and those of the MD water models (GROMACS, CHARMM, AMBER).
@@ -249,7 +272,7 @@ impl Builder {
         };
         let color = match self.options.coloring {
             MoleculeColoring::Element => cpk_color(element),
-            MoleculeColoring::Chain => CHAIN_PALETTE[index % CHAIN_PALETTE.len()],
+            MoleculeColoring::Chain => chain_color(index),
         };
         let radius = radius.unwrap_or_else(|| vdw_radius(element));
         self.scene.spheres.push(Sphere {
@@ -721,6 +744,35 @@ pub(super) fn xyz_element(token: &str) -> Option<&'static str> {
 
 #[cfg(test)]
 mod tests {
+    /// The chain colours: every hue of the OKLab circle at the three lightness levels is inside
+    /// the sRGB gamut, and 100 chains get 100 colours, neighbours in the file far apart.
+    #[test]
+    fn chain_colours_are_distinct_for_a_hundred_chains() {
+        for level in [0.70, 0.62, 0.78] {
+            for step in 0..720 {
+                let hue = step as f64 * std::f64::consts::TAU / 720.0;
+                let rgb = super::oklab_to_linear_srgb_unclamped(level, 0.10 * hue.cos(), 0.10 * hue.sin());
+                assert!(
+                    rgb.iter().all(|c| (0.0..=1.0).contains(c)),
+                    "L {level}, hue {hue}: {rgb:?}"
+                );
+            }
+        }
+        let colours: Vec<[f32; 3]> = (0..100).map(super::chain_color).collect();
+        let distance = |p: [f32; 3], q: [f32; 3]| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f32>().sqrt();
+        for i in 0..100 {
+            for j in 0..i {
+                let apart = distance(colours[i], colours[j]);
+                // Linear RGB distances: within 8 of each other in the file's order, clearly
+                // different; any two, not the same colour.
+                assert!(
+                    apart > if i - j <= 8 { 0.05 } else { 0.004 },
+                    "chains {j} and {i}: {apart}"
+                );
+            }
+        }
+    }
+
     use super::decode_hybrid36;
 
     #[test]

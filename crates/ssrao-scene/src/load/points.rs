@@ -498,7 +498,7 @@ pub(super) fn load_lammps_dump(path: &Path, text: &str, radius: Option<f32>) -> 
         }
         if let Some(t) = type_column {
             let kind = value(t)? as usize;
-            colors.push(super::molecule::CHAIN_PALETTE[kind.saturating_sub(1) % super::molecule::CHAIN_PALETTE.len()]);
+            colors.push(super::molecule::chain_color(kind.saturating_sub(1)));
         }
     }
     let radii = (!radii.is_empty()).then_some(radii);
