@@ -150,6 +150,26 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
         if length as usize > bytes.len() - at {
             return Err(too_long(path, group, element, length, start, bytes.len()));
         }
+        // dicom-rs reads a binary value as whole numbers of its size and consumes only those
+        // bytes, so a length that is not a multiple of the size misaligns every element after it
+        // (a 1.8 KB file then claimed 1.3 GB). Implicit VR: the dictionary's VR, as dicom-rs
+        // takes it.
+        let value_vr = if implicit && group != 0x0002 {
+            dictionary_vr(group, element)
+        } else {
+            vr
+        };
+        let size = value_size(&value_vr);
+        if length as usize % size != 0 {
+            return Err(LoadError::new(
+                path,
+                format!(
+                    "DICOM element ({group:04X},{element:04X}) at byte {start}: a {} value of {length} bytes, not a \
+                     multiple of its {size}-byte numbers",
+                    String::from_utf8_lossy(&value_vr)
+                ),
+            ));
+        }
         if (group, element) == (0x0002, 0x0010) {
             let syntax = String::from_utf8_lossy(&bytes[at..at + length as usize]);
             match syntax.trim_end_matches(['\0', ' ']) {
@@ -165,6 +185,25 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
         }
     }
     Ok(())
+}
+
+/// The VR the standard dictionary gives a tag (UN for one it does not know), as dicom-rs reads an
+/// implicit-VR element.
+fn dictionary_vr(group: u16, element: u16) -> [u8; 2] {
+    use dicom_core::dictionary::{DataDictionary, DataDictionaryEntry};
+    dicom_dictionary_std::StandardDataDictionary
+        .by_tag(dicom_core::Tag(group, element))
+        .map_or(*b"UN", |entry| entry.vr().relaxed().to_bytes())
+}
+
+/// The size of one number of a binary VR (1 for text and bytes).
+fn value_size(vr: &[u8; 2]) -> usize {
+    match vr {
+        b"SS" | b"US" | b"OW" => 2,
+        b"AT" | b"FL" | b"OF" | b"SL" | b"UL" | b"OL" => 4,
+        b"FD" | b"OD" | b"SV" | b"UV" | b"OV" => 8,
+        _ => 1,
+    }
 }
 
 /// The refusal of an element that claims more bytes than its file holds.
@@ -511,6 +550,23 @@ mod tests {
         let mut big_name = vec![0x00, 0x10, 0x00, 0x10, b'P', b'N', 0, 4];
         big_name.extend(b"Doe^");
         check_element_lengths(Path::new("b.dcm"), &dicom("1.2.840.10008.1.2.2", &big_name), 128).unwrap();
+        // Found by the fuzz target: an FD of 2 bytes, of which dicom-rs consumed none, read the
+        // rest of the file two bytes off (a 1.3 GB claim from inside a string).
+        let mut short_double = vec![0x28, 0x00, 0x02, 0x00, b'F', b'D', 2, 0, 1, 0];
+        short_double.extend([0x28, 0x00, 0x04, 0x00, b'C', b'S', 2, 0, b'M', b'O']);
+        let error = check_element_lengths(Path::new("f.dcm"), &dicom(explicit, &short_double), 128).unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .contains("(0028,0002) at byte 160: a FD value of 2 bytes"),
+            "{error}"
+        );
+        // Implicit VR: Rows (0028,0010) is US in the dictionary.
+        let mut odd_rows = vec![0x28, 0x00, 0x10, 0x00, 3, 0, 0, 0, 1, 2, 3];
+        odd_rows.extend([0x28, 0x00, 0x11, 0x00, 2, 0, 0, 0, 1, 0]);
+        let error = check_element_lengths(Path::new("r.dcm"), &dicom("1.2.840.10008.1.2", &odd_rows), 128).unwrap_err();
+        assert!(error.to_string().contains("a US value of 3 bytes"), "{error}");
+        check_element_lengths(Path::new("r.dcm"), &dicom("1.2.840.10008.1.2", &odd_rows[11..]), 128).unwrap();
         // What a well-formed file holds passes: a short string, a sequence with an item and its
         // delimiters, encapsulated pixel data with an offset table and a fragment.
         let mut good = vec![0x10, 0x00, 0x10, 0x00, b'P', b'N', 4, 0];
