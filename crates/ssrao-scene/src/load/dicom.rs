@@ -160,7 +160,7 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             vr
         };
         let size = value_size(&value_vr);
-        if length as usize % size != 0 {
+        if !(length as usize).is_multiple_of(size) {
             return Err(LoadError::new(
                 path,
                 format!(
