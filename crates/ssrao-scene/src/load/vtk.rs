@@ -25,6 +25,10 @@ pub(super) fn load_vtk(
     volume: &VolumeOptions,
     references: References,
 ) -> Result<Scene, LoadError> {
+    let budget = volume.max_memory.unwrap_or_else(super::volume::default_memory_budget);
+    if !legacy {
+        check_compressed_arrays(path, bytes, budget)?;
+    }
     let vtk = if legacy {
         // Binary legacy files are big-endian, as the format says and VTK writes them.
         vtkio::Vtk::parse_legacy_be(bytes)
@@ -44,7 +48,7 @@ pub(super) fn load_vtk(
             let start = extent_start(&extent);
             let mut data = vec![f32::NAN; super::volume::voxel_count(path, &dims, volume)?];
             for piece in pieces {
-                let piece = loaded(path, piece, references)?;
+                let piece = loaded(path, piece, references, budget)?;
                 let piece_dims = piece.extent.clone().into_dims().map(|d| d as usize);
                 let offset = [0, 1, 2].map(|a| (extent_start(&piece.extent)[a] - start[a]).max(0) as usize);
                 let values = first_scalar(&piece.data, piece_dims.iter().product())
@@ -72,7 +76,7 @@ pub(super) fn load_vtk(
         DataSet::PolyData { pieces, .. } => {
             let mut surface = Surface::default();
             for piece in pieces {
-                let piece = loaded(path, piece, references)?;
+                let piece = loaded(path, piece, references, budget)?;
                 let base = surface.add_points(path, &piece.points)?;
                 if let Some(polys) = piece.polys {
                     for polygon in cells(polys) {
@@ -90,7 +94,7 @@ pub(super) fn load_vtk(
         DataSet::UnstructuredGrid { pieces, .. } => {
             let mut surface = Surface::default();
             for piece in pieces {
-                let piece = loaded(path, piece, references)?;
+                let piece = loaded(path, piece, references, budget)?;
                 let base = surface.add_points(path, &piece.points)?;
                 let corners = cells(piece.cells.cell_verts);
                 if corners.len() != piece.cells.types.len() {
@@ -149,18 +153,125 @@ pub(super) fn load_vtk(
     }
 }
 
+/// The most a zlib stream inflates: 1032 bytes out for each byte in (LZ4's bound is lower).
+const MAX_INFLATION: u64 = 1032;
+
+/// Refuses a compressed VTK XML file one of whose data arrays claims in its block header (blocks
+/// x block size) more bytes uncompressed than the memory budget allows or than the whole file
+/// could inflate to: vtkio allocates the claim before it inflates a byte (a 57 KB file claiming
+/// 2 GiB was allocated). Headers of inline (`binary`) and appended (raw or base64) arrays are
+/// read; the rest of the file is vtkio's to check.
+fn check_compressed_arrays(path: &Path, xml: &[u8], budget: u64) -> Result<(), LoadError> {
+    use base64::Engine;
+    let text = |range: std::ops::Range<usize>| String::from_utf8_lossy(&xml[range]).into_owned();
+    let attribute = |tag: &str, name: &str| -> Option<String> {
+        let (_, rest) = tag.split_once(&format!(" {name}="))?;
+        let quote = rest.chars().next()?;
+        rest[1..].split(quote).next().map(str::to_owned)
+    };
+    let Some(file_tag) = find_from(xml, b"<VTKFile", 0) else {
+        return Ok(());
+    };
+    let file_tag = text(file_tag..find_from(xml, b">", file_tag).unwrap_or(xml.len()));
+    if attribute(&file_tag, "compressor").is_none() {
+        return Ok(());
+    }
+    let word = if attribute(&file_tag, "header_type").as_deref() == Some("UInt64") {
+        8
+    } else {
+        4
+    };
+    let big_endian = attribute(&file_tag, "byte_order").as_deref() == Some("BigEndian");
+    let markup_end = find_from(xml, b"<AppendedData", 0).unwrap_or(xml.len());
+    // Where appended data starts (after the `_`), and whether it is base64.
+    let appended = (markup_end < xml.len()).then(|| {
+        let tag_end = find_from(xml, b">", markup_end).unwrap_or(xml.len());
+        let raw = attribute(&text(markup_end..tag_end), "encoding").as_deref() == Some("raw");
+        (find_from(xml, b"_", tag_end).map_or(xml.len(), |u| u + 1), raw)
+    });
+    let base64 = |at: usize| -> Option<Vec<u8>> {
+        let chars: Vec<u8> = xml
+            .get(at..)?
+            .iter()
+            .copied()
+            .filter(|c| !c.is_ascii_whitespace())
+            .take(4 * word)
+            .collect();
+        base64::engine::general_purpose::STANDARD.decode(chars).ok()
+    };
+    let limit = budget.min(MAX_INFLATION.saturating_mul(xml.len() as u64).saturating_add(1 << 20));
+    let mut at = 0;
+    while let Some(array) = find_from(&xml[..markup_end], b"<DataArray", at) {
+        let tag_end = find_from(xml, b">", array).unwrap_or(xml.len());
+        let tag = text(array..tag_end);
+        at = tag_end;
+        let header = match (attribute(&tag, "format").as_deref(), appended) {
+            (Some("binary"), _) => base64(tag_end + 1),
+            (Some("appended"), Some((start, raw))) => {
+                let offset: usize = attribute(&tag, "offset")
+                    .and_then(|o| o.trim().parse().ok())
+                    .unwrap_or(0);
+                let from = start.saturating_add(offset);
+                if raw {
+                    xml.get(from..from.saturating_add(3 * word)).map(<[u8]>::to_vec)
+                } else {
+                    base64(from)
+                }
+            }
+            _ => None,
+        };
+        let Some(header) = header.filter(|h| h.len() >= 3 * word) else {
+            continue;
+        };
+        let number = |k: usize| -> u64 {
+            let bytes = &header[k * word..(k + 1) * word];
+            let mut value = 0u64;
+            for i in 0..word {
+                let byte = if big_endian { bytes[i] } else { bytes[word - 1 - i] };
+                value = (value << 8) | byte as u64;
+            }
+            value
+        };
+        let (blocks, block_size, last_size) = (number(0), number(1), number(2));
+        let claimed = if blocks == 0 {
+            Some(0)
+        } else {
+            block_size
+                .checked_mul(blocks - 1)
+                .and_then(|n| n.checked_add(last_size))
+        };
+        if claimed.is_none_or(|claimed| claimed > limit) {
+            return Err(LoadError::new(
+                path,
+                format!(
+                    "VTK data array at byte {array} claims {} bytes uncompressed ({blocks} blocks of {block_size}); \
+                     a {} byte file inflates to at most {}, and the memory budget is {} (--max-memory)",
+                    claimed.map_or("more than 2^64".to_string(), |c| c.to_string()),
+                    xml.len(),
+                    MAX_INFLATION * xml.len() as u64,
+                    budget
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Where `needle` first occurs in `haystack` at or after `from`.
+fn find_from(haystack: &[u8], needle: &[u8], from: usize) -> Option<usize> {
+    haystack
+        .get(from..)?
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .map(|p| p + from)
+}
+
 /// `xml` without the empty `Verts`, `Lines`, `Strips` and `Polys` sections of its poly data
 /// pieces, which VTK writes into every `.vtp` (`NumberOfVerts="0"`) and vtkio 0.7.0-rc2 cannot
 /// read when compressed (it sizes the output of a zero-block array with `blocks - 1`). Nothing
 /// else changes: appended data is addressed by offsets into its own section, which stays.
 fn without_empty_topology(xml: &[u8]) -> std::borrow::Cow<'_, [u8]> {
-    let find = |haystack: &[u8], needle: &[u8], from: usize| {
-        haystack
-            .get(from..)?
-            .windows(needle.len())
-            .position(|w| w == needle)
-            .map(|p| p + from)
-    };
+    let find = find_from;
     // The markup ends where appended binary data begins.
     let markup_end = find(xml, b"<AppendedData", 0).unwrap_or(xml.len());
     let mut removed: Vec<std::ops::Range<usize>> = Vec::new();
@@ -208,12 +319,13 @@ fn without_empty_topology(xml: &[u8]) -> std::borrow::Cow<'_, [u8]> {
 
 /// The data of `piece`: inline, or (parallel formats: `.pvtu`, `.pvtp`, `.pvti`) in the serial
 /// file it names beside `path` (where `references` allows), read as the serial files are.
-fn loaded<P: PieceData>(path: &Path, piece: Piece<P>, references: References) -> Result<P, LoadError> {
+fn loaded<P: PieceData>(path: &Path, piece: Piece<P>, references: References, budget: u64) -> Result<P, LoadError> {
     match piece {
         Piece::Source(name, _) => {
             let piece_path =
                 referenced_file(path, Path::new(&name), references).map_err(|e| LoadError::new(path, e))?;
             let bytes = super::read_bytes(&piece_path)?;
+            check_compressed_arrays(&piece_path, &bytes, budget)?;
             let vtk = vtkio::Vtk::parse_xml(&without_empty_topology(&bytes)[..])
                 .map_err(|e| LoadError::new(&piece_path, format!("VTK piece of {}: {e}", path.display())))?;
             P::from_data_set(vtk.data, Some(&piece_path))
@@ -400,7 +512,71 @@ impl Surface {
 
 #[cfg(test)]
 mod tests {
-    use super::without_empty_topology;
+    /// Found by the `meshes` fuzz target: a compressed array's header claimed 2 GiB, which vtkio
+    /// allocated before inflating. Raw and base64 appended headers and inline ones are read; a
+    /// real file's pass.
+    #[test]
+    fn a_compressed_array_claiming_more_than_the_file_inflates_to_is_refused() {
+        use base64::Engine;
+        let header = |words: [u32; 4]| words.iter().flat_map(|w| w.to_le_bytes()).collect::<Vec<u8>>();
+        let bomb = header([1, 1 << 31, 1 << 31, 10]);
+        let vtp = |array: &str, appended: &[u8]| {
+            let mut xml = format!(
+                "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\" header_type=\"UInt32\" \
+                 compressor=\"vtkZLibDataCompressor\"><PolyData><Piece NumberOfPoints=\"1\"><Points>{array}</Points>\
+                 </Piece></PolyData>"
+            )
+            .into_bytes();
+            xml.extend(appended);
+            xml.extend(b"</VTKFile>");
+            xml
+        };
+        let appended = "<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"appended\" offset=\"0\"/>";
+        let mut raw = b"<AppendedData encoding=\"raw\">_".to_vec();
+        raw.extend(&bomb);
+        raw.extend([0u8; 10]);
+        raw.extend(b"</AppendedData>");
+        let encoded = base64::engine::general_purpose::STANDARD.encode(&bomb);
+        let base64 = format!("<AppendedData encoding=\"base64\">_{encoded}AAAA</AppendedData>").into_bytes();
+        let inline = format!(
+            "<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"binary\">\n  {encoded}AAAA</DataArray>"
+        );
+        for (name, file) in [
+            ("raw", vtp(appended, &raw)),
+            ("base64", vtp(appended, &base64)),
+            ("inline", vtp(&inline, b"")),
+        ] {
+            let error = check_compressed_arrays(Path::new("b.vtp"), &file, 1 << 40)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains("claims 2147483648 bytes uncompressed (1 blocks of 2147483648)"),
+                "{name}: {error}"
+            );
+        }
+        // The same header within budget and within what the file could inflate to passes, and so
+        // do VTK's own compressed files.
+        let small = header([2, 64, 64, 10]);
+        let encoded = base64::engine::general_purpose::STANDARD.encode(&small);
+        let file = vtp(
+            appended,
+            format!("<AppendedData encoding=\"base64\">_{encoded}AAAA</AppendedData>").as_bytes(),
+        );
+        check_compressed_arrays(Path::new("s.vtp"), &file, 1 << 40).unwrap();
+        let error = check_compressed_arrays(Path::new("s.vtp"), &file, 100)
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("memory budget is 100"), "{error}");
+        for file in ["ball_tets.vtu", "skull16.vti", "skull16_iso.vtp"] {
+            let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../../tests/data/vtk")
+                .join(file);
+            check_compressed_arrays(&path, &std::fs::read(&path).unwrap(), 1 << 30).unwrap();
+        }
+    }
+
+    use super::{check_compressed_arrays, without_empty_topology};
+    use std::path::Path;
 
     /// Found by the `meshes` fuzz target: nested empty sections once sliced backwards (a panic).
     #[test]
