@@ -166,7 +166,8 @@ fn check_compressed_arrays(path: &Path, xml: &[u8], budget: u64) -> Result<(), L
     let text = |range: std::ops::Range<usize>| String::from_utf8_lossy(&xml[range]).into_owned();
     let attribute = |tag: &str, name: &str| -> Option<String> {
         let (_, rest) = tag.split_once(&format!(" {name}="))?;
-        let quote = rest.chars().next()?;
+        // Quoted with ' or " (any other first character: not an attribute vtkio would read).
+        let quote = rest.chars().next().filter(|c| matches!(c, '"' | '\''))?;
         rest[1..].split(quote).next().map(str::to_owned)
     };
     let Some(file_tag) = find_from(xml, b"<VTKFile", 0) else {
@@ -554,6 +555,10 @@ mod tests {
                 "{name}: {error}"
             );
         }
+        // Found by the fuzz target: an attribute whose value starts with a multi-byte character
+        // (it was sliced inside the character).
+        let odd = "<VTKFile compressor=\u{fffd}x\u{fffd} header_type=\u{fffd}U\u{fffd}><DataArray format=\u{fffd}b\u{fffd}>AAAA</DataArray></VTKFile>";
+        check_compressed_arrays(Path::new("q.vtp"), odd.as_bytes(), 1 << 40).unwrap();
         // The same header within budget and within what the file could inflate to passes, and so
         // do VTK's own compressed files.
         let small = header([2, 64, 64, 10]);
