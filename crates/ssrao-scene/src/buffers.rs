@@ -242,6 +242,30 @@ pub fn read_channels(path: &Path, preferred: &[&[&str]]) -> Result<Channels, Loa
     decode_channels(path, &bytes, preferred)
 }
 
+/// The bytes an EXR chunk takes at least: its offset table entry (8) and its own header (a
+/// scan line's y and size, 8; tiles and parts take more).
+const EXR_MIN_CHUNK_BYTES: u64 = 16;
+
+/// Refuses an EXR whose headers claim more chunks than the rest of the file can hold. The exr
+/// crate allocates the whole image from the data window before it reads a chunk, so without this
+/// an 854-byte file claiming 16384 rows made it allocate and zero gigabytes (a fuzzing finding).
+/// The chunk count follows from the data window and the compression's rows per chunk, so the
+/// image a file may claim grows with its size; what compression itself achieves is left to the
+/// memory budget. `headers_end` is where the header reader stopped, at most one byte (a peek)
+/// past the headers.
+fn check_exr_chunk_table(bytes: &[u8], headers_end: u64, headers: &[exr::meta::header::Header]) -> Result<(), String> {
+    let chunks: u64 = headers.iter().map(|header| header.chunk_count as u64).sum();
+    let remaining = (bytes.len() as u64).saturating_sub(headers_end.saturating_sub(1));
+    let needed = chunks.saturating_mul(EXR_MIN_CHUNK_BYTES);
+    if needed > remaining {
+        return Err(format!(
+            "its headers claim {chunks} chunks of pixels, which take at least {needed} bytes, \
+             but only {remaining} bytes follow them: the file is cut short or its data window is wrong"
+        ));
+    }
+    Ok(())
+}
+
 /// [`read_channels`] of a file's contents already in memory; `path` names the file in errors and
 /// gives its format by extension (`.exr`, `.npy`, `.pfm`; any other is an image the `image`
 /// crate reads, by extension or else by its contents).
@@ -275,8 +299,10 @@ pub fn decode_channels(path: &Path, bytes: &[u8], preferred: &[&[&str]]) -> Resu
     }
     if has_extension(path, "exr") {
         // The exr crate allocates what the header claims: its size is checked first.
+        let mut header_reader = Cursor::new(bytes);
         let meta =
-            exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(|e| fail(e.to_string()))?;
+            exr::meta::MetaData::read_from_buffered(&mut header_reader, false).map_err(|e| fail(e.to_string()))?;
+        check_exr_chunk_table(bytes, header_reader.position(), &meta.headers).map_err(fail)?;
         if let Some(header) = meta.headers.first() {
             let size = header.layer_size;
             if size.width().max(size.height()) > MAX_BUFFER_SIDE {
@@ -407,6 +433,46 @@ mod tests {
             .to_string();
         assert!(
             error.contains("deep.npy") && error.contains("nests brackets"),
+            "{error}"
+        );
+    }
+
+    /// An uncompressed 4x4 depth EXR, written by the exr crate.
+    fn small_exr() -> Vec<u8> {
+        use exr::prelude::*;
+        let channel = AnyChannel::new("Z", FlatSamples::F32(vec![2.0; 16]));
+        let layer = Layer::new(
+            (4, 4),
+            LayerAttributes::default(),
+            Encoding::UNCOMPRESSED,
+            AnyChannels::sort(SmallVec::from_vec(vec![channel])),
+        );
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        Image::from_layer(layer).write().to_buffered(&mut bytes).unwrap();
+        bytes.into_inner()
+    }
+
+    /// Found by the `buffers` fuzz target: an 854-byte EXR whose data window claimed thousands
+    /// of rows made the exr crate allocate and zero the whole image (1.7 GB) before it found
+    /// the pixels missing. The same file with its window widened is refused from its size.
+    #[test]
+    fn an_exr_claiming_more_chunks_than_it_holds_is_refused() {
+        let bytes = small_exr();
+        let read = decode_channels(Path::new("depth.exr"), &bytes, &[&["z"]]).unwrap();
+        assert_eq!((read.width, read.height), (4, 4));
+        assert_eq!(read.planes[0], vec![2.0; 16]);
+
+        let window = b"dataWindow\0box2i\0";
+        let at = bytes.windows(window.len()).position(|w| w == window).unwrap() + window.len() + 4;
+        let mut widened = bytes.clone();
+        // xMax, yMax of the box: 4000 x 12000 pixels, 12000 one-row chunks.
+        widened[at + 8..at + 12].copy_from_slice(&3999i32.to_le_bytes());
+        widened[at + 12..at + 16].copy_from_slice(&11999i32.to_le_bytes());
+        let error = decode_channels(Path::new("depth.exr"), &widened, &[&["z"]])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("depth.exr") && error.contains("claim 12000 chunks"),
             "{error}"
         );
     }
