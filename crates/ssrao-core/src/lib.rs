@@ -28,7 +28,7 @@ pub use kernel::{
 pub use metrics::{compare, ErrorMetrics};
 pub use params::{
     AoParams, ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping,
-    ParamError, Preset, RadiusMode,
+    ParamError, Preset, RadiusMode, Resolution,
 };
 pub use shading::{composite, LightProbe, ShadingMode, PROBES};
 pub use supersample::box_downsample;

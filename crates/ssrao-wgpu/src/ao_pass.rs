@@ -1,9 +1,10 @@
 //! Pass 2, the reusable AO pass.
 
+use crate::half_pass::HalfPass;
 use crate::uniforms::{ao_uniforms, direction_table, distance_table, estimator_code, LinearizeUniforms, ViewInfo};
 use crate::GpuError;
 use glam::Mat4;
-use ssrao_core::{AoError, AoParams, Estimator};
+use ssrao_core::{AoError, AoParams, Estimator, Resolution};
 use wgpu::util::DeviceExt;
 
 /// Format of the AO texture: ambient accessibility, 1 = open, 0 = fully occluded.
@@ -52,6 +53,15 @@ pub struct AoInputs<'a> {
     pub view: ViewInfo,
     /// Radius of the scene's bounding sphere (world units), for `RadiusMode::ObjectFraction`.
     pub bounding_radius: f32,
+}
+
+/// What one AO dispatch reads: the frame's or the reduced frame's.
+struct AoFrame<'a> {
+    depth: &'a wgpu::TextureView,
+    normals: Option<&'a wgpu::TextureView>,
+    positions: Option<&'a wgpu::TextureView>,
+    view: &'a ViewInfo,
+    bounding_radius: f32,
 }
 
 /// A single-mip 2D texture.
@@ -288,6 +298,10 @@ pub struct AoPass {
     tables: Option<(AoParams, wgpu::Buffer, wgpu::Buffer)>,
     output: Option<Target>,
     linear_depth: Option<Target>,
+    /// Half resolution's reduced frame and upsample, made on first use.
+    half: Option<HalfPass>,
+    /// The reduced frame's AO.
+    half_output: Option<Target>,
     placeholder: Target,
     /// The bind group and the estimator of the last encode (the per-vertex variant reuses
     /// them).
@@ -352,6 +366,8 @@ impl AoPass {
             tables: None,
             output: None,
             linear_depth: None,
+            half: None,
+            half_output: None,
             last_bind_group: None,
             placeholder: Target::new(device, "ssrao placeholder", 1, 1, wgpu::TextureFormat::Rgba32Float),
         }
@@ -373,41 +389,17 @@ impl AoPass {
             return Err(AoError::BoundingRadius(inputs.bounding_radius).into());
         }
         let (width, height) = (inputs.view.width, inputs.view.height);
-        // The clamp of this frame's height, as the CPU kernel resolves it.
-        let params = &params.with_clamp_for(height);
+        // The clamp of this frame's height, as the CPU kernel resolves it (half resolution
+        // resolves it for the reduced frame).
+        let params = &match params.resolution {
+            Resolution::Full => params.with_clamp_for(height),
+            Resolution::Half => *params,
+        };
         let max = device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(GpuError::Limits(format!(
                 "a {width}x{height} frame is outside this device's texture limits (1..={max})"
             )));
-        }
-        if self.tables.as_ref().is_none_or(|(cached, _, _)| cached != params) {
-            // One row of sample distances per direction set and quarter pixel of the clamp: a
-            // lifted clamp with many steps can outgrow what one storage binding may hold.
-            let distance_bytes = crate::uniforms::distance_table_bytes(params);
-            let binding_limit = device.limits().max_storage_buffer_binding_size;
-            if distance_bytes > binding_limit {
-                return Err(GpuError::Limits(format!(
-                    "the sample distances for a pixel-radius clamp of {} px with {} steps take {} MB, more than \
-                     this device's storage-buffer limit of {} MB: lower max_radius_px (--max-radius-px) or \
-                     the steps, or use the CPU",
-                    params.max_radius_px,
-                    params.steps,
-                    distance_bytes.div_ceil(1 << 20),
-                    binding_limit >> 20
-                )));
-            }
-            let directions = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("ssrao directions"),
-                contents: bytemuck::cast_slice(&direction_table(params)),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-            let distances = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("ssrao distances"),
-                contents: bytemuck::cast_slice(&distance_table(params)),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-            self.tables = Some((*params, directions, distances));
         }
         let depth_view = match inputs.depth {
             DepthInput::Linear(view) => view.clone(),
@@ -460,15 +452,128 @@ impl AoPass {
                 target.view.clone()
             }
         };
+        match params.resolution {
+            Resolution::Full => {
+                let output = Target::ensure(&mut self.output, device, "ssrao ao", width, height, AO_FORMAT)
+                    .view
+                    .clone();
+                let frame = AoFrame {
+                    depth: &depth_view,
+                    normals: inputs.normals,
+                    positions: inputs.positions,
+                    view: &inputs.view,
+                    bounding_radius: inputs.bounding_radius,
+                };
+                self.encode_frame(
+                    device,
+                    queue,
+                    encoder,
+                    &frame,
+                    params,
+                    &output,
+                    pass_timestamps(timestamps),
+                )
+            }
+            Resolution::Half => {
+                let placeholder = self.placeholder.view.clone();
+                let half = self.half.get_or_insert_with(|| HalfPass::new(device));
+                let reduced = half.reduce(
+                    device,
+                    queue,
+                    encoder,
+                    &depth_view,
+                    inputs.normals,
+                    &placeholder,
+                    &inputs.view,
+                    timestamps.map(|(set, index)| (set, index, true)),
+                );
+                let reduced_params = params.for_half_resolution(height);
+                let half_output = Target::ensure(
+                    &mut self.half_output,
+                    device,
+                    "ssrao ao half",
+                    reduced.view.width,
+                    reduced.view.height,
+                    AO_FORMAT,
+                )
+                .view
+                .clone();
+                let frame = AoFrame {
+                    depth: &reduced.depth,
+                    normals: inputs.normals.map(|_| &reduced.kept),
+                    positions: None,
+                    view: &reduced.view,
+                    bounding_radius: inputs.bounding_radius,
+                };
+                self.encode_frame(device, queue, encoder, &frame, &reduced_params, &half_output, None)?;
+                let output = Target::ensure(&mut self.output, device, "ssrao ao", width, height, AO_FORMAT)
+                    .view
+                    .clone();
+                let half = self.half.as_ref().expect("made above");
+                half.expand(
+                    device,
+                    encoder,
+                    &depth_view,
+                    &reduced,
+                    &half_output,
+                    &output,
+                    (width, height),
+                    timestamps.map(|(set, index)| (set, index + 1, false)),
+                );
+                Ok(())
+            }
+        }
+    }
+
+    /// Records the AO dispatch of one frame (the full one, or the reduced frame of half
+    /// resolution) into `output`, with `params` already made absolute for it.
+    #[allow(clippy::too_many_arguments)]
+    fn encode_frame(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &AoFrame<'_>,
+        params: &AoParams,
+        output: &wgpu::TextureView,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) -> Result<(), GpuError> {
+        if self.tables.as_ref().is_none_or(|(cached, _, _)| cached != params) {
+            // One row of sample distances per direction set and quarter pixel of the clamp: a
+            // lifted clamp with many steps can outgrow what one storage binding may hold.
+            let distance_bytes = crate::uniforms::distance_table_bytes(params);
+            let binding_limit = device.limits().max_storage_buffer_binding_size;
+            if distance_bytes > binding_limit {
+                return Err(GpuError::Limits(format!(
+                    "the sample distances for a pixel-radius clamp of {} px with {} steps take {} MB, more than \
+                     this device's storage-buffer limit of {} MB: lower max_radius_px (--max-radius-px) or \
+                     the steps, or use the CPU",
+                    params.max_radius_px,
+                    params.steps,
+                    distance_bytes.div_ceil(1 << 20),
+                    binding_limit >> 20
+                )));
+            }
+            let directions = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("ssrao directions"),
+                contents: bytemuck::cast_slice(&direction_table(params)),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            let distances = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("ssrao distances"),
+                contents: bytemuck::cast_slice(&distance_table(params)),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            self.tables = Some((*params, directions, distances));
+        }
         let uniforms = ao_uniforms(
             params,
-            &inputs.view,
-            inputs.bounding_radius,
-            inputs.positions.is_some(),
-            inputs.normals.is_none(),
+            frame.view,
+            frame.bounding_radius,
+            frame.positions.is_some(),
+            frame.normals.is_none(),
         );
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
-        let output = Target::ensure(&mut self.output, device, "ssrao ao", width, height, AO_FORMAT);
         let (_, directions, distances) = self.tables.as_ref().expect("tables are built above");
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ssrao ao"),
@@ -480,15 +585,15 @@ impl AoPass {
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&depth_view),
+                    resource: wgpu::BindingResource::TextureView(frame.depth),
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
-                    resource: wgpu::BindingResource::TextureView(inputs.positions.unwrap_or(&self.placeholder.view)),
+                    resource: wgpu::BindingResource::TextureView(frame.positions.unwrap_or(&self.placeholder.view)),
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: wgpu::BindingResource::TextureView(inputs.normals.unwrap_or(&self.placeholder.view)),
+                    resource: wgpu::BindingResource::TextureView(frame.normals.unwrap_or(&self.placeholder.view)),
                 },
                 wgpu::BindGroupEntry {
                     binding: 4,
@@ -500,7 +605,7 @@ impl AoPass {
                 },
                 wgpu::BindGroupEntry {
                     binding: 6,
-                    resource: wgpu::BindingResource::TextureView(&output.view),
+                    resource: wgpu::BindingResource::TextureView(output),
                 },
             ],
         });
@@ -510,8 +615,8 @@ impl AoPass {
             "ssrao ao",
             pipeline,
             &bind_group,
-            (width, height),
-            pass_timestamps(timestamps),
+            (frame.view.width, frame.view.height),
+            timestamp_writes,
         );
         self.last_bind_group = Some((bind_group, params.estimator));
         Ok(())

@@ -24,6 +24,7 @@ mod ao_pass;
 mod context;
 #[cfg(feature = "scene")]
 mod gbuffer_pass;
+mod half_pass;
 #[doc(hidden)]
 pub mod layout;
 mod post;

@@ -8,7 +8,7 @@ use crate::readback::{map_buffer, read_f32, read_region, read_texture};
 use crate::uniforms::ViewInfo;
 use crate::vertex_ao::VertexAoPass;
 use crate::{GpuContext, GpuError};
-use ssrao_core::{AoImage, AoParams, BlurParams, Camera, GBuffer, ShadingMode};
+use ssrao_core::{AoImage, AoParams, BlurParams, Camera, GBuffer, Resolution, ShadingMode};
 use ssrao_scene::Scene;
 
 /// Where pass 1's data comes from.
@@ -239,12 +239,21 @@ impl Renderer {
             view,
             bounding_radius,
         };
-        self.ao_pass
-            .encode(device, queue, &mut encoder, &inputs, &options.params, stamp(2))?;
         let per_vertex_scene = match source {
             FrameSource::Scene(scene) if options.per_vertex => scene.mesh_vertices().map(|_| scene),
             _ => None,
         };
+        // The per-vertex variant samples the frame's own G-buffer at each vertex, as the CPU's
+        // `vertex_ao` does: it has no half resolution.
+        let params = match per_vertex_scene {
+            Some(_) => AoParams {
+                resolution: Resolution::Full,
+                ..options.params
+            },
+            None => options.params,
+        };
+        self.ao_pass
+            .encode(device, queue, &mut encoder, &inputs, &params, stamp(2))?;
         let ao_view = match per_vertex_scene {
             Some(scene) => {
                 self.vertex_ao.encode(

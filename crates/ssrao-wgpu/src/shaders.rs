@@ -7,8 +7,8 @@
 
 use crate::layout::{f32_constants, u32_constants, GpuStruct};
 use crate::uniforms::{
-    enum_constants, AoUniforms, BlurUniforms, CompositeUniforms, FrameUniforms, LinearizeUniforms, VertexFrame,
-    VolumeUniforms,
+    enum_constants, AoUniforms, BlurUniforms, CompositeUniforms, FrameUniforms, HalfUniforms, LinearizeUniforms,
+    VertexFrame, VolumeUniforms,
 };
 use std::fmt::Write;
 
@@ -53,6 +53,8 @@ fn constants() -> String {
         ("MIN_EYE_COS", ssrao_core::MIN_EYE_COS),
         ("LAMBERT_AMBIENT", ssrao_core::shading::LAMBERT_AMBIENT),
         ("LAMBERT_DIFFUSE", ssrao_core::shading::LAMBERT_DIFFUSE),
+        ("UPSAMPLE_TOLERANCE", ssrao_core::kernel::half::UPSAMPLE_TOLERANCE),
+        ("UPSAMPLE_MIN_WEIGHT", ssrao_core::kernel::half::UPSAMPLE_MIN_WEIGHT),
     ]);
     let pattern = ssrao_core::directions::ROTATION_PATTERN.iter().flatten();
     let entries: Vec<String> = pattern.map(|set| format!("{set}u")).collect();
@@ -85,6 +87,14 @@ pub(crate) fn ao() -> String {
         &[AoUniforms::wgsl(), VertexFrame::wgsl()],
         &AO_FILES.map(|(_, source)| source),
     )
+}
+
+const HALF: &str = include_str!("shaders/ao/half.wgsl");
+
+/// Half-resolution AO's reduced frame and upsample (entry points `downsample_main`,
+/// `upsample_main`).
+pub(crate) fn half() -> String {
+    compose(&[HalfUniforms::wgsl()], &[HALF])
 }
 
 /// Hardware depth to linear depth.
@@ -140,6 +150,7 @@ pub fn all_modules() -> Vec<(&'static str, String)> {
     vec![
         ("ao", ao()),
         ("linearize", linearize()),
+        ("half", half()),
         ("blur", blur()),
         ("composite", composite()),
         ("gbuffer mesh", gbuffer(Geometry::Mesh)),
@@ -157,6 +168,7 @@ pub fn files() -> Vec<(&'static str, &'static str)> {
     let mut files = vec![
         ("prelude.wgsl", PRELUDE),
         ("linearize.wgsl", include_str!("shaders/linearize.wgsl")),
+        ("ao/half.wgsl", HALF),
         ("post/blur.wgsl", include_str!("shaders/post/blur.wgsl")),
         ("post/composite.wgsl", include_str!("shaders/post/composite.wgsl")),
         ("gbuffer/common.wgsl", GBUFFER_COMMON),

@@ -400,6 +400,22 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// Half-resolution AO's reduced frame and upsample (WGSL `u` in `ao/half.wgsl`).
+    pub(crate) struct HalfUniforms {
+        full_width: u32,
+        full_height: u32,
+        half_width: u32,
+        half_height: u32,
+        /// 1 = perspective, 0 = orthographic.
+        perspective: u32,
+        /// 1 where the frame has normals to keep.
+        has_normals: u32,
+        _pad0: u32,
+        _pad1: u32,
+    }
+}
+
+gpu_struct! {
     /// Hardware depth to linear depth (WGSL `u` in `linearize.wgsl`).
     pub(crate) struct LinearizeUniforms {
         inverse_projection: [[f32; 4]; 4],
@@ -433,6 +449,7 @@ pub fn uniform_layouts() -> Vec<StructLayout> {
         StructLayout::of::<CompositeUniforms>(),
         StructLayout::of::<VolumeUniforms>(),
         StructLayout::of::<LinearizeUniforms>(),
+        StructLayout::of::<HalfUniforms>(),
         StructLayout::of::<VertexFrame>(),
     ]
 }

@@ -10,7 +10,7 @@
 mod common;
 
 use common::*;
-use ssrao_core::params::{ComputeSpace, NormalSource, Normalization, OcclusionTerm, RadiusMode};
+use ssrao_core::params::{ComputeSpace, NormalSource, Normalization, OcclusionTerm, RadiusMode, Resolution};
 use ssrao_core::{blur_ao, composite, compute_ao, AoParams, BlurParams, Preset, Projection, ShadingMode, PROBES};
 use ssrao_wgpu::{FrameSource, RenderOptions};
 
@@ -68,17 +68,43 @@ fn variants() -> Vec<(&'static str, AoParams)> {
                 ..Preset::Horizon.params()
             },
         ),
+        (
+            "visibility bitmask, half resolution",
+            AoParams {
+                resolution: Resolution::Half,
+                ..Preset::Default.params()
+            },
+        ),
+        (
+            "seed, half resolution, normals from depth",
+            AoParams {
+                resolution: Resolution::Half,
+                normals: NormalSource::Depth,
+                ..seed
+            },
+        ),
     ]
 }
 
 /// GPU AO on a CPU ray-cast G-buffer against the CPU kernel on the same (uploaded) data.
 fn check_ao_parity(kind: &str, projection: Projection, stored_positions: bool) {
+    check_ao_parity_at(kind, projection, stored_positions, (96, 72), variants());
+}
+
+/// [`check_ao_parity`] at a frame size, for parameter sets `variants`.
+fn check_ao_parity_at(
+    kind: &str,
+    projection: Projection,
+    stored_positions: bool,
+    (width, height): (u32, u32),
+    variants: Vec<(&'static str, AoParams)>,
+) {
     let Some(mut renderer) = renderer() else { return };
     let scene = scene(kind);
-    let camera = camera(&scene, 96, 72, projection);
+    let camera = camera(&scene, width, height, projection);
     let (_, bounding_radius) = scene.bounding_sphere().unwrap();
     let traced = ssrao_trace::render_gbuffer(&scene, &camera);
-    for (name, params) in variants() {
+    for (name, params) in variants {
         let options = RenderOptions {
             params,
             blur: BlurParams {
@@ -139,6 +165,27 @@ fn ao_parity_on_thin_structures() {
 fn ao_parity_orthographic_and_depth_only() {
     check_ao_parity("room", Projection::Orthographic { half_height: 1.0 }, false);
     check_ao_parity("default", perspective(), false);
+}
+
+/// Half resolution on frames of odd sides, which the reduced frame overhangs by half a pixel.
+#[test]
+fn half_resolution_parity_at_odd_sizes() {
+    let half = |params: AoParams| AoParams {
+        resolution: Resolution::Half,
+        ..params
+    };
+    let variants = vec![
+        ("default, half resolution", half(Preset::Default.params())),
+        ("horizon, half resolution", half(Preset::Horizon.params())),
+    ];
+    check_ao_parity_at("mesh", perspective(), true, (75, 53), variants.clone());
+    check_ao_parity_at(
+        "room",
+        Projection::Orthographic { half_height: 1.0 },
+        false,
+        (61, 47),
+        variants,
+    );
 }
 
 #[test]

@@ -31,6 +31,7 @@
 //! the estimator, the instruction set and the inputs.
 
 mod frame;
+pub mod half;
 mod spec;
 mod taps;
 
@@ -45,7 +46,7 @@ pub use taps::{quantized_radius, sample_offset, tap_distances, tap_distances_jit
 
 use crate::camera::Camera;
 use crate::gbuffer::GBuffer;
-use crate::params::{AoParams, ComputeSpace, Estimator, OcclusionTerm, ParamError};
+use crate::params::{AoParams, ComputeSpace, Estimator, OcclusionTerm, ParamError, Resolution};
 use frame::{horizon_keys, DepthPositions, Frame, PositionSource, StoredPositions};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -224,6 +225,8 @@ pub struct AoKernel {
     /// The widest instruction set it may use (what the CPU has is still detected at run time);
     /// `None` = whatever the CPU has.
     simd_cap: Option<SimdLevel>,
+    /// The reduced frame of the last half-resolution frame, reused by the next.
+    half: Option<Box<half::HalfFrame>>,
 }
 
 /// How a frame is computed, chosen once per frame by [`Path::choose`].
@@ -343,6 +346,9 @@ impl AoKernel {
         out: &mut AoImage,
     ) -> Result<AoStats, AoError> {
         validate_inputs(gbuffer, camera, bounding_radius, params)?;
+        if params.resolution == Resolution::Half {
+            return self.compute_half_into(gbuffer, camera, bounding_radius, params, out);
+        }
         let params = &params.with_clamp_for(camera.height);
         let level = self.level();
         let path = Path::choose(params, gbuffer, level);
@@ -421,6 +427,40 @@ impl AoKernel {
             self.give_back(split.values);
         }
         Ok(stats)
+    }
+
+    /// [`AoKernel::compute_into`] at [`Resolution::Half`]: the kernel on the reduced frame, then
+    /// the upsample ([`half`]). The counters are the reduced frame's.
+    fn compute_half_into(
+        &mut self,
+        gbuffer: &GBuffer,
+        camera: &Camera,
+        bounding_radius: f32,
+        params: &AoParams,
+        out: &mut AoImage,
+    ) -> Result<AoStats, AoError> {
+        let mut reduced = self.half.take().unwrap_or_default();
+        let reduced_camera = half::downsample(gbuffer, camera, &mut reduced.gbuffer, &mut reduced.picks);
+        let reduced_params = params.for_half_resolution(camera.height);
+        let stats = self.compute_into(
+            &reduced.gbuffer,
+            &reduced_camera,
+            bounding_radius,
+            &reduced_params,
+            &mut reduced.ao,
+        );
+        if stats.is_ok() {
+            half::upsample(
+                &reduced.ao,
+                &reduced.gbuffer,
+                &reduced.picks,
+                gbuffer,
+                camera.is_perspective(),
+                out,
+            );
+        }
+        self.half = Some(reduced);
+        stats
     }
 
     /// The author's per-vertex variant: accessibility of each shaded point `(position, normal)`

@@ -8,7 +8,7 @@
 
 use super::{
     AoParams, ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping,
-    ParamError, RadiusMode, MAX_DIRECTIONS, MAX_STEPS,
+    ParamError, RadiusMode, Resolution, MAX_DIRECTIONS, MAX_STEPS,
 };
 
 /// The value of one knob.
@@ -377,6 +377,34 @@ pub const KNOBS: &[Knob] = &[
              is wide).",
         ),
         field!(choice estimator: [Estimator::Seed, Estimator::HorizonIntegral, Estimator::VisibilityBitmask]),
+    ),
+    plain(
+        "resolution",
+        "resolution",
+        Section::Estimator,
+        Domain::Choice(&[
+            Choice {
+                name: "full",
+                aliases: &[],
+                label: "full",
+                doc: "Every pixel.",
+            },
+            Choice {
+                name: "half",
+                aliases: &[],
+                label: "half",
+                doc: "Half the width and height, then a depth-aware upsample: about a quarter of the cost.",
+            },
+        ]),
+        (
+            "The AO at every pixel (full) or at half the width and height, upsampled by depth (half).",
+            "`half` computes the AO on a G-buffer of half the width and height (each pixel keeps the same corner of \
+             the 2x2 it covers, so surfaces stay where they are), then gives every pixel the mean of the nearby \
+             half-resolution values, each weighted by how well its depth continues the pixel's own surface: no \
+             value crosses a depth edge. About a quarter of the cost of the AO; features one or two pixels wide \
+             take their neighbours' AO. The per-vertex variant always runs at full resolution.",
+        ),
+        field!(choice resolution: [Resolution::Full, Resolution::Half]),
     ),
     plain(
         "thickness",

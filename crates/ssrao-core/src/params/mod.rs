@@ -121,6 +121,17 @@ pub enum NormalSource {
     Depth,
 }
 
+/// At what resolution the AO is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Resolution {
+    /// Every pixel of the frame (default).
+    Full,
+    /// On a G-buffer of half the width and height (each pixel the same corner of the 2x2 it
+    /// covers), then brought back to every pixel by a depth-aware upsample that takes no value
+    /// from across a depth edge ([`crate::kernel::half`]): about a quarter of the cost.
+    Half,
+}
+
 /// Parameters of the ambient-occlusion estimator. One struct, shared by the CPU reference and
 /// the GPU shader. Output convention: **ambient accessibility**, 1 = open, 0 = fully occluded.
 ///
@@ -131,6 +142,8 @@ pub enum NormalSource {
 pub struct AoParams {
     /// Knob `estimator`: the note's estimator or a truth-matched one.
     pub estimator: Estimator,
+    /// Knob `resolution`: the AO at every pixel or on a half-resolution G-buffer, upsampled.
+    pub resolution: Resolution,
     /// Knob `layout`: the direction layout of Eq. 1.
     pub layout: DirectionLayout,
     /// Knob `directions`: the number of directions N of Eq. 1 (`SquarePerimeter`: the author's
@@ -268,6 +281,22 @@ impl AoParams {
             step_px: self.step_px * factor,
             step_growth: self.step_growth / factor,
             ..output
+        }
+    }
+
+    /// The parameters that give the AO of a half-resolution G-buffer of a frame `height` pixels
+    /// high (made by [`crate::kernel::half::downsample`]) the look of the full frame's, as
+    /// [`AoParams::for_supersampling`] does the other way: lengths in pixels halve and the step
+    /// growth doubles, so each sample lands where it lands in the full frame. The result computes
+    /// at full resolution, of the reduced frame.
+    pub fn for_half_resolution(&self, height: u32) -> AoParams {
+        let full = self.with_clamp_for(height);
+        AoParams {
+            resolution: Resolution::Full,
+            max_radius_px: (full.max_radius_px * 0.5).max(1.0),
+            step_px: full.step_px * 0.5,
+            step_growth: full.step_growth * 2.0,
+            ..full
         }
     }
 

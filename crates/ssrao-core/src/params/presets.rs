@@ -2,7 +2,7 @@
 
 use super::{
     AoParams, ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping,
-    RadiusMode, CLAMP_REFERENCE_HEIGHT, DEFAULT_DEPTH_RATIO, DEFAULT_THICKNESS,
+    RadiusMode, Resolution, CLAMP_REFERENCE_HEIGHT, DEFAULT_DEPTH_RATIO, DEFAULT_THICKNESS,
 };
 use std::fmt;
 use std::str::FromStr;
@@ -47,6 +47,7 @@ impl Preset {
     pub fn params(self) -> AoParams {
         let seed = AoParams {
             estimator: Estimator::Seed,
+            resolution: Resolution::Full,
             layout: DirectionLayout::Even,
             directions: 8,
             rotate_per_pixel: true,

@@ -23,6 +23,8 @@ class AoParams:
 
     estimator: Literal["seed", "horizon", "bitmask"]
     """The estimator: the note's (seed), the truth-matched horizon integral, or the truth-matched visibility bitmask."""
+    resolution: Literal["full", "half"]
+    """The AO at every pixel (full) or at half the width and height, upsampled by depth (half)."""
     thickness: float
     """Horizon integral: how far behind its visible surface an occluder is assumed to extend, in units of the world radius; 0 = visible surfaces only (thin structures such as fences want little)."""
     depth_ratio: float

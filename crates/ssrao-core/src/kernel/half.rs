@@ -1,0 +1,254 @@
+//! Half-resolution AO ([`crate::Resolution::Half`]): the kernel runs on a G-buffer of half the
+//! width and height, and a depth-aware upsample gives every pixel of the frame a value.
+//!
+//! **The reduced frame.** Its camera has the same eye and axes and pixels twice as large; a
+//! frame of odd width or height is reduced to `ceil(n / 2)` pixels spanning one more pixel than
+//! the frame, half a pixel past each side ([`half_camera`]). Reduced pixel `(x, y)` keeps the
+//! depth and normal of frame pixel `(2x, 2y)`, or of the first covered one of the 2x2 it covers
+//! where that one is background ([`downsample`]), and takes that depth at its own centre, as GPU
+//! half-resolution passes do. Keeping the same corner everywhere matters: every kept point then
+//! moves by the same half-pixel shift of the image plane, a linear map under which planes stay
+//! planes, so open surfaces stay open. Choosing per pixel (the nearest of the four, or a
+//! checkerboard of nearest and farthest) puts neighbouring points on either side of the surface
+//! and darkens it (by 0.13 on average on the default scene, measured with the note's estimator).
+//!
+//! **The upsample** ([`upsample`]). A covered frame pixel takes the mean of the reduced values
+//! kept from frame pixels within two pixels of it on each axis, each weighted by a tent of that
+//! distance and by how well its depth continues the pixel's own surface: the pixel's horizon key
+//! (`1/z`, or `-z` orthographic, affine in screen space on a plane) is extended by its gradient
+//! (the one-sided difference with the smaller jump on each axis) to the frame pixel the value was
+//! kept from, and the relative miss `e` weighs the value by `2^(-e / UPSAMPLE_TOLERANCE)`. Across
+//! a depth edge `e` is large and the far side's values get next to no weight; where the weights
+//! total less than [`UPSAMPLE_MIN_WEIGHT`] the value with the smallest miss is taken instead.
+//!
+//! The WGSL twins are `ssrao-wgpu/src/shaders/ao/half.wgsl` `downsample_main` and
+//! `upsample_main`.
+
+use crate::camera::{Camera, Projection};
+use crate::gbuffer::GBuffer;
+use crate::kernel::frame::horizon_key;
+use crate::kernel::AoImage;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// The relative depth miss that halves an upsample weight: 1% of the pixel's depth (a surface
+/// continued by its own gradient misses by much less, a depth edge by much more).
+pub const UPSAMPLE_TOLERANCE: f32 = 0.01;
+
+/// Total weight below which a pixel takes its best-matching reduced value instead of the mean:
+/// the weight of a value at its own place missing by 10%.
+pub const UPSAMPLE_MIN_WEIGHT: f32 = 1e-3;
+
+/// The side of the reduced frame of a side of `n` pixels.
+pub fn half_side(n: u32) -> u32 {
+    n.div_ceil(2)
+}
+
+/// The camera of the reduced frame of `camera`: `ceil(w / 2)` x `ceil(h / 2)` pixels, each twice
+/// as wide as the frame's, centred on the same axis.
+pub fn half_camera(camera: &Camera) -> Camera {
+    let (width, height) = (half_side(camera.width), half_side(camera.height));
+    // The reduced frame spans 2 * height frame rows: one more than the frame when it is odd.
+    let grow = (2 * height) as f32 / camera.height.max(1) as f32;
+    let projection = match camera.projection {
+        Projection::Perspective { fov_y_deg } => Projection::Perspective {
+            fov_y_deg: ((fov_y_deg.to_radians() * 0.5).tan() * grow).atan().to_degrees() * 2.0,
+        },
+        Projection::Orthographic { half_height } => Projection::Orthographic {
+            half_height: half_height * grow,
+        },
+    };
+    Camera {
+        projection,
+        width,
+        height,
+        ..*camera
+    }
+}
+
+/// The frame pixel that reduced pixel `(x, y)` of a `width` x `height` frame keeps, from its
+/// pick `0..4` (`dx + 2 dy`).
+#[inline]
+pub fn picked_pixel(x: u32, y: u32, pick: u8, width: u32, height: u32) -> (u32, u32) {
+    (
+        (2 * x + (pick & 1) as u32).min(width - 1),
+        (2 * y + (pick >> 1) as u32).min(height - 1),
+    )
+}
+
+/// The reduced frame of `full` (seen by `camera`) into `out` and `picks` (both resized): depth
+/// and normal of the kept pixel, positions unprojected at the reduced pixel centres where `full`
+/// stores positions, and each pixel's pick (see [`picked_pixel`]). Returns the reduced camera.
+pub fn downsample(full: &GBuffer, camera: &Camera, out: &mut GBuffer, picks: &mut Vec<u8>) -> Camera {
+    let reduced = half_camera(camera);
+    let (width, height) = (reduced.width as usize, reduced.height as usize);
+    let n = width * height;
+    out.width = reduced.width;
+    out.height = reduced.height;
+    out.depth.resize(n, f32::INFINITY);
+    out.normal.resize(n, Vec3::ZERO);
+    // The kernel reads no albedo.
+    out.albedo.clear();
+    picks.resize(n, 0);
+    out.depth
+        .par_chunks_mut(width)
+        .zip(out.normal.par_chunks_mut(width))
+        .zip(picks.par_chunks_mut(width))
+        .enumerate()
+        .for_each(|(y, ((depth, normal), picks))| {
+            for x in 0..width {
+                let pick = pick_of(full, x as u32, y as u32);
+                picks[x] = pick.unwrap_or(0);
+                match pick {
+                    Some(pick) => {
+                        let (fx, fy) = picked_pixel(x as u32, y as u32, pick, full.width, full.height);
+                        let index = full.index(fx, fy);
+                        depth[x] = full.depth[index];
+                        normal[x] = full.normal[index];
+                    }
+                    None => {
+                        depth[x] = f32::INFINITY;
+                        normal[x] = Vec3::ZERO;
+                    }
+                }
+            }
+        });
+    let kept = out.position.take();
+    let depths = &out.depth;
+    out.position = full.position.as_ref().map(|_| {
+        let mut positions = kept.unwrap_or_default();
+        positions.resize(n, Vec3::ZERO);
+        positions.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+            for (x, position) in row.iter_mut().enumerate() {
+                let depth = depths[y * width + x];
+                *position = if depth.is_finite() {
+                    reduced.unproject(x as u32, y as u32, depth)
+                } else {
+                    Vec3::ZERO
+                };
+            }
+        });
+        positions
+    });
+    reduced
+}
+
+/// The pick of reduced pixel `(x, y)`: the first covered one of the frame pixels it covers, in
+/// row order (so `(2x, 2y)` wherever that one is covered); `None` where none is.
+fn pick_of(full: &GBuffer, x: u32, y: u32) -> Option<u8> {
+    (0..4u8).find(|&pick| {
+        let (fx, fy) = (2 * x + (pick & 1) as u32, 2 * y + (pick >> 1) as u32);
+        fx < full.width && fy < full.height && full.is_covered(full.index(fx, fy))
+    })
+}
+
+/// The gradient of the horizon key at frame pixel `(x, y)` along one axis: the one-sided
+/// difference with the smaller jump, 0 where neither neighbour is covered. `at(i)` is the key of
+/// the neighbour at offset `i` (-1 or +1), `None` outside the frame or in the background.
+#[inline]
+fn key_gradient(key: f32, before: Option<f32>, after: Option<f32>) -> f32 {
+    match (before, after) {
+        (Some(b), Some(a)) => {
+            let (back, forward) = (key - b, a - key);
+            if back.abs() <= forward.abs() {
+                back
+            } else {
+                forward
+            }
+        }
+        (Some(b), None) => key - b,
+        (None, Some(a)) => a - key,
+        (None, None) => 0.0,
+    }
+}
+
+/// The upsample of the reduced frame's AO (`half_ao` of `half`, with `picks`, made by
+/// [`downsample`] of `full`) to every pixel of `full` into `out` (resized): see the module
+/// documentation. Background pixels get 1.
+pub fn upsample(half_ao: &AoImage, half: &GBuffer, picks: &[u8], full: &GBuffer, perspective: bool, out: &mut AoImage) {
+    let (width, height) = (full.width, full.height);
+    out.width = width;
+    out.height = height;
+    out.data.resize(full.len(), 1.0);
+    let (half_width, half_height) = (half.width as i64, half.height as i64);
+    let key_at = |x: i64, y: i64| -> Option<f32> {
+        if x < 0 || y < 0 || x >= width as i64 || y >= height as i64 {
+            return None;
+        }
+        let depth = full.depth[full.index(x as u32, y as u32)];
+        depth.is_finite().then(|| horizon_key(depth, perspective))
+    };
+    out.data
+        .par_chunks_mut(width as usize)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let y = y as u32;
+            for (x, value) in row.iter_mut().enumerate() {
+                let x = x as u32;
+                let depth = full.depth[full.index(x, y)];
+                if !depth.is_finite() {
+                    *value = 1.0;
+                    continue;
+                }
+                let key = horizon_key(depth, perspective);
+                let (xi, yi) = (x as i64, y as i64);
+                let gradient_x = key_gradient(key, key_at(xi - 1, yi), key_at(xi + 1, yi));
+                let gradient_y = key_gradient(key, key_at(xi, yi - 1), key_at(xi, yi + 1));
+                let (mut total, mut weight_sum) = (0.0f32, 0.0f32);
+                let (mut best_miss, mut best_value) = (f32::INFINITY, 1.0f32);
+                let (cx, cy) = (xi / 2, yi / 2);
+                for hy in (cy - 1).max(0)..=(cy + 1).min(half_height - 1) {
+                    for hx in (cx - 1).max(0)..=(cx + 1).min(half_width - 1) {
+                        let index = half.index(hx as u32, hy as u32);
+                        let half_depth = half.depth[index];
+                        if !half_depth.is_finite() {
+                            continue;
+                        }
+                        let (px, py) = picked_pixel(hx as u32, hy as u32, picks[index], width, height);
+                        let (dx, dy) = (px as f32 - x as f32, py as f32 - y as f32);
+                        let predicted = key + gradient_x * dx + gradient_y * dy;
+                        let miss = (horizon_key(half_depth, perspective) - predicted).abs() / key.abs();
+                        let tent = (1.0 - dx.abs() * 0.5).max(0.0) * (1.0 - dy.abs() * 0.5).max(0.0);
+                        let weight = tent * (-miss / UPSAMPLE_TOLERANCE).exp2();
+                        let ao = half_ao.data[index];
+                        total += weight * ao;
+                        weight_sum += weight;
+                        if miss < best_miss {
+                            best_miss = miss;
+                            best_value = ao;
+                        }
+                    }
+                }
+                *value = if weight_sum > UPSAMPLE_MIN_WEIGHT {
+                    total / weight_sum
+                } else {
+                    best_value
+                };
+            }
+        });
+}
+
+/// What the kernel keeps between half-resolution frames: the reduced G-buffer, its picks and
+/// its AO.
+pub(crate) struct HalfFrame {
+    pub(crate) gbuffer: GBuffer,
+    pub(crate) picks: Vec<u8>,
+    pub(crate) ao: AoImage,
+}
+
+impl Default for HalfFrame {
+    fn default() -> HalfFrame {
+        HalfFrame {
+            gbuffer: GBuffer {
+                width: 0,
+                height: 0,
+                depth: Vec::new(),
+                position: None,
+                normal: Vec::new(),
+                albedo: Vec::new(),
+            },
+            picks: Vec::new(),
+            ao: AoImage::filled(0, 0, 1.0),
+        }
+    }
+}

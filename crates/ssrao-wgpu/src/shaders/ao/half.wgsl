@@ -1,0 +1,136 @@
+// Half-resolution AO: the reduced frame and the depth-aware upsample. WGSL twin of
+// `ssrao_core::kernel::half` (CPU specification; its module documentation says why one corner of
+// each 2x2 block is kept, and how the upsample weighs its values). Depth here is the G-buffer
+// target's: linear, 0 = background.
+
+// `HalfUniforms` (generated from `ssrao_wgpu::uniforms::HalfUniforms`).
+@group(0) @binding(0) var<uniform> u: HalfUniforms;
+@group(0) @binding(1) var full_depth: texture_2d<f32>;
+@group(0) @binding(2) var full_normal: texture_2d<f32>;   // unused by the upsample
+@group(0) @binding(3) var half_depth: texture_2d<f32>;    // unused by the downsample
+@group(0) @binding(4) var half_kept: texture_2d<f32>;     // normal xyz, pick w; unused by the downsample
+@group(0) @binding(5) var half_ao: texture_2d<f32>;       // unused by the downsample
+@group(0) @binding(6) var depth_out: texture_storage_2d<r32float, write>;    // reduced depth
+@group(0) @binding(7) var kept_out: texture_storage_2d<rgba32float, write>;  // reduced normal, pick
+@group(0) @binding(8) var ao_out: texture_storage_2d<r32float, write>;       // the frame's AO
+
+// half::picked_pixel
+fn picked_pixel(p: vec2<i32>, pick: u32) -> vec2<i32> {
+    let size = vec2<i32>(i32(u.full_width), i32(u.full_height));
+    return min(2 * p + vec2<i32>(i32(pick & 1u), i32(pick >> 1u)), size - 1);
+}
+
+// frame::horizon_key, of a covered depth.
+fn key_of(depth: f32) -> f32 {
+    return select(-depth, 1.0 / depth, u.perspective == 1u);
+}
+
+// half::downsample: reduced pixel p keeps frame pixel 2p, or the first covered one of its 2x2.
+@compute @workgroup_size(8, 8)
+fn downsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= u.half_width || id.y >= u.half_height {
+        return;
+    }
+    let p = vec2<i32>(id.xy);
+    var depth = 0.0;
+    var kept = vec4<f32>(0.0);
+    for (var pick = 0u; pick < 4u; pick++) {
+        let q = 2 * p + vec2<i32>(i32(pick & 1u), i32(pick >> 1u));
+        if q.x >= i32(u.full_width) || q.y >= i32(u.full_height) {
+            continue;
+        }
+        let d = textureLoad(full_depth, q, 0).x;
+        if is_covered(d) {
+            depth = d;
+            var normal = vec3<f32>(0.0);
+            if u.has_normals == 1u {
+                normal = textureLoad(full_normal, q, 0).xyz;
+            }
+            kept = vec4<f32>(normal, f32(pick));
+            break;
+        }
+    }
+    textureStore(depth_out, p, vec4<f32>(depth, 0.0, 0.0, 1.0));
+    textureStore(kept_out, p, kept);
+}
+
+// half::key_gradient: the one-sided difference with the smaller jump (0 without a neighbour).
+fn key_gradient(p: vec2<i32>, axis: vec2<i32>, key: f32) -> f32 {
+    let size = vec2<i32>(i32(u.full_width), i32(u.full_height));
+    let before = p - axis;
+    let after = p + axis;
+    var has_before = false;
+    var has_after = false;
+    var back = 0.0;
+    var forward = 0.0;
+    if all(before >= vec2<i32>(0)) {
+        let d = textureLoad(full_depth, before, 0).x;
+        if is_covered(d) {
+            has_before = true;
+            back = key - key_of(d);
+        }
+    }
+    if all(after < size) {
+        let d = textureLoad(full_depth, after, 0).x;
+        if is_covered(d) {
+            has_after = true;
+            forward = key_of(d) - key;
+        }
+    }
+    if has_before && has_after {
+        return select(forward, back, abs(back) <= abs(forward));
+    }
+    if has_before {
+        return back;
+    }
+    if has_after {
+        return forward;
+    }
+    return 0.0;
+}
+
+// half::upsample
+@compute @workgroup_size(8, 8)
+fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= u.full_width || id.y >= u.full_height {
+        return;
+    }
+    let p = vec2<i32>(id.xy);
+    let depth = textureLoad(full_depth, p, 0).x;
+    var value = 1.0;
+    if is_covered(depth) {
+        let key = key_of(depth);
+        let gradient = vec2<f32>(key_gradient(p, vec2<i32>(1, 0), key), key_gradient(p, vec2<i32>(0, 1), key));
+        var total = 0.0;
+        var weight_sum = 0.0;
+        var best_miss = 3.0e38;
+        var best_value = 1.0;
+        let c = p / 2;
+        let low = max(c - 1, vec2<i32>(0));
+        let high = min(c + 1, vec2<i32>(i32(u.half_width) - 1, i32(u.half_height) - 1));
+        for (var hy = low.y; hy <= high.y; hy++) {
+            for (var hx = low.x; hx <= high.x; hx++) {
+                let h = vec2<i32>(hx, hy);
+                let d = textureLoad(half_depth, h, 0).x;
+                if !is_covered(d) {
+                    continue;
+                }
+                let q = picked_pixel(h, u32(textureLoad(half_kept, h, 0).w));
+                let offset = vec2<f32>(q - p);
+                let predicted = key + gradient.x * offset.x + gradient.y * offset.y;
+                let miss = abs(key_of(d) - predicted) / abs(key);
+                let tent = max(1.0 - abs(offset.x) * 0.5, 0.0) * max(1.0 - abs(offset.y) * 0.5, 0.0);
+                let weight = tent * exp2(-miss / UPSAMPLE_TOLERANCE);
+                let ao = textureLoad(half_ao, h, 0).x;
+                total += weight * ao;
+                weight_sum += weight;
+                if miss < best_miss {
+                    best_miss = miss;
+                    best_value = ao;
+                }
+            }
+        }
+        value = select(best_value, total / weight_sum, weight_sum > UPSAMPLE_MIN_WEIGHT);
+    }
+    textureStore(ao_out, p, vec4<f32>(value, 0.0, 0.0, 1.0));
+}
