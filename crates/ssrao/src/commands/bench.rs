@@ -1,4 +1,5 @@
-//! `ssrao bench`: the passes over a matrix of scenes x presets x image sizes x backends, with
+//! `ssrao bench`: the passes over a matrix of scenes x presets x AO resolutions x image sizes x
+//! backends, with
 //! the median and spread of repeated runs, taps per pixel, taps/s and peak memory, as a table
 //! and as JSON. The CPU backend times the reference AO kernel; the GPU backend times every pass
 //! (G-buffer, AO, blur, composite) with timestamp queries.
@@ -8,7 +9,7 @@ use crate::common::{load_scene, CliError};
 use crate::output::report;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use ssrao_core::{AoKernel, Preset, Projection};
+use ssrao_core::{AoKernel, AoParams, Preset, Projection, Resolution};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -24,6 +25,9 @@ pub struct BenchArgs {
     /// Presets.
     #[arg(long, value_delimiter = ',', default_values = ["fast", "seed", "default", "high"])]
     pub presets: Vec<String>,
+    /// AO resolutions: full, half (the `resolution` knob), each with every preset.
+    #[arg(long, value_delimiter = ',', default_values = ["full"])]
+    pub resolutions: Vec<String>,
     /// Image sizes, WIDTHxHEIGHT.
     #[arg(long, value_delimiter = ',', default_values_t = ["1280x720".to_string(), "1920x1080".to_string()])]
     pub sizes: Vec<String>,
@@ -50,6 +54,8 @@ pub struct BenchRecord {
     pub scene: String,
     /// Preset name.
     pub preset: String,
+    /// The AO resolution: full or half.
+    pub resolution: &'static str,
     /// Image width.
     pub width: u32,
     /// Image height.
@@ -79,6 +85,7 @@ impl BenchRecord {
         serde_json::json!({
             "scene": self.scene,
             "preset": self.preset,
+            "resolution": self.resolution,
             "width": self.width,
             "height": self.height,
             "backend": self.backend,
@@ -145,6 +152,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             .collect::<Result<Vec<_>, _>>()?;
         (args.scenes.clone(), presets, sizes, args.repeats.max(1))
     };
+    let resolutions = args
+        .resolutions
+        .iter()
+        .map(|name| match name.as_str() {
+            "full" => Ok(("full", Resolution::Full)),
+            "half" => Ok(("half", Resolution::Half)),
+            _ => Err(CliError::Parameter(format!("resolution '{name}' is not full or half"))),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let mut gpu = None;
     if args.backends.contains(&Backend::Gpu) {
         match ssrao_wgpu::GpuContext::new() {
@@ -157,7 +173,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     }
     let run_cpu = args.backends.contains(&Backend::Cpu);
     let backends = run_cpu as u64 + gpu.is_some() as u64;
-    let total = (scenes.len() * presets.len() * sizes.len()) as u64 * backends;
+    let total = (scenes.len() * presets.len() * resolutions.len() * sizes.len()) as u64 * backends;
     let bar = ProgressBar::new(total);
     if let Ok(style) = ProgressStyle::with_template("bench [{bar:30}] {pos}/{len} {msg}") {
         bar.set_style(style.progress_chars("=> "));
@@ -185,14 +201,21 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 .default_camera(Projection::Perspective { fov_y_deg: 45.0 }, width, height)
                 .ok_or_else(|| CliError::Parameter(format!("scene '{scene_name}' is empty")))?;
             let gbuffer = tracer.as_ref().map(|t| ssrao_trace::render_gbuffer_with(t, &camera));
-            for &preset in &presets {
-                let params = preset.params();
+            for (&preset, &(resolution_name, resolution)) in presets
+                .iter()
+                .flat_map(|preset| resolutions.iter().map(move |resolution| (preset, resolution)))
+            {
+                let params = AoParams {
+                    resolution,
+                    ..preset.params()
+                };
                 let record = |backend, pass, times: &mut Vec<f64>, taps: Option<(u64, f64)>| {
                     times.sort_by(f64::total_cmp);
                     let median = times[times.len() / 2];
                     BenchRecord {
                         scene: scene_name.clone(),
                         preset: preset.to_string(),
+                        resolution: resolution_name,
                         width,
                         height,
                         backend,
@@ -207,7 +230,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 };
                 let mut cpu_taps = None;
                 if let Some(gbuffer) = &gbuffer {
-                    bar.set_message(format!("cpu {scene_name} {preset} {width}x{height}"));
+                    bar.set_message(format!("cpu {scene_name} {preset} {resolution_name} {width}x{height}"));
                     let covered = gbuffer.covered_count().max(1) as f64;
                     let mut times = Vec::with_capacity(repeats);
                     let mut taps = 0;
@@ -222,7 +245,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     bar.inc(1);
                 }
                 if let (Some(renderer), Some(scene_gpu)) = (gpu.as_mut(), scene_gpu.as_ref()) {
-                    bar.set_message(format!("gpu {scene_name} {preset} {width}x{height}"));
+                    bar.set_message(format!("gpu {scene_name} {preset} {resolution_name} {width}x{height}"));
                     let options = ssrao_wgpu::RenderOptions {
                         params,
                         blur: ssrao_core::BlurParams::for_estimator(params.estimator)
@@ -267,9 +290,10 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     }
     bar.finish_and_clear();
     report!(
-        "{:<24} {:<8} {:>10} {:<4} {:<10} {:>10} {:>16} {:>11} {:>10} {:>10}",
+        "{:<24} {:<8} {:<4} {:>10} {:<4} {:<10} {:>10} {:>16} {:>11} {:>10} {:>10}",
         "scene",
         "preset",
+        "res",
         "size",
         "on",
         "pass",
@@ -283,9 +307,10 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         |v: Option<f64>, scale: f64, digits: usize| v.map_or("-".to_string(), |v| format!("{:.digits$}", v * scale));
     for r in &records {
         report!(
-            "{:<24} {:<8} {:>10} {:<4} {:<10} {:>10.3} {:>16} {:>11} {:>10} {:>10.1}",
+            "{:<24} {:<8} {:<4} {:>10} {:<4} {:<10} {:>10.3} {:>16} {:>11} {:>10} {:>10.1}",
             r.scene,
             r.preset,
+            r.resolution,
             format!("{}x{}", r.width, r.height),
             r.backend,
             r.pass,
@@ -298,7 +323,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     }
     if let Some(path) = &args.json {
         let json = serde_json::json!({
-            "schema": "ssrao-bench/2",
+            "schema": "ssrao-bench/3",
             "threads": rayon::current_num_threads(),
             "records": records.iter().map(BenchRecord::to_json).collect::<Vec<_>>(),
         });

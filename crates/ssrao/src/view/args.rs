@@ -36,7 +36,8 @@ pub struct ViewerArgs {
     pub panel: PanelArg,
     /// The 3D view rendered at this fraction of its size and scaled up to it (0.25-1), for speed;
     /// screenshots are always rendered at full size. Default: 1, or 0.5 on a software adapter
-    /// (llvmpipe), where a full-size frame takes about a second.
+    /// (llvmpipe), where a full-size frame takes about a second; there the AO also runs at half
+    /// resolution unless `--resolution` (or `--state`) says otherwise.
     #[arg(long, value_parser = parse_render_scale)]
     pub render_scale: Option<f32>,
     /// Test hook: render this many frames of the loaded scene, then exit.

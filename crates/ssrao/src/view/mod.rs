@@ -310,10 +310,15 @@ impl ApplicationHandler for Viewer {
         }
         match self.create_gfx(event_loop) {
             Ok(gfx) => {
-                if self.args.render_scale.is_none()
-                    && gfx.renderer.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu
-                {
-                    self.render_scale = 0.5;
+                if gfx.renderer.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu {
+                    if self.args.render_scale.is_none() {
+                        self.render_scale = 0.5;
+                    }
+                    // Half-resolution AO costs a quarter of the AO pass, most of a software
+                    // adapter's frame; a saved state or `--resolution` says otherwise.
+                    if self.args.ao.given("resolution").is_none() && self.args.state.is_none() {
+                        self.state.ao.resolution = ssrao_core::Resolution::Half;
+                    }
                 }
                 gfx.window.request_redraw();
                 self.gfx = Some(gfx);
