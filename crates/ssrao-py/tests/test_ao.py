@@ -40,12 +40,26 @@ def rendered(tmp_path_factory):
         "--fov", "45", "-o", str(folder / "cli.npy"))
     run("ao", "--depth", str(folder / "x-depth.npy"), "--fov", "45", "--preset", "high",
         "--directions", "12", "-o", str(folder / "cli-high.npy"))
+    run("ao", "--depth", str(folder / "x-depth.npy"), "--normal", str(folder / "x-normal.npy"),
+        "--fov", "45", "--resolution", "half", "-o", str(folder / "cli-half.npy"))
     return {
+        "cli_half": np.load(folder / "cli-half.npy"),
         "depth": depth,
         "normal": normal,
         "cli": np.load(folder / "cli.npy"),
         "cli_high": np.load(folder / "cli-high.npy"),
     }
+
+
+def test_half_resolution_equals_the_cli_s_and_stays_close_to_full(rendered):
+    depth, normal = rendered["depth"], rendered["normal"]
+    half = ssrao.ao(depth, normal, fov=45.0, resolution="half")
+    np.testing.assert_allclose(half, rendered["cli_half"], atol=1e-6, rtol=0)
+    covered = np.isfinite(depth) & (depth > 0)
+    difference = np.abs(half - rendered["cli"])[covered]
+    assert 0.0 < difference.mean() < 0.03
+    with pytest.raises(ValueError, match="resolution"):
+        ssrao.ao(depth, normal, fov=45.0, resolution="quarter")
 
 
 def test_the_python_result_equals_the_cli_s(rendered):
