@@ -164,13 +164,8 @@ const MAX_INFLATION: u64 = 1032;
 fn check_compressed_arrays(path: &Path, xml: &[u8], budget: u64) -> Result<(), LoadError> {
     use base64::Engine;
     let text = |range: std::ops::Range<usize>| String::from_utf8_lossy(&xml[range]).into_owned();
-    let attribute = |tag: &str, name: &str| -> Option<String> {
-        let (_, rest) = tag.split_once(&format!(" {name}="))?;
-        // Quoted with ' or " (any other first character: not an attribute vtkio would read).
-        let quote = rest.chars().next().filter(|c| matches!(c, '"' | '\''))?;
-        rest[1..].split(quote).next().map(str::to_owned)
-    };
-    let Some(file_tag) = find_from(xml, b"<VTKFile", 0) else {
+    let attribute = |tag: &str, name: &str| tag_attribute(tag, name).map(str::to_owned);
+    let Some(file_tag) = find_element(xml, b"VTKFile", 0) else {
         return Ok(());
     };
     let file_tag = text(file_tag..find_from(xml, b">", file_tag).unwrap_or(xml.len()));
@@ -183,7 +178,7 @@ fn check_compressed_arrays(path: &Path, xml: &[u8], budget: u64) -> Result<(), L
         4
     };
     let big_endian = attribute(&file_tag, "byte_order").as_deref() == Some("BigEndian");
-    let markup_end = find_from(xml, b"<AppendedData", 0).unwrap_or(xml.len());
+    let markup_end = find_element(xml, b"AppendedData", 0).unwrap_or(xml.len());
     // Where appended data starts (after the `_`), and whether it is base64.
     let appended = (markup_end < xml.len()).then(|| {
         let tag_end = find_from(xml, b">", markup_end).unwrap_or(xml.len());
@@ -202,7 +197,7 @@ fn check_compressed_arrays(path: &Path, xml: &[u8], budget: u64) -> Result<(), L
     };
     let limit = budget.min(MAX_INFLATION.saturating_mul(xml.len() as u64).saturating_add(1 << 20));
     let mut at = 0;
-    while let Some(array) = find_from(&xml[..markup_end], b"<DataArray", at) {
+    while let Some(array) = find_element(&xml[..markup_end], b"DataArray", at) {
         let tag_end = find_from(xml, b">", array).unwrap_or(xml.len());
         let tag = text(array..tag_end);
         at = tag_end;
@@ -256,6 +251,54 @@ fn check_compressed_arrays(path: &Path, xml: &[u8], budget: u64) -> Result<(), L
         }
     }
     Ok(())
+}
+
+/// Where the first element named `name` starts (its `<`) at or after `from`, read as the XML
+/// reader vtkio uses reads it: from each `<` to the next `>` is one tag (a `<` inside it starts
+/// no tag; comments run to `-->`), named by what follows the `<` up to white space, `/` or `>`.
+/// A byte search is not enough: a `<AppendedData` inside another tag's attributes is no element,
+/// and taking it for the appended section left every array after it unchecked (a fuzzing
+/// finding).
+fn find_element(xml: &[u8], name: &[u8], from: usize) -> Option<usize> {
+    let mut at = from;
+    while let Some(open) = find_from(xml, b"<", at) {
+        if xml[open..].starts_with(b"<!--") {
+            at = find_from(xml, b"-->", open + 4).map_or(xml.len(), |end| end + 3);
+            continue;
+        }
+        let rest = &xml[open + 1..];
+        let length = rest
+            .iter()
+            .position(|&c| c.is_ascii_whitespace() || c == b'/' || c == b'>')
+            .unwrap_or(rest.len());
+        if &rest[..length] == name {
+            return Some(open);
+        }
+        at = find_from(xml, b">", open + 1).map_or(xml.len(), |end| end + 1);
+    }
+    None
+}
+
+/// The value of attribute `name` in the text of a tag, quoted with `'` or `"`, with white space
+/// of any kind before the name and around the `=`, as XML allows.
+fn tag_attribute<'t>(tag: &'t str, name: &str) -> Option<&'t str> {
+    let mut at = 0;
+    while let Some(found) = tag[at..].find(name).map(|p| p + at) {
+        at = found + name.len();
+        let before = tag[..found].chars().next_back();
+        if !before.is_some_and(char::is_whitespace) {
+            continue;
+        }
+        let rest = tag[at..].trim_start();
+        let Some(rest) = rest.strip_prefix('=') else {
+            continue;
+        };
+        let rest = rest.trim_start();
+        // Quoted with ' or " (any other first character: not an attribute vtkio would read).
+        let quote = rest.chars().next().filter(|c| matches!(c, '"' | '\''))?;
+        return rest[1..].split(quote).next();
+    }
+    None
 }
 
 /// Where `needle` first occurs in `haystack` at or after `from`.
@@ -555,6 +598,21 @@ mod tests {
                 "{name}: {error}"
             );
         }
+        // Found by the fuzz target: a `<AppendedData` inside another tag's attributes was taken
+        // for the appended section, so no array after it was checked. Attributes may also be
+        // separated by any white space, with white space around the `=`.
+        let hidden = String::from_utf8(vtp(appended, &base64))
+            .unwrap()
+            .replace(
+                "NumberOfPoints=\"1\"",
+                "NumberOfPoints=\"1\" NumberOfVert<AppendedDatas=\"0\"",
+            )
+            .replace(" format=\"appended\"", "\n\tformat = \"appended\"");
+        assert!(hidden.contains("\tformat = "));
+        let error = check_compressed_arrays(Path::new("h.vtp"), hidden.as_bytes(), 1 << 40)
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("claims 2147483648 bytes"), "{error}");
         // Found by the fuzz target: an attribute whose value starts with a multi-byte character
         // (it was sliced inside the character).
         let odd = "<VTKFile compressor=\u{fffd}x\u{fffd} header_type=\u{fffd}U\u{fffd}><DataArray format=\u{fffd}b\u{fffd}>AAAA</DataArray></VTKFile>";
