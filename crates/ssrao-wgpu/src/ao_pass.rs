@@ -514,6 +514,7 @@ impl AoPass {
                     device,
                     encoder,
                     &depth_view,
+                    inputs.normals.unwrap_or(&placeholder),
                     &reduced,
                     &half_output,
                     &output,

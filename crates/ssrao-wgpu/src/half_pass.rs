@@ -80,6 +80,7 @@ impl HalfPass {
             entries: &[
                 uniform_entry(0),
                 texture_entry(1),
+                texture_entry(2),
                 texture_entry(3),
                 texture_entry(4),
                 texture_entry(5),
@@ -196,13 +197,15 @@ impl HalfPass {
     }
 
     /// Records the upsample of the reduced frame's AO `half_ao` to every pixel of the frame of
-    /// linear `depth` into `output`.
+    /// linear `depth` (and `normals`, or the placeholder the reduced frame was made with) into
+    /// `output`.
     #[allow(clippy::too_many_arguments)]
     pub fn expand(
         &self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         depth: &wgpu::TextureView,
+        normals: &wgpu::TextureView,
         reduced: &Reduced,
         half_ao: &wgpu::TextureView,
         output: &wgpu::TextureView,
@@ -218,6 +221,7 @@ impl HalfPass {
                     resource: self.uniforms.as_entire_binding(),
                 },
                 entry(1, depth),
+                entry(2, normals),
                 entry(3, &reduced.depth),
                 entry(4, &reduced.kept),
                 entry(5, half_ao),

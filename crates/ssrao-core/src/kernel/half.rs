@@ -14,12 +14,13 @@
 //!
 //! **The upsample** ([`upsample`]). A covered frame pixel takes the mean of the reduced values
 //! kept from frame pixels within two pixels of it on each axis, each weighted by a tent of that
-//! distance and by how well its depth continues the pixel's own surface: the pixel's horizon key
-//! (`1/z`, or `-z` orthographic, affine in screen space on a plane) is extended by its gradient
-//! (the one-sided difference with the smaller jump on each axis) to the frame pixel the value was
-//! kept from, and the relative miss `e` weighs the value by `2^(-e / UPSAMPLE_TOLERANCE)`. Across
-//! a depth edge `e` is large and the far side's values get next to no weight; where the weights
-//! total less than [`UPSAMPLE_MIN_WEIGHT`] the value with the smallest miss is taken instead.
+//! distance and by how well it continues the pixel's own surface ([`continuation_weight`]): the
+//! pixel's horizon key (`1/z`, or `-z` orthographic, affine in screen space on a plane) is
+//! extended by its gradient (the one-sided difference with the smaller jump on each axis) to the
+//! frame pixel the value was kept from, and the relative miss, with the cosine between the two
+//! normals, sets the weight. Across a depth edge or a crease the far side's values get no weight;
+//! where the weights total less than [`UPSAMPLE_MIN_WEIGHT`] the value with the smallest miss is
+//! taken instead.
 //!
 //! The WGSL twins are `ssrao-wgpu/src/shaders/ao/half.wgsl` `downsample_main` and
 //! `upsample_main`.
@@ -31,12 +32,11 @@ use crate::kernel::AoImage;
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// The relative depth miss that halves an upsample weight: 1% of the pixel's depth (a surface
-/// continued by its own gradient misses by much less, a depth edge by much more).
-pub const UPSAMPLE_TOLERANCE: f32 = 0.01;
+/// The relative depth miss at which an upsample weight reaches 0: 5% of the pixel's depth (a
+/// surface continued by its own gradient misses by much less, a depth edge by more).
+pub const UPSAMPLE_TOLERANCE: f32 = 0.05;
 
-/// Total weight below which a pixel takes its best-matching reduced value instead of the mean:
-/// the weight of a value at its own place missing by 10%.
+/// Total weight below which a pixel takes its best-matching reduced value instead of the mean.
 pub const UPSAMPLE_MIN_WEIGHT: f32 = 1e-3;
 
 /// The side of the reduced frame of a side of `n` pixels.
@@ -162,15 +162,52 @@ fn key_gradient(key: f32, before: Option<f32>, after: Option<f32>) -> f32 {
     }
 }
 
+/// The weight of a reduced value whose depth misses the pixel's surface by `miss` (relative to
+/// the pixel's horizon key) and whose normal makes cosine `cos` with the pixel's: 1 on the
+/// pixel's own surface, falling to 0 at a miss of [`UPSAMPLE_TOLERANCE`] or a right angle. The
+/// normal term keeps the AO of a face off the face beside it across a crease (a slab's thin
+/// side, seen at its edge, is dark from the face it meets).
+#[inline]
+pub fn continuation_weight(miss: f32, cos: f32) -> f32 {
+    let depth = 1.0 - (miss / UPSAMPLE_TOLERANCE).min(1.0);
+    let cos = cos.max(0.0);
+    let cos_squared = cos * cos;
+    depth * depth * cos_squared * cos_squared
+}
+
 /// The upsample of the reduced frame's AO (`half_ao` of `half`, with `picks`, made by
 /// [`downsample`] of `full`) to every pixel of `full` into `out` (resized): see the module
 /// documentation. Background pixels get 1.
 pub fn upsample(half_ao: &AoImage, half: &GBuffer, picks: &[u8], full: &GBuffer, perspective: bool, out: &mut AoImage) {
-    let (width, height) = (full.width, full.height);
-    out.width = width;
-    out.height = height;
+    out.width = full.width;
+    out.height = full.height;
     out.data.resize(full.len(), 1.0);
-    let (half_width, half_height) = (half.width as i64, half.height as i64);
+    out.data
+        .par_chunks_mut(full.width as usize)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, value) in row.iter_mut().enumerate() {
+                *value = upsample_pixel(half_ao, half, picks, full, perspective, x as u32, y as u32);
+            }
+        });
+}
+
+/// [`upsample`] at frame pixel `(x, y)`.
+fn upsample_pixel(
+    half_ao: &AoImage,
+    half: &GBuffer,
+    picks: &[u8],
+    full: &GBuffer,
+    perspective: bool,
+    x: u32,
+    y: u32,
+) -> f32 {
+    let (width, height) = (full.width, full.height);
+    let pixel = full.index(x, y);
+    let depth = full.depth[pixel];
+    if !depth.is_finite() {
+        return 1.0;
+    }
     let key_at = |x: i64, y: i64| -> Option<f32> {
         if x < 0 || y < 0 || x >= width as i64 || y >= height as i64 {
             return None;
@@ -178,54 +215,64 @@ pub fn upsample(half_ao: &AoImage, half: &GBuffer, picks: &[u8], full: &GBuffer,
         let depth = full.depth[full.index(x as u32, y as u32)];
         depth.is_finite().then(|| horizon_key(depth, perspective))
     };
-    out.data
-        .par_chunks_mut(width as usize)
-        .enumerate()
-        .for_each(|(y, row)| {
-            let y = y as u32;
-            for (x, value) in row.iter_mut().enumerate() {
-                let x = x as u32;
-                let depth = full.depth[full.index(x, y)];
-                if !depth.is_finite() {
-                    *value = 1.0;
-                    continue;
-                }
-                let key = horizon_key(depth, perspective);
-                let (xi, yi) = (x as i64, y as i64);
-                let gradient_x = key_gradient(key, key_at(xi - 1, yi), key_at(xi + 1, yi));
-                let gradient_y = key_gradient(key, key_at(xi, yi - 1), key_at(xi, yi + 1));
-                let (mut total, mut weight_sum) = (0.0f32, 0.0f32);
-                let (mut best_miss, mut best_value) = (f32::INFINITY, 1.0f32);
-                let (cx, cy) = (xi / 2, yi / 2);
-                for hy in (cy - 1).max(0)..=(cy + 1).min(half_height - 1) {
-                    for hx in (cx - 1).max(0)..=(cx + 1).min(half_width - 1) {
-                        let index = half.index(hx as u32, hy as u32);
-                        let half_depth = half.depth[index];
-                        if !half_depth.is_finite() {
-                            continue;
-                        }
-                        let (px, py) = picked_pixel(hx as u32, hy as u32, picks[index], width, height);
-                        let (dx, dy) = (px as f32 - x as f32, py as f32 - y as f32);
-                        let predicted = key + gradient_x * dx + gradient_y * dy;
-                        let miss = (horizon_key(half_depth, perspective) - predicted).abs() / key.abs();
-                        let tent = (1.0 - dx.abs() * 0.5).max(0.0) * (1.0 - dy.abs() * 0.5).max(0.0);
-                        let weight = tent * (-miss / UPSAMPLE_TOLERANCE).exp2();
-                        let ao = half_ao.data[index];
-                        total += weight * ao;
-                        weight_sum += weight;
-                        if miss < best_miss {
-                            best_miss = miss;
-                            best_value = ao;
-                        }
-                    }
-                }
-                *value = if weight_sum > UPSAMPLE_MIN_WEIGHT {
-                    total / weight_sum
-                } else {
-                    best_value
-                };
+    let key = horizon_key(depth, perspective);
+    let inverse_key = 1.0 / key.abs();
+    let normal = full.normal[pixel];
+    let (xi, yi) = (x as i64, y as i64);
+    let gradient_x = key_gradient(key, key_at(xi - 1, yi), key_at(xi + 1, yi));
+    let gradient_y = key_gradient(key, key_at(xi, yi - 1), key_at(xi, yi + 1));
+    let (cx, cy) = (xi / 2, yi / 2);
+    let rows = (cy - 1).max(0)..=(cy + 1).min(half.height as i64 - 1);
+    let columns = (cx - 1).max(0)..=(cx + 1).min(half.width as i64 - 1);
+    // The relative miss of a covered reduced pixel, and its offset in frame pixels.
+    let miss_of = |index: usize, hx: i64, hy: i64| {
+        let (px, py) = picked_pixel(hx as u32, hy as u32, picks[index], width, height);
+        let (dx, dy) = (px as f32 - x as f32, py as f32 - y as f32);
+        let predicted = key + gradient_x * dx + gradient_y * dy;
+        let miss = (horizon_key(half.depth[index], perspective) - predicted).abs() * inverse_key;
+        (miss, dx, dy)
+    };
+    let (mut total, mut weight_sum) = (0.0f32, 0.0f32);
+    for hy in rows.clone() {
+        for hx in columns.clone() {
+            let index = half.index(hx as u32, hy as u32);
+            if !half.is_covered(index) {
+                continue;
             }
-        });
+            let (miss, dx, dy) = miss_of(index, hx, hy);
+            let tent = (1.0 - dx.abs() * 0.5).max(0.0) * (1.0 - dy.abs() * 0.5).max(0.0);
+            if tent == 0.0 {
+                continue;
+            }
+            let kept_normal = half.normal[index];
+            let cos = if normal == Vec3::ZERO || kept_normal == Vec3::ZERO {
+                1.0
+            } else {
+                normal.dot(kept_normal)
+            };
+            let weight = tent * continuation_weight(miss, cos);
+            total += weight * half_ao.data[index];
+            weight_sum += weight;
+        }
+    }
+    if weight_sum > UPSAMPLE_MIN_WEIGHT {
+        return total / weight_sum;
+    }
+    // Nothing nearby continues the pixel's surface: the value that comes closest.
+    let (mut best_miss, mut best_value) = (f32::INFINITY, 1.0f32);
+    for hy in rows {
+        for hx in columns.clone() {
+            let index = half.index(hx as u32, hy as u32);
+            if half.is_covered(index) {
+                let (miss, _, _) = miss_of(index, hx, hy);
+                if miss < best_miss {
+                    best_miss = miss;
+                    best_value = half_ao.data[index];
+                }
+            }
+        }
+    }
+    best_value
 }
 
 /// What the kernel keeps between half-resolution frames: the reduced G-buffer, its picks and

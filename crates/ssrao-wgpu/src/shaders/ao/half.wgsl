@@ -6,7 +6,7 @@
 // `HalfUniforms` (generated from `ssrao_wgpu::uniforms::HalfUniforms`).
 @group(0) @binding(0) var<uniform> u: HalfUniforms;
 @group(0) @binding(1) var full_depth: texture_2d<f32>;
-@group(0) @binding(2) var full_normal: texture_2d<f32>;   // unused by the upsample
+@group(0) @binding(2) var full_normal: texture_2d<f32>;
 @group(0) @binding(3) var half_depth: texture_2d<f32>;    // unused by the downsample
 @group(0) @binding(4) var half_kept: texture_2d<f32>;     // normal xyz, pick w; unused by the downsample
 @group(0) @binding(5) var half_ao: texture_2d<f32>;       // unused by the downsample
@@ -89,7 +89,25 @@ fn key_gradient(p: vec2<i32>, axis: vec2<i32>, key: f32) -> f32 {
     return 0.0;
 }
 
-// half::upsample
+// half::continuation_weight
+fn continuation_weight(miss: f32, cos_angle: f32) -> f32 {
+    let depth = 1.0 - min(miss / UPSAMPLE_TOLERANCE, 1.0);
+    let c = max(cos_angle, 0.0);
+    let c2 = c * c;
+    return depth * depth * c2 * c2;
+}
+
+// The relative miss of covered reduced pixel h seen from frame pixel p (key, gradient), and its
+// offset in frame pixels (xy).
+fn miss_of(h: vec2<i32>, p: vec2<i32>, key: f32, inverse_key: f32, gradient: vec2<f32>) -> vec3<f32> {
+    let q = picked_pixel(h, u32(textureLoad(half_kept, h, 0).w));
+    let offset = vec2<f32>(q - p);
+    let predicted = key + gradient.x * offset.x + gradient.y * offset.y;
+    let miss = abs(key_of(textureLoad(half_depth, h, 0).x) - predicted) * inverse_key;
+    return vec3<f32>(miss, offset);
+}
+
+// half::upsample, half::upsample_pixel
 @compute @workgroup_size(8, 8)
 fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= u.full_width || id.y >= u.full_height {
@@ -100,37 +118,56 @@ fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
     var value = 1.0;
     if is_covered(depth) {
         let key = key_of(depth);
+        let inverse_key = 1.0 / abs(key);
         let gradient = vec2<f32>(key_gradient(p, vec2<i32>(1, 0), key), key_gradient(p, vec2<i32>(0, 1), key));
-        var total = 0.0;
-        var weight_sum = 0.0;
-        var best_miss = 3.0e38;
-        var best_value = 1.0;
+        var normal = vec3<f32>(0.0);
+        if u.has_normals == 1u {
+            normal = textureLoad(full_normal, p, 0).xyz;
+        }
         let c = p / 2;
         let low = max(c - 1, vec2<i32>(0));
         let high = min(c + 1, vec2<i32>(i32(u.half_width) - 1, i32(u.half_height) - 1));
+        var total = 0.0;
+        var weight_sum = 0.0;
         for (var hy = low.y; hy <= high.y; hy++) {
             for (var hx = low.x; hx <= high.x; hx++) {
                 let h = vec2<i32>(hx, hy);
-                let d = textureLoad(half_depth, h, 0).x;
-                if !is_covered(d) {
+                if !is_covered(textureLoad(half_depth, h, 0).x) {
                     continue;
                 }
-                let q = picked_pixel(h, u32(textureLoad(half_kept, h, 0).w));
-                let offset = vec2<f32>(q - p);
-                let predicted = key + gradient.x * offset.x + gradient.y * offset.y;
-                let miss = abs(key_of(d) - predicted) / abs(key);
-                let tent = max(1.0 - abs(offset.x) * 0.5, 0.0) * max(1.0 - abs(offset.y) * 0.5, 0.0);
-                let weight = tent * exp2(-miss / UPSAMPLE_TOLERANCE);
-                let ao = textureLoad(half_ao, h, 0).x;
-                total += weight * ao;
+                let m = miss_of(h, p, key, inverse_key, gradient);
+                let tent = max(1.0 - abs(m.y) * 0.5, 0.0) * max(1.0 - abs(m.z) * 0.5, 0.0);
+                if tent == 0.0 {
+                    continue;
+                }
+                let kept_normal = textureLoad(half_kept, h, 0).xyz;
+                var cos_angle = 1.0;
+                if any(normal != vec3<f32>(0.0)) && any(kept_normal != vec3<f32>(0.0)) {
+                    cos_angle = dot(normal, kept_normal);
+                }
+                let weight = tent * continuation_weight(m.x, cos_angle);
+                total += weight * textureLoad(half_ao, h, 0).x;
                 weight_sum += weight;
-                if miss < best_miss {
-                    best_miss = miss;
-                    best_value = ao;
+            }
+        }
+        if weight_sum > UPSAMPLE_MIN_WEIGHT {
+            value = total / weight_sum;
+        } else {
+            // Nothing nearby continues the pixel's surface: the value that comes closest.
+            var best_miss = 3.0e38;
+            for (var hy = low.y; hy <= high.y; hy++) {
+                for (var hx = low.x; hx <= high.x; hx++) {
+                    let h = vec2<i32>(hx, hy);
+                    if is_covered(textureLoad(half_depth, h, 0).x) {
+                        let m = miss_of(h, p, key, inverse_key, gradient);
+                        if m.x < best_miss {
+                            best_miss = m.x;
+                            value = textureLoad(half_ao, h, 0).x;
+                        }
+                    }
                 }
             }
         }
-        value = select(best_value, total / weight_sum, weight_sum > UPSAMPLE_MIN_WEIGHT);
     }
     textureStore(ao_out, p, vec4<f32>(value, 0.0, 0.0, 1.0));
 }
