@@ -131,7 +131,7 @@ fn the_upsample_takes_no_value_from_across_a_depth_edge() {
         data: half.depth.iter().map(|&d| if d < 9.5 { 1.0 } else { 0.0 }).collect(),
     };
     let mut out = AoImage::filled(0, 0, 1.0);
-    upsample(&planted, &half, &picks, &full, true, &mut out);
+    upsample(&planted, &half, &picks, &full, true, &mut Default::default(), &mut out);
     let mut worst: f32 = 0.0;
     for (index, &depth) in full.depth.iter().enumerate() {
         if depth.is_finite() {
@@ -144,7 +144,7 @@ fn the_upsample_takes_no_value_from_across_a_depth_edge() {
     assert!(worst < 1e-3, "a value crossed the edge: {worst}");
     // A constant is kept exactly where every weight is finite.
     let constant = AoImage::filled(half.width, half.height, 0.625);
-    upsample(&constant, &half, &picks, &full, true, &mut out);
+    upsample(&constant, &half, &picks, &full, true, &mut Default::default(), &mut out);
     for (index, &depth) in full.depth.iter().enumerate() {
         if depth.is_finite() {
             assert!((out.data[index] - 0.625).abs() < 1e-6);

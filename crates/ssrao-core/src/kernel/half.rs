@@ -13,27 +13,29 @@
 //! and darkens it (by 0.13 on average on the default scene, measured with the note's estimator).
 //!
 //! **The upsample** ([`upsample`]). A covered frame pixel takes the mean of the reduced values
-//! kept from frame pixels within two pixels of it on each axis, each weighted by a tent of that
-//! distance and by how well it continues the pixel's own surface ([`continuation_weight`]): the
-//! pixel's horizon key (`1/z`, or `-z` orthographic, affine in screen space on a plane) is
-//! extended by its gradient (the one-sided difference with the smaller jump on each axis) to the
-//! frame pixel the value was kept from, and the relative miss, with the cosine between the two
-//! normals, sets the weight. Across a depth edge or a crease the far side's values get no weight;
-//! where the weights total less than [`UPSAMPLE_MIN_WEIGHT`] the value with the smallest miss is
-//! taken instead.
+//! whose kept corners lie nearest it (one, two or four: [`upsample_cells`]), each weighted by a
+//! tent of its distance and by how well it continues the pixel's own surface
+//! ([`continuation_weight`]): how far its horizon key (`1/z`, or `-z` orthographic) lies from the
+//! pixel's, relative to [`UPSAMPLE_TOLERANCE`] of it, and the cosine between the two normals. The
+//! kept pixels are at most one pixel away on each axis, where a surface changes depth by little;
+//! across a depth edge or a crease the far side's values get no weight. Where the weights total
+//! less than [`UPSAMPLE_MIN_WEIGHT`], the value of the 3x3 reduced pixels round it that misses
+//! least is taken instead. (Extending the pixel's key by its gradient to each kept pixel before
+//! comparing moved the quality table's mean MAE by 0.0001, for four more depth reads a pixel.)
 //!
 //! The WGSL twins are `ssrao-wgpu/src/shaders/ao/half.wgsl` `downsample_main` and
 //! `upsample_main`.
 
 use crate::camera::{Camera, Projection};
 use crate::gbuffer::GBuffer;
-use crate::kernel::frame::horizon_key;
 use crate::kernel::AoImage;
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// The relative depth miss at which an upsample weight reaches 0: 5% of the pixel's depth (a
-/// surface continued by its own gradient misses by much less, a depth edge by more).
+/// The relative difference of horizon keys (`1/z`: of depths) at which an upsample weight
+/// reaches 0: 5%. The values it weighs were kept from pixels at most one pixel away on each
+/// axis, where a surface changes depth by `tan(angle to the view) / (pixels per radian)`: less
+/// than 5% at 720 rows up to 88 degrees from the view; a depth edge changes it by more.
 pub const UPSAMPLE_TOLERANCE: f32 = 0.05;
 
 /// Total weight below which a pixel takes its best-matching reduced value instead of the mean.
@@ -142,137 +144,152 @@ fn pick_of(full: &GBuffer, x: u32, y: u32) -> Option<u8> {
     })
 }
 
-/// The gradient of the horizon key at frame pixel `(x, y)` along one axis: the one-sided
-/// difference with the smaller jump, 0 where neither neighbour is covered. `at(i)` is the key of
-/// the neighbour at offset `i` (-1 or +1), `None` outside the frame or in the background.
-#[inline]
-fn key_gradient(key: f32, before: Option<f32>, after: Option<f32>) -> f32 {
-    match (before, after) {
-        (Some(b), Some(a)) => {
-            let (back, forward) = (key - b, a - key);
-            if back.abs() <= forward.abs() {
-                back
-            } else {
-                forward
-            }
-        }
-        (Some(b), None) => key - b,
-        (None, Some(a)) => a - key,
-        (None, None) => 0.0,
-    }
-}
-
-/// The weight of a reduced value whose depth misses the pixel's surface by `miss` (relative to
-/// the pixel's horizon key) and whose normal makes cosine `cos` with the pixel's: 1 on the
-/// pixel's own surface, falling to 0 at a miss of [`UPSAMPLE_TOLERANCE`] or a right angle. The
-/// normal term keeps the AO of a face off the face beside it across a crease (a slab's thin
-/// side, seen at its edge, is dark from the face it meets).
+/// The weight of a reduced value whose horizon key differs from the pixel's by `miss` times
+/// [`UPSAMPLE_TOLERANCE`] of it, and whose normal makes cosine `cos` with the pixel's: 1 on the
+/// pixel's own surface, falling to 0 at a miss of 1 (the tolerance) or a right angle. The normal
+/// term keeps the AO of a face off the face beside it across a crease (a slab's thin side, seen
+/// at its edge, is dark from the face it meets).
 #[inline]
 pub fn continuation_weight(miss: f32, cos: f32) -> f32 {
-    let depth = 1.0 - (miss / UPSAMPLE_TOLERANCE).min(1.0);
+    let depth = 1.0 - miss.min(1.0);
     let cos = cos.max(0.0);
     let cos_squared = cos * cos;
     depth * depth * cos_squared * cos_squared
 }
 
-/// The upsample of the reduced frame's AO (`half_ao` of `half`, with `picks`, made by
-/// [`downsample`] of `full`) to every pixel of `full` into `out` (resized): see the module
-/// documentation. Background pixels get 1.
-pub fn upsample(half_ao: &AoImage, half: &GBuffer, picks: &[u8], full: &GBuffer, perspective: bool, out: &mut AoImage) {
-    out.width = full.width;
-    out.height = full.height;
-    out.data.resize(full.len(), 1.0);
-    out.data
-        .par_chunks_mut(full.width as usize)
-        .enumerate()
-        .for_each(|(y, row)| {
-            for (x, value) in row.iter_mut().enumerate() {
-                *value = upsample_pixel(half_ao, half, picks, full, perspective, x as u32, y as u32);
-            }
-        });
+/// The reduced cells a frame coordinate `c` draws on along one axis: the cell whose kept corner
+/// it is (`c` even), or the two whose corners lie either side of it (`c` odd), clamped to the
+/// `cells` of the reduced frame.
+#[inline]
+pub fn upsample_cells(c: u32, cells: u32) -> (u32, u32) {
+    let low = c / 2;
+    let high = if c % 2 == 1 { (low + 1).min(cells - 1) } else { low };
+    (low, high)
 }
 
-/// [`upsample`] at frame pixel `(x, y)`.
-fn upsample_pixel(
+/// The upsample of the reduced frame's AO (`half_ao` of `half`, with `picks`, made by
+/// [`downsample`] of `full`) to every pixel of `full` into `out` (resized): see the module
+/// documentation. Background pixels get 1. `keys` holds the horizon keys of both frames between
+/// calls (resized).
+#[allow(clippy::too_many_arguments)]
+pub fn upsample(
     half_ao: &AoImage,
     half: &GBuffer,
     picks: &[u8],
     full: &GBuffer,
     perspective: bool,
-    x: u32,
-    y: u32,
-) -> f32 {
-    let (width, height) = (full.width, full.height);
-    let pixel = full.index(x, y);
-    let depth = full.depth[pixel];
-    if !depth.is_finite() {
-        return 1.0;
-    }
-    let key_at = |x: i64, y: i64| -> Option<f32> {
-        if x < 0 || y < 0 || x >= width as i64 || y >= height as i64 {
-            return None;
-        }
-        let depth = full.depth[full.index(x as u32, y as u32)];
-        depth.is_finite().then(|| horizon_key(depth, perspective))
+    keys: &mut UpsampleKeys,
+    out: &mut AoImage,
+) {
+    crate::kernel::frame::horizon_keys(&half.depth, perspective, &mut keys.half);
+    crate::kernel::frame::horizon_keys(&full.depth, perspective, &mut keys.full);
+    out.width = full.width;
+    out.height = full.height;
+    out.data.resize(full.len(), 1.0);
+    let frames = Frames {
+        ao: &half_ao.data,
+        half_keys: &keys.half,
+        full_keys: &keys.full,
+        half,
+        picks,
+        full,
     };
-    let key = horizon_key(depth, perspective);
-    let inverse_key = 1.0 / key.abs();
-    let normal = full.normal[pixel];
-    let (xi, yi) = (x as i64, y as i64);
-    let gradient_x = key_gradient(key, key_at(xi - 1, yi), key_at(xi + 1, yi));
-    let gradient_y = key_gradient(key, key_at(xi, yi - 1), key_at(xi, yi + 1));
-    let (cx, cy) = (xi / 2, yi / 2);
-    let rows = (cy - 1).max(0)..=(cy + 1).min(half.height as i64 - 1);
-    let columns = (cx - 1).max(0)..=(cx + 1).min(half.width as i64 - 1);
-    // The relative miss of a covered reduced pixel, and its offset in frame pixels.
-    let miss_of = |index: usize, hx: i64, hy: i64| {
-        let (px, py) = picked_pixel(hx as u32, hy as u32, picks[index], width, height);
-        let (dx, dy) = (px as f32 - x as f32, py as f32 - y as f32);
-        let predicted = key + gradient_x * dx + gradient_y * dy;
-        let miss = (horizon_key(half.depth[index], perspective) - predicted).abs() * inverse_key;
-        (miss, dx, dy)
-    };
-    let (mut total, mut weight_sum) = (0.0f32, 0.0f32);
-    for hy in rows.clone() {
-        for hx in columns.clone() {
-            let index = half.index(hx as u32, hy as u32);
-            if !half.is_covered(index) {
-                continue;
+    out.data
+        .par_chunks_mut(full.width as usize)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, value) in row.iter_mut().enumerate() {
+                *value = frames.pixel(x as u32, y as u32);
             }
-            let (miss, dx, dy) = miss_of(index, hx, hy);
-            let tent = (1.0 - dx.abs() * 0.5).max(0.0) * (1.0 - dy.abs() * 0.5).max(0.0);
-            if tent == 0.0 {
-                continue;
-            }
-            let kept_normal = half.normal[index];
-            let cos = if normal == Vec3::ZERO || kept_normal == Vec3::ZERO {
-                1.0
-            } else {
-                normal.dot(kept_normal)
-            };
-            let weight = tent * continuation_weight(miss, cos);
-            total += weight * half_ao.data[index];
-            weight_sum += weight;
+        });
+}
+
+/// The horizon keys of both frames, kept between calls of [`upsample`].
+#[derive(Default)]
+pub struct UpsampleKeys {
+    half: Vec<f32>,
+    full: Vec<f32>,
+}
+
+/// What the upsample reads.
+struct Frames<'a> {
+    ao: &'a [f32],
+    half_keys: &'a [f32],
+    full_keys: &'a [f32],
+    half: &'a GBuffer,
+    picks: &'a [u8],
+    full: &'a GBuffer,
+}
+
+impl Frames<'_> {
+    /// [`upsample`] at frame pixel `(x, y)`.
+    #[inline]
+    fn pixel(&self, x: u32, y: u32) -> f32 {
+        let (full, half) = (self.full, self.half);
+        let (width, height) = (full.width, full.height);
+        let pixel = full.index(x, y);
+        if !full.is_covered(pixel) {
+            return 1.0;
         }
-    }
-    if weight_sum > UPSAMPLE_MIN_WEIGHT {
-        return total / weight_sum;
-    }
-    // Nothing nearby continues the pixel's surface: the value that comes closest.
-    let (mut best_miss, mut best_value) = (f32::INFINITY, 1.0f32);
-    for hy in rows {
-        for hx in columns.clone() {
-            let index = half.index(hx as u32, hy as u32);
-            if half.is_covered(index) {
-                let (miss, _, _) = miss_of(index, hx, hy);
-                if miss < best_miss {
-                    best_miss = miss;
-                    best_value = half_ao.data[index];
+        // A pixel that is the kept corner of its cell takes the cell's value (the mean below
+        // would give it weight 1 alone).
+        let cell = half.index(x / 2, y / 2);
+        if x % 2 == 0 && y % 2 == 0 && self.picks[cell] == 0 {
+            return self.ao[cell];
+        }
+        let key = self.full_keys[pixel];
+        // The relative miss, over the tolerance, of covered reduced pixel `index` at `(hx, hy)`,
+        // and the offset of the pixel it kept.
+        let scale = 1.0 / (key.abs() * UPSAMPLE_TOLERANCE);
+        let miss_of = |index: usize, hx: u32, hy: u32| {
+            let (px, py) = picked_pixel(hx, hy, self.picks[index], width, height);
+            let (dx, dy) = (px as f32 - x as f32, py as f32 - y as f32);
+            ((self.half_keys[index] - key).abs() * scale, dx, dy)
+        };
+        let normal = full.normal[pixel];
+        let (column_low, column_high) = upsample_cells(x, half.width);
+        let (row_low, row_high) = upsample_cells(y, half.height);
+        let (mut total, mut weight_sum) = (0.0f32, 0.0f32);
+        for hy in row_low..=row_high {
+            for hx in column_low..=column_high {
+                let index = half.index(hx, hy);
+                if !half.is_covered(index) {
+                    continue;
+                }
+                let (miss, dx, dy) = miss_of(index, hx, hy);
+                let tent = (1.0 - dx.abs() * 0.5).max(0.0) * (1.0 - dy.abs() * 0.5).max(0.0);
+                let kept_normal = half.normal[index];
+                let cos = if normal == Vec3::ZERO || kept_normal == Vec3::ZERO {
+                    1.0
+                } else {
+                    normal.dot(kept_normal)
+                };
+                let weight = tent * continuation_weight(miss, cos);
+                total += weight * self.ao[index];
+                weight_sum += weight;
+            }
+        }
+        if weight_sum > UPSAMPLE_MIN_WEIGHT {
+            return total / weight_sum;
+        }
+        // Nothing nearby continues the pixel's surface: of the 3x3 reduced pixels round it, the
+        // value that comes closest.
+        let (cx, cy) = (x / 2, y / 2);
+        let (mut best_miss, mut best_value) = (f32::INFINITY, 1.0f32);
+        for hy in cy.saturating_sub(1)..=(cy + 1).min(half.height - 1) {
+            for hx in cx.saturating_sub(1)..=(cx + 1).min(half.width - 1) {
+                let index = half.index(hx, hy);
+                if half.is_covered(index) {
+                    let (miss, _, _) = miss_of(index, hx, hy);
+                    if miss < best_miss {
+                        best_miss = miss;
+                        best_value = self.ao[index];
+                    }
                 }
             }
         }
+        best_value
     }
-    best_value
 }
 
 /// What the kernel keeps between half-resolution frames: the reduced G-buffer, its picks and
@@ -281,6 +298,7 @@ pub(crate) struct HalfFrame {
     pub(crate) gbuffer: GBuffer,
     pub(crate) picks: Vec<u8>,
     pub(crate) ao: AoImage,
+    pub(crate) keys: UpsampleKeys,
 }
 
 impl Default for HalfFrame {
@@ -296,6 +314,7 @@ impl Default for HalfFrame {
             },
             picks: Vec::new(),
             ao: AoImage::filled(0, 0, 1.0),
+            keys: UpsampleKeys::default(),
         }
     }
 }

@@ -456,6 +456,7 @@ impl AoKernel {
                 &reduced.picks,
                 gbuffer,
                 camera.is_perspective(),
+                &mut reduced.keys,
                 out,
             );
         }

@@ -54,60 +54,23 @@ fn downsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
     textureStore(kept_out, p, kept);
 }
 
-// half::key_gradient: the one-sided difference with the smaller jump (0 without a neighbour).
-fn key_gradient(p: vec2<i32>, axis: vec2<i32>, key: f32) -> f32 {
-    let size = vec2<i32>(i32(u.full_width), i32(u.full_height));
-    let before = p - axis;
-    let after = p + axis;
-    var has_before = false;
-    var has_after = false;
-    var back = 0.0;
-    var forward = 0.0;
-    if all(before >= vec2<i32>(0)) {
-        let d = textureLoad(full_depth, before, 0).x;
-        if is_covered(d) {
-            has_before = true;
-            back = key - key_of(d);
-        }
-    }
-    if all(after < size) {
-        let d = textureLoad(full_depth, after, 0).x;
-        if is_covered(d) {
-            has_after = true;
-            forward = key_of(d) - key;
-        }
-    }
-    if has_before && has_after {
-        return select(forward, back, abs(back) <= abs(forward));
-    }
-    if has_before {
-        return back;
-    }
-    if has_after {
-        return forward;
-    }
-    return 0.0;
-}
-
 // half::continuation_weight
 fn continuation_weight(miss: f32, cos_angle: f32) -> f32 {
-    let depth = 1.0 - min(miss / UPSAMPLE_TOLERANCE, 1.0);
+    let depth = 1.0 - min(miss, 1.0);
     let c = max(cos_angle, 0.0);
     let c2 = c * c;
     return depth * depth * c2 * c2;
 }
 
-// The relative miss of covered reduced pixel h seen from frame pixel p (key, gradient), and its
-// offset in frame pixels (xy).
-fn miss_of(h: vec2<i32>, p: vec2<i32>, key: f32, inverse_key: f32, gradient: vec2<f32>) -> vec3<f32> {
+// The relative miss over the tolerance (`scale` = 1 / (|key| UPSAMPLE_TOLERANCE)) of covered
+// reduced pixel h seen from frame pixel p, and the offset of the pixel it kept (yz).
+fn miss_of(h: vec2<i32>, p: vec2<i32>, key: f32, scale: f32) -> vec3<f32> {
     let q = picked_pixel(h, u32(textureLoad(half_kept, h, 0).w));
-    let offset = vec2<f32>(q - p);
-    let predicted = key + gradient.x * offset.x + gradient.y * offset.y;
-    let miss = abs(key_of(textureLoad(half_depth, h, 0).x) - predicted) * inverse_key;
-    return vec3<f32>(miss, offset);
+    let miss = abs(key_of(textureLoad(half_depth, h, 0).x) - key) * scale;
+    return vec3<f32>(miss, vec2<f32>(q - p));
 }
 
-// half::upsample, half::upsample_pixel
+// half::upsample, half::upsample_cells (the per-pixel part: `Frames::pixel`)
 @compute @workgroup_size(8, 8)
 fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= u.full_width || id.y >= u.full_height {
@@ -116,17 +79,20 @@ fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = vec2<i32>(id.xy);
     let depth = textureLoad(full_depth, p, 0).x;
     var value = 1.0;
-    if is_covered(depth) {
+    let cell = p / 2;
+    if is_covered(depth) && all((p & vec2<i32>(1)) == vec2<i32>(0)) && textureLoad(half_kept, cell, 0).w == 0.0 {
+        // The kept corner of its cell takes the cell's value.
+        value = textureLoad(half_ao, cell, 0).x;
+    } else if is_covered(depth) {
         let key = key_of(depth);
-        let inverse_key = 1.0 / abs(key);
-        let gradient = vec2<f32>(key_gradient(p, vec2<i32>(1, 0), key), key_gradient(p, vec2<i32>(0, 1), key));
+        let scale = 1.0 / (abs(key) * UPSAMPLE_TOLERANCE);
         var normal = vec3<f32>(0.0);
         if u.has_normals == 1u {
             normal = textureLoad(full_normal, p, 0).xyz;
         }
-        let c = p / 2;
-        let low = max(c - 1, vec2<i32>(0));
-        let high = min(c + 1, vec2<i32>(i32(u.half_width) - 1, i32(u.half_height) - 1));
+        let cells = vec2<i32>(i32(u.half_width), i32(u.half_height));
+        let low = p / 2;
+        let high = select(low, min(low + 1, cells - 1), (p & vec2<i32>(1)) == vec2<i32>(1));
         var total = 0.0;
         var weight_sum = 0.0;
         for (var hy = low.y; hy <= high.y; hy++) {
@@ -135,11 +101,8 @@ fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
                 if !is_covered(textureLoad(half_depth, h, 0).x) {
                     continue;
                 }
-                let m = miss_of(h, p, key, inverse_key, gradient);
+                let m = miss_of(h, p, key, scale);
                 let tent = max(1.0 - abs(m.y) * 0.5, 0.0) * max(1.0 - abs(m.z) * 0.5, 0.0);
-                if tent == 0.0 {
-                    continue;
-                }
                 let kept_normal = textureLoad(half_kept, h, 0).xyz;
                 var cos_angle = 1.0;
                 if any(normal != vec3<f32>(0.0)) && any(kept_normal != vec3<f32>(0.0)) {
@@ -155,11 +118,13 @@ fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
         } else {
             // Nothing nearby continues the pixel's surface: the value that comes closest.
             var best_miss = 3.0e38;
-            for (var hy = low.y; hy <= high.y; hy++) {
-                for (var hx = low.x; hx <= high.x; hx++) {
+            let around_low = max(p / 2 - 1, vec2<i32>(0));
+            let around_high = min(p / 2 + 1, cells - 1);
+            for (var hy = around_low.y; hy <= around_high.y; hy++) {
+                for (var hx = around_low.x; hx <= around_high.x; hx++) {
                     let h = vec2<i32>(hx, hy);
                     if is_covered(textureLoad(half_depth, h, 0).x) {
-                        let m = miss_of(h, p, key, inverse_key, gradient);
+                        let m = miss_of(h, p, key, scale);
                         if m.x < best_miss {
                             best_miss = m.x;
                             value = textureLoad(half_ao, h, 0).x;
