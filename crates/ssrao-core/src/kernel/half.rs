@@ -234,7 +234,7 @@ impl Frames<'_> {
         // A pixel that is the kept corner of its cell takes the cell's value (the mean below
         // would give it weight 1 alone).
         let cell = half.index(x / 2, y / 2);
-        if x % 2 == 0 && y % 2 == 0 && self.picks[cell] == 0 {
+        if x.is_multiple_of(2) && y.is_multiple_of(2) && self.picks[cell] == 0 {
             return self.ao[cell];
         }
         let key = self.full_keys[pixel];
