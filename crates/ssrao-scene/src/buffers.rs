@@ -302,7 +302,6 @@ pub fn decode_channels(path: &Path, bytes: &[u8], preferred: &[&[&str]]) -> Resu
         let mut header_reader = Cursor::new(bytes);
         let meta =
             exr::meta::MetaData::read_from_buffered(&mut header_reader, false).map_err(|e| fail(e.to_string()))?;
-        check_exr_chunk_table(bytes, header_reader.position(), &meta.headers).map_err(fail)?;
         if let Some(header) = meta.headers.first() {
             let size = header.layer_size;
             if size.width().max(size.height()) > MAX_BUFFER_SIDE {
@@ -328,6 +327,7 @@ pub fn decode_channels(path: &Path, bytes: &[u8], preferred: &[&[&str]]) -> Resu
                 )));
             }
         }
+        check_exr_chunk_table(bytes, header_reader.position(), &meta.headers).map_err(fail)?;
         use exr::prelude::{ReadChannels as _, ReadLayers as _};
         let image = exr::prelude::read()
             .no_deep_data()
