@@ -69,8 +69,19 @@ fn ssrao(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
 /// `ssrao view --scene default --width 320 --height 240 --frames 3` with `extra` arguments, on
 /// `display`; `false` when it could not run for want of an adapter outside CI (the caller skips).
 fn run_default_view(dir: &Path, display: &Display, extra: &[&str]) -> bool {
+    // Full-resolution AO, as the headless render computes it, whatever the adapter.
     let mut args = vec![
-        "view", "--scene", "default", "--width", "320", "--height", "240", "--frames", "3",
+        "view",
+        "--scene",
+        "default",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--frames",
+        "3",
+        "--resolution",
+        "full",
     ];
     args.extend_from_slice(extra);
     run_view(dir, display, &args)
@@ -160,6 +171,8 @@ fn docked_panel_leaves_the_view_to_its_right() {
         "240",
         "--render-scale",
         "1",
+        "--resolution",
+        "full",
         "--panel",
         "shown",
         "--frames",
@@ -244,6 +257,55 @@ fn a_half_scale_frame_fills_the_view() {
     assert!(within as f64 >= 0.99 * total as f64, "{within} of {total} pixels match");
 }
 
+/// On a software adapter (lavapipe in CI) the viewer says so and runs half-resolution AO; its
+/// screenshot is then `render --resolution half`'s image.
+#[test]
+fn a_software_adapter_gets_half_resolution_ao() {
+    let Some(display) = display() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "view",
+        "--scene",
+        "default",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--render-scale",
+        "1",
+        "--frames",
+        "3",
+        "--screenshot",
+        "shot.png",
+    ];
+    let view = ssrao(dir.path(), Some(&display.name), &args);
+    let stderr = String::from_utf8_lossy(&view.stderr);
+    if !view.status.success() && stderr.contains("no GPU adapter") && !ci() {
+        eprintln!("skipping: {stderr}");
+        return;
+    }
+    assert!(view.status.success(), "{stderr}");
+    let stdout = String::from_utf8_lossy(&view.stdout);
+    let half = stdout.contains("is a software adapter: half-resolution AO");
+    // CI has lavapipe alone.
+    assert!(half || !ci(), "{stdout}");
+    let shot = image::open(dir.path().join("shot.png")).unwrap().to_rgb8();
+    let (width, height) = shot.dimensions();
+    let resolution = if half { "half" } else { "full" };
+    let reference = headless_render(dir.path(), width, height, &["--resolution", resolution]).to_rgb8();
+    let within = shot
+        .as_raw()
+        .iter()
+        .zip(reference.as_raw())
+        .filter(|(&a, &b)| (a as i32 - b as i32).abs() <= 2)
+        .count();
+    assert!(
+        within as f64 >= 0.99 * shot.as_raw().len() as f64,
+        "{within} of {} match",
+        shot.as_raw().len()
+    );
+}
+
 #[test]
 fn viewer_without_a_display_fails_cleanly() {
     let dir = tempfile::tempdir().unwrap();
@@ -300,6 +362,8 @@ fn viewer_buffers_match_the_headless_passes() {
                 "150",
                 "--frames",
                 "2",
+                "--resolution",
+                "full",
                 "--show",
                 show,
                 "--screenshot",

@@ -311,13 +311,23 @@ impl ApplicationHandler for Viewer {
         match self.create_gfx(event_loop) {
             Ok(gfx) => {
                 if gfx.renderer.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu {
+                    let mut chosen = Vec::new();
                     if self.args.render_scale.is_none() {
                         self.render_scale = 0.5;
+                        chosen.push("half-scale frames (--render-scale)");
                     }
-                    // Half-resolution AO costs a quarter of the AO pass, most of a software
+                    // Half-resolution AO costs a third of the AO pass, most of a software
                     // adapter's frame; a saved state or `--resolution` says otherwise.
                     if self.args.ao.given("resolution").is_none() && self.args.state.is_none() {
                         self.state.ao.resolution = ssrao_core::Resolution::Half;
+                        chosen.push("half-resolution AO (--resolution)");
+                    }
+                    if !chosen.is_empty() {
+                        println!(
+                            "ssrao view: {} is a software adapter: {}",
+                            gfx.renderer.ctx.adapter_info.name,
+                            chosen.join(" and ")
+                        );
                     }
                 }
                 gfx.window.request_redraw();
