@@ -156,6 +156,80 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     scene.camera_for(&view, Spelling::Flags).map_err(CliError::Camera)
 }
 
+/// The pixel-radius clamp that a radius given in world units (`--radius-world`) runs with unless
+/// `--max-radius-px` is given: none in practice, so `render`, `ao` and `eval` all honour the radius
+/// asked for, as the reference does. 4096 pixels keeps the GPU's table of sample distances within
+/// a storage binding (17 MB for the default preset).
+pub const WORLD_RADIUS_MAX_PX: f32 = 4096.0;
+
+/// `params` with the clamp lifted to [`WORLD_RADIUS_MAX_PX`] where the radius was given in world
+/// units and the clamp was not given.
+pub fn honour_world_radius(ao: &crate::args::AoArgs, params: ssrao_core::AoParams) -> ssrao_core::AoParams {
+    if ao.radius_world().is_some() && ao.given("max-radius-px").is_none() {
+        ssrao_core::AoParams {
+            max_radius_px: WORLD_RADIUS_MAX_PX,
+            ..params
+        }
+    } else {
+        params
+    }
+}
+
+/// A line saying that a world radius reaches past the preset's clamp on this frame (so it was
+/// marched in full, at a cost, or cut where `--max-radius-px` was given): `None` where it stays
+/// within the preset's clamp or is not a world radius.
+pub fn world_radius_notice(
+    ao: &crate::args::AoArgs,
+    gbuffer: &ssrao_core::GBuffer,
+    camera: &Camera,
+    params: &ssrao_core::AoParams,
+) -> Option<String> {
+    let radius = ao.radius_world()?;
+    let nearest = gbuffer
+        .depth
+        .iter()
+        .copied()
+        .filter(|d| d.is_finite())
+        .reduce(f32::min)?;
+    let reach = radius * camera.pixels_per_unit(nearest);
+    let preset_clamp = ao.preset.params().max_radius_px_for(camera.height);
+    if reach <= preset_clamp {
+        return None;
+    }
+    let clamp = params.max_radius_px_for(camera.height);
+    Some(if reach <= clamp {
+        format!(
+            "  --radius-world {radius} reaches {reach:.0} px at the nearest surface, past the preset's {preset_clamp:.0}-px \
+             clamp: marched in full (slower the longer it reaches; --max-radius-px caps it)"
+        )
+    } else {
+        format!(
+            "  --radius-world {radius} reaches {reach:.0} px at the nearest surface: cut to the {clamp:.0}-px clamp there \
+             (--max-radius-px)"
+        )
+    })
+}
+
+/// The parameters in words: the preset and every knob whose value differs from the preset's
+/// (`preset default; resolution half, max-radius-px 80`).
+pub fn describe_params(preset: ssrao_core::Preset, params: &ssrao_core::AoParams) -> String {
+    let base = preset.params();
+    let changed: Vec<String> = ssrao_core::params::KNOBS
+        .iter()
+        .filter_map(|knob| {
+            let value = knob.get(params);
+            // A knob out of effect (the radius fraction under a world radius) goes unsaid.
+            let value = value?;
+            (Some(value) != knob.get(&base)).then(|| format!("{} {}", knob.name, knob.format(value)))
+        })
+        .collect();
+    if changed.is_empty() {
+        format!("preset {preset}")
+    } else {
+        format!("preset {preset}; {}", changed.join(", "))
+    }
+}
+
 /// One line describing the scene and camera (the eye and target in the file's coordinates, as
 /// `--eye` and `--target` take them), and a second for a recentred file.
 pub fn describe(scene: &Scene, camera: &Camera) -> String {
@@ -173,13 +247,13 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
         String::new()
     } else {
         format!(
-            "\n  the file's coordinates lie far from the origin: shown recentred at {:?} (kept in f64)",
-            scene.offset
+            "\n  the file's coordinates lie far from the origin: shown recentred at {} (kept in f64)",
+            point(scene.offset)
         )
     };
     format!(
         "scene '{}' ({} spheres, {} cylinders, {} boxes, {} triangles, {} voxels{}; {}), \
-            {}x{}, {:?}\n  camera eye {:?} target {:?} up {:?} near {} far {}",
+            {}x{}, {}\n  camera eye {} target {} up {} near {} far {}",
         scene.name,
         scene.spheres.len(),
         scene.cylinders.len(),
@@ -194,10 +268,14 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
         radius,
         camera.width,
         camera.height,
-        camera.projection,
-        in_file(camera.eye),
-        in_file(camera.target),
-        camera.up,
+        match camera.projection {
+            ssrao_core::Projection::Perspective { fov_y_deg } => format!("perspective, fov {fov_y_deg}°"),
+            ssrao_core::Projection::Orthographic { half_height } =>
+                format!("orthographic, half height {}", length(half_height)),
+        },
+        point(in_file(camera.eye)),
+        point(in_file(camera.target)),
+        point(camera.up.as_dvec3()),
         length(camera.near),
         length(camera.far)
     ) + &recentred
@@ -213,6 +291,20 @@ pub fn length(value: f32) -> String {
     } else {
         format!("{value:.4e}")
     }
+}
+
+/// A point for the log as `--eye` takes it: `x,y,z`, each as [`length`] writes it (in f64 where
+/// the file's coordinates are far from the origin).
+pub fn point(p: DVec3) -> String {
+    let coordinate = |v: f64| {
+        if v == 0.0 || (1e-2..1e7).contains(&v.abs()) {
+            let text = format!("{v:.4}");
+            text.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            format!("{v:.4e}")
+        }
+    };
+    format!("{},{},{}", coordinate(p.x), coordinate(p.y), coordinate(p.z))
 }
 
 /// Milliseconds of a duration.

@@ -37,9 +37,9 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
     );
     let stdout = String::from_utf8_lossy(&render.stdout);
     let fov = stdout
-        .split("fov_y_deg: ")
+        .split("fov ")
         .nth(1)
-        .and_then(|rest| rest.split(|c: char| c != '.' && !c.is_ascii_digit()).next())
+        .and_then(|rest| rest.split('°').next())
         .expect("the render prints its projection")
         .to_string();
     // `ssrao ao` on a depth and a normal file of the directory, with the render's projection and

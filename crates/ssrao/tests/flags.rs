@@ -89,13 +89,13 @@ fn eye_and_target_far_outside_the_scene_are_refused_for_what_they_are() {
     );
 }
 
-/// The camera's up vector that `ssrao render` reports (`... up Vec3(x, y, z) near ...`).
+/// The camera's up vector that `ssrao render` reports (`... up x,y,z near ...`).
 fn reported_up(stdout: &str) -> [f32; 3] {
     let line = stdout
         .lines()
         .find(|line| line.contains("camera eye"))
         .expect("camera line");
-    let vector = line.split(" up Vec3(").nth(1).unwrap().split(')').next().unwrap();
+    let vector = line.split(" up ").nth(1).unwrap().split(' ').next().unwrap();
     let values: Vec<f32> = vector.split(',').map(|v| v.trim().parse().unwrap()).collect();
     [values[0], values[1], values[2]]
 }

@@ -526,3 +526,47 @@ fn waters_are_left_out_unless_asked_for() {
     assert!(spheres(&["--water"]).contains("12793 spheres"));
     assert!(spheres(&["--water", "--no-water"]).contains("12215 spheres"));
 }
+
+/// A radius given in world units is marched in full unless a clamp is given, as `eval` and the
+/// reference measure it, and the report says where it reaches past the preset's clamp.
+#[test]
+fn a_world_radius_is_honoured_unless_a_clamp_is_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let common = [
+        "render",
+        "--scene",
+        "room",
+        "--backend",
+        "cpu",
+        "--width",
+        "160",
+        "--height",
+        "100",
+        "--pass",
+        "ao",
+        "--radius-world",
+        "2",
+    ];
+    let run = |extra: &[&str], out: &str| {
+        let output = ssrao_ok(dir.path(), &[&common[..], &["-o", out], extra].concat());
+        let (_, values) = read_npy(&dir.path().join(out));
+        (String::from_utf8_lossy(&output.stdout).into_owned(), values)
+    };
+    let (report, honoured) = run(&[], "honoured.npy");
+    assert!(
+        report.contains("--radius-world 2 reaches") && report.contains("marched in full"),
+        "{report}"
+    );
+    let (_, lifted) = run(&["--max-radius-px", "4096"], "lifted.npy");
+    assert_eq!(honoured, lifted);
+    let (report, cut) = run(&["--max-radius-px", "16"], "cut.npy");
+    assert!(report.contains("cut to the 16-px clamp"), "{report}");
+    // The cut radius misses the occluders beyond it: the room is lighter.
+    let mean = |values: &[f32]| values.iter().sum::<f32>() / values.len() as f32;
+    assert!(
+        mean(&cut) > mean(&honoured) + 0.01,
+        "{} vs {}",
+        mean(&cut),
+        mean(&honoured)
+    );
+}

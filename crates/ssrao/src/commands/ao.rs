@@ -301,7 +301,7 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
 
     // Without a normal image the G-buffer already holds the normals from depth, so the
     // kernel takes them as they are (`NormalSource::Depth` would compute them again).
-    let params = args.ao.ao_params();
+    let params = crate::common::honour_world_radius(&args.ao, args.ao.ao_params());
     let blur = args
         .frame
         .blur(params.estimator)
@@ -318,7 +318,13 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         },
         projection
     );
-    println!("  bounding radius {bounding_radius:.4}; {params:?}");
+    println!(
+        "  bounding radius {bounding_radius:.4}; {}",
+        crate::common::describe_params(args.ao.preset, &params)
+    );
+    if let Some(line) = crate::common::world_radius_notice(&args.ao, &gbuffer, &camera, &params) {
+        println!("{line}");
+    }
     let t = Instant::now();
     let (ao, stats) = compute_ao_with_stats(&gbuffer, &camera, bounding_radius, &params)?;
     let t_ao = t.elapsed();

@@ -202,7 +202,8 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         &outputs.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
         &args.scene.inputs(),
     )?;
-    let params = args.ao.ao_params();
+    let preset_params = args.ao.ao_params();
+    let params = crate::common::honour_world_radius(&args.ao, preset_params);
     params.validate().map_err(AoError::from)?;
     let factor = args.supersample.max(1);
     let (fine_width, fine_height) = (
@@ -222,7 +223,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
     println!("ssrao render: {}", describe(&scene, &camera));
-    println!("  preset {} -> {:?}", args.ao.preset, params);
+    println!("  {}", crate::common::describe_params(args.ao.preset, &params));
 
     let background = args.background.color();
     // The blur radius counts pixels of the reference frame, as the clamp does.
@@ -254,9 +255,11 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         (camera, params)
     };
     // Rendered with a guard band (chosen in output pixels), then cut back to the frame.
+    // The guard band of the preset's clamp (a lifted clamp would take the frame's quarter), as
+    // `eval` chooses it.
     let guard = resolve_guard_band(
         args.frame.guard_band,
-        params.max_radius_px_for(camera.height),
+        preset_params.max_radius_px_for(camera.height),
         camera.width,
         camera.height,
     )? * factor;
@@ -304,6 +307,9 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     } else {
         (gbuffer, ao, gpu_colors)
     };
+    if let Some(line) = crate::common::world_radius_notice(&args.ao, &gbuffer, &camera, &params) {
+        println!("{line}");
+    }
 
     let t = Instant::now();
     let wants = |p: Pass| args.pass == p || args.pass == Pass::All;

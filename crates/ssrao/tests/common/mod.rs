@@ -129,11 +129,10 @@ pub fn write_pfm(path: &Path, (w, h): (usize, usize), channels: usize, values: &
     std::fs::write(path, bytes).unwrap();
 }
 
-/// The three numbers after `label` in `text` (`label DVec3(x, y, z)`, as `describe` prints).
+/// The three numbers after `label` in `text` (`label x,y,z`, as `describe` prints).
 pub fn point_after(text: &str, label: &str) -> [f64; 3] {
     let start = text.find(label).unwrap_or_else(|| panic!("no '{label}' in {text}")) + label.len();
-    let inside = &text[start..];
-    let inside = &inside[inside.find('(').unwrap() + 1..inside.find(')').unwrap()];
+    let inside = text[start..].split_whitespace().next().unwrap();
     let values: Vec<f64> = inside.split(',').map(|v| v.trim().parse().unwrap()).collect();
     [values[0], values[1], values[2]]
 }

@@ -52,10 +52,6 @@ pub struct EvalArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// Pixel-radius clamp used by `eval` unless one is given: high enough that the screen-space
-/// radius is the world radius everywhere in view.
-const EVAL_MAX_RADIUS_PX: f32 = 4096.0;
-
 /// Signed error as colour: red where the estimate is darker than the truth, blue where it is
 /// lighter, white where they agree; saturates at 0.25.
 fn heat(estimate: f32, reference: f32) -> [f32; 3] {
@@ -113,11 +109,11 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     let radius = reference_radius(args.ao.radius_world(), bounding_radius)?;
     params.radius = RadiusMode::World(radius);
     if args.ao.given("max-radius-px").is_none() {
-        params.max_radius_px = EVAL_MAX_RADIUS_PX;
+        params.max_radius_px = crate::common::WORLD_RADIUS_MAX_PX;
     }
     params.validate().map_err(AoError::from)?;
     report!("ssrao eval: {}", describe(&scene, &camera));
-    report!("  world radius {radius}; preset {} -> {:?}", args.ao.preset, params);
+    report!("  {}", crate::common::describe_params(args.ao.preset, &params));
     report!("  guard band {guard} px");
 
     let tracer = Tracer::new(&scene);
