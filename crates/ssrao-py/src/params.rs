@@ -102,9 +102,21 @@ impl AoParams {
         Ok(params)
     }
 
-    /// `knobs` (keyword arguments: an unknown name is a `ValueError` here) applied in turn.
+    /// `knobs` (keyword arguments: an unknown name is a `ValueError` here) applied in turn. A
+    /// `radius_world` given without `max_radius_px` lifts the clamp
+    /// (`ssrao_core::params::WORLD_RADIUS_CLAMP`), as `--radius-world` does on the command line.
     fn apply(&mut self, knobs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
         let Some(knobs) = knobs else { return Ok(()) };
+        let given = |name: &str| {
+            knobs
+                .get_item(name)
+                .ok()
+                .flatten()
+                .is_some_and(|value| !value.is_none())
+        };
+        if given("radius_world") && !given("max_radius_px") {
+            self.inner.max_radius_px = ssrao_core::params::WORLD_RADIUS_CLAMP;
+        }
         for (name, value) in knobs.iter() {
             let name: String = name.extract()?;
             self.set(&name, &value).map_err(|e| {

@@ -42,13 +42,26 @@ def rendered(tmp_path_factory):
         "--directions", "12", "-o", str(folder / "cli-high.npy"))
     run("ao", "--depth", str(folder / "x-depth.npy"), "--normal", str(folder / "x-normal.npy"),
         "--fov", "45", "--resolution", "half", "-o", str(folder / "cli-half.npy"))
+    run("ao", "--depth", str(folder / "x-depth.npy"), "--normal", str(folder / "x-normal.npy"),
+        "--fov", "45", "--radius-world", "1.5", "-o", str(folder / "cli-world.npy"))
     return {
+        "cli_world": np.load(folder / "cli-world.npy"),
         "cli_half": np.load(folder / "cli-half.npy"),
         "depth": depth,
         "normal": normal,
         "cli": np.load(folder / "cli.npy"),
         "cli_high": np.load(folder / "cli-high.npy"),
     }
+
+
+def test_a_world_radius_lifts_the_clamp_as_on_the_command_line(rendered):
+    depth, normal = rendered["depth"], rendered["normal"]
+    assert ssrao.AoParams(radius_world=1.5).max_radius_px == 4096
+    assert ssrao.AoParams(radius_world=1.5, max_radius_px=20).max_radius_px == 20
+    world = ssrao.ao(depth, normal, fov=45.0, radius_world=1.5)
+    np.testing.assert_allclose(world, rendered["cli_world"], atol=1e-6, rtol=0)
+    clamped = ssrao.ao(depth, normal, fov=45.0, radius_world=1.5, max_radius_px=8)
+    assert clamped.mean() > world.mean() + 0.005
 
 
 def test_half_resolution_equals_the_cli_s_and_stays_close_to_full(rendered):

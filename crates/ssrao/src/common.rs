@@ -156,11 +156,9 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     scene.camera_for(&view, Spelling::Flags).map_err(CliError::Camera)
 }
 
-/// The pixel-radius clamp that a radius given in world units (`--radius-world`) runs with unless
-/// `--max-radius-px` is given: none in practice, so `render`, `ao` and `eval` all honour the radius
-/// asked for, as the reference does. 4096 pixels keeps the GPU's table of sample distances within
-/// a storage binding (17 MB for the default preset).
-pub const WORLD_RADIUS_MAX_PX: f32 = 4096.0;
+/// The clamp a radius given in world units runs with unless `--max-radius-px` is given, so that
+/// `render`, `ao` and `eval` all honour the radius asked for.
+pub const WORLD_RADIUS_MAX_PX: f32 = ssrao_core::params::WORLD_RADIUS_CLAMP;
 
 /// `params` with the clamp lifted to [`WORLD_RADIUS_MAX_PX`] where the radius was given in world
 /// units and the clamp was not given.

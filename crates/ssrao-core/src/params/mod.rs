@@ -203,6 +203,13 @@ pub const DEFAULT_THICKNESS: f32 = 0.75;
 /// ask for tens of gigabytes.
 pub const MAX_PIXEL_RADIUS: f32 = 65536.0;
 
+/// The pixel-radius clamp a radius given in world units runs with where no clamp is given (the
+/// CLI's `--radius-world` without `--max-radius-px`, the Python package's `radius_world`
+/// without `max_radius_px`): none in practice, so the radius asked for is the radius marched, as
+/// the reference traces it. 4096 pixels keeps the GPU's table of sample distances within a
+/// storage binding (17 MB for the default preset).
+pub const WORLD_RADIUS_CLAMP: f32 = 4096.0;
+
 /// The presets' [`AoParams::clamp_reference_height`]: their clamps were measured and tuned on
 /// 720-pixel-high frames (BENCHMARKS.md), where the object-fraction radius of a framed object
 /// (about 27 pixels) stays inside the 32-pixel clamp.
