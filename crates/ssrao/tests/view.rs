@@ -257,6 +257,53 @@ fn a_half_scale_frame_fills_the_view() {
     assert!(within as f64 >= 0.99 * total as f64, "{within} of {total} pixels match");
 }
 
+/// `view --eye --target --up --fov` opens on the camera `render` takes from the same flags.
+#[test]
+fn the_viewer_opens_on_the_camera_render_is_given() {
+    let Some(display) = display() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let camera = [
+        "--eye", "3,-1.5,7", "--target", "0,1.2,0", "--up", "0.1,1,0", "--fov", "38",
+    ];
+    if !run_default_view(
+        dir.path(),
+        &display,
+        &[&["--screenshot", "shot.png"][..], &camera[..]].concat(),
+    ) {
+        return;
+    }
+    let shot = image::open(dir.path().join("shot.png")).unwrap().to_rgb8();
+    let (width, height) = shot.dimensions();
+    let reference = headless_render(dir.path(), width, height, &camera).to_rgb8();
+    let framed = headless_render(dir.path(), width, height, &[]).to_rgb8();
+    let within = |other: &image::RgbImage| {
+        shot.as_raw()
+            .iter()
+            .zip(other.as_raw())
+            .filter(|(&a, &b)| (a as i32 - b as i32).abs() <= 2)
+            .count() as f64
+            / shot.as_raw().len() as f64
+    };
+    assert!(within(&reference) >= 0.99, "{} of the pixels match", within(&reference));
+    assert!(
+        within(&framed) < 0.9,
+        "the default framing matches as well: {}",
+        within(&framed)
+    );
+    // A camera that cannot be made is the run's failure, named.
+    let view = ssrao(
+        dir.path(),
+        Some(&display.name),
+        &[
+            "view", "--scene", "default", "--frames", "2", "--eye", "0,1.15,0", "--target", "0,1.15,0",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&view.stderr);
+    if !(stderr.contains("no GPU adapter") && !ci()) {
+        assert!(!view.status.success() && stderr.contains("--eye"), "{stderr}");
+    }
+}
+
 /// On a software adapter (lavapipe in CI) the viewer says so and runs half-resolution AO; its
 /// screenshot is then `render --resolution half`'s image.
 #[test]

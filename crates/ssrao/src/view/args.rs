@@ -18,6 +18,22 @@ pub struct ViewerArgs {
     /// Window height in pixels.
     #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(64..=16384))]
     pub height: u32,
+    /// Camera position x,y,z in the file's coordinates, as `render --eye` takes it (default:
+    /// frame the scene from its preferred side). Applies to the file given here; R reframes.
+    #[arg(long, value_parser = crate::args::parse_point, allow_hyphen_values = true)]
+    pub eye: Option<glam::DVec3>,
+    /// Point looked at x,y,z in the file's coordinates (default: the scene's centre).
+    #[arg(long, value_parser = crate::args::parse_point, allow_hyphen_values = true)]
+    pub target: Option<glam::DVec3>,
+    /// Up vector x,y,z (default: the scene's own up; 0,1,0 with --eye).
+    #[arg(long, value_parser = crate::args::parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<glam::Vec3>,
+    /// Vertical field of view in degrees (perspective).
+    #[arg(long, default_value_t = 45.0)]
+    pub fov: f32,
+    /// Orthographic projection instead of perspective.
+    #[arg(long)]
+    pub ortho: bool,
     #[command(flatten)]
     pub frame: FrameArgs,
     /// Shading: ao, flat, lambert, sh, sh:PROBE.

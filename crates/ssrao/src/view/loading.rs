@@ -37,6 +37,20 @@ impl Viewer {
                 if self.reframe_on_load {
                     let (width, height) = view_size(&gfx.config, self.panel_width_px);
                     self.state.camera = OrbitCamera::framing(&scene, width, height);
+                    // The camera of the command line, for the file given there.
+                    if let Some(mut view) = self.initial_view.take() {
+                        (view.width, view.height) = (width, height);
+                        match scene.camera_for(&view, ssrao_core::depth_input::Spelling::Flags) {
+                            Ok(camera) => self.state.camera = OrbitCamera::looking(&camera),
+                            Err(e) => {
+                                self.message = format!("error: {e}");
+                                eprintln!("ssrao view: {e}");
+                                if self.args.frames.is_some() {
+                                    self.failure = Some(crate::common::CliError::Camera(e));
+                                }
+                            }
+                        }
+                    }
                 }
                 self.reframe_on_load = true;
                 self.counts = match &scene.molecule {

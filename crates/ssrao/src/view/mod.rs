@@ -98,6 +98,9 @@ pub struct Viewer {
     failure: Option<CliError>,
     pending_screenshot: Option<(PathBuf, u32)>,
     reframe_on_load: bool,
+    /// The camera asked for on the command line (`--eye`, `--target`, `--up`, `--fov`,
+    /// `--ortho`), applied when the first scene loads.
+    initial_view: Option<ssrao_scene::ViewRequest>,
     /// Whether the panel is shown (docked at the window's left).
     pub(crate) panel_open: bool,
     /// The window's columns the shown panel takes, in physical pixels (0 while hidden): the 3D
@@ -192,6 +195,20 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         failure: None,
         pending_screenshot: None,
         reframe_on_load: true,
+        initial_view: (args.eye.is_some()
+            || args.target.is_some()
+            || args.up.is_some()
+            || args.fov != 45.0
+            || args.ortho)
+            .then(|| ssrao_scene::ViewRequest {
+                width: args.width,
+                height: args.height,
+                eye: args.eye,
+                target: args.target,
+                up: args.up,
+                fov_deg: args.fov,
+                ortho: args.ortho,
+            }),
         // A small window (a thumbnail) starts with the whole window for the view.
         panel_open: match args.panel {
             args::PanelArg::Auto => args.width as f32 >= 3.0 * panel::PANEL_WIDTH,

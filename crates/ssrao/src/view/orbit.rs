@@ -46,19 +46,30 @@ impl OrbitCamera {
                 width,
                 height,
             });
-        let up = camera.up.normalize_or(Vec3::Y);
+        OrbitCamera::looking(&camera)
+    }
+
+    /// The orbit whose camera is `camera` (its eye, target and up; its field of view, or for an
+    /// orthographic camera the angle whose half height at the target is the camera's).
+    pub fn looking(camera: &Camera) -> OrbitCamera {
         let offset = camera.eye - camera.target;
         let distance = offset.length().max(f32::MIN_POSITIVE);
         let dir = offset / distance;
+        // The orbit's up is the camera's made perpendicular to the view: the same image.
+        let up = (camera.up - dir * camera.up.dot(dir)).normalize_or(Vec3::Y);
         let (a, b) = basis(up);
+        let (fov_y_deg, orthographic) = match camera.projection {
+            Projection::Perspective { fov_y_deg } => (fov_y_deg, false),
+            Projection::Orthographic { half_height } => ((half_height / distance).atan().to_degrees() * 2.0, true),
+        };
         OrbitCamera {
             target: camera.target.to_array(),
             distance,
             yaw: dir.dot(b).atan2(dir.dot(a)),
             pitch: dir.dot(up).clamp(-1.0, 1.0).asin(),
             up: up.to_array(),
-            fov_y_deg: 45.0,
-            orthographic: false,
+            fov_y_deg,
+            orthographic,
         }
     }
 
