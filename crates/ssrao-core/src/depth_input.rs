@@ -156,12 +156,38 @@ pub struct DepthConventions {
     /// How the normals are stored (`None`: signed for float data, unsigned for integer images).
     pub normal_encoding: Option<NormalEncoding>,
     /// For world-space normals: the 3x3 part of the camera-to-world matrix (its columns the
-    /// camera's right, up and backward axes in the world).
+    /// camera's axes in the world, in `camera_convention`).
     pub camera_to_world: Option<Mat3>,
+    /// Which camera axes the columns of `camera_to_world` are.
+    pub camera_convention: CameraConvention,
     /// Negate the normals' y after any change of space.
     pub flip_normal_y: bool,
     /// Negate the normals' z after any change of space.
     pub flip_normal_z: bool,
+}
+
+/// The axes of a camera-to-world matrix's first three columns, as renderers write them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum CameraConvention {
+    /// Right, up, backward: the camera looks down its -z (OpenGL, Blender, three.js, ssrao).
+    #[default]
+    OpenGl,
+    /// Right, down, forward: the camera looks down its +z, image rows downwards (OpenCV, COLMAP,
+    /// most depth cameras).
+    OpenCv,
+    /// Left, up, forward: the camera looks down its +z (Mitsuba 3's `to_world`).
+    Mitsuba,
+}
+
+impl CameraConvention {
+    /// The signs that turn this convention's camera axes into ssrao's (right, up, backward).
+    fn to_opengl(self) -> Vec3 {
+        match self {
+            CameraConvention::OpenGl => Vec3::ONE,
+            CameraConvention::OpenCv => Vec3::new(1.0, -1.0, -1.0),
+            CameraConvention::Mitsuba => Vec3::new(-1.0, 1.0, -1.0),
+        }
+    }
 }
 
 /// One image plane or three, as decoded: row-major, row 0 at the top.
@@ -193,6 +219,26 @@ pub struct DepthFrame {
     pub covered: usize,
     /// The nearest and farthest linear depth covered.
     pub depth_range: (f32, f32),
+    /// Covered pixels whose given normal faces away from the camera before it is turned to face
+    /// it: most of them is the sign of a wrong space, convention or flipped axis.
+    pub normals_facing_away: usize,
+}
+
+impl DepthFrame {
+    /// A warning where most given normals face away from the camera (`None` otherwise).
+    pub fn facing_warning(&self, spelling: Spelling) -> Option<String> {
+        (self.normals_facing_away * 2 > self.covered).then(|| {
+            format!(
+                "{} of {} normals face away from the camera: check {}, {} and {}/{}",
+                self.normals_facing_away,
+                self.covered,
+                spelling.name("normal-space"),
+                spelling.name("camera-convention"),
+                spelling.name("flip-normal-y"),
+                spelling.name("flip-normal-z")
+            )
+        })
+    }
 }
 
 /// The linear view depth of a stored depth value `v` in `encoding` (clip planes `near`,
@@ -340,8 +386,9 @@ pub fn depth_frame(
                     name("camera-to-world")
                 ));
             }
-            // Positions go view -> world by M, so normals go back by M^T (the inverse transpose
-            // of M^-1), scale or not.
+            // The columns as ssrao's camera axes; positions go view -> world by M, so normals
+            // go back by M^T (the inverse transpose of M^-1), scale or not.
+            let matrix = matrix * Mat3::from_diagonal(conventions.camera_convention.to_opengl());
             Some(matrix.transpose())
         }
         None => None,
@@ -409,6 +456,7 @@ pub fn depth_frame(
     }
 
     let from_depth = gbuffer.normals_from_depth(&camera);
+    let mut normals_facing_away = 0;
     let signed = conventions
         .normal_encoding
         .map_or(normals.is_some_and(|n| n.integer_max.is_none()), |e| {
@@ -450,6 +498,9 @@ pub fn depth_frame(
             } else {
                 Vec3::NEG_Z
             };
+            if normals.is_some() && normal.dot(ray) > 0.0 {
+                normals_facing_away += 1;
+            }
             gbuffer.normal[i] = if normal.dot(ray) < 0.0 {
                 bend_to_eye(normal, ray)
             } else {
@@ -464,6 +515,7 @@ pub fn depth_frame(
         encoding,
         covered,
         depth_range: (nearest, farthest),
+        normals_facing_away,
     })
 }
 
@@ -568,6 +620,67 @@ mod tests {
             "{}",
             frame.bounding_radius
         );
+    }
+
+    /// World-space normals through a camera-to-world matrix in each convention: the identity
+    /// matrix in OpenCV's axes (right, down, forward) and Mitsuba's (left, up, forward) turns a
+    /// view normal into a known world one and back; read in the wrong convention most normals
+    /// face away, and the frame says so.
+    #[test]
+    fn camera_conventions_bring_world_normals_to_the_view() {
+        let values = [2.0f32; 48];
+        let depth = StoredImage {
+            width: 8,
+            height: 6,
+            planes: [&values[..]],
+            integer_max: None,
+        };
+        let view_normal = Vec3::new(0.6, 0.0, 0.8);
+        for (convention, world) in [
+            (CameraConvention::OpenGl, view_normal),
+            (CameraConvention::OpenCv, Vec3::new(0.6, 0.0, -0.8)),
+            (CameraConvention::Mitsuba, Vec3::new(-0.6, 0.0, -0.8)),
+        ] {
+            let (x, y, z) = ([world.x; 48], [world.y; 48], [world.z; 48]);
+            let normals = StoredImage {
+                width: 8,
+                height: 6,
+                planes: [&x[..], &y[..], &z[..]],
+                integer_max: None,
+            };
+            let conventions = |camera_convention| DepthConventions {
+                projection: ProjectionInput {
+                    ortho_half_height: Some(3.0),
+                    ..Default::default()
+                },
+                camera_to_world: Some(Mat3::IDENTITY),
+                camera_convention,
+                ..Default::default()
+            };
+            let frame = depth_frame(&depth, Some(&normals), &conventions(convention), Spelling::Flags).unwrap();
+            assert!(
+                frame.gbuffer.normal.iter().all(|n| (*n - view_normal).length() < 1e-5),
+                "{convention:?}: {}",
+                frame.gbuffer.normal[0]
+            );
+            assert_eq!(frame.normals_facing_away, 0);
+            assert_eq!(frame.facing_warning(Spelling::Flags), None);
+            if convention != CameraConvention::OpenGl {
+                let wrong = depth_frame(
+                    &depth,
+                    Some(&normals),
+                    &conventions(CameraConvention::OpenGl),
+                    Spelling::Flags,
+                )
+                .unwrap();
+                assert_eq!(wrong.normals_facing_away, 48, "{convention:?}");
+                let warning = wrong.facing_warning(Spelling::Flags).unwrap();
+                assert!(
+                    warning.contains("48 of 48") && warning.contains("--camera-convention"),
+                    "{warning}"
+                );
+            }
+        }
     }
 
     /// Errors name the setting as each front end spells it.

@@ -8,7 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 use ssrao_core::depth_input::{
-    depth_frame, DepthConventions, DepthEncoding, NormalEncoding, ProjectionInput, Spelling, StoredImage,
+    depth_frame, CameraConvention, DepthConventions, DepthEncoding, NormalEncoding, ProjectionInput, Spelling,
+    StoredImage,
 };
 use ssrao_core::{blur_ao, compute_ao, AoParams, BlurParams};
 
@@ -147,7 +148,7 @@ fn camera_rotation(py: Python<'_>, matrix: &Bound<'_, PyAny>) -> PyResult<glam::
     depth, normal = None, *, fov = None, focal_px = None, ortho_half_height = None,
     depth_kind = None, near = None, far = None, depth_scale = None, depth_denoise = 0,
     normal_encoding = None, normal_space = "view", camera_to_world = None,
-    flip_normal_y = false, flip_normal_z = false, params = None, blur_radius = None,
+    camera_convention = "opengl", flip_normal_y = false, flip_normal_z = false, params = None, blur_radius = None,
     blur_depth_sigma = None
 ))]
 #[allow(clippy::too_many_arguments)]
@@ -166,6 +167,7 @@ pub(crate) fn ao<'py>(
     normal_encoding: Option<&str>,
     normal_space: &str,
     camera_to_world: Option<&Bound<'py, PyAny>>,
+    camera_convention: &str,
     flip_normal_y: bool,
     flip_normal_z: bool,
     params: Option<PyParams>,
@@ -213,6 +215,16 @@ pub(crate) fn ao<'py>(
             "normal_space='world' describes a normal array, and none is given",
         ));
     }
+    let camera_convention = match camera_convention {
+        "opengl" | "blender" => CameraConvention::OpenGl,
+        "opencv" => CameraConvention::OpenCv,
+        "mitsuba" => CameraConvention::Mitsuba,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "camera_convention must be 'opengl', 'blender', 'opencv' or 'mitsuba', got '{other}'"
+            )))
+        }
+    };
     let conventions = DepthConventions {
         projection: ProjectionInput {
             fov_deg: fov,
@@ -227,6 +239,7 @@ pub(crate) fn ao<'py>(
         denoise_radius_px: depth_denoise,
         normal_encoding,
         camera_to_world,
+        camera_convention,
         flip_normal_y,
         flip_normal_z,
     };

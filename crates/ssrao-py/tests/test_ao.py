@@ -184,6 +184,17 @@ def test_world_space_normals_with_the_camera_matrix(rendered):
     world = normal @ rotation.T
     from_world = ssrao.ao(depth, world, fov=45.0, normal_space="world", camera_to_world=camera_to_world)
     np.testing.assert_allclose(from_world, ssrao.ao(depth, normal, fov=45.0), atol=1e-5, rtol=0)
+    # The same camera written in OpenCV's axes (right, down, forward) and Mitsuba's (left, up,
+    # forward): each matrix's columns are the camera's axes in its convention.
+    for convention, signs in [("opencv", [1, -1, -1]), ("mitsuba", [-1, 1, -1])]:
+        other = np.eye(4)
+        other[:3, :3] = rotation @ np.diag(signs)
+        given = ssrao.ao(depth, world, fov=45.0, normal_space="world", camera_to_world=other,
+                         camera_convention=convention)
+        np.testing.assert_allclose(given, from_world, atol=1e-5, rtol=0)
+    with pytest.raises(ValueError, match="camera_convention"):
+        ssrao.ao(depth, world, fov=45.0, normal_space="world", camera_to_world=camera_to_world,
+                 camera_convention="directx")
 
 
 def test_a_thousand_calls_leak_no_memory(rendered):

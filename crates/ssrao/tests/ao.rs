@@ -585,3 +585,66 @@ fn buffer_sizes_a_header_claims_are_checked_before_reading() {
     assert!(!out.status.success() && stderr.contains("65536x65536"), "{stderr}");
     assert!(!dir.path().join("a.png").exists());
 }
+
+/// World-space normals through a camera matrix in OpenCV's axes give the view normals' AO with
+/// `--camera-convention opencv`; read as OpenGL's, most of them face away, and `ao` warns.
+#[test]
+fn camera_conventions_and_normals_facing_away() {
+    let dir = tempfile::tempdir().unwrap();
+    ssrao_ok(
+        dir.path(),
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "96",
+            "--height",
+            "64",
+            "--pass",
+            "all",
+            "--guard-band",
+            "0",
+            "-o",
+            "r.npy",
+        ],
+    );
+    let (shape, normal) = read_npy(&dir.path().join("r-normal.npy"));
+    // The identity camera-to-world in OpenCV's axes: world = (x, -y, -z) of the view normal.
+    let world: Vec<f32> = normal.chunks(3).flat_map(|n| [n[0], -n[1], -n[2]]).collect();
+    write_npy(&dir.path().join("world.npy"), "<f4", &shape, npyz::Order::C, world);
+    let common = ["ao", "--depth", "r-depth.npy", "--fov", "45"];
+    let world_args = [
+        "--normal",
+        "world.npy",
+        "--normal-space",
+        "world",
+        "--camera-to-world",
+        "1 0 0 0 1 0 0 0 1",
+    ];
+    ssrao_ok(
+        dir.path(),
+        &[&common[..], &["--normal", "r-normal.npy", "-o", "view.npy"]].concat(),
+    );
+    let right = ssrao_ok(
+        dir.path(),
+        &[
+            &common[..],
+            &world_args[..],
+            &["--camera-convention", "opencv", "-o", "cv.npy"],
+        ]
+        .concat(),
+    );
+    assert!(!String::from_utf8_lossy(&right.stderr).contains("face away"));
+    let (_, view) = read_npy(&dir.path().join("view.npy"));
+    let (_, cv) = read_npy(&dir.path().join("cv.npy"));
+    assert!(largest_difference(&view, &cv) < 1e-5);
+    let wrong = ssrao_ok(dir.path(), &[&common[..], &world_args[..], &["-o", "gl.npy"]].concat());
+    let stderr = String::from_utf8_lossy(&wrong.stderr);
+    assert!(
+        stderr.contains("warning: world.npy")
+            && stderr.contains("normals face away")
+            && stderr.contains("--camera-convention"),
+        "{stderr}"
+    );
+}

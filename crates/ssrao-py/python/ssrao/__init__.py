@@ -61,6 +61,7 @@ def ao(
     normal_encoding: Optional[str] = None,
     normal_space: str = "view",
     camera_to_world: Any = None,
+    camera_convention: str = "opengl",
     flip_normal_y: bool = False,
     flip_normal_z: bool = False,
     preset: str = "default",
@@ -92,7 +93,10 @@ def ao(
     depth_denoise: edge-preserving smoothing radius in pixels (at most 32) for noisy depth.
     normal_encoding: "signed" (components in [-1, 1], the default) or "unsigned" (n * 0.5 + 0.5).
     normal_space: "view" or "world" (then camera_to_world, a 4x4, 3x4 or 3x3 camera-to-world
-        matrix whose columns are the camera's right, up and backward axes, is needed).
+        matrix, is needed).
+    camera_convention: which camera axes camera_to_world's columns are: "opengl" or "blender"
+        (right, up, backward), "opencv" (right, down, forward: OpenCV, COLMAP, depth cameras)
+        or "mitsuba" (left, up, forward: Mitsuba 3's to_world).
     flip_normal_y, flip_normal_z: negate a normal component (image-down or left-handed spaces).
     preset: "fast", "default", "high", ... (see ssrao.presets()); params: an AoParams instead;
         **knobs: any AoParams attribute on top (directions=16, radius_world=0.5, ...).
@@ -114,6 +118,7 @@ def ao(
         normal_encoding=normal_encoding,
         normal_space=normal_space,
         camera_to_world=camera_to_world,
+        camera_convention=camera_convention,
         flip_normal_y=flip_normal_y,
         flip_normal_z=flip_normal_z,
         params=_params(preset, params, knobs),

@@ -156,6 +156,7 @@ def ao(
     normal_encoding: Optional[Literal["signed", "unsigned"]] = None,
     normal_space: Literal["view", "world"] = "view",
     camera_to_world: Optional[ArrayLike] = None,
+    camera_convention: Literal["opengl", "blender", "opencv", "mitsuba"] = "opengl",
     flip_normal_y: bool = False,
     flip_normal_z: bool = False,
     preset: str = "default",

@@ -81,6 +81,10 @@ pub struct BuffersArgs {
     /// normals into view space.
     #[arg(long, allow_hyphen_values = true)]
     pub camera_to_world: Option<String>,
+    /// Which camera axes the columns of --camera-to-world are: opengl or blender (right, up,
+    /// backward), opencv (right, down, forward) or mitsuba (left, up, forward).
+    #[arg(long, value_enum, default_value = "opengl")]
+    pub camera_convention: CameraConventionArg,
     /// Negate the normals' y (image-down conventions), after any change of space.
     #[arg(long)]
     pub flip_normal_y: bool,
@@ -139,6 +143,30 @@ impl From<NormalEncoding> for depth_input::NormalEncoding {
         match encoding {
             NormalEncoding::Signed => Self::Signed,
             NormalEncoding::Unsigned => Self::Unsigned,
+        }
+    }
+}
+
+/// The axes of a camera-to-world matrix's columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CameraConventionArg {
+    /// Right, up, backward: the camera looks down its -z (OpenGL, three.js, ssrao).
+    Opengl,
+    /// As opengl (Blender's camera matrix_world).
+    Blender,
+    /// Right, down, forward: the camera looks down its +z (OpenCV, COLMAP, depth cameras).
+    Opencv,
+    /// Left, up, forward: the camera looks down its +z (Mitsuba 3's to_world).
+    Mitsuba,
+}
+
+impl From<CameraConventionArg> for ssrao_core::depth_input::CameraConvention {
+    fn from(arg: CameraConventionArg) -> Self {
+        use ssrao_core::depth_input::CameraConvention;
+        match arg {
+            CameraConventionArg::Opengl | CameraConventionArg::Blender => CameraConvention::OpenGl,
+            CameraConventionArg::Opencv => CameraConvention::OpenCv,
+            CameraConventionArg::Mitsuba => CameraConvention::Mitsuba,
         }
     }
 }
@@ -271,6 +299,7 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         denoise_radius_px: args.depth_denoise.unwrap_or(0),
         normal_encoding: args.normal_encoding.map(Into::into),
         camera_to_world,
+        camera_convention: args.camera_convention.into(),
         flip_normal_y: args.flip_normal_y,
         flip_normal_z: args.flip_normal_z,
     };
@@ -287,6 +316,14 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         planes: [&image.planes[0][..], &image.planes[1][..], &image.planes[2][..]],
         integer_max: stored(image),
     });
+    let frame = depth_frame(&depth, normals.as_ref(), &conventions, Spelling::Flags)
+        .map_err(|e| CliError::Parameter(format!("{}: {e}", args.depth.display())))?;
+    if let Some(warning) = frame.facing_warning(Spelling::Flags) {
+        eprintln!(
+            "warning: {}: {warning}",
+            args.normal.as_deref().unwrap_or(&args.depth).display()
+        );
+    }
     let DepthFrame {
         gbuffer,
         camera,
@@ -294,8 +331,8 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         encoding,
         covered,
         depth_range: (nearest, farthest),
-    } = depth_frame(&depth, normals.as_ref(), &conventions, Spelling::Flags)
-        .map_err(|e| CliError::Parameter(format!("{}: {e}", args.depth.display())))?;
+        ..
+    } = frame;
     let projection = camera.projection;
     let t_load = t.elapsed();
 
