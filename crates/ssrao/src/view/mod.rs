@@ -200,7 +200,7 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
             || args.up.is_some()
             || args.fov != 45.0
             || args.ortho)
-            .then(|| ssrao_scene::ViewRequest {
+            .then_some(ssrao_scene::ViewRequest {
                 width: args.width,
                 height: args.height,
                 eye: args.eye,
