@@ -299,7 +299,7 @@ fn the_viewer_opens_on_the_camera_render_is_given() {
         ],
     );
     let stderr = String::from_utf8_lossy(&view.stderr);
-    if !(stderr.contains("no GPU adapter") && !ci()) {
+    if !stderr.contains("no GPU adapter") || ci() {
         assert!(!view.status.success() && stderr.contains("--eye"), "{stderr}");
     }
 }
