@@ -26,6 +26,21 @@ pub enum Projection {
     },
 }
 
+impl Projection {
+    /// The projection whose view is `grow` times as tall (and as wide) about the same axis: the
+    /// tangent of the half field of view, or the half height, scaled.
+    pub fn grown(self, grow: f32) -> Projection {
+        match self {
+            Projection::Perspective { fov_y_deg } => Projection::Perspective {
+                fov_y_deg: ((fov_y_deg.to_radians() * 0.5).tan() * grow).atan().to_degrees() * 2.0,
+            },
+            Projection::Orthographic { half_height } => Projection::Orthographic {
+                half_height: half_height * grow,
+            },
+        }
+    }
+}
+
 /// A pinhole or orthographic camera with its viewport.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -95,16 +110,8 @@ impl Camera {
     /// up to `margin` pixels outside the frame.
     pub fn with_guard_band(&self, margin: u32) -> Camera {
         let grow = (self.height + 2 * margin) as f32 / self.height.max(1) as f32;
-        let projection = match self.projection {
-            Projection::Perspective { fov_y_deg } => Projection::Perspective {
-                fov_y_deg: ((fov_y_deg.to_radians() * 0.5).tan() * grow).atan().to_degrees() * 2.0,
-            },
-            Projection::Orthographic { half_height } => Projection::Orthographic {
-                half_height: half_height * grow,
-            },
-        };
         Camera {
-            projection,
+            projection: self.projection.grown(grow),
             width: self.width + 2 * margin,
             height: self.height + 2 * margin,
             ..*self

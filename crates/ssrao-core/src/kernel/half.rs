@@ -26,7 +26,7 @@
 //! The WGSL twins are `ssrao-wgpu/src/shaders/ao/half.wgsl` `downsample_main` and
 //! `upsample_main`.
 
-use crate::camera::{Camera, Projection};
+use crate::camera::Camera;
 use crate::gbuffer::GBuffer;
 use crate::kernel::AoImage;
 use glam::Vec3;
@@ -52,16 +52,8 @@ pub fn half_camera(camera: &Camera) -> Camera {
     let (width, height) = (half_side(camera.width), half_side(camera.height));
     // The reduced frame spans 2 * height frame rows: one more than the frame when it is odd.
     let grow = (2 * height) as f32 / camera.height.max(1) as f32;
-    let projection = match camera.projection {
-        Projection::Perspective { fov_y_deg } => Projection::Perspective {
-            fov_y_deg: ((fov_y_deg.to_radians() * 0.5).tan() * grow).atan().to_degrees() * 2.0,
-        },
-        Projection::Orthographic { half_height } => Projection::Orthographic {
-            half_height: half_height * grow,
-        },
-    };
     Camera {
-        projection,
+        projection: camera.projection.grown(grow),
         width,
         height,
         ..*camera
