@@ -2,7 +2,7 @@
 //! result stays to the full-resolution AO on ray-cast scenes.
 
 use glam::Vec3;
-use ssrao_core::kernel::half::{downsample, half_camera, picked_pixel, upsample};
+use ssrao_core::kernel::half::{downsample, half_camera, upsample};
 use ssrao_core::*;
 use ssrao_scene::{builtin, AaBox, Scene};
 use ssrao_trace::render_gbuffer;
@@ -91,21 +91,17 @@ fn the_reduced_camera_spans_the_frame_with_pixels_twice_as_large() {
 fn the_reduced_frame_keeps_one_corner_of_each_block() {
     let (scene, camera) = box_before_wall();
     let full = render_gbuffer(&scene, &camera);
-    let (mut half, mut picks) = (full.clone(), Vec::new());
-    let reduced = downsample(&full, &camera, &mut half, &mut picks);
+    let mut half = full.clone();
+    let reduced = downsample(&full, &camera, &mut half);
     assert_eq!((half.width, half.height), (reduced.width, reduced.height));
     assert_eq!((half.width, half.height), (81, 61));
     let positions = half.position.as_ref().unwrap();
     for hy in 0..half.height {
         for hx in 0..half.width {
             let index = half.index(hx, hy);
-            let (fx, fy) = picked_pixel(hx, hy, picks[index], full.width, full.height);
-            assert_eq!((fx / 2, fy / 2), (hx, hy));
-            assert_eq!(half.depth[index], full.depth[full.index(fx, fy)]);
-            assert_eq!(half.normal[index], full.normal[full.index(fx, fy)]);
-            if full.is_covered(full.index(2 * hx, 2 * hy)) {
-                assert_eq!(picks[index], 0);
-            }
+            let kept = full.index(2 * hx, 2 * hy);
+            assert_eq!(half.depth[index].to_bits(), full.depth[kept].to_bits());
+            assert_eq!(half.normal[index], full.normal[kept]);
             if half.is_covered(index) {
                 let expected = reduced.unproject(hx, hy, half.depth[index]);
                 assert!((positions[index] - expected).length() < 1e-6);
@@ -114,16 +110,54 @@ fn the_reduced_frame_keeps_one_corner_of_each_block() {
     }
     // Without stored positions in, none out.
     let depth_only = full.clone().without_positions();
-    downsample(&depth_only, &camera, &mut half, &mut picks);
+    downsample(&depth_only, &camera, &mut half);
     assert!(half.position.is_none());
+}
+
+/// Found by looking at a bunny on its ground: a reduced pixel that kept another corner where
+/// its own was background sat off the plane of its neighbours and drew a dark line along every
+/// silhouette. A slab's edge against the background stays as open as at full resolution.
+#[test]
+fn silhouettes_stay_open() {
+    let mut scene = Scene::new("a slab seen obliquely");
+    scene.boxes.push(AaBox {
+        min: Vec3::new(-3.0, -0.2, -3.0),
+        max: Vec3::new(3.0, 0.0, 3.0),
+        color: [0.8; 3],
+        inward: false,
+    });
+    let camera = Camera {
+        eye: Vec3::new(1.3, 2.2, 4.1),
+        target: Vec3::new(0.2, 0.0, 0.3),
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y_deg: 50.0 },
+        width: 160,
+        height: 120,
+        near: 0.1,
+        far: 100.0,
+    };
+    let full = render_gbuffer(&scene, &camera);
+    let radius = scene.bounding_sphere().unwrap().1;
+    for preset in [Preset::Fast, Preset::Default] {
+        let at_half = compute_ao(&full, &camera, radius, &half_of(preset.params())).unwrap();
+        let at_full = compute_ao(&full, &camera, radius, &preset.params()).unwrap();
+        // The top face (its normal, in view space), open at full resolution: so at half.
+        let up = camera.view_matrix().transform_vector3(Vec3::Y);
+        let top: Vec<usize> = (0..full.len())
+            .filter(|&i| full.is_covered(i) && full.normal[i].dot(up) > 0.99 && at_full.data[i] > 0.999)
+            .collect();
+        assert!(top.len() > 3000, "{}", top.len());
+        let darkest = top.iter().map(|&i| at_half.data[i]).fold(1.0, f32::min);
+        assert!(darkest > 0.98, "{preset}: {darkest}");
+    }
 }
 
 #[test]
 fn the_upsample_takes_no_value_from_across_a_depth_edge() {
     let (scene, camera) = box_before_wall();
     let full = render_gbuffer(&scene, &camera);
-    let (mut half, mut picks) = (full.clone(), Vec::new());
-    downsample(&full, &camera, &mut half, &mut picks);
+    let mut half = full.clone();
+    downsample(&full, &camera, &mut half);
     // The wall's values 0, the box's 1: a pixel of either surface may take only its own.
     let planted = AoImage {
         width: half.width,
@@ -131,7 +165,7 @@ fn the_upsample_takes_no_value_from_across_a_depth_edge() {
         data: half.depth.iter().map(|&d| if d < 9.5 { 1.0 } else { 0.0 }).collect(),
     };
     let mut out = AoImage::filled(0, 0, 1.0);
-    upsample(&planted, &half, &picks, &full, true, &mut Default::default(), &mut out);
+    upsample(&planted, &half, &full, true, &mut Default::default(), &mut out);
     let mut worst: f32 = 0.0;
     for (index, &depth) in full.depth.iter().enumerate() {
         if depth.is_finite() {
@@ -144,7 +178,7 @@ fn the_upsample_takes_no_value_from_across_a_depth_edge() {
     assert!(worst < 1e-3, "a value crossed the edge: {worst}");
     // A constant is kept exactly where every weight is finite.
     let constant = AoImage::filled(half.width, half.height, 0.625);
-    upsample(&constant, &half, &picks, &full, true, &mut Default::default(), &mut out);
+    upsample(&constant, &half, &full, true, &mut Default::default(), &mut out);
     for (index, &depth) in full.depth.iter().enumerate() {
         if depth.is_finite() {
             assert!((out.data[index] - 0.625).abs() < 1e-6);

@@ -12,7 +12,7 @@ use ssrao_core::kernel::half::half_side;
 pub(crate) struct Reduced {
     /// Linear depth, 0 = background.
     pub depth: wgpu::TextureView,
-    /// The kept normal (xyz) and which pixel of its 2x2 block was kept (w).
+    /// The kept normal (xyz).
     pub kept: wgpu::TextureView,
     /// The reduced frame's view: pixels twice as large, centred on the frame's axis.
     pub view: ViewInfo,

@@ -4,13 +4,14 @@
 //! **The reduced frame.** Its camera has the same eye and axes and pixels twice as large; a
 //! frame of odd width or height is reduced to `ceil(n / 2)` pixels spanning one more pixel than
 //! the frame, half a pixel past each side ([`half_camera`]). Reduced pixel `(x, y)` keeps the
-//! depth and normal of frame pixel `(2x, 2y)`, or of the first covered one of the 2x2 it covers
-//! where that one is background ([`downsample`]), and takes that depth at its own centre, as GPU
-//! half-resolution passes do. Keeping the same corner everywhere matters: every kept point then
-//! moves by the same half-pixel shift of the image plane, a linear map under which planes stay
-//! planes, so open surfaces stay open. Choosing per pixel (the nearest of the four, or a
-//! checkerboard of nearest and farthest) puts neighbouring points on either side of the surface
-//! and darkens it (by 0.13 on average on the default scene, measured with the note's estimator).
+//! depth and normal of frame pixel `(2x, 2y)`, background where that one is ([`downsample`]),
+//! and takes that depth at its own centre, as GPU half-resolution passes do. Keeping the same
+//! corner everywhere matters: every kept point then moves by the same half-pixel shift of the
+//! image plane, a linear map under which planes stay planes, so open surfaces stay open.
+//! Choosing per pixel (the nearest of the four, or a checkerboard of nearest and farthest; or
+//! another corner where this one is background) puts neighbouring points on either side of the
+//! surface and darkens it: by 0.13 on average on the default scene with the note's estimator,
+//! and in a line along every silhouette.
 //!
 //! **The upsample** ([`upsample`]). A covered frame pixel takes the mean of the reduced values
 //! whose kept corners lie nearest it (one, two or four: [`upsample_cells`]), each weighted by a
@@ -60,20 +61,10 @@ pub fn half_camera(camera: &Camera) -> Camera {
     }
 }
 
-/// The frame pixel that reduced pixel `(x, y)` of a `width` x `height` frame keeps, from its
-/// pick `0..4` (`dx + 2 dy`).
-#[inline]
-pub fn picked_pixel(x: u32, y: u32, pick: u8, width: u32, height: u32) -> (u32, u32) {
-    (
-        (2 * x + (pick & 1) as u32).min(width - 1),
-        (2 * y + (pick >> 1) as u32).min(height - 1),
-    )
-}
-
-/// The reduced frame of `full` (seen by `camera`) into `out` and `picks` (both resized): depth
-/// and normal of the kept pixel, positions unprojected at the reduced pixel centres where `full`
-/// stores positions, and each pixel's pick (see [`picked_pixel`]). Returns the reduced camera.
-pub fn downsample(full: &GBuffer, camera: &Camera, out: &mut GBuffer, picks: &mut Vec<u8>) -> Camera {
+/// The reduced frame of `full` (seen by `camera`) into `out` (resized): the depth and normal
+/// of frame pixel `(2x, 2y)`, and positions unprojected at the reduced pixel centres where
+/// `full` stores positions. Returns the reduced camera.
+pub fn downsample(full: &GBuffer, camera: &Camera, out: &mut GBuffer) -> Camera {
     let reduced = half_camera(camera);
     let (width, height) = (reduced.width as usize, reduced.height as usize);
     let n = width * height;
@@ -83,28 +74,19 @@ pub fn downsample(full: &GBuffer, camera: &Camera, out: &mut GBuffer, picks: &mu
     out.normal.resize(n, Vec3::ZERO);
     // The kernel reads no albedo.
     out.albedo.clear();
-    picks.resize(n, 0);
     out.depth
         .par_chunks_mut(width)
         .zip(out.normal.par_chunks_mut(width))
-        .zip(picks.par_chunks_mut(width))
         .enumerate()
-        .for_each(|(y, ((depth, normal), picks))| {
+        .for_each(|(y, (depth, normal))| {
             for x in 0..width {
-                let pick = pick_of(full, x as u32, y as u32);
-                picks[x] = pick.unwrap_or(0);
-                match pick {
-                    Some(pick) => {
-                        let (fx, fy) = picked_pixel(x as u32, y as u32, pick, full.width, full.height);
-                        let index = full.index(fx, fy);
-                        depth[x] = full.depth[index];
-                        normal[x] = full.normal[index];
-                    }
-                    None => {
-                        depth[x] = f32::INFINITY;
-                        normal[x] = Vec3::ZERO;
-                    }
-                }
+                let kept = full.index(2 * x as u32, 2 * y as u32);
+                depth[x] = full.depth[kept];
+                normal[x] = if full.is_covered(kept) {
+                    full.normal[kept]
+                } else {
+                    Vec3::ZERO
+                };
             }
         });
     let kept = out.position.take();
@@ -125,15 +107,6 @@ pub fn downsample(full: &GBuffer, camera: &Camera, out: &mut GBuffer, picks: &mu
         positions
     });
     reduced
-}
-
-/// The pick of reduced pixel `(x, y)`: the first covered one of the frame pixels it covers, in
-/// row order (so `(2x, 2y)` wherever that one is covered); `None` where none is.
-fn pick_of(full: &GBuffer, x: u32, y: u32) -> Option<u8> {
-    (0..4u8).find(|&pick| {
-        let (fx, fy) = (2 * x + (pick & 1) as u32, 2 * y + (pick >> 1) as u32);
-        fx < full.width && fy < full.height && full.is_covered(full.index(fx, fy))
-    })
 }
 
 /// The weight of a reduced value whose horizon key differs from the pixel's by `miss` times
@@ -159,15 +132,14 @@ pub fn upsample_cells(c: u32, cells: u32) -> (u32, u32) {
     (low, high)
 }
 
-/// The upsample of the reduced frame's AO (`half_ao` of `half`, with `picks`, made by
-/// [`downsample`] of `full`) to every pixel of `full` into `out` (resized): see the module
+/// The upsample of the reduced frame's AO (`half_ao` of `half`, made by [`downsample`] of
+/// `full`) to every pixel of `full` into `out` (resized): see the module
 /// documentation. Background pixels get 1. `keys` holds the horizon keys of both frames between
 /// calls (resized).
 #[allow(clippy::too_many_arguments)]
 pub fn upsample(
     half_ao: &AoImage,
     half: &GBuffer,
-    picks: &[u8],
     full: &GBuffer,
     perspective: bool,
     keys: &mut UpsampleKeys,
@@ -183,7 +155,6 @@ pub fn upsample(
         half_keys: &keys.half,
         full_keys: &keys.full,
         half,
-        picks,
         full,
     };
     out.data
@@ -209,7 +180,6 @@ struct Frames<'a> {
     half_keys: &'a [f32],
     full_keys: &'a [f32],
     half: &'a GBuffer,
-    picks: &'a [u8],
     full: &'a GBuffer,
 }
 
@@ -218,15 +188,14 @@ impl Frames<'_> {
     #[inline]
     fn pixel(&self, x: u32, y: u32) -> f32 {
         let (full, half) = (self.full, self.half);
-        let (width, height) = (full.width, full.height);
         let pixel = full.index(x, y);
         if !full.is_covered(pixel) {
             return 1.0;
         }
-        // A pixel that is the kept corner of its cell takes the cell's value (the mean below
-        // would give it weight 1 alone).
+        // The kept corner of its cell takes the cell's value (the mean below would give it
+        // weight 1 alone).
         let cell = half.index(x / 2, y / 2);
-        if x.is_multiple_of(2) && y.is_multiple_of(2) && self.picks[cell] == 0 {
+        if x.is_multiple_of(2) && y.is_multiple_of(2) {
             return self.ao[cell];
         }
         let key = self.full_keys[pixel];
@@ -234,8 +203,7 @@ impl Frames<'_> {
         // and the offset of the pixel it kept.
         let scale = 1.0 / (key.abs() * UPSAMPLE_TOLERANCE);
         let miss_of = |index: usize, hx: u32, hy: u32| {
-            let (px, py) = picked_pixel(hx, hy, self.picks[index], width, height);
-            let (dx, dy) = (px as f32 - x as f32, py as f32 - y as f32);
+            let (dx, dy) = ((2 * hx) as f32 - x as f32, (2 * hy) as f32 - y as f32);
             ((self.half_keys[index] - key).abs() * scale, dx, dy)
         };
         let normal = full.normal[pixel];
@@ -284,11 +252,10 @@ impl Frames<'_> {
     }
 }
 
-/// What the kernel keeps between half-resolution frames: the reduced G-buffer, its picks and
-/// its AO.
+/// What the kernel keeps between half-resolution frames: the reduced G-buffer, its AO and
+/// the keys of the upsample.
 pub(crate) struct HalfFrame {
     pub(crate) gbuffer: GBuffer,
-    pub(crate) picks: Vec<u8>,
     pub(crate) ao: AoImage,
     pub(crate) keys: UpsampleKeys,
 }
@@ -304,7 +271,6 @@ impl Default for HalfFrame {
                 normal: Vec::new(),
                 albedo: Vec::new(),
             },
-            picks: Vec::new(),
             ao: AoImage::filled(0, 0, 1.0),
             keys: UpsampleKeys::default(),
         }

@@ -440,7 +440,7 @@ impl AoKernel {
         out: &mut AoImage,
     ) -> Result<AoStats, AoError> {
         let mut reduced = self.half.take().unwrap_or_default();
-        let reduced_camera = half::downsample(gbuffer, camera, &mut reduced.gbuffer, &mut reduced.picks);
+        let reduced_camera = half::downsample(gbuffer, camera, &mut reduced.gbuffer);
         let reduced_params = params.for_half_resolution(camera.height);
         let stats = self.compute_into(
             &reduced.gbuffer,
@@ -453,7 +453,6 @@ impl AoKernel {
             half::upsample(
                 &reduced.ao,
                 &reduced.gbuffer,
-                &reduced.picks,
                 gbuffer,
                 camera.is_perspective(),
                 &mut reduced.keys,

@@ -8,50 +8,32 @@
 @group(0) @binding(1) var full_depth: texture_2d<f32>;
 @group(0) @binding(2) var full_normal: texture_2d<f32>;
 @group(0) @binding(3) var half_depth: texture_2d<f32>;    // unused by the downsample
-@group(0) @binding(4) var half_kept: texture_2d<f32>;     // normal xyz, pick w; unused by the downsample
+@group(0) @binding(4) var half_kept: texture_2d<f32>;     // kept normal xyz; unused by the downsample
 @group(0) @binding(5) var half_ao: texture_2d<f32>;       // unused by the downsample
 @group(0) @binding(6) var depth_out: texture_storage_2d<r32float, write>;    // reduced depth
-@group(0) @binding(7) var kept_out: texture_storage_2d<rgba32float, write>;  // reduced normal, pick
+@group(0) @binding(7) var kept_out: texture_storage_2d<rgba32float, write>;  // kept normal
 @group(0) @binding(8) var ao_out: texture_storage_2d<r32float, write>;       // the frame's AO
-
-// half::picked_pixel
-fn picked_pixel(p: vec2<i32>, pick: u32) -> vec2<i32> {
-    let size = vec2<i32>(i32(u.full_width), i32(u.full_height));
-    return min(2 * p + vec2<i32>(i32(pick & 1u), i32(pick >> 1u)), size - 1);
-}
 
 // frame::horizon_key, of a covered depth.
 fn key_of(depth: f32) -> f32 {
     return select(-depth, 1.0 / depth, u.perspective == 1u);
 }
 
-// half::downsample: reduced pixel p keeps frame pixel 2p, or the first covered one of its 2x2.
+// half::downsample: reduced pixel p keeps frame pixel 2p.
 @compute @workgroup_size(8, 8)
 fn downsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= u.half_width || id.y >= u.half_height {
         return;
     }
     let p = vec2<i32>(id.xy);
-    var depth = 0.0;
-    var kept = vec4<f32>(0.0);
-    for (var pick = 0u; pick < 4u; pick++) {
-        let q = 2 * p + vec2<i32>(i32(pick & 1u), i32(pick >> 1u));
-        if q.x >= i32(u.full_width) || q.y >= i32(u.full_height) {
-            continue;
-        }
-        let d = textureLoad(full_depth, q, 0).x;
-        if is_covered(d) {
-            depth = d;
-            var normal = vec3<f32>(0.0);
-            if u.has_normals == 1u {
-                normal = textureLoad(full_normal, q, 0).xyz;
-            }
-            kept = vec4<f32>(normal, f32(pick));
-            break;
-        }
+    let q = 2 * p;
+    let depth = textureLoad(full_depth, q, 0).x;
+    var normal = vec3<f32>(0.0);
+    if is_covered(depth) && u.has_normals == 1u {
+        normal = textureLoad(full_normal, q, 0).xyz;
     }
     textureStore(depth_out, p, vec4<f32>(depth, 0.0, 0.0, 1.0));
-    textureStore(kept_out, p, kept);
+    textureStore(kept_out, p, vec4<f32>(normal, 0.0));
 }
 
 // half::continuation_weight
@@ -63,11 +45,10 @@ fn continuation_weight(miss: f32, cos_angle: f32) -> f32 {
 }
 
 // The relative miss over the tolerance (`scale` = 1 / (|key| UPSAMPLE_TOLERANCE)) of covered
-// reduced pixel h seen from frame pixel p, and the offset of the pixel it kept (yz).
+// reduced pixel h seen from frame pixel p, and the offset of the pixel it kept, 2h (yz).
 fn miss_of(h: vec2<i32>, p: vec2<i32>, key: f32, scale: f32) -> vec3<f32> {
-    let q = picked_pixel(h, u32(textureLoad(half_kept, h, 0).w));
     let miss = abs(key_of(textureLoad(half_depth, h, 0).x) - key) * scale;
-    return vec3<f32>(miss, vec2<f32>(q - p));
+    return vec3<f32>(miss, vec2<f32>(2 * h - p));
 }
 
 // half::upsample, half::upsample_cells (the per-pixel part: `Frames::pixel`)
@@ -80,7 +61,7 @@ fn upsample_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let depth = textureLoad(full_depth, p, 0).x;
     var value = 1.0;
     let cell = p / 2;
-    if is_covered(depth) && all((p & vec2<i32>(1)) == vec2<i32>(0)) && textureLoad(half_kept, cell, 0).w == 0.0 {
+    if is_covered(depth) && all((p & vec2<i32>(1)) == vec2<i32>(0)) {
         // The kept corner of its cell takes the cell's value.
         value = textureLoad(half_ao, cell, 0).x;
     } else if is_covered(depth) {
