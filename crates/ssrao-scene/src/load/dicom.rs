@@ -142,6 +142,24 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             (length, *b"  ")
         };
         if length == UNDEFINED {
+            // Only a sequence (or, implicitly, an unknown tag that may be one) and encapsulated
+            // pixel data have an undefined length; dicom-rs reads one on any other value as a
+            // claim of 4 GiB and reserves it (a 541-byte fuzzed file).
+            let value_vr = if implicit && group != 0x0002 {
+                dictionary_vr(group, element)
+            } else {
+                vr
+            };
+            if !matches!(&value_vr, b"SQ" | b"UN" | b"OB" | b"OW") {
+                return Err(LoadError::new(
+                    path,
+                    format!(
+                        "DICOM element ({group:04X},{element:04X}) at byte {start}: a {} value of undefined length \
+                         (only sequences and encapsulated pixel data have one)",
+                        String::from_utf8_lossy(&value_vr)
+                    ),
+                ));
+            }
             // A sequence (walked into), or encapsulated pixel data: fragments up to the
             // sequence delimiter.
             in_fragments = &vr != b"SQ" && !(implicit && group != 0x0002);
@@ -501,6 +519,22 @@ mod tests {
         bytes.extend(uid);
         bytes.extend(elements);
         bytes
+    }
+
+    /// Found by the `dicom` fuzz target's 20-second run in the test command: an implicit-VR data
+    /// set whose command-group length (0000,0000), a UL, has an undefined length; dicom-rs then
+    /// reserved 4 GB for a value.
+    #[test]
+    fn an_undefined_length_on_a_plain_value_is_refused() {
+        let input = include_bytes!("../../../../tests/data/dicom/fuzz-undefined-length.bin");
+        let bytes = &input[input.iter().position(|&b| b == 0).unwrap() + 1..];
+        let error = check_element_lengths(Path::new("u.dcm"), bytes, 128)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("u.dcm") && error.contains("(0000,0000) at byte 468: a UL value of undefined length"),
+            "{error}"
+        );
     }
 
     /// Found by the `dicom` fuzz target: a 1 KB file whose element claimed 4 GiB, which dicom-rs
