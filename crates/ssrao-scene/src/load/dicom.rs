@@ -56,6 +56,17 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             break;
         };
         let start = at;
+        if group == 0x0000 {
+            // The command group belongs to network messages, never to a file (PS3.10 7.1);
+            // dicom-rs reads it apart from the data set around it, so the walk cannot follow
+            // it (fuzzed files of a few hundred bytes made it reserve gigabytes).
+            return Err(LoadError::new(
+                path,
+                format!(
+                    "DICOM element (0000,{element:04X}) at byte {start}: command-group elements do not belong in a file"
+                ),
+            ));
+        }
         if group == 0xFFFE {
             // Items and delimiters: a tag and a 4-byte length, no VR.
             let Some(length) = u32_at(at + 4, big) else {
@@ -521,9 +532,10 @@ mod tests {
         bytes
     }
 
-    /// Found by the `dicom` fuzz target's 20-second run in the test command: an implicit-VR data
-    /// set whose command-group length (0000,0000), a UL, has an undefined length; dicom-rs then
-    /// reserved 4 GB for a value.
+    /// Found by the `dicom` fuzz target's 20-second runs in the test command: implicit-VR data
+    /// sets of command-group elements (0000,xxxx), one with an undefined length; dicom-rs
+    /// reserved gigabytes for a value. The command group is refused where it starts, and an
+    /// undefined length on a plain value anywhere.
     #[test]
     fn an_undefined_length_on_a_plain_value_is_refused() {
         let input = include_bytes!("../../../../tests/data/dicom/fuzz-undefined-length.bin");
@@ -532,7 +544,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            error.contains("u.dcm") && error.contains("(0000,0000) at byte 468: a UL value of undefined length"),
+            error.contains("u.dcm") && error.contains("(0000,0000) at byte 292: command-group elements"),
+            "{error}"
+        );
+        // Rows (0028,0010), a US, of undefined length in an implicit-VR data set.
+        let mut rows = vec![0x28, 0x00, 0x10, 0x00];
+        rows.extend(u32::MAX.to_le_bytes());
+        rows.extend([0u8; 8]);
+        let error = check_element_lengths(Path::new("r.dcm"), &dicom("1.2.840.10008.1.2", &rows), 128)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("(0028,0010)") && error.contains("a US value of undefined length"),
             "{error}"
         );
     }
