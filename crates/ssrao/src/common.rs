@@ -156,16 +156,12 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     scene.camera_for(&view, Spelling::Flags).map_err(CliError::Camera)
 }
 
-/// The clamp a radius given in world units runs with unless `--max-radius-px` is given, so that
-/// `render`, `ao` and `eval` all honour the radius asked for.
-pub const WORLD_RADIUS_MAX_PX: f32 = ssrao_core::params::WORLD_RADIUS_CLAMP;
-
-/// `params` with the clamp lifted to [`WORLD_RADIUS_MAX_PX`] where the radius was given in world
+/// `params` with the clamp lifted to [`ssrao_core::params::WORLD_RADIUS_CLAMP`] where the radius was given in world
 /// units and the clamp was not given.
 pub fn honour_world_radius(ao: &crate::args::AoArgs, params: ssrao_core::AoParams) -> ssrao_core::AoParams {
     if ao.radius_world().is_some() && ao.given("max-radius-px").is_none() {
         ssrao_core::AoParams {
-            max_radius_px: WORLD_RADIUS_MAX_PX,
+            max_radius_px: ssrao_core::params::WORLD_RADIUS_CLAMP,
             ..params
         }
     } else {
@@ -283,6 +279,11 @@ pub fn describe(scene: &Scene, camera: &Camera) -> String {
 /// notation where decimals would hide it (a molecule in metres) or pad it (a terrain in
 /// millimetres).
 pub fn length(value: f32) -> String {
+    decimal(value as f64)
+}
+
+/// [`length`] of an f64 (exact for an f32, whose every value an f64 holds).
+fn decimal(value: f64) -> String {
     if value == 0.0 || (1e-2..1e7).contains(&value.abs()) {
         let text = format!("{value:.4}");
         text.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -294,15 +295,7 @@ pub fn length(value: f32) -> String {
 /// A point for the log as `--eye` takes it: `x,y,z`, each as [`length`] writes it (in f64 where
 /// the file's coordinates are far from the origin).
 pub fn point(p: DVec3) -> String {
-    let coordinate = |v: f64| {
-        if v == 0.0 || (1e-2..1e7).contains(&v.abs()) {
-            let text = format!("{v:.4}");
-            text.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            format!("{v:.4e}")
-        }
-    };
-    format!("{},{},{}", coordinate(p.x), coordinate(p.y), coordinate(p.z))
+    format!("{},{},{}", decimal(p.x), decimal(p.y), decimal(p.z))
 }
 
 /// Milliseconds of a duration.

@@ -152,15 +152,16 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             at += 8;
             (length, *b"  ")
         };
+        // The value's VR: under implicit VR the dictionary's, as dicom-rs takes it.
+        let value_vr = if implicit && group != 0x0002 {
+            dictionary_vr(group, element)
+        } else {
+            vr
+        };
         if length == UNDEFINED {
             // Only a sequence (or, implicitly, an unknown tag that may be one) and encapsulated
             // pixel data have an undefined length; dicom-rs reads one on any other value as a
             // claim of 4 GiB and reserves it (a 541-byte fuzzed file).
-            let value_vr = if implicit && group != 0x0002 {
-                dictionary_vr(group, element)
-            } else {
-                vr
-            };
             if !matches!(&value_vr, b"SQ" | b"UN" | b"OB" | b"OW") {
                 return Err(LoadError::new(
                     path,
@@ -181,13 +182,7 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
         }
         // dicom-rs reads a binary value as whole numbers of its size and consumes only those
         // bytes, so a length that is not a multiple of the size misaligns every element after it
-        // (a 1.8 KB file then claimed 1.3 GB). Implicit VR: the dictionary's VR, as dicom-rs
-        // takes it.
-        let value_vr = if implicit && group != 0x0002 {
-            dictionary_vr(group, element)
-        } else {
-            vr
-        };
+        // (a 1.8 KB file then claimed 1.3 GB).
         let size = value_size(&value_vr);
         if !(length as usize).is_multiple_of(size) {
             return Err(LoadError::new(

@@ -109,7 +109,7 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     let radius = reference_radius(args.ao.radius_world(), bounding_radius)?;
     params.radius = RadiusMode::World(radius);
     if args.ao.given("max-radius-px").is_none() {
-        params.max_radius_px = crate::common::WORLD_RADIUS_MAX_PX;
+        params.max_radius_px = ssrao_core::params::WORLD_RADIUS_CLAMP;
     }
     params.validate().map_err(AoError::from)?;
     report!("ssrao eval: {}", describe(&scene, &camera));
