@@ -266,6 +266,37 @@ fn check_exr_chunk_table(bytes: &[u8], headers_end: u64, headers: &[exr::meta::h
     Ok(())
 }
 
+/// The tile side any EXR may use whatever its image's size: sides up to the image's own are
+/// always allowed, and small images keep the common 64- to 1024-pixel tiles.
+const EXR_MAX_SMALL_TILE_SIDE: usize = 1024;
+
+/// Refuses an EXR tile larger than both its image and [`EXR_MAX_SMALL_TILE_SIDE`]. The exr crate
+/// allocates a whole tile's pixels before it reads one, so a 611-byte file of 24x16 pixels whose
+/// tiles claimed 64x2,097,216 made it reserve 1.5 GB (a fuzzing finding). A tile beyond the
+/// image holds nothing the image needs, so no real file is refused.
+fn check_exr_tiles(headers: &[exr::meta::header::Header]) -> Result<(), String> {
+    for header in headers {
+        if let exr::meta::BlockDescription::Tiles(tiles) = &header.blocks {
+            let (tile, image) = (tiles.tile_size, header.layer_size);
+            let most = (
+                image.width().max(EXR_MAX_SMALL_TILE_SIDE),
+                image.height().max(EXR_MAX_SMALL_TILE_SIDE),
+            );
+            if tile.width() > most.0 || tile.height() > most.1 {
+                return Err(format!(
+                    "its tiles of {}x{} pixels are larger than its image of {}x{}: \
+                     the tile description is wrong",
+                    tile.width(),
+                    tile.height(),
+                    image.width(),
+                    image.height()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// [`read_channels`] of a file's contents already in memory; `path` names the file in errors and
 /// gives its format by extension (`.exr`, `.npy`, `.pfm`; any other is an image the `image`
 /// crate reads, by extension or else by its contents).
@@ -327,6 +358,7 @@ pub fn decode_channels(path: &Path, bytes: &[u8], preferred: &[&[&str]]) -> Resu
                 )));
             }
         }
+        check_exr_tiles(&meta.headers).map_err(fail)?;
         check_exr_chunk_table(bytes, header_reader.position(), &meta.headers).map_err(fail)?;
         use exr::prelude::{ReadChannels as _, ReadLayers as _};
         let image = exr::prelude::read()
@@ -473,6 +505,20 @@ mod tests {
             .to_string();
         assert!(
             error.contains("depth.exr") && error.contains("claim 12000 chunks"),
+            "{error}"
+        );
+    }
+
+    /// A fuzzed tiled EXR of 24x16 pixels whose tiles claimed 64x2,097,216 pixels: the exr
+    /// crate reserved 1.5 GB for one tile before reading it.
+    #[test]
+    fn an_exr_whose_tiles_exceed_its_image_is_refused() {
+        let bytes = include_bytes!("../../../tests/data/buffers/fuzz-tile-size.exr");
+        let error = decode_channels(Path::new("tiles.exr"), bytes, &[&["R"]])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("tiles.exr") && error.contains("tiles of 64x2097216 pixels") && error.contains("24x16"),
             "{error}"
         );
     }
