@@ -37,6 +37,7 @@ pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
 
 /// What to render: a file or a built-in scene, and how to read it.
 #[derive(Debug, Clone, clap::Args)]
+#[command(next_help_heading = "Input")]
 pub struct SceneArgs {
     /// Input file: .pdb .cif .pqr .xyz .gro .sdf .mol .mol2 (molecules), .obj .ply .stl .off .gltf
     /// .glb .vtp .vtu (meshes), .dcm or a DICOM directory, .nii .hdr .nrrd .nhdr .mha .mhd .tif
@@ -100,6 +101,7 @@ impl SceneArgs {
 
 /// The camera and image size.
 #[derive(Debug, Clone, clap::Args)]
+#[command(next_help_heading = "Camera and image size")]
 pub struct ViewArgs {
     /// Image width in pixels.
     #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
@@ -141,7 +143,13 @@ pub struct AoArgs {
 
 impl clap::Args for AoArgs {
     fn augment_args(command: clap::Command) -> clap::Command {
+        // The heading ends with these flags, as a derived group's does, so that the command's
+        // own flags after them keep theirs.
+        let heading = command
+            .get_next_help_heading()
+            .map(|heading| clap::builder::Str::from(heading.to_owned()));
         command
+            .next_help_heading("AO")
             .arg(
                 clap::Arg::new("preset")
                     .long("preset")
@@ -162,6 +170,7 @@ impl clap::Args for AoArgs {
                     .action(clap::ArgAction::SetTrue)
                     .help("Use the depth-only G-buffer (positions reconstructed from depth)."),
             )
+            .next_help_heading(heading.map_or(clap::builder::Resettable::Reset, clap::builder::Resettable::Value))
     }
 
     fn augment_args_for_update(command: clap::Command) -> clap::Command {
@@ -285,6 +294,7 @@ fn knob_arg(knob: &'static Knob) -> clap::Arg {
 /// What happens around the AO kernel in every command that renders frames: the blur and the
 /// guard band.
 #[derive(Debug, Clone, Parser)]
+#[command(next_help_heading = "AO")]
 pub struct FrameArgs {
     /// Edge-aware blur radius in pixels of a --clamp-reference-height frame (scaled like the
     /// clamp in taller frames), 0 = off [default: 1 for the visibility estimators (bitmask,

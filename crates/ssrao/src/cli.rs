@@ -18,6 +18,11 @@ pub struct Cli {
     /// What to do; without one, `ssrao` renders the default scene to ssrao.png.
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Print the full report: the scene, camera and parameters, the backend chosen, timings.
+    /// Without it a command prints one line per file it writes (and its results: eval's
+    /// metrics, bench's table), and warnings.
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
 }
 
 /// Subcommands.

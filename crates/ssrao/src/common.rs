@@ -52,7 +52,7 @@ pub fn gpu_renderer(backend: Backend, needs_gpu: bool) -> Result<Option<ssrao_wg
     }
     match ssrao_wgpu::GpuContext::new() {
         Ok(ctx) if backend == Backend::Auto && ctx.is_software() && !needs_gpu => {
-            eprintln!(
+            crate::output::notice!(
                 "ssrao: the only GPU adapter is a software one ({}); using the CPU backend (--backend gpu to use it)",
                 ctx.adapter_info.name
             );
@@ -60,7 +60,7 @@ pub fn gpu_renderer(backend: Backend, needs_gpu: bool) -> Result<Option<ssrao_wg
         }
         Ok(ctx) => Ok(Some(ssrao_wgpu::Renderer::new(ctx))),
         Err(e) if backend == Backend::Auto => {
-            eprintln!("ssrao: {e}; using the CPU backend");
+            crate::output::notice!("ssrao: {e}; using the CPU backend");
             Ok(None)
         }
         Err(ssrao_wgpu::GpuError::NoAdapter(reason)) => Err(CliError::NoAdapter(reason)),

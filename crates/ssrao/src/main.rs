@@ -26,6 +26,7 @@ fn main() -> ExitCode {
         }
     }));
     let cli = cli::Cli::parse();
+    output::set_verbose(cli.verbose);
     let command = cli
         .command
         .unwrap_or_else(|| cli::Command::Render(commands::render::RenderArgs::defaults()));

@@ -9,30 +9,76 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// to standard error, so that `ssrao eval --json - | jq` reads JSON only.
 static REPORT_ON_STDERR: AtomicBool = AtomicBool::new(false);
 
-/// Sends the [`report!`] lines to standard error from now on (where `json` is `-`).
+/// Set by `-v`: the commands print their full report (scene, camera, parameters, timings), not
+/// only the files they write.
+static VERBOSE: AtomicBool = AtomicBool::new(false);
+
+/// Sends the [`report!`] and [`say!`] lines to standard error from now on (where `json` is `-`).
 pub fn reserve_stdout_for(json: Option<&Path>) {
     if json.is_some_and(|path| path.as_os_str() == "-") {
         REPORT_ON_STDERR.store(true, Ordering::Relaxed);
     }
 }
 
-/// Whether [`report!`] writes to standard error.
-pub fn report_on_stderr() -> bool {
-    REPORT_ON_STDERR.load(Ordering::Relaxed)
+/// Turns the full report of [`report!`] on (`-v`) or off (the default).
+pub fn set_verbose(verbose: bool) {
+    VERBOSE.store(verbose, Ordering::Relaxed);
 }
 
-/// `println!` for the commands' progress report: to standard output, or to standard error while
-/// standard output carries JSON ([`reserve_stdout_for`]).
+/// Whether `-v` was given.
+pub fn verbose() -> bool {
+    VERBOSE.load(Ordering::Relaxed)
+}
+
+/// Writes one line of the report: to standard output, or to standard error while standard
+/// output carries JSON ([`reserve_stdout_for`]). A closed pipe (`ssrao render | head -1`) or
+/// full disk loses the line, never the command's work, so the error is dropped where
+/// `println!` would panic.
+pub fn report_line(line: std::fmt::Arguments) {
+    use std::io::Write as _;
+    let _ = if REPORT_ON_STDERR.load(Ordering::Relaxed) {
+        writeln!(std::io::stderr().lock(), "{line}")
+    } else {
+        writeln!(std::io::stdout().lock(), "{line}")
+    };
+}
+
+/// A line of the full report, printed with `-v` only ([`report_line`]).
 macro_rules! report {
     ($($arg:tt)*) => {
-        if $crate::output::report_on_stderr() {
-            eprintln!($($arg)*)
-        } else {
-            println!($($arg)*)
+        if $crate::output::verbose() {
+            $crate::output::report_line(format_args!($($arg)*))
         }
     };
 }
 pub(crate) use report;
+
+/// A line printed whatever the verbosity: the files a command writes ([`report_line`]).
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::output::report_line(format_args!($($arg)*))
+    };
+}
+pub(crate) use say;
+
+/// The line for a file a command wrote: a line of its own in the quiet default, indented under
+/// the report with `-v`.
+pub fn wrote(path: &Path) {
+    let indent = if verbose() { "  " } else { "" };
+    report_line(format_args!("{indent}wrote {}", path.display()));
+}
+
+/// A notice on standard error printed with `-v` only: what the command chose for itself (a
+/// backend, a reduced resolution) that does not change what it was asked for. Warnings about
+/// the input or the result use `eprintln!` and are always printed.
+macro_rules! notice {
+    ($($arg:tt)*) => {
+        if $crate::output::verbose() {
+            eprintln!($($arg)*)
+        }
+    };
+}
+pub(crate) use notice;
 
 /// Why an image could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -442,7 +488,9 @@ fn aside_path(path: &Path) -> PathBuf {
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), WriteError> {
     let text = serde_json::to_string_pretty(value).unwrap_or_default() + "\n";
     if path.as_os_str() == "-" {
-        print!("{text}");
+        use std::io::Write as _;
+        // A reader that stops early (`| head`) ends the output, not the command's work.
+        let _ = std::io::stdout().lock().write_all(text.as_bytes());
         return Ok(());
     }
     check_outputs(&[path], &[])?;

@@ -69,6 +69,7 @@ fn without_an_adapter_auto_falls_back_and_gpu_fails() {
             .current_dir(dir.path())
             .env("SSRAO_NO_GPU", "1")
             .args([
+                "-v",
                 "render",
                 "--width",
                 "64",

@@ -20,6 +20,52 @@ fn no_arguments_writes_ssrao_png_of_the_default_scene() {
     assert_eq!(files_in(dir.path()).len(), 1);
 }
 
+/// Without `-v` a command prints the files it writes and nothing else: no report, no notice of
+/// the backend it chose; a reader that closes the pipe early ends neither the run nor its file.
+#[test]
+fn the_default_output_is_one_line_per_file_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_ssrao"))
+            .args(args)
+            .current_dir(dir.path())
+            .env("SSRAO_NO_GPU", "1")
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "render", "--width", "64", "--height", "48", "--pass", "all", "-o", "fig.png",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "wrote fig-ao.png\nwrote fig-shaded.png\nwrote fig-depth.png\nwrote fig-normal.png\n"
+    );
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
+    let verbose = run(&["render", "-v", "--width", "64", "--height", "48", "-o", "v.png"]);
+    let report = String::from_utf8_lossy(&verbose.stdout);
+    assert!(
+        report.contains("scene 'default'") && report.contains("  wrote v.png"),
+        "{report}"
+    );
+    assert!(String::from_utf8_lossy(&verbose.stderr).contains("using the CPU backend"));
+
+    // `| head -1`: standard output closed before the report's first line.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ssrao"))
+        .args(["-v", "render", "--width", "64", "--height", "48", "-o", "piped.png"])
+        .current_dir(dir.path())
+        .env("SSRAO_NO_GPU", "1")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let piped = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&piped.stderr);
+    assert!(piped.status.success() && !stderr.contains("panicked"), "{stderr}");
+    assert!(dir.path().join("piped.png").is_file());
+}
+
 #[test]
 fn bad_input_gives_one_clear_error_and_no_output() {
     assert_clean_failure(

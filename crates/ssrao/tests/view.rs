@@ -58,7 +58,11 @@ fn display() -> Option<Display> {
 
 fn ssrao(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
     let mut command = Command::new(env!("CARGO_BIN_EXE_ssrao"));
-    command.current_dir(dir).args(args).env_remove("WAYLAND_DISPLAY");
+    command
+        .current_dir(dir)
+        .arg("-v")
+        .args(args)
+        .env_remove("WAYLAND_DISPLAY");
     match display {
         Some(d) => command.env("DISPLAY", d),
         None => command.env_remove("DISPLAY"),

@@ -6,7 +6,7 @@
 
 use crate::args::{AoArgs, FrameArgs};
 use crate::common::{check_frame_memory, ms, CliError};
-use crate::output::{check_outputs, write_all, FileFormat, ImageData, OutputImage};
+use crate::output::{check_outputs, report, write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use glam::Vec3;
 use ssrao_core::depth_input::{
@@ -19,6 +19,7 @@ use std::time::Instant;
 
 /// Arguments of `ssrao ao`.
 #[derive(Debug, Clone, Parser)]
+#[command(next_help_heading = "Buffers, camera and output")]
 pub struct BuffersArgs {
     /// Depth image: OpenEXR (the channel Z, depth, R, Y or V, else the first), NumPy .npy
     /// ((height, width) of any integer or float type), PFM, or PNG (8- or 16-bit grey; the first
@@ -344,7 +345,7 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         .blur(params.estimator)
         .map_err(CliError::Parameter)?
         .scaled(params.clamp_scale_for(height));
-    println!(
+    report!(
         "ssrao ao: {} ({width}x{height}, {covered} covered pixels, {encoding:?} depth {:.4}..{:.4}, normals {}), {:?}",
         args.depth.display(),
         nearest,
@@ -355,12 +356,12 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         },
         projection
     );
-    println!(
+    report!(
         "  bounding radius {bounding_radius:.4}; {}",
         crate::common::describe_params(args.ao.preset, &params)
     );
     if let Some(line) = crate::common::world_radius_notice(&args.ao, &gbuffer, &camera, &params) {
-        println!("{line}");
+        report!("{line}");
     }
     let t = Instant::now();
     let (ao, stats) = compute_ao_with_stats(&gbuffer, &camera, bounding_radius, &params)?;
@@ -377,14 +378,14 @@ pub fn run(args: &BuffersArgs) -> Result<(), CliError> {
         }],
         format,
     )?;
-    println!(
+    report!(
         "  timings: load {:.1} ms, ao {:.1} ms ({} taps), blur {:.1} ms",
         ms(t_load),
         ms(t_ao),
         stats.taps,
         ms(t_blur)
     );
-    println!("  wrote {}", args.output.display());
+    crate::output::wrote(&args.output);
     Ok(())
 }
 

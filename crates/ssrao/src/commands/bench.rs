@@ -6,7 +6,7 @@
 
 use crate::args::{Backend, SceneArgs};
 use crate::common::{load_scene, CliError};
-use crate::output::report;
+use crate::output::say;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use ssrao_core::{AoKernel, AoParams, Preset, Projection, Resolution};
@@ -20,30 +20,30 @@ pub struct BenchArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
     /// Scenes: built-in names or files.
-    #[arg(long, value_delimiter = ',', default_values = ["default", "sphere-on-plane", "room"])]
+    #[arg(help_heading = "Benchmark", long, value_delimiter = ',', default_values = ["default", "sphere-on-plane", "room"])]
     pub scenes: Vec<String>,
     /// Presets.
-    #[arg(long, value_delimiter = ',', default_values = ["fast", "seed", "default", "high"])]
+    #[arg(help_heading = "Benchmark", long, value_delimiter = ',', default_values = ["fast", "seed", "default", "high"])]
     pub presets: Vec<String>,
     /// AO resolutions: full, half (the `resolution` knob), each with every preset.
-    #[arg(long, value_delimiter = ',', default_values = ["full"])]
+    #[arg(help_heading = "Benchmark", long, value_delimiter = ',', default_values = ["full"])]
     pub resolutions: Vec<String>,
     /// Image sizes, WIDTHxHEIGHT.
-    #[arg(long, value_delimiter = ',', default_values_t = ["1280x720".to_string(), "1920x1080".to_string()])]
+    #[arg(help_heading = "Benchmark", long, value_delimiter = ',', default_values_t = ["1280x720".to_string(), "1920x1080".to_string()])]
     pub sizes: Vec<String>,
     /// Runs per configuration (median and spread reported).
-    #[arg(long, default_value_t = 5)]
+    #[arg(help_heading = "Benchmark", long, default_value_t = 5)]
     pub repeats: usize,
     /// Backends: cpu (the reference kernel, AO pass only) and gpu (every pass, GPU timestamps).
     /// Without an adapter the gpu rows are skipped with a notice.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Backend::Cpu, Backend::Gpu])]
+    #[arg(help_heading = "Benchmark", long, value_enum, value_delimiter = ',', default_values_t = [Backend::Cpu, Backend::Gpu])]
     pub backends: Vec<Backend>,
     /// A matrix that runs in seconds (CI): default and room, fast and default, 160x90, one run.
-    #[arg(long)]
+    #[arg(help_heading = "Benchmark", long)]
     pub tiny: bool,
     /// Write the records as JSON to this file ("-" for standard output, the report then going to
     /// standard error).
-    #[arg(long)]
+    #[arg(help_heading = "Benchmark", long)]
     pub json: Option<PathBuf>,
 }
 
@@ -289,7 +289,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         }
     }
     bar.finish_and_clear();
-    report!(
+    say!(
         "{:<24} {:<8} {:<4} {:>10} {:<4} {:<10} {:>10} {:>16} {:>11} {:>10} {:>10}",
         "scene",
         "preset",
@@ -306,7 +306,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let optional =
         |v: Option<f64>, scale: f64, digits: usize| v.map_or("-".to_string(), |v| format!("{:.digits$}", v * scale));
     for r in &records {
-        report!(
+        say!(
             "{:<24} {:<8} {:<4} {:>10} {:<4} {:<10} {:>10.3} {:>16} {:>11} {:>10} {:>10.1}",
             r.scene,
             r.preset,

@@ -19,21 +19,21 @@ pub struct ReferenceArgs {
     pub view: ViewArgs,
     /// World radius R of the reference AO (default: 0.1 x the bounding-sphere radius, the world
     /// radius of the default preset).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(help_heading = "Reference and output", long, allow_hyphen_values = true)]
     pub radius_world: Option<f32>,
     /// Rays per pixel (rounded up to a square for stratification), 1 to 65536.
-    #[arg(long, default_value_t = 256, value_parser = crate::args::reference_rays())]
+    #[arg(help_heading = "Reference and output", long, default_value_t = 256, value_parser = crate::args::reference_rays())]
     pub samples: u32,
     /// Random seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(help_heading = "Reference and output", long, default_value_t = 1)]
     pub seed: u64,
     /// Output image: PNG; 32-bit float OpenEXR with --exr or an .exr name; float32 NumPy arrays
     /// with an .npy name (float files hold the buffers: linear colour, linear view depth, signed
     /// view-space normals).
-    #[arg(long, short, default_value = "reference.png")]
+    #[arg(help_heading = "Reference and output", long, short, default_value = "reference.png")]
     pub output: PathBuf,
     /// Write 32-bit float OpenEXR instead of 8-bit PNG.
-    #[arg(long)]
+    #[arg(help_heading = "Reference and output", long)]
     pub exr: bool,
 }
 
@@ -93,6 +93,6 @@ pub fn run(args: &ReferenceArgs) -> Result<(), CliError> {
         data: ImageData::Grey(ao.data),
     };
     write_all(&[image], format)?;
-    report!("  wrote {}", args.output.display());
+    crate::output::wrote(&args.output);
     Ok(())
 }

@@ -4,7 +4,7 @@ use crate::args::{AoArgs, Backend, FrameArgs, SceneArgs, ViewArgs};
 use crate::common::{
     check_frame_memory, describe, gpu_renderer, load_scene, make_camera, ms, resolve_guard_band, CliError,
 };
-use crate::output::{check_outputs, write_all, FileFormat, ImageData, OutputImage};
+use crate::output::{check_outputs, report, write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
 use ssrao_core::ShadingMode;
 use ssrao_core::{blur_ao, box_downsample, composite, compute_ao_with_stats, AoError, BlurParams, Camera, GBuffer};
@@ -24,38 +24,38 @@ pub struct RenderArgs {
     pub frame: FrameArgs,
     /// Shading: ao, flat, lambert, sh, sh:PROBE (grace-cathedral, st-peters, galileos-tomb,
     /// vine-street-kitchen, campus-sunset, funston-beach-sunset).
-    #[arg(long, default_value = "lambert")]
+    #[arg(help_heading = "Shading", long, default_value = "lambert")]
     pub shading: ShadingMode,
     /// Output image: PNG; 32-bit float OpenEXR with --exr or an .exr name; float32 NumPy arrays
     /// with an .npy name (float files hold the buffers: linear colour, linear view depth, signed
     /// view-space normals).
-    #[arg(long, short, default_value = "ssrao.png")]
+    #[arg(help_heading = "Output", long, short, default_value = "ssrao.png")]
     pub output: PathBuf,
     /// Which pass to write.
-    #[arg(long, value_enum, default_value = "shaded")]
+    #[arg(help_heading = "Output", long, value_enum, default_value = "shaded")]
     pub pass: Pass,
     /// Write 32-bit float OpenEXR instead of 8-bit PNG.
-    #[arg(long)]
+    #[arg(help_heading = "Output", long)]
     pub exr: bool,
     /// Where the passes run: gpu (wgpu: rasterised / impostor G-buffer, compute-shader AO), cpu
     /// (ray-cast G-buffer, the reference kernel), auto (a hardware GPU when one exists).
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(help_heading = "Performance", long, value_enum, default_value = "auto")]
     pub backend: Backend,
     /// Antialiasing for figures: render N x N samples per pixel and average them (AO and
     /// shading; depth and normal passes take the centre sample). Radii, clamp and steps scale
     /// with the frame, so the AO looks as at N = 1. The frame's sides must stay <= 16384.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8))]
+    #[arg(help_heading = "Output", long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8))]
     pub supersample: u32,
     /// Background of the shaded image: white, black, an sRGB colour as #rrggbb, or transparent
     /// (a PNG or EXR with alpha: 0 off the scene, partial at supersampled edges).
-    #[arg(long, default_value = "white", value_parser = parse_background)]
+    #[arg(help_heading = "Shading", long, default_value = "white", value_parser = parse_background)]
     pub background: Background,
     /// Print per-pass GPU times (median of 5 frames, from timestamp queries).
-    #[arg(long)]
+    #[arg(help_heading = "Performance", long)]
     pub timings: bool,
     /// The author's per-vertex variant: AO evaluated at mesh vertices and interpolated (GPU
     /// backend; impostors and volumes keep per-pixel AO).
-    #[arg(long)]
+    #[arg(help_heading = "AO", long)]
     pub per_vertex: bool,
 }
 
@@ -222,8 +222,8 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let t_load = t.elapsed();
     let camera = make_camera(&args.view, &scene)?;
     let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
-    println!("ssrao render: {}", describe(&scene, &camera));
-    println!("  {}", crate::common::describe_params(args.ao.preset, &params));
+    report!("ssrao render: {}", describe(&scene, &camera));
+    report!("  {}", crate::common::describe_params(args.ao.preset, &params));
 
     let background = args.background.color();
     // The blur radius counts pixels of the reference frame, as the clamp does.
@@ -246,9 +246,10 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             height: camera.height * factor,
             ..camera
         };
-        println!(
+        report!(
             "  supersample {factor}x{factor}: rendered at {}x{}",
-            fine.width, fine.height
+            fine.width,
+            fine.height
         );
         (fine, params.for_supersampling(camera.height, factor))
     } else {
@@ -270,16 +271,17 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         let side = guarded_camera.width.max(guarded_camera.height);
         let to_cpu = cpu_for_oversized_frame(args.backend, args.per_vertex, side, max);
         if to_cpu {
-            println!(
+            report!(
                 "  the GPU's textures reach {max} pixels a side and this frame needs {}x{}: rendering on the CPU",
-                guarded_camera.width, guarded_camera.height
+                guarded_camera.width,
+                guarded_camera.height
             );
         }
         !to_cpu
     });
     let guarded_params = render_params.for_guard_band(&render_camera, &guarded_camera);
     if guard > 0 {
-        println!("  guard band {guard} px");
+        report!("  guard band {guard} px");
     }
     let (gbuffer, ao, gpu_colors) = match renderer {
         Some(renderer) => render_gpu(
@@ -308,7 +310,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         (gbuffer, ao, gpu_colors)
     };
     if let Some(line) = crate::common::world_radius_notice(&args.ao, &gbuffer, &camera, &params) {
-        println!("{line}");
+        report!("{line}");
     }
 
     let t = Instant::now();
@@ -413,14 +415,14 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     write_all(&images, format)?;
     let t_write = t.elapsed();
 
-    println!(
+    report!(
         "  load {:.1} ms, shading {:.1} ms, write {:.1} ms",
         ms(t_load),
         ms(t_shade),
         ms(t_write)
     );
     for image in &images {
-        println!("  wrote {}", image.path.display());
+        crate::output::wrote(&image.path);
     }
     Ok(())
 }
@@ -449,13 +451,13 @@ fn render_cpu(
     let t = Instant::now();
     let ao = blur_ao(&ao, &gbuffer, &blur);
     let t_blur = t.elapsed();
-    println!("  backend cpu");
+    report!("  backend cpu");
     // Only the note's estimator counts the samples that rise above the horizon (Eq. 3).
     let visible = match params.estimator {
         ssrao_core::Estimator::Seed => format!(", {} visible", stats.visible_samples),
         _ => String::new(),
     };
-    println!(
+    report!(
         "  timings: bvh {:.1} ms, gbuffer {:.1} ms, ao {:.1} ms ({} taps{visible}, {:.2} G taps/s), blur {:.1} ms",
         ms(t_bvh),
         ms(t_gbuffer),
@@ -482,7 +484,7 @@ fn render_gpu(
     blur: BlurParams,
     background: [f32; 3],
 ) -> Result<RenderedFrame, CliError> {
-    println!("  backend gpu: {}", renderer.ctx.describe());
+    report!("  backend gpu: {}", renderer.ctx.describe());
     let t = Instant::now();
     let scene_gpu = renderer.upload(scene)?;
     let t_upload = t.elapsed();
@@ -506,7 +508,7 @@ fn render_gpu(
     let t = Instant::now();
     let frame = renderer.read_frame()?;
     let t_read = t.elapsed();
-    println!(
+    report!(
         "  timings: upload {:.1} ms, frame {:.1} ms (first, with pipeline warm-up), readback {:.1} ms",
         ms(t_upload),
         ms(t_frame),
@@ -525,14 +527,14 @@ fn render_gpu(
             }
         }
         if runs.is_empty() {
-            println!("  GPU pass times: this adapter has no timestamp queries");
+            report!("  GPU pass times: this adapter has no timestamp queries");
         } else {
             let median = |f: &dyn Fn(&ssrao_wgpu::PassTimings) -> f64| {
                 let mut v: Vec<f64> = runs.iter().map(f).collect();
                 v.sort_by(f64::total_cmp);
                 v[v.len() / 2]
             };
-            println!(
+            report!(
                 "  GPU pass times (median of {}): gbuffer {:.3} ms, ao {:.3} ms, blur {:.3} ms, \
                     composite {:.3} ms, total {:.3} ms",
                 runs.len(),

@@ -223,7 +223,7 @@ impl Viewer {
             match self.screenshot(&path, scale) {
                 Ok(()) => {
                     self.message = format!("wrote {}", path.display());
-                    println!("ssrao view: wrote {}", path.display());
+                    crate::output::say!("ssrao view: wrote {}", path.display());
                 }
                 Err(e) => self.message = format!("error: {e}"),
             }
@@ -233,7 +233,7 @@ impl Viewer {
                 if let Err(e) = self.screenshot(&path, self.args.screenshot_scale) {
                     self.failure = Some(e);
                 } else {
-                    println!("ssrao view: wrote {}", path.display());
+                    crate::output::say!("ssrao view: wrote {}", path.display());
                 }
             }
             event_loop.exit();

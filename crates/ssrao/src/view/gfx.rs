@@ -151,7 +151,7 @@ impl Viewer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        println!("ssrao view: {}", ctx.describe());
+        crate::output::report!("ssrao view: {}", ctx.describe());
         Ok(Gfx {
             window,
             surface,

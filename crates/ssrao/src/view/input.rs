@@ -102,17 +102,27 @@ impl Viewer {
         }
         if changed {
             let p = &self.state.ao;
-            println!(
-                "ao {} | radius {:?} | step px {} | occlusion factor {:.2} | max radius px {} | \
-                    directions {} | min cos {:.2} | colours {}",
+            // The knobs the keys change, as the panel and `--help` name them.
+            let knobs: Vec<String> = [
+                "radius-fraction",
+                "radius-world",
+                "step-px",
+                "occlusion-factor",
+                "max-radius-px",
+                "directions",
+                "min-cos-angle",
+            ]
+            .iter()
+            .filter_map(|name| {
+                let knob = ssrao_core::params::knob(name)?;
+                Some(format!("{} {}", knob.name, knob.format(knob.get(p)?)))
+            })
+            .collect();
+            crate::output::report!(
+                "ao {} | colours {} | {}",
                 if self.state.ao_enabled { "on" } else { "off" },
-                p.radius,
-                p.step_px,
-                p.occlusion_factor,
-                p.max_radius_px,
-                p.directions,
-                p.min_cos_angle,
-                if self.state.colors_enabled { "on" } else { "off" }
+                if self.state.colors_enabled { "on" } else { "off" },
+                knobs.join(" | ")
             );
         }
     }

@@ -340,7 +340,7 @@ impl ApplicationHandler for Viewer {
                         chosen.push("half-resolution AO (--resolution)");
                     }
                     if !chosen.is_empty() {
-                        println!(
+                        crate::output::report!(
                             "ssrao view: {} is a software adapter: {}",
                             gfx.renderer.ctx.adapter_info.name,
                             chosen.join(" and ")

@@ -5,8 +5,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// `ssrao -v` with `args` in `dir`: the full report, which the tests read.
 pub fn ssrao(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_ssrao"))
+        .arg("-v")
         .args(args)
         .current_dir(dir)
         .output()

@@ -27,28 +27,28 @@ pub struct EvalArgs {
     #[command(flatten)]
     pub frame: FrameArgs,
     /// Reference rays per pixel, 1 to 65536.
-    #[arg(long, default_value_t = 256, value_parser = crate::args::reference_rays())]
+    #[arg(help_heading = "Evaluation and output", long, default_value_t = 256, value_parser = crate::args::reference_rays())]
     pub samples: u32,
     /// Random seed of the reference.
-    #[arg(long, default_value_t = 1)]
+    #[arg(help_heading = "Evaluation and output", long, default_value_t = 1)]
     pub seed: u64,
     /// Prefix of the images written: PREFIX-heatmap.png and PREFIX-side.png.
-    #[arg(long, short, default_value = "ssrao-eval")]
+    #[arg(help_heading = "Evaluation and output", long, short, default_value = "ssrao-eval")]
     pub output: PathBuf,
     /// Also write the metrics as JSON to this file ("-" for standard output, the report then going
     /// to standard error).
-    #[arg(long)]
+    #[arg(help_heading = "Evaluation and output", long)]
     pub json: Option<PathBuf>,
     /// Quality sweep instead of one estimate: estimator {seed, horizon, bitmask} x directions {4, 8, 16} x
     /// steps {8, 16, 32} against one reference, with the Pareto front of error against cost.
-    #[arg(long)]
+    #[arg(help_heading = "Evaluation and output", long)]
     pub sweep: bool,
     /// Where the screen-space AO and blur run (on the same ray-cast G-buffer either way; the
     /// reference is always the CPU ray tracer). The sweep's cost axis is then GPU time.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(help_heading = "Evaluation and output", long, value_enum, default_value = "cpu")]
     pub backend: Backend,
     /// With --sweep: plot MAE against milliseconds to this SVG file.
-    #[arg(long)]
+    #[arg(help_heading = "Evaluation and output", long)]
     pub plot: Option<PathBuf>,
 }
 
@@ -192,8 +192,8 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         metrics,
         ms: ssao_ms,
     } = estimate(&params)?;
-    report!(
-        "  MAE {:.4}  RMSE {:.4}  bias {:+.4}  SSIM {:.4}  over {} pixels (ssao {:.1} ms, reference {:.1} ms)",
+    crate::output::say!(
+        "MAE {:.4}  RMSE {:.4}  bias {:+.4}  SSIM {:.4}  over {} pixels (ssao {:.1} ms, reference {:.1} ms)",
         metrics.mae,
         metrics.rmse,
         metrics.bias,
@@ -229,7 +229,7 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     ];
     write_all(&images, FileFormat::Png)?;
     for image in &images {
-        report!("  wrote {}", image.path.display());
+        crate::output::wrote(&image.path);
     }
     if let Some(json_path) = &args.json {
         let json = metrics_json(

@@ -4,7 +4,7 @@
 use super::estimate::Estimate;
 use super::EvalArgs;
 use crate::common::CliError;
-use crate::output::report;
+use crate::output::say;
 use ssrao_core::{AoParams, ErrorMetrics, Estimator, Preset};
 
 /// One configuration of the sweep.
@@ -130,7 +130,7 @@ pub fn run(
         }
     }
     mark_pareto(&mut records);
-    report!(
+    say!(
         "{:<8} {:>4} {:>5} {:>8} {:>8} {:>8} {:>7} {:>9}  pareto",
         "estim.",
         "dirs",
@@ -142,7 +142,7 @@ pub fn run(
         "ms"
     );
     for r in &records {
-        report!(
+        say!(
             "{:<8} {:>4} {:>5} {:>8.4} {:>8.4} {:>+8.4} {:>7.4} {:>9.2}  {}",
             r.estimator,
             r.directions,
@@ -158,7 +158,7 @@ pub fn run(
     if let Some(path) = &args.plot {
         plot(path, &records, &format!("{scene}: error against cost (R = {radius})"))
             .map_err(|message| CliError::Parameter(format!("cannot write plot {}: {message}", path.display())))?;
-        report!("  wrote {}", path.display());
+        crate::output::wrote(path);
     }
     if let Some(path) = &args.json {
         let json = serde_json::json!({
