@@ -126,6 +126,12 @@ pub struct ViewArgs {
     /// Orthographic projection instead of perspective.
     #[arg(long)]
     pub ortho: bool,
+    /// The camera of a TOML file: a state the viewer saved (its panel's File > Save) or any
+    /// file with a `[camera]` table of that form (target, distance, yaw, pitch, up, fov_y_deg,
+    /// orthographic), in the scene's coordinates. Replaces --eye, --target, --up, --fov and
+    /// --ortho; the image has the viewer's framing at this command's size.
+    #[arg(long, conflicts_with_all = ["eye", "target", "up", "fov", "ortho"])]
+    pub camera: Option<PathBuf>,
 }
 
 /// Every parameter of the AO estimator: a preset, refined by a flag per knob of the core's knob

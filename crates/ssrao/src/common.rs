@@ -144,6 +144,11 @@ pub fn make_camera(args: &ViewArgs, scene: &Scene) -> Result<Camera, CliError> {
     if scene.framing_sphere().is_none() {
         return Err(CliError::Parameter(format!("scene '{}' is empty", scene.name)));
     }
+    if let Some(path) = &args.camera {
+        let orbit = crate::view::orbit::OrbitCamera::from_file(path).map_err(CliError::Camera)?;
+        let bounds = scene.framing_sphere().expect("checked above");
+        return Ok(orbit.camera(args.width, args.height, bounds));
+    }
     let view = ViewRequest {
         width: args.width,
         height: args.height,

@@ -616,3 +616,96 @@ fn a_world_radius_is_honoured_unless_a_clamp_is_given() {
         mean(&honoured)
     );
 }
+
+/// `--camera` reads the `[camera]` table of a state the viewer saved (or that table alone) and
+/// renders the view it describes: the same image as the eye, target and up it stands for.
+#[test]
+fn a_camera_file_gives_the_view_it_describes() {
+    let dir = tempfile::tempdir().unwrap();
+    let camera = "target = [0.5, 1.0, 0.0]\ndistance = 12.0\nyaw = 0.0\npitch = 0.0\nup = [0.0, 1.0, 0.0]\n\
+                  fov_y_deg = 40.0\northographic = false\n";
+    std::fs::write(
+        dir.path().join("state.toml"),
+        format!("ao-enabled = true\n\n[camera]\n{camera}"),
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("camera.toml"), camera).unwrap();
+    let size = ["--width", "96", "--height", "64", "--backend", "cpu"];
+    let render = |name: &str, extra: &[&str]| {
+        let args: Vec<&str> = ["render", "-o", name]
+            .iter()
+            .chain(&size)
+            .chain(extra)
+            .copied()
+            .collect();
+        ssrao_ok(dir.path(), &args);
+        image::open(dir.path().join(name)).unwrap().to_luma8().into_raw()
+    };
+    // Yaw 0 and pitch 0 about +y put the eye on the target's -z side.
+    let by_flags = render(
+        "flags.png",
+        &[
+            "--eye",
+            "0.5,1,-12",
+            "--target",
+            "0.5,1,0",
+            "--up",
+            "0,1,0",
+            "--fov",
+            "40",
+        ],
+    );
+    for file in ["state.toml", "camera.toml"] {
+        let by_file = render("file.png", &["--camera", file]);
+        let close = by_file
+            .iter()
+            .zip(&by_flags)
+            .filter(|(a, b)| a.abs_diff(**b) <= 2)
+            .count();
+        assert!(
+            close as f64 >= 0.999 * by_flags.len() as f64,
+            "{file}: {close} of {} pixels",
+            by_flags.len()
+        );
+        // Not the default view, which looks from +z.
+        let default = render("default.png", &[]);
+        assert!(
+            by_file
+                .iter()
+                .zip(&default)
+                .filter(|(a, b)| a.abs_diff(**b) > 8)
+                .count()
+                > by_flags.len() / 20
+        );
+    }
+    std::fs::write(
+        dir.path().join("nan.toml"),
+        camera.replace("distance = 12.0", "distance = nan"),
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("none.toml"), "ao-enabled = true\n").unwrap();
+    assert_clean_failure(
+        &[
+            "render",
+            "--camera",
+            &format!("{}/nan.toml", dir.path().display()),
+            "-o",
+            "x.png",
+        ],
+        "not a finite number",
+    );
+    assert_clean_failure(
+        &[
+            "render",
+            "--camera",
+            &format!("{}/none.toml", dir.path().display()),
+            "-o",
+            "x.png",
+        ],
+        "no camera in it",
+    );
+    assert_clean_failure(
+        &["render", "--camera", "camera.toml", "--eye", "1,2,3", "-o", "x.png"],
+        "cannot be used with",
+    );
+}

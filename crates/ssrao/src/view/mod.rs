@@ -11,7 +11,7 @@ mod draw;
 mod gfx;
 mod input;
 mod loading;
-mod orbit;
+pub(crate) mod orbit;
 mod panel;
 mod state;
 

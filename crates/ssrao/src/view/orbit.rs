@@ -73,6 +73,59 @@ impl OrbitCamera {
         }
     }
 
+    /// The camera of a TOML file: the `[camera]` table of a saved viewer state, or a file that
+    /// is that table alone. The error names the file and what is wrong with it.
+    pub fn from_file(path: &std::path::Path) -> Result<OrbitCamera, String> {
+        let fail = |message: String| format!("{}: {message}", path.display());
+        // A camera is a few lines; a file far larger is not one.
+        const MOST_BYTES: u64 = 1 << 20;
+        let metadata = std::fs::metadata(path).map_err(|e| fail(e.to_string()))?;
+        if !metadata.is_file() {
+            return Err(fail("not a regular file".into()));
+        }
+        if metadata.len() > MOST_BYTES {
+            return Err(fail(format!("{} bytes is too large for a camera file", metadata.len())));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+        let table: toml::Table = toml::from_str(&text).map_err(|e| fail(e.to_string()))?;
+        let camera = match table.get("camera") {
+            Some(camera) => camera.clone(),
+            None => toml::Value::Table(table),
+        };
+        let orbit: OrbitCamera = camera
+            .try_into()
+            .map_err(|e: toml::de::Error| fail(format!("no camera in it: {}", e.message())))?;
+        orbit.check().map_err(fail)?;
+        Ok(orbit)
+    }
+
+    /// Refuses an orbit no view can be made from: values not finite, a distance not positive, an
+    /// up of zero length, a field of view outside (0.5, 179) degrees.
+    pub fn check(&self) -> Result<(), String> {
+        let finite = self
+            .target
+            .iter()
+            .chain(&self.up)
+            .chain(&[self.distance, self.yaw, self.pitch, self.fov_y_deg])
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err("the camera holds a value that is not a finite number".into());
+        }
+        if self.distance <= 0.0 {
+            return Err(format!("the camera's distance must be positive, got {}", self.distance));
+        }
+        if Vec3::from(self.up).length() < 1e-6 {
+            return Err("the camera's up has no length".into());
+        }
+        if !(self.fov_y_deg > 0.5 && self.fov_y_deg < 179.0) {
+            return Err(format!(
+                "the camera's fov_y_deg must be in (0.5, 179) degrees, got {}",
+                self.fov_y_deg
+            ));
+        }
+        Ok(())
+    }
+
     /// Unit vector from the target to the eye.
     pub fn direction(&self) -> Vec3 {
         let up = Vec3::from(self.up);
