@@ -24,19 +24,33 @@ pub struct Scene {
     inner: ssrao_scene::Scene,
 }
 
-/// `ssrao.load(path, *, water=False, hydrogens=True, references_anywhere=False)`: a file in any of
-/// the formats `ssrao render` reads, or a built-in scene by name (`"room"`, ...). Molecules'
-/// waters are left out unless `water=True`, as on the command line. Raises `ssrao.LoadError` (an
-/// `OSError`) naming the file.
+/// `ssrao.load(path, *, water=False, hydrogens=True, color_by="element",
+/// references_anywhere=False)`: a file in any of the formats `ssrao render` reads, or a built-in
+/// scene by name (`"room"`, ...). Molecules' waters are left out unless `water=True`, and their
+/// atoms coloured by `"element"`, `"chain"`, `"residue"` or `"b-factor"`, as on the command line.
+/// Raises `ssrao.LoadError` (an `OSError`) naming the file.
 #[pyfunction]
-#[pyo3(signature = (path, *, water = false, hydrogens = true, references_anywhere = false))]
+#[pyo3(signature = (path, *, water = false, hydrogens = true, color_by = "element", references_anywhere = false))]
 pub(crate) fn load(
     py: Python<'_>,
     path: &Bound<'_, PyAny>,
     water: bool,
     hydrogens: bool,
+    color_by: &str,
     references_anywhere: bool,
 ) -> PyResult<Scene> {
+    use ssrao_scene::load::MoleculeColoring;
+    let coloring = match color_by {
+        "element" => MoleculeColoring::Element,
+        "chain" => MoleculeColoring::Chain,
+        "residue" => MoleculeColoring::Residue,
+        "b-factor" | "b_factor" => MoleculeColoring::BFactor,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "color_by: expected \"element\", \"chain\", \"residue\" or \"b-factor\", got {other:?}"
+            )))
+        }
+    };
     let path: PathBuf = path.extract()?;
     if !path.exists() {
         if let Some(scene) = path.to_str().and_then(ssrao_scene::builtin::builtin) {
@@ -46,6 +60,7 @@ pub(crate) fn load(
     let mut options = LoadOptions::default();
     options.molecule.drop_water = !water;
     options.molecule.drop_hydrogens = !hydrogens;
+    options.molecule.coloring = coloring;
     if references_anywhere {
         options.references = ssrao_scene::load::References::Anywhere;
     }

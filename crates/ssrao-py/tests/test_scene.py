@@ -87,6 +87,17 @@ def test_load_errors_name_the_file(tmp_path):
     assert repr(with_water) != repr(without)
 
 
+def test_molecules_are_coloured_as_asked():
+    """`color_by` gives the command line's colourings: the shaded image changes, the AO does not."""
+    size = dict(width=64, height=48, passes=("ao", "shaded"), backend="cpu")
+    images = {by: ssrao.load(CRAMBIN, color_by=by).render(**size) for by in ("element", "residue", "b-factor")}
+    for by in ("residue", "b-factor"):
+        assert np.abs(images[by]["shaded"] - images["element"]["shaded"]).mean() > 0.02, by
+        np.testing.assert_array_equal(images[by]["ao"], images["element"]["ao"])
+    with pytest.raises(ValueError, match="color_by"):
+        ssrao.load(CRAMBIN, color_by="rainbow")
+
+
 def test_the_gpu_backend_matches_the_cpu():
     """On the adapter the machine has (lavapipe in CI, where a missing adapter fails the test)."""
     scene = ssrao.load(CRAMBIN)

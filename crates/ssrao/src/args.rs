@@ -58,8 +58,13 @@ pub struct SceneArgs {
     /// Molecules: leave out hydrogens.
     #[arg(long)]
     pub no_hydrogens: bool,
-    /// Molecules: colour by chain instead of by element.
-    #[arg(long)]
+    /// Molecules: colour atoms by element (CPK), chain (a distinct colour for each of 100+
+    /// chains), residue (RasMol's shapely colours; other residues magenta) or b-factor (blue,
+    /// white, red over the file's 5th to 95th percentile).
+    #[arg(long, value_enum, default_value = "element")]
+    pub color_by: ColorBy,
+    /// Molecules: as --color-by chain.
+    #[arg(long, hide = true, conflicts_with = "color_by")]
     pub color_by_chain: bool,
     /// Molecules: ball-and-stick (bonds found by distance) instead of space-filling.
     #[arg(long)]
@@ -92,7 +97,31 @@ pub struct SceneArgs {
     pub references_anywhere: bool,
 }
 
+/// `--color-by`: how molecules are coloured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ColorBy {
+    /// CPK colours by element.
+    Element,
+    /// A colour per chain.
+    Chain,
+    /// By residue name.
+    Residue,
+    /// By B-factor (temperature factor).
+    BFactor,
+}
+
 impl SceneArgs {
+    /// How molecules are coloured (`--color-by`, or the older `--color-by-chain`).
+    pub fn molecule_coloring(&self) -> ssrao_scene::load::MoleculeColoring {
+        use ssrao_scene::load::MoleculeColoring;
+        match (self.color_by_chain, self.color_by) {
+            (true, _) | (false, ColorBy::Chain) => MoleculeColoring::Chain,
+            (false, ColorBy::Element) => MoleculeColoring::Element,
+            (false, ColorBy::Residue) => MoleculeColoring::Residue,
+            (false, ColorBy::BFactor) => MoleculeColoring::BFactor,
+        }
+    }
+
     /// The file the scene is read from, if any: an input no output may replace.
     pub fn inputs(&self) -> Vec<&std::path::Path> {
         self.file.iter().map(PathBuf::as_path).collect()

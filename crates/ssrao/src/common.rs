@@ -106,11 +106,7 @@ fn load_scene_only(args: &SceneArgs) -> Result<Scene, CliError> {
                 molecule: MoleculeOptions {
                     drop_water: !args.water,
                     drop_hydrogens: args.no_hydrogens,
-                    coloring: if args.color_by_chain {
-                        ssrao_scene::load::MoleculeColoring::Chain
-                    } else {
-                        ssrao_scene::load::MoleculeColoring::Element
-                    },
+                    coloring: args.molecule_coloring(),
                     style: if args.ball_and_stick {
                         ssrao_scene::load::MoleculeStyle::BallAndStick
                     } else {

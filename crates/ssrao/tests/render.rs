@@ -709,3 +709,56 @@ fn a_camera_file_gives_the_view_it_describes() {
         "cannot be used with",
     );
 }
+
+/// `--color-by` colours the atoms and leaves the AO alone; `--color-by-chain` is `--color-by
+/// chain`; a file without B-factors keeps its element colours and warns.
+#[test]
+fn molecules_are_coloured_by_what_is_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let crambin = data("molecules/1ejg_crambin.pdb");
+    let render = |name: &str, extra: &[&str]| {
+        let args: Vec<&str> = [
+            "render",
+            &crambin,
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--backend",
+            "cpu",
+            "-o",
+            name,
+        ]
+        .iter()
+        .chain(extra)
+        .copied()
+        .collect();
+        ssrao_ok(dir.path(), &args);
+        image::open(dir.path().join(name)).unwrap().to_rgb8().into_raw()
+    };
+    let element = render("element.png", &[]);
+    let chain = render("chain.png", &["--color-by", "chain"]);
+    assert_eq!(render("old.png", &["--color-by-chain"]), chain);
+    for by in ["residue", "b-factor"] {
+        let image = render("by.png", &["--color-by", by]);
+        let changed = image.iter().zip(&element).filter(|(a, b)| a.abs_diff(**b) > 10).count();
+        assert!(changed > element.len() / 10, "{by}: {changed}");
+    }
+    let xyz = data("molecules/caffeine.xyz");
+    let out = ssrao_ok(
+        dir.path(),
+        &[
+            "render",
+            &xyz,
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--color-by",
+            "b-factor",
+            "-o",
+            "xyz.png",
+        ],
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no B-factors"));
+}

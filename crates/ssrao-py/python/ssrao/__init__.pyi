@@ -172,6 +172,7 @@ def load(
     *,
     water: bool = False,
     hydrogens: bool = True,
+    color_by: str = "element",
     references_anywhere: bool = False,
 ) -> Scene:
     """A file in any format `ssrao render` reads, or a built-in scene by name."""

@@ -15,7 +15,9 @@ mod volume;
 mod vtk;
 
 pub use mesh::{smooth_normals, MeshOptions};
-pub use molecule::{cpk_color, vdw_radius, MoleculeColoring, MoleculeOptions, MoleculeStyle};
+pub use molecule::{
+    b_factor_color, cpk_color, residue_color, vdw_radius, MoleculeColoring, MoleculeOptions, MoleculeStyle,
+};
 pub use volume::{
     address_space_limit, automatic_isovalue, default_memory_budget, otsu_threshold, raw_sidecar_path, VolumeOptions,
     BYTES_PER_VOXEL,

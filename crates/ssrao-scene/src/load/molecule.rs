@@ -87,6 +87,76 @@ pub enum MoleculeColoring {
     Element,
     /// One colour per chain.
     Chain,
+    /// By residue name: RasMol's "shapely" colours for the amino acids and nucleotides, magenta
+    /// for any other residue (ligands, ions, waters).
+    Residue,
+    /// By B-factor (temperature factor): blue for the file's lowest, white, red for its highest,
+    /// over its 5th to 95th percentile so that a few disordered atoms do not wash the rest out.
+    /// A file without B-factors is coloured by element, with a warning.
+    BFactor,
+}
+
+/// RasMol's "shapely" residue colours (sRGB, 0-255) by residue name.
+const SHAPELY: &[(&str, [u8; 3])] = &[
+    ("ALA", [140, 255, 140]),
+    ("GLY", [255, 255, 255]),
+    ("LEU", [69, 94, 69]),
+    ("SER", [255, 112, 66]),
+    ("VAL", [255, 140, 255]),
+    ("THR", [184, 76, 0]),
+    ("LYS", [71, 71, 184]),
+    ("ASP", [160, 0, 66]),
+    ("ILE", [0, 76, 0]),
+    ("ASN", [255, 124, 112]),
+    ("GLU", [102, 0, 0]),
+    ("PRO", [82, 82, 82]),
+    ("ARG", [0, 0, 124]),
+    ("PHE", [83, 76, 66]),
+    ("GLN", [255, 76, 76]),
+    ("TYR", [140, 112, 76]),
+    ("HIS", [112, 112, 255]),
+    ("CYS", [255, 255, 112]),
+    ("MET", [184, 160, 66]),
+    ("TRP", [79, 70, 0]),
+    ("A", [160, 160, 255]),
+    ("DA", [160, 160, 255]),
+    ("C", [255, 140, 75]),
+    ("DC", [255, 140, 75]),
+    ("G", [255, 112, 112]),
+    ("DG", [255, 112, 112]),
+    ("T", [160, 255, 160]),
+    ("DT", [160, 255, 160]),
+    ("U", [255, 128, 128]),
+];
+
+/// The colour (linear RGB) of a residue by its name ([`MoleculeColoring::Residue`]).
+pub fn residue_color(residue: &str) -> [f32; 3] {
+    let name = residue.trim().to_ascii_uppercase();
+    let srgb = SHAPELY
+        .iter()
+        .find(|(known, _)| *known == name)
+        .map_or([255, 0, 255], |(_, rgb)| *rgb);
+    super::common::srgb_to_linear(srgb.map(f32::from), 255.0)
+}
+
+/// The colour (linear RGB) of B-factor `b` on a file whose B-factors run from `low` to `high`
+/// (its 5th and 95th percentiles): blue, white at the middle, red; clamped beyond.
+pub fn b_factor_color(b: f32, low: f32, high: f32) -> [f32; 3] {
+    let t = if high > low {
+        ((b - low) / (high - low)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    // The ends of the ramp in sRGB: a blue and a red of equal lightness, white between.
+    let (blue, red) = ([0.19f32, 0.33, 0.85], [0.85f32, 0.17, 0.15]);
+    let srgb = if t < 0.5 {
+        let u = t * 2.0;
+        [0, 1, 2].map(|k| blue[k] + (1.0 - blue[k]) * u)
+    } else {
+        let u = (t - 0.5) * 2.0;
+        [0, 1, 2].map(|k| 1.0 + (red[k] - 1.0) * u)
+    };
+    super::common::srgb_to_linear(srgb, 1.0)
 }
 
 /// Options of the molecule loaders.
@@ -193,6 +263,8 @@ pub(super) struct Builder {
     /// The file's own bonds (indices of kept atoms), where it lists them: they replace the bonds
     /// found by distance.
     bonds: Option<Vec<(usize, usize)>>,
+    /// Each kept atom's B-factor, where the file has them ([`Builder::b_factor`]).
+    b_factors: Vec<Option<f32>>,
 }
 
 impl Builder {
@@ -202,7 +274,39 @@ impl Builder {
         self.bonds = Some(bonds);
     }
 
+    /// Records the B-factor of the kept atom `index` ([`Builder::atom`]'s return).
+    pub(super) fn b_factor(&mut self, index: usize, b_factor: f32) {
+        if b_factor.is_finite() {
+            self.b_factors[index] = Some(b_factor);
+        }
+    }
+
+    /// Colours the atoms by B-factor, over the 5th to 95th percentile of those known; atoms
+    /// without one keep their element's colour, and a file without any says so.
+    fn color_by_b_factor(&mut self) {
+        let mut known: Vec<f32> = self.b_factors.iter().flatten().copied().collect();
+        if known.is_empty() {
+            if !self.scene.spheres.is_empty() {
+                self.scene
+                    .warnings
+                    .push("the file holds no B-factors: atoms are coloured by element".into());
+            }
+            return;
+        }
+        known.sort_by(f32::total_cmp);
+        let at = |q: f32| known[((known.len() - 1) as f32 * q).round() as usize];
+        let (low, high) = (at(0.05), at(0.95));
+        for (sphere, b) in self.scene.spheres.iter_mut().zip(&self.b_factors) {
+            if let Some(b) = b {
+                sphere.color = b_factor_color(*b, low, high);
+            }
+        }
+    }
+
     pub(super) fn finish(mut self) -> Scene {
+        if self.options.coloring == MoleculeColoring::BFactor {
+            self.color_by_b_factor();
+        }
         if self.options.style == MoleculeStyle::BallAndStick {
             let positions: Vec<Vec3> = self.scene.spheres.iter().map(|s| s.center).collect();
             let bonds = self
@@ -246,6 +350,7 @@ impl Builder {
             chains: Vec::new(),
             elements: Vec::new(),
             bonds: None,
+            b_factors: Vec::new(),
         }
     }
 
@@ -271,8 +376,10 @@ impl Builder {
             }
         };
         let color = match self.options.coloring {
-            MoleculeColoring::Element => cpk_color(element),
+            // B-factors are known once every atom is read (`finish`); until then, the element's.
+            MoleculeColoring::Element | MoleculeColoring::BFactor => cpk_color(element),
             MoleculeColoring::Chain => chain_color(index),
+            MoleculeColoring::Residue => residue_color(residue),
         };
         let radius = radius.unwrap_or_else(|| vdw_radius(element));
         self.scene.spheres.push(Sphere {
@@ -282,6 +389,7 @@ impl Builder {
         });
         // Kept in step with `spheres`: the ball-and-stick bonds index both by atom.
         self.elements.push(element);
+        self.b_factors.push(None);
         Some(self.elements.len() - 1)
     }
 }
@@ -544,13 +652,16 @@ pub(super) fn load_pdbtbx(
                         .element()
                         .map(|e| e.symbol())
                         .unwrap_or_else(|| guess_element(atom.name()));
-                    builder.atom(
+                    let kept = builder.atom(
                         Vec3::new(x as f32, y as f32, z as f32),
                         element,
                         residue_name,
                         chain.id(),
                         None,
                     );
+                    if let Some(index) = kept {
+                        builder.b_factor(index, atom.b_factor() as f32);
+                    }
                 }
             }
         }
@@ -744,6 +855,76 @@ pub(super) fn xyz_element(token: &str) -> Option<&'static str> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    /// A PDB of three alanines, a glycine and a haem iron, B-factors 10 to 50.
+    fn five_atoms(coloring: MoleculeColoring) -> Scene {
+        let line = |serial: usize, residue: &str, element: &str, x: f32, b: f32| {
+            format!(
+                "ATOM  {serial:>5} {:<4} {residue:>3} A{serial:>4}    {x:>8.3}{:>8.3}{:>8.3}{:>6.2}{b:>6.2}          {element:>2}\n",
+                element,
+                0.0,
+                0.0,
+                1.0
+            )
+        };
+        let text = [
+            line(1, "ALA", "C", 0.0, 10.0),
+            line(2, "ALA", "C", 3.0, 20.0),
+            line(3, "ALA", "C", 6.0, 30.0),
+            line(4, "GLY", "C", 9.0, 40.0),
+            line(5, "HEM", "FE", 12.0, 50.0),
+        ]
+        .concat()
+            + "END\n";
+        let options = MoleculeOptions {
+            coloring,
+            ..MoleculeOptions::default()
+        };
+        load_pdbtbx(Path::new("five.pdb"), text.as_bytes(), false, &options).unwrap()
+    }
+
+    /// By B-factor: blue at the file's 5th percentile and below, white at the middle, red at the
+    /// 95th and above; by residue: shapely's colours, magenta for a residue it does not list.
+    #[test]
+    fn atoms_are_coloured_by_b_factor_and_by_residue() {
+        let scene = five_atoms(MoleculeColoring::BFactor);
+        let colors: Vec<[f32; 3]> = scene.spheres.iter().map(|s| s.color).collect();
+        assert_eq!(
+            colors[0],
+            b_factor_color(0.0, 1.0, 2.0),
+            "the lowest is the ramp's blue"
+        );
+        assert!(colors[0][2] > 3.0 * colors[0][0], "{:?}", colors[0]);
+        assert!(
+            colors[2].iter().all(|&c| (c - 1.0).abs() < 1e-5),
+            "the median is white: {:?}",
+            colors[2]
+        );
+        assert!(colors[4][0] > 3.0 * colors[4][2], "{:?}", colors[4]);
+        assert!(colors[1][2] > colors[1][0] && colors[3][0] > colors[3][2]);
+        assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+
+        let scene = five_atoms(MoleculeColoring::Residue);
+        let srgb = |rgb: [f32; 3]| rgb.map(|c| (ssrao_core::shading::linear_to_srgb(c) * 255.0).round() as u8);
+        assert_eq!(srgb(scene.spheres[0].color), [140, 255, 140]);
+        assert_eq!(scene.spheres[0].color, scene.spheres[2].color);
+        assert_eq!(srgb(scene.spheres[3].color), [255, 255, 255]);
+        assert_eq!(srgb(scene.spheres[4].color), [255, 0, 255]);
+    }
+
+    /// A file without B-factors is coloured by element and says so.
+    #[test]
+    fn a_file_without_b_factors_keeps_element_colours_with_a_warning() {
+        let text = "3\nwater\nO 0 0 0\nH 0.76 0.59 0\nH -0.76 0.59 0\n";
+        let options = MoleculeOptions {
+            coloring: MoleculeColoring::BFactor,
+            ..MoleculeOptions::default()
+        };
+        let scene = load_xyz(Path::new("w.xyz"), text.as_bytes(), &options).unwrap();
+        assert_eq!(scene.spheres[0].color, cpk_color("O"));
+        assert!(scene.warnings[0].contains("no B-factors"), "{:?}", scene.warnings);
+    }
+
     /// The chain colours: every hue of the OKLab circle at the three lightness levels is inside
     /// the sRGB gamut, and 100 chains get 100 colours, neighbours in the file far apart.
     #[test]
