@@ -3,7 +3,7 @@
 //! The CPU reference of screen-space ray-cast ambient occlusion (Varetto, *Notes on Real-time
 //! Ambient Occlusion with screen space ray-casting*, 2009): camera conventions, the G-buffer, every
 //! parameter of the note and of its author's implementation, the AO kernel, the edge-aware blur,
-//! the shading modes and error metrics. No GPU dependency.
+//! the shading modes, silhouette outlines and error metrics. No GPU dependency.
 //!
 //! Output convention: AO images hold **ambient accessibility**, 1 = open, 0 = fully occluded.
 
@@ -14,6 +14,7 @@ pub mod directions;
 pub mod gbuffer;
 pub mod kernel;
 pub mod metrics;
+pub mod outline;
 pub mod params;
 pub mod shading;
 pub mod supersample;
@@ -26,6 +27,7 @@ pub use kernel::{
     vertex_ao, AoError, AoImage, AoKernel, AoStats, Radius,
 };
 pub use metrics::{compare, ErrorMetrics};
+pub use outline::Outline;
 pub use params::{
     AoParams, ComputeSpace, DirectionLayout, Estimator, NormalSource, Normalization, OcclusionTerm, OutputMapping,
     ParamError, Preset, RadiusMode, Resolution,

@@ -6,6 +6,7 @@
 
 use crate::gbuffer::GBuffer;
 use crate::kernel::AoImage;
+use crate::outline::Outline;
 use glam::Vec3;
 use std::fmt;
 use std::str::FromStr;
@@ -219,7 +220,8 @@ pub fn shade_pixel(mode: ShadingMode, albedo: [f32; 3], position: Vec3, normal: 
     }
 }
 
-/// Composites the final image: `shade(mode) x AO` on covered pixels, `background` elsewhere.
+/// Composites the final image: `shade(mode) x AO` on covered pixels, darkened by `outline`'s
+/// line weight ([`Outline::weights`]: `colour x (1 - weight)`), and `background` elsewhere.
 /// Returns linear RGB.
 pub fn composite(
     gbuffer: &GBuffer,
@@ -227,7 +229,11 @@ pub fn composite(
     camera: &crate::Camera,
     mode: ShadingMode,
     background: [f32; 3],
+    outline: &Outline,
 ) -> Vec<[f32; 3]> {
+    let line_weights = outline
+        .is_on()
+        .then(|| outline.weights(&gbuffer.depth, gbuffer.width, gbuffer.height));
     (0..gbuffer.len())
         .map(|i| {
             if !gbuffer.is_covered(i) {
@@ -242,7 +248,8 @@ pub fn composite(
                 gbuffer.normal[i],
                 camera.is_perspective(),
             );
-            c.map(|v| v * ao.data[i])
+            let ink = line_weights.as_ref().map_or(1.0, |weights| 1.0 - weights[i]);
+            c.map(|v| v * ao.data[i] * ink)
         })
         .collect()
 }

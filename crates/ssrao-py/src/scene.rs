@@ -151,14 +151,16 @@ fn renderer() -> &'static Result<Mutex<ssrao_wgpu::Renderer>, String> {
     })
 }
 
-/// The frame's G-buffer, blurred AO and composite (`shading` on `background`), rendered with the
-/// default guard band and cut back to the frame, as `ssrao render` renders them.
+/// The frame's G-buffer, blurred AO and composite (`shading` on `background`, with `outline`'s
+/// silhouettes where it draws them), rendered with the default guard band and cut back to the
+/// frame, as `ssrao render` renders them.
 fn render_frame(
     scene: &ssrao_scene::Scene,
     frame: &Frame,
     backend: Backend,
     shading: ShadingMode,
     background: [f32; 3],
+    outline: bool,
 ) -> Result<(GBuffer, AoImage, Vec<[f32; 3]>), String> {
     let camera = &frame.camera;
     let params = &frame.params;
@@ -167,6 +169,11 @@ fn render_frame(
     let guarded = camera.with_guard_band(guard);
     let guarded_params = params.for_guard_band(camera, &guarded);
     let blur = BlurParams::for_estimator(params.estimator).scaled(params.clamp_scale_for(camera.height));
+    let outline = if outline {
+        ssrao_core::Outline::default_for(camera.height, frame.bounding_radius)
+    } else {
+        ssrao_core::Outline::NONE
+    };
     let gpu = match backend {
         Backend::Cpu => None,
         Backend::Auto | Backend::Gpu => match renderer() {
@@ -200,6 +207,7 @@ fn render_frame(
                 stored_positions: true,
                 per_vertex: false,
                 colors: true,
+                outline,
             };
             renderer
                 .render(
@@ -210,7 +218,7 @@ fn render_frame(
                 )
                 .map_err(error)?;
             let output = renderer.read_frame().map_err(error)?;
-            (output.gbuffer, output.ao, Some(output.color))
+            (output.gbuffer, output.ao, output.color)
         }
         None => {
             let tracer = Tracer::new(scene);
@@ -218,16 +226,14 @@ fn render_frame(
             let ao =
                 compute_ao(&gbuffer, &guarded, frame.bounding_radius, &guarded_params).map_err(|e| e.to_string())?;
             let ao = blur_ao(&ao, &gbuffer, &blur);
-            (gbuffer, ao, None)
+            // Composited with the guard band, as on the GPU: outlines see past the frame's edge.
+            let colors = ssrao_core::composite(&gbuffer, &ao, &guarded, shading, background, &outline);
+            (gbuffer, ao, colors)
         }
     };
     let (w, h) = (camera.width, camera.height);
     let (gbuffer, ao) = (gbuffer.crop(guard, guard, w, h), ao.crop(guard, guard, w, h));
-    // The CPU composites the frame as cut back, as `ssrao render` does.
-    let colors = match colors {
-        Some(colors) => ssrao_core::crop_window(&colors, guarded.width, guard, guard, w, h),
-        None => ssrao_core::composite(&gbuffer, &ao, camera, shading, background),
-    };
+    let colors = ssrao_core::crop_window(&colors, guarded.width, guard, guard, w, h);
     Ok((gbuffer, ao, colors))
 }
 
@@ -260,14 +266,14 @@ impl Scene {
     /// Renders the scene (`Scene.render` in Python takes a preset and knobs and calls this).
     /// Returns a dict of float32 arrays, one per pass asked for:
     /// `ao` (H, W) ambient accessibility, 1 = open; `shaded` (H, W, 3) linear RGB in `shading`
-    /// (`ssrao render --shading`'s modes) on white;
+    /// (`ssrao render --shading`'s modes) on white, outlined with `outline` (`render --outline`);
     /// `depth` (H, W) linear view depth, inf for background; `normal` (H, W, 3) view-space unit
     /// normals facing the eye (0 for background). `eye`, `target` and `up` are in the file's
     /// coordinates (the scene's own view without them).
     #[pyo3(name = "_render", signature = (
         *, eye = None, target = None, up = None, fov = 45.0, ortho = false, width = 1280,
         height = 720, passes = vec!["ao".to_string(), "shaded".to_string()], params = None,
-        shading = "lambert", backend = "auto"
+        shading = "lambert", backend = "auto", outline = false
     ))]
     #[allow(clippy::too_many_arguments)]
     fn render<'py>(
@@ -284,6 +290,7 @@ impl Scene {
         params: Option<PyParams>,
         shading: &str,
         backend: &str,
+        outline: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let shading: ShadingMode = shading
             .parse()
@@ -310,7 +317,7 @@ impl Scene {
         let (depth, normal) = (wants("depth"), wants("normal"));
         // On white, as `ssrao render`'s default background.
         let (gbuffer, ao, colors) = py
-            .detach(|| render_frame(&self.inner, &frame, backend, shading, [1.0; 3]))
+            .detach(|| render_frame(&self.inner, &frame, backend, shading, [1.0; 3], outline))
             .map_err(PyValueError::new_err)?;
         let (h, w) = (height as usize, width as usize);
         let result = PyDict::new(py);

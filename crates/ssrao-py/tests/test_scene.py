@@ -28,6 +28,19 @@ def test_render_equals_the_cli_s_cpu_render(tmp_path):
     np.testing.assert_allclose(depth, cli_depth, rtol=1e-6, atol=0)
     np.testing.assert_allclose(frame["normal"], np.load(tmp_path / "c-normal.npy"), atol=1e-6, rtol=0)
     np.testing.assert_allclose(frame["shaded"], np.load(tmp_path / "c-shaded.npy"), atol=1e-6, rtol=0)
+    # Outlines as the command line draws them (`--outline`) on the flat shading.
+    subprocess.run(
+        [str(ssrao_binary()), "render", str(CRAMBIN), "--width", "80", "--height", "60", "--backend", "cpu",
+         "--shading", "flat", "--outline", "-o", str(tmp_path / "o.npy")],
+        check=True, capture_output=True,
+    )
+    outlined = scene.render(width=80, height=60, passes=("shaded",), shading="flat", outline=True, backend="cpu")
+    np.testing.assert_allclose(outlined["shaded"], np.load(tmp_path / "o.npy"), atol=1e-6, rtol=0)
+    plain = scene.render(width=80, height=60, passes=("shaded",), shading="flat", backend="cpu")
+    drawn = (outlined["shaded"] < plain["shaded"] - 0.05).any(axis=2)
+    # At 80 x 60 most of crambin's atoms are a few pixels wide, so lines cover much of it: some, not all.
+    assert 0.05 < drawn[np.isfinite(frame["depth"])].mean() < 0.8
+    assert not drawn[~np.isfinite(frame["depth"])].any()
     # The molecule's crevices are occluded, the background open.
     covered = np.isfinite(frame["depth"])
     assert 0.2 < covered.mean() < 0.9

@@ -187,6 +187,10 @@ impl Mesh {
     }
 }
 
+/// How many voxels [`Volume::visit_surface_points`] looks at, at most (about): a 128^3 volume in
+/// full, larger ones in strides.
+pub const SURFACE_POINT_VOXELS: usize = 1 << 21;
+
 /// A scalar volume shown as the isosurface `value = iso` (inside where `value >= iso`).
 /// Voxel `(i, j, k)` sits at `origin + (i, j, k) * spacing`, x fastest in `data`.
 #[derive(Clone, Debug, PartialEq)]
@@ -214,6 +218,42 @@ impl Volume {
             (self.dims[2] - 1) as f32,
         ) * self.spacing;
         (self.origin, self.origin + extent)
+    }
+
+    /// Calls `visit` with the position of each voxel on the isosurface's solid side (at or above
+    /// the isovalue) that has a neighbour off it or lies on the grid's edge: the surface to
+    /// frame, not the volume's box. Past [`SURFACE_POINT_VOXELS`] voxels the grid is walked in
+    /// strides (a stride's error in position, a fraction of a percent of the volume's side).
+    pub fn visit_surface_points(&self, mut visit: impl FnMut(Vec3)) {
+        let [nx, ny, nz] = self.dims;
+        let voxels = (nx * ny * nz) as f64;
+        let stride = ((voxels / SURFACE_POINT_VOXELS as f64).cbrt().ceil() as usize).max(1);
+        let solid = |i: usize, j: usize, k: usize| self.voxel(i, j, k) >= self.iso;
+        for k in (0..nz).step_by(stride) {
+            for j in (0..ny).step_by(stride) {
+                for i in (0..nx).step_by(stride) {
+                    if !solid(i, j, k) {
+                        continue;
+                    }
+                    let edge = i < stride
+                        || j < stride
+                        || k < stride
+                        || i + stride >= nx
+                        || j + stride >= ny
+                        || k + stride >= nz;
+                    let open = edge
+                        || !solid(i - stride, j, k)
+                        || !solid(i + stride, j, k)
+                        || !solid(i, j - stride, k)
+                        || !solid(i, j + stride, k)
+                        || !solid(i, j, k - stride)
+                        || !solid(i, j, k + stride);
+                    if open {
+                        visit(self.origin + Vec3::new(i as f32, j as f32, k as f32) * self.spacing);
+                    }
+                }
+            }
+        }
     }
 
     /// Value at voxel `(i, j, k)`.
@@ -247,15 +287,36 @@ impl Volume {
         lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
     }
 
-    /// Gradient of the interpolated field at `p`: central differences one voxel either side,
-    /// which smooths the cell-to-cell discontinuities of the trilinear field's own derivative.
+    /// Gradient of the interpolated field at `p`: Sobel-weighted central differences. Each
+    /// axis's difference, one voxel either side, is averaged over the 3 x 3 neighbours across
+    /// that axis (one voxel apart, weights 1-2-1), from 27 trilinear samples. The plain central
+    /// difference follows the trilinear field's kink at every voxel plane, which shows as bands
+    /// along the slices of anisotropic scans and as a cell pattern in the AO; the smoothing
+    /// across the axis keeps the normals smooth there (`gradient_sobel_smooths_a_sliced_sphere`
+    /// measures it).
     pub fn gradient(&self, p: Vec3) -> Vec3 {
         let h = self.spacing;
-        Vec3::new(
-            (self.sample(p + Vec3::X * h.x) - self.sample(p - Vec3::X * h.x)) / (2.0 * h.x),
-            (self.sample(p + Vec3::Y * h.y) - self.sample(p - Vec3::Y * h.y)) / (2.0 * h.y),
-            (self.sample(p + Vec3::Z * h.z) - self.sample(p - Vec3::Z * h.z)) / (2.0 * h.z),
-        )
+        // samples[k][j][i]: the field at p + (i - 1, j - 1, k - 1) voxels.
+        let mut samples = [[[0.0f32; 3]; 3]; 3];
+        for (k, plane) in samples.iter_mut().enumerate() {
+            for (j, row) in plane.iter_mut().enumerate() {
+                for (i, value) in row.iter_mut().enumerate() {
+                    let offset = Vec3::new(i as f32 - 1.0, j as f32 - 1.0, k as f32 - 1.0);
+                    *value = self.sample(p + offset * h);
+                }
+            }
+        }
+        const WEIGHTS: [f32; 3] = [0.25, 0.5, 0.25];
+        let mut g = Vec3::ZERO;
+        for a in 0..3 {
+            for b in 0..3 {
+                let w = WEIGHTS[a] * WEIGHTS[b];
+                g.x += w * (samples[a][b][2] - samples[a][b][0]);
+                g.y += w * (samples[a][2][b] - samples[a][0][b]);
+                g.z += w * (samples[2][a][b] - samples[0][a][b]);
+            }
+        }
+        g / (2.0 * h)
     }
 
     /// Number of voxels.
@@ -324,6 +385,9 @@ pub struct Scene {
     /// Set by the loader where a few points lie far from the rest (a mistyped coordinate): the
     /// bounding sphere of the rest, which [`Scene::framing_sphere`] returns. `None` otherwise.
     pub bulk: Option<(Vec3, f32)>,
+    /// The box of [`Scene::boxes`] that [`Scene::add_ground`] added, if any: framing leaves it
+    /// out, so the object fills the frame and the ground runs past its edges.
+    pub ground: Option<usize>,
 }
 
 impl Scene {
@@ -344,6 +408,7 @@ impl Scene {
             offset: DVec3::ZERO,
             warnings: Vec::new(),
             bulk: None,
+            ground: None,
         }
     }
 
@@ -455,7 +520,9 @@ impl Scene {
         let (center, radius) = self.framing_sphere()?;
         Some(match self.view {
             ViewHint::Framing { direction, up } => {
-                Camera::framing(center, radius, direction, up, projection, width, height)
+                let sphere = Camera::framing(center, radius, direction, up, projection, width, height);
+                self.fitted(&sphere, (center, radius), view::FRAME_FILL)
+                    .unwrap_or(sphere)
             }
             ViewHint::LookAt { eye, target, up } => look_at(eye, target, up, center, radius, projection, width, height),
         })
@@ -485,6 +552,7 @@ impl Scene {
             lo[axis] = max[axis];
             hi[axis] = max[axis] + thickness;
         }
+        self.ground = Some(self.boxes.len());
         self.boxes.push(AaBox {
             min: lo,
             max: hi,
@@ -507,6 +575,91 @@ impl Scene {
 mod tests {
     use super::*;
     use glam::Vec2;
+
+    /// A volume of `dims` voxels of `spacing` from the origin, valued `field(position)`.
+    fn volume_of(dims: [usize; 3], spacing: Vec3, field: impl Fn(Vec3) -> f32) -> Volume {
+        let mut data = Vec::with_capacity(dims.iter().product());
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    data.push(field(Vec3::new(i as f32, j as f32, k as f32) * spacing));
+                }
+            }
+        }
+        Volume {
+            dims,
+            spacing,
+            origin: Vec3::ZERO,
+            data,
+            iso: 0.5,
+            color: [1.0; 3],
+        }
+    }
+
+    #[test]
+    fn gradient_is_exact_for_a_linear_field() {
+        let slope = Vec3::new(0.5, -2.0, 3.0);
+        let volume = volume_of([8, 8, 8], Vec3::new(1.0, 1.5, 3.0), |p| slope.dot(p));
+        for p in [
+            Vec3::new(3.3, 4.1, 9.7),
+            Vec3::new(4.0, 6.0, 12.0),
+            Vec3::new(2.5, 3.2, 6.4),
+        ] {
+            let g = volume.gradient(p);
+            assert!((g - slope).length() < 1e-4, "{p}: {g}");
+        }
+    }
+
+    /// A ball's mask (1 inside, 0 outside) sampled on 1 x 1 x 3 voxels, as a segmentation of a
+    /// scan with thick slices: the normals of its isosurface against the ball's radial ones.
+    #[test]
+    fn gradient_sobel_smooths_a_sliced_sphere() {
+        let (centre, radius) = (Vec3::new(20.0, 20.0, 21.0), 14.0);
+        let volume = volume_of([41, 41, 15], Vec3::new(1.0, 1.0, 3.0), |p| {
+            if p.distance(centre) <= radius {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        // Surface points: bisection for the isovalue along rays from the centre.
+        let directions = (0..400).map(|n| {
+            let z = 1.0 - 2.0 * (n as f32 + 0.5) / 400.0;
+            let phi = n as f32 * 2.399_963;
+            Vec3::new((1.0 - z * z).sqrt() * phi.cos(), (1.0 - z * z).sqrt() * phi.sin(), z)
+        });
+        let central = |p: Vec3| {
+            let h = volume.spacing;
+            Vec3::new(
+                volume.sample(p + Vec3::X * h.x) - volume.sample(p - Vec3::X * h.x),
+                (volume.sample(p + Vec3::Y * h.y) - volume.sample(p - Vec3::Y * h.y)) * h.x / h.y,
+                (volume.sample(p + Vec3::Z * h.z) - volume.sample(p - Vec3::Z * h.z)) * h.x / h.z,
+            )
+        };
+        let (mut sobel_error, mut central_error, mut count) = (0.0f32, 0.0f32, 0);
+        for direction in directions.filter(|d| d.z.abs() < 0.8) {
+            let (mut inside, mut outside) = (0.0f32, radius + 4.0);
+            for _ in 0..30 {
+                let t = 0.5 * (inside + outside);
+                if volume.sample(centre + direction * t) > volume.iso {
+                    inside = t;
+                } else {
+                    outside = t;
+                }
+            }
+            let p = centre + direction * inside;
+            let angle = |g: Vec3| (-g).normalize().dot(direction).clamp(-1.0, 1.0).acos().to_degrees();
+            sobel_error += angle(volume.gradient(p));
+            central_error += angle(central(p));
+            count += 1;
+        }
+        let (sobel, central) = (sobel_error / count as f32, central_error / count as f32);
+        assert!(count > 200);
+        assert!(
+            sobel < 0.75 * central,
+            "mean normal error: Sobel {sobel:.2} deg, central {central:.2} deg"
+        );
+    }
 
     /// The mask samples its image's nearest texel (row 0 at the top), repeats, and is needed
     /// only where something is cut away.

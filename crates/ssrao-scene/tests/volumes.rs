@@ -51,6 +51,15 @@ fn volumes_load_with_dimensions_spacing_and_a_histogram_isovalue() {
         assert_eq!(v.spacing, glam::Vec3::new(2.0, 3.0, 2.0));
         let max = v.data.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
         assert!(max <= 255.0 && v.iso > 0.0 && v.iso < max);
+        // Its first coronal slice cuts through the face: the first view is not the front one,
+        // which looked into that cut, but a side (it sees a third of the cut the front did).
+        let scene = load_default(&p);
+        match scene.view {
+            ssrao_scene::ViewHint::Framing { direction, .. } => {
+                assert!(direction.x.abs() > 0.9 && direction.y.abs() < 0.5, "{direction}")
+            }
+            other => panic!("{other:?}"),
+        }
     }
     expect_error("header.inr", b"#INRIMAGE-4#{\nXDIM=4\nYDIM=four\nZDIM=4\n##}\n", "YDIM");
     expect_error("bad.nii", &[0u8; 400], "NIfTI");
@@ -590,9 +599,11 @@ fn oriented_volumes_are_turned_onto_the_patients_axes() {
             .map(|(x, y, z)| v.voxel(x, y, z))
             .collect();
         assert!(block.iter().all(|&value| value == 100.0), "{name}");
-        // Seen from the front, face (anterior, +y) toward the viewer.
+        // An oriented scan is seen from the front (+y), but for a cut there: the block is cut
+        // open by the scan's anterior, left and superior faces, so the first view turns to the
+        // back (-y), which sees only the superior cut, and least of it.
         assert!(
-            matches!(scene.view, ssrao_scene::ViewHint::Framing { direction, .. } if direction.y > 0.9),
+            matches!(scene.view, ssrao_scene::ViewHint::Framing { direction, .. } if direction.y < -0.9),
             "{name}"
         );
     }

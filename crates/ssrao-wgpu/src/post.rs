@@ -1,11 +1,11 @@
 //! Passes 3 and 4: edge-aware blur and composite.
 
 use crate::ao_pass::{
-    compute_pipeline, dispatch, pass_timestamps, shader, storage_texture_entry, texture_entry, uniform_entry, Target,
-    AO_FORMAT,
+    compute_pipeline, compute_pipeline_with, dispatch, pass_timestamps, shader, storage_texture_entry, texture_entry,
+    uniform_entry, Target, AO_FORMAT,
 };
 use crate::uniforms::{BlurUniforms, CompositeUniforms, ViewInfo};
-use ssrao_core::{BlurParams, ShadingMode};
+use ssrao_core::{BlurParams, Outline, ShadingMode};
 
 fn uniform_buffer(device: &wgpu::Device, label: &str, size: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
@@ -141,8 +141,13 @@ pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub struct CompositePass {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    /// The outlines' first half (`outline_rows_main`: each row's deepest depth near a pixel).
+    rows_pipeline: wgpu::ComputePipeline,
+    rows_layout: wgpu::BindGroupLayout,
     uniforms: wgpu::Buffer,
     output: Option<Target>,
+    /// The rows' maxima, made while outlines are on.
+    rows: Option<Target>,
 }
 
 /// The G-buffer and AO views the composite reads.
@@ -172,23 +177,42 @@ impl CompositePass {
                 texture_entry(4),
                 texture_entry(5),
                 storage_texture_entry(6, COLOR_FORMAT),
+                texture_entry(7),
+            ],
+        });
+        let rows_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ssrao outline rows"),
+            entries: &[
+                uniform_entry(0),
+                texture_entry(1),
+                storage_texture_entry(8, wgpu::TextureFormat::R32Float),
             ],
         });
         let module = shader(device, "ssrao composite", &crate::shaders::composite());
         CompositePass {
             pipeline: compute_pipeline(device, "ssrao composite", &module, &layout),
             layout,
+            rows_pipeline: compute_pipeline_with(
+                device,
+                "ssrao outline rows",
+                &module,
+                &[Some(&rows_layout)],
+                "outline_rows_main",
+                &[],
+            ),
+            rows_layout,
             uniforms: uniform_buffer(
                 device,
                 "ssrao composite uniforms",
                 std::mem::size_of::<CompositeUniforms>(),
             ),
             output: None,
+            rows: None,
         }
     }
 
     /// Records the composite. `stored_positions` selects the MRT positions over unprojection;
-    /// `colors` false shades white surfaces.
+    /// `colors` false shades white surfaces; `outline` draws silhouettes.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -201,6 +225,7 @@ impl CompositePass {
         mode: ShadingMode,
         colors: bool,
         background: [f32; 3],
+        outline: &Outline,
         timestamps: Option<(&wgpu::QuerySet, u32)>,
     ) {
         let probe = match mode {
@@ -217,9 +242,9 @@ impl CompositePass {
             half_y: view.half_y,
             probe_scale: probe.map_or(1.0, |p| p.scale),
             albedo_on: colors as u32,
+            outline_width: outline.width_px.min(ssrao_core::outline::MAX_OUTLINE_WIDTH_PX),
+            outline_jump: outline.depth_jump,
             _pad0: 0,
-            _pad1: 0,
-            _pad2: 0,
             background: [background[0], background[1], background[2], 1.0],
             probe: std::array::from_fn(|i| {
                 probe.map_or([0.0; 4], |p| {
@@ -237,6 +262,46 @@ impl CompositePass {
             view.height,
             COLOR_FORMAT,
         );
+        // Without outlines `main` reads no rows: the depth stands in for them, unread.
+        let rows_view = if outline.is_on() {
+            let rows = Target::ensure(
+                &mut self.rows,
+                device,
+                "ssrao outline rows",
+                view.width,
+                view.height,
+                wgpu::TextureFormat::R32Float,
+            );
+            let rows_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("ssrao outline rows"),
+                layout: &self.rows_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: self.uniforms.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(inputs.depth),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 8,
+                        resource: wgpu::BindingResource::TextureView(&rows.view),
+                    },
+                ],
+            });
+            dispatch(
+                encoder,
+                "ssrao outline rows",
+                &self.rows_pipeline,
+                &rows_group,
+                (view.width, view.height),
+                None,
+            );
+            &rows.view
+        } else {
+            inputs.depth
+        };
         let mut group = entries(
             &self.uniforms,
             &[inputs.depth, inputs.positions, inputs.normals, inputs.albedo, inputs.ao],
@@ -244,6 +309,10 @@ impl CompositePass {
         group.push(wgpu::BindGroupEntry {
             binding: 6,
             resource: wgpu::BindingResource::TextureView(&output.view),
+        });
+        group.push(wgpu::BindGroupEntry {
+            binding: 7,
+            resource: wgpu::BindingResource::TextureView(rows_view),
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ssrao composite"),

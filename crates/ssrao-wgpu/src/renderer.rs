@@ -8,7 +8,7 @@ use crate::readback::{map_buffer, read_f32, read_region, read_texture};
 use crate::uniforms::ViewInfo;
 use crate::vertex_ao::VertexAoPass;
 use crate::{GpuContext, GpuError};
-use ssrao_core::{AoImage, AoParams, BlurParams, Camera, GBuffer, Resolution, ShadingMode};
+use ssrao_core::{AoImage, AoParams, BlurParams, Camera, GBuffer, Outline, Resolution, ShadingMode};
 use ssrao_scene::Scene;
 
 /// Where pass 1's data comes from.
@@ -38,6 +38,8 @@ pub struct RenderOptions {
     pub per_vertex: bool,
     /// Surface colours (false: white surfaces, the viewer's colour toggle).
     pub colors: bool,
+    /// Silhouette outlines of the composite, in the frame's pixels ([`Outline::NONE`]: none).
+    pub outline: Outline,
 }
 
 impl Default for RenderOptions {
@@ -50,6 +52,7 @@ impl Default for RenderOptions {
             stored_positions: true,
             per_vertex: false,
             colors: true,
+            outline: Outline::NONE,
         }
     }
 }
@@ -299,6 +302,7 @@ impl Renderer {
             options.shading,
             options.colors,
             options.background,
+            &options.outline,
             stamp(6),
         );
         if let Some(q) = queries {

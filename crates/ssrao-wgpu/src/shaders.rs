@@ -55,6 +55,7 @@ fn constants() -> String {
         ("LAMBERT_DIFFUSE", ssrao_core::shading::LAMBERT_DIFFUSE),
         ("UPSAMPLE_TOLERANCE", ssrao_core::kernel::half::UPSAMPLE_TOLERANCE),
         ("UPSAMPLE_MIN_WEIGHT", ssrao_core::kernel::half::UPSAMPLE_MIN_WEIGHT),
+        ("OUTLINE_BACKGROUND_DEPTH", ssrao_core::outline::BACKGROUND_DEPTH),
     ]);
     let pattern = ssrao_core::directions::ROTATION_PATTERN.iter().flatten();
     let entries: Vec<String> = pattern.map(|set| format!("{set}u")).collect();
@@ -107,7 +108,7 @@ pub(crate) fn blur() -> String {
     compose(&[BlurUniforms::wgsl()], &[include_str!("shaders/post/blur.wgsl")])
 }
 
-/// Shading x AO.
+/// Shading x AO, outlined (entry points `main` and `outline_rows_main`).
 pub(crate) fn composite() -> String {
     compose(
         &[CompositeUniforms::wgsl()],

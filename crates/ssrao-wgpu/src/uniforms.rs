@@ -375,9 +375,11 @@ gpu_struct! {
         probe_scale: f32,
         /// 0: white surfaces (the viewer's colour toggle).
         albedo_on: u32,
+        /// [`ssrao_core::Outline::width_px`] (0: no outlines).
+        outline_width: u32,
+        /// [`ssrao_core::Outline::depth_jump`].
+        outline_jump: f32,
         _pad0: u32,
-        _pad1: u32,
-        _pad2: u32,
         /// Linear RGB, alpha 1.
         background: [f32; 4],
         /// The light probe's nine spherical-harmonic coefficients (RGB, 0).

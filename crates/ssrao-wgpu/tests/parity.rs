@@ -11,7 +11,9 @@ mod common;
 
 use common::*;
 use ssrao_core::params::{ComputeSpace, NormalSource, Normalization, OcclusionTerm, RadiusMode, Resolution};
-use ssrao_core::{blur_ao, composite, compute_ao, AoParams, BlurParams, Preset, Projection, ShadingMode, PROBES};
+use ssrao_core::{
+    blur_ao, composite, compute_ao, AoParams, BlurParams, Outline, Preset, Projection, ShadingMode, PROBES,
+};
 use ssrao_wgpu::{FrameSource, RenderOptions};
 
 const TOLERANCE: f32 = 2.0 / 255.0;
@@ -195,17 +197,27 @@ fn blur_and_composite_parity() {
     let camera = camera(&scene, 96, 72, perspective());
     let (_, bounding_radius) = scene.bounding_sphere().unwrap();
     let traced = ssrao_trace::render_gbuffer(&scene, &camera);
-    for shading in [
-        ShadingMode::AoOnly,
-        ShadingMode::Flat,
-        ShadingMode::Lambert,
-        ShadingMode::SphericalHarmonics(&PROBES[2]),
+    // Outlines 1 and 3 pixels wide, the jump (a tenth of the scene's diameter) such that the
+    // default scene's steps draw lines of every weight, and not everywhere.
+    let thin = Outline {
+        depth_jump: 0.2 * bounding_radius,
+        ..Outline::default_for(camera.height, bounding_radius)
+    };
+    let wide = Outline { width_px: 3, ..thin };
+    for (shading, outline) in [
+        (ShadingMode::AoOnly, Outline::NONE),
+        (ShadingMode::Flat, Outline::NONE),
+        (ShadingMode::Lambert, Outline::NONE),
+        (ShadingMode::SphericalHarmonics(&PROBES[2]), Outline::NONE),
+        (ShadingMode::AoOnly, thin),
+        (ShadingMode::Lambert, wide),
     ] {
         let options = RenderOptions {
             params: Preset::Seed.params(),
             blur: BlurParams::default(),
             shading,
             background: [0.2, 0.3, 0.4],
+            outline,
             ..RenderOptions::default()
         };
         renderer
@@ -216,12 +228,42 @@ fn blur_and_composite_parity() {
         let blurred = blur_ao(&frame.ao_raw, &frame.gbuffer, &options.blur);
         let (fraction, worst) = agreement(&blurred, &frame.ao, &frame.gbuffer, 1e-4);
         assert!(fraction >= 0.999, "blur: {fraction} within 1e-4 (worst {worst})");
-        let colors = composite(&frame.gbuffer, &frame.ao, &camera, shading, options.background);
+        let colors = composite(
+            &frame.gbuffer,
+            &frame.ao,
+            &camera,
+            shading,
+            options.background,
+            &outline,
+        );
         let worst = colors
             .iter()
             .zip(&frame.color)
             .flat_map(|(c, g)| (0..3).map(move |k| (c[k] - g[k]).abs()))
             .fold(0.0f32, f32::max);
-        assert!(worst < 1e-4, "composite {shading}: worst channel difference {worst}");
+        assert!(
+            worst < 1e-4,
+            "composite {shading} {outline:?}: worst channel difference {worst}"
+        );
+        if outline.is_on() {
+            // The lines are there, and not everywhere: the outlined composite is darker than the
+            // plain one on a share of the covered pixels.
+            let plain = composite(
+                &frame.gbuffer,
+                &frame.ao,
+                &camera,
+                shading,
+                options.background,
+                &Outline::NONE,
+            );
+            let drawn = (0..plain.len())
+                .filter(|&i| frame.gbuffer.is_covered(i) && colors[i][1] < plain[i][1] - 0.05)
+                .count();
+            let share = drawn as f64 / frame.gbuffer.covered_count() as f64;
+            assert!(
+                (0.01..0.8).contains(&share),
+                "{outline:?}: lines on {share} of the covered pixels"
+            );
+        }
     }
 }

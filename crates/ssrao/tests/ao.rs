@@ -19,6 +19,11 @@ fn ao_from_exported_depth_and_normal_images_matches_the_render() {
             "cpu",
             "--scene",
             "default",
+            // A view whose normals keep clear of grazing, where negating them is not neutral.
+            "--eye",
+            "5.4942,-5.4431,10.9884",
+            "--target",
+            "0,1.15,0",
             "--width",
             "96",
             "--height",

@@ -14,6 +14,13 @@ fn gpu_backend_matches_the_cpu_golden_images() {
     check_golden_on("default", "default-preset-ao-240x160.png", "gpu");
 }
 
+/// The figure style's outlines and flat shading on the GPU (the WGSL composite) match the CPU's
+/// golden image of crambin.
+#[test]
+fn gpu_backend_matches_the_cpu_golden_of_the_qutemol_style() {
+    check_qutemol_golden("gpu");
+}
+
 /// `auto` takes a hardware GPU but not a software rasteriser (lavapipe in CI), on which the CPU
 /// kernel is faster, except for what only the GPU backend does (`--per-vertex`).
 #[test]

@@ -211,6 +211,78 @@ fn default_scene_matches_the_golden_image_of_the_default_preset() {
     check_golden("default", "default-preset-ao-240x160.png");
 }
 
+/// Crambin in the QuteMol figure style: flat colour x AO with silhouette outlines.
+#[test]
+fn the_qutemol_style_matches_its_golden_image() {
+    assert!(check_qutemol_golden("cpu"));
+}
+
+/// `--style qutemol` is flat shading with outlines; the outlines darken covered pixels only, and
+/// more of them the wider they are.
+#[test]
+fn outlines_darken_the_steps_in_depth_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let crambin = data("molecules/1ejg_crambin.pdb");
+    let render = |name: &str, extra: &[&str]| {
+        // On a transparent background, whose alpha tells the background from white atoms.
+        let mut args = vec![
+            "render",
+            crambin.as_str(),
+            "--backend",
+            "cpu",
+            "--width",
+            "120",
+            "--height",
+            "90",
+            "--background",
+            "transparent",
+        ];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["-o", name]);
+        ssrao_ok(dir.path(), &args);
+        image::open(dir.path().join(name)).unwrap().to_rgba8()
+    };
+    let style = render("style.png", &["--style", "qutemol"]);
+    // At 90 rows both line widths are 1 pixel.
+    let spelt = render(
+        "spelt.png",
+        &["--shading", "flat", "--outline", "--outline-jump", "0.01"],
+    );
+    assert_eq!(
+        style, spelt,
+        "--style qutemol is --shading flat --outline --outline-jump 0.01"
+    );
+    let plain = render("plain.png", &["--shading", "flat"]);
+    let no_outline = render("off.png", &["--style", "qutemol", "--no-outline"]);
+    assert_eq!(plain, no_outline);
+    let wide = render("wide.png", &["--shading", "flat", "--outline", "--outline-width", "3"]);
+    let darkened = |outlined: &image::RgbaImage| {
+        let mut count = 0;
+        for (p, q) in outlined.pixels().zip(plain.pixels()) {
+            assert!(
+                p.0.iter().zip(q.0).take(3).all(|(&a, b)| a <= b),
+                "outlines only darken"
+            );
+            assert_eq!(p[3], q[3], "outlines leave the coverage as it is");
+            if p != q {
+                assert!(q[3] > 0, "the background is never outlined");
+                count += 1;
+            }
+        }
+        count
+    };
+    let thin = render("thin.png", &["--shading", "flat", "--outline"]);
+    let (qutemol, thin, wide) = (darkened(&style), darkened(&thin), darkened(&wide));
+    let covered = plain.pixels().filter(|p| p[3] > 0).count();
+    assert!(thin > covered / 20 && thin < covered / 2, "{thin} of {covered}");
+    assert!(wide > thin * 2, "3-pixel lines {wide}, 1-pixel {thin}");
+    // The style's smaller jump rings more atoms.
+    assert!(
+        qutemol > thin && qutemol < covered,
+        "qutemol {qutemol}, default {thin} of {covered}"
+    );
+}
+
 #[test]
 fn render_reads_files_and_rejects_broken_ones() {
     let dir = tempfile::tempdir().unwrap();
@@ -761,4 +833,101 @@ fn molecules_are_coloured_by_what_is_asked() {
         ],
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("no B-factors"));
+}
+
+/// The default view fits the geometry itself: for every kind of input the covered pixels span
+/// 80-95% of the frame's limiting side (the isosurface, not the volume's box), and a ground
+/// added under the object does not move the camera.
+#[test]
+fn the_default_view_fits_the_geometry_to_the_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let points: String = (0..400)
+        .map(|i| {
+            let t = i as f32 * 0.1;
+            format!("{} {} {}\n", t.cos() * (1.0 + t * 0.1), t * 0.3, t.sin() * 2.0)
+        })
+        .collect();
+    std::fs::write(dir.path().join("spiral.xyz"), points).unwrap();
+    let inputs = [
+        data("molecules/1ejg_crambin.pdb"),
+        data("meshes/teddyBear/teddyBear.obj"),
+        // Not the fence: its cut-out mask hides texels at the quads' edges, which framing (of
+        // the geometry, not of its texture) keeps in the frame.
+        data("volumes/skull_2.9.inr.gz"),
+        "spiral.xyz".into(),
+    ];
+    for input in &inputs {
+        for (width, height) in [(160u32, 120u32), (100, 150)] {
+            let (w, h) = (width.to_string(), height.to_string());
+            let out = ssrao_ok(
+                dir.path(),
+                &[
+                    "render",
+                    input,
+                    "--width",
+                    &w,
+                    "--height",
+                    &h,
+                    "--backend",
+                    "cpu",
+                    "--pass",
+                    "depth",
+                    "--exr",
+                    "-o",
+                    "d.exr",
+                ],
+            );
+            let (_, _, depth) = read_exr(&dir.path().join("d.exr"));
+            let (mut lo, mut hi) = ([u32::MAX; 2], [0u32; 2]);
+            for (i, _) in depth.iter().enumerate().filter(|(_, d)| **d > 0.0) {
+                let (x, y) = (i as u32 % width, i as u32 / width);
+                lo = [lo[0].min(x), lo[1].min(y)];
+                hi = [hi[0].max(x), hi[1].max(y)];
+            }
+            let spans = [
+                (hi[0] + 1 - lo[0]) as f32 / width as f32,
+                (hi[1] + 1 - lo[1]) as f32 / height as f32,
+            ];
+            let fill = spans[0].max(spans[1]);
+            assert!((0.80..=0.95).contains(&fill), "{input} at {w}x{h}: spans {spans:?}");
+            // Centred: the margins on either side of the limiting side differ by a few pixels.
+            let camera_line = |stdout: &[u8]| {
+                String::from_utf8_lossy(stdout)
+                    .lines()
+                    .find(|line| line.trim_start().starts_with("camera eye"))
+                    .expect("a camera line")
+                    .to_string()
+            };
+            if input.ends_with(".obj") && width == 160 {
+                let grounded = ssrao_ok(
+                    dir.path(),
+                    &[
+                        "render",
+                        input,
+                        "--ground",
+                        "--width",
+                        &w,
+                        "--height",
+                        &h,
+                        "--backend",
+                        "cpu",
+                        "-o",
+                        "g.png",
+                    ],
+                );
+                // The same eye looking the same way (the target may slide along the view).
+                let (line, ground_line) = (camera_line(&out.stdout), camera_line(&grounded.stdout));
+                let view = |line: &str| {
+                    let eye = glam::DVec3::from_array(point_after(line, "eye "));
+                    let target = glam::DVec3::from_array(point_after(line, "target "));
+                    (eye, (target - eye).normalize())
+                };
+                let ((eye, forward), (ground_eye, ground_forward)) = (view(&line), view(&ground_line));
+                assert!(
+                    eye.distance(ground_eye) < 1e-3 * eye.length().max(1.0) && forward.dot(ground_forward) > 1.0 - 1e-6,
+                    "{input}: the ground moved the camera: {line} | {ground_line}"
+                );
+            }
+        }
+    }
 }

@@ -491,7 +491,7 @@ fn scaled_screenshot_keeps_the_windows_look() {
     assert!(width >= 200 && height >= 150, "{width}x{height}");
     let extra = ["--pass", "ao", "--supersample", "2", "--max-radius-px", "6"];
     let reference = headless_render(dir.path(), width, height, &extra).to_luma8();
-    let (mut worst, mut sum, mut occluded) = (0.0f64, 0.0f64, 0usize);
+    let (mut beyond_rounding, mut sum, mut occluded) = (0usize, 0.0f64, 0usize);
     for y in 0..height {
         for x in 0..width {
             let block: f64 = (0..4)
@@ -499,13 +499,18 @@ fn scaled_screenshot_keeps_the_windows_look() {
                 .sum::<f64>()
                 / 4.0;
             let expected = reference.get_pixel(x, y)[0] as f64;
-            worst = f64::max(worst, (block - expected).abs());
+            beyond_rounding += ((block - expected).abs() > 2.0) as usize;
             sum += (block - expected).abs();
             occluded += (expected < 200.0) as usize;
         }
     }
     let mean = sum / (width * height) as f64;
     assert!(occluded > 100, "the AO shows occlusion ({occluded} dark pixels)");
-    // 8-bit rounding before (screenshot) and after (render) the average: within 1 level.
-    assert!(mean < 0.3 && worst <= 2.0, "mean {mean:.3}, worst {worst}");
+    // 8-bit rounding before (screenshot) and after (render) the average: within 1 level, but
+    // for a sample exactly on a silhouette, which the orbit's eye (from its angles, rounded)
+    // may put on the other side: at most one pixel in 5,000.
+    assert!(
+        mean < 0.3 && beyond_rounding * 5000 <= (width * height) as usize,
+        "mean {mean:.3}, {beyond_rounding} pixels beyond rounding"
+    );
 }

@@ -142,6 +142,7 @@ def _render(
     params: Optional[AoParams] = None,
     shading: str = "lambert",
     backend: str = "auto",
+    outline: bool = False,
     **knobs: Any,
 ) -> dict:
     """Render the scene as `ssrao render` does.
@@ -153,6 +154,7 @@ def _render(
         normals facing the eye (0 for background).
     preset / params / **knobs: as for ssrao.ao.
     shading: "ao", "flat", "lambert", "sh" or "sh:PROBE", as `ssrao render --shading`.
+    outline: depth-aware silhouette lines on the shaded pass, as `ssrao render --outline`.
     backend: "auto" (a hardware GPU where there is one, else the CPU), "gpu" (any adapter,
         software ones included; ValueError without one) or "cpu".
 
@@ -170,6 +172,7 @@ def _render(
         params=_params(preset, params, knobs),
         shading=shading,
         backend=backend,
+        outline=outline,
     )
 
 

@@ -105,6 +105,7 @@ class Scene:
         params: Optional[AoParams] = None,
         shading: str = "lambert",
         backend: Literal["auto", "gpu", "cpu"] = "auto",
+        outline: bool = False,
         **knobs: Any,
     ) -> Dict[str, Float32Array]:
         """Render as `ssrao render` does: a dict of float32 arrays, one per pass."""

@@ -373,6 +373,56 @@ pub(super) fn orient(
     (new_dims, new_spacing, oriented)
 }
 
+/// The first view's direction (toward the eye): `preferred`, or where that sees at least twice as
+/// much of the volume's cut faces (the box's faces where the object runs out of the scan, drawn
+/// flat) as another and they cover a hundredth of the box's view or more, the one of its turns by
+/// 180, 90 or 270 degrees about z that sees the least.
+/// A scan that cuts the face off is then seen from behind rather than into its cut.
+fn least_cut_direction(dims: [usize; 3], spacing: Vec3, data: &[f32], iso: f32, preferred: Vec3) -> Vec3 {
+    let mut faces = Vec::with_capacity(6);
+    for axis in 0..3 {
+        let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+        for (side, sign) in [(0, -1.0), (dims[axis] - 1, 1.0)] {
+            let mut inside = 0usize;
+            for u in 0..dims[a] {
+                for v in 0..dims[b] {
+                    let mut index = [0usize; 3];
+                    (index[axis], index[a], index[b]) = (side, u, v);
+                    inside += (data[index[0] + dims[0] * (index[1] + dims[1] * index[2])] >= iso) as usize;
+                }
+            }
+            let mut normal = Vec3::ZERO;
+            normal[axis] = sign;
+            let cell = spacing[a] * spacing[b];
+            faces.push((normal, inside as f32 * cell, (dims[a] * dims[b]) as f32 * cell));
+        }
+    }
+    // The cut area and the box's area seen from `direction`, both projected.
+    let seen = |direction: Vec3| -> (f32, f32) {
+        let direction = direction.normalize();
+        faces.iter().fold((0.0, 0.0), |(cut, whole), (normal, cut_area, area)| {
+            let facing = normal.dot(direction).max(0.0);
+            (cut + facing * cut_area, whole + facing * area)
+        })
+    };
+    // The half turn first: of views that see as little, the opposite one is the likeliest to show
+    // the object as its file meant (its back rather than its side).
+    let turns =
+        [2, 1, 3].map(|quarter| glam::Quat::from_rotation_z(quarter as f32 * std::f32::consts::FRAC_PI_2) * preferred);
+    let best = turns
+        .into_iter()
+        .min_by(|a, b| seen(*a).0.total_cmp(&seen(*b).0))
+        .unwrap_or(preferred);
+    // A cut of less than a hundredth of the box's view (an object grazing the scan's edge) is no
+    // reason to leave the file's own view; the T1 head's cut face is 2.4% of it.
+    let (cut, whole) = seen(preferred);
+    if cut >= 0.01 * whole && seen(best).0 * 2.0 <= cut {
+        best
+    } else {
+        preferred
+    }
+}
+
 /// A scene of one volume. `anatomy`: the directions of its voxel axes in the patient's RAS
 /// space (x right, y anterior, z superior), where the file says; the volume is then turned onto
 /// those axes ([`orient`]) and seen from the front, the face toward the viewer. Without it the
@@ -460,12 +510,13 @@ pub(super) fn volume_scene(
         None => (dims, spacing, data),
     };
     scene.warnings = warnings;
+    let preferred = if anatomy.is_some() {
+        Vec3::new(-0.3, 1.0, 0.2)
+    } else {
+        Vec3::new(0.3, -1.0, 0.2)
+    };
     scene.view = ViewHint::Framing {
-        direction: if anatomy.is_some() {
-            Vec3::new(-0.3, 1.0, 0.2)
-        } else {
-            Vec3::new(0.3, -1.0, 0.2)
-        },
+        direction: least_cut_direction(dims, spacing, &data, iso, preferred),
         up: Vec3::Z,
     };
     scene.volumes.push(Volume {
@@ -1015,8 +1066,49 @@ pub(super) fn load_raw(path: &Path, bytes: &[u8], options: &VolumeOptions) -> Re
 
 #[cfg(test)]
 mod tests {
-    use super::orient;
+    use super::{orient, volume_scene, VolumeOptions};
+    use crate::ViewHint;
     use glam::Vec3;
+    use std::path::Path;
+
+    /// The first view's direction of a 24^3 volume holding a ball of radius 8 centred at `centre`
+    /// (voxels).
+    fn first_view_of_ball(centre: Vec3) -> Vec3 {
+        let n = 24;
+        let data = (0..n * n * n)
+            .map(|i| {
+                let p = Vec3::new((i % n) as f32, (i / n % n) as f32, (i / (n * n)) as f32);
+                if p.distance(centre) <= 8.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let options = VolumeOptions {
+            iso: Some(0.5),
+            max_memory: None,
+        };
+        let scene = volume_scene(Path::new("ball.raw"), [n; 3], Vec3::ONE, data, None, &options).unwrap();
+        match scene.view {
+            ViewHint::Framing { direction, .. } => direction,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_first_view_looks_at_the_object_not_at_where_the_scan_cuts_it() {
+        // Whole inside the box: the usual view from -y.
+        assert_eq!(first_view_of_ball(Vec3::splat(11.5)), Vec3::new(0.3, -1.0, 0.2));
+        // Cut open by the box's -y face: seen from +y instead.
+        let direction = first_view_of_ball(Vec3::new(11.5, 2.0, 11.5));
+        assert!(direction.y > 0.9 && (direction.z - 0.2).abs() < 1e-5, "{direction}");
+        // Cut by the -x face, which the usual view (from +x a little) does not see: kept.
+        assert_eq!(
+            first_view_of_ball(Vec3::new(2.0, 11.5, 11.5)),
+            Vec3::new(0.3, -1.0, 0.2)
+        );
+    }
 
     /// A scan tilted by 20 degrees snaps to the nearest axes: voxel x (pointing mostly -y) becomes
     /// y reversed, voxel y (mostly +x) becomes x; an axis nearer to none keeps its turn order.

@@ -6,8 +6,8 @@ use crate::common::{
 };
 use crate::output::{check_outputs, report, write_all, FileFormat, ImageData, OutputImage};
 use clap::{Parser, ValueEnum};
-use ssrao_core::ShadingMode;
 use ssrao_core::{blur_ao, box_downsample, composite, compute_ao_with_stats, AoError, BlurParams, Camera, GBuffer};
+use ssrao_core::{Outline, ShadingMode};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -23,9 +23,30 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub frame: FrameArgs,
     /// Shading: ao, flat, lambert, sh, sh:PROBE (grace-cathedral, st-peters, galileos-tomb,
-    /// vine-street-kitchen, campus-sunset, funston-beach-sunset).
-    #[arg(help_heading = "Shading", long, default_value = "lambert")]
-    pub shading: ShadingMode,
+    /// vine-street-kitchen, campus-sunset, funston-beach-sunset) [default: lambert; flat with
+    /// --style qutemol].
+    #[arg(help_heading = "Shading", long)]
+    pub shading: Option<ShadingMode>,
+    /// A figure style: plain, or qutemol (QuteMol's look for molecules: flat colour x AO with
+    /// silhouette outlines; --shading and --no-outline still apply).
+    #[arg(help_heading = "Shading", long, value_enum, default_value = "plain")]
+    pub style: Style,
+    /// Depth-aware silhouette outlines: a dark line on the near side of every step in depth
+    /// larger than --outline-jump, and along the object's edge.
+    #[arg(help_heading = "Shading", long, overrides_with = "no_outline")]
+    pub outline: bool,
+    /// No outlines (the default, but for --style qutemol).
+    #[arg(help_heading = "Shading", long)]
+    pub no_outline: bool,
+    /// The outlines' width in pixels of the output image [default: 1 per 540 rows, at least 1;
+    /// 1 per 270 rows with --style qutemol].
+    #[arg(help_heading = "Shading", long, value_name = "PX", value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub outline_width: Option<u32>,
+    /// The step in depth that draws a full outline, as a share of the scene's bounding-sphere
+    /// diameter (steps of half of it start to draw) [default: 0.03, as ChimeraX; 0.01 with
+    /// --style qutemol, which rings every atom in front of another].
+    #[arg(help_heading = "Shading", long, value_name = "SHARE", value_parser = parse_outline_jump)]
+    pub outline_jump: Option<f32>,
     /// Output image: PNG; 32-bit float OpenEXR with --exr or an .exr name; float32 NumPy arrays
     /// with an .npy name (float files hold the buffers: linear colour, linear view depth, signed
     /// view-space normals).
@@ -63,6 +84,56 @@ impl RenderArgs {
     /// The arguments of a bare `ssrao`.
     pub fn defaults() -> RenderArgs {
         RenderArgs::parse_from(["render"])
+    }
+
+    /// The shading asked for, or the style's.
+    pub fn shading(&self) -> ShadingMode {
+        self.shading.unwrap_or(match self.style {
+            Style::Plain => ShadingMode::Lambert,
+            Style::Qutemol => ShadingMode::Flat,
+        })
+    }
+
+    /// The outlines of an output `height` pixels high of a scene whose bounding sphere has
+    /// `radius`, in output pixels ([`Outline::NONE`] when off).
+    pub fn outline(&self, height: u32, radius: f32) -> Outline {
+        let on = !self.no_outline && (self.outline || self.style == Style::Qutemol);
+        if !on {
+            return Outline::NONE;
+        }
+        let default = Outline::default_for(height, radius);
+        let (width_px, jump) = match self.style {
+            Style::Plain => (default.width_px, ssrao_core::outline::DEFAULT_OUTLINE_JUMP),
+            Style::Qutemol => (Outline::default_for(height * 2, radius).width_px, QUTEMOL_OUTLINE_JUMP),
+        };
+        Outline {
+            width_px: self.outline_width.unwrap_or(width_px),
+            depth_jump: self.outline_jump.unwrap_or(jump) * 2.0 * radius,
+        }
+    }
+}
+
+/// `--style qutemol`'s depth jump, a share of the scene's diameter: small enough that an atom
+/// in front of its neighbour is ringed (QuteMol's look), where the default marks only the
+/// larger steps.
+const QUTEMOL_OUTLINE_JUMP: f32 = 0.01;
+
+/// `--style`: a figure's look.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Style {
+    /// Lambert shading x AO, no outlines.
+    Plain,
+    /// QuteMol's look: flat colour x AO, silhouette outlines.
+    Qutemol,
+}
+
+/// `--outline-jump`: a positive share, at most 1.
+fn parse_outline_jump(text: &str) -> Result<f32, String> {
+    match text.parse::<f32>() {
+        Ok(share) if share > 0.0 && share <= 1.0 => Ok(share),
+        _ => Err(format!(
+            "expected a share of the scene's diameter in (0, 1], got '{text}'"
+        )),
     }
 }
 
@@ -283,7 +354,10 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     if guard > 0 {
         report!("  guard band {guard} px");
     }
-    let (gbuffer, ao, gpu_colors) = match renderer {
+    // Outlines chosen in output pixels, drawn in the frame rendered.
+    let outline = args.outline(camera.height, bounding_radius).scaled(factor);
+    let wants = |p: Pass| args.pass == p || args.pass == Pass::All;
+    let (gbuffer, ao, colors) = match renderer {
         Some(renderer) => render_gpu(
             args,
             renderer,
@@ -293,32 +367,32 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             &guarded_params,
             blur,
             background,
+            &outline,
         )?,
         None => {
             let (gbuffer, ao) = render_cpu(args, &scene, &guarded_camera, bounding_radius, &guarded_params, blur)?;
-            (gbuffer, ao, None)
+            // Composited with the guard band, as on the GPU: outlines see past the frame's edge.
+            let colors = wants(Pass::Shaded)
+                .then(|| composite(&gbuffer, &ao, &guarded_camera, args.shading(), background, &outline));
+            (gbuffer, ao, colors)
         }
     };
-    let (gbuffer, ao, gpu_colors) = if guard > 0 {
+    let (gbuffer, ao, colors) = if guard > 0 {
         let (w, h) = (render_camera.width, render_camera.height);
         (
             gbuffer.crop(guard, guard, w, h),
             ao.crop(guard, guard, w, h),
-            gpu_colors.map(|colors| ssrao_core::crop_window(&colors, guarded_camera.width, guard, guard, w, h)),
+            colors.map(|colors| ssrao_core::crop_window(&colors, guarded_camera.width, guard, guard, w, h)),
         )
     } else {
-        (gbuffer, ao, gpu_colors)
+        (gbuffer, ao, colors)
     };
     if let Some(line) = crate::common::world_radius_notice(&args.ao, &gbuffer, &camera, &params) {
         report!("{line}");
     }
 
     let t = Instant::now();
-    let wants = |p: Pass| args.pass == p || args.pass == Pass::All;
-    let shaded = wants(Pass::Shaded).then(|| match gpu_colors {
-        Some(colors) => colors,
-        None => composite(&gbuffer, &ao, &render_camera, args.shading, background),
-    });
+    let shaded = colors.filter(|_| wants(Pass::Shaded));
     // A transparent background's alpha: the scene's coverage, averaged like the colours.
     let transparent = args.background == Background::Transparent;
     let coverage: Option<Vec<f32>> = (transparent && shaded.is_some()).then(|| {
@@ -483,6 +557,7 @@ fn render_gpu(
     params: &ssrao_core::AoParams,
     blur: BlurParams,
     background: [f32; 3],
+    outline: &Outline,
 ) -> Result<RenderedFrame, CliError> {
     report!("  backend gpu: {}", renderer.ctx.describe());
     let t = Instant::now();
@@ -491,11 +566,12 @@ fn render_gpu(
     let options = ssrao_wgpu::RenderOptions {
         params: *params,
         blur,
-        shading: args.shading,
+        shading: args.shading(),
         background,
         stored_positions: !args.ao.depth_only,
         per_vertex: args.per_vertex,
         colors: true,
+        outline: *outline,
     };
     let t = Instant::now();
     renderer.render(

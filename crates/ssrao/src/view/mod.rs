@@ -143,6 +143,7 @@ pub fn run(args: &ViewerArgs) -> Result<(), CliError> {
         blur_normal_power: blur.normal_power,
         per_vertex: false,
         background: [1.0; 3],
+        outline: false,
         ao: args.ao.ao_params(),
         camera: OrbitCamera::framing(&ssrao_scene::builtin::default_scene(), args.width, args.height),
     };
@@ -283,6 +284,9 @@ impl Viewer {
             options.params = options.params.for_supersampling(height / scale, scale);
         }
         options.params = options.params.for_guard_band(&camera, &guarded);
+        if self.state.outline {
+            options.outline = ssrao_core::Outline::default_for(height / scale, self.bounds.1).scaled(scale);
+        }
         (guarded, options, guard)
     }
 
@@ -304,6 +308,7 @@ impl Viewer {
             stored_positions: true,
             per_vertex: self.state.per_vertex,
             colors: self.state.colors_enabled,
+            outline: ssrao_core::Outline::NONE,
         }
     }
 

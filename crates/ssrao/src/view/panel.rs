@@ -414,6 +414,10 @@ fn blur_and_shading(ui: &mut egui::Ui, viewer: &mut Viewer) {
             state.shading = mode.to_string();
             ui.checkbox(&mut state.colors_enabled, "colours")
                 .on_hover_text("Surface colours (off: white), the original viewer's texture toggle (t).");
+            ui.checkbox(&mut state.outline, "outlines").on_hover_text(
+                "Depth-aware silhouette lines where the surface steps away from the one behind it \
+                 (as render --outline).",
+            );
             ui.horizontal(|ui| {
                 ui.color_edit_button_rgb(&mut state.background)
                     .on_hover_text("Background colour of the view and of screenshots (as render --background).");

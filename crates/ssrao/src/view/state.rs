@@ -28,6 +28,9 @@ pub struct ViewState {
     /// Background colour, linear RGB (white in states saved before it was kept).
     #[serde(default = "white")]
     pub background: [f32; 3],
+    /// Silhouette outlines (as render --outline; off in states saved before they were kept).
+    #[serde(default)]
+    pub outline: bool,
 }
 
 fn white() -> [f32; 3] {
@@ -85,6 +88,7 @@ mod tests {
             },
             camera: OrbitCamera::framing(&scene, 640, 480),
             background: [0.0, 0.1, 0.2],
+            outline: true,
         };
         let text = state.to_toml().unwrap();
         assert!(text.contains("directions = 12"), "{text}");
@@ -94,6 +98,10 @@ mod tests {
         assert!(table.remove("background").is_some(), "{text}");
         let without = toml::to_string(&table).unwrap();
         assert_eq!(ViewState::from_toml(&without).unwrap().background, [1.0; 3]);
+        // ... and one saved before outlines were kept, without them.
+        assert!(table.remove("outline").is_some(), "{text}");
+        let without = toml::to_string(&table).unwrap();
+        assert!(!ViewState::from_toml(&without).unwrap().outline);
         let broken = text.replace("directions = 12", "directions = 0");
         assert!(ViewState::from_toml(&broken).unwrap_err().contains("directions"));
         assert!(ViewState::from_toml("not toml [").is_err());

@@ -197,3 +197,55 @@ pub fn check_golden_on(preset: &str, name: &str, backend: &str) {
     let dark = a.pixels().filter(|p| p[0] < 200).count();
     assert!(dark > 200, "{name}: the golden scene must show occlusion");
 }
+
+/// Crambin in `--style qutemol` at 320x240 on `backend`, compared with the committed golden
+/// `crambin-qutemol-320x240.png` (rendered on the CPU; SSRAO_BLESS=1 rewrites it there). The
+/// GPU's impostors may put an edge pixel's line a pixel off, so the check is on 98% of the
+/// channels and the mean. False where the GPU backend has no adapter outside CI.
+pub fn check_qutemol_golden(backend: &str) -> bool {
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/crambin-qutemol-320x240.png");
+    let dir = tempfile::tempdir().unwrap();
+    let crambin = data("molecules/1ejg_crambin.pdb");
+    let args = [
+        "render",
+        &crambin,
+        "--backend",
+        backend,
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--style",
+        "qutemol",
+        "-o",
+        "q.png",
+    ];
+    let out = ssrao(dir.path(), &args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if backend == "gpu" && stderr.contains("no GPU adapter") && std::env::var("CI").as_deref() != Ok("true") {
+        eprintln!("skipping: {stderr}");
+        return false;
+    }
+    assert!(out.status.success(), "{stderr}");
+    let rendered = dir.path().join("q.png");
+    if std::env::var_os("SSRAO_BLESS").is_some() && backend == "cpu" {
+        std::fs::copy(&rendered, &golden).unwrap();
+    }
+    let a = image::open(&rendered).unwrap().to_rgb8();
+    let b = image::open(&golden).expect("golden image present").to_rgb8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let diffs: Vec<i32> = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(&p, &q)| (p as i32 - q as i32).abs())
+        .collect();
+    let within = diffs.iter().filter(|&&d| d <= 8).count() as f64 / diffs.len() as f64;
+    let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+    assert!(
+        within >= 0.98 && mean < 2.0,
+        "{backend}: {:.2}% of channels within 8/255, mean {mean:.2}",
+        within * 100.0
+    );
+    true
+}

@@ -1,8 +1,8 @@
 // Pass 1 for volumes: ray marching to the isosurface in a 3D texture, on the back faces of the
 // volume's box. Twin of `ssrao_trace::intersect::isosurface` (march at half the smallest voxel
-// spacing, 12 bisection steps, normal = -gradient by central differences, or the box face's
-// where the volume is cut open there), with trilinear
-// interpolation done by hand (`Volume::sample`) so both sides read the same values.
+// spacing, 12 bisection steps, normal = -gradient by Sobel-weighted central differences, or the
+// box face's where the volume is cut open there), with trilinear interpolation done by hand
+// (`Volume::sample`) so both sides read the same values.
 
 // `VolumeUniforms` (generated from `ssrao_wgpu::uniforms::VolumeUniforms`).
 @group(1) @binding(0) var<uniform> volume: VolumeUniforms;
@@ -36,14 +36,29 @@ fn sample_volume(p: vec3<f32>) -> f32 {
     return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
 }
 
-// Volume::gradient
+// Volume::gradient: Sobel-weighted central differences from 27 trilinear samples.
 fn gradient(p: vec3<f32>) -> vec3<f32> {
     let h = volume.spacing;
-    return vec3<f32>(
-        (sample_volume(p + vec3<f32>(h.x, 0.0, 0.0)) - sample_volume(p - vec3<f32>(h.x, 0.0, 0.0))) / (2.0 * h.x),
-        (sample_volume(p + vec3<f32>(0.0, h.y, 0.0)) - sample_volume(p - vec3<f32>(0.0, h.y, 0.0))) / (2.0 * h.y),
-        (sample_volume(p + vec3<f32>(0.0, 0.0, h.z)) - sample_volume(p - vec3<f32>(0.0, 0.0, h.z))) / (2.0 * h.z),
-    );
+    var samples: array<f32, 27>; // [k][j][i] flattened: the field at p + (i - 1, j - 1, k - 1) voxels
+    for (var k = 0; k < 3; k++) {
+        for (var j = 0; j < 3; j++) {
+            for (var i = 0; i < 3; i++) {
+                let offset = vec3<f32>(f32(i) - 1.0, f32(j) - 1.0, f32(k) - 1.0);
+                samples[(k * 3 + j) * 3 + i] = sample_volume(p + offset * h);
+            }
+        }
+    }
+    let weights = array<f32, 3>(0.25, 0.5, 0.25);
+    var g = vec3<f32>(0.0);
+    for (var a = 0; a < 3; a++) {
+        for (var b = 0; b < 3; b++) {
+            let w = weights[a] * weights[b];
+            g.x += w * (samples[(a * 3 + b) * 3 + 2] - samples[(a * 3 + b) * 3]);
+            g.y += w * (samples[(a * 3 + 2) * 3 + b] - samples[a * 9 + b]);
+            g.z += w * (samples[(2 * 3 + a) * 3 + b] - samples[a * 3 + b]);
+        }
+    }
+    return g / (2.0 * h);
 }
 
 struct BoxVarying {

@@ -1,5 +1,8 @@
-// Pass 4: shading x AO. WGSL twin of `ssrao_core::shading` (shade_pixel, composite,
-// LightProbe::irradiance). Output is linear RGB; the host encodes it like the CPU path.
+// Pass 4: shading x AO, outlined. WGSL twin of `ssrao_core::shading` (shade_pixel, composite,
+// LightProbe::irradiance) and `ssrao_core::outline` (Outline::row_maxima, Outline::weights,
+// line_weight). Output is linear RGB; the host encodes it like the CPU path. With outlines on,
+// `outline_rows_main` runs first: each pixel's deepest depth along its row within the line's
+// width, which `main` takes the column maximum of.
 
 // `CompositeUniforms` (generated from `ssrao_wgpu::uniforms::CompositeUniforms`).
 @group(0) @binding(0) var<uniform> u: CompositeUniforms;
@@ -9,6 +12,8 @@
 @group(0) @binding(4) var albedo_tex: texture_2d<f32>;
 @group(0) @binding(5) var ao_tex: texture_2d<f32>;
 @group(0) @binding(6) var color_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(7) var rows_tex: texture_2d<f32>;                        // unused by outline_rows_main
+@group(0) @binding(8) var rows_out: texture_storage_2d<r32float, write>;     // outline_rows_main's
 
 // LightProbe::irradiance (Ramamoorthi & Hanrahan 2001, Eq. 13)
 fn irradiance(n: vec3<f32>) -> vec3<f32> {
@@ -55,6 +60,44 @@ fn shade(albedo: vec3<f32>, position: vec3<f32>, normal: vec3<f32>) -> vec3<f32>
     }
 }
 
+// outline::line_weight
+fn line_weight(step: f32, jump: f32) -> f32 {
+    if jump <= 0.0 {
+        return select(0.0, 1.0, step > 0.0);
+    }
+    return clamp(2.0 * step / jump - 1.0, 0.0, 1.0);
+}
+
+// Outline::row_maxima: the deepest depth along the row within the line's width, in the image
+// (the background: OUTLINE_BACKGROUND_DEPTH).
+@compute @workgroup_size(8, 8)
+fn outline_rows_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= u.width || id.y >= u.height {
+        return;
+    }
+    let reach = i32(u.outline_width);
+    let y = i32(id.y);
+    var deepest = 0.0;
+    for (var x = max(i32(id.x) - reach, 0); x <= min(i32(id.x) + reach, i32(u.width) - 1); x++) {
+        let d = textureLoad(depth_tex, vec2<i32>(x, y), 0).x;
+        deepest = max(deepest, select(OUTLINE_BACKGROUND_DEPTH, min(d, OUTLINE_BACKGROUND_DEPTH), is_covered(d)));
+    }
+    textureStore(rows_out, vec2<i32>(id.xy), vec4<f32>(deepest, 0.0, 0.0, 0.0));
+}
+
+// Outline::weights: the column maximum of the rows' maxima, the step to it weighted.
+fn outline_weight(p: vec2<i32>, here: f32) -> f32 {
+    if u.outline_width == 0u {
+        return 0.0;
+    }
+    let reach = i32(u.outline_width);
+    var deepest = 0.0;
+    for (var y = max(p.y - reach, 0); y <= min(p.y + reach, i32(u.height) - 1); y++) {
+        deepest = max(deepest, textureLoad(rows_tex, vec2<i32>(p.x, y), 0).x);
+    }
+    return line_weight(deepest - here, u.outline_jump);
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= u.width || id.y >= u.height {
@@ -69,7 +112,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             albedo = textureLoad(albedo_tex, p, 0).xyz;
         }
         let normal = textureLoad(normal_tex, p, 0).xyz;
-        color = shade(albedo, position_at(p, depth), normal) * textureLoad(ao_tex, p, 0).x;
+        let ink = 1.0 - outline_weight(p, depth);
+        color = shade(albedo, position_at(p, depth), normal) * textureLoad(ao_tex, p, 0).x * ink;
     }
     textureStore(color_out, p, vec4<f32>(color, 1.0));
 }
