@@ -75,7 +75,8 @@ fn normal_planes(values: &[f32], layout: NormalLayout, pixels: usize) -> [std::b
     }
 }
 
-/// The AO of one frame: its G-buffer from the arrays, the kernel, the blur.
+/// The AO of one frame: its G-buffer from the arrays, the kernel, the blur; and the warning
+/// where most of the given normals face away from the camera.
 fn frame_ao(
     depth: &[f32],
     normals: Option<(&[f32], NormalLayout)>,
@@ -83,7 +84,7 @@ fn frame_ao(
     conventions: &DepthConventions,
     params: &AoParams,
     blur: (Option<u32>, Option<f32>),
-) -> Result<Vec<f32>, String> {
+) -> Result<(Vec<f32>, Option<String>), String> {
     let pixels = width as usize * height as usize;
     let planes = normals.map(|(values, layout)| normal_planes(values, layout, pixels));
     let stored_depth = StoredImage {
@@ -103,7 +104,8 @@ fn frame_ao(
         .map_err(|e| e.replace("blur-depth-sigma", "blur_depth_sigma"))?
         .scaled(params.clamp_scale_for(height));
     let ao = compute_ao(&frame.gbuffer, &frame.camera, frame.bounding_radius, params).map_err(|e| e.to_string())?;
-    Ok(blur_ao(&ao, &frame.gbuffer, &blur).data)
+    let warning = frame.facing_warning(Spelling::Keywords);
+    Ok((blur_ao(&ao, &frame.gbuffer, &blur).data, warning))
 }
 
 fn depth_encoding(kind: Option<&str>) -> PyResult<(Option<DepthEncoding>, bool)> {
@@ -298,16 +300,28 @@ pub(crate) fn ao<'py>(
             })
         };
         match frames {
-            None => frame(0),
+            None => frame(0).map(|(values, warning)| (values, warning.into_iter().collect())),
             // Frames in parallel; each frame's kernel is parallel over rows as well.
             Some(n) => (0..n)
                 .into_par_iter()
-                .map(frame)
-                .collect::<Result<Vec<Vec<f32>>, String>>()
-                .map(|frames| frames.concat()),
+                .map(|i| frame(i).map(|(values, warning)| (values, warning.map(|w| format!("frame {i}: {w}")))))
+                .collect::<Result<Vec<_>, String>>()
+                .map(|frames| {
+                    let (values, warnings): (Vec<Vec<f32>>, Vec<Option<String>>) = frames.into_iter().unzip();
+                    (values.concat(), warnings.into_iter().flatten().collect::<Vec<String>>())
+                }),
         }
     });
-    let values = result.map_err(PyValueError::new_err)?;
+    let (values, warnings) = result.map_err(PyValueError::new_err)?;
+    // As `ssrao ao` prints it: normals mostly facing away are a convention mix-up, not an error.
+    if let Some(first) = warnings.first() {
+        let more = match warnings.len() {
+            1 => String::new(),
+            n => format!(" (and {} more frames)", n - 1),
+        };
+        let message = std::ffi::CString::new(format!("{first}{more}")).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 1)?;
+    }
     let array = numpy::PyArray1::from_vec(py, values);
     array.reshape(shape)
 }

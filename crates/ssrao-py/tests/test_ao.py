@@ -3,6 +3,7 @@
 import os
 import subprocess
 import threading
+import warnings
 import time
 from pathlib import Path
 
@@ -237,3 +238,16 @@ def test_another_python_thread_runs_while_ao_computes():
     during = [t for t in ticks if start < t < end]
     # With the GIL held the counter would not tick at all during the call.
     assert len(during) >= 5, (len(during), end - start)
+
+
+def test_normals_facing_away_warn_as_on_the_command_line(rendered):
+    depth, normal = rendered["depth"], rendered["normal"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the scene's own normals: no warning
+        ssrao.ao(depth, normal, fov=45.0)
+    # The same normals with z negated, as a left-handed renderer stores them.
+    flipped = normal * np.array([1.0, 1.0, -1.0], dtype=np.float32)
+    with pytest.warns(UserWarning, match=r"normals face away from the camera: check normal_space"):
+        ssrao.ao(depth, flipped, fov=45.0)
+    with pytest.warns(UserWarning, match=r"^frame 0: .*\(and 1 more frames\)"):
+        ssrao.ao(np.stack([depth, depth]), np.stack([flipped, flipped]), fov=45.0)

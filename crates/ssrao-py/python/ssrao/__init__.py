@@ -79,7 +79,9 @@ def ao(
     normal: optional (H, W, 3) or (3, H, W) (with a leading N for a batch), unit vectors in
         the camera's space (x right, y up, z toward the viewer) unless normal_space="world".
         Without it, normals are reconstructed from depth. A normal facing away from the eye
-        is turned toward it; one that is not a direction falls back to the depth's.
+        is turned toward it; one that is not a direction falls back to the depth's. Where most
+        normals face away (normal_space, camera_convention or a flip mixed up), a UserWarning
+        says so, as `ssrao ao` does.
     fov / focal_px / ortho_half_height: the projection of the camera that rendered the
         depth, exactly one: vertical field of view in degrees, vertical focal length in
         pixels (fy; the principal point at the image centre), or half the view height of an
