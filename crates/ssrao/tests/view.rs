@@ -463,6 +463,50 @@ fn viewer_buffers_match_the_headless_passes() {
     }
 }
 
+/// The AO view shows the background mid-grey (AO is white in the open, and the object's edge
+/// would vanish against a white background); its screenshot keeps the AO values, 1 off the
+/// object, as `render --pass ao` writes them.
+#[test]
+fn the_ao_view_shows_the_background_grey() {
+    let Some(display) = display() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--show",
+        "ao",
+        "--render-scale",
+        "1",
+        "--screenshot",
+        "shot.png",
+        "--window-screenshot",
+        "window.png",
+    ];
+    if !run_default_view(dir.path(), &display, &args) {
+        return;
+    }
+    let shot = image::open(dir.path().join("shot.png")).unwrap().to_luma8();
+    let window = image::open(dir.path().join("window.png")).unwrap().to_rgb8();
+    // At 320 x 240 the panel starts hidden: the window is the 3D view.
+    assert_eq!(window.dimensions(), shot.dimensions());
+    let (w, h) = shot.dimensions();
+    // The default scene leaves the frame's corners empty.
+    for (x, y) in [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1)] {
+        assert_eq!(shot.get_pixel(x, y)[0], 255, "({x}, {y}) of the screenshot");
+        let shown = window.get_pixel(x, y).0;
+        assert!(
+            shown.iter().all(|&v| (v as i32 - 128).abs() <= 1),
+            "({x}, {y}) of the window: {shown:?}"
+        );
+    }
+    // On the object the window shows the AO itself.
+    let covered = shot.pixels().filter(|p| p[0] < 250).count();
+    let same = shot
+        .pixels()
+        .zip(window.pixels())
+        .filter(|(a, b)| a[0] < 250 && (a[0] as i32 - b[0] as i32).abs() <= 2)
+        .count();
+    assert!(covered > 1000 && same * 100 >= covered * 99, "{same} of {covered}");
+}
+
 /// A screenshot at twice the window's size keeps the window's look: box-filtered back to the
 /// window's size, its AO matches `render --supersample 2` of the same camera (with a clamp that
 /// binds, so that the scaling of pixel lengths is what is tested).

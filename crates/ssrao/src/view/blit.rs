@@ -3,7 +3,7 @@
 //! `blit.wgsl`.
 
 use super::Shown;
-use ssrao_wgpu::layout::{u32_constants, GpuStruct};
+use ssrao_wgpu::layout::{f32_constants, u32_constants, GpuStruct};
 
 ssrao_wgpu::gpu_struct! {
     /// What the display pass reads (WGSL `u` in `blit.wgsl`).
@@ -33,9 +33,16 @@ ssrao_wgpu::gpu_enum! {
     }
 }
 
+/// The value (display-encoded) of the background in the AO view: mid-grey, against which both
+/// the open (white) and the occluded (dark) parts of the object stand out.
+pub(crate) const AO_VIEW_BACKGROUND: f32 = 0.5;
+
 /// The display pass's WGSL module.
 pub(crate) fn source() -> String {
-    u32_constants(SHOWN_CONSTANTS) + &BlitUniforms::wgsl() + include_str!("blit.wgsl")
+    u32_constants(SHOWN_CONSTANTS)
+        + &f32_constants(&[("AO_VIEW_BACKGROUND", AO_VIEW_BACKGROUND)])
+        + &BlitUniforms::wgsl()
+        + include_str!("blit.wgsl")
 }
 
 #[cfg(test)]

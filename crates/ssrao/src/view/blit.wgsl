@@ -1,6 +1,7 @@
 // The viewer's display pass: the buffer chosen in the panel, drawn into the 3D view (the window
 // right of the panel). Encodes exactly as the PNG writer does (shaded colour sRGB-encoded; AO,
-// depth and normals as stored values), so a window screenshot and `ssrao render` agree.
+// depth and normals as stored values), so a window screenshot and `ssrao render` agree (on the
+// covered pixels; the AO view's background is grey).
 
 // `BlitUniforms` and the SHOWN_* codes are generated from `view::blit` (ssrao_wgpu's layout).
 @group(0) @binding(0) var<uniform> u: BlitUniforms;
@@ -28,6 +29,11 @@ fn shown(p: vec2<i32>) -> vec4<f32> {
     let depth = textureLoad(depth_tex, p, 0).x;
     switch u.mode {
         case SHOWN_AO: {
+            // The background mid-grey: AO is 1 (white) in the open, which a white background
+            // would hide the object's silhouette in.
+            if depth <= 0.0 {
+                return vec4<f32>(AO_VIEW_BACKGROUND, AO_VIEW_BACKGROUND, AO_VIEW_BACKGROUND, 1.0);
+            }
             let a = textureLoad(ao_tex, p, 0).x;
             return vec4<f32>(a, a, a, 1.0);
         }

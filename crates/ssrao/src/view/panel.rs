@@ -245,7 +245,11 @@ fn view_section(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
         ui.horizontal(|ui| {
             for (shown, name, tip) in [
                 (Shown::Final, "final", "Shading x AO."),
-                (Shown::Ao, "AO", "Ambient accessibility alone (white = open)."),
+                (
+                    Shown::Ao,
+                    "AO",
+                    "Ambient accessibility alone (white = open), on a grey background.",
+                ),
                 (Shown::Depth, "depth", "Linear depth, near = white."),
                 (Shown::Normal, "normal", "View-space normals as colours."),
             ] {
