@@ -73,6 +73,16 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
                 return Ok(());
             };
             at += 8;
+            // Delimiters have a length of 0 (PS3.5 7.5); dicom-rs read one's nonzero length as a
+            // value to fill (a 468-byte fuzzed file took 4.2 GB).
+            if matches!(element, 0xE0DD | 0xE00D) && length != 0 {
+                return Err(LoadError::new(
+                    path,
+                    format!(
+                        "DICOM delimiter (FFFE,{element:04X}) at byte {start} has length {length}; a delimiter's is 0"
+                    ),
+                ));
+            }
             match element {
                 0xE0DD => in_fragments = false,
                 0xE00D => {}
@@ -553,6 +563,36 @@ mod tests {
             error.contains("(0028,0010)") && error.contains("a US value of undefined length"),
             "{error}"
         );
+    }
+
+    /// Found by the `dicom` fuzz target's hour-long run: encapsulated pixel data closed by a
+    /// sequence delimiter of length 0xFF000000, which dicom-rs filled (4.2 GB resident, 21 s).
+    #[test]
+    fn a_delimiter_with_a_length_is_refused() {
+        let input = include_bytes!("../../../../tests/data/dicom/fuzz-delimiter-length.bin");
+        let bytes = &input[input.iter().position(|&b| b == 0).unwrap() + 1..];
+        let error = check_element_lengths(Path::new("d.dcm"), bytes, 128)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("d.dcm") && error.contains("delimiter (FFFE,E0DD)") && error.contains("length 4278190080"),
+            "{error}"
+        );
+        // An item delimiter's length alike; of length 0, as the standard has it, both pass.
+        let mut item = vec![0x08, 0x00, 0x15, 0x11, b'S', b'Q', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF];
+        item.extend([0xFE, 0xFF, 0x00, 0xE0, 0xFF, 0xFF, 0xFF, 0xFF]);
+        let closed = |item_end: u32| {
+            let mut bytes = item.clone();
+            bytes.extend([0xFE, 0xFF, 0x0D, 0xE0]);
+            bytes.extend(item_end.to_le_bytes());
+            bytes.extend([0xFE, 0xFF, 0xDD, 0xE0, 0, 0, 0, 0]);
+            dicom("1.2.840.10008.1.2.1", &bytes)
+        };
+        assert!(check_element_lengths(Path::new("i.dcm"), &closed(16), 128)
+            .unwrap_err()
+            .to_string()
+            .contains("(FFFE,E00D)"));
+        assert!(check_element_lengths(Path::new("i.dcm"), &closed(0), 128).is_ok());
     }
 
     /// Found by the `dicom` fuzz target: a 1 KB file whose element claimed 4 GiB, which dicom-rs
