@@ -172,12 +172,20 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             // Only a sequence (or, implicitly, an unknown tag that may be one) and encapsulated
             // pixel data have an undefined length; dicom-rs reads one on any other value as a
             // claim of 4 GiB and reserves it (a 541-byte fuzzed file).
-            if !matches!(&value_vr, b"SQ" | b"UN" | b"OB" | b"OW") {
+            // Encapsulated data is the pixel data's alone: dicom-rs reads an undefined-length
+            // OB or OW of another tag otherwise (a 1.8 KB fuzzed file's (5FE0,0010) took 3.7 GB).
+            let pixel_data = (group, element) == (0x7FE0, 0x0010);
+            let allowed = match &value_vr {
+                b"SQ" | b"UN" => true,
+                b"OB" | b"OW" => pixel_data,
+                _ => false,
+            };
+            if !allowed {
                 return Err(LoadError::new(
                     path,
                     format!(
                         "DICOM element ({group:04X},{element:04X}) at byte {start}: a {} value of undefined length \
-                         (only sequences and encapsulated pixel data have one)",
+                         (only sequences and encapsulated pixel data (7FE0,0010) have one)",
                         String::from_utf8_lossy(&value_vr)
                     ),
                 ));
@@ -561,6 +569,23 @@ mod tests {
             .to_string();
         assert!(
             error.contains("(0028,0010)") && error.contains("a US value of undefined length"),
+            "{error}"
+        );
+    }
+
+    /// Found by the `dicom` fuzz target: an OB of undefined length on (5FE0,0010), not the pixel
+    /// data, which dicom-rs did not read as fragments (3.7 GB resident).
+    #[test]
+    fn encapsulated_data_outside_the_pixel_data_is_refused() {
+        let input = include_bytes!("../../../../tests/data/dicom/fuzz-undefined-ob.bin");
+        let bytes = &input[input.iter().position(|&b| b == 0).unwrap() + 1..];
+        let error = check_element_lengths(Path::new("o.dcm"), bytes, 128)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("o.dcm")
+                && error.contains("(5FE0,0010)")
+                && error.contains("a OB value of undefined length"),
             "{error}"
         );
     }
