@@ -4,6 +4,7 @@
 //! test checks those statements against `Preset::Default`.
 
 use crate::commands::ao::BuffersArgs;
+use crate::commands::bake::BakeArgs;
 use crate::commands::bench::BenchArgs;
 use crate::commands::eval::EvalArgs;
 use crate::commands::reference::ReferenceArgs;
@@ -41,6 +42,9 @@ pub enum Command {
     View(ViewerArgs),
     /// AO from another renderer's depth (and normal) images, on the CPU.
     Ao(BuffersArgs),
+    /// AO baked into a mesh's vertices or a molecule's atoms from many views (PLY, OBJ, GLB,
+    /// PDB B-factors, CSV).
+    Bake(BakeArgs),
 }
 
 #[cfg(test)]

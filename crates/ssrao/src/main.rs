@@ -1,6 +1,7 @@
 //! `ssrao`: screen-space ray-cast ambient occlusion from the command line.
 
 mod args;
+mod bake_files;
 mod cli;
 mod commands;
 mod common;
@@ -37,6 +38,7 @@ fn main() -> ExitCode {
         cli::Command::Bench(args) => commands::bench::run(&args),
         cli::Command::View(args) => view::run(&args),
         cli::Command::Ao(args) => commands::ao::run(&args),
+        cli::Command::Bake(args) => commands::bake::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -493,17 +493,23 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), WriteErr
         let _ = std::io::stdout().lock().write_all(text.as_bytes());
         return Ok(());
     }
+    write_bytes(path, text.as_bytes())?;
+    report!("  wrote {}", path.display());
+    Ok(())
+}
+
+/// Writes `bytes` to `path` whole or not at all: to a temporary sibling, then renamed into place
+/// (the target checked by [`check_outputs`] first).
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     check_outputs(&[path], &[])?;
     let tmp = temp_path(path);
-    let io = |source| WriteError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    if let Err(e) = fs::write(&tmp, text).and_then(|()| fs::rename(&tmp, path)) {
+    if let Err(source) = fs::write(&tmp, bytes).and_then(|()| fs::rename(&tmp, path)) {
         let _ = fs::remove_file(&tmp);
-        return Err(io(e));
+        return Err(WriteError::Io {
+            path: path.to_path_buf(),
+            source,
+        });
     }
-    report!("  wrote {}", path.display());
     Ok(())
 }
 

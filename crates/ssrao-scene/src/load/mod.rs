@@ -253,8 +253,9 @@ pub(crate) fn read_regular(path: &Path) -> Result<Vec<u8>, LoadError> {
     std::fs::read(path).map_err(|e| LoadError::new(path, format!("cannot read: {e}")))
 }
 
-/// Reads a whole regular file, decompressing gzip (by magic number, whatever the name).
-pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
+/// Reads a whole regular file, decompressing gzip (by magic number, whatever the name), as the
+/// loaders do.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
     let raw = read_regular(path)?;
     if raw.starts_with(&[0x1f, 0x8b]) {
         let mut out = Vec::new();

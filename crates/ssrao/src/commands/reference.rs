@@ -35,6 +35,13 @@ pub struct ReferenceArgs {
     /// Write 32-bit float OpenEXR instead of 8-bit PNG.
     #[arg(help_heading = "Reference and output", long)]
     pub exr: bool,
+    /// Per vertex instead of per pixel: cosine-weighted rays from every vertex of the meshes (or
+    /// from points on every atom's sphere), written as `ssrao bake` writes (-o .ply, .obj, .glb,
+    /// .pdb or .csv): the truth `ssrao eval --per-vertex` measures a bake against.
+    #[arg(help_heading = "Reference and output", long)]
+    pub per_vertex: bool,
+    #[command(flatten)]
+    pub atoms: crate::commands::bake::AtomSampleArgs,
 }
 
 pub(crate) fn progress(rows: u32, what: &str) -> ProgressBar {
@@ -62,6 +69,9 @@ pub(crate) fn map_reference_error(e: ssrao_trace::ReferenceError) -> CliError {
 
 /// Runs `ssrao reference`.
 pub fn run(args: &ReferenceArgs) -> Result<(), CliError> {
+    if args.per_vertex {
+        return run_per_vertex(args);
+    }
     let format = FileFormat::of(&args.output, args.exr).map_err(CliError::Parameter)?;
     check_outputs(&[&args.output], &args.scene.inputs())?;
     let scene = load_scene(&args.scene)?;
@@ -93,6 +103,37 @@ pub fn run(args: &ReferenceArgs) -> Result<(), CliError> {
         data: ImageData::Grey(ao.data),
     };
     write_all(&[image], format)?;
+    crate::output::wrote(&args.output);
+    Ok(())
+}
+
+/// Runs `ssrao reference --per-vertex`.
+fn run_per_vertex(args: &ReferenceArgs) -> Result<(), CliError> {
+    use crate::commands::bake::{reference, Target};
+    let format = crate::bake_files::BakeFormat::of(&args.output)
+        .map_err(|e| CliError::Parameter(format!("--per-vertex writes a mesh or molecule file: {e}")))?;
+    check_outputs(&[&args.output], &args.scene.inputs())?;
+    let scene = load_scene(&args.scene)?;
+    let input = args.scene.file.as_deref();
+    let what = input.map_or_else(|| scene.name.clone(), |p| p.display().to_string());
+    let target = Target::of(&scene, args.atoms.atom_samples, &what)?;
+    target.check_format(format, input, &args.output)?;
+    let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
+    let radius = reference_radius(args.radius_world, bounding_radius)?;
+    report!("ssrao reference --per-vertex: {what}: {}", target.describe());
+    report!(
+        "  world radius {radius}, {} rays per point, seed {}",
+        args.samples,
+        args.seed
+    );
+    let t = Instant::now();
+    let values = reference(&scene, &target, radius, args.samples, args.seed)?;
+    report!("  reference {:.1} s", ms(t.elapsed()) / 1000.0);
+    let comment = format!(
+        "ssrao reference: ray-traced ambient occlusion (1 open), {} rays a point, world radius {radius}",
+        args.samples
+    );
+    target.write(&scene, input, &values, format, &args.output, &comment)?;
     crate::output::wrote(&args.output);
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! world radius, for one parameter set or a sweep of them ([`sweep`]).
 
 mod estimate;
+mod per_vertex;
 mod sweep;
 
 use crate::args::{AoArgs, Backend, FrameArgs, SceneArgs, ViewArgs};
@@ -50,6 +51,13 @@ pub struct EvalArgs {
     /// With --sweep: plot MAE against milliseconds to this SVG file.
     #[arg(help_heading = "Evaluation and output", long)]
     pub plot: Option<PathBuf>,
+    /// Per vertex instead of per pixel: `ssrao bake` (the views below) against
+    /// `ssrao reference --per-vertex` on the same vertices (or atoms), MAE, RMSE and bias over
+    /// them; writes only --json.
+    #[arg(help_heading = "Evaluation and output", long, conflicts_with_all = ["sweep", "plot"])]
+    pub per_vertex: bool,
+    #[command(flatten)]
+    pub bake: crate::commands::bake::BakeViewArgs,
 }
 
 /// Signed error as colour: red where the estimate is darker than the truth, blue where it is
@@ -88,6 +96,9 @@ fn image_paths(args: &EvalArgs) -> [PathBuf; 2] {
 /// Runs `ssrao eval`.
 pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     crate::output::reserve_stdout_for(args.json.as_deref());
+    if args.per_vertex {
+        return per_vertex::run(args);
+    }
     let images = image_paths(args);
     let outputs: Vec<&std::path::Path> = (if args.sweep { &[] } else { &images[..] })
         .iter()
