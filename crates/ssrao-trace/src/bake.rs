@@ -6,7 +6,7 @@
 //! (`n · d > 0`) and the G-buffer's depth at its pixel is not nearer than its own by more than the
 //! depth a surface at its slope spans in a pixel (or the pixel is background). Per point:
 //!
-//! - [`BakeMode::Local`]: the mean of the screen-space AO at the point (the kernel's per-vertex
+//! - [`BakeMode::Screen`]: the mean of the screen-space AO at the point (the kernel's per-vertex
 //!   variant on that view's G-buffer, the same quantity as a rendered frame, within the world
 //!   radius of the parameters) over the views that see it, each weighted by `n · d`, so the views
 //!   that see the point face-on, where the screen-space estimate is best, count the most;
@@ -14,8 +14,9 @@
 //!   which for evenly spread views estimates `(1/π) ∫ V(ω) cos θ dω` from outside the scene (no
 //!   radius): [`crate::reference_points`] with a radius past the scene is its truth.
 //!
-//! A point no view sees (inside geometry, or deep in a cavity) gets 0 and is counted in
-//! [`Baked::unseen`]. Views run one after another, each parallel over its rows and points, so the
+//! In `Screen` mode a point no view sees (inside geometry, or deep in a cavity) gets 0 and is
+//! counted in [`Baked::unseen`]; the other modes answer every facing direction, so such a point
+//! has its value (0 unless it is open within the radius). Views run one after another, each parallel over its rows and points, so the
 //! memory is one view's G-buffer (40 bytes a pixel) and about 40 bytes a point.
 
 use crate::gbuffer::render_gbuffer_with;
@@ -28,8 +29,14 @@ use ssrao_core::{AoError, AoKernel, AoParams, Camera, Projection};
 /// What a bake reads each point's value from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BakeMode {
-    /// Screen-space AO within the world radius (as `ssrao render`), averaged over the views.
+    /// AO within the world radius, the reference's quantity, with the views' directions as the
+    /// hemisphere's rays: a facing view's direction is open when nothing lies within the radius
+    /// towards its eye (the G-buffer's depth says so for most points; a ray decides where the
+    /// surface it shows lies past the radius).
     Local,
+    /// The kernel's screen-space AO at the point (the per-vertex variant, the estimator and
+    /// radius of `ssrao render`), averaged over the views that see it.
+    Screen,
     /// The cosine-weighted fraction of directions from which the point is seen (no radius).
     Visibility,
 }
@@ -43,7 +50,7 @@ pub struct BakeParams {
     pub resolution: u32,
     /// What each view contributes.
     pub mode: BakeMode,
-    /// The AO estimator's parameters ([`BakeMode::Local`]).
+    /// The AO estimator's parameters ([`BakeMode::Screen`]).
     pub ao: AoParams,
 }
 
@@ -157,6 +164,34 @@ pub fn bake_points(
                 });
             }
             BakeMode::Local => {
+                let BakeParams { ao, .. } = params;
+                let radius = match ao.radius {
+                    ssrao_core::RadiusMode::World(radius) => radius,
+                    ssrao_core::RadiusMode::ObjectFraction(fraction) => fraction * framing_radius,
+                    ssrao_core::RadiusMode::ViewFraction(_) => 0.1 * framing_radius,
+                };
+                sums.par_iter_mut().zip(&seen).for_each(|(sum, sight)| {
+                    let Some(sight) = sight else {
+                        return;
+                    };
+                    // The surface the pixel shows lies `behind` towards the eye: within the
+                    // radius it closes the direction; past it, a ray within the radius decides.
+                    let open = sight.visible
+                        || (sight.behind > radius && {
+                            let epsilon = 1e-4 * sight.world.abs().max_element().max(radius);
+                            let ray = crate::intersect::Ray {
+                                origin: sight.world + direction * epsilon,
+                                dir: direction,
+                            };
+                            !tracer.occluded(&ray, epsilon, radius)
+                        });
+                    sum[1] += sight.cos;
+                    if open {
+                        sum[0] += sight.cos;
+                    }
+                });
+            }
+            BakeMode::Screen => {
                 let (indices, view_points): (Vec<u32>, Vec<(Vec3, Vec3)>) = seen
                     .iter()
                     .enumerate()
@@ -177,13 +212,9 @@ pub fn bake_points(
             bar.inc(1);
         }
     }
-    let seen: Vec<bool> = sums
-        .iter()
-        .map(|&[sum, weight]| match params.mode {
-            BakeMode::Local => weight > 0.0,
-            BakeMode::Visibility => sum > 0.0,
-        })
-        .collect();
+    // `Screen` weighs the views that see a point, the others every view it faces: there a point
+    // no view sees has its answer, 0.
+    let seen: Vec<bool> = sums.iter().map(|&[_, weight]| weight > 0.0).collect();
     let values = sums
         .iter()
         .zip(&seen)
@@ -204,6 +235,10 @@ struct Sight {
     cos: f32,
     /// Nothing in front of it at its pixel.
     visible: bool,
+    /// How far behind the surface its pixel shows it lies (0 when visible).
+    behind: f32,
+    /// World-space position.
+    world: Vec3,
 }
 
 /// Per point, how `camera` (orthographic, looking along `-direction`) sees it: `None` where it
@@ -236,18 +271,25 @@ fn seen_from(
             let px = ((clip.x / clip.w + 1.0) * 0.5 * width).floor();
             let py = ((1.0 - clip.y / clip.w) * 0.5 * height).floor();
             let inside = px >= 0.0 && py >= 0.0 && px < width && py < height;
+            let index = py as usize * camera.width as usize + px as usize;
+            let nearest = if inside { gbuffer.depth[index] } else { f32::INFINITY };
+            let behind = (depth - nearest).max(0.0);
             let visible = inside && depth >= camera.near && depth <= camera.far && {
-                let nearest = gbuffer.depth[py as usize * camera.width as usize + px as usize];
                 // The pixel's ray meets a plane through the point at most half a pixel diagonal
                 // from it, `0.71 pixel x tan` deeper or nearer, half a pixel more for curvature.
-                // In front of what the pixel shows, the point is seen; farther behind than that
-                // band, hidden; within it (the far half of its pixel, grazing views, parts that
-                // pass through each other, thin gaps) a ray from the point towards the eye
-                // decides. (Seeing points a quarter pixel behind without a ray lit the junctions
-                // of the teddy bear's parts: 0.036 MAE against 0.033.)
+                // In front of what the pixel shows, or on its tangent plane to a tenth of a
+                // pixel (the same surface, tilted), the point is seen; farther behind than that
+                // band, hidden; within it (grazing views, parts that pass through each other,
+                // thin gaps) a ray from the point towards the eye decides. (Seeing points a
+                // quarter pixel behind without a ray lit the junctions of the teddy bear's
+                // parts.)
                 let tan = ((1.0 - cos * cos).max(0.0).sqrt() / cos).min(8.0);
-                let behind = depth - nearest;
+                let on_plane = || {
+                    let shown = gbuffer.position_at(camera, px as u32, py as u32);
+                    (position - shown).dot(gbuffer.normal[index]) >= -0.1 * pixel
+                };
                 behind <= 0.0
+                    || on_plane()
                     || (behind <= pixel * (0.5 + 0.75 * tan) && {
                         let epsilon = 1e-4 * world.abs().max_element().max(half_height);
                         let ray = crate::intersect::Ray {
@@ -262,6 +304,8 @@ fn seen_from(
                 normal,
                 cos,
                 visible,
+                behind: if visible { 0.0 } else { behind },
+                world,
             })
         })
         .collect()
@@ -285,10 +329,11 @@ fn escapes(tracer: &Tracer<'_>, p: Vec3, n: Vec3, reach: f32) -> bool {
 
 /// `points` with each normal that faces into a closed solid turned to the side that is open: a
 /// point from which no ray along its normal's side leaves the scene but some along the other
-/// side do (a mesh wound inside out in places, as files without normals often are). A point
-/// enclosed on both sides (inside a closed cavity, or inside a solid) and one open on its own
-/// side (a plane's top under a sphere, however occluded) keeps its normal. Returns the points and
-/// how many were turned.
+/// side do (a mesh wound inside out in places, as files without normals often are; also the
+/// inside of a closed room, which views from outside see only from behind). A point enclosed on
+/// both sides (inside a closed cavity, or inside a solid) and one open on its own side (a plane's
+/// top under a sphere, however occluded) keeps its normal. Returns the points and how many were
+/// turned.
 pub fn orient_points(tracer: &Tracer<'_>, points: &[(Vec3, Vec3)]) -> (Vec<(Vec3, Vec3)>, usize) {
     let reach = 2.0 * tracer.scene().bounding_sphere().map_or(1.0, |(_, r)| r);
     let oriented: Vec<(Vec3, Vec3, bool)> = points

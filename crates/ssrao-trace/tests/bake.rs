@@ -45,7 +45,7 @@ fn visibility_under_a_sphere_matches_the_closed_form() {
 }
 
 #[test]
-fn local_bake_follows_the_reference_at_points() {
+fn screen_bake_follows_the_reference_at_points() {
     let scene = sphere_on_plane();
     let tracer = Tracer::new(&scene);
     // The plane's points and points on the sphere's lower half, where it faces the plane.
@@ -62,7 +62,7 @@ fn local_bake_follows_the_reference_at_points() {
     let params = BakeParams {
         views: 256,
         resolution: 256,
-        mode: BakeMode::Local,
+        mode: BakeMode::Screen,
         ao: AoParams {
             radius: RadiusMode::World(radius),
             max_radius_px: ssrao_core::params::WORLD_RADIUS_CLAMP,
@@ -101,34 +101,88 @@ fn local_bake_follows_the_reference_at_points() {
 }
 
 #[test]
-fn a_point_inside_geometry_is_unseen_and_dark() {
+fn local_bake_matches_the_reference_at_points() {
+    // The views' directions as the hemisphere's rays: the reference's own quantity, so it comes
+    // within the sampling error of both (512 views, 4096 rays), under the sphere and on it.
     let scene = sphere_on_plane();
     let tracer = Tracer::new(&scene);
-    let points = [(Vec3::new(0.0, 1.0, 0.0), Vec3::Y), (Vec3::new(3.0, 0.0, 0.0), Vec3::Y)];
-    for mode in [BakeMode::Local, BakeMode::Visibility] {
-        let params = BakeParams {
-            views: 64,
-            resolution: 128,
-            mode,
-            ao: AoParams::default(),
-        };
-        let baked = bake_points(&tracer, &points, &params, None).unwrap();
-        assert_eq!(baked.unseen, 1, "{mode:?}");
-        assert_eq!(baked.values[0], 0.0);
-        assert!(baked.values[1] > 0.8, "{mode:?}: {}", baked.values[1]);
+    let mut points = plane_points();
+    for n in [
+        Vec3::new(1.0, -0.5, 0.0),
+        Vec3::new(0.0, -0.8, 1.0),
+        Vec3::new(-1.0, -0.2, -1.0),
+    ] {
+        let n = n.normalize();
+        points.push((Vec3::Y + n, n));
     }
+    let radius = 1.0;
+    let params = BakeParams {
+        views: 512,
+        resolution: 256,
+        mode: BakeMode::Local,
+        ao: AoParams {
+            radius: RadiusMode::World(radius),
+            ..AoParams::default()
+        },
+    };
+    let baked = bake_points(&tracer, &points, &params, None).unwrap();
     let reference = reference_points(
         &tracer,
         &points,
         &ReferenceParams {
-            radius: 1.0,
-            samples: 64,
+            radius,
+            samples: 4096,
             seed: 1,
         },
         None,
     )
     .unwrap();
-    assert_eq!(reference[0], 0.0);
+    for ((p, a), b) in points.iter().zip(&baked.values).zip(&reference) {
+        assert!((a - b).abs() < 0.03, "at {}: baked {a}, reference {b}", p.0);
+    }
+    // The plane's points in the open, past the radius from the sphere, are open.
+    assert!(baked.values[16..20].iter().all(|&v| v == 1.0));
+}
+
+#[test]
+fn a_point_inside_geometry_has_each_modes_answer() {
+    // The sphere's centre, a unit from its surface, and a point of the open plane.
+    let scene = sphere_on_plane();
+    let tracer = Tracer::new(&scene);
+    let points = [(Vec3::new(0.0, 1.0, 0.0), Vec3::Y), (Vec3::new(3.0, 0.0, 0.0), Vec3::Y)];
+    let reference = |radius| {
+        let params = ReferenceParams {
+            radius,
+            samples: 64,
+            seed: 1,
+        };
+        reference_points(&tracer, &points, &params, None).unwrap()
+    };
+    for (mode, radius, centre) in [
+        // Nothing lies within half a unit of the centre: open, as the reference says.
+        (BakeMode::Local, 0.5, reference(0.5)[0]),
+        // Everything past it does.
+        (BakeMode::Local, 2.0, reference(2.0)[0]),
+        // No view sees the centre: the screen-space mode has no value for it (0, counted).
+        (BakeMode::Screen, 0.5, 0.0),
+        // Nor is it seen from any direction.
+        (BakeMode::Visibility, 0.5, 0.0),
+    ] {
+        let params = BakeParams {
+            views: 64,
+            resolution: 128,
+            mode,
+            ao: AoParams {
+                radius: RadiusMode::World(radius),
+                ..AoParams::default()
+            },
+        };
+        let baked = bake_points(&tracer, &points, &params, None).unwrap();
+        assert_eq!(baked.unseen, usize::from(mode == BakeMode::Screen), "{mode:?}");
+        assert_eq!(baked.values[0], centre, "{mode:?} within {radius}");
+        assert!(baked.values[1] > 0.8, "{mode:?}: {}", baked.values[1]);
+    }
+    assert_eq!((reference(0.5)[0], reference(2.0)[0]), (1.0, 0.0));
 }
 
 #[test]
@@ -138,7 +192,7 @@ fn bad_settings_are_refused() {
     let params = BakeParams {
         views: 0,
         resolution: 128,
-        mode: BakeMode::Local,
+        mode: BakeMode::Screen,
         ao: AoParams::default(),
     };
     assert!(bake_points(&tracer, &[], &params, None).is_err());

@@ -170,14 +170,19 @@ fn reference_and_eval_per_vertex_measure_a_bake() {
     ];
     let out = ssrao_ok(dir.path(), &args);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    // Measured 0.050 and +0.027 (the default bake's 0.033 and +0.018 are in BENCHMARKS.md).
+    // Measured 0.029 and +0.015 with these few small views and rays (the default bake's figures
+    // are in BENCHMARKS.md).
     let mae = json["mae"].as_f64().unwrap();
-    assert!(mae > 0.01 && mae < 0.07, "MAE {mae}");
-    assert!(json["bias"].as_f64().unwrap().abs() < 0.04, "{json}");
-    assert_eq!(
-        json["points"].as_u64().unwrap() + json["unseen"].as_u64().unwrap(),
-        truth.len() as u64
-    );
+    assert!(mae > 0.01 && mae < 0.045, "MAE {mae}");
+    assert!(json["bias"].as_f64().unwrap().abs() < 0.03, "{json}");
+    // The local mode answers every vertex: none is left out.
+    assert_eq!(json["unseen"].as_u64(), Some(0));
+    assert_eq!(json["points"].as_u64().unwrap(), truth.len() as u64);
+    // The screen-space mode has no value for the vertices no view sees (inside the bear).
+    let screen = ssrao_ok(dir.path(), &[&args[..], &["--mode", "screen"]].concat());
+    let screen: serde_json::Value = serde_json::from_slice(&screen.stdout).unwrap();
+    assert!(screen["unseen"].as_u64().unwrap() > 1000, "{screen}");
+    assert!(screen["mae"].as_f64().unwrap() > mae, "{screen}");
     assert!(
         files_in(dir.path()).len() == 1,
         "eval --per-vertex writes nothing but --json"

@@ -22,8 +22,11 @@ use std::time::Instant;
 /// What a bake reads each vertex's value from (`--mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ModeArg {
-    /// Screen-space AO within the world radius, as `ssrao render` (averaged over the views).
+    /// AO within the world radius (the quantity `ssrao render` estimates and the reference
+    /// traces), the views' directions as its rays.
     Local,
+    /// The screen-space estimate of `ssrao render` at each vertex, averaged over the views.
+    Screen,
     /// The cosine-weighted fraction of directions from which the vertex is seen, no radius
     /// (MeshLab's ambient occlusion filter).
     Visibility,
@@ -32,8 +35,9 @@ pub enum ModeArg {
 impl ModeArg {
     fn mode(self) -> BakeMode {
         match self {
-            ModeArg::Local => BakeMode::Local,
+            ModeArg::Screen => BakeMode::Screen,
             ModeArg::Visibility => BakeMode::Visibility,
+            ModeArg::Local => BakeMode::Local,
         }
     }
 }
@@ -48,9 +52,10 @@ pub struct BakeViewArgs {
     /// Pixels on each side of each view's orthographic G-buffer, 16 to 2896.
     #[arg(long, default_value_t = 512)]
     pub view_size: u32,
-    /// local: screen-space AO within the world radius (the quantity `ssrao render` shows);
-    /// visibility: the cosine-weighted fraction of directions from which a vertex is seen from
-    /// outside, with no radius (MeshLab's filter).
+    /// local: AO within the world radius (what `ssrao render` estimates and the reference
+    /// traces), each view's direction open or closed within it; screen: `render`'s screen-space
+    /// estimate at each vertex averaged over the views that see it; visibility: the
+    /// cosine-weighted fraction of directions from which a vertex is seen, no radius (MeshLab's).
     #[arg(long, value_enum, default_value = "local")]
     pub mode: ModeArg,
     #[command(flatten)]
@@ -96,6 +101,8 @@ pub enum TargetKind {
     Vertices {
         /// Triangles of the merged mesh.
         triangles: Vec<[u32; 3]>,
+        /// The normals as loaded (the files keep them; the bake may use the other side).
+        normals: Vec<Vec3>,
         /// Vertices whose normals faced into the solid and were turned
         /// ([`ssrao_trace::orient_points`]).
         turned: usize,
@@ -110,7 +117,8 @@ pub enum TargetKind {
 impl Target {
     /// The points of `scene` to bake: its meshes' vertices, or else samples of its spheres'
     /// surfaces (`atom_samples` each).
-    pub fn of(scene: &Scene, atom_samples: u32, what: &str) -> Result<Target, CliError> {
+    pub fn of(tracer: &Tracer<'_>, atom_samples: u32, what: &str) -> Result<Target, CliError> {
+        let scene = tracer.scene();
         if !(1..=1024).contains(&atom_samples) {
             return Err(CliError::Parameter(format!(
                 "--atom-samples must be 1 to 1024, got {atom_samples}"
@@ -138,10 +146,15 @@ impl Target {
                     .collect();
                 triangles.extend(mesh.triangles.iter().map(|t| t.map(|i| welded[i as usize])));
             }
-            let (points, turned) = ssrao_trace::orient_points(&Tracer::new(scene), &points);
+            let normals = points.iter().map(|&(_, n)| n).collect();
+            let (points, turned) = ssrao_trace::orient_points(tracer, &points);
             return Ok(Target {
                 points,
-                kind: TargetKind::Vertices { triangles, turned },
+                kind: TargetKind::Vertices {
+                    triangles,
+                    normals,
+                    turned,
+                },
             });
         }
         if !scene.spheres.is_empty() {
@@ -171,9 +184,9 @@ impl Target {
     /// What the values are given to, in words.
     pub fn describe(&self) -> String {
         match &self.kind {
-            TargetKind::Vertices { triangles, turned } => {
+            TargetKind::Vertices { triangles, turned, .. } => {
                 let turned = if *turned > 0 {
-                    format!(" ({turned} normals facing into the solid, open only behind, turned)")
+                    format!(" ({turned} open only behind their normal, an inside-out surface: baked on that side)")
                 } else {
                     String::new()
                 };
@@ -232,10 +245,10 @@ impl Target {
     ) -> Result<(), CliError> {
         let to_file = |p: Vec3| (p.as_dvec3() + scene.offset).as_vec3();
         let bytes = match (&self.kind, format) {
-            (TargetKind::Vertices { triangles, .. }, BakeFormat::Mesh(mesh_format)) => {
+            (TargetKind::Vertices { triangles, normals, .. }, BakeFormat::Mesh(mesh_format)) => {
                 let mesh = BakedMesh {
                     positions: self.points.iter().map(|&(p, _)| to_file(p)).collect(),
-                    normals: self.points.iter().map(|&(_, n)| n.normalize_or_zero()).collect(),
+                    normals: normals.iter().map(|n| n.normalize_or_zero()).collect(),
                     triangles: triangles.clone(),
                     ao: values.to_vec(),
                 };
@@ -349,10 +362,9 @@ pub fn progress(count: u64, what: &str, unit: &str) -> ProgressBar {
 
 /// Bakes `target` with `params`, with a progress bar: per vertex or atom its value, and whether
 /// some view saw it (an atom counts as seen: its buried points are dark by definition).
-pub fn bake(scene: &Scene, target: &Target, params: &BakeParams) -> Result<(Vec<f32>, Vec<bool>), CliError> {
-    let tracer = Tracer::new(scene);
+pub fn bake(tracer: &Tracer<'_>, target: &Target, params: &BakeParams) -> Result<(Vec<f32>, Vec<bool>), CliError> {
     let bar = progress(params.views as u64, "bake", "views");
-    let baked = bake_points(&tracer, &target.points, params, Some(&bar)).map_err(|e| match e {
+    let baked = bake_points(tracer, &target.points, params, Some(&bar)).map_err(|e| match e {
         ssrao_trace::BakeError::Ao(e) => CliError::Ao(e),
         other => CliError::Parameter(other.to_string()),
     })?;
@@ -373,12 +385,17 @@ pub fn bake(scene: &Scene, target: &Target, params: &BakeParams) -> Result<(Vec<
 
 /// The ray-traced truth of `target` within the world `radius` (`samples` rays a point), per
 /// vertex or per atom, with a progress bar.
-pub fn reference(scene: &Scene, target: &Target, radius: f32, samples: u32, seed: u64) -> Result<Vec<f32>, CliError> {
-    let tracer = Tracer::new(scene);
+pub fn reference(
+    tracer: &Tracer<'_>,
+    target: &Target,
+    radius: f32,
+    samples: u32,
+    seed: u64,
+) -> Result<Vec<f32>, CliError> {
     let chunks = target.points.len().div_ceil(ssrao_trace::reference::POINT_CHUNK);
     let bar = progress(chunks as u64, "reference AO", "blocks of 4096 points");
     let params = ssrao_trace::ReferenceParams { radius, samples, seed };
-    let values = ssrao_trace::reference_points(&tracer, &target.points, &params, Some(&bar))
+    let values = ssrao_trace::reference_points(tracer, &target.points, &params, Some(&bar))
         .map_err(crate::commands::reference::map_reference_error)?;
     bar.finish_and_clear();
     Ok(target.per_item(&values))
@@ -397,7 +414,8 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let scene = load_scene(&args.scene)?;
     let input = args.scene.file.as_deref();
     let what = input.map_or_else(|| scene.name.clone(), |p| p.display().to_string());
-    let target = Target::of(&scene, args.bake.atoms.atom_samples, &what)?;
+    let tracer = Tracer::new(&scene);
+    let target = Target::of(&tracer, args.bake.atoms.atom_samples, &what)?;
     target.check_format(format, input, &args.output)?;
     let (params, radius) = bake_params(&args.ao, &args.bake, &scene)?;
     report!("ssrao bake: {what}: {}", target.describe());
@@ -408,15 +426,16 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
         params.resolution,
         mode_name(params.mode),
         match params.mode {
-            BakeMode::Local => format!(
+            BakeMode::Screen => format!(
                 "world radius {radius}, {}",
                 crate::common::describe_params(args.ao.preset, &params.ao)
             ),
+            BakeMode::Local => format!("world radius {radius}"),
             BakeMode::Visibility => "no radius".into(),
         }
     );
     let t = Instant::now();
-    let (values, _) = bake(&scene, &target, &params)?;
+    let (values, _) = bake(&tracer, &target, &params)?;
     let mean = values.iter().sum::<f32>() / values.len().max(1) as f32;
     report!("  baked in {:.1} s, mean AO {mean:.3}", ms(t.elapsed()) / 1000.0);
     let comment = format!(
@@ -424,7 +443,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
         params.views,
         mode_name(params.mode),
         match params.mode {
-            BakeMode::Local => format!(", world radius {radius}"),
+            BakeMode::Screen | BakeMode::Local => format!(", world radius {radius}"),
             BakeMode::Visibility => String::new(),
         }
     );
@@ -436,7 +455,8 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
 /// The mode's name on the command line.
 pub fn mode_name(mode: BakeMode) -> &'static str {
     match mode {
-        BakeMode::Local => "local",
+        BakeMode::Screen => "screen",
         BakeMode::Visibility => "visibility",
+        BakeMode::Local => "local",
     }
 }

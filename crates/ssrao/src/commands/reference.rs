@@ -116,7 +116,8 @@ fn run_per_vertex(args: &ReferenceArgs) -> Result<(), CliError> {
     let scene = load_scene(&args.scene)?;
     let input = args.scene.file.as_deref();
     let what = input.map_or_else(|| scene.name.clone(), |p| p.display().to_string());
-    let target = Target::of(&scene, args.atoms.atom_samples, &what)?;
+    let tracer = Tracer::new(&scene);
+    let target = Target::of(&tracer, args.atoms.atom_samples, &what)?;
     target.check_format(format, input, &args.output)?;
     let (_, bounding_radius) = scene.framing_sphere().unwrap_or_default();
     let radius = reference_radius(args.radius_world, bounding_radius)?;
@@ -127,7 +128,7 @@ fn run_per_vertex(args: &ReferenceArgs) -> Result<(), CliError> {
         args.seed
     );
     let t = Instant::now();
-    let values = reference(&scene, &target, radius, args.samples, args.seed)?;
+    let values = reference(&tracer, &target, radius, args.samples, args.seed)?;
     report!("  reference {:.1} s", ms(t.elapsed()) / 1000.0);
     let comment = format!(
         "ssrao reference: ray-traced ambient occlusion (1 open), {} rays a point, world radius {radius}",

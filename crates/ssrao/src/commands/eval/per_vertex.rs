@@ -20,10 +20,11 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         .file
         .as_deref()
         .map_or_else(|| scene.name.clone(), |p| p.display().to_string());
-    let target = Target::of(&scene, args.bake.atoms.atom_samples, &what)?;
+    let tracer = ssrao_trace::Tracer::new(&scene);
+    let target = Target::of(&tracer, args.bake.atoms.atom_samples, &what)?;
     let (params, radius) = bake_params(&args.ao, &args.bake, &scene)?;
     let reference_radius = match params.mode {
-        BakeMode::Local => radius,
+        BakeMode::Screen | BakeMode::Local => radius,
         BakeMode::Visibility => visibility_radius(&scene),
     };
     report!("ssrao eval --per-vertex: {what}: {}", target.describe());
@@ -36,10 +37,10 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         args.samples
     );
     let t = Instant::now();
-    let (baked, seen) = bake(&scene, &target, &params)?;
+    let (baked, seen) = bake(&tracer, &target, &params)?;
     let bake_s = ms(t.elapsed()) / 1000.0;
     let t = Instant::now();
-    let truth = reference(&scene, &target, reference_radius, args.samples, args.seed)?;
+    let truth = reference(&tracer, &target, reference_radius, args.samples, args.seed)?;
     let reference_s = ms(t.elapsed()) / 1000.0;
     // Vertices no view sees (inside the solid, in closed cavities) are measured apart: they
     // show in no image, and the views cannot know their value.
