@@ -46,6 +46,9 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
         })
     };
     let (mut at, mut implicit, mut in_fragments) = (mark + 4, false, false);
+    // Where a sequence (or encapsulated pixel data) just entered began: its value must open
+    // with an item or a delimiter.
+    let mut item_due: Option<usize> = None;
     // The data set's byte order, and whether the walk is past the meta group.
     let (mut big_endian_syntax, mut in_meta) = (false, true);
     loop {
@@ -56,6 +59,18 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             break;
         };
         let start = at;
+        // A sequence's value is items (PS3.5 7.5; an undefined-length UN is one, 6.2.2):
+        // dicom-rs reads anything else there as elements of its own guessing (a 575-byte fuzzed
+        // file's string claimed 3 GB).
+        if let Some(sequence) = item_due.take().filter(|_| group != 0xFFFE) {
+            return Err(LoadError::new(
+                path,
+                format!(
+                    "DICOM sequence at byte {sequence}: its value opens with ({group:04X},{element:04X}) at byte \
+                     {start}, not an item (FFFE,E000)"
+                ),
+            ));
+        }
         if group == 0x0000 {
             // The command group belongs to network messages, never to a file (PS3.10 7.1);
             // dicom-rs reads it apart from the data set around it, so the walk cannot follow
@@ -193,6 +208,7 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
             // A sequence (walked into), or encapsulated pixel data: fragments up to the
             // sequence delimiter.
             in_fragments = &vr != b"SQ" && !(implicit && group != 0x0002);
+            item_due = Some(start);
             continue;
         }
         if length as usize > bytes.len() - at {
@@ -224,6 +240,8 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
         }
         if &vr != b"SQ" {
             at += length as usize;
+        } else if length > 0 {
+            item_due = Some(start);
         }
     }
     Ok(())
@@ -684,6 +702,21 @@ mod tests {
         let error = check_element_lengths(Path::new("r.dcm"), &dicom("1.2.840.10008.1.2", &odd_rows), 128).unwrap_err();
         assert!(error.to_string().contains("a US value of 3 bytes"), "{error}");
         check_element_lengths(Path::new("r.dcm"), &dicom("1.2.840.10008.1.2", &odd_rows[11..]), 128).unwrap();
+        // Found by the hour-long run: under implicit VR, an unknown tag of undefined length
+        // (taken as a sequence) holding not an item but another element; dicom-rs read on into a
+        // string of 3 GB. A 575-byte file.
+        let mut not_item = vec![0xFF, 0x63, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF];
+        not_item.extend([0xFF, 0xFF, 0xFF, 0xFF, 0x10, 0, 0, 0]);
+        not_item.extend([0; 16]);
+        let error = check_element_lengths(Path::new("n.dcm"), &dicom("1.2.840.10008.1.2", &not_item), 128).unwrap_err();
+        assert!(
+            error.to_string().contains("opens with (FFFF,FFFF)") && error.to_string().contains("not an item"),
+            "{error}"
+        );
+        // Explicit VR: a defined-length sequence whose value is an element, not an item.
+        let mut sequence_of_element = vec![0x08, 0x00, 0x15, 0x11, b'S', b'Q', 0, 0, 12, 0, 0, 0];
+        sequence_of_element.extend([0x10, 0x00, 0x10, 0x00, b'P', b'N', 4, 0, b'D', b'o', b'e', b'^']);
+        assert!(check_element_lengths(Path::new("q.dcm"), &dicom(explicit, &sequence_of_element), 128).is_err());
         // What a well-formed file holds passes: a short string, a sequence with an item and its
         // delimiters, encapsulated pixel data with an offset table and a fragment.
         let mut good = vec![0x10, 0x00, 0x10, 0x00, b'P', b'N', 4, 0];
