@@ -17,6 +17,30 @@ fn plane_points() -> Vec<(Vec3, Vec3)> {
     points
 }
 
+/// [`plane_points`] and points on the sphere's lower half, where it faces the plane.
+fn plane_and_sphere_points() -> Vec<(Vec3, Vec3)> {
+    let mut points = plane_points();
+    for n in [
+        Vec3::new(1.0, -0.5, 0.0),
+        Vec3::new(0.0, -0.8, 1.0),
+        Vec3::new(-1.0, -0.2, -1.0),
+    ] {
+        let n = n.normalize();
+        points.push((Vec3::Y + n, n));
+    }
+    points
+}
+
+/// The reference at `points` within `radius`, 4096 rays each.
+fn truth(tracer: &Tracer<'_>, points: &[(Vec3, Vec3)], radius: f32) -> Vec<f32> {
+    let params = ReferenceParams {
+        radius,
+        samples: 4096,
+        seed: 1,
+    };
+    reference_points(tracer, points, &params, None).unwrap()
+}
+
 #[test]
 fn visibility_under_a_sphere_matches_the_closed_form() {
     // A unit sphere resting on a plane: from a point of the plane at distance rho from the
@@ -48,16 +72,7 @@ fn visibility_under_a_sphere_matches_the_closed_form() {
 fn screen_bake_follows_the_reference_at_points() {
     let scene = sphere_on_plane();
     let tracer = Tracer::new(&scene);
-    // The plane's points and points on the sphere's lower half, where it faces the plane.
-    let mut points = plane_points();
-    for n in [
-        Vec3::new(1.0, -0.5, 0.0),
-        Vec3::new(0.0, -0.8, 1.0),
-        Vec3::new(-1.0, -0.2, -1.0),
-    ] {
-        let n = n.normalize();
-        points.push((Vec3::Y + n, n));
-    }
+    let points = plane_and_sphere_points();
     let radius = 1.0;
     let params = BakeParams {
         views: 256,
@@ -71,17 +86,7 @@ fn screen_bake_follows_the_reference_at_points() {
     };
     let baked = bake_points(&tracer, &points, &params, None).unwrap();
     assert_eq!(baked.unseen, 0);
-    let reference = reference_points(
-        &tracer,
-        &points,
-        &ReferenceParams {
-            radius,
-            samples: 4096,
-            seed: 1,
-        },
-        None,
-    )
-    .unwrap();
+    let reference = truth(&tracer, &points, radius);
     let mae = baked
         .values
         .iter()
@@ -106,15 +111,7 @@ fn local_bake_matches_the_reference_at_points() {
     // within the sampling error of both (512 views, 4096 rays), under the sphere and on it.
     let scene = sphere_on_plane();
     let tracer = Tracer::new(&scene);
-    let mut points = plane_points();
-    for n in [
-        Vec3::new(1.0, -0.5, 0.0),
-        Vec3::new(0.0, -0.8, 1.0),
-        Vec3::new(-1.0, -0.2, -1.0),
-    ] {
-        let n = n.normalize();
-        points.push((Vec3::Y + n, n));
-    }
+    let points = plane_and_sphere_points();
     let radius = 1.0;
     let params = BakeParams {
         views: 512,
@@ -126,17 +123,7 @@ fn local_bake_matches_the_reference_at_points() {
         },
     };
     let baked = bake_points(&tracer, &points, &params, None).unwrap();
-    let reference = reference_points(
-        &tracer,
-        &points,
-        &ReferenceParams {
-            radius,
-            samples: 4096,
-            seed: 1,
-        },
-        None,
-    )
-    .unwrap();
+    let reference = truth(&tracer, &points, radius);
     for ((p, a), b) in points.iter().zip(&baked.values).zip(&reference) {
         assert!((a - b).abs() < 0.03, "at {}: baked {a}, reference {b}", p.0);
     }
