@@ -39,6 +39,8 @@ pub enum MeshFormat {
 pub enum AtomFormat {
     /// The input PDB with 100 x AO in the B-factor column.
     Pdb,
+    /// The input mmCIF with 100 x AO as `_atom_site.B_iso_or_equiv`.
+    Mmcif,
     /// One line per atom with its AO.
     Csv,
 }
@@ -64,10 +66,11 @@ impl BakeFormat {
             "obj" => BakeFormat::Mesh(MeshFormat::Obj),
             "glb" => BakeFormat::Mesh(MeshFormat::Glb),
             "pdb" | "ent" => BakeFormat::Atoms(AtomFormat::Pdb),
+            "cif" | "mmcif" => BakeFormat::Atoms(AtomFormat::Mmcif),
             "csv" => BakeFormat::Atoms(AtomFormat::Csv),
             _ => {
                 return Err(format!(
-                    "{}: a baked file is .ply, .obj or .glb (meshes) or .pdb or .csv (molecules)",
+                    "{}: a baked file is .ply, .obj or .glb (meshes) or .pdb, .cif or .csv (molecules)",
                     path.display()
                 ))
             }
@@ -344,6 +347,205 @@ pub fn pdb_csv(text: &str, atoms: &AtomIndex, ao: &[f32]) -> String {
     out
 }
 
+/// One value of an mmCIF loop row: its line and byte span there.
+#[derive(Clone, Copy, Debug)]
+struct Token {
+    line: usize,
+    start: usize,
+    end: usize,
+}
+
+/// The `_atom_site` loop of an mmCIF text: the text's lines (with their endings), the loop's
+/// column names and each row's values.
+struct AtomSite<'a> {
+    lines: Vec<&'a str>,
+    columns: Vec<&'a str>,
+    rows: Vec<Vec<Token>>,
+}
+
+impl AtomSite<'_> {
+    /// The value of `row` in column `name`, unquoted.
+    fn value(&self, row: &[Token], name: &str) -> Option<&str> {
+        let column = self.columns.iter().position(|c| c.eq_ignore_ascii_case(name))?;
+        let token = row[column];
+        let text = &self.lines[token.line][token.start..token.end];
+        let quoted = text.len() >= 2 && (text.starts_with('\'') || text.starts_with('"')) && text.ends_with(&text[..1]);
+        Some(if quoted { &text[1..text.len() - 1] } else { text })
+    }
+
+    /// The position of `row`, if its coordinates parse.
+    fn position(&self, row: &[Token]) -> Option<DVec3> {
+        let coordinate = |axis: &str| self.value(row, &format!("Cartn_{axis}"))?.parse::<f64>().ok();
+        Some(DVec3::new(coordinate("x")?, coordinate("y")?, coordinate("z")?))
+    }
+
+    /// Whether `row` is of the first model (every row is, where the file numbers none).
+    fn in_first_model(&self, row: &[Token]) -> bool {
+        let model = |row: &[Token]| self.value(row, "pdbx_PDB_model_num");
+        self.rows.first().is_none_or(|first| model(first) == model(row))
+    }
+}
+
+/// The line without its ending.
+fn line_body(line: &str) -> &str {
+    line.strip_suffix('\n')
+        .map_or(line, |l| l.strip_suffix('\r').unwrap_or(l))
+}
+
+/// The values of one line of a loop: quoted (a quote closes where white space or the line's end
+/// follows it) or bare; `Err` at a text field (a line opening with `;`).
+fn line_tokens(body: &str, line: usize) -> Result<Vec<Token>, String> {
+    if body.starts_with(';') {
+        return Err(format!("line {}: a text field in _atom_site", line + 1));
+    }
+    let bytes = body.as_bytes();
+    let mut tokens = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i].is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        if bytes[i] == b'\'' || bytes[i] == b'"' {
+            let quote = bytes[i];
+            i += 1;
+            while i < bytes.len() && !(bytes[i] == quote && bytes.get(i + 1).is_none_or(|b| b.is_ascii_whitespace())) {
+                i += 1;
+            }
+            i = (i + 1).min(bytes.len());
+        } else {
+            while i < bytes.len() && !bytes[i].is_ascii_whitespace() {
+                i += 1;
+            }
+        }
+        tokens.push(Token { line, start, end: i });
+    }
+    Ok(tokens)
+}
+
+/// Finds and reads the `_atom_site` loop.
+fn atom_site(text: &str) -> Result<AtomSite<'_>, String> {
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let mut i = 0;
+    let header = loop {
+        let Some(line) = lines.get(i) else {
+            return Err("no _atom_site loop".into());
+        };
+        let next = lines.get(i + 1).map(|l| line_body(l).trim_start());
+        if line_body(line).trim() == "loop_" && next.is_some_and(|n| n.starts_with("_atom_site.")) {
+            break i + 1;
+        }
+        i += 1;
+    };
+    let mut columns = Vec::new();
+    let mut i = header;
+    while let Some(name) = lines
+        .get(i)
+        .and_then(|l| line_body(l).trim().strip_prefix("_atom_site."))
+    {
+        columns.push(name.trim());
+        i += 1;
+    }
+    let mut rows = Vec::new();
+    let mut row = Vec::new();
+    while let Some(line) = lines.get(i) {
+        let body = line_body(line);
+        let start = body.trim_start();
+        if start.starts_with("loop_") || start.starts_with("data_") || start.starts_with('#') || start.starts_with('_')
+        {
+            break;
+        }
+        for token in line_tokens(body, i)? {
+            row.push(token);
+            if row.len() == columns.len() {
+                rows.push(std::mem::take(&mut row));
+            }
+        }
+        i += 1;
+    }
+    if !row.is_empty() {
+        return Err(format!("the _atom_site loop ends inside a row (line {i})"));
+    }
+    Ok(AtomSite { lines, columns, rows })
+}
+
+/// The mmCIF text with every atom's `_atom_site.B_iso_or_equiv` of the first model replaced by
+/// 100 x its AO (atoms not drawn get 0.00), every other byte kept; and the number of rows that
+/// matched no drawn atom.
+pub fn mmcif_with_ao(text: &str, atoms: &AtomIndex, ao: &[f32]) -> Result<(String, usize), String> {
+    let site = atom_site(text)?;
+    let b_column = site
+        .columns
+        .iter()
+        .position(|c| c.eq_ignore_ascii_case("B_iso_or_equiv"))
+        .ok_or("the _atom_site loop has no B_iso_or_equiv column")?;
+    // Per line, the replacements in it, left to right.
+    let mut edits: Vec<Vec<(Token, String)>> = vec![Vec::new(); site.lines.len()];
+    let mut unmatched = 0;
+    for row in &site.rows {
+        let atom = site
+            .position(row)
+            .filter(|_| site.in_first_model(row))
+            .and_then(|p| atoms.find(p));
+        if atom.is_none() {
+            unmatched += 1;
+        }
+        let token = row[b_column];
+        edits[token.line].push((token, format!("{:.2}", atom.map_or(0.0, |i| 100.0 * ao[i]))));
+    }
+    let mut out = String::with_capacity(text.len());
+    for (line, line_edits) in site.lines.iter().zip(&edits) {
+        let mut at = 0;
+        for (token, value) in line_edits {
+            out.push_str(&line[at..token.start]);
+            out.push_str(value);
+            at = token.end;
+        }
+        out.push_str(&line[at..]);
+    }
+    Ok((out, unmatched))
+}
+
+/// A CSV of the atoms of an mmCIF text (first model) with their AO, in the columns of
+/// [`pdb_csv`] (the author's chain, residue and numbering where the file has them).
+pub fn mmcif_csv(text: &str, atoms: &AtomIndex, ao: &[f32]) -> Result<String, String> {
+    let site = atom_site(text)?;
+    let mut out = String::from("record,serial,atom,residue,chain,resseq,icode,x,y,z,ao\n");
+    for row in site.rows.iter().filter(|row| site.in_first_model(row)) {
+        let field = |names: &[&str]| {
+            let value = names.iter().find_map(|n| site.value(row, n)).unwrap_or("");
+            if value == "?" || value == "." {
+                String::new()
+            } else {
+                value.replace(',', ";")
+            }
+        };
+        let Some(position) = site.position(row) else {
+            continue;
+        };
+        let value = atoms
+            .find(position)
+            .map(|i| format!("{:.4}", ao[i]))
+            .unwrap_or_default();
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{value}",
+            field(&["group_PDB"]),
+            field(&["id"]),
+            field(&["auth_atom_id", "label_atom_id"]),
+            field(&["auth_comp_id", "label_comp_id"]),
+            field(&["auth_asym_id", "label_asym_id"]),
+            field(&["auth_seq_id", "label_seq_id"]),
+            field(&["pdbx_PDB_ins_code"]),
+            position.x,
+            position.y,
+            position.z
+        );
+    }
+    Ok(out)
+}
+
 /// A CSV of the drawn atoms (any molecule format): index, centre, radius, AO.
 pub fn atoms_csv(centres: &[DVec3], radii: &[f32], ao: &[f32]) -> String {
     let mut out = String::from("atom,x,y,z,radius,ao\n");
@@ -383,6 +585,37 @@ END\n";
         let csv = pdb_csv(text, &atoms, &[0.25, 0.875]);
         assert_eq!(csv.lines().nth(1), Some("ATOM,1,N,THR,A,1,,17.047,14.099,3.625,0.2500"));
         assert!(csv.lines().nth(3).unwrap().ends_with(",3,"));
+    }
+
+    #[test]
+    fn the_b_iso_values_alone_change_in_an_mmcif() {
+        let text = "data_TEST\n#\nloop_\n_atom_site.group_PDB\n_atom_site.id\n_atom_site.label_atom_id\n\
+_atom_site.label_comp_id\n_atom_site.Cartn_x\n_atom_site.Cartn_y\n_atom_site.Cartn_z\n\
+_atom_site.B_iso_or_equiv\n_atom_site.pdbx_PDB_model_num\n\
+ATOM 1 N THR 17.047 14.099 3.625 13.79 1\n\
+ATOM 2 \"C1'\" THR 16.967\n12.784 4.338 10.80 1\n\
+HETATM 3 O HOH 1.000 2.000 3.000 20.00 1\n\
+ATOM 4 N THR 17.047 14.099 3.625 13.79 2\n#\nloop_\n_other.x\n1\n";
+        let atoms = AtomIndex::new(vec![
+            DVec3::new(17.047, 14.099, 3.625),
+            DVec3::new(16.967, 12.784, 4.338),
+        ]);
+        let (out, unmatched) = mmcif_with_ao(text, &atoms, &[0.25, 0.875]).unwrap();
+        // The water and the second model's atom are not drawn.
+        assert_eq!(unmatched, 2);
+        let expected = text
+            .replace("3.625 13.79 1", "3.625 25.00 1")
+            .replace("4.338 10.80 1", "4.338 87.50 1")
+            .replace("3.000 20.00 1", "3.000 0.00 1")
+            .replace("3.625 13.79 2", "3.625 0.00 2");
+        assert_eq!(out, expected);
+        let csv = mmcif_csv(text, &atoms, &[0.25, 0.875]).unwrap();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows.len(), 4, "{csv}");
+        assert_eq!(rows[2], "ATOM,2,C1',THR,,,,16.967,12.784,4.338,0.8750");
+        assert!(rows[3].ends_with(",3,"));
+        assert!(mmcif_with_ao("data_X\nloop_\n_atom_site.id\n1\n", &atoms, &[]).is_err());
+        assert!(mmcif_with_ao("data_X\n_cell.a 1\n", &atoms, &[]).is_err());
     }
 
     #[test]

@@ -137,6 +137,46 @@ fn a_baked_pdb_changes_the_b_factors_alone() {
 }
 
 #[test]
+fn a_baked_mmcif_changes_the_b_iso_values_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = data("molecules/3o21.cif.gz");
+    let quick = ["--views", "8", "--view-size", "64", "--atom-samples", "4"];
+    let args: Vec<&str> = ["bake", input.as_str(), "-o", "3o21.cif"]
+        .into_iter()
+        .chain(quick)
+        .collect();
+    ssrao_ok(dir.path(), &args);
+    let before = String::from_utf8(ssrao_scene::load::read_bytes(Path::new(&input)).unwrap()).unwrap();
+    let after = std::fs::read_to_string(dir.path().join("3o21.cif")).unwrap();
+    assert_eq!(before.lines().count(), after.lines().count());
+    let columns: Vec<&str> = before.lines().filter(|l| l.starts_with("_atom_site.")).collect();
+    let b = columns
+        .iter()
+        .position(|c| c.trim() == "_atom_site.B_iso_or_equiv")
+        .unwrap();
+    let (mut atoms, mut lit) = (0, 0);
+    for (x, y) in before.lines().zip(after.lines()) {
+        if !(x.starts_with("ATOM") || x.starts_with("HETATM")) {
+            assert_eq!(x, y);
+            continue;
+        }
+        let (xs, ys): (Vec<&str>, Vec<&str>) = (x.split_whitespace().collect(), y.split_whitespace().collect());
+        assert_eq!(xs.len(), columns.len());
+        assert_eq!(ys.len(), columns.len());
+        for (i, (u, v)) in xs.iter().zip(&ys).enumerate() {
+            if i != b {
+                assert_eq!(u, v, "column {} of {x}", columns[i]);
+            }
+        }
+        let value: f32 = ys[b].parse().unwrap();
+        assert!((0.0..=100.0).contains(&value));
+        atoms += 1;
+        lit += usize::from(value > 30.0);
+    }
+    assert!(atoms > 5000 && lit > atoms / 10, "{lit} of {atoms} atoms light");
+}
+
+#[test]
 fn reference_and_eval_per_vertex_measure_a_bake() {
     let dir = tempfile::tempdir().unwrap();
     let teddy = data(TEDDY);
@@ -200,8 +240,9 @@ fn bad_bakes_fail_cleanly() {
         "a baked file is .ply, .obj or .glb",
     );
     assert_clean_failure(&["bake", &teddy, "-o", "teddy.pdb"], "the input is a mesh");
-    assert_clean_failure(&["bake", &crambin, "-o", "crambin.ply"], "the input is a molecule");
+    assert_clean_failure(&["bake", &crambin, "-o", "crambin.ply"], "the input is spheres");
     assert_clean_failure(&["bake", &caffeine, "-o", "caffeine.pdb"], "not a PDB file");
+    assert_clean_failure(&["bake", &crambin, "-o", "crambin.cif"], "not an mmCIF file");
     assert_clean_failure(&["bake", &volume, "-o", "skull.ply"], "nothing to bake");
     assert_clean_failure(&["bake", &teddy, "-o", "t.ply", "--views", "0"], "--views must be");
     assert_clean_failure(

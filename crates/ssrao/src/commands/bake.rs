@@ -1,10 +1,12 @@
 //! `ssrao bake`: AO baked into a mesh's vertices or a molecule's atoms from many views
 //! ([`ssrao_trace::bake`]), written as PLY, OBJ or glTF binary with vertex colours, or as a PDB
-//! with AO in the B-factor column and a CSV; and what `ssrao reference --per-vertex` and
+//! or mmCIF with AO in the B-factor column and a CSV; and what `ssrao reference --per-vertex` and
 //! `ssrao eval --per-vertex` share with it (the points, their truth, the files).
 
 use crate::args::{AoArgs, SceneArgs};
-use crate::bake_files::{atoms_csv, mesh_bytes, pdb_csv, pdb_with_ao, AtomFormat, AtomIndex, BakeFormat, BakedMesh};
+use crate::bake_files::{
+    atoms_csv, mesh_bytes, mmcif_csv, mmcif_with_ao, pdb_csv, pdb_with_ao, AtomFormat, AtomIndex, BakeFormat, BakedMesh,
+};
 use crate::commands::reference::reference_radius;
 use crate::common::{load_scene, ms, CliError};
 use crate::output::{check_outputs, report, write_bytes};
@@ -81,8 +83,8 @@ pub struct BakeArgs {
     #[command(flatten)]
     pub bake: BakeViewArgs,
     /// Output: .ply (binary, `red green blue` and a float `ao` per vertex), .obj (`v x y z r g b`)
-    /// or .glb (`COLOR_0` and `_AO`) for meshes; .pdb (the input PDB with 100 x AO as B-factor,
-    /// every other byte kept) or .csv (one line per atom) for molecules.
+    /// or .glb (`COLOR_0` and `_AO`) for meshes; .pdb or .cif (the input PDB or mmCIF with 100 x
+    /// AO as B-factor, every other byte kept) or .csv (one line per atom) for molecules.
     #[arg(help_heading = "Output", long, short)]
     pub output: PathBuf,
 }
@@ -213,11 +215,21 @@ impl Target {
             (TargetKind::Vertices { .. }, BakeFormat::Mesh(_)) => Ok(()),
             (TargetKind::Atoms { .. }, BakeFormat::Atoms(AtomFormat::Csv)) => Ok(()),
             (TargetKind::Atoms { .. }, BakeFormat::Atoms(AtomFormat::Pdb)) => {
-                if input.is_some_and(is_pdb) {
+                if input.and_then(molecule_format) == Some(Format::Pdb) {
                     Ok(())
                 } else {
                     Err(CliError::Parameter(format!(
                         "{}: a baked PDB is the input PDB with AO as B-factor; this input is not a PDB file (write .csv)",
+                        output.display()
+                    )))
+                }
+            }
+            (TargetKind::Atoms { .. }, BakeFormat::Atoms(AtomFormat::Mmcif)) => {
+                if input.and_then(molecule_format) == Some(Format::Mmcif) {
+                    Ok(())
+                } else {
+                    Err(CliError::Parameter(format!(
+                        "{}: a baked mmCIF is the input mmCIF with AO as B_iso_or_equiv; this input is not an mmCIF file (write .csv)",
                         output.display()
                     )))
                 }
@@ -227,7 +239,7 @@ impl Target {
                 output.display()
             ))),
             (TargetKind::Atoms { .. }, BakeFormat::Mesh(_)) => Err(CliError::Parameter(format!(
-                "{}: the input is a molecule (atoms): write .pdb or .csv",
+                "{}: the input is spheres (a molecule's atoms, a point cloud), baked per sphere: write .csv (or .pdb, .cif for a PDB, mmCIF input)",
                 output.display()
             ))),
         }
@@ -260,25 +272,44 @@ impl Target {
                     .iter()
                     .map(|s| s.center.as_dvec3() + scene.offset)
                     .collect();
-                match (atom_format, input.filter(|path| is_pdb(path))) {
-                    (_, Some(path)) => {
-                        let text = pdb_text(path)?;
+                let source = input.and_then(|path| Some((path, molecule_format(path)?)));
+                let not_drawn = |unmatched: usize| {
+                    if unmatched > 0 {
+                        report!("  {unmatched} atom records not drawn (water, hydrogens left out, alternative locations, later models): B-factor 0.00");
+                    }
+                };
+                let refused = |path: &Path, e: String| CliError::Parameter(format!("{}: {e}", path.display()));
+                match (atom_format, source) {
+                    (AtomFormat::Pdb | AtomFormat::Csv, Some((path, Format::Pdb))) => {
+                        let text = molecule_text(path)?;
                         let atoms = AtomIndex::new(centres);
                         if atom_format == AtomFormat::Pdb {
                             let (text, unmatched) = pdb_with_ao(&text, &atoms, values);
-                            if unmatched > 0 {
-                                report!("  {unmatched} atom records not drawn (water, hydrogens left out, alternative locations, later models): B-factor 0.00");
-                            }
+                            not_drawn(unmatched);
                             text.into_bytes()
                         } else {
                             pdb_csv(&text, &atoms, values).into_bytes()
                         }
                     }
-                    (AtomFormat::Csv, None) => {
+                    (AtomFormat::Mmcif | AtomFormat::Csv, Some((path, Format::Mmcif))) => {
+                        let text = molecule_text(path)?;
+                        let atoms = AtomIndex::new(centres);
+                        if atom_format == AtomFormat::Mmcif {
+                            let (text, unmatched) =
+                                mmcif_with_ao(&text, &atoms, values).map_err(|e| refused(path, e))?;
+                            not_drawn(unmatched);
+                            text.into_bytes()
+                        } else {
+                            mmcif_csv(&text, &atoms, values)
+                                .map_err(|e| refused(path, e))?
+                                .into_bytes()
+                        }
+                    }
+                    (AtomFormat::Csv, _) => {
                         let radii: Vec<f32> = scene.spheres.iter().map(|s| s.radius).collect();
                         atoms_csv(&centres, &radii, values).into_bytes()
                     }
-                    (AtomFormat::Pdb, None) => unreachable!("checked by check_format"),
+                    _ => unreachable!("checked by check_format"),
                 }
             }
             _ => unreachable!("checked by check_format"),
@@ -288,15 +319,13 @@ impl Target {
     }
 }
 
-/// Whether `path` is read as a PDB file.
-fn is_pdb(path: &Path) -> bool {
-    ssrao_scene::load::read_bytes(path)
-        .ok()
-        .and_then(|bytes| ssrao_scene::load::detect_format(path, &bytes))
-        == Some(Format::Pdb)
+/// The format `path` is read as, where it is a PDB or mmCIF file (whose own text a bake rewrites).
+fn molecule_format(path: &Path) -> Option<Format> {
+    let bytes = ssrao_scene::load::read_bytes(path).ok()?;
+    ssrao_scene::load::detect_format(path, &bytes).filter(|f| matches!(f, Format::Pdb | Format::Mmcif))
 }
 
-fn pdb_text(path: &Path) -> Result<String, CliError> {
+fn molecule_text(path: &Path) -> Result<String, CliError> {
     let bytes = ssrao_scene::load::read_bytes(path)?;
     String::from_utf8(bytes).map_err(|_| {
         CliError::Parameter(format!(
