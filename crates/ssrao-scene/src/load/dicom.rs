@@ -103,8 +103,12 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
                 0xE00D => {}
                 // A fragment of encapsulated pixel data: bytes, skipped.
                 0xE000 if in_fragments => {
+                    // Fragments have defined lengths (PS3.5 A.4).
                     if length == UNDEFINED {
-                        return Ok(());
+                        return Err(LoadError::new(
+                            path,
+                            format!("DICOM fragment at byte {start} of encapsulated pixel data has no length"),
+                        ));
                     }
                     if length as usize > bytes.len() - at {
                         return Err(too_long(path, group, element, length, start, bytes.len()));
@@ -205,9 +209,11 @@ fn check_element_lengths(path: &Path, bytes: &[u8], mark: usize) -> Result<(), L
                     ),
                 ));
             }
-            // A sequence (walked into), or encapsulated pixel data: fragments up to the
-            // sequence delimiter.
-            in_fragments = &vr != b"SQ" && !(implicit && group != 0x0002);
+            // A sequence (walked into; an undefined-length UN is one, PS3.5 6.2.2, as dicom-rs
+            // reads it: taken for fragments, its items ended the walk and a 2.6 KB fuzzed file's
+            // element inside one claimed 3.8 GB), or encapsulated pixel data: fragments up to
+            // the sequence delimiter.
+            in_fragments = matches!(&vr, b"OB" | b"OW") && !(implicit && group != 0x0002);
             item_due = Some(start);
             continue;
         }
@@ -591,6 +597,29 @@ mod tests {
         );
     }
 
+    /// Found by the `dicom` fuzz target's hour-long runs: under implicit VR an unknown tag of
+    /// undefined length holding another element, not an item (3 GB); an explicit UN of undefined
+    /// length, a sequence, once taken for fragments (3.8 GB).
+    #[test]
+    fn sequences_are_walked_as_dicom_rs_reads_them() {
+        for (input, expected) in [
+            (
+                &include_bytes!("../../../../tests/data/dicom/fuzz-sequence-without-item.bin")[..],
+                "opens with (FFFF,FFFF) at byte 560, not an item",
+            ),
+            (
+                &include_bytes!("../../../../tests/data/dicom/fuzz-un-sequence.bin")[..],
+                "(FA00,F401) at byte 1210 claims 195841 bytes",
+            ),
+        ] {
+            let bytes = &input[input.iter().position(|&b| b == 0).unwrap() + 1..];
+            let error = check_element_lengths(Path::new("s.dcm"), bytes, 128)
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains(expected), "{error}");
+        }
+    }
+
     /// Found by the `dicom` fuzz target: an OB of undefined length on (5FE0,0010), not the pixel
     /// data, which dicom-rs did not read as fragments (3.7 GB resident).
     #[test]
@@ -702,6 +731,23 @@ mod tests {
         let error = check_element_lengths(Path::new("r.dcm"), &dicom("1.2.840.10008.1.2", &odd_rows), 128).unwrap_err();
         assert!(error.to_string().contains("a US value of 3 bytes"), "{error}");
         check_element_lengths(Path::new("r.dcm"), &dicom("1.2.840.10008.1.2", &odd_rows[11..]), 128).unwrap();
+        // Found by the hour-long run: an explicit UN of undefined length is a sequence, its item
+        // of undefined length holds elements to walk (here one claiming 3.8 GB).
+        let mut un_sequence = vec![0xE0, 0x2A, 0x10, 0x00, b'U', b'N', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF];
+        un_sequence.extend([0xFE, 0xFF, 0x00, 0xE0, 0xFF, 0xFF, 0xFF, 0xFF]);
+        un_sequence.extend([0x10, 0x00, 0x20, 0x00, b'O', b'B', 0, 0]);
+        un_sequence.extend(0xE500_0000u32.to_le_bytes());
+        un_sequence.extend([0; 8]);
+        let error = check_element_lengths(Path::new("u.dcm"), &dicom(explicit, &un_sequence), 128).unwrap_err();
+        assert!(
+            error.to_string().contains("(0010,0020)") && error.to_string().contains("claims"),
+            "{error}"
+        );
+        // A fragment of pixel data without a length.
+        let mut open_fragment = vec![0xE0, 0x7F, 0x10, 0x00, b'O', b'B', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF];
+        open_fragment.extend([0xFE, 0xFF, 0x00, 0xE0, 0xFF, 0xFF, 0xFF, 0xFF, 0, 0, 0, 0]);
+        let error = check_element_lengths(Path::new("f.dcm"), &dicom(explicit, &open_fragment), 128).unwrap_err();
+        assert!(error.to_string().contains("has no length"), "{error}");
         // Found by the hour-long run: under implicit VR, an unknown tag of undefined length
         // (taken as a sequence) holding not an item but another element; dicom-rs read on into a
         // string of 3 GB. A 575-byte file.
