@@ -50,7 +50,8 @@ pub struct BakeParams {
     pub resolution: u32,
     /// What each view contributes.
     pub mode: BakeMode,
-    /// The AO estimator's parameters ([`BakeMode::Screen`]).
+    /// The AO parameters: the estimator of [`BakeMode::Screen`], the world radius of it and of
+    /// [`BakeMode::Local`].
     pub ao: AoParams,
 }
 
@@ -145,6 +146,13 @@ pub fn bake_points(
     let scene = tracer.scene();
     let (center, radius) = scene.bounding_sphere().ok_or(BakeError::EmptyScene)?;
     let (_, framing_radius) = scene.framing_sphere().ok_or(BakeError::EmptyScene)?;
+    // The world radius of `Local` (a radius in pixels has no meaning across views: the
+    // reference's default stands in for it).
+    let world_radius = match params.ao.radius {
+        ssrao_core::RadiusMode::World(radius) => radius,
+        ssrao_core::RadiusMode::ObjectFraction(fraction) => fraction * framing_radius,
+        ssrao_core::RadiusMode::ViewFraction(_) => 0.1 * framing_radius,
+    };
     let mut kernel = AoKernel::new();
     // Per point: the weighted sum of the views' values and the sum of the weights.
     let mut sums = vec![[0.0f32; 2]; points.len()];
@@ -164,12 +172,6 @@ pub fn bake_points(
                 });
             }
             BakeMode::Local => {
-                let BakeParams { ao, .. } = params;
-                let radius = match ao.radius {
-                    ssrao_core::RadiusMode::World(radius) => radius,
-                    ssrao_core::RadiusMode::ObjectFraction(fraction) => fraction * framing_radius,
-                    ssrao_core::RadiusMode::ViewFraction(_) => 0.1 * framing_radius,
-                };
                 sums.par_iter_mut().zip(&seen).for_each(|(sum, sight)| {
                     let Some(sight) = sight else {
                         return;
@@ -177,13 +179,13 @@ pub fn bake_points(
                     // The surface the pixel shows lies `behind` towards the eye: within the
                     // radius it closes the direction; past it, a ray within the radius decides.
                     let open = sight.visible
-                        || (sight.behind > radius && {
-                            let epsilon = 1e-4 * sight.world.abs().max_element().max(radius);
+                        || (sight.behind > world_radius && {
+                            let epsilon = 1e-4 * sight.world.abs().max_element().max(world_radius);
                             let ray = crate::intersect::Ray {
                                 origin: sight.world + direction * epsilon,
                                 dir: direction,
                             };
-                            !tracer.occluded(&ray, epsilon, radius)
+                            !tracer.occluded(&ray, epsilon, world_radius)
                         });
                     sum[1] += sight.cos;
                     if open {
