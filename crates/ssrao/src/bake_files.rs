@@ -316,7 +316,7 @@ pub fn pdb_with_ao(text: &str, atoms: &AtomIndex, ao: &[f32]) -> (String, usize)
 /// A CSV of the atoms of a PDB text (first model) with their AO: record, serial, atom name,
 /// residue, chain, residue number, insertion code, x, y, z, AO (empty where not drawn).
 pub fn pdb_csv(text: &str, atoms: &AtomIndex, ao: &[f32]) -> String {
-    let mut out = String::from("record,serial,atom,residue,chain,resseq,icode,x,y,z,ao\n");
+    let mut out = String::from(CSV_HEADER);
     for line in text.lines() {
         if line.starts_with("ENDMDL") {
             break;
@@ -325,27 +325,31 @@ pub fn pdb_csv(text: &str, atoms: &AtomIndex, ao: &[f32]) -> String {
             continue;
         };
         let field = |range: std::ops::Range<usize>| line.get(range).unwrap_or("").trim().replace(',', ";");
-        let value = atoms
-            .find(position)
-            .map(|i| format!("{:.4}", ao[i]))
-            .unwrap_or_default();
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{value}",
-            field(0..6),
-            field(6..11),
-            field(12..16),
-            field(17..20),
-            field(21..22),
-            field(22..26),
-            field(26..27),
-            position.x,
-            position.y,
-            position.z
-        );
+        let identity = [0..6, 6..11, 12..16, 17..20, 21..22, 22..26, 26..27].map(field);
+        csv_row(&mut out, &identity, position, atoms, ao);
     }
     out
 }
+
+/// One row of [`CSV_HEADER`]: the atom's identity columns, its position and its AO (empty where
+/// it is not drawn).
+fn csv_row(out: &mut String, identity: &[String; 7], position: DVec3, atoms: &AtomIndex, ao: &[f32]) {
+    let value = atoms
+        .find(position)
+        .map(|i| format!("{:.4}", ao[i]))
+        .unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "{},{},{},{},{value}",
+        identity.join(","),
+        position.x,
+        position.y,
+        position.z
+    );
+}
+
+/// The columns of [`pdb_csv`] and [`mmcif_csv`].
+const CSV_HEADER: &str = "record,serial,atom,residue,chain,resseq,icode,x,y,z,ao\n";
 
 /// One value of an mmCIF loop row: its line and byte span there.
 #[derive(Clone, Copy, Debug)]
@@ -511,7 +515,7 @@ pub fn mmcif_with_ao(text: &str, atoms: &AtomIndex, ao: &[f32]) -> Result<(Strin
 /// [`pdb_csv`] (the author's chain, residue and numbering where the file has them).
 pub fn mmcif_csv(text: &str, atoms: &AtomIndex, ao: &[f32]) -> Result<String, String> {
     let site = atom_site(text)?;
-    let mut out = String::from("record,serial,atom,residue,chain,resseq,icode,x,y,z,ao\n");
+    let mut out = String::from(CSV_HEADER);
     for row in site.rows.iter().filter(|row| site.in_first_model(row)) {
         let field = |names: &[&str]| {
             let value = names.iter().find_map(|n| site.value(row, n)).unwrap_or("");
@@ -524,24 +528,17 @@ pub fn mmcif_csv(text: &str, atoms: &AtomIndex, ao: &[f32]) -> Result<String, St
         let Some(position) = site.position(row) else {
             continue;
         };
-        let value = atoms
-            .find(position)
-            .map(|i| format!("{:.4}", ao[i]))
-            .unwrap_or_default();
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{value}",
-            field(&["group_PDB"]),
-            field(&["id"]),
-            field(&["auth_atom_id", "label_atom_id"]),
-            field(&["auth_comp_id", "label_comp_id"]),
-            field(&["auth_asym_id", "label_asym_id"]),
-            field(&["auth_seq_id", "label_seq_id"]),
-            field(&["pdbx_PDB_ins_code"]),
-            position.x,
-            position.y,
-            position.z
-        );
+        let identity = [
+            &["group_PDB"][..],
+            &["id"],
+            &["auth_atom_id", "label_atom_id"],
+            &["auth_comp_id", "label_comp_id"],
+            &["auth_asym_id", "label_asym_id"],
+            &["auth_seq_id", "label_seq_id"],
+            &["pdbx_PDB_ins_code"],
+        ]
+        .map(field);
+        csv_row(&mut out, &identity, position, atoms, ao);
     }
     Ok(out)
 }

@@ -272,7 +272,12 @@ impl Target {
                     .iter()
                     .map(|s| s.center.as_dvec3() + scene.offset)
                     .collect();
-                let source = input.and_then(|path| Some((path, molecule_format(path)?)));
+                // The input is read once here, for its format and its text alike.
+                let source = input.and_then(|path| {
+                    let bytes = ssrao_scene::load::read_bytes(path).ok()?;
+                    let format = ssrao_scene::load::detect_format(path, &bytes)?;
+                    Some((path, format, bytes))
+                });
                 let not_drawn = |unmatched: usize| {
                     if unmatched > 0 {
                         report!("  {unmatched} atom records not drawn (water, hydrogens left out, alternative locations, later models): B-factor 0.00");
@@ -280,8 +285,8 @@ impl Target {
                 };
                 let refused = |path: &Path, e: String| CliError::Parameter(format!("{}: {e}", path.display()));
                 match (atom_format, source) {
-                    (AtomFormat::Pdb | AtomFormat::Csv, Some((path, Format::Pdb))) => {
-                        let text = molecule_text(path)?;
+                    (AtomFormat::Pdb | AtomFormat::Csv, Some((path, Format::Pdb, bytes))) => {
+                        let text = molecule_text(path, bytes)?;
                         let atoms = AtomIndex::new(centres);
                         if atom_format == AtomFormat::Pdb {
                             let (text, unmatched) = pdb_with_ao(&text, &atoms, values);
@@ -291,8 +296,8 @@ impl Target {
                             pdb_csv(&text, &atoms, values).into_bytes()
                         }
                     }
-                    (AtomFormat::Mmcif | AtomFormat::Csv, Some((path, Format::Mmcif))) => {
-                        let text = molecule_text(path)?;
+                    (AtomFormat::Mmcif | AtomFormat::Csv, Some((path, Format::Mmcif, bytes))) => {
+                        let text = molecule_text(path, bytes)?;
                         let atoms = AtomIndex::new(centres);
                         if atom_format == AtomFormat::Mmcif {
                             let (text, unmatched) =
@@ -325,8 +330,7 @@ fn molecule_format(path: &Path) -> Option<Format> {
     ssrao_scene::load::detect_format(path, &bytes).filter(|f| matches!(f, Format::Pdb | Format::Mmcif))
 }
 
-fn molecule_text(path: &Path) -> Result<String, CliError> {
-    let bytes = ssrao_scene::load::read_bytes(path)?;
+fn molecule_text(path: &Path, bytes: Vec<u8>) -> Result<String, CliError> {
     String::from_utf8(bytes).map_err(|_| {
         CliError::Parameter(format!(
             "{}: not UTF-8 text: cannot rewrite its B-factors (write .csv)",
